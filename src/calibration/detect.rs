@@ -1,0 +1,128 @@
+//! Finding the rig's chessboards in a frame: several boards per image, each
+//! told apart by its grid. Boards are searched largest grid first, and each
+//! one found is painted out before the next is searched, so a smaller grid
+//! is never found inside a larger board.
+
+use crate::error::{Error, Result};
+use crate::rig::Rig;
+use nalgebra::Vector2;
+use opencv::core::{Mat, Point, Point2f, Scalar, Size, TermCriteria, Vector};
+use opencv::prelude::*;
+use opencv::{calib3d, imgproc};
+
+/// One board found in one frame.
+#[derive(Debug, Clone)]
+pub struct BoardView {
+    /// Index of the board in the rig file.
+    pub board: usize,
+    /// Inner corners in image pixels, row by row, in a consistent order:
+    /// the board's x axis (along a row) and y axis (down the columns) as
+    /// OpenCV's object points, seen from the front, first corner on the left.
+    pub corners: Vec<Vector2<f64>>,
+}
+
+/// Finds every board of `rig` in a grey frame.
+pub fn find_boards(gray: &Mat, rig: &Rig) -> Result<Vec<BoardView>> {
+    let mut work = gray.try_clone().map_err(Error::cv("copying a frame"))?;
+    let mut order: Vec<usize> = (0..rig.boards.len()).collect();
+    order.sort_by_key(|&i| {
+        std::cmp::Reverse(rig.boards[i].inner_corners[0] * rig.boards[i].inner_corners[1])
+    });
+    let mut found = Vec::new();
+    for i in order {
+        let grid = rig.boards[i].inner_corners;
+        if let Some(corners) = find_board(&work, grid)? {
+            paint_out(&mut work, &corners, grid)?;
+            found.push(BoardView { board: i, corners });
+        }
+    }
+    found.sort_by_key(|v| v.board);
+    Ok(found)
+}
+
+/// Finds one board of `grid` inner corners (columns, rows) and refines its
+/// corners to sub-pixel precision.
+pub fn find_board(gray: &Mat, grid: [u32; 2]) -> Result<Option<Vec<Vector2<f64>>>> {
+    let size = Size::new(grid[0] as i32, grid[1] as i32);
+    let mut pts = Vector::<Point2f>::new();
+    let flags = calib3d::CALIB_CB_ADAPTIVE_THRESH
+        | calib3d::CALIB_CB_NORMALIZE_IMAGE
+        | calib3d::CALIB_CB_FAST_CHECK;
+    let ok = calib3d::find_chessboard_corners(gray, size, &mut pts, flags)
+        .map_err(Error::cv("searching a chessboard"))?;
+    if !ok || pts.len() != (grid[0] * grid[1]) as usize {
+        return Ok(None);
+    }
+    // A refinement window of about a third of the smallest corner spacing.
+    let v: Vec<Point2f> = pts.to_vec();
+    let spacing = min_spacing(&v, grid);
+    let half = ((spacing / 3.0).round() as i32).clamp(2, 11);
+    imgproc::corner_sub_pix(
+        gray,
+        &mut pts,
+        Size::new(half, half),
+        Size::new(-1, -1),
+        TermCriteria::new(
+            opencv::core::TermCriteria_COUNT + opencv::core::TermCriteria_EPS,
+            100,
+            1e-4,
+        )
+        .map_err(Error::cv("corner refinement"))?,
+    )
+    .map_err(Error::cv("refining chessboard corners"))?;
+    let corners: Vec<Vector2<f64>> = pts
+        .iter()
+        .map(|p| Vector2::new(p.x as f64, p.y as f64))
+        .collect();
+    Ok(Some(canonical_order(corners, grid)))
+}
+
+/// Puts the corners in the board's one consistent order: right-handed as
+/// seen from the front (a row's direction turned clockwise gives the column
+/// direction, image y being down), and the first corner left of the last.
+fn canonical_order(mut c: Vec<Vector2<f64>>, grid: [u32; 2]) -> Vec<Vector2<f64>> {
+    let (nc, nr) = (grid[0] as usize, grid[1] as usize);
+    let x = c[nc - 1] - c[0];
+    let y = c[(nr - 1) * nc] - c[0];
+    if x.x * y.y - x.y * y.x < 0.0 {
+        // Mirrored: reverse the order of the rows.
+        let rows: Vec<Vec<_>> = c.chunks(nc).map(|r| r.to_vec()).collect();
+        c = rows.into_iter().rev().flatten().collect();
+    }
+    if c[nc * nr - 1].x < c[0].x {
+        c.reverse();
+    }
+    c
+}
+
+fn min_spacing(v: &[Point2f], grid: [u32; 2]) -> f64 {
+    let nc = grid[0] as usize;
+    let mut best = f64::MAX;
+    for (i, p) in v.iter().enumerate() {
+        for j in [i + 1, i + nc] {
+            if (j == i + 1 && (i + 1) % nc == 0) || j >= v.len() {
+                continue;
+            }
+            let d = ((p.x - v[j].x).powi(2) + (p.y - v[j].y).powi(2)).sqrt() as f64;
+            best = best.min(d);
+        }
+    }
+    best
+}
+
+/// Paints a found board (its grid grown by one and a half squares) white.
+fn paint_out(img: &mut Mat, c: &[Vector2<f64>], grid: [u32; 2]) -> Result<()> {
+    let (nc, nr) = (grid[0] as usize, grid[1] as usize);
+    let corners = [c[0], c[nc - 1], c[nc * nr - 1], c[(nr - 1) * nc]];
+    let centre = corners.iter().sum::<Vector2<f64>>() / 4.0;
+    let grow = 1.0 + 3.0 / (nc.min(nr) as f64 - 1.0);
+    let poly: Vector<Point> = corners
+        .iter()
+        .map(|p| {
+            let q = centre + (p - centre) * grow;
+            Point::new(q.x.round() as i32, q.y.round() as i32)
+        })
+        .collect();
+    imgproc::fill_convex_poly(img, &poly, Scalar::all(255.0), imgproc::LINE_8, 0)
+        .map_err(Error::cv("masking a found board"))
+}

@@ -1,0 +1,275 @@
+//! The camera file: OpenCV FileStorage YAML (`camera.yml`, loadable by
+//! OpenCV itself) and its JSON twin (`camera.json`, for every other tool).
+
+use crate::camera::{Intrinsics, Pose};
+use crate::error::{Error, Result};
+use crate::io;
+use nalgebra::{Vector2, Vector3};
+use opencv::core::{FileStorage, FileStorage_Mode, Mat};
+use opencv::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// One view's reprojection error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViewRms {
+    pub frame: String,
+    pub board: String,
+    pub rms_px: f64,
+    /// False when the view was dropped as an outlier.
+    pub used: bool,
+}
+
+/// The motion plane: the pose of the marker plane's frame (the reference
+/// board's frame moved by its plane offset) in the camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlaneFix {
+    pub board: String,
+    pub offset_mm: f64,
+    pub rvec: [f64; 3],
+    pub tvec: [f64; 3],
+    /// Reprojection RMS of the reference board's corners.
+    pub rms_px: f64,
+}
+
+impl PlaneFix {
+    pub fn pose(&self) -> Pose {
+        Pose::from_rvec(Vector3::from(self.rvec), Vector3::from(self.tvec))
+    }
+
+    /// A (distorted) image pixel to the plane's coordinates (mm).
+    pub fn image_to_plane(&self, intr: &Intrinsics, px: Vector2<f64>) -> Vector2<f64> {
+        self.ideal_to_plane(intr, intr.undistort(intr.to_normalised(px)))
+    }
+
+    /// Normalised undistorted image coordinates to the plane (mm).
+    pub fn ideal_to_plane(&self, _intr: &Intrinsics, n: Vector2<f64>) -> Vector2<f64> {
+        let pose = self.pose();
+        // Ray x = s (n, 1) in the camera; plane points X = R p + t, p_z = 0.
+        let rt = pose.r.transpose();
+        let o = -(rt * pose.t);
+        let d = rt * Vector3::new(n.x, n.y, 1.0);
+        let s = -o.z / d.z;
+        Vector2::new(o.x + s * d.x, o.y + s * d.y)
+    }
+}
+
+/// What the intrinsics' uncertainty means in the motion plane.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Uncertainty {
+    /// Metric error of the plane map (mm, one standard deviation), after the
+    /// rigid motion the base markers fix.
+    pub plane_mm: f64,
+    /// Resulting bending-angle uncertainty (degrees).
+    pub angle_deg: f64,
+}
+
+/// A calibration: what `tracker calibrate` writes and the later stages read.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CameraFile {
+    pub image_width: u32,
+    pub image_height: u32,
+    pub intrinsics: Intrinsics,
+    pub avg_reprojection_error: f64,
+    /// Lens model fitted (reduced, no-k3, full, rational), or fixed.
+    pub model: String,
+    /// Standard deviations of fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6.
+    pub std_devs: Option<Vec<f64>>,
+    pub views: Vec<ViewRms>,
+    pub board_rms: Vec<(String, f64)>,
+    pub plane: Option<PlaneFix>,
+    pub uncertainty: Option<Uncertainty>,
+    pub rig_file: String,
+    pub warnings: Vec<String>,
+    pub distinct_poses: usize,
+}
+
+fn cv(ctx: &str) -> impl FnOnce(opencv::Error) -> Error + '_ {
+    move |source| Error::OpenCv {
+        context: ctx.to_string(),
+        source,
+    }
+}
+
+impl CameraFile {
+    /// Number of distortion coefficients to write for the model.
+    fn dist_len(&self) -> usize {
+        if self.intrinsics.dist[5..].iter().any(|v| *v != 0.0) || self.model == "rational" {
+            8
+        } else {
+            5
+        }
+    }
+
+    /// The FileStorage YAML text.
+    pub fn to_yaml(&self) -> Result<String> {
+        let mut fs = FileStorage::new_def(
+            ".yml",
+            FileStorage_Mode::WRITE as i32 | FileStorage_Mode::MEMORY as i32,
+        )
+        .map_err(cv("opening FileStorage"))?;
+        let i = &self.intrinsics;
+        let k = Mat::from_slice_2d(&[[i.fx, 0.0, i.cx], [0.0, i.fy, i.cy], [0.0, 0.0, 1.0]])
+            .map_err(cv("matrix"))?;
+        let d = Mat::from_slice(&i.dist[..self.dist_len()])
+            .map_err(cv("matrix"))?
+            .try_clone()
+            .map_err(cv("matrix"))?;
+        let col = |v: &[f64]| -> Result<Mat> {
+            let m = Mat::from_slice(v).map_err(cv("matrix"))?;
+            m.t().map_err(cv("matrix"))?.to_mat().map_err(cv("matrix"))
+        };
+        use opencv::core::{write_f64, write_i32, write_mat, write_str};
+        let w = |r: opencv::Result<()>| r.map_err(cv("writing FileStorage"));
+        w(write_i32(&mut fs, "image_width", self.image_width as i32))?;
+        w(write_i32(&mut fs, "image_height", self.image_height as i32))?;
+        w(write_mat(&mut fs, "camera_matrix", &k))?;
+        w(write_mat(&mut fs, "distortion_coefficients", &d))?;
+        w(write_f64(
+            &mut fs,
+            "avg_reprojection_error",
+            self.avg_reprojection_error,
+        ))?;
+        w(write_str(&mut fs, "model", &self.model))?;
+        if let Some(s) = &self.std_devs {
+            w(write_mat(&mut fs, "std_deviations_intrinsics", &col(s)?))?;
+        }
+        let rms: Vec<f64> = self.views.iter().map(|v| v.rms_px).collect();
+        if !rms.is_empty() {
+            w(write_mat(&mut fs, "per_view_errors", &col(&rms)?))?;
+        }
+        if let Some(p) = &self.plane {
+            w(write_str(&mut fs, "reference_board", &p.board))?;
+            w(write_f64(&mut fs, "plane_offset_mm", p.offset_mm))?;
+            w(write_mat(&mut fs, "plane_rvec", &col(&p.rvec)?))?;
+            w(write_mat(&mut fs, "plane_tvec", &col(&p.tvec)?))?;
+        }
+        if let Some(u) = &self.uncertainty {
+            w(write_f64(&mut fs, "plane_uncertainty_mm", u.plane_mm))?;
+            w(write_f64(&mut fs, "angle_uncertainty_deg", u.angle_deg))?;
+        }
+        w(write_str(&mut fs, "rig_file", &self.rig_file))?;
+        fs.release_and_get_string()
+            .map_err(cv("closing FileStorage"))
+    }
+
+    /// Writes `camera.yml` (or whatever `path` says) and its `.json` twin,
+    /// each atomically.
+    pub fn write(&self, path: &Path) -> Result<Vec<PathBuf>> {
+        let yaml = self.to_yaml()?;
+        io::write_bytes(path, yaml.as_bytes())?;
+        let json = path.with_extension("json");
+        io::write_json(&json, self)?;
+        Ok(vec![path.to_path_buf(), json])
+    }
+
+    /// Loads a camera file: our JSON twin in full, or from a FileStorage
+    /// YAML (ours or OpenCV's own sample's) the keys the measuring stages
+    /// need.
+    pub fn load(path: &Path) -> Result<CameraFile> {
+        if !path.is_file() {
+            return Err(Error::bad_file(path, "no such calibration file"));
+        }
+        let is_json = path.extension().map(|e| e == "json").unwrap_or(false);
+        if is_json {
+            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            return serde_json::from_str(&text)
+                .map_err(|e| Error::bad_file(path, format!("not a tracker camera file: {e}")));
+        }
+        let twin = path.with_extension("json");
+        if twin.is_file() {
+            if let Ok(c) = Self::load(&twin) {
+                return Ok(c);
+            }
+        }
+        Self::load_yaml(path)
+    }
+
+    fn load_yaml(path: &Path) -> Result<CameraFile> {
+        let name = path.to_string_lossy();
+        let bad = |m: &str| Error::bad_file(path, m.to_string());
+        let fs = FileStorage::new_def(&*name, FileStorage_Mode::READ as i32)
+            .map_err(|_| bad("not an OpenCV FileStorage (YAML/XML) file"))?;
+        if !fs.is_opened().unwrap_or(false) {
+            return Err(bad("not an OpenCV FileStorage (YAML/XML) file"));
+        }
+        let mat = |key: &str| -> Result<Vec<f64>> {
+            let node = fs
+                .get(key)
+                .map_err(|_| bad(&format!("missing key '{key}'")))?;
+            if node.empty().unwrap_or(true) {
+                return Err(bad(&format!("missing key '{key}'")));
+            }
+            let m = node
+                .mat()
+                .map_err(|_| bad(&format!("key '{key}' is not a matrix")))?;
+            super::fit::mat_to_vec(&m)
+        };
+        let int = |key: &str| -> Result<u32> {
+            let node = fs
+                .get(key)
+                .map_err(|_| bad(&format!("missing key '{key}'")))?;
+            if node.empty().unwrap_or(true) {
+                return Err(bad(&format!("missing key '{key}'")));
+            }
+            Ok(node
+                .to_i32()
+                .map_err(|_| bad(&format!("key '{key}' is not an integer")))? as u32)
+        };
+        let real = |key: &str| -> Option<f64> {
+            fs.get(key)
+                .ok()
+                .filter(|n| !n.empty().unwrap_or(true))
+                .and_then(|n| n.to_f64().ok())
+        };
+        let text = |key: &str| -> Option<String> {
+            fs.get(key)
+                .ok()
+                .filter(|n| !n.empty().unwrap_or(true))
+                .and_then(|n| n.to_string().ok())
+        };
+        let k = mat("camera_matrix")?;
+        let d = mat("distortion_coefficients")?;
+        if k.len() != 9 {
+            return Err(bad("camera_matrix: expected a 3x3 matrix"));
+        }
+        let mut dist = [0.0; 8];
+        for (o, v) in dist.iter_mut().zip(&d) {
+            *o = *v;
+        }
+        let (w, h) = (int("image_width")?, int("image_height")?);
+        let plane = match (mat("plane_rvec"), mat("plane_tvec")) {
+            (Ok(r), Ok(t)) if r.len() == 3 && t.len() == 3 => Some(PlaneFix {
+                board: text("reference_board").unwrap_or_default(),
+                offset_mm: real("plane_offset_mm").unwrap_or(0.0),
+                rvec: [r[0], r[1], r[2]],
+                tvec: [t[0], t[1], t[2]],
+                rms_px: f64::NAN,
+            }),
+            _ => None,
+        };
+        Ok(CameraFile {
+            image_width: w,
+            image_height: h,
+            intrinsics: Intrinsics {
+                width: w,
+                height: h,
+                fx: k[0],
+                fy: k[4],
+                cx: k[2],
+                cy: k[5],
+                dist,
+            },
+            avg_reprojection_error: real("avg_reprojection_error").unwrap_or(f64::NAN),
+            model: text("model").unwrap_or_else(|| "unknown".into()),
+            std_devs: mat("std_deviations_intrinsics").ok(),
+            views: Vec::new(),
+            board_rms: Vec::new(),
+            plane,
+            uncertainty: None,
+            rig_file: text("rig_file").unwrap_or_default(),
+            warnings: Vec::new(),
+            distinct_poses: 0,
+        })
+    }
+}

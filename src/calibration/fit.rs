@@ -1,0 +1,605 @@
+//! The calibration fit: lens model choice, OpenCV's calibrateCameraExtended,
+//! outlier views dropped and refitted, the reference plane's pose, and what
+//! the intrinsics' uncertainty means at the robot.
+
+use super::file::{CameraFile, PlaneFix, Uncertainty, ViewRms};
+use super::Detections;
+use crate::camera::{Intrinsics, Pose};
+use crate::error::{Error, Result};
+use crate::rig::{BoardRole, Rig};
+use nalgebra::{Matrix2, Vector2, Vector3};
+use opencv::calib3d;
+use opencv::core::{Mat, Point2f, Point3f, Size, TermCriteria, Vector, CV_64F};
+use opencv::prelude::*;
+use std::path::Path;
+
+/// Which lens parameters to fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LensModel {
+    /// Choose from the views: `Reduced` for fixed-rig stills (few distinct
+    /// board poses), `Full` for a varied (hand-held) set.
+    Auto,
+    /// fx, fy, k1, k2; principal point at the image centre, no tangential
+    /// terms, no k3.
+    Reduced,
+    /// fx, fy, cx, cy, k1, k2, p1, p2 (k3 fixed at zero).
+    NoK3,
+    /// fx, fy, cx, cy, k1, k2, p1, p2, k3.
+    Full,
+    /// The full model plus the rational k4, k5, k6.
+    Rational,
+}
+
+impl LensModel {
+    pub fn parse(s: &str) -> Result<LensModel> {
+        Ok(match s {
+            "auto" => LensModel::Auto,
+            "reduced" => LensModel::Reduced,
+            "no-k3" => LensModel::NoK3,
+            "full" => LensModel::Full,
+            "rational" => LensModel::Rational,
+            _ => {
+                return Err(Error::BadValue(format!(
+                    "--model {s}: expected auto, reduced, no-k3, full or rational"
+                )))
+            }
+        })
+    }
+
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            LensModel::Auto => "auto",
+            LensModel::Reduced => "reduced",
+            LensModel::NoK3 => "no-k3",
+            LensModel::Full => "full",
+            LensModel::Rational => "rational",
+        }
+    }
+
+    fn flags(&self) -> i32 {
+        match self {
+            LensModel::Auto | LensModel::Full => 0,
+            LensModel::Reduced => {
+                calib3d::CALIB_FIX_PRINCIPAL_POINT
+                    | calib3d::CALIB_ZERO_TANGENT_DIST
+                    | calib3d::CALIB_FIX_K3
+            }
+            LensModel::NoK3 => calib3d::CALIB_FIX_K3,
+            LensModel::Rational => calib3d::CALIB_RATIONAL_MODEL,
+        }
+    }
+
+    /// Parameters fitted besides the views' poses.
+    fn parameters(&self) -> usize {
+        match self {
+            LensModel::Auto | LensModel::Full => 9,
+            LensModel::Reduced => 4,
+            LensModel::NoK3 => 8,
+            LensModel::Rational => 12,
+        }
+    }
+}
+
+/// How to calibrate.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub model: LensModel,
+    /// Intrinsics to hold fixed (from a hand-held session): then only the
+    /// views' poses and the plane are fitted.
+    pub fixed: Option<Intrinsics>,
+    /// Views whose RMS exceeds this multiple of the median are dropped.
+    pub drop_ratio: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            model: LensModel::Auto,
+            fixed: None,
+            drop_ratio: 3.0,
+        }
+    }
+}
+
+struct View {
+    frame: usize,
+    board: usize,
+    object: Vector<Point3f>,
+    image: Vector<Point2f>,
+}
+
+/// Board poses that differ by under this many pixels are the same pose.
+const SAME_POSE_PX: f64 = 2.0;
+
+/// Number of distinct board poses among the views.
+fn distinct_poses(det: &Detections) -> usize {
+    let mut seen: Vec<(usize, Vec<Vector2<f64>>)> = Vec::new();
+    for f in &det.frames {
+        for v in &f.views {
+            let same = seen.iter().any(|(b, c)| {
+                *b == v.board
+                    && c.iter()
+                        .zip(&v.corners)
+                        .all(|(p, q)| (p - q).norm() < SAME_POSE_PX)
+            });
+            if !same {
+                seen.push((v.board, v.corners.clone()));
+            }
+        }
+    }
+    seen.len()
+}
+
+/// Calibrates from detections. `rig_path` is recorded in the output.
+pub fn calibrate(
+    det: &Detections,
+    rig: &Rig,
+    rig_path: &Path,
+    opts: &Options,
+) -> Result<CameraFile> {
+    let mut views = Vec::new();
+    for (fi, f) in det.frames.iter().enumerate() {
+        for v in &f.views {
+            let b = &rig.boards[v.board];
+            let nc = b.inner_corners[0] as usize;
+            let object: Vector<Point3f> = (0..v.corners.len())
+                .map(|k| {
+                    Point3f::new(
+                        ((k % nc) as f64 * b.square_mm) as f32,
+                        ((k / nc) as f64 * b.square_mm) as f32,
+                        0.0,
+                    )
+                })
+                .collect();
+            let image: Vector<Point2f> = v
+                .corners
+                .iter()
+                .map(|c| Point2f::new(c.x as f32, c.y as f32))
+                .collect();
+            views.push(View {
+                frame: fi,
+                board: v.board,
+                object,
+                image,
+            });
+        }
+    }
+    let poses = distinct_poses(det);
+    let mut warnings = Vec::new();
+    let model = match (opts.model, &opts.fixed) {
+        (_, Some(_)) => opts.model,
+        (LensModel::Auto, None) if poses < 8 => {
+            warnings.push(format!(
+                "only {poses} distinct board poses (fixed-rig stills): using the reduced lens model \
+                 (principal point at the image centre, k1 and k2); calibrate from a hand-held set \
+                 (--intrinsics) for the full model"
+            ));
+            LensModel::Reduced
+        }
+        (LensModel::Auto, None) => LensModel::Full,
+        (m, None) => m,
+    };
+    if opts.fixed.is_none() {
+        // Each pose gives 6 unknowns and 2 per corner; the lens needs its own.
+        if poses < 2 && model != LensModel::Reduced || poses < 1 {
+            return Err(Error::BadValue(format!(
+                "too few views for the {} lens model: {poses} distinct board pose(s); need at least 2 (or use --model reduced)",
+                model.as_str()
+            )));
+        }
+    }
+    let size = Size::new(det.width as i32, det.height as i32);
+    let mut dropped = Vec::new();
+    let mut used: Vec<bool> = vec![true; views.len()];
+    let mut fit = run_fit(&views, &used, size, model, opts.fixed.as_ref())?;
+    if views.len() >= 4 {
+        let mut errs: Vec<f64> = fit.per_view.iter().copied().collect();
+        errs.sort_by(|a, b| a.total_cmp(b));
+        let median = errs[errs.len() / 2];
+        let limit = (opts.drop_ratio * median).max(0.3);
+        let mut k = 0;
+        for (i, u) in used.iter_mut().enumerate() {
+            if *u {
+                if fit.per_view[k] > limit {
+                    *u = false;
+                    dropped.push(i);
+                }
+                k += 1;
+            }
+        }
+        if !dropped.is_empty() {
+            for &i in &dropped {
+                warnings.push(format!(
+                    "dropped view {} board '{}' (RMS {:.3} px > {:.1} x median {:.3} px) and refitted",
+                    det.frames[views[i].frame].source, rig.boards[views[i].board].name, fit.per_view[i], opts.drop_ratio, median
+                ));
+            }
+            fit = run_fit(&views, &used, size, model, opts.fixed.as_ref())?;
+        }
+    }
+    // Per-view RMS of every view (dropped ones against the final fit).
+    let mut view_rms = Vec::new();
+    let mut k = 0;
+    for (i, v) in views.iter().enumerate() {
+        let rms = if used[i] {
+            k += 1;
+            fit.per_view[k - 1]
+        } else {
+            let (_, r) = pose_and_rms(&fit.intr, &v.object, &v.image)?;
+            r
+        };
+        view_rms.push(ViewRms {
+            frame: det.frames[v.frame].source.clone(),
+            board: rig.boards[v.board].name.clone(),
+            rms_px: rms,
+            used: used[i],
+        });
+    }
+    let intr = fit.intr;
+    let stds = fit.std;
+    if let Some(s) = &stds {
+        for (name, v, sd) in [("fx", intr.fx, s[0]), ("fy", intr.fy, s[1])] {
+            if sd / v > 0.005 {
+                warnings.push(format!(
+                    "the focal length {name} is poorly determined: {v:.1} +- {sd:.1} px ({:.2} %); lengths and \
+                     angles in the motion plane inherit this; add views with the boards tilted",
+                    100.0 * sd / v
+                ));
+            }
+        }
+    }
+    let plane = match rig.reference() {
+        Some(reference) => {
+            let ri = rig
+                .boards
+                .iter()
+                .position(|b| b.role == BoardRole::Reference)
+                .expect("found above");
+            let (obj, img): (Vector<Point3f>, Vector<Point2f>) = views
+                .iter()
+                .enumerate()
+                .filter(|(i, v)| v.board == ri && used[*i])
+                .flat_map(|(_, v)| v.object.iter().zip(v.image.iter()))
+                .unzip();
+            if obj.is_empty() {
+                warnings.push(format!(
+                    "the reference board '{}' was not found in any frame: the motion plane is not fixed",
+                    reference.name
+                ));
+                None
+            } else {
+                let (pose, rms) = pose_and_rms(&intr, &obj, &img)?;
+                // The marker plane lies plane_offset_mm in front of the board
+                // (towards the camera: the board's -z).
+                let offset = Vector3::new(0.0, 0.0, -reference.plane_offset_mm);
+                let pose = Pose {
+                    r: pose.r,
+                    t: pose.t + pose.r * offset,
+                };
+                Some(PlaneFix {
+                    board: reference.name.clone(),
+                    offset_mm: reference.plane_offset_mm,
+                    rvec: pose.rvec().into(),
+                    tvec: pose.t.into(),
+                    rms_px: rms,
+                })
+            }
+        }
+        None => None,
+    };
+    let uncertainty = match (&plane, &stds) {
+        (Some(p), Some(s)) => Some(plane_uncertainty(&intr, s, &views, &used, rig, p)?),
+        _ => None,
+    };
+    let mut board_rms = Vec::new();
+    for (bi, b) in rig.boards.iter().enumerate() {
+        let errs: Vec<(f64, usize)> = views
+            .iter()
+            .zip(&view_rms)
+            .filter(|(v, r)| v.board == bi && r.used)
+            .map(|(v, r)| (r.rms_px, v.image.len()))
+            .collect();
+        if errs.is_empty() {
+            warnings.push(format!("board '{}' was never found", b.name));
+            continue;
+        }
+        let n: usize = errs.iter().map(|e| e.1).sum();
+        let ss: f64 = errs.iter().map(|e| e.0 * e.0 * e.1 as f64).sum();
+        board_rms.push((b.name.clone(), (ss / n as f64).sqrt()));
+    }
+    Ok(CameraFile {
+        image_width: det.width,
+        image_height: det.height,
+        intrinsics: intr,
+        avg_reprojection_error: fit.rms,
+        model: if opts.fixed.is_some() {
+            "fixed".into()
+        } else {
+            model.as_str().into()
+        },
+        std_devs: stds.map(|s| s.to_vec()),
+        views: view_rms,
+        board_rms,
+        plane,
+        uncertainty,
+        rig_file: rig_path.to_string_lossy().into_owned(),
+        warnings,
+        distinct_poses: poses,
+    })
+}
+
+struct Fit {
+    intr: Intrinsics,
+    rms: f64,
+    per_view: Vec<f64>,
+    /// Standard deviations of fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6.
+    std: Option<[f64; 12]>,
+}
+
+pub(crate) fn mat_to_vec(m: &Mat) -> Result<Vec<f64>> {
+    let mut v = Vec::new();
+    let n = m.total();
+    let mut m64 = Mat::default();
+    m.convert_to(&mut m64, CV_64F, 1.0, 0.0)
+        .map_err(Error::cv("converting a matrix"))?;
+    for i in 0..n {
+        v.push(
+            *m64.at::<f64>(i as i32)
+                .map_err(Error::cv("reading a matrix"))?,
+        );
+    }
+    Ok(v)
+}
+
+fn intrinsics_from(k: &Mat, d: &Mat, size: Size) -> Result<Intrinsics> {
+    let k = mat_to_vec(k)?;
+    let d = mat_to_vec(d)?;
+    let mut dist = [0.0; 8];
+    for (o, v) in dist.iter_mut().zip(&d) {
+        *o = *v;
+    }
+    Ok(Intrinsics {
+        width: size.width as u32,
+        height: size.height as u32,
+        fx: k[0],
+        fy: k[4],
+        cx: k[2],
+        cy: k[5],
+        dist,
+    })
+}
+
+/// OpenCV matrices of intrinsics.
+pub(crate) fn cv_intrinsics(i: &Intrinsics) -> Result<(Mat, Mat)> {
+    let k = Mat::from_slice_2d(&[[i.fx, 0.0, i.cx], [0.0, i.fy, i.cy], [0.0, 0.0, 1.0]])
+        .map_err(Error::cv("camera matrix"))?;
+    let d = Mat::from_slice(&i.dist)
+        .map_err(Error::cv("distortion"))?
+        .try_clone()
+        .map_err(Error::cv("distortion"))?;
+    Ok((k, d))
+}
+
+fn run_fit(
+    views: &[View],
+    used: &[bool],
+    size: Size,
+    model: LensModel,
+    fixed: Option<&Intrinsics>,
+) -> Result<Fit> {
+    let sel: Vec<&View> = views
+        .iter()
+        .zip(used)
+        .filter(|(_, u)| **u)
+        .map(|(v, _)| v)
+        .collect();
+    if let Some(intr) = fixed {
+        let mut per_view = Vec::new();
+        let (mut ss, mut n) = (0.0, 0usize);
+        for v in &sel {
+            let (_, rms) = pose_and_rms(intr, &v.object, &v.image)?;
+            ss += rms * rms * v.image.len() as f64;
+            n += v.image.len();
+            per_view.push(rms);
+        }
+        return Ok(Fit {
+            intr: *intr,
+            rms: (ss / n.max(1) as f64).sqrt(),
+            per_view,
+            std: None,
+        });
+    }
+    let obj: Vector<Vector<Point3f>> = sel.iter().map(|v| v.object.clone()).collect();
+    let img: Vector<Vector<Point2f>> = sel.iter().map(|v| v.image.clone()).collect();
+    let f0 = 1.2 * size.width.max(size.height) as f64;
+    let mut k = Mat::from_slice_2d(&[
+        [f0, 0.0, (size.width as f64 - 1.0) / 2.0],
+        [0.0, f0, (size.height as f64 - 1.0) / 2.0],
+        [0.0, 0.0, 1.0],
+    ])
+    .map_err(Error::cv("camera matrix"))?;
+    let mut d = Mat::default();
+    let (mut rvecs, mut tvecs) = (Vector::<Mat>::new(), Vector::<Mat>::new());
+    let (mut sd_in, mut sd_ex, mut per_view) = (Mat::default(), Mat::default(), Mat::default());
+    let mut flags = model.flags() | calib3d::CALIB_USE_INTRINSIC_GUESS;
+    if sel.len() < 3 {
+        flags |= calib3d::CALIB_FIX_ASPECT_RATIO;
+    }
+    let criteria = TermCriteria::new(
+        opencv::core::TermCriteria_COUNT + opencv::core::TermCriteria_EPS,
+        200,
+        1e-12,
+    )
+    .map_err(Error::cv("criteria"))?;
+    let rms = calib3d::calibrate_camera_extended(
+        &obj,
+        &img,
+        size,
+        &mut k,
+        &mut d,
+        &mut rvecs,
+        &mut tvecs,
+        &mut sd_in,
+        &mut sd_ex,
+        &mut per_view,
+        flags,
+        criteria,
+    )
+    .map_err(Error::cv("calibrating the camera"))?;
+    let sd = mat_to_vec(&sd_in)?;
+    let mut std = [0.0; 12];
+    for (o, v) in std.iter_mut().zip(&sd) {
+        *o = *v;
+    }
+    let _ = model.parameters();
+    Ok(Fit {
+        intr: intrinsics_from(&k, &d, size)?,
+        rms,
+        per_view: mat_to_vec(&per_view)?,
+        std: Some(std),
+    })
+}
+
+/// A planar target's pose from its corners, and the RMS reprojection error.
+fn pose_and_rms(
+    intr: &Intrinsics,
+    obj: &Vector<Point3f>,
+    img: &Vector<Point2f>,
+) -> Result<(Pose, f64)> {
+    let (k, d) = cv_intrinsics(intr)?;
+    let (mut rvec, mut tvec) = (Mat::default(), Mat::default());
+    calib3d::solve_pnp(
+        obj,
+        img,
+        &k,
+        &d,
+        &mut rvec,
+        &mut tvec,
+        false,
+        calib3d::SOLVEPNP_IPPE,
+    )
+    .map_err(Error::cv("fitting a board's pose"))?;
+    calib3d::solve_pnp_refine_lm_def(obj, img, &k, &d, &mut rvec, &mut tvec)
+        .map_err(Error::cv("refining a board's pose"))?;
+    let r = mat_to_vec(&rvec)?;
+    let t = mat_to_vec(&tvec)?;
+    let pose = Pose::from_rvec(
+        Vector3::new(r[0], r[1], r[2]),
+        Vector3::new(t[0], t[1], t[2]),
+    );
+    let mut ss = 0.0;
+    for (o, i) in obj.iter().zip(img.iter()) {
+        let pc = pose.r * Vector3::new(o.x as f64, o.y as f64, o.z as f64) + pose.t;
+        let px = intr.to_pixel(intr.distort(Vector2::new(pc.x / pc.z, pc.y / pc.z)));
+        ss += (px - Vector2::new(i.x as f64, i.y as f64)).norm_squared();
+    }
+    Ok((pose, (ss / obj.len().max(1) as f64).sqrt()))
+}
+
+/// What the intrinsics' standard deviations mean at the robot: each
+/// parameter moved by one standard deviation, the plane refitted, and the
+/// change of the image-to-plane map over the central image area measured
+/// once a rigid motion is taken out (the base markers fix origin and
+/// rotation); combined in quadrature.
+fn plane_uncertainty(
+    intr: &Intrinsics,
+    std: &[f64; 12],
+    views: &[View],
+    used: &[bool],
+    rig: &Rig,
+    plane: &PlaneFix,
+) -> Result<Uncertainty> {
+    let ri = rig
+        .boards
+        .iter()
+        .position(|b| b.role == BoardRole::Reference)
+        .expect("plane implies a reference");
+    let (obj, img): (Vector<Point3f>, Vector<Point2f>) = views
+        .iter()
+        .enumerate()
+        .filter(|(i, v)| v.board == ri && used[*i])
+        .flat_map(|(_, v)| v.object.iter().zip(v.image.iter()))
+        .unzip();
+    let offset = Vector3::new(0.0, 0.0, -plane.offset_mm);
+    let grid: Vec<Vector2<f64>> = (0..=8)
+        .flat_map(|j| (0..=8).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            Vector2::new(
+                intr.width as f64 * (0.25 + 0.5 * i as f64 / 8.0),
+                intr.height as f64 * (0.2 + 0.6 * j as f64 / 8.0),
+            )
+        })
+        .collect();
+    let map = |c: &Intrinsics| -> Result<Vec<Vector2<f64>>> {
+        let (pose, _) = pose_and_rms(c, &obj, &img)?;
+        let pose = Pose {
+            r: pose.r,
+            t: pose.t + pose.r * offset,
+        };
+        let fix = PlaneFix {
+            rvec: pose.rvec().into(),
+            tvec: pose.t.into(),
+            ..plane.clone()
+        };
+        Ok(grid.iter().map(|p| fix.image_to_plane(c, *p)).collect())
+    };
+    let nominal = map(intr)?;
+    let (mut mm2, mut deg2) = (0.0, 0.0);
+    for (k, sd) in std.iter().enumerate() {
+        if *sd <= 0.0 || !sd.is_finite() {
+            continue;
+        }
+        let mut c = *intr;
+        match k {
+            0 => c.fx += sd,
+            1 => c.fy += sd,
+            2 => c.cx += sd,
+            3 => c.cy += sd,
+            _ => c.dist[k - 4] += sd,
+        }
+        let moved = map(&c)?;
+        let (mm, deg) = non_rigid_change(&nominal, &moved);
+        mm2 += mm * mm;
+        deg2 += deg * deg;
+    }
+    Ok(Uncertainty {
+        plane_mm: mm2.sqrt(),
+        angle_deg: deg2.sqrt(),
+    })
+}
+
+/// Largest residual (mm) between two point sets once the best rigid motion
+/// is taken out, and the largest change (degrees) in direction of a 30 mm
+/// segment anywhere relative to the fit.
+fn non_rigid_change(a: &[Vector2<f64>], b: &[Vector2<f64>]) -> (f64, f64) {
+    let n = a.len() as f64;
+    let ca = a.iter().sum::<Vector2<f64>>() / n;
+    let cb = b.iter().sum::<Vector2<f64>>() / n;
+    let mut m = Matrix2::zeros();
+    for (p, q) in a.iter().zip(b) {
+        m += (q - cb) * (p - ca).transpose();
+    }
+    let angle = (m[(1, 0)] - m[(0, 1)]).atan2(m[(0, 0)] + m[(1, 1)]);
+    let (s, c) = angle.sin_cos();
+    let rot = Matrix2::new(c, -s, s, c);
+    let fitted: Vec<Vector2<f64>> = a.iter().map(|p| rot * (p - ca) + cb).collect();
+    let mm = fitted
+        .iter()
+        .zip(b)
+        .map(|(f, q)| (f - q).norm())
+        .fold(0.0, f64::max);
+    // Direction changes of the segments between neighbouring grid points.
+    let mut deg: f64 = 0.0;
+    for i in 0..a.len() {
+        for j in [i + 1, i + 9] {
+            if j >= a.len() || (j == i + 1 && j % 9 == 0) {
+                continue;
+            }
+            let u = fitted[j] - fitted[i];
+            let v = b[j] - b[i];
+            let d = (u.x * v.y - u.y * v.x).atan2(u.dot(&v));
+            deg = deg.max(d.abs().to_degrees());
+        }
+    }
+    (mm, deg)
+}

@@ -1,0 +1,225 @@
+//! Command-line interface: parses arguments, runs a stage, reports progress
+//! and turns errors into messages and exit codes (2 for bad input).
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use tracker::params::RunParams;
+use tracker::synth::{self, Effects, Protocol, ResponseTable, RunSpec, VideoFormat};
+
+#[derive(Parser)]
+#[command(
+    name = "tracker",
+    version,
+    about = "Calibrated bending angles of soft-robot T-platforms from video"
+)]
+struct Cli {
+    /// Print no progress bars or log lines.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a synthetic rig with exact ground truth into a campaign folder.
+    Synth(SynthArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Format {
+    Mp4,
+    Avi,
+}
+
+#[derive(Parser)]
+struct SynthArgs {
+    /// Campaign folder to write.
+    out: PathBuf,
+    /// Runs to render, by name (comma-separated), e.g. a15c18t135,a18c30t150.
+    #[arg(long, value_delimiter = ',', conflicts_with = "campaign")]
+    runs: Vec<String>,
+    /// Render all 32 runs of a campaign.
+    #[arg(long)]
+    campaign: bool,
+    /// Camera preset.
+    #[arg(long, value_enum, default_value = "720p")]
+    preset: Preset,
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
+    /// Length of each run (s).
+    #[arg(long, default_value_t = 26.0)]
+    duration: f64,
+    /// Idle lead-in before the first activation (s); drawn per run in 1..3 s if not given.
+    #[arg(long)]
+    leadin: Option<f64>,
+    /// Sensor noise, standard deviation in grey levels.
+    #[arg(long, default_value_t = Effects::default().noise_sigma)]
+    noise: f64,
+    /// Optical blur, Gaussian standard deviation in pixels.
+    #[arg(long, default_value_t = Effects::default().blur_sigma)]
+    blur: f64,
+    /// Exposure time (s) over which motion blurs; 0 for none.
+    #[arg(long, default_value_t = Effects::default().exposure_s)]
+    exposure: f64,
+    /// H.264 constant rate factor (MJPEG: quality crf/8).
+    #[arg(long, default_value_t = Effects::default().crf)]
+    crf: u32,
+    /// No noise, blur, motion blur, and near-lossless compression.
+    #[arg(long)]
+    clean: bool,
+    #[arg(long, value_enum, default_value = "mp4")]
+    format: Format,
+    /// Calibration stills of the static rig.
+    #[arg(long, default_value_t = 4)]
+    stills: usize,
+    /// Frames of a single hand-held board.
+    #[arg(long, default_value_t = 20)]
+    handheld: usize,
+    /// Response table (run,class,peak_deg,held_deg) instead of the shipped one.
+    #[arg(long)]
+    table: Option<PathBuf>,
+    /// Cover the top plate's left dot for COUNT frames from FIRST: FIRST,COUNT.
+    #[arg(long, value_delimiter = ',', num_args = 2)]
+    occlude: Vec<usize>,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum Preset {
+    #[value(name = "720p")]
+    P720,
+    #[value(name = "1080p")]
+    P1080,
+}
+
+/// Runs the CLI; returns the process exit code.
+pub fn run() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    let result = match &cli.command {
+        Command::Synth(a) => synth_cmd(a, cli.quiet),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("tracker: error: {e:#}");
+            2
+        }
+    }
+}
+
+/// A progress bar on stderr when it is a terminal and not `--quiet`.
+fn progress(len: u64, quiet: bool, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    if quiet || !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {per_sec} eta {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// A plain log line, unless `--quiet` (schedulers have no terminal).
+fn log(quiet: bool, msg: &str) {
+    if !quiet {
+        eprintln!("{msg}");
+    }
+}
+
+fn synth_cmd(a: &SynthArgs, quiet: bool) -> Result<()> {
+    let table = match &a.table {
+        Some(p) => ResponseTable::load(p)?,
+        None => ResponseTable::builtin(),
+    };
+    let params: Vec<RunParams> = if a.campaign {
+        RunParams::campaign()
+    } else if a.runs.is_empty() {
+        vec![
+            RunParams::parse("a15c18t135")?,
+            RunParams::parse("a18c30t150")?,
+        ]
+    } else {
+        a.runs
+            .iter()
+            .map(|r| RunParams::parse(r))
+            .collect::<tracker::Result<_>>()?
+    };
+    let runs = params
+        .iter()
+        .map(|p| {
+            table
+                .response(p)
+                .map(|response| RunSpec {
+                    params: *p,
+                    response,
+                })
+                .with_context(|| format!("run {p}: the response table has no row for it"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if !(a.fps > 0.0 && a.duration > 0.0) {
+        bail!("--fps and --duration must be positive");
+    }
+    let effects = if a.clean {
+        Effects::clean()
+    } else {
+        Effects {
+            noise_sigma: a.noise,
+            blur_sigma: a.blur,
+            exposure_s: a.exposure,
+            crf: a.crf,
+        }
+    };
+    let opts = synth::Options {
+        out: a.out.clone(),
+        runs,
+        hd: a.preset == Preset::P1080,
+        fps: a.fps,
+        duration_s: a.duration,
+        protocol: Protocol::default(),
+        leadin_s: a.leadin,
+        effects,
+        format: match a.format {
+            Format::Mp4 => VideoFormat::Mp4,
+            Format::Avi => VideoFormat::Avi,
+        },
+        stills: a.stills,
+        handheld: a.handheld,
+        seed: a.seed,
+        occlude: match a.occlude.as_slice() {
+            [f, n] => Some((*f, *n)),
+            _ => None,
+        },
+    };
+    let frames = (a.duration * a.fps).round() as u64 * opts.runs.len() as u64;
+    let bar = progress(frames, quiet, "synth");
+    let start = std::time::Instant::now();
+    let written = synth::write_campaign(&opts, &|n| bar.inc(n))
+        .with_context(|| format!("synthesising into {}", a.out.display()))?;
+    bar.finish_and_clear();
+    log(
+        quiet,
+        &format!(
+            "synth: wrote {} files into {} ({} runs, {} frames, {:.1} s)",
+            written.len(),
+            a.out.display(),
+            opts.runs.len(),
+            frames,
+            start.elapsed().as_secs_f64()
+        ),
+    );
+    Ok(())
+}

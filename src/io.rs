@@ -1,0 +1,131 @@
+//! Output files written atomically (temporary file, then rename) and tables
+//! written as Parquet and CSV twins.
+
+use crate::error::{Error, Result};
+use polars::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// A temporary path beside `path`, unique to this process.
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Writes a file by calling `write` on a temporary file beside it, then
+/// renaming it into place: a reader never sees a half-written file.
+pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
+where
+    F: FnOnce(&Path) -> Result<()>,
+{
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    let tmp = temp_path(path);
+    let result =
+        write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Writes bytes atomically.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic(path, |tmp| {
+        std::fs::write(tmp, bytes).map_err(|e| Error::io(path, e))
+    })
+}
+
+/// Writes a value as pretty JSON, atomically.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).expect("plain data serialises");
+    write_bytes(path, format!("{text}\n").as_bytes())
+}
+
+/// Writes `df` as `<stem>.parquet` and `<stem>.csv` in `dir`, each atomically.
+pub fn write_table(df: &mut DataFrame, dir: &Path, stem: &str) -> Result<()> {
+    let parquet = dir.join(format!("{stem}.parquet"));
+    write_atomic(&parquet, |tmp| {
+        let file = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
+        ParquetWriter::new(file)
+            .finish(df)
+            .map(|_| ())
+            .map_err(|source| Error::Table {
+                path: parquet.clone(),
+                source,
+            })
+    })?;
+    write_csv(df, &dir.join(format!("{stem}.csv")))
+}
+
+/// Writes `df` as one CSV file, atomically.
+pub fn write_csv(df: &mut DataFrame, path: &Path) -> Result<()> {
+    write_atomic(path, |tmp| {
+        let mut file = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
+        CsvWriter::new(&mut file)
+            .finish(df)
+            .map_err(|source| Error::Table {
+                path: path.to_path_buf(),
+                source,
+            })
+    })
+}
+
+/// Reads a CSV file with a header into a table.
+pub fn read_csv(path: &Path) -> Result<DataFrame> {
+    if !path.is_file() {
+        return Err(Error::bad_file(path, "no such file"));
+    }
+    CsvReadOptions::default()
+        .with_has_header(true)
+        .try_into_reader_with_file_path(Some(path.to_path_buf()))
+        .and_then(|r| r.finish())
+        .map_err(|source| Error::Table {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// A float column of a table, or an error naming the file and the column.
+pub fn f64_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>> {
+    let col = df
+        .column(name)
+        .map_err(|_| Error::bad_file(path, format!("missing column '{name}'")))?;
+    let col = col
+        .cast(&DataType::Float64)
+        .map_err(|_| Error::bad_file(path, format!("column '{name}' is not numeric")))?;
+    let ca = col
+        .f64()
+        .map_err(|_| Error::bad_file(path, format!("column '{name}' is not numeric")))?;
+    ca.iter()
+        .enumerate()
+        .map(|(i, v)| {
+            v.ok_or_else(|| {
+                Error::bad_file(
+                    path,
+                    format!("column '{name}', row {}: not a number", i + 1),
+                )
+            })
+        })
+        .collect()
+}
+
+/// A string column of a table, or an error naming the file and the column.
+pub fn str_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>> {
+    let col = df
+        .column(name)
+        .map_err(|_| Error::bad_file(path, format!("missing column '{name}'")))?;
+    let col = col
+        .cast(&DataType::String)
+        .map_err(|_| Error::bad_file(path, format!("column '{name}' is not text")))?;
+    let ca = col
+        .str()
+        .map_err(|_| Error::bad_file(path, format!("column '{name}' is not text")))?;
+    Ok(ca
+        .iter()
+        .map(|v| v.unwrap_or_default().to_string())
+        .collect())
+}

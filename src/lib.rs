@@ -1,0 +1,17 @@
+//! `tracker`: from videos of a soft-robot T-platform to calibrated bending
+//! angles, actuation cycles, stability classes and the physics model beside
+//! them.
+//!
+//! Data flows one way: [`synth`] makes frames with exact truth;
+//! [`rig`] and [`camera`] describe what is filmed and through what.
+
+pub mod calibration;
+pub mod camera;
+pub mod error;
+pub mod io;
+pub mod model;
+pub mod params;
+pub mod rig;
+pub mod synth;
+
+pub use error::{Error, Result};

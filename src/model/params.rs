@@ -1,0 +1,223 @@
+//! The model's parameters (MODEL.md's appendix), presets, and overrides by
+//! name or from a TOML file.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Every parameter of the quasi-static model, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct ModelParams {
+    /// Top plate mass (kg).
+    pub m_TP: f64,
+    /// Gravity (m/s^2).
+    pub g: f64,
+    /// Lower pivots above the clamp, h_L = b (m).
+    pub b: f64,
+    /// Upper pivots above the tip, h_U = b_top (m).
+    pub b_top: f64,
+    /// Top plate's centre of mass above the tip (m); MODEL.md: b_top / 2.
+    pub h_cm: f64,
+    /// Passive length between the pivots (m).
+    pub l_cr: f64,
+    /// Beam length (m).
+    pub l_B: f64,
+    /// Beam width, towards the camera (m).
+    pub w_B: f64,
+    /// Beam Young's modulus (Pa).
+    pub E_B: f64,
+    /// Roll dimensions unstretched (m): length, width, film thickness.
+    pub L1: f64,
+    pub L2: f64,
+    pub L3: f64,
+    /// Yeoh coefficients (Pa).
+    pub C10: f64,
+    pub C20: f64,
+    pub C30: f64,
+    pub alpha_e1: f64,
+    pub eta_b: f64,
+    pub eps_r: f64,
+    pub eps0: f64,
+    /// Rolled dielectric layers.
+    pub n: f64,
+    /// RDEA force scale.
+    pub kappa: f64,
+    /// Actuation voltage (V).
+    pub v_max: f64,
+    /// Voltage step of the quasi-static sweep (V).
+    pub v_step: f64,
+    /// Beam segments.
+    pub segments: usize,
+}
+
+/// The named parameter sets of MODEL.md.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// kappa = 1.1615: reproduces the paper's 24.0 degrees at (18, 15, 1.35).
+    Calibrated,
+    /// kappa = 1: the appendix's values as printed.
+    Literal,
+}
+
+impl Preset {
+    pub fn parse(s: &str) -> Result<Preset> {
+        match s {
+            "calibrated" => Ok(Preset::Calibrated),
+            "literal" => Ok(Preset::Literal),
+            _ => Err(Error::BadValue(format!(
+                "unknown model preset '{s}': expected calibrated or literal"
+            ))),
+        }
+    }
+
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Preset::Calibrated => "calibrated",
+            Preset::Literal => "literal",
+        }
+    }
+}
+
+impl ModelParams {
+    /// A preset's parameters.
+    pub fn preset(p: Preset) -> ModelParams {
+        ModelParams {
+            m_TP: 0.012,
+            g: 9.81,
+            b: 0.015,
+            b_top: 0.015,
+            h_cm: 0.0075,
+            l_cr: 0.0138,
+            l_B: 0.110,
+            w_B: 0.010,
+            E_B: 1.9e9,
+            L1: 0.0682,
+            L2: 0.078,
+            L3: 47.6e-6,
+            C10: 218_000.0,
+            C20: -24_000.0,
+            C30: 16_000.0,
+            alpha_e1: 0.74,
+            eta_b: 0.74,
+            eps_r: 2.8,
+            eps0: 8.85e-12,
+            n: 2.0,
+            kappa: match p {
+                Preset::Calibrated => 1.1615,
+                Preset::Literal => 1.0,
+            },
+            v_max: 3000.0,
+            v_step: 50.0,
+            segments: 40,
+        }
+    }
+
+    /// Names of every parameter, as `--set` and the model file take them.
+    pub fn names() -> Vec<String> {
+        let v = serde_json::to_value(ModelParams::preset(Preset::Calibrated)).expect("serialises");
+        v.as_object().expect("a struct").keys().cloned().collect()
+    }
+
+    /// Sets one parameter by name (`--set E_B=1.7e9`).
+    pub fn set(&mut self, assignment: &str) -> Result<()> {
+        let (name, value) = assignment.split_once('=').ok_or_else(|| {
+            Error::BadValue(format!(
+                "--set '{assignment}': expected NAME=VALUE, e.g. E_B=1.7e9"
+            ))
+        })?;
+        let (name, value) = (name.trim(), value.trim());
+        let v: f64 = value
+            .parse()
+            .map_err(|_| Error::BadValue(format!("--set {name}: '{value}' is not a number")))?;
+        let mut obj = serde_json::to_value(*self).expect("serialises");
+        let map = obj.as_object_mut().expect("a struct");
+        if !map.contains_key(name) {
+            return Err(Error::BadValue(format!(
+                "--set {name}: no such model parameter; the parameters are {}",
+                Self::names().join(", ")
+            )));
+        }
+        map.insert(
+            name.to_string(),
+            if name == "segments" {
+                serde_json::json!(v as usize)
+            } else {
+                serde_json::json!(v)
+            },
+        );
+        *self = serde_json::from_value(obj)
+            .map_err(|e| Error::BadValue(format!("--set {name}: {e}")))?;
+        self.validate().map_err(Error::BadValue)
+    }
+
+    /// Overrides parameters from a TOML file of `name = value` lines.
+    pub fn apply_file(&mut self, path: &Path) -> Result<()> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let table: toml::Table = toml::from_str(&text)
+            .map_err(|e| Error::bad_file(path, format!("not a TOML table of name = value: {e}")))?;
+        for (k, v) in table {
+            let value = match v {
+                toml::Value::Float(f) => f,
+                toml::Value::Integer(i) => i as f64,
+                other => {
+                    return Err(Error::bad_file(
+                        path,
+                        format!("key '{k}': expected a number, got {other}"),
+                    ))
+                }
+            };
+            self.set(&format!("{k}={value}"))
+                .map_err(|e| Error::bad_file(path, e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    /// Rejects non-physical values.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let positive = [
+            ("m_TP", self.m_TP),
+            ("l_B", self.l_B),
+            ("w_B", self.w_B),
+            ("E_B", self.E_B),
+            ("L1", self.L1),
+            ("L2", self.L2),
+            ("L3", self.L3),
+            ("eps_r", self.eps_r),
+            ("eps0", self.eps0),
+            ("n", self.n),
+            ("kappa", self.kappa),
+            ("v_step", self.v_step),
+        ];
+        for (name, v) in positive {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!(
+                    "model parameter {name} = {v}: expected a positive number"
+                ));
+            }
+        }
+        for (name, v) in [
+            ("g", self.g),
+            ("b", self.b),
+            ("b_top", self.b_top),
+            ("h_cm", self.h_cm),
+            ("l_cr", self.l_cr),
+            ("v_max", self.v_max),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(format!(
+                    "model parameter {name} = {v}: expected a non-negative number"
+                ));
+            }
+        }
+        if self.segments < 4 || self.segments > 400 {
+            return Err(format!(
+                "model parameter segments = {}: expected 4 to 400",
+                self.segments
+            ));
+        }
+        Ok(())
+    }
+}

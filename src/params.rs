@@ -1,0 +1,122 @@
+//! Run parameters (a, c, t_B) and their names such as `a15c18t135`.
+
+use crate::error::{Error, Result};
+use std::fmt;
+
+/// The design parameters of one run, in millimetres.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunParams {
+    /// Horizontal distance of the lower RDEA pivots from the beam.
+    pub a_mm: f64,
+    /// Horizontal distance of the upper RDEA pivots from the beam.
+    pub c_mm: f64,
+    /// Beam thickness t_B.
+    pub t_mm: f64,
+}
+
+const FORM: &str = "expected the form a<a_mm>c<c_mm>t<t_B in 1/100 mm>, e.g. a15c18t135 \
+                    (a = 15 mm, c = 18 mm, t_B = 1.35 mm)";
+
+impl RunParams {
+    /// Parses a run name such as `a15c18t135`.
+    pub fn parse(name: &str) -> Result<Self> {
+        let bad = || Error::BadValue(format!("run parameters '{name}' do not parse: {FORM}"));
+        let rest = name.strip_prefix('a').ok_or_else(bad)?;
+        let (a, rest) = rest.split_once('c').ok_or_else(bad)?;
+        let (c, t) = rest.split_once('t').ok_or_else(bad)?;
+        let num = |s: &str| -> Result<u32> {
+            if s.is_empty() || !s.bytes().all(|b| b.is_ascii_digit()) || s.len() > 4 {
+                return Err(bad());
+            }
+            s.parse().map_err(|_| bad())
+        };
+        let (a, c, t) = (num(a)?, num(c)?, num(t)?);
+        if a == 0 || c == 0 || t == 0 {
+            return Err(Error::BadValue(format!(
+                "run parameters '{name}': a, c and t_B must be positive; {FORM}"
+            )));
+        }
+        Ok(RunParams {
+            a_mm: a as f64,
+            c_mm: c as f64,
+            t_mm: t as f64 / 100.0,
+        })
+    }
+
+    /// Finds run parameters in a file name such as `runs/a15c18t135.mp4`.
+    pub fn from_file_name(path: &std::path::Path) -> Option<Self> {
+        let stem = path.file_stem()?.to_str()?;
+        Self::parse(stem).ok()
+    }
+
+    /// The run's canonical name.
+    pub fn name(&self) -> String {
+        format!(
+            "a{}c{}t{}",
+            self.a_mm.round() as i64,
+            self.c_mm.round() as i64,
+            (self.t_mm * 100.0).round() as i64
+        )
+    }
+
+    /// The 32 designs of a campaign (RIG.md): c in {18, 21, 24, 30},
+    /// a in {15, 18}, t_B in {1.35, 1.40, 1.45, 1.50}.
+    pub fn campaign() -> Vec<RunParams> {
+        let mut v = Vec::new();
+        for t in [1.35, 1.40, 1.45, 1.50] {
+            for a in [15.0, 18.0] {
+                for c in [18.0, 21.0, 24.0, 30.0] {
+                    v.push(RunParams {
+                        a_mm: a,
+                        c_mm: c,
+                        t_mm: t,
+                    });
+                }
+            }
+        }
+        v
+    }
+}
+
+impl fmt::Display for RunParams {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_names() {
+        let p = RunParams::parse("a15c18t135").unwrap();
+        assert_eq!((p.a_mm, p.c_mm, p.t_mm), (15.0, 18.0, 1.35));
+        assert_eq!(p.name(), "a15c18t135");
+        assert_eq!(RunParams::parse("a18c30t150").unwrap().name(), "a18c30t150");
+    }
+
+    #[test]
+    fn rejects_malformed() {
+        for bad in [
+            "",
+            "a15c18",
+            "15c18t135",
+            "a15c18t",
+            "ax5c18t135",
+            "a15c18t1.35",
+            "a0c18t135",
+        ] {
+            let e = RunParams::parse(bad).unwrap_err().to_string();
+            assert!(e.contains("a15c18t135"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn campaign_has_32_distinct_runs() {
+        let mut names: Vec<_> = RunParams::campaign().iter().map(|p| p.name()).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), 32);
+    }
+}

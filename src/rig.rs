@@ -1,0 +1,266 @@
+//! The rig file (`calibration/rig.toml`): the chessboard plates and the
+//! plate markers that the camera sees, as RIG.md describes them. Every stage
+//! reads the rig from here; nothing assumes the defaults.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// What a board is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BoardRole {
+    /// Lies in the motion plane: fixes the metric frame.
+    Reference,
+    /// Used only for the intrinsics.
+    Calibration,
+}
+
+/// One chessboard plate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Board {
+    pub name: String,
+    /// Inner corners: columns, rows.
+    pub inner_corners: [u32; 2],
+    pub square_mm: f64,
+    pub role: BoardRole,
+    /// The marker plane's distance in front of this board, towards the camera.
+    #[serde(default)]
+    pub plane_offset_mm: f64,
+}
+
+/// The markers of one plate: two dots and one line, in the plate's frame (mm).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateMarkers {
+    pub dots: [[f64; 2]; 2],
+    pub dot_diameter_mm: f64,
+    pub line: [[f64; 2]; 2],
+    pub line_width_mm: f64,
+}
+
+/// The base plate's markers (in P) and the top plate's (in T).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Markers {
+    pub base: PlateMarkers,
+    pub top: PlateMarkers,
+}
+
+/// A whole rig file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rig {
+    #[serde(rename = "board")]
+    pub boards: Vec<Board>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub markers: Option<Markers>,
+}
+
+impl Default for Rig {
+    /// The synthetic rig's defaults (RIG.md).
+    fn default() -> Self {
+        let plate = |sign: f64| PlateMarkers {
+            dots: [[-15.0, sign * 8.0], [15.0, sign * 8.0]],
+            dot_diameter_mm: 4.0,
+            line: [[0.0, sign * 26.0], [0.0, sign * 14.0]],
+            line_width_mm: 1.5,
+        };
+        let mut top = plate(1.0);
+        top.line = [[0.0, 14.0], [0.0, 26.0]];
+        Rig {
+            boards: vec![
+                Board {
+                    name: "reference".into(),
+                    inner_corners: [8, 5],
+                    square_mm: 10.0,
+                    role: BoardRole::Reference,
+                    plane_offset_mm: 0.0,
+                },
+                Board {
+                    name: "left".into(),
+                    inner_corners: [9, 6],
+                    square_mm: 12.0,
+                    role: BoardRole::Calibration,
+                    plane_offset_mm: 0.0,
+                },
+                Board {
+                    name: "right".into(),
+                    inner_corners: [7, 5],
+                    square_mm: 12.0,
+                    role: BoardRole::Calibration,
+                    plane_offset_mm: 0.0,
+                },
+            ],
+            markers: Some(Markers {
+                base: plate(-1.0),
+                top,
+            }),
+        }
+    }
+}
+
+impl Rig {
+    /// Reads and validates a rig file.
+    pub fn load(path: &Path) -> Result<Rig> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses and validates rig-file text; `path` names it in messages.
+    pub fn parse(text: &str, path: &Path) -> Result<Rig> {
+        let rig: Rig = toml::from_str(text)
+            .map_err(|e| Error::bad_file(path, format!("not a valid rig file: {e}")))?;
+        rig.validate().map_err(|msg| Error::bad_file(path, msg))?;
+        Ok(rig)
+    }
+
+    /// The rig file's text.
+    pub fn to_toml(&self) -> String {
+        let mut s = String::from(
+            "# tracker rig file: chessboard plates and plate markers (see README, \"The rig file\").\n\
+             # Lengths in mm. Base markers in the motion-plane frame P, top markers in the\n\
+             # top plate's frame T.\n\n",
+        );
+        s.push_str(&toml::to_string(self).expect("a rig always serialises"));
+        s
+    }
+
+    fn validate(&self) -> std::result::Result<(), String> {
+        if self.boards.is_empty() {
+            return Err("key 'board': expected at least one [[board]] table".into());
+        }
+        for (i, b) in self.boards.iter().enumerate() {
+            let at = format!("board[{i}] ('{}')", b.name);
+            if b.inner_corners[0] < 3 || b.inner_corners[1] < 3 {
+                return Err(format!(
+                    "{at}.inner_corners = {:?}: expected at least 3 x 3 inner corners",
+                    b.inner_corners
+                ));
+            }
+            if !(b.square_mm > 0.0 && b.square_mm.is_finite()) {
+                return Err(format!(
+                    "{at}.square_mm = {}: expected a positive length in mm",
+                    b.square_mm
+                ));
+            }
+            if !b.plane_offset_mm.is_finite() {
+                return Err(format!(
+                    "{at}.plane_offset_mm: expected a finite length in mm"
+                ));
+            }
+            for (j, o) in self.boards.iter().enumerate().take(i) {
+                let same = |g: [u32; 2], h: [u32; 2]| g == h || g == [h[1], h[0]];
+                if same(b.inner_corners, o.inner_corners) {
+                    return Err(format!(
+                        "{at}.inner_corners = {:?} is the grid of board[{j}] ('{}'): boards are told \
+                         apart by their grids, so each needs its own",
+                        b.inner_corners, o.name
+                    ));
+                }
+            }
+        }
+        if self
+            .boards
+            .iter()
+            .filter(|b| b.role == BoardRole::Reference)
+            .count()
+            > 1
+        {
+            return Err(
+                "key 'board.role': expected at most one board with role = \"reference\"".into(),
+            );
+        }
+        if let Some(m) = &self.markers {
+            for (name, p) in [("base", &m.base), ("top", &m.top)] {
+                if !(p.dot_diameter_mm > 0.0) {
+                    return Err(format!(
+                        "markers.{name}.dot_diameter_mm: expected a positive length in mm"
+                    ));
+                }
+                if !(p.line_width_mm > 0.0) {
+                    return Err(format!(
+                        "markers.{name}.line_width_mm: expected a positive length in mm"
+                    ));
+                }
+                let len = ((p.line[1][0] - p.line[0][0]).powi(2)
+                    + (p.line[1][1] - p.line[0][1]).powi(2))
+                .sqrt();
+                if len <= 2.0 * p.line_width_mm {
+                    return Err(format!(
+                        "markers.{name}.line: expected a line longer than twice its width (length {len:.2} mm)"
+                    ));
+                }
+                let sep = ((p.dots[1][0] - p.dots[0][0]).powi(2)
+                    + (p.dots[1][1] - p.dots[0][1]).powi(2))
+                .sqrt();
+                if sep <= p.dot_diameter_mm {
+                    return Err(format!("markers.{name}.dots: the two dots overlap"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The reference board, if the rig has one.
+    pub fn reference(&self) -> Option<&Board> {
+        self.boards.iter().find(|b| b.role == BoardRole::Reference)
+    }
+
+    /// The markers, or an error saying that this stage needs them.
+    pub fn markers(&self, path: &Path) -> Result<&Markers> {
+        self.markers.as_ref().ok_or_else(|| {
+            Error::bad_file(
+                path,
+                "this rig file has no [markers] tables; tracking needs them",
+            )
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_round_trips() {
+        let rig = Rig::default();
+        let back = Rig::parse(&rig.to_toml(), Path::new("rig.toml")).unwrap();
+        assert_eq!(rig, back);
+    }
+
+    #[test]
+    fn boards_only_is_valid() {
+        let text = "[[board]]\nname = \"hand\"\ninner_corners = [9, 6]\nsquare_mm = 30.0\nrole = \"calibration\"\n";
+        let rig = Rig::parse(text, Path::new("h.toml")).unwrap();
+        assert!(rig.markers.is_none());
+        assert!(rig.reference().is_none());
+        assert!(rig
+            .markers(Path::new("h.toml"))
+            .unwrap_err()
+            .to_string()
+            .contains("h.toml"));
+    }
+
+    #[test]
+    fn errors_name_file_and_key() {
+        let cases = [
+            ("[[board]]\nname = \"x\"\ninner_corners = [9, 6]\nrole = \"calibration\"\n", "square_mm"),
+            ("[[board]]\nname = \"x\"\ninner_corners = [2, 6]\nsquare_mm = 1.0\nrole = \"calibration\"\n", "inner_corners"),
+            ("[[board]]\nname = \"x\"\ninner_corners = [9, 6]\nsquare_mm = -1.0\nrole = \"calibration\"\n", "square_mm"),
+            ("[[board]]\nname = \"x\"\ninner_corners = [9, 6]\nsquare_mm = \"a\"\nrole = \"calibration\"\n", "square_mm"),
+            (
+                "[[board]]\nname = \"x\"\ninner_corners = [9, 6]\nsquare_mm = 1.0\nrole = \"calibration\"\n\
+                 [[board]]\nname = \"y\"\ninner_corners = [6, 9]\nsquare_mm = 1.0\nrole = \"calibration\"\n",
+                "grid",
+            ),
+        ];
+        for (text, key) in cases {
+            let e = Rig::parse(text, Path::new("bad/rig.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("bad/rig.toml") && e.contains(key), "{e}");
+        }
+    }
+}

@@ -1,0 +1,610 @@
+//! `tracker synth`: a synthetic rig with exact ground truth.
+//!
+//! Renders RIG.md's rig (plates, markers, beam, rolls, cables, chessboard
+//! plates) through a camera with lens distortion, and writes a campaign
+//! folder: calibration stills, hand-held board frames, run videos, the truth
+//! of every frame, voltage logs and the rig file. Every later stage is
+//! tested against what this module writes.
+
+mod raster;
+mod render;
+mod scene;
+mod trajectory;
+
+pub use render::{finish, Effects, Renderer, SplitMix};
+pub use scene::{board_pose, Platform, Scene};
+pub use trajectory::{simulate, tip_pose, Protocol, Response, Stability, Trajectory};
+
+use crate::camera::Pose;
+use crate::error::{Error, Result};
+use crate::io;
+use crate::params::RunParams;
+use crate::rig::{BoardRole, Rig};
+use nalgebra::{Rotation3, Vector3};
+use polars::prelude::*;
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+/// Container and codec of the run videos.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum VideoFormat {
+    /// H.264 in MP4, as a lab camera records.
+    Mp4,
+    /// Motion JPEG in AVI.
+    Avi,
+}
+
+impl VideoFormat {
+    pub fn extension(&self) -> &'static str {
+        match self {
+            VideoFormat::Mp4 => "mp4",
+            VideoFormat::Avi => "avi",
+        }
+    }
+}
+
+/// One run to synthesise: its parameters and how it responds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSpec {
+    pub params: RunParams,
+    pub response: Response,
+}
+
+/// Where a run's response comes from: the hand-made table shipped in
+/// `datasets/synth_responses.csv`, or another table of the same columns.
+pub struct ResponseTable {
+    rows: Vec<(String, Stability, f64, f64)>,
+}
+
+/// The hand-made response table shipped with the project.
+const DEFAULT_TABLE: &str = include_str!("../../datasets/synth_responses.csv");
+
+impl ResponseTable {
+    /// The table shipped with the project.
+    pub fn builtin() -> ResponseTable {
+        Self::parse(DEFAULT_TABLE, Path::new("datasets/synth_responses.csv"))
+            .expect("the shipped table parses")
+    }
+
+    /// Reads a table with columns run, class, peak_deg, held_deg.
+    pub fn load(path: &Path) -> Result<ResponseTable> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&text, path)
+    }
+
+    fn parse(text: &str, path: &Path) -> Result<ResponseTable> {
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let header = lines.next().unwrap_or_default().trim();
+        if header != "run,class,peak_deg,held_deg" {
+            return Err(Error::bad_file(
+                path,
+                "expected the header run,class,peak_deg,held_deg",
+            ));
+        }
+        let mut rows = Vec::new();
+        for (i, line) in lines.enumerate() {
+            let bad = |what: &str| Error::bad_file(path, format!("row {}: {what}", i + 1));
+            let f: Vec<&str> = line.split(',').map(str::trim).collect();
+            if f.len() != 4 {
+                return Err(bad("expected 4 fields"));
+            }
+            let class = Stability::parse(f[1])
+                .ok_or_else(|| bad("class must be monostable, bistable or latched"))?;
+            let num = |s: &str| s.parse::<f64>().ok().filter(|v| v.is_finite() && *v >= 0.0);
+            let peak = num(f[2]).ok_or_else(|| bad("peak_deg must be a non-negative number"))?;
+            let held = num(f[3]).ok_or_else(|| bad("held_deg must be a non-negative number"))?;
+            RunParams::parse(f[0])?;
+            rows.push((f[0].to_string(), class, peak, held));
+        }
+        Ok(ResponseTable { rows })
+    }
+
+    /// The response of a design, if the table has it.
+    pub fn response(&self, p: &RunParams) -> Option<Response> {
+        let name = p.name();
+        self.rows.iter().find(|r| r.0 == name).map(|r| Response {
+            class: r.1,
+            peak_deg: r.2,
+            held_deg: r.3,
+            natural_hz: 1.5,
+            damping: 0.6,
+        })
+    }
+}
+
+/// What to synthesise.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub out: PathBuf,
+    pub runs: Vec<RunSpec>,
+    /// 1920 x 1080 instead of 1280 x 720.
+    pub hd: bool,
+    pub fps: f64,
+    pub duration_s: f64,
+    pub protocol: Protocol,
+    /// Lead-in before the first activation; `None` draws one per run
+    /// between 1 and 3 s.
+    pub leadin_s: Option<f64>,
+    pub effects: Effects,
+    pub format: VideoFormat,
+    /// Number of calibration stills of the static rig.
+    pub stills: usize,
+    /// Number of hand-held single-board frames.
+    pub handheld: usize,
+    pub seed: u64,
+    /// Frames during which the top plate's left dot is covered (occlusion
+    /// test): first frame and count.
+    pub occlude: Option<(usize, usize)>,
+}
+
+/// The true camera, written to `truth/camera.json`.
+#[derive(Debug, Serialize)]
+struct CameraTruth<'a> {
+    intrinsics: &'a crate::camera::Intrinsics,
+    /// Motion plane P to camera.
+    plane_rvec: Vector3<f64>,
+    plane_tvec: Vector3<f64>,
+    plane_pose: &'a Pose,
+    boards: Vec<BoardTruth>,
+    platform: &'a Platform,
+}
+
+#[derive(Debug, Serialize)]
+struct BoardTruth {
+    name: String,
+    /// Board frame to P.
+    in_plane: Pose,
+    /// Board frame to camera.
+    rvec: Vector3<f64>,
+    tvec: Vector3<f64>,
+}
+
+/// Writes a whole campaign folder; `progress` is told each frame written.
+pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<PathBuf>> {
+    let out = &opts.out;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let rig = Rig::default();
+    let scene = Scene::default_rig(&rig, opts.hd);
+    let mut written = Vec::new();
+
+    let rig_path = out.join("calibration/rig.toml");
+    io::write_bytes(&rig_path, rig.to_toml().as_bytes())?;
+    written.push(rig_path);
+    written.push(write_camera_truth(out, &scene, &rig)?);
+
+    let renderer = Renderer::new(&scene, &rig);
+    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    let rest = RunParams {
+        a_mm: 15.0,
+        c_mm: 18.0,
+        t_mm: 1.35,
+    };
+    let region = renderer.moving_region(&rest, 0.0);
+    let sharp = renderer.frame(&region, &rest, &[0.0]);
+    for i in 0..opts.stills {
+        let img = render::finish(&sharp, w, h, &opts.effects, opts.seed ^ (0x5717 + i as u64));
+        let path = out.join(format!("calibration/frames/still_{i:02}.png"));
+        write_png(&path, &img, w, h)?;
+        written.push(path);
+    }
+    written.extend(write_handheld(opts, &scene, &rig)?);
+
+    let mut runs = Vec::new();
+    let mut rng = SplitMix::new(opts.seed);
+    for spec in &opts.runs {
+        let leadin = opts.leadin_s.unwrap_or_else(|| 1.0 + 2.0 * rng.uniform());
+        let protocol = Protocol {
+            leadin_s: leadin,
+            ..opts.protocol
+        };
+        written.extend(write_run(
+            opts, &renderer, &scene, spec, &protocol, progress,
+        )?);
+        runs.push((spec, leadin));
+    }
+    let mut df = df!(
+        "run" => runs.iter().map(|r| r.0.params.name()).collect::<Vec<_>>(),
+        "a_mm" => runs.iter().map(|r| r.0.params.a_mm).collect::<Vec<_>>(),
+        "c_mm" => runs.iter().map(|r| r.0.params.c_mm).collect::<Vec<_>>(),
+        "t_mm" => runs.iter().map(|r| r.0.params.t_mm).collect::<Vec<_>>(),
+        "class" => runs.iter().map(|r| r.0.response.class.as_str()).collect::<Vec<_>>(),
+        "peak_deg" => runs.iter().map(|r| r.0.response.peak_deg).collect::<Vec<_>>(),
+        "held_deg" => runs.iter().map(|r| r.0.response.held_deg).collect::<Vec<_>>(),
+        "leadin_s" => runs.iter().map(|r| r.1).collect::<Vec<_>>(),
+    )
+    .expect("columns of equal length");
+    let runs_csv = out.join("truth/runs.csv");
+    io::write_csv(&mut df, &runs_csv)?;
+    written.push(runs_csv);
+    Ok(written)
+}
+
+fn write_camera_truth(out: &Path, scene: &Scene, rig: &Rig) -> Result<PathBuf> {
+    let boards = rig
+        .boards
+        .iter()
+        .zip(&scene.board_poses)
+        .map(|(b, p)| {
+            let cam = scene.camera_pose.compose(p);
+            BoardTruth {
+                name: b.name.clone(),
+                in_plane: *p,
+                rvec: cam.rvec(),
+                tvec: cam.t,
+            }
+        })
+        .collect();
+    let truth = CameraTruth {
+        intrinsics: &scene.camera,
+        plane_rvec: scene.camera_pose.rvec(),
+        plane_tvec: scene.camera_pose.t,
+        plane_pose: &scene.camera_pose,
+        boards,
+        platform: &scene.platform,
+    };
+    let path = out.join("truth/camera.json");
+    io::write_json(&path, &truth)?;
+    Ok(path)
+}
+
+/// The hand-held set: the rig's largest calibration board alone, moved
+/// through varied poses that keep it whole in view.
+fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBuf>> {
+    if opts.handheld == 0 {
+        return Ok(Vec::new());
+    }
+    let board = rig
+        .boards
+        .iter()
+        .filter(|b| b.role == BoardRole::Calibration)
+        .max_by_key(|b| b.inner_corners[0] * b.inner_corners[1])
+        .unwrap_or(&rig.boards[0])
+        .clone();
+    let hand_rig = Rig {
+        boards: vec![board.clone()],
+        markers: None,
+    };
+    let empty = Rig {
+        boards: Vec::new(),
+        markers: None,
+    };
+    let bare = Scene {
+        board_poses: Vec::new(),
+        ..scene.clone()
+    };
+    let renderer = Renderer::new(&bare, &empty);
+    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    let mut rng = SplitMix::new(opts.seed ^ 0x4A4D);
+    let mut written = Vec::new();
+    let mut poses = Vec::new();
+    let dir = opts.out.join("calibration/handheld");
+    while poses.len() < opts.handheld {
+        let k = poses.len();
+        let z = 260.0 + 140.0 * rng.uniform();
+        // Spread the board's centre over the image and tilt it both ways.
+        let gx = (k % 4) as f64 / 3.0 - 0.5;
+        let gy = ((k / 4) % 3) as f64 / 2.0 - 0.5;
+        let centre = Vector3::new(gx * 0.55 * z, gy * 0.4 * z, z);
+        let tilt = |r: &mut SplitMix, max: f64| (2.0 * r.uniform() - 1.0) * max;
+        let rot = Rotation3::from_euler_angles(
+            tilt(&mut rng, 40f64.to_radians()),
+            tilt(&mut rng, 40f64.to_radians()),
+            tilt(&mut rng, 25f64.to_radians()),
+        );
+        let pose = board_pose(&board, Vector3::zeros(), 0.0, 0.0);
+        let r = rot.matrix() * pose.r;
+        let pose = Pose {
+            r,
+            t: centre + r * (-pose.r.transpose() * pose.t),
+        };
+        let view = Scene {
+            camera_pose: Pose {
+                r: nalgebra::Matrix3::identity(),
+                t: Vector3::zeros(),
+            },
+            board_poses: vec![pose],
+            ..scene.clone()
+        };
+        // Keep the board and its quiet zone well inside the frame.
+        let s = board.square_mm;
+        let (nc, nr) = (board.inner_corners[0] as f64, board.inner_corners[1] as f64);
+        let inside = [
+            (-2.2 * s, -2.2 * s),
+            ((nc + 1.2) * s, -2.2 * s),
+            ((nc + 1.2) * s, (nr + 1.2) * s),
+            (-2.2 * s, (nr + 1.2) * s),
+        ]
+        .iter()
+        .all(|&(x, y)| {
+            let p = view.camera.distort_pixel(crate::camera::apply_h(
+                &view.board_h(0),
+                nalgebra::Vector2::new(x, y),
+            ));
+            p.x > 8.0 && p.y > 8.0 && p.x < w as f64 - 8.0 && p.y < h as f64 - 8.0
+        });
+        if !inside {
+            continue;
+        }
+        let img = render::finish(
+            &renderer.still(&view.static_paints(&hand_rig)),
+            w,
+            h,
+            &opts.effects,
+            opts.seed ^ (0x4A4D0 + k as u64),
+        );
+        let path = dir.join(format!("hand_{k:02}.png"));
+        write_png(&path, &img, w, h)?;
+        written.push(path);
+        poses.push((pose.rvec(), pose.t));
+    }
+    let rig_path = dir.join("rig.toml");
+    io::write_bytes(&rig_path, hand_rig.to_toml().as_bytes())?;
+    written.push(rig_path);
+    let truth = opts.out.join("truth/handheld.json");
+    let views: Vec<_> = poses
+        .iter()
+        .enumerate()
+        .map(|(k, (r, t))| serde_json::json!({"frame": format!("hand_{k:02}.png"), "rvec": r, "tvec": t}))
+        .collect();
+    io::write_json(
+        &truth,
+        &serde_json::json!({ "board": board.name, "views": views }),
+    )?;
+    written.push(truth);
+    Ok(written)
+}
+
+/// Renders one run's video and writes its truth and voltage log.
+fn write_run(
+    opts: &Options,
+    renderer: &Renderer,
+    scene: &Scene,
+    spec: &RunSpec,
+    protocol: &Protocol,
+    progress: &dyn Fn(u64),
+) -> Result<Vec<PathBuf>> {
+    let name = spec.params.name();
+    let frames = (opts.duration_s * opts.fps).round() as usize;
+    let traj = simulate(&spec.response, protocol, opts.fps, frames);
+    let max = spec.response.peak_deg.max(spec.response.held_deg) * 1.25 + 1.0;
+    let region = renderer.moving_region(&spec.params, max);
+    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    let video = opts
+        .out
+        .join(format!("runs/{name}.{}", opts.format.extension()));
+    let mut sink = VideoSink::open(&video, w, h, opts.fps, opts.format, opts.effects.crf)?;
+    let l = scene.platform.beam_length_mm;
+    let (mut t_s, mut alpha, mut xs, mut ys, mut vl, mut vr) = (
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    );
+    let mut occluder = None;
+    for i in 0..frames {
+        let t = i as f64 / opts.fps;
+        let s = traj.sample(t);
+        let alphas = exposure_angles(&traj, t, opts.effects.exposure_s);
+        let mut sharp = renderer.frame(&region, &spec.params, &alphas);
+        if let Some((first, count)) = opts.occlude {
+            if i >= first && i < first + count {
+                let o = occluder.get_or_insert_with(|| Occluder::new(scene, s.alpha_deg, l));
+                o.apply(&mut sharp, w, h);
+            }
+        }
+        let img = render::finish(
+            &sharp,
+            w,
+            h,
+            &opts.effects,
+            opts.seed ^ ((i as u64) << 20) ^ hash(&name),
+        );
+        sink.write(&img)?;
+        let (x, y) = tip_pose(s.alpha_deg, l);
+        t_s.push(t);
+        alpha.push(s.alpha_deg);
+        xs.push(x);
+        ys.push(y);
+        vl.push(s.v_left);
+        vr.push(s.v_right);
+        progress(1);
+    }
+    sink.finish()?;
+    let mut truth = df!(
+        "frame" => (0..frames as u32).collect::<Vec<_>>(),
+        "t_s" => t_s,
+        "alpha_deg" => alpha,
+        "x_mm" => xs,
+        "y_mm" => ys,
+        "v_left_V" => vl,
+        "v_right_V" => vr,
+    )
+    .expect("columns of equal length");
+    let truth_path = opts.out.join(format!("truth/{name}.csv"));
+    io::write_csv(&mut truth, &truth_path)?;
+    // The amplifier's log, at 100 Hz over the video.
+    let n = (opts.duration_s * 100.0).round() as usize + 1;
+    let times: Vec<f64> = (0..n).map(|k| k as f64 / 100.0).collect();
+    let volts: Vec<(f64, f64)> = times.iter().map(|&t| protocol.voltage(t)).collect();
+    let mut log = df!(
+        "t_s" => &times,
+        "v_left_V" => volts.iter().map(|v| v.0).collect::<Vec<_>>(),
+        "v_right_V" => volts.iter().map(|v| v.1).collect::<Vec<_>>(),
+    )
+    .expect("columns of equal length");
+    let log_path = opts.out.join(format!("voltage/{name}.csv"));
+    io::write_csv(&mut log, &log_path)?;
+    Ok(vec![video, truth_path, log_path])
+}
+
+/// The angles to average over one exposure: enough sub-frames that the
+/// plate moves under half a pixel between them.
+fn exposure_angles(traj: &Trajectory, t: f64, exposure: f64) -> Vec<f64> {
+    if exposure <= 0.0 {
+        return vec![traj.alpha_at(t)];
+    }
+    let a0 = traj.alpha_at(t - exposure / 2.0);
+    let a1 = traj.alpha_at(t + exposure / 2.0);
+    // About 7 px of plate motion per degree at the default scale.
+    let k = ((a1 - a0).abs() * 14.0).ceil().clamp(1.0, 24.0) as usize;
+    if k == 1 {
+        return vec![traj.alpha_at(t)];
+    }
+    (0..k)
+        .map(|j| traj.alpha_at(t - exposure / 2.0 + exposure * (j as f64 + 0.5) / k as f64))
+        .collect()
+}
+
+/// A grey patch laid over the top plate's left dot, where it was when the
+/// occlusion began (a hand or a cable passing in front).
+struct Occluder {
+    x0: usize,
+    y0: usize,
+    x1: usize,
+    y1: usize,
+}
+
+impl Occluder {
+    fn new(scene: &Scene, alpha_deg: f64, l: f64) -> Occluder {
+        let (tx, ty) = tip_pose(alpha_deg, l);
+        let (s, c) = alpha_deg.to_radians().sin_cos();
+        let p = nalgebra::Vector2::new(tx + c * -15.0 - s * 8.0, ty + s * -15.0 + c * 8.0);
+        let q = scene.project_plane(p);
+        let r = 12.0;
+        Occluder {
+            x0: (q.x - r).max(0.0) as usize,
+            y0: (q.y - r).max(0.0) as usize,
+            x1: (q.x + r) as usize,
+            y1: (q.y + r) as usize,
+        }
+    }
+
+    fn apply(&self, img: &mut [f32], w: usize, h: usize) {
+        for y in self.y0..self.y1.min(h) {
+            for x in self.x0..self.x1.min(w) {
+                img[y * w + x] = 150.0;
+            }
+        }
+    }
+}
+
+fn hash(s: &str) -> u64 {
+    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
+    })
+}
+
+/// Writes an 8-bit grey PNG atomically.
+pub fn write_png(path: &Path, img: &[u8], w: usize, h: usize) -> Result<()> {
+    use opencv::core::{Mat, Vector};
+    let mat = Mat::new_rows_cols_with_data(h as i32, w as i32, img)
+        .map_err(Error::cv("wrapping a frame"))?;
+    io::write_atomic(path, |tmp| {
+        let mut buf = Vector::<u8>::new();
+        opencv::imgcodecs::imencode(".png", &mat, &mut buf, &Vector::new())
+            .map_err(Error::cv("encoding PNG"))?;
+        std::fs::write(tmp, buf.as_slice()).map_err(|e| Error::io(path, e))
+    })
+}
+
+/// An ffmpeg process encoding raw grey frames into a video file, written
+/// to a temporary name and renamed when complete.
+struct VideoSink {
+    child: Child,
+    tmp: PathBuf,
+    path: PathBuf,
+}
+
+impl VideoSink {
+    fn open(
+        path: &Path,
+        w: usize,
+        h: usize,
+        fps: f64,
+        format: VideoFormat,
+        crf: u32,
+    ) -> Result<VideoSink> {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let tmp = path.with_extension(format!("{}.tmp", format.extension()));
+        let mut cmd = Command::new("ffmpeg");
+        cmd.args([
+            "-hide_banner",
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "gray",
+        ])
+        .args([
+            "-s",
+            &format!("{w}x{h}"),
+            "-r",
+            &format!("{fps}"),
+            "-i",
+            "-",
+        ]);
+        match format {
+            VideoFormat::Mp4 => cmd
+                .args([
+                    "-c:v",
+                    "libx264",
+                    "-preset",
+                    "veryfast",
+                    "-crf",
+                    &crf.to_string(),
+                ])
+                .args(["-pix_fmt", "yuv420p", "-f", "mp4"]),
+            VideoFormat::Avi => cmd
+                .args(["-c:v", "mjpeg", "-q:v", &(crf / 8).max(1).to_string()])
+                .args(["-pix_fmt", "yuvj420p", "-f", "avi"]),
+        };
+        cmd.arg(&tmp)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        let child = cmd.spawn().map_err(|e| {
+            Error::bad_file(
+                path,
+                format!("cannot start ffmpeg to encode this video ({e}); run scripts/setup.sh"),
+            )
+        })?;
+        Ok(VideoSink {
+            child,
+            tmp,
+            path: path.to_path_buf(),
+        })
+    }
+
+    fn write(&mut self, frame: &[u8]) -> Result<()> {
+        let stdin = self.child.stdin.as_mut().expect("stdin is piped");
+        stdin
+            .write_all(frame)
+            .map_err(|e| Error::bad_file(&self.path, format!("ffmpeg stopped taking frames: {e}")))
+    }
+
+    fn finish(mut self) -> Result<()> {
+        drop(self.child.stdin.take());
+        let out = self
+            .child
+            .wait_with_output()
+            .map_err(|e| Error::io(&self.path, e))?;
+        if !out.status.success() {
+            let _ = std::fs::remove_file(&self.tmp);
+            return Err(Error::bad_file(
+                &self.path,
+                format!(
+                    "ffmpeg failed: {}",
+                    String::from_utf8_lossy(&out.stderr).trim()
+                ),
+            ));
+        }
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+    }
+}

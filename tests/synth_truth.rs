@@ -1,0 +1,115 @@
+//! The synthetic rig against its own truth: a noise-free frame puts every
+//! chessboard corner and every marker centre where the geometry says.
+
+mod common;
+
+use nalgebra::Vector2;
+use tracker::calibration::find_boards;
+use tracker::params::RunParams;
+use tracker::rig::Rig;
+use tracker::synth::{Effects, Renderer, Scene};
+
+fn clean_frame(scene: &Scene, rig: &Rig, alpha: f64) -> Vec<u8> {
+    let r = Renderer::new(scene, rig);
+    let p = RunParams::parse("a15c18t135").unwrap();
+    let region = r.moving_region(&p, alpha.abs() + 1.0);
+    let sharp = r.frame(&region, &p, &[alpha]);
+    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    tracker::synth::finish(&sharp, w, h, &Effects::clean(), 0)
+}
+
+#[test]
+fn chessboard_corners_within_0_05_px_rms() {
+    let rig = Rig::default();
+    let scene = Scene::default_rig(&rig, false);
+    let img = clean_frame(&scene, &rig, 0.0);
+    let m = common::mat(
+        &img,
+        scene.camera.width as usize,
+        scene.camera.height as usize,
+    );
+    let views = find_boards(&m, &rig).unwrap();
+    assert_eq!(views.len(), 3, "all three boards found");
+    for v in &views {
+        let truth = scene.board_corners(&rig, v.board);
+        let n = truth.len() as f64;
+        let rms = |order: &mut dyn Iterator<Item = &Vector2<f64>>| {
+            (order
+                .zip(&v.corners)
+                .map(|(t, c)| (t - c).norm_squared())
+                .sum::<f64>()
+                / n)
+                .sqrt()
+        };
+        let e = rms(&mut truth.iter()).min(rms(&mut truth.iter().rev()));
+        let worst = truth
+            .iter()
+            .zip(&v.corners)
+            .map(|(t, c)| (t - c).norm())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "board {}: corner RMS {e:.4} px, worst {worst:.4} px",
+            rig.boards[v.board].name
+        );
+        assert!(e < 0.05, "board {}: RMS {e} px", rig.boards[v.board].name);
+    }
+}
+
+/// Intensity-weighted centroid of the dark blob around `c`, weights the
+/// darkness below the plate's white.
+fn centroid(img: &[u8], w: usize, c: Vector2<f64>, r: f64, white: f64) -> Vector2<f64> {
+    let (mut sx, mut sy, mut s) = (0.0, 0.0, 0.0);
+    for y in (c.y - r) as usize..=(c.y + r) as usize {
+        for x in (c.x - r) as usize..=(c.x + r) as usize {
+            let wgt = (white - img[y * w + x] as f64).max(0.0);
+            sx += wgt * x as f64;
+            sy += wgt * y as f64;
+            s += wgt;
+        }
+    }
+    Vector2::new(sx / s, sy / s)
+}
+
+fn check_dots(hd: bool, alpha: f64) {
+    let rig = Rig::default();
+    let scene = Scene::default_rig(&rig, hd);
+    let img = clean_frame(&scene, &rig, alpha);
+    let w = scene.camera.width as usize;
+    let m = rig.markers.as_ref().unwrap();
+    let (tx, ty) = tracker::synth::tip_pose(alpha, 110.0);
+    let (s, c) = alpha.to_radians().sin_cos();
+    let mut centres: Vec<Vector2<f64>> = m
+        .base
+        .dots
+        .iter()
+        .map(|d| Vector2::new(d[0], d[1]))
+        .collect();
+    centres.extend(
+        m.top
+            .dots
+            .iter()
+            .map(|d| Vector2::new(tx + c * d[0] - s * d[1], ty + s * d[0] + c * d[1])),
+    );
+    let scale = scene.camera.fx / 420.0;
+    for p in centres {
+        let truth = scene.project_plane(p);
+        let got = centroid(&img, w, truth, 2.0 * 2.0 * scale, 232.0);
+        let e = (got - truth).norm();
+        eprintln!("dot at {p:?} mm: centroid error {e:.4} px");
+        assert!(
+            e < 0.02,
+            "dot {p:?}: centroid {got:?} vs truth {truth:?} ({e} px)"
+        );
+    }
+}
+
+#[test]
+fn dot_centroids_within_0_02_px() {
+    check_dots(false, 0.0);
+    check_dots(false, -23.0);
+}
+
+#[test]
+fn dot_centroids_within_0_02_px_at_1080p() {
+    check_dots(true, 17.0);
+}
