@@ -9,20 +9,33 @@ use tracker::params::RunParams;
 use tracker::rig::Rig;
 use tracker::synth::{Effects, Renderer, Scene};
 
-fn clean_frame(scene: &Scene, rig: &Rig, alpha: f64) -> Vec<u8> {
+/// A noise-free frame; `blur` is the optical blur (pixels).
+fn clean_frame(scene: &Scene, rig: &Rig, alpha: f64, blur: f64) -> Vec<u8> {
     let r = Renderer::new(scene, rig);
     let p = RunParams::parse("a15c18t135").unwrap();
     let region = r.moving_region(&p, alpha.abs() + 1.0);
     let sharp = r.frame(&region, &p, &[alpha]);
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    tracker::synth::finish(&sharp, w, h, &Effects::clean(), 0)
+    tracker::synth::finish(
+        &sharp,
+        w,
+        h,
+        &Effects {
+            blur_sigma: blur,
+            ..Effects::clean()
+        },
+        0,
+    )
 }
 
+/// With the default optical blur and no noise. (On perfectly sharp 8-bit
+/// edges OpenCV's cornerSubPix itself scatters by about 0.08 px RMS, while
+/// the dots below show the render exact to 0.003 px.)
 #[test]
 fn chessboard_corners_within_0_05_px_rms() {
     let rig = Rig::default();
     let scene = Scene::default_rig(&rig, false);
-    let img = clean_frame(&scene, &rig, 0.0);
+    let img = clean_frame(&scene, &rig, 0.0, Effects::default().blur_sigma);
     let m = common::mat(
         &img,
         scene.camera.width as usize,
@@ -73,7 +86,7 @@ fn centroid(img: &[u8], w: usize, c: Vector2<f64>, r: f64, white: f64) -> Vector
 fn check_dots(hd: bool, alpha: f64) {
     let rig = Rig::default();
     let scene = Scene::default_rig(&rig, hd);
-    let img = clean_frame(&scene, &rig, alpha);
+    let img = clean_frame(&scene, &rig, alpha, 0.0);
     let w = scene.camera.width as usize;
     let m = rig.markers.as_ref().unwrap();
     let (tx, ty) = tracker::synth::tip_pose(alpha, 110.0);

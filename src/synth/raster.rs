@@ -25,24 +25,6 @@ impl Image {
             px: vec![value; w * h],
         }
     }
-
-    /// Bilinear sample at a cell-centre coordinate (cell i's centre is i);
-    /// clamps at the borders.
-    #[inline]
-    pub fn bilinear(&self, x: f32, y: f32) -> f32 {
-        let xm = (self.w - 1) as f32;
-        let ym = (self.h - 1) as f32;
-        let x = x.clamp(0.0, xm);
-        let y = y.clamp(0.0, ym);
-        let x0 = (x as usize).min(self.w.saturating_sub(2));
-        let y0 = (y as usize).min(self.h.saturating_sub(2));
-        let fx = x - x0 as f32;
-        let fy = y - y0 as f32;
-        let i = y0 * self.w + x0;
-        let a = self.px[i] + fx * (self.px[i + 1] - self.px[i]);
-        let b = self.px[i + self.w] + fx * (self.px[i + self.w + 1] - self.px[i + self.w]);
-        a + fy * (b - a)
-    }
 }
 
 /// One layer being rasterised: polygons added to it are composited onto an

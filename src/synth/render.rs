@@ -1,6 +1,8 @@
-//! Renders the scene into 8-bit grey frames: exact-coverage rasterisation of
-//! the ideal (undistorted) image at supersampling, lens distortion by
-//! remapping every output sub-pixel through the exact inverse, then the image
+//! Renders the scene into 8-bit grey frames. Every shape's outline is
+//! carried through the lens exactly (edges subdivided to under a pixel in the
+//! ideal image, every vertex distorted by the camera's model) and filled with
+//! exact area coverage in the final image: the limit of infinite
+//! supersampling, with no resampling step to shift edges. Then the image
 //! effects (blur, noise). The static scene is drawn once; each frame redraws
 //! only the region the moving parts can reach.
 
@@ -52,142 +54,89 @@ impl Default for Effects {
     }
 }
 
-/// A rectangle of cells: x0..x1, y0..y1.
+/// A rectangle of pixels: x0..x1, y0..y1.
 #[derive(Debug, Clone, Copy)]
-struct Rect {
+pub struct MovingRegion {
     x0: usize,
     y0: usize,
     x1: usize,
     y1: usize,
 }
 
-/// A renderer for one scene; holds the remap table and the static scene.
+/// A renderer for one scene; holds the static scene, drawn once.
 pub struct Renderer<'a> {
     scene: &'a Scene,
     rig: &'a Rig,
-    s: usize,
-    w: usize,
-    h: usize,
-    /// For every output pixel, its s*s sub-pixel sample positions in the
-    /// ideal buffer (cell-centre coordinates).
-    map: Vec<[f32; 2]>,
-    ideal_static: Image,
-    sharp_static: Vec<f32>,
+    background: Image,
+    sharp_static: Image,
 }
-
-/// The region of a run's moving parts, prepared once per run.
-pub struct MovingRegion {
-    out: Rect,
-    ideal: Rect,
-}
-
-const SUPERSAMPLE: usize = 2;
 
 impl<'a> Renderer<'a> {
-    /// Prepares the remap table and draws the static scene; `with_static`
-    /// false leaves out the rig (for hand-held board frames, whose paints
-    /// are drawn with [`Renderer::still`]).
+    /// Draws the background and the static scene.
     pub fn new(scene: &'a Scene, rig: &'a Rig) -> Renderer<'a> {
-        let s = SUPERSAMPLE;
         let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-        let cam = scene.camera;
-        let map: Vec<[f32; 2]> = (0..h)
-            .into_par_iter()
-            .flat_map_iter(|y| {
-                (0..w).flat_map(move |x| {
-                    (0..s * s).map(move |k| {
-                        let (a, b) = ((k % s) as f64, (k / s) as f64);
-                        let d = Vector2::new(
-                            x as f64 + (a + 0.5) / s as f64 - 0.5,
-                            y as f64 + (b + 0.5) / s as f64 - 0.5,
-                        );
-                        let u = cam.undistort_pixel(d);
-                        [
-                            (s as f64 * (u.x + 0.5) - 0.5) as f32,
-                            (s as f64 * (u.y + 0.5) - 0.5) as f32,
-                        ]
-                    })
-                })
-            })
-            .collect();
+        let mut background = Image::new(w, h, 0.0);
+        background
+            .px
+            .par_chunks_mut(w)
+            .enumerate()
+            .for_each(|(y, row)| {
+                for (x, v) in row.iter_mut().enumerate() {
+                    *v = 105.0 + 55.0 * x as f32 / w as f32 + 25.0 * y as f32 / h as f32;
+                }
+            });
         let mut r = Renderer {
             scene,
             rig,
-            s,
-            w,
-            h,
-            map,
-            ideal_static: Image::new(0, 0, 0.0),
-            sharp_static: Vec::new(),
+            sharp_static: background.clone(),
+            background,
         };
-        r.ideal_static = r.draw_ideal(&scene.static_paints(rig));
-        r.sharp_static = r.remap_all(&r.ideal_static);
+        let mut img = r.background.clone();
+        r.paint(&mut img, &scene.static_paints(rig), 0, 0);
+        r.sharp_static = img;
         r
     }
 
-    /// A full ideal image: background gradient, then `paints` in order.
-    fn draw_ideal(&self, paints: &[Paint]) -> Image {
-        let (iw, ih) = (self.w * self.s, self.h * self.s);
-        let mut img = Image::new(iw, ih, 0.0);
-        img.px.par_chunks_mut(iw).enumerate().for_each(|(y, row)| {
-            for (x, v) in row.iter_mut().enumerate() {
-                *v = 105.0 + 55.0 * x as f32 / iw as f32 + 25.0 * y as f32 / ih as f32;
+    /// The outline of an ideal-image polygon in the distorted image, in the
+    /// buffer coordinates of an image whose cell (0, 0) is pixel (ox, oy).
+    fn outline(&self, poly: &[Vector2<f64>], ox: usize, oy: usize, out: &mut Vec<[f64; 2]>) {
+        out.clear();
+        let cam = &self.scene.camera;
+        let (ox, oy) = (ox as f64 - 0.5, oy as f64 - 0.5);
+        for i in 0..poly.len() {
+            let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+            let n = ((b - a).norm() / 0.75).ceil().max(1.0) as usize;
+            for k in 0..n {
+                let p = cam.distort_pixel(a + (b - a) * (k as f64 / n as f64));
+                out.push([p.x - ox, p.y - oy]);
             }
-        });
-        self.paint(&mut img, paints, 0.0, 0.0);
-        img
+        }
     }
 
-    /// Composites `paints` (ideal pixel coordinates) into `img`, whose cell
-    /// (0, 0) is the ideal buffer's cell (ox, oy).
-    fn paint(&self, img: &mut Image, paints: &[Paint], ox: f64, oy: f64) {
-        let s = self.s as f64;
+    /// Composites `paints` into `img`, whose cell (0, 0) is pixel (ox, oy).
+    fn paint(&self, img: &mut Image, paints: &[Paint], ox: usize, oy: usize) {
         let mut layer = Layer::new(img.w, img.h);
         let mut pts = Vec::new();
         for p in paints {
             for poly in &p.polys {
-                pts.clear();
-                pts.extend(
-                    poly.iter()
-                        .map(|v| [s * (v.x + 0.5) - ox, s * (v.y + 0.5) - oy]),
-                );
+                self.outline(poly, ox, oy, &mut pts);
                 layer.polygon(&pts);
             }
             layer.composite(img, p.value);
         }
     }
 
-    /// Output pixel value from the ideal buffer `img` whose origin is cell
-    /// (ox, oy) of the full ideal buffer.
-    #[inline]
-    fn sample(&self, img: &Image, pixel: usize, ox: f32, oy: f32) -> f32 {
-        let n = self.s * self.s;
-        let m = &self.map[pixel * n..(pixel + 1) * n];
-        m.iter()
-            .map(|q| img.bilinear(q[0] - ox, q[1] - oy))
-            .sum::<f32>()
-            / n as f32
-    }
-
-    fn remap_all(&self, img: &Image) -> Vec<f32> {
-        let mut out = vec![0.0f32; self.w * self.h];
-        out.par_chunks_mut(self.w).enumerate().for_each(|(y, row)| {
-            for (x, v) in row.iter_mut().enumerate() {
-                *v = self.sample(img, y * self.w + x, 0.0, 0.0);
-            }
-        });
-        out
-    }
-
     /// The static scene alone, sharp (no effects).
     pub fn static_frame(&self) -> Vec<f32> {
-        self.sharp_static.clone()
+        self.sharp_static.px.clone()
     }
 
-    /// A frame of the background alone plus `paints` (used for hand-held
-    /// board frames, where the whole scene changes every frame).
+    /// The background alone plus `paints` (used for hand-held board frames,
+    /// where the whole scene changes every frame).
     pub fn still(&self, paints: &[Paint]) -> Vec<f32> {
-        self.remap_all(&self.draw_ideal(paints))
+        let mut img = self.background.clone();
+        self.paint(&mut img, paints, 0, 0);
+        img.px
     }
 
     /// The region that the moving parts of a run reach for angles within
@@ -207,71 +156,45 @@ impl<'a> Renderer<'a> {
                 }
             }
         }
-        let pad = 4.0;
+        let (w, h) = (self.sharp_static.w, self.sharp_static.h);
         let clamp = |v: f64, hi: usize| v.clamp(0.0, hi as f64) as usize;
-        let out = Rect {
-            x0: clamp((x0 - pad).floor(), self.w),
-            y0: clamp((y0 - pad).floor(), self.h),
-            x1: clamp((x1 + pad).ceil() + 1.0, self.w),
-            y1: clamp((y1 + pad).ceil() + 1.0, self.h),
-        };
-        let (mut ix0, mut iy0, mut ix1, mut iy1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
-        let n = self.s * self.s;
-        for y in out.y0..out.y1 {
-            for x in out.x0..out.x1 {
-                let p = y * self.w + x;
-                for q in &self.map[p * n..(p + 1) * n] {
-                    ix0 = ix0.min(q[0]);
-                    iy0 = iy0.min(q[1]);
-                    ix1 = ix1.max(q[0]);
-                    iy1 = iy1.max(q[1]);
-                }
-            }
+        let pad = 4.0;
+        MovingRegion {
+            x0: clamp((x0 - pad).floor(), w),
+            y0: clamp((y0 - pad).floor(), h),
+            x1: clamp((x1 + pad).ceil() + 1.0, w),
+            y1: clamp((y1 + pad).ceil() + 1.0, h),
         }
-        let (iw, ih) = (self.ideal_static.w, self.ideal_static.h);
-        let ideal = Rect {
-            x0: clamp((ix0 - 2.0).floor() as f64, iw),
-            y0: clamp((iy0 - 2.0).floor() as f64, ih),
-            x1: clamp((ix1 + 3.0).ceil() as f64, iw),
-            y1: clamp((iy1 + 3.0).ceil() as f64, ih),
-        };
-        MovingRegion { out, ideal }
     }
 
     /// A sharp frame of a run: the static scene with the moving parts drawn
     /// at each angle of `alphas_deg`, averaged (one angle: no motion blur).
     pub fn frame(&self, region: &MovingRegion, params: &RunParams, alphas_deg: &[f64]) -> Vec<f32> {
-        let r = region.ideal;
+        let r = *region;
+        let w = self.sharp_static.w;
         let (rw, rh) = (r.x1 - r.x0, r.y1 - r.y0);
         let mut crop = Image::new(rw, rh, 0.0);
         for y in 0..rh {
-            let src = (r.y0 + y) * self.ideal_static.w + r.x0;
-            crop.px[y * rw..(y + 1) * rw].copy_from_slice(&self.ideal_static.px[src..src + rw]);
+            let src = (r.y0 + y) * w + r.x0;
+            crop.px[y * rw..(y + 1) * rw].copy_from_slice(&self.sharp_static.px[src..src + rw]);
         }
-        let mut acc = Image::new(rw, rh, 0.0);
-        let mut work = crop.clone();
-        for &a in alphas_deg {
-            work.px.copy_from_slice(&crop.px);
-            let paints = self.scene.moving_paints(self.rig, params, a);
-            self.paint(&mut work, &paints, r.x0 as f64, r.y0 as f64);
-            for (s, v) in acc.px.iter_mut().zip(&work.px) {
-                *s += v;
+        let renders: Vec<Image> = alphas_deg
+            .par_iter()
+            .map(|&a| {
+                let mut work = crop.clone();
+                let paints = self.scene.moving_paints(self.rig, params, a);
+                self.paint(&mut work, &paints, r.x0, r.y0);
+                work
+            })
+            .collect();
+        let inv = 1.0 / renders.len().max(1) as f32;
+        let mut out = self.sharp_static.px.clone();
+        for y in 0..rh {
+            let row = &mut out[(r.y0 + y) * w + r.x0..(r.y0 + y) * w + r.x1];
+            for (x, o) in row.iter_mut().enumerate() {
+                *o = renders.iter().map(|im| im.px[y * rw + x]).sum::<f32>() * inv;
             }
         }
-        let inv = 1.0 / alphas_deg.len().max(1) as f32;
-        acc.px.iter_mut().for_each(|v| *v *= inv);
-        let mut out = self.sharp_static.clone();
-        let o = region.out;
-        let (ox, oy) = (r.x0 as f32, r.y0 as f32);
-        out[o.y0 * self.w..o.y1 * self.w]
-            .par_chunks_mut(self.w)
-            .enumerate()
-            .for_each(|(j, row)| {
-                let y = o.y0 + j;
-                for x in o.x0..o.x1 {
-                    row[x] = self.sample(&acc, y * self.w + x, ox, oy);
-                }
-            });
         out
     }
 }

@@ -95,7 +95,7 @@ impl Scene {
         };
         // Camera about 420 mm in front of the motion plane, looking at it
         // with a slight tilt.
-        let centre = Vector3::new(30.0, 50.0, 420.0);
+        let centre = Vector3::new(15.0, 50.0, 420.0);
         let look = Rotation3::from_axis_angle(&Vector3::x_axis(), 1.5f64.to_radians())
             * Rotation3::from_axis_angle(&Vector3::y_axis(), -1.0f64.to_radians());
         let r = look.matrix() * Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);
@@ -109,10 +109,10 @@ impl Scene {
             .enumerate()
             .map(|(i, b)| match (b.role, i) {
                 (crate::rig::BoardRole::Reference, _) => {
-                    board_pose(b, Vector3::new(135.0, 105.0, -b.plane_offset_mm), 0.0, 0.0)
+                    board_pose(b, Vector3::new(125.0, 110.0, -b.plane_offset_mm), 0.0, 0.0)
                 }
-                (_, 1) => board_pose(b, Vector3::new(-150.0, 40.0, 0.0), 40.0, 5.0),
-                (_, _) => board_pose(b, Vector3::new(205.0, 5.0, 0.0), -40.0, -5.0),
+                (_, 1) => board_pose(b, Vector3::new(-142.0, 45.0, 0.0), 35.0, 5.0),
+                (_, _) => board_pose(b, Vector3::new(190.0, 0.0, 0.0), -40.0, -5.0),
             })
             .collect();
         Scene {
