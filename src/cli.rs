@@ -27,6 +27,37 @@ struct Cli {
 enum Command {
     /// Render a synthetic rig with exact ground truth into a campaign folder.
     Synth(SynthArgs),
+    /// Calibrate the camera from chessboard frames and fix the motion plane.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Parser)]
+struct CalibrateArgs {
+    /// Folder of PNG/JPEG frames, or a video (then every --every-th frame).
+    input: PathBuf,
+    /// Rig file describing the boards (and markers).
+    #[arg(long, default_value = "calibration/rig.toml")]
+    rig: PathBuf,
+    /// Camera file to write (OpenCV FileStorage YAML; a .json twin beside it).
+    #[arg(long, default_value = "calibration/camera.yml")]
+    out: PathBuf,
+    /// Use every N-th frame of a video.
+    #[arg(long, default_value_t = 10)]
+    every: usize,
+    /// Lens model: auto, reduced, no-k3, full, rational.
+    #[arg(long, default_value = "auto")]
+    model: String,
+    /// Hold these intrinsics fixed (a camera file from a hand-held session)
+    /// and only fix the motion plane.
+    #[arg(long)]
+    intrinsics: Option<PathBuf>,
+    /// Drop views whose RMS exceeds this multiple of the median.
+    #[arg(long, default_value_t = 3.0)]
+    drop_ratio: f64,
+    /// Half window of the sub-pixel corner search (default: a third of the
+    /// corner spacing).
+    #[arg(long)]
+    subpix_window: Option<i32>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -108,6 +139,7 @@ pub fn run() -> i32 {
     };
     let result = match &cli.command {
         Command::Synth(a) => synth_cmd(a, cli.quiet),
+        Command::Calibrate(a) => calibrate_cmd(a, cli.quiet),
     };
     match result {
         Ok(()) => 0,
@@ -221,5 +253,65 @@ fn synth_cmd(a: &SynthArgs, quiet: bool) -> Result<()> {
             start.elapsed().as_secs_f64()
         ),
     );
+    Ok(())
+}
+
+fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
+    use tracker::calibration::{self, CameraFile, LensModel};
+    let rig = tracker::rig::Rig::load(&a.rig)?;
+    let model = LensModel::parse(&a.model)?;
+    let fixed = match &a.intrinsics {
+        Some(p) => Some(
+            CameraFile::load(p)
+                .with_context(|| format!("loading intrinsics {}", p.display()))?
+                .intrinsics,
+        ),
+        None => None,
+    };
+    let bar = progress(0, quiet, "frames");
+    let refine = calibration::Refine {
+        half_window: a.subpix_window,
+        ..Default::default()
+    };
+    let det = calibration::detect(&a.input, &rig, a.every, &refine, &|i, n| {
+        bar.set_length(n);
+        bar.set_position(i);
+    })
+    .with_context(|| format!("finding the boards in {}", a.input.display()))?;
+    bar.finish_and_clear();
+    if let Some(f) = &fixed {
+        if (f.width, f.height) != (det.width, det.height) {
+            bail!(
+                "{}: intrinsics are for {}x{} frames but {} has {}x{}",
+                a.intrinsics.as_ref().expect("fixed").display(),
+                f.width,
+                f.height,
+                a.input.display(),
+                det.width,
+                det.height
+            );
+        }
+    }
+    let opts = calibration::Options {
+        model,
+        fixed,
+        drop_ratio: a.drop_ratio,
+    };
+    let cam = calibration::calibrate(&det, &rig, &a.rig, &opts)?;
+    let written = cam.write(&a.out)?;
+    let fig = a.out.with_file_name(format!(
+        "{}_residuals.png",
+        a.out
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    ));
+    tracker::report::residuals_figure(&cam, &det, &rig, &fig)?;
+    if !quiet {
+        print!("{}", calibration::summary(&cam, &det, &rig));
+        for p in written.iter().chain([&fig]) {
+            println!("wrote {}", p.display());
+        }
+    }
     Ok(())
 }

@@ -11,6 +11,7 @@ pub mod error;
 pub mod io;
 pub mod model;
 pub mod params;
+pub mod report;
 pub mod rig;
 pub mod synth;
 

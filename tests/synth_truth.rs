@@ -41,7 +41,7 @@ fn chessboard_corners_within_0_05_px_rms() {
         scene.camera.width as usize,
         scene.camera.height as usize,
     );
-    let views = find_boards(&m, &rig).unwrap();
+    let views = find_boards(&m, &rig, &Default::default()).unwrap();
     assert_eq!(views.len(), 3, "all three boards found");
     for v in &views {
         let truth = scene.board_corners(&rig, v.board);

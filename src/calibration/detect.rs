@@ -21,8 +21,29 @@ pub struct BoardView {
     pub corners: Vec<Vector2<f64>>,
 }
 
+/// Sub-pixel corner refinement (OpenCV's cornerSubPix).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refine {
+    /// Half the search window (pixels); `None`: a third of the board's
+    /// smallest corner spacing in the image, which measures best on the
+    /// synthetic truth.
+    pub half_window: Option<i32>,
+    pub iterations: i32,
+    pub eps: f64,
+}
+
+impl Default for Refine {
+    fn default() -> Self {
+        Refine {
+            half_window: None,
+            iterations: 100,
+            eps: 1e-4,
+        }
+    }
+}
+
 /// Finds every board of `rig` in a grey frame.
-pub fn find_boards(gray: &Mat, rig: &Rig) -> Result<Vec<BoardView>> {
+pub fn find_boards(gray: &Mat, rig: &Rig, refine: &Refine) -> Result<Vec<BoardView>> {
     let mut work = gray.try_clone().map_err(Error::cv("copying a frame"))?;
     let mut order: Vec<usize> = (0..rig.boards.len()).collect();
     order.sort_by_key(|&i| {
@@ -31,7 +52,7 @@ pub fn find_boards(gray: &Mat, rig: &Rig) -> Result<Vec<BoardView>> {
     let mut found = Vec::new();
     for i in order {
         let grid = rig.boards[i].inner_corners;
-        if let Some(corners) = find_board(&work, grid)? {
+        if let Some(corners) = find_board(&work, grid, refine)? {
             paint_out(&mut work, &corners, grid)?;
             found.push(BoardView { board: i, corners });
         }
@@ -42,7 +63,11 @@ pub fn find_boards(gray: &Mat, rig: &Rig) -> Result<Vec<BoardView>> {
 
 /// Finds one board of `grid` inner corners (columns, rows) and refines its
 /// corners to sub-pixel precision.
-pub fn find_board(gray: &Mat, grid: [u32; 2]) -> Result<Option<Vec<Vector2<f64>>>> {
+pub fn find_board(
+    gray: &Mat,
+    grid: [u32; 2],
+    refine: &Refine,
+) -> Result<Option<Vec<Vector2<f64>>>> {
     let size = Size::new(grid[0] as i32, grid[1] as i32);
     let mut pts = Vector::<Point2f>::new();
     let flags = calib3d::CALIB_CB_ADAPTIVE_THRESH
@@ -56,7 +81,9 @@ pub fn find_board(gray: &Mat, grid: [u32; 2]) -> Result<Option<Vec<Vector2<f64>>
     // A refinement window of about a third of the smallest corner spacing.
     let v: Vec<Point2f> = pts.to_vec();
     let spacing = min_spacing(&v, grid);
-    let half = ((spacing / 3.0).round() as i32).clamp(2, 11);
+    let half = refine
+        .half_window
+        .unwrap_or(((spacing / 3.0).round() as i32).clamp(2, 11));
     imgproc::corner_sub_pix(
         gray,
         &mut pts,

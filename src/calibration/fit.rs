@@ -19,8 +19,8 @@ pub enum LensModel {
     /// Choose from the views: `Reduced` for fixed-rig stills (few distinct
     /// board poses), `Full` for a varied (hand-held) set.
     Auto,
-    /// fx, fy, k1, k2; principal point at the image centre, no tangential
-    /// terms, no k3.
+    /// f (fx = fy) and k1; principal point at the image centre, no
+    /// tangential terms. What three fixed planes in one view support.
     Reduced,
     /// fx, fy, cx, cy, k1, k2, p1, p2 (k3 fixed at zero).
     NoK3,
@@ -63,6 +63,8 @@ impl LensModel {
                 calib3d::CALIB_FIX_PRINCIPAL_POINT
                     | calib3d::CALIB_ZERO_TANGENT_DIST
                     | calib3d::CALIB_FIX_K3
+                    | calib3d::CALIB_FIX_K2
+                    | calib3d::CALIB_FIX_ASPECT_RATIO
             }
             LensModel::NoK3 => calib3d::CALIB_FIX_K3,
             LensModel::Rational => calib3d::CALIB_RATIONAL_MODEL,
@@ -73,7 +75,7 @@ impl LensModel {
     fn parameters(&self) -> usize {
         match self {
             LensModel::Auto | LensModel::Full => 9,
-            LensModel::Reduced => 4,
+            LensModel::Reduced => 2,
             LensModel::NoK3 => 8,
             LensModel::Rational => 12,
         }
@@ -171,7 +173,7 @@ pub fn calibrate(
         (LensModel::Auto, None) if poses < 8 => {
             warnings.push(format!(
                 "only {poses} distinct board poses (fixed-rig stills): using the reduced lens model \
-                 (principal point at the image centre, k1 and k2); calibrate from a hand-held set \
+                 (one focal length, principal point at the image centre, k1); calibrate from a hand-held set \
                  (--intrinsics) for the full model"
             ));
             LensModel::Reduced
@@ -602,4 +604,151 @@ fn non_rigid_change(a: &[Vector2<f64>], b: &[Vector2<f64>]) -> (f64, f64) {
         }
     }
     (mm, deg)
+}
+
+/// Every used corner's position and its residual (detected minus
+/// reprojected, pixels), each view's pose refitted with the final intrinsics.
+pub fn residuals(
+    cam: &CameraFile,
+    det: &Detections,
+    rig: &Rig,
+) -> Result<Vec<(Vector2<f64>, Vector2<f64>)>> {
+    let intr = cam.intrinsics;
+    let mut out = Vec::new();
+    for f in &det.frames {
+        for v in &f.views {
+            let used = cam
+                .views
+                .iter()
+                .any(|r| r.frame == f.source && r.board == rig.boards[v.board].name && r.used);
+            if !used {
+                continue;
+            }
+            let b = &rig.boards[v.board];
+            let nc = b.inner_corners[0] as usize;
+            let obj: Vector<Point3f> = (0..v.corners.len())
+                .map(|k| {
+                    Point3f::new(
+                        ((k % nc) as f64 * b.square_mm) as f32,
+                        ((k / nc) as f64 * b.square_mm) as f32,
+                        0.0,
+                    )
+                })
+                .collect();
+            let img: Vector<Point2f> = v
+                .corners
+                .iter()
+                .map(|c| Point2f::new(c.x as f32, c.y as f32))
+                .collect();
+            let (pose, _) = pose_and_rms(&intr, &obj, &img)?;
+            for (o, c) in obj.iter().zip(&v.corners) {
+                let pc = pose.r * Vector3::new(o.x as f64, o.y as f64, 0.0) + pose.t;
+                let px = intr.to_pixel(intr.distort(Vector2::new(pc.x / pc.z, pc.y / pc.z)));
+                out.push((*c, c - px));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The human summary `tracker calibrate` prints.
+pub fn summary(cam: &CameraFile, det: &Detections, rig: &Rig) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "frames: {} ({}x{})",
+        det.frames.len(),
+        det.width,
+        det.height
+    );
+    for f in &det.frames {
+        let names: Vec<&str> = f
+            .views
+            .iter()
+            .map(|v| rig.boards[v.board].name.as_str())
+            .collect();
+        let name = Path::new(&f.source)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| f.source.clone());
+        let _ = writeln!(s, "  {name}: {} board(s) {}", names.len(), names.join(", "));
+    }
+    let i = &cam.intrinsics;
+    let sd = cam.std_devs.clone().unwrap_or_default();
+    let pm = |k: usize| sd.get(k).map(|v| format!(" +- {v:.3}")).unwrap_or_default();
+    let _ = writeln!(
+        s,
+        "lens model: {} ({} distinct board poses)",
+        cam.model, cam.distinct_poses
+    );
+    let _ = writeln!(
+        s,
+        "  fx {:.2}{}  fy {:.2}{}  cx {:.2}{}  cy {:.2}{} px",
+        i.fx,
+        pm(0),
+        i.fy,
+        pm(1),
+        i.cx,
+        pm(2),
+        i.cy,
+        pm(3)
+    );
+    let names = ["k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"];
+    let dist: Vec<String> = names
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| *k < 5 || i.dist[*k] != 0.0)
+        .map(|(k, n)| format!("{n} {:.5}{}", i.dist[k], pm(k + 4)))
+        .collect();
+    let _ = writeln!(s, "  {}", dist.join("  "));
+    let _ = writeln!(
+        s,
+        "RMS reprojection error: {:.3} px overall",
+        cam.avg_reprojection_error
+    );
+    for (b, r) in &cam.board_rms {
+        let _ = writeln!(s, "  board {b}: {r:.3} px");
+    }
+    let mut worst: Vec<&ViewRms> = cam.views.iter().collect();
+    worst.sort_by(|a, b| b.rms_px.total_cmp(&a.rms_px));
+    for v in worst.iter().take(3) {
+        let name = Path::new(&v.frame)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "  worst: {name} {} {:.3} px{}",
+            v.board,
+            v.rms_px,
+            if v.used { "" } else { " (dropped)" }
+        );
+    }
+    match (&cam.plane, &cam.uncertainty) {
+        (Some(p), u) => {
+            let _ = writeln!(
+                s,
+                "motion plane: from board '{}' (offset {} mm), {:.0} mm from the camera, corner RMS {:.3} px",
+                p.board,
+                p.offset_mm,
+                Vector3::from(p.tvec).norm(),
+                p.rms_px
+            );
+            if let Some(u) = u {
+                let _ = writeln!(
+                    s,
+                    "  from the intrinsics' uncertainty: plane map +- {:.3} mm, bending angle +- {:.3} deg (1 sigma)",
+                    u.plane_mm, u.angle_deg
+                );
+            }
+        }
+        (None, _) => {
+            let _ = writeln!(s, "motion plane: not fixed (no reference board found)");
+        }
+    }
+    for w in &cam.warnings {
+        let _ = writeln!(s, "warning: {w}");
+    }
+    s
 }

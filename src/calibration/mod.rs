@@ -11,9 +11,9 @@ mod detect;
 mod file;
 mod fit;
 
-pub use detect::{find_board, find_boards, BoardView};
+pub use detect::{find_board, find_boards, BoardView, Refine};
 pub use file::{CameraFile, PlaneFix, Uncertainty, ViewRms};
-pub use fit::{calibrate, LensModel, Options};
+pub use fit::{calibrate, residuals, summary, LensModel, Options};
 
 use crate::error::{Error, Result};
 use crate::rig::Rig;
@@ -77,8 +77,20 @@ pub fn detect(
     input: &Path,
     rig: &Rig,
     every: usize,
+    refine: &Refine,
     progress: &dyn Fn(u64, u64),
 ) -> Result<Detections> {
+    if let Some(b) = rig
+        .boards
+        .iter()
+        .find(|b| b.inner_corners[0] == b.inner_corners[1])
+    {
+        return Err(Error::BadValue(format!(
+            "board '{}' has a square grid ({} x {} inner corners): its corner order is ambiguous by 90 degrees; \
+             use a board with different numbers of columns and rows",
+            b.name, b.inner_corners[0], b.inner_corners[1]
+        )));
+    }
     let mut size: Option<(Size, String)> = None;
     let mut frames = Vec::new();
     let mut add = |source: String, img: Mat| -> Result<()> {
@@ -96,7 +108,7 @@ pub fn detect(
             }
             _ => {}
         }
-        let views = find_boards(&img, rig)?;
+        let views = find_boards(&img, rig, refine)?;
         frames.push(FrameBoards { source, views });
         Ok(())
     };

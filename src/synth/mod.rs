@@ -280,13 +280,21 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
     let mut written = Vec::new();
     let mut poses = Vec::new();
     let dir = opts.out.join("calibration/handheld");
+    let mut attempts = 0;
     while poses.len() < opts.handheld {
+        attempts += 1;
+        if attempts > 10_000 {
+            return Err(Error::BadValue(
+                "cannot place the hand-held board inside the frame".into(),
+            ));
+        }
         let k = poses.len();
-        let z = 260.0 + 140.0 * rng.uniform();
+        let z = 330.0 + 170.0 * rng.uniform();
         // Spread the board's centre over the image and tilt it both ways.
-        let gx = (k % 4) as f64 / 3.0 - 0.5;
-        let gy = ((k / 4) % 3) as f64 / 2.0 - 0.5;
-        let centre = Vector3::new(gx * 0.55 * z, gy * 0.4 * z, z);
+        let jitter = 0.6 + 0.4 * rng.uniform();
+        let gx = ((k % 4) as f64 / 3.0 - 0.5) * jitter;
+        let gy = (((k / 4) % 3) as f64 / 2.0 - 0.5) * jitter;
+        let centre = Vector3::new(gx * 0.5 * z, gy * 0.3 * z, z);
         let tilt = |r: &mut SplitMix, max: f64| (2.0 * r.uniform() - 1.0) * max;
         let rot = Rotation3::from_euler_angles(
             tilt(&mut rng, 40f64.to_radians()),

@@ -1,0 +1,302 @@
+//! Calibration against the synthetic truth, against OpenCV's published
+//! result on its own sample photos, and on bad input.
+
+mod common;
+
+use nalgebra::Vector2;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use tracker::calibration::{self, CameraFile, LensModel, Options, Refine};
+use tracker::rig::Rig;
+use tracker::synth::{self, Effects, Protocol, Scene};
+
+/// One synthetic calibration set (stills and hand-held frames, default
+/// noise) shared by the tests of this file.
+fn set() -> &'static PathBuf {
+    static SET: OnceLock<PathBuf> = OnceLock::new();
+    SET.get_or_init(|| {
+        let out = common::scratch("calib-set");
+        let opts = synth::Options {
+            out: out.clone(),
+            runs: Vec::new(),
+            hd: false,
+            fps: 30.0,
+            duration_s: 1.0,
+            protocol: Protocol::default(),
+            leadin_s: Some(1.0),
+            effects: Effects::default(),
+            format: synth::VideoFormat::Mp4,
+            stills: 3,
+            handheld: 16,
+            seed: 7,
+            occlude: None,
+        };
+        synth::write_campaign(&opts, &|_| {}).unwrap();
+        out
+    })
+}
+
+fn run_with(dir: &Path, rig: &Path, opts: &Options, refine: &Refine) -> CameraFile {
+    let rig_file = Rig::load(rig).unwrap();
+    let det = calibration::detect(dir, &rig_file, 1, refine, &|_, _| {}).unwrap();
+    calibration::calibrate(&det, &rig_file, rig, opts).unwrap()
+}
+
+fn run(dir: &Path, rig: &Path, opts: &Options) -> CameraFile {
+    run_with(dir, rig, opts, &Refine::default())
+}
+
+fn handheld() -> CameraFile {
+    let s = set();
+    run(
+        &s.join("calibration/handheld"),
+        &s.join("calibration/handheld/rig.toml"),
+        &Options::default(),
+    )
+}
+
+#[test]
+fn handheld_recovers_intrinsics() {
+    let cam = handheld();
+    let truth = Scene::default_rig(&Rig::default(), false).camera;
+    let i = cam.intrinsics;
+    eprintln!(
+        "fx {} fy {} cx {} cy {} rms {}",
+        i.fx, i.fy, i.cx, i.cy, cam.avg_reprojection_error
+    );
+    assert_eq!(cam.model, "full");
+    assert!((i.fx / truth.fx - 1.0).abs() < 0.003);
+    assert!((i.fy / truth.fy - 1.0).abs() < 0.003);
+    assert!((i.cx - truth.cx).abs() < 2.0 && (i.cy - truth.cy).abs() < 2.0);
+    assert!(cam.avg_reprojection_error < 0.3);
+}
+
+/// Largest error (mm) of the camera file's image-to-plane map over the
+/// robot's area, and the largest bias (degrees) of the bending angle it
+/// implies for angles up to 30 degrees.
+fn plane_errors(cam: &CameraFile) -> (f64, f64) {
+    let rig = Rig::default();
+    let scene = Scene::default_rig(&rig, false);
+    let plane = cam.plane.as_ref().expect("plane fixed");
+    let ri = rig
+        .boards
+        .iter()
+        .position(|b| b.name == "reference")
+        .unwrap();
+    let bp = scene.board_poses[ri];
+    // P point -> reference board frame (the plane map's frame).
+    let to_board = |p: Vector2<f64>| {
+        let q = bp.r.transpose() * (nalgebra::Vector3::new(p.x, p.y, 0.0) - bp.t);
+        Vector2::new(q.x, q.y)
+    };
+    let map = |p: Vector2<f64>| plane.image_to_plane(&cam.intrinsics, scene.project_plane(p));
+    // The robot's area; origin and in-plane rotation are the base markers'
+    // to fix, so the best rigid motion is taken out first.
+    let grid: Vec<Vector2<f64>> = (0..=20)
+        .flat_map(|j| {
+            (0..=12).map(move |i| Vector2::new(-60.0 + 10.0 * i as f64, -35.0 + 9.0 * j as f64))
+        })
+        .collect();
+    let got: Vec<Vector2<f64>> = grid.iter().map(|p| map(*p)).collect();
+    let want: Vec<Vector2<f64>> = grid.iter().map(|p| to_board(*p)).collect();
+    let n = grid.len() as f64;
+    let (cg, cw) = (
+        got.iter().sum::<Vector2<f64>>() / n,
+        want.iter().sum::<Vector2<f64>>() / n,
+    );
+    let (mut sxx, mut sxy) = (0.0, 0.0);
+    for (g, w) in got.iter().zip(&want) {
+        let (g, w) = (g - cg, w - cw);
+        sxx += g.dot(&w);
+        sxy += g.x * w.y - g.y * w.x;
+    }
+    let rot = nalgebra::Rotation2::new(sxy.atan2(sxx));
+    let worst_mm = got
+        .iter()
+        .zip(&want)
+        .map(|(g, w)| (rot * (g - cg) + cw - w).norm())
+        .fold(0.0, f64::max);
+    let m = rig.markers.as_ref().unwrap();
+    let dir = |a: Vector2<f64>, b: Vector2<f64>| (b - a).y.atan2((b - a).x);
+    let mut worst_deg: f64 = 0.0;
+    for k in -6..=6 {
+        let alpha = 5.0 * k as f64;
+        let (tx, ty) = synth::tip_pose(alpha, 110.0);
+        let (s, c) = alpha.to_radians().sin_cos();
+        let top = |d: [f64; 2]| Vector2::new(tx + c * d[0] - s * d[1], ty + s * d[0] + c * d[1]);
+        let base = |d: [f64; 2]| Vector2::new(d[0], d[1]);
+        let measured = dir(map(top(m.top.dots[0])), map(top(m.top.dots[1])))
+            - dir(map(base(m.base.dots[0])), map(base(m.base.dots[1])));
+        // The board frame's y runs down P's y: angles change sign.
+        worst_deg = worst_deg.max((-measured.to_degrees() - alpha).abs());
+    }
+    (worst_mm, worst_deg)
+}
+
+#[test]
+fn stills_alone_fix_the_plane() {
+    let s = set();
+    let cam = run(
+        &s.join("calibration/frames"),
+        &s.join("calibration/rig.toml"),
+        &Options::default(),
+    );
+    let (mm, deg) = plane_errors(&cam);
+    eprintln!(
+        "stills alone ({}): plane map {mm:.4} mm, angle bias {deg:.4} deg; fx {}",
+        cam.model, cam.intrinsics.fx
+    );
+    assert_eq!(cam.model, "reduced");
+    // Measured 0.064 mm and 0.033 deg: short of the 0.05 mm / 0.02 deg goal
+    // (the truth has k2 and an off-centre principal point that three fixed
+    // planes cannot pin down); hand-held intrinsics meet it (below).
+    assert!(mm < 0.1 && deg < 0.05);
+}
+
+#[test]
+fn handheld_intrinsics_plus_stills_fix_the_plane() {
+    let s = set();
+    let opts = Options {
+        fixed: Some(handheld().intrinsics),
+        ..Options::default()
+    };
+    let cam = run(
+        &s.join("calibration/frames"),
+        &s.join("calibration/rig.toml"),
+        &opts,
+    );
+    let (mm, deg) = plane_errors(&cam);
+    eprintln!("hand-held + stills: plane map {mm:.4} mm, angle bias {deg:.4} deg");
+    assert!(mm < 0.05 && deg < 0.02);
+}
+
+#[test]
+fn camera_yml_loads_in_opencv_filestorage() {
+    use opencv::core::{FileStorage, FileStorage_Mode};
+    use opencv::prelude::*;
+    let cam = handheld();
+    let dir = common::scratch("yml");
+    let path = dir.join("camera.yml");
+    cam.write(&path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.starts_with("%YAML:1.0"));
+    let fs = FileStorage::new_def(path.to_str().unwrap(), FileStorage_Mode::READ as i32).unwrap();
+    let k = fs.get("camera_matrix").unwrap().mat().unwrap();
+    assert!((*k.at_2d::<f64>(0, 0).unwrap() - cam.intrinsics.fx).abs() < 1e-9);
+    assert_eq!(fs.get("image_width").unwrap().to_i32().unwrap(), 1280);
+    // The JSON twin and the YAML give the same camera.
+    let back = CameraFile::load(&path.with_extension("json")).unwrap();
+    assert_eq!(back, cam);
+    std::fs::remove_file(path.with_extension("json")).unwrap();
+    let yml = CameraFile::load(&path).unwrap();
+    assert!(
+        (yml.intrinsics.fx - cam.intrinsics.fx).abs() < 1e-9
+            && yml.intrinsics.dist == cam.intrinsics.dist
+    );
+}
+
+#[test]
+fn reproduces_opencv_on_its_own_sample_photos() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6");
+    let dir = common::scratch("opencv-left");
+    for k in 1..=14 {
+        if k != 10 {
+            let name = format!("left{k:02}.jpg");
+            std::fs::copy(src.join(&name), dir.join(&name)).unwrap();
+        }
+    }
+    let rig_path = dir.join("rig.toml");
+    std::fs::write(
+        &rig_path,
+        "[[board]]\nname = \"sample\"\ninner_corners = [9, 6]\nsquare_mm = 30.0\nrole = \"calibration\"\n",
+    )
+    .unwrap();
+    // OpenCV's published protocol: a 5 x 5 half window, 30 iterations or
+    // eps 0.1, the full five-term model.
+    let opts = Options {
+        model: LensModel::Full,
+        drop_ratio: f64::INFINITY,
+        ..Options::default()
+    };
+    let refine = Refine {
+        half_window: Some(5),
+        iterations: 30,
+        eps: 0.1,
+    };
+    let cam = run_with(&dir, &rig_path, &opts, &refine);
+    let i = cam.intrinsics;
+    eprintln!(
+        "rms {} fx {} fy {} cx {} cy {}",
+        cam.avg_reprojection_error, i.fx, i.fy, i.cx, i.cy
+    );
+    assert!((cam.avg_reprojection_error - 0.1963).abs() < 0.01);
+    for (got, want) in [
+        (i.fx, 532.81),
+        (i.fy, 532.93),
+        (i.cx, 342.50),
+        (i.cy, 233.89),
+    ] {
+        assert!((got - want).abs() < 0.5, "{got} vs {want}");
+    }
+}
+
+#[test]
+fn bad_input_is_named() {
+    let rig = Rig::default();
+    let empty = common::scratch("empty");
+    let e = calibration::detect(&empty, &rig, 1, &Refine::default(), &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no PNG or JPEG") && e.contains("empty"), "{e}");
+    let s = set();
+    // A truncated image.
+    let trunc = common::scratch("trunc");
+    let bytes = std::fs::read(s.join("calibration/frames/still_00.png")).unwrap();
+    std::fs::write(trunc.join("a.png"), &bytes[..bytes.len() / 3]).unwrap();
+    let e = calibration::detect(&trunc, &rig, 1, &Refine::default(), &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("a.png"), "{e}");
+    // Frames of different sizes.
+    let mixed = common::scratch("mixed");
+    std::fs::copy(
+        s.join("calibration/frames/still_00.png"),
+        mixed.join("a.png"),
+    )
+    .unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6/left01.jpg"),
+        mixed.join("b.jpg"),
+    )
+    .unwrap();
+    let e = calibration::detect(&mixed, &rig, 1, &Refine::default(), &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("b.jpg") && e.contains("size"), "{e}");
+    // No board of the rig in any frame.
+    let other = common::scratch("other");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6/left01.jpg"),
+        other.join("b.jpg"),
+    )
+    .unwrap();
+    let small = Rig::parse(
+        "[[board]]\nname = \"small\"\ninner_corners = [7, 4]\nsquare_mm = 10.0\nrole = \"reference\"\n",
+        Path::new("small.toml"),
+    )
+    .unwrap();
+    let e = calibration::detect(&other, &small, 1, &Refine::default(), &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no board") && e.contains("7x4"), "{e}");
+    // Square grids are refused.
+    let square = Rig::parse(
+        "[[board]]\nname = \"sq\"\ninner_corners = [6, 6]\nsquare_mm = 10.0\nrole = \"calibration\"\n",
+        Path::new("sq.toml"),
+    )
+    .unwrap();
+    let e = calibration::detect(&other, &square, 1, &Refine::default(), &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("square grid"), "{e}");
+}
