@@ -29,6 +29,32 @@ enum Command {
     Synth(SynthArgs),
     /// Calibrate the camera from chessboard frames and fix the motion plane.
     Calibrate(CalibrateArgs),
+    /// Measure the top plate's pose and bending angle in every frame of a run.
+    Analyse(AnalyseArgs),
+}
+
+#[derive(Parser)]
+struct AnalyseArgs {
+    /// Run video (MP4/H.264, AVI/MJPEG) or folder of frames.
+    video: PathBuf,
+    /// Run parameters such as a15c18t135 (default: from the file name).
+    #[arg(long)]
+    params: Option<String>,
+    /// Camera file from `tracker calibrate`.
+    #[arg(long, default_value = "calibration/camera.yml")]
+    calib: PathBuf,
+    /// Rig file with the plate markers.
+    #[arg(long, default_value = "calibration/rig.toml")]
+    rig: PathBuf,
+    /// Results folder; the run's outputs go into <out>/<run>/.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Flag frames whose top-plate fit residual exceeds this (mm).
+    #[arg(long, default_value_t = 0.3)]
+    max_residual: f64,
+    /// Frame rate of a folder of frames.
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
 }
 
 #[derive(Parser)]
@@ -140,6 +166,7 @@ pub fn run() -> i32 {
     let result = match &cli.command {
         Command::Synth(a) => synth_cmd(a, cli.quiet),
         Command::Calibrate(a) => calibrate_cmd(a, cli.quiet),
+        Command::Analyse(a) => analyse_cmd(a, cli.quiet),
     };
     match result {
         Ok(()) => 0,
@@ -312,6 +339,57 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
         for p in written.iter().chain([&fig]) {
             println!("wrote {}", p.display());
         }
+    }
+    Ok(())
+}
+
+/// The run parameters of `--params`, or of the file name.
+fn run_params(given: Option<&str>, video: &std::path::Path) -> Result<RunParams> {
+    match given {
+        Some(p) => Ok(RunParams::parse(p)?),
+        None => RunParams::from_file_name(video).with_context(|| {
+            format!(
+                "{}: the file name does not name the run's parameters; give --params (e.g. --params a15c18t135)",
+                video.display()
+            )
+        }),
+    }
+}
+
+fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<()> {
+    use tracker::calibration::CameraFile;
+    let params = run_params(a.params.as_deref(), &a.video)?;
+    let cam = CameraFile::load(&a.calib)
+        .with_context(|| format!("loading the calibration {}", a.calib.display()))?;
+    let rig = tracker::rig::Rig::load(&a.rig)?;
+    let opts = tracker::tracking::Options {
+        max_residual_mm: a.max_residual,
+        stills_fps: a.fps,
+        ..Default::default()
+    };
+    let bar = progress(0, quiet, params.name().as_str());
+    let track =
+        tracker::tracking::analyse(&a.video, &cam, &a.calib, &rig, &a.rig, &opts, &|i, n| {
+            bar.set_length(n.max(i) as u64);
+            bar.set_position(i as u64);
+        })?;
+    bar.finish_and_clear();
+    let dir = a.out.join(params.name());
+    track.write(&dir)?;
+    if !quiet {
+        println!(
+            "{}: {} frames, {} flagged, {:.0} frames/s; base plate at {:.3} deg (fit {:.3} mm)",
+            params.name(),
+            track.frames,
+            track.frames_flagged,
+            track.frames_per_second,
+            track.base_angle_deg,
+            track.base_residual_mm
+        );
+        if let Some(why) = &track.stopped {
+            println!("warning: {why}");
+        }
+        println!("wrote {}", dir.display());
     }
     Ok(())
 }

@@ -7,12 +7,15 @@
 
 pub mod calibration;
 pub mod camera;
+pub mod detection;
 pub mod error;
 pub mod io;
+pub mod kinematics;
 pub mod model;
 pub mod params;
 pub mod report;
 pub mod rig;
 pub mod synth;
+pub mod tracking;
 
 pub use error::{Error, Result};

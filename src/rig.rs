@@ -44,8 +44,15 @@ pub struct PlateMarkers {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Markers {
+    /// Beam length l_B: at rest T's origin is at (0, l_B) in P.
+    #[serde(default = "default_beam")]
+    pub beam_length_mm: f64,
     pub base: PlateMarkers,
     pub top: PlateMarkers,
+}
+
+fn default_beam() -> f64 {
+    110.0
 }
 
 /// A whole rig file.
@@ -94,6 +101,7 @@ impl Default for Rig {
                 },
             ],
             markers: Some(Markers {
+                beam_length_mm: default_beam(),
                 base: plate(-1.0),
                 top,
             }),
@@ -173,6 +181,9 @@ impl Rig {
             );
         }
         if let Some(m) = &self.markers {
+            if !(m.beam_length_mm > 0.0) {
+                return Err("markers.beam_length_mm: expected a positive length in mm".into());
+            }
             for (name, p) in [("base", &m.base), ("top", &m.top)] {
                 if !(p.dot_diameter_mm > 0.0) {
                     return Err(format!(

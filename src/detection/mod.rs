@@ -1,0 +1,337 @@
+//! Finding the plate markers in a grey frame: dark blobs on the plates'
+//! white faces, measured to sub-pixel precision. Dots are round blobs of the
+//! expected size, lines thin elongated blobs of the expected length;
+//! everything else dark (rolls, beam, cables, plate edges, chessboard
+//! squares) is rejected by shape. Per frame only small windows around the
+//! predicted positions are examined; the whole frame is searched only to
+//! acquire or re-acquire markers.
+
+/// A borrowed 8-bit grey frame.
+#[derive(Clone, Copy)]
+pub struct Gray<'a> {
+    pub w: usize,
+    pub h: usize,
+    pub px: &'a [u8],
+}
+
+/// What kind of marker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Dot,
+    Line,
+}
+
+/// Expected marker sizes in the image (pixels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Expected {
+    pub dot_radius: f64,
+    pub line_length: f64,
+    pub line_width: f64,
+}
+
+impl Expected {
+    fn area(&self, kind: Kind) -> f64 {
+        match kind {
+            Kind::Dot => std::f64::consts::PI * self.dot_radius * self.dot_radius,
+            Kind::Line => self.line_length * self.line_width,
+        }
+    }
+}
+
+/// A measured blob.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Blob {
+    pub kind: Kind,
+    /// Intensity-weighted centroid (pixels, OpenCV convention).
+    pub x: f64,
+    pub y: f64,
+    /// Orientation of the major axis (radians, image coordinates).
+    pub angle: f64,
+    /// Area below the mid threshold (pixels).
+    pub area: f64,
+    /// Major and minor axis lengths from the second moments (pixels).
+    pub major: f64,
+    pub minor: f64,
+}
+
+/// A dark connected component in a window, with its pixel list.
+struct Component {
+    pixels: Vec<(usize, usize)>,
+    touches_border: bool,
+}
+
+/// Classifies a blob's shape as a dot or a line of the expected size.
+fn classify(b: &Blob, e: &Expected) -> Option<Kind> {
+    let ratio = b.major / b.minor.max(1e-6);
+    let dot_ok = ratio < 1.5
+        && (b.area / e.area(Kind::Dot) - 1.0).abs() < 0.45
+        && (b.major / (2.0 * e.dot_radius) - 1.0).abs() < 0.4;
+    let line_ok = ratio > 3.0
+        && (b.area / e.area(Kind::Line) - 1.0).abs() < 0.5
+        && (b.major / e.line_length - 1.0).abs() < 0.3;
+    if dot_ok {
+        Some(Kind::Dot)
+    } else if line_ok {
+        Some(Kind::Line)
+    } else {
+        None
+    }
+}
+
+/// Measures the blob of `comp`: intensity-weighted centroid and second
+/// moments over the component grown by two pixels, weights the darkness
+/// below the local white, clamped to the local contrast.
+fn measure(
+    img: &Gray,
+    comp: &Component,
+    white: f64,
+    black: f64,
+    mask: &mut Vec<u8>,
+    x0: usize,
+    y0: usize,
+    ww: usize,
+    wh: usize,
+) -> Blob {
+    mask.clear();
+    mask.resize(ww * wh, 0);
+    let grow = 2isize;
+    for &(x, y) in &comp.pixels {
+        let (lx, ly) = ((x - x0) as isize, (y - y0) as isize);
+        for dy in -grow..=grow {
+            for dx in -grow..=grow {
+                let (mx, my) = (lx + dx, ly + dy);
+                if mx >= 0 && my >= 0 && (mx as usize) < ww && (my as usize) < wh {
+                    mask[my as usize * ww + mx as usize] = 1;
+                }
+            }
+        }
+    }
+    let span = (white - black).max(1.0);
+    let (mut s, mut sx, mut sy) = (0.0, 0.0, 0.0);
+    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
+    for ly in 0..wh {
+        for lx in 0..ww {
+            if mask[ly * ww + lx] == 0 {
+                continue;
+            }
+            let (x, y) = (x0 + lx, y0 + ly);
+            let v = img.px[y * img.w + x] as f64;
+            let wgt = (white - v).clamp(0.0, span);
+            let (fx, fy) = (x as f64, y as f64);
+            s += wgt;
+            sx += wgt * fx;
+            sy += wgt * fy;
+            sxx += wgt * fx * fx;
+            syy += wgt * fy * fy;
+            sxy += wgt * fx * fy;
+        }
+    }
+    let (cx, cy) = (sx / s, sy / s);
+    let (mxx, myy, mxy) = (sxx / s - cx * cx, syy / s - cy * cy, sxy / s - cx * cy);
+    let common = ((mxx - myy).powi(2) / 4.0 + mxy * mxy).sqrt();
+    let l1 = (mxx + myy) / 2.0 + common;
+    let l2 = ((mxx + myy) / 2.0 - common).max(0.0);
+    Blob {
+        kind: Kind::Dot,
+        x: cx,
+        y: cy,
+        angle: 0.5 * (2.0 * mxy).atan2(mxx - myy),
+        area: s / span,
+        // A uniform rectangle of length L has variance L^2 / 12.
+        major: (12.0 * l1).sqrt(),
+        minor: (12.0 * l2).sqrt(),
+    }
+}
+
+/// Dark components (below the mid level between `white` and `black`) in a
+/// window, by 8-connected flood fill.
+fn components(
+    img: &Gray,
+    x0: usize,
+    y0: usize,
+    x1: usize,
+    y1: usize,
+    thr: u8,
+    seen: &mut Vec<u8>,
+) -> Vec<Component> {
+    let (ww, wh) = (x1 - x0, y1 - y0);
+    seen.clear();
+    seen.resize(ww * wh, 0);
+    let mut out = Vec::new();
+    let mut stack = Vec::new();
+    for ly in 0..wh {
+        for lx in 0..ww {
+            if seen[ly * ww + lx] != 0 || img.px[(y0 + ly) * img.w + x0 + lx] >= thr {
+                continue;
+            }
+            let mut comp = Component {
+                pixels: Vec::new(),
+                touches_border: false,
+            };
+            seen[ly * ww + lx] = 1;
+            stack.push((lx, ly));
+            while let Some((cx, cy)) = stack.pop() {
+                comp.pixels.push((x0 + cx, y0 + cy));
+                if cx == 0 || cy == 0 || cx + 1 == ww || cy + 1 == wh {
+                    comp.touches_border = true;
+                }
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let (nx, ny) = (cx as i64 + dx, cy as i64 + dy);
+                        if nx < 0 || ny < 0 || nx >= ww as i64 || ny >= wh as i64 {
+                            continue;
+                        }
+                        let (nx, ny) = (nx as usize, ny as usize);
+                        let i = ny * ww + nx;
+                        if seen[i] == 0 && img.px[(y0 + ny) * img.w + x0 + nx] < thr {
+                            seen[i] = 1;
+                            stack.push((nx, ny));
+                        }
+                    }
+                }
+            }
+            out.push(comp);
+        }
+    }
+    out
+}
+
+/// Scratch buffers reused between calls.
+#[derive(Default)]
+pub struct Scratch {
+    seen: Vec<u8>,
+    mask: Vec<u8>,
+    hist: Vec<u32>,
+}
+
+/// Local white and black levels of a window: the 90th and 2nd percentiles.
+fn levels(
+    img: &Gray,
+    x0: usize,
+    y0: usize,
+    x1: usize,
+    y1: usize,
+    hist: &mut Vec<u32>,
+) -> (f64, f64) {
+    hist.clear();
+    hist.resize(256, 0);
+    for y in y0..y1 {
+        for &v in &img.px[y * img.w + x0..y * img.w + x1] {
+            hist[v as usize] += 1;
+        }
+    }
+    let n: u32 = hist.iter().sum();
+    let pct = |p: f64| {
+        let target = (p * n as f64) as u32;
+        let mut acc = 0;
+        for (v, c) in hist.iter().enumerate() {
+            acc += c;
+            if acc > target {
+                return v as f64;
+            }
+        }
+        255.0
+    };
+    (pct(0.9), pct(0.02))
+}
+
+/// Looks for a marker of `kind` near (px, py) within a square window of
+/// half-size `half`: the dark component of the right shape closest to the
+/// prediction. `None` when there is none (occluded, out of view, blurred
+/// beyond recognition).
+pub fn find_near(
+    img: &Gray,
+    kind: Kind,
+    e: &Expected,
+    px: f64,
+    py: f64,
+    half: f64,
+    scratch: &mut Scratch,
+) -> Option<Blob> {
+    if !(px.is_finite() && py.is_finite()) {
+        return None;
+    }
+    let x0 = (px - half).floor().max(0.0) as usize;
+    let y0 = (py - half).floor().max(0.0) as usize;
+    let x1 = ((px + half).ceil() as usize + 1).min(img.w);
+    let y1 = ((py + half).ceil() as usize + 1).min(img.h);
+    if x1 <= x0 + 4 || y1 <= y0 + 4 {
+        return None;
+    }
+    let (white, black) = levels(img, x0, y0, x1, y1, &mut scratch.hist);
+    if white - black < 40.0 {
+        return None;
+    }
+    let thr = ((white + black) / 2.0).round() as u8;
+    let comps = components(img, x0, y0, x1, y1, thr, &mut scratch.seen);
+    let mut best: Option<(f64, Blob)> = None;
+    for c in comps
+        .iter()
+        .filter(|c| !c.touches_border && c.pixels.len() >= 4)
+    {
+        let b = measure(
+            img,
+            c,
+            white,
+            black,
+            &mut scratch.mask,
+            x0,
+            y0,
+            x1 - x0,
+            y1 - y0,
+        );
+        if classify(&b, e) != Some(kind) {
+            continue;
+        }
+        let d = (b.x - px).hypot(b.y - py);
+        if best.as_ref().map(|(bd, _)| d < *bd).unwrap_or(true) {
+            best = Some((d, Blob { kind, ..b }));
+        }
+    }
+    best.map(|(_, b)| b)
+}
+
+/// Every dot- or line-shaped blob in the whole frame (tiled local
+/// thresholds, so that lighting gradients do not matter).
+pub fn find_all(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Blob> {
+    // Tiles a few marker sizes wide, overlapping by half, so that every
+    // marker lies wholly inside at least one tile.
+    let tile = (4.0 * e.line_length.max(4.0 * e.dot_radius)).ceil() as usize;
+    let step = (tile / 2).max(8);
+    let mut found: Vec<Blob> = Vec::new();
+    let mut y0 = 0;
+    while y0 < img.h {
+        let mut x0 = 0;
+        while x0 < img.w {
+            let (x1, y1) = ((x0 + tile).min(img.w), (y0 + tile).min(img.h));
+            let (white, black) = levels(img, x0, y0, x1, y1, &mut scratch.hist);
+            if white - black >= 40.0 {
+                let thr = ((white + black) / 2.0).round() as u8;
+                for c in components(img, x0, y0, x1, y1, thr, &mut scratch.seen) {
+                    if c.touches_border || c.pixels.len() < 4 {
+                        continue;
+                    }
+                    let b = measure(
+                        img,
+                        &c,
+                        white,
+                        black,
+                        &mut scratch.mask,
+                        x0,
+                        y0,
+                        x1 - x0,
+                        y1 - y0,
+                    );
+                    if let Some(kind) = classify(&b, e) {
+                        if found.iter().all(|f| (f.x - b.x).hypot(f.y - b.y) > 2.0) {
+                            found.push(Blob { kind, ..b });
+                        }
+                    }
+                }
+            }
+            x0 += step;
+        }
+        y0 += step;
+    }
+    found
+}

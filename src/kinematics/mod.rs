@@ -1,0 +1,152 @@
+//! From marker positions in the motion plane to plate poses: least-squares
+//! rigid fits of each plate's markers (two dots and the line's two ends) to
+//! their layout in the rig file. The base plate fixes the frame P (its pose
+//! is fixed: a robust mean over frames); the top plate gives (x, y, alpha).
+
+use crate::rig::PlateMarkers;
+use nalgebra::{Matrix2, Vector2};
+
+/// A 2-D rigid transform (possibly with a reflection): `p' = r p + t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rigid {
+    pub r: Matrix2<f64>,
+    pub t: Vector2<f64>,
+}
+
+impl Rigid {
+    pub fn apply(&self, p: Vector2<f64>) -> Vector2<f64> {
+        self.r * p + self.t
+    }
+
+    pub fn inverse(&self) -> Rigid {
+        let ri = self.r.transpose();
+        Rigid {
+            r: ri,
+            t: -(ri * self.t),
+        }
+    }
+
+    /// Rotation angle (radians) of the proper part.
+    pub fn angle(&self) -> f64 {
+        self.r[(1, 0)].atan2(self.r[(0, 0)])
+    }
+
+    /// Whether the transform mirrors.
+    pub fn reflects(&self) -> bool {
+        self.r.determinant() < 0.0
+    }
+
+    /// A proper or mirrored rotation by `angle` with translation `t`.
+    pub fn from_parts(angle: f64, mirror: bool, t: Vector2<f64>) -> Rigid {
+        let (s, c) = angle.sin_cos();
+        let rot = Matrix2::new(c, -s, s, c);
+        let m = if mirror {
+            Matrix2::new(1.0, 0.0, 0.0, -1.0)
+        } else {
+            Matrix2::identity()
+        };
+        Rigid { r: rot * m, t }
+    }
+}
+
+/// The least-squares rigid transform taking `from` onto `to`, with the
+/// RMS residual. `mirror` fits a reflection instead of a proper rotation.
+pub fn fit(from: &[Vector2<f64>], to: &[Vector2<f64>], mirror: bool) -> (Rigid, f64) {
+    let n = from.len() as f64;
+    let m = if mirror {
+        Matrix2::new(1.0, 0.0, 0.0, -1.0)
+    } else {
+        Matrix2::identity()
+    };
+    let src: Vec<Vector2<f64>> = from.iter().map(|p| m * p).collect();
+    let cf = src.iter().sum::<Vector2<f64>>() / n;
+    let ct = to.iter().sum::<Vector2<f64>>() / n;
+    let (mut a, mut b) = (0.0, 0.0);
+    for (p, q) in src.iter().zip(to) {
+        let (p, q) = (p - cf, q - ct);
+        a += p.dot(&q);
+        b += p.x * q.y - p.y * q.x;
+    }
+    let angle = b.atan2(a);
+    let (s, c) = angle.sin_cos();
+    let rot = Matrix2::new(c, -s, s, c);
+    let r = rot * m;
+    let t = ct - rot * cf;
+    let rig = Rigid { r, t };
+    let ss: f64 = from
+        .iter()
+        .zip(to)
+        .map(|(p, q)| (rig.apply(*p) - q).norm_squared())
+        .sum();
+    (rig, (ss / n).sqrt())
+}
+
+/// A plate's four fit points in its own frame: the two dot centres and the
+/// line's two ends.
+pub fn layout(m: &PlateMarkers) -> [Vector2<f64>; 4] {
+    let v = |p: [f64; 2]| Vector2::new(p[0], p[1]);
+    [v(m.dots[0]), v(m.dots[1]), v(m.line[0]), v(m.line[1])]
+}
+
+/// Measured fit points of a plate: dot centres, and the line's ends from
+/// its measured centre and direction (the direction's sign chosen to match
+/// the layout's order, given an estimate `hint` of the plate's rotation from
+/// its frame into the measurement frame).
+pub fn measured_points(
+    dots: [Vector2<f64>; 2],
+    line_centre: Vector2<f64>,
+    line_dir: Vector2<f64>,
+    m: &PlateMarkers,
+    hint: &Matrix2<f64>,
+) -> [Vector2<f64>; 4] {
+    let l = layout(m);
+    let expected = hint * (l[3] - l[2]);
+    let d = if line_dir.dot(&expected) >= 0.0 {
+        line_dir
+    } else {
+        -line_dir
+    };
+    let half = 0.5 * (l[3] - l[2]).norm();
+    [
+        dots[0],
+        dots[1],
+        line_centre - d * half,
+        line_centre + d * half,
+    ]
+}
+
+/// The median of a set of values (NaN for none).
+pub fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_recovers_transform_with_and_without_mirror() {
+        let pts = [
+            Vector2::new(-15.0, -8.0),
+            Vector2::new(15.0, -8.0),
+            Vector2::new(0.0, -26.0),
+            Vector2::new(0.0, -14.0),
+        ];
+        for mirror in [false, true] {
+            let truth = Rigid::from_parts(0.3, mirror, Vector2::new(5.0, -2.0));
+            let moved: Vec<_> = pts.iter().map(|p| truth.apply(*p)).collect();
+            let (got, rms) = fit(&pts, &moved, mirror);
+            assert!(rms < 1e-12);
+            assert!((got.r - truth.r).norm() < 1e-12 && (got.t - truth.t).norm() < 1e-12);
+        }
+    }
+}

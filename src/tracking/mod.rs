@@ -1,0 +1,577 @@
+//! `tracker analyse`, the measurement: finds the six plate markers by shape
+//! in the first usable frame, tracks them frame to frame in small windows
+//! (constant-velocity prediction, whole-frame search to re-acquire), maps
+//! them into the motion plane through the calibration and turns them into
+//! the top plate's pose per frame. A frame with a marker missing or a poor
+//! fit is flagged, never filled in.
+
+mod source;
+
+pub use source::{decode_only, Frame, Source, SourceInfo};
+
+use crate::calibration::{CameraFile, PlaneFix};
+use crate::camera::Intrinsics;
+use crate::detection::{self, Blob, Expected, Gray, Kind, Scratch};
+use crate::error::{Error, Result};
+use crate::kinematics::{self, Rigid};
+use crate::rig::{Markers, PlateMarkers, Rig};
+use nalgebra::{Matrix2, Vector2, Vector3};
+use serde::Serialize;
+use std::path::Path;
+
+/// Tracking options.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// A frame whose top-plate fit residual exceeds this (mm) is flagged.
+    pub max_residual_mm: f64,
+    /// Frames searched for the markers before giving up.
+    pub search_frames: usize,
+    /// Frame rate assumed for a folder of stills.
+    pub stills_fps: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            max_residual_mm: 0.3,
+            search_frames: 30,
+            stills_fps: 30.0,
+        }
+    }
+}
+
+/// One frame's result.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Row {
+    pub frame: usize,
+    pub t_s: f64,
+    pub alpha_deg: f64,
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub residual_mm: f64,
+    pub markers_found: u32,
+    pub ok: bool,
+}
+
+/// A whole run's track.
+#[derive(Debug, Clone, Serialize)]
+pub struct Track {
+    pub video: String,
+    pub frames: usize,
+    pub fps: f64,
+    pub frames_flagged: usize,
+    /// Marker sizes expected from the calibration (pixels).
+    pub expected_dot_diameter_px: f64,
+    pub expected_line_length_px: f64,
+    /// Marker sizes seen (median over frames, pixels).
+    pub seen_dot_diameter_px: f64,
+    pub seen_line_length_px: f64,
+    pub calibration: String,
+    pub base_angle_deg: f64,
+    pub base_residual_mm: f64,
+    pub processing_s: f64,
+    pub frames_per_second: f64,
+    /// Set when the video ended early (truncated): where and why.
+    pub stopped: Option<String>,
+    #[serde(skip)]
+    pub rows: Vec<Row>,
+}
+
+/// The image-to-plane geometry of a calibration.
+struct PlaneMap {
+    intr: Intrinsics,
+    plane: PlaneFix,
+}
+
+impl PlaneMap {
+    fn to_plane(&self, px: Vector2<f64>) -> Vector2<f64> {
+        self.plane.image_to_plane(&self.intr, px)
+    }
+
+    fn to_image(&self, p: Vector2<f64>) -> Vector2<f64> {
+        let pose = self.plane.pose();
+        let c = pose.r * Vector3::new(p.x, p.y, 0.0) + pose.t;
+        self.intr
+            .to_pixel(self.intr.distort(Vector2::new(c.x / c.z, c.y / c.z)))
+    }
+
+    /// Whether P (Z towards the camera) is the plane frame mirrored: true
+    /// when the plane frame's z axis points away from the camera, as a
+    /// chessboard's does seen from the front.
+    fn mirrored(&self) -> bool {
+        self.plane.pose().r[(2, 2)] > 0.0
+    }
+
+    /// Pixels per millimetre around an image point.
+    fn scale_at(&self, px: Vector2<f64>) -> f64 {
+        let p = self.to_plane(px);
+        (self.to_image(p + Vector2::new(1.0, 0.0)) - self.to_image(p)).norm()
+    }
+}
+
+/// A candidate plate: dots and line found together in the layout's shape.
+#[derive(Debug, Clone, Copy)]
+struct PlateFound {
+    blobs: [Blob; 3],
+    residual: f64,
+}
+
+fn plate_points(
+    blobs: &[Blob; 3],
+    map: &PlaneMap,
+    m: &PlateMarkers,
+    hint: &Matrix2<f64>,
+) -> [Vector2<f64>; 4] {
+    let dots = [
+        map.to_plane(Vector2::new(blobs[0].x, blobs[0].y)),
+        map.to_plane(Vector2::new(blobs[1].x, blobs[1].y)),
+    ];
+    let c = Vector2::new(blobs[2].x, blobs[2].y);
+    let (s, co) = blobs[2].angle.sin_cos();
+    let half = 0.25 * blobs[2].major;
+    let a = map.to_plane(c - Vector2::new(co, s) * half);
+    let b = map.to_plane(c + Vector2::new(co, s) * half);
+    let dir = (b - a).normalize();
+    kinematics::measured_points(dots, map.to_plane(c), dir, m, hint)
+}
+
+/// Fits a plate's layout to three blobs (both dot orders, both
+/// handednesses), keeping the best.
+fn fit_plate(
+    dots: [Blob; 2],
+    line: Blob,
+    map: &PlaneMap,
+    m: &PlateMarkers,
+    mirror: bool,
+) -> Option<PlateFound> {
+    let layout = kinematics::layout(m);
+    let mut best: Option<PlateFound> = None;
+    for order in [[dots[0], dots[1]], [dots[1], dots[0]]] {
+        let blobs = [order[0], order[1], line];
+        {
+            let mir = mirror;
+            // The dots alone give the rotation hint for the line's sign.
+            let d = [
+                map.to_plane(Vector2::new(order[0].x, order[0].y)),
+                map.to_plane(Vector2::new(order[1].x, order[1].y)),
+            ];
+            let (r, _) = kinematics::fit(&layout[..2], &d, mir);
+            let pts = plate_points(&blobs, map, m, &r.r);
+            let (_, res) = kinematics::fit(&layout, &pts, mir);
+            if best.as_ref().map(|b| res < b.residual).unwrap_or(true) {
+                best = Some(PlateFound {
+                    blobs,
+                    residual: res,
+                });
+            }
+        }
+    }
+    best
+}
+
+/// All plates of layout `m` among the blobs, best first.
+fn find_plates(blobs: &[Blob], map: &PlaneMap, m: &PlateMarkers, mirror: bool) -> Vec<PlateFound> {
+    let dots: Vec<&Blob> = blobs.iter().filter(|b| b.kind == Kind::Dot).collect();
+    let lines: Vec<&Blob> = blobs.iter().filter(|b| b.kind == Kind::Line).collect();
+    let sep = (Vector2::from(m.dots[0]) - Vector2::from(m.dots[1])).norm();
+    let mut out = Vec::new();
+    for i in 0..dots.len() {
+        for j in i + 1..dots.len() {
+            let (a, b) = (
+                map.to_plane(Vector2::new(dots[i].x, dots[i].y)),
+                map.to_plane(Vector2::new(dots[j].x, dots[j].y)),
+            );
+            if ((a - b).norm() / sep - 1.0).abs() > 0.15 {
+                continue;
+            }
+            for l in &lines {
+                if let Some(p) = fit_plate([*dots[i], *dots[j]], **l, map, m, mirror) {
+                    if p.residual < 1.0 {
+                        out.push(p);
+                    }
+                }
+            }
+        }
+    }
+    out.sort_by(|a, b| a.residual.total_cmp(&b.residual));
+    out
+}
+
+/// Identifies base and top plates among the blobs of one frame. Which is
+/// which follows from the layouts: each plate's line lies on a known side of
+/// its dots relative to the other plate, never from image position.
+fn identify(
+    blobs: &[Blob],
+    map: &PlaneMap,
+    markers: &Markers,
+    beam_mm: f64,
+) -> Option<(PlateFound, PlateFound)> {
+    let mirror = map.mirrored();
+    let bases = find_plates(blobs, map, &markers.base, mirror);
+    let tops = find_plates(blobs, map, &markers.top, mirror);
+    let mid = |m: &PlateMarkers| (Vector2::from(m.dots[0]) + Vector2::from(m.dots[1])) / 2.0;
+    let line_mid = |m: &PlateMarkers| (Vector2::from(m.line[0]) + Vector2::from(m.line[1])) / 2.0;
+    // At rest T is at (0, beam) in P.
+    let top_mid_p = mid(&markers.top) + Vector2::new(0.0, beam_mm);
+    let d = top_mid_p - mid(&markers.base);
+    let base_side = (line_mid(&markers.base) - mid(&markers.base))
+        .dot(&d)
+        .signum();
+    let top_side = (line_mid(&markers.top) - mid(&markers.top))
+        .dot(&-d)
+        .signum();
+    let side = |p: &PlateFound, other: &PlateFound| {
+        let c = |q: &PlateFound, k: usize| Vector2::new(q.blobs[k].x, q.blobs[k].y);
+        let m = map.to_plane((c(p, 0) + c(p, 1)) / 2.0);
+        let o = map.to_plane((c(other, 0) + c(other, 1)) / 2.0);
+        (map.to_plane(c(p, 2)) - m).dot(&(o - m)).signum()
+    };
+    let mut best: Option<(f64, PlateFound, PlateFound)> = None;
+    for b in &bases {
+        for t in &tops {
+            let shared = b
+                .blobs
+                .iter()
+                .any(|x| t.blobs.iter().any(|y| x.x == y.x && x.y == y.y));
+            if shared {
+                continue;
+            }
+            if side(b, t) != base_side || side(t, b) != top_side {
+                continue;
+            }
+            let score = b.residual + t.residual;
+            if best.as_ref().map(|x| score < x.0).unwrap_or(true) {
+                best = Some((score, *b, *t));
+            }
+        }
+    }
+    best.map(|(_, b, t)| (b, t))
+}
+
+/// A marker's tracking state.
+#[derive(Debug, Clone, Copy)]
+struct MarkerTrack {
+    kind: Kind,
+    last: Vector2<f64>,
+    velocity: Vector2<f64>,
+    missing: usize,
+}
+
+impl MarkerTrack {
+    fn predict(&self) -> Vector2<f64> {
+        self.last + self.velocity * (1 + self.missing) as f64
+    }
+}
+
+/// Per-frame measurements before the base pose is known.
+struct Measured {
+    row: Row,
+    /// Top plate frame to board frame, and the base's (P to board).
+    top: Option<(Rigid, f64)>,
+    base: Option<(Rigid, f64)>,
+}
+
+/// Analyses one video or folder of frames.
+pub fn analyse(
+    video: &Path,
+    cam: &CameraFile,
+    cam_path: &Path,
+    rig: &Rig,
+    rig_path: &Path,
+    opts: &Options,
+    progress: &dyn Fn(usize, usize),
+) -> Result<Track> {
+    let markers = rig.markers(rig_path)?;
+    let plane = cam.plane.clone().ok_or_else(|| {
+        Error::bad_file(
+            cam_path,
+            "this calibration has no motion plane (no reference board was found when calibrating)",
+        )
+    })?;
+    let map = PlaneMap {
+        intr: cam.intrinsics,
+        plane,
+    };
+    let src = Source::open(video, opts.stills_fps)?;
+    let info = src.info.clone();
+    if (info.width, info.height) != (cam.image_width, cam.image_height) {
+        return Err(Error::bad_file(
+            video,
+            format!(
+                "frames are {}x{} but the calibration {} is for {}x{}",
+                info.width,
+                info.height,
+                cam_path.display(),
+                cam.image_width,
+                cam.image_height
+            ),
+        ));
+    }
+    let scale = map.scale_at(Vector2::new(
+        info.width as f64 / 2.0,
+        info.height as f64 / 2.0,
+    ));
+    let expected = Expected {
+        dot_radius: 0.5 * markers.top.dot_diameter_mm * scale,
+        line_length: (Vector2::from(markers.top.line[0]) - Vector2::from(markers.top.line[1]))
+            .norm()
+            * scale,
+        line_width: markers.top.line_width_mm * scale,
+    };
+    let start = std::time::Instant::now();
+    let (rx, handle) = src.start();
+    let mut scratch = Scratch::default();
+    let mut tracks: Option<[MarkerTrack; 6]> = None;
+    let mirror = map.mirrored();
+    let mut measured: Vec<Measured> = Vec::new();
+    let mut pending: Vec<Row> = Vec::new();
+    let (mut dot_sizes, mut line_sizes) = (Vec::new(), Vec::new());
+    let beam = markers.beam_length_mm;
+    for frame in rx.iter() {
+        let img = Gray {
+            w: frame.w,
+            h: frame.h,
+            px: &frame.gray,
+        };
+        let blank = Row {
+            frame: frame.index,
+            t_s: frame.t_s,
+            alpha_deg: f64::NAN,
+            x_mm: f64::NAN,
+            y_mm: f64::NAN,
+            residual_mm: f64::NAN,
+            markers_found: 0,
+            ok: false,
+        };
+        if tracks.is_none() {
+            if frame.index >= opts.search_frames {
+                break;
+            }
+            let blobs = detection::find_all(&img, &expected, &mut scratch);
+            if let Some((b, t)) = identify(&blobs, &map, markers, beam) {
+                let mk = |bl: &Blob| MarkerTrack {
+                    kind: bl.kind,
+                    last: Vector2::new(bl.x, bl.y),
+                    velocity: Vector2::zeros(),
+                    missing: 0,
+                };
+                tracks = Some([
+                    mk(&b.blobs[0]),
+                    mk(&b.blobs[1]),
+                    mk(&b.blobs[2]),
+                    mk(&t.blobs[0]),
+                    mk(&t.blobs[1]),
+                    mk(&t.blobs[2]),
+                ]);
+            } else {
+                pending.push(blank);
+                progress(frame.index + 1, info.frames);
+                continue;
+            }
+        }
+        let tr = tracks.as_mut().expect("acquired");
+        let mut found: [Option<Blob>; 6] = [None; 6];
+        for (k, t) in tr.iter_mut().enumerate() {
+            let p = t.predict();
+            let speed = t.velocity.norm();
+            let size = match t.kind {
+                Kind::Dot => 2.2 * expected.dot_radius,
+                Kind::Line => 0.5 * expected.line_length + 2.0 * expected.line_width,
+            };
+            let mut half = size + 0.6 * speed + 4.0;
+            let mut b = detection::find_near(&img, t.kind, &expected, p.x, p.y, half, &mut scratch);
+            if b.is_none() {
+                half = 2.0 * half + 4.0 * speed;
+                b = detection::find_near(
+                    &img,
+                    t.kind,
+                    &expected,
+                    t.last.x,
+                    t.last.y,
+                    half,
+                    &mut scratch,
+                );
+            }
+            match b {
+                Some(bl) => {
+                    let now = Vector2::new(bl.x, bl.y);
+                    t.velocity = if t.missing == 0 {
+                        now - t.last
+                    } else {
+                        Vector2::zeros()
+                    };
+                    t.last = now;
+                    t.missing = 0;
+                    found[k] = Some(bl);
+                    match bl.kind {
+                        Kind::Dot => dot_sizes.push(bl.major),
+                        Kind::Line => line_sizes.push(bl.major),
+                    }
+                }
+                None => t.missing += 1,
+            }
+        }
+        // Re-acquire a plate lost for a few frames by a whole-frame search.
+        for plate in 0..2 {
+            let lost = (0..3).any(|k| tr[plate * 3 + k].missing >= 3);
+            if lost && frame.index % 5 == 0 {
+                let blobs = detection::find_all(&img, &expected, &mut scratch);
+                let m = if plate == 0 {
+                    &markers.base
+                } else {
+                    &markers.top
+                };
+                let last = (tr[plate * 3].last + tr[plate * 3 + 1].last) / 2.0;
+                let near = find_plates(&blobs, &map, m, mirror)
+                    .into_iter()
+                    .min_by(|a, b| {
+                        let c = |p: &PlateFound| {
+                            (Vector2::new(p.blobs[0].x + p.blobs[1].x, p.blobs[0].y + p.blobs[1].y)
+                                / 2.0
+                                - last)
+                                .norm()
+                        };
+                        c(a).total_cmp(&c(b))
+                    });
+                if let Some(p) = near {
+                    for k in 0..3 {
+                        let bl = p.blobs[k];
+                        tr[plate * 3 + k] = MarkerTrack {
+                            kind: bl.kind,
+                            last: Vector2::new(bl.x, bl.y),
+                            velocity: Vector2::zeros(),
+                            missing: 0,
+                        };
+                        found[plate * 3 + k] = Some(bl);
+                    }
+                }
+            }
+        }
+        let plate_fit = |plate: usize, m: &PlateMarkers| -> Option<(Rigid, f64)> {
+            let bl = [
+                found[plate * 3]?,
+                found[plate * 3 + 1]?,
+                found[plate * 3 + 2]?,
+            ];
+            let layout = kinematics::layout(m);
+            let d = [
+                map.to_plane(Vector2::new(bl[0].x, bl[0].y)),
+                map.to_plane(Vector2::new(bl[1].x, bl[1].y)),
+            ];
+            let (r, _) = kinematics::fit(&layout[..2], &d, mirror);
+            let pts = plate_points(&bl, &map, m, &r.r);
+            Some(kinematics::fit(&layout, &pts, mirror))
+        };
+        let row = Row {
+            markers_found: found.iter().filter(|f| f.is_some()).count() as u32,
+            ..blank
+        };
+        measured.push(Measured {
+            row,
+            base: plate_fit(0, &markers.base),
+            top: plate_fit(1, &markers.top),
+        });
+        progress(frame.index + 1, info.frames);
+    }
+    let end = handle
+        .join()
+        .map_err(|_| Error::bad_file(video, "the decoding thread failed"))??;
+    if tracks.is_none() {
+        return Err(Error::bad_file(
+            video,
+            format!(
+                "the plate markers were not found in the first {} frames (expected dots of {:.1} px and lines of {:.1} px from the calibration)",
+                pending.len(),
+                2.0 * expected.dot_radius,
+                expected.line_length
+            ),
+        ));
+    }
+    // The base is fixed: its pose is the median over frames.
+    let bases: Vec<&(Rigid, f64)> = measured.iter().filter_map(|m| m.base.as_ref()).collect();
+    if bases.is_empty() {
+        return Err(Error::bad_file(
+            video,
+            "the base plate's markers were never measured together",
+        ));
+    }
+    let med = |f: &dyn Fn(&(Rigid, f64)) -> f64| {
+        let mut v: Vec<f64> = bases.iter().map(|b| f(b)).collect();
+        kinematics::median(&mut v)
+    };
+    let base = Rigid::from_parts(
+        med(&|b| b.0.angle()),
+        mirror,
+        Vector2::new(med(&|b| b.0.t.x), med(&|b| b.0.t.y)),
+    );
+    let base_res = med(&|b| b.1);
+    let to_p = base.inverse();
+    let mut rows: Vec<Row> = pending;
+    for m in &measured {
+        let mut row = m.row;
+        if let Some((top, res)) = m.top {
+            let pose = Rigid {
+                r: to_p.r * top.r,
+                t: to_p.apply(top.t),
+            };
+            row.alpha_deg = pose.angle().to_degrees();
+            row.x_mm = pose.t.x;
+            row.y_mm = pose.t.y;
+            row.residual_mm = res;
+            row.ok = res <= opts.max_residual_mm;
+            if !row.ok {
+                row.alpha_deg = f64::NAN;
+                row.x_mm = f64::NAN;
+                row.y_mm = f64::NAN;
+            }
+        }
+        rows.push(row);
+    }
+    let elapsed = start.elapsed().as_secs_f64();
+    let seen = |v: &mut Vec<f64>| kinematics::median(v);
+    Ok(Track {
+        video: video.to_string_lossy().into_owned(),
+        frames: rows.len(),
+        fps: info.fps,
+        frames_flagged: rows.iter().filter(|r| !r.ok).count(),
+        expected_dot_diameter_px: 2.0 * expected.dot_radius,
+        expected_line_length_px: expected.line_length,
+        seen_dot_diameter_px: seen(&mut dot_sizes),
+        seen_line_length_px: seen(&mut line_sizes),
+        calibration: cam_path.to_string_lossy().into_owned(),
+        base_angle_deg: base.angle().to_degrees(),
+        base_residual_mm: base_res,
+        processing_s: elapsed,
+        frames_per_second: rows.len() as f64 / elapsed.max(1e-9),
+        stopped: match end {
+            source::End::Complete => None,
+            source::End::Truncated(why) => Some(why),
+        },
+        rows,
+    })
+}
+
+impl Track {
+    /// The per-frame table.
+    pub fn table(&self) -> polars::prelude::DataFrame {
+        use polars::prelude::*;
+        let r = &self.rows;
+        df!(
+            "frame" => r.iter().map(|r| r.frame as u32).collect::<Vec<_>>(),
+            "t_s" => r.iter().map(|r| r.t_s).collect::<Vec<_>>(),
+            "alpha_deg" => r.iter().map(|r| r.alpha_deg).collect::<Vec<_>>(),
+            "x_mm" => r.iter().map(|r| r.x_mm).collect::<Vec<_>>(),
+            "y_mm" => r.iter().map(|r| r.y_mm).collect::<Vec<_>>(),
+            "residual_mm" => r.iter().map(|r| r.residual_mm).collect::<Vec<_>>(),
+            "markers_found" => r.iter().map(|r| r.markers_found).collect::<Vec<_>>(),
+            "ok" => r.iter().map(|r| r.ok).collect::<Vec<_>>(),
+        )
+        .expect("columns of equal length")
+    }
+
+    /// Writes `angles.parquet`, `angles.csv` and `track.json` into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        crate::io::write_table(&mut self.table(), dir, "angles")?;
+        crate::io::write_json(&dir.join("track.json"), self)
+    }
+}

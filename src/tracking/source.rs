@@ -1,0 +1,215 @@
+//! Frame sources: a video decoded sequentially by OpenCV's videoio (never
+//! seeking), or a folder of still frames, delivered as grey frames on a
+//! decoding thread so that decoding and tracking overlap.
+
+use crate::error::{Error, Result};
+use opencv::core::Mat;
+use opencv::prelude::*;
+use opencv::{imgproc, videoio};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, Receiver};
+use std::thread::JoinHandle;
+
+/// One decoded frame.
+pub struct Frame {
+    pub index: usize,
+    /// Timestamp from the container (s), or index / fps.
+    pub t_s: f64,
+    pub w: usize,
+    pub h: usize,
+    pub gray: Vec<u8>,
+}
+
+/// What is known of a source before decoding.
+#[derive(Debug, Clone)]
+pub struct SourceInfo {
+    pub fps: f64,
+    /// Frame count the container claims (0 when unknown).
+    pub frames: usize,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// How decoding ended.
+pub enum End {
+    /// All frames decoded.
+    Complete,
+    /// Decoding stopped early: the reason, after the frames delivered.
+    Truncated(String),
+}
+
+enum Kind {
+    Video(videoio::VideoCapture),
+    Stills(Vec<PathBuf>),
+}
+
+/// An opened source.
+pub struct Source {
+    path: PathBuf,
+    kind: Kind,
+    pub info: SourceInfo,
+}
+
+fn gray_of(frame: &Mat, path: &Path) -> Result<Mat> {
+    if frame.channels() == 1 {
+        return Ok(frame.clone());
+    }
+    let mut g = Mat::default();
+    imgproc::cvt_color_def(frame, &mut g, imgproc::COLOR_BGR2GRAY).map_err(Error::cv(format!(
+        "{}: converting a frame to grey",
+        path.display()
+    )))?;
+    Ok(g)
+}
+
+fn mat_bytes(m: &Mat) -> Vec<u8> {
+    m.data_bytes().map(|b| b.to_vec()).unwrap_or_default()
+}
+
+impl Source {
+    /// Opens a video file or a folder of PNG/JPEG frames (at `fps`).
+    pub fn open(path: &Path, stills_fps: f64) -> Result<Source> {
+        if path.is_dir() {
+            let files = crate::calibration::image_files(path)?;
+            let first = crate::calibration::read_gray(&files[0])?;
+            return Ok(Source {
+                path: path.to_path_buf(),
+                info: SourceInfo {
+                    fps: stills_fps,
+                    frames: files.len(),
+                    width: first.cols() as u32,
+                    height: first.rows() as u32,
+                },
+                kind: Kind::Stills(files),
+            });
+        }
+        if !path.is_file() {
+            return Err(Error::bad_file(
+                path,
+                "no such video file or folder of frames",
+            ));
+        }
+        let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+        if meta.len() == 0 {
+            return Err(Error::bad_file(path, "the video file is empty"));
+        }
+        let cap = videoio::VideoCapture::from_file(&*path.to_string_lossy(), videoio::CAP_FFMPEG)
+            .map_err(Error::cv(format!("opening {}", path.display())))?;
+        if !cap.is_opened().unwrap_or(false) {
+            return Err(Error::bad_file(
+                path,
+                "not a video that OpenCV can decode (MP4/H.264, AVI/MJPEG)",
+            ));
+        }
+        let get = |p| cap.get(p).unwrap_or(0.0);
+        let fps = get(videoio::CAP_PROP_FPS);
+        let info = SourceInfo {
+            fps: if fps > 0.0 && fps.is_finite() {
+                fps
+            } else {
+                30.0
+            },
+            frames: get(videoio::CAP_PROP_FRAME_COUNT).max(0.0) as usize,
+            width: get(videoio::CAP_PROP_FRAME_WIDTH) as u32,
+            height: get(videoio::CAP_PROP_FRAME_HEIGHT) as u32,
+        };
+        if info.width == 0 || info.height == 0 {
+            return Err(Error::bad_file(
+                path,
+                "the video has no frame size (not a video?)",
+            ));
+        }
+        Ok(Source {
+            path: path.to_path_buf(),
+            kind: Kind::Video(cap),
+            info,
+        })
+    }
+
+    /// Starts decoding on its own thread; frames arrive in order on the
+    /// receiver, and the thread's result says how decoding ended.
+    pub fn start(self) -> (Receiver<Frame>, JoinHandle<Result<End>>) {
+        let (tx, rx) = sync_channel::<Frame>(8);
+        let handle = std::thread::spawn(move || -> Result<End> {
+            let path = self.path;
+            let fps = self.info.fps;
+            match self.kind {
+                Kind::Stills(files) => {
+                    for (index, f) in files.iter().enumerate() {
+                        let g = crate::calibration::read_gray(f)?;
+                        let frame = Frame {
+                            index,
+                            t_s: index as f64 / fps,
+                            w: g.cols() as usize,
+                            h: g.rows() as usize,
+                            gray: mat_bytes(&g),
+                        };
+                        if tx.send(frame).is_err() {
+                            break;
+                        }
+                    }
+                    Ok(End::Complete)
+                }
+                Kind::Video(mut cap) => {
+                    let mut m = Mat::default();
+                    let mut index = 0;
+                    let mut last_t = f64::NEG_INFINITY;
+                    loop {
+                        match cap.read(&mut m) {
+                            Ok(true) if !m.empty() => {}
+                            Ok(_) => break,
+                            Err(e) => {
+                                return Ok(End::Truncated(format!(
+                                    "decoding stopped after frame {index}: {e}"
+                                )))
+                            }
+                        }
+                        let pos = cap.get(videoio::CAP_PROP_POS_MSEC).unwrap_or(-1.0) / 1000.0;
+                        let t_s = if pos.is_finite() && pos >= 0.0 && pos > last_t && index > 0 {
+                            pos
+                        } else {
+                            index as f64 / fps
+                        };
+                        last_t = t_s;
+                        let g = gray_of(&m, &path)?;
+                        let frame = Frame {
+                            index,
+                            t_s,
+                            w: g.cols() as usize,
+                            h: g.rows() as usize,
+                            gray: mat_bytes(&g),
+                        };
+                        if tx.send(frame).is_err() {
+                            break;
+                        }
+                        index += 1;
+                    }
+                    let claimed = cap.get(videoio::CAP_PROP_FRAME_COUNT).unwrap_or(0.0) as usize;
+                    if claimed > index + 1 && index > 0 {
+                        return Ok(End::Truncated(format!(
+                            "the video stopped decoding at frame {index} of the {claimed} its container declares (truncated?)"
+                        )));
+                    }
+                    Ok(End::Complete)
+                }
+            }
+        });
+        (rx, handle)
+    }
+}
+
+/// Decode-only throughput: the same videoio read loop doing nothing else.
+/// Returns (frames, seconds).
+pub fn decode_only(path: &Path) -> Result<(usize, f64)> {
+    let src = Source::open(path, 30.0)?;
+    let Kind::Video(mut cap) = src.kind else {
+        return Err(Error::bad_file(path, "decode-only needs a video file"));
+    };
+    let start = std::time::Instant::now();
+    let mut m = Mat::default();
+    let mut n = 0;
+    while cap.read(&mut m).unwrap_or(false) && !m.empty() {
+        n += 1;
+    }
+    Ok((n, start.elapsed().as_secs_f64()))
+}
