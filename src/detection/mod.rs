@@ -52,6 +52,8 @@ pub struct Blob {
     /// Major and minor axis lengths from the second moments (pixels).
     pub major: f64,
     pub minor: f64,
+    /// Local white minus the blob's darkest level.
+    pub contrast: f64,
 }
 
 /// A dark connected component in a window, with its pixel list.
@@ -140,6 +142,7 @@ fn measure(
         // A uniform rectangle of length L has variance L^2 / 12.
         major: (12.0 * l1).sqrt(),
         minor: (12.0 * l2).sqrt(),
+        contrast: span,
     }
 }
 
@@ -235,10 +238,33 @@ fn levels(
     (pct(0.9), pct(0.02))
 }
 
+/// Whether a blob found while tracking can be the marker of `kind`:
+/// motion blur of up to `blur` pixels may lengthen it (its integrated
+/// darkness, measured against the marker's sharp contrast, is kept).
+fn accepts(b: &Blob, e: &Expected, kind: Kind, blur: f64) -> bool {
+    let area_ok = (b.area / e.area(kind) - 1.0).abs() < 0.45;
+    match kind {
+        Kind::Dot => {
+            let d = 2.0 * e.dot_radius;
+            area_ok && (b.minor / d - 1.0).abs() < 0.4 && b.major < 1.4 * d + blur
+        }
+        Kind::Line => {
+            area_ok
+                && b.major > 0.7 * e.line_length
+                && b.major < 1.3 * e.line_length + blur
+                && b.minor < 1.8 * e.line_width + blur
+                && b.minor < 0.6 * e.dot_radius * 2.0 + blur
+        }
+    }
+}
+
 /// Looks for a marker of `kind` near (px, py) within a square window of
 /// half-size `half`: the dark component of the right shape closest to the
-/// prediction. `None` when there is none (occluded, out of view, blurred
-/// beyond recognition).
+/// prediction. `contrast` is the marker's sharp contrast (white minus black)
+/// once known, which keeps the measured area right under motion blur of up
+/// to `blur` pixels. `None` when there is none (occluded, out of view,
+/// blurred beyond recognition).
+#[allow(clippy::too_many_arguments)]
 pub fn find_near(
     img: &Gray,
     kind: Kind,
@@ -246,6 +272,8 @@ pub fn find_near(
     px: f64,
     py: f64,
     half: f64,
+    blur: f64,
+    contrast: Option<f64>,
     scratch: &mut Scratch,
 ) -> Option<Blob> {
     if !(px.is_finite() && py.is_finite()) {
@@ -253,13 +281,14 @@ pub fn find_near(
     }
     let x0 = (px - half).floor().max(0.0) as usize;
     let y0 = (py - half).floor().max(0.0) as usize;
-    let x1 = ((px + half).ceil() as usize + 1).min(img.w);
-    let y1 = ((py + half).ceil() as usize + 1).min(img.h);
+    let x1 = ((px + half).ceil().max(0.0) as usize + 1).min(img.w);
+    let y1 = ((py + half).ceil().max(0.0) as usize + 1).min(img.h);
     if x1 <= x0 + 4 || y1 <= y0 + 4 {
         return None;
     }
     let (white, black) = levels(img, x0, y0, x1, y1, &mut scratch.hist);
-    if white - black < 40.0 {
+    let span = contrast.unwrap_or(white - black);
+    if white - black < 40.0f64.min(0.25 * span) {
         return None;
     }
     let thr = ((white + black) / 2.0).round() as u8;
@@ -273,19 +302,26 @@ pub fn find_near(
             img,
             c,
             white,
-            black,
+            white - span,
             &mut scratch.mask,
             x0,
             y0,
             x1 - x0,
             y1 - y0,
         );
-        if classify(&b, e) != Some(kind) {
+        if !accepts(&b, e, kind, blur) {
             continue;
         }
         let d = (b.x - px).hypot(b.y - py);
         if best.as_ref().map(|(bd, _)| d < *bd).unwrap_or(true) {
-            best = Some((d, Blob { kind, ..b }));
+            best = Some((
+                d,
+                Blob {
+                    kind,
+                    contrast: white - black,
+                    ..b
+                },
+            ));
         }
     }
     best.map(|(_, b)| b)

@@ -69,6 +69,8 @@ pub struct Track {
     pub calibration: String,
     pub base_angle_deg: f64,
     pub base_residual_mm: f64,
+    /// How the base plate was told from the top plate.
+    pub identified_by: String,
     pub processing_s: f64,
     pub frames_per_second: f64,
     /// Set when the video ended early (truncated): where and why.
@@ -252,6 +254,8 @@ fn identify(
 #[derive(Debug, Clone, Copy)]
 struct MarkerTrack {
     kind: Kind,
+    /// Sharp contrast seen at acquisition.
+    contrast: f64,
     last: Vector2<f64>,
     velocity: Vector2<f64>,
     missing: usize,
@@ -266,9 +270,61 @@ impl MarkerTrack {
 /// Per-frame measurements before the base pose is known.
 struct Measured {
     row: Row,
-    /// Top plate frame to board frame, and the base's (P to board).
-    top: Option<(Rigid, f64)>,
-    base: Option<(Rigid, f64)>,
+    /// The six markers: plate A's dots and line, then plate B's.
+    blobs: [Option<Blob>; 6],
+}
+
+/// Fits layout `m` to plate `plate`'s blobs in every frame (plate frame to
+/// board frame, with the RMS residual); both dot orders are tried.
+fn fit_frames(
+    measured: &[Measured],
+    plate: usize,
+    m: &PlateMarkers,
+    map: &PlaneMap,
+    mirror: bool,
+) -> Vec<Option<(Rigid, f64)>> {
+    let layout = kinematics::layout(m);
+    measured
+        .iter()
+        .map(|f| {
+            let b = &f.blobs[plate * 3..plate * 3 + 3];
+            let bl = [b[0]?, b[1]?, b[2]?];
+            [[bl[0], bl[1], bl[2]], [bl[1], bl[0], bl[2]]]
+                .iter()
+                .map(|bl| {
+                    let d = [
+                        map.to_plane(Vector2::new(bl[0].x, bl[0].y)),
+                        map.to_plane(Vector2::new(bl[1].x, bl[1].y)),
+                    ];
+                    let (r, _) = kinematics::fit(&layout[..2], &d, mirror);
+                    let pts = plate_points(bl, map, m, &r.r);
+                    kinematics::fit(&layout, &pts, mirror)
+                })
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+        })
+        .collect()
+}
+
+/// A robust mean of angles (radians): the median of their differences from
+/// the first, so that angles near +-180 degrees do not split.
+fn median_angle(v: &[f64]) -> f64 {
+    let Some(&first) = v.first() else {
+        return f64::NAN;
+    };
+    let wrap = |a: f64| {
+        (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+    };
+    let mut d: Vec<f64> = v.iter().map(|a| wrap(a - first)).collect();
+    first + kinematics::median(&mut d)
+}
+
+/// Spread (degrees) of a plate's rotation over the frames.
+fn spread_deg(fits: &[Option<(Rigid, f64)>]) -> f64 {
+    let a: Vec<f64> = fits.iter().flatten().map(|f| f.0.angle()).collect();
+    let m = median_angle(&a);
+    a.iter()
+        .map(|x| (x - m).sin().abs().asin().to_degrees())
+        .fold(0.0, f64::max)
 }
 
 /// Analyses one video or folder of frames.
@@ -349,8 +405,31 @@ pub fn analyse(
             }
             let blobs = detection::find_all(&img, &expected, &mut scratch);
             if let Some((b, t)) = identify(&blobs, &map, markers, beam) {
-                let mk = |bl: &Blob| MarkerTrack {
+                // The contrast of each marker, measured in its own window.
+                let mut sharp = |bl: &Blob| {
+                    let half = 2.2 * expected.dot_radius + 0.5 * expected.line_length;
+                    detection::find_near(
+                        &img,
+                        bl.kind,
+                        &expected,
+                        bl.x,
+                        bl.y,
+                        half,
+                        2.0,
+                        None,
+                        &mut scratch,
+                    )
+                    .map(|b| b.contrast)
+                    .unwrap_or(bl.contrast)
+                };
+                let contrasts: Vec<f64> = b.blobs.iter().chain(&t.blobs).map(&mut sharp).collect();
+                let mut k = 0;
+                let mut mk = |bl: &Blob| MarkerTrack {
                     kind: bl.kind,
+                    contrast: {
+                        k += 1;
+                        contrasts[k - 1]
+                    },
                     last: Vector2::new(bl.x, bl.y),
                     velocity: Vector2::zeros(),
                     missing: 0,
@@ -379,7 +458,20 @@ pub fn analyse(
                 Kind::Line => 0.5 * expected.line_length + 2.0 * expected.line_width,
             };
             let mut half = size + 0.6 * speed + 4.0;
-            let mut b = detection::find_near(&img, t.kind, &expected, p.x, p.y, half, &mut scratch);
+            // Motion blur lengthens a marker by at most its motion in a frame.
+            let blur = speed + 2.0;
+            let c = Some(t.contrast);
+            let mut b = detection::find_near(
+                &img,
+                t.kind,
+                &expected,
+                p.x,
+                p.y,
+                half,
+                blur,
+                c,
+                &mut scratch,
+            );
             if b.is_none() {
                 half = 2.0 * half + 4.0 * speed;
                 b = detection::find_near(
@@ -389,6 +481,8 @@ pub fn analyse(
                     t.last.x,
                     t.last.y,
                     half,
+                    blur,
+                    c,
                     &mut scratch,
                 );
             }
@@ -422,8 +516,19 @@ pub fn analyse(
                     &markers.top
                 };
                 let last = (tr[plate * 3].last + tr[plate * 3 + 1].last) / 2.0;
+                // Never the other plate (the layouts may be congruent).
+                let other: Vec<Vector2<f64>> =
+                    (0..3).map(|k| tr[(1 - plate) * 3 + k].last).collect();
+                let clear = 2.0 * expected.dot_radius;
                 let near = find_plates(&blobs, &map, m, mirror)
                     .into_iter()
+                    .filter(|p| {
+                        p.blobs.iter().all(|b| {
+                            other
+                                .iter()
+                                .all(|o| (Vector2::new(b.x, b.y) - o).norm() > clear)
+                        })
+                    })
                     .min_by(|a, b| {
                         let c = |p: &PlateFound| {
                             (Vector2::new(p.blobs[0].x + p.blobs[1].x, p.blobs[0].y + p.blobs[1].y)
@@ -438,6 +543,7 @@ pub fn analyse(
                         let bl = p.blobs[k];
                         tr[plate * 3 + k] = MarkerTrack {
                             kind: bl.kind,
+                            contrast: tr[plate * 3 + k].contrast,
                             last: Vector2::new(bl.x, bl.y),
                             velocity: Vector2::zeros(),
                             missing: 0,
@@ -447,30 +553,11 @@ pub fn analyse(
                 }
             }
         }
-        let plate_fit = |plate: usize, m: &PlateMarkers| -> Option<(Rigid, f64)> {
-            let bl = [
-                found[plate * 3]?,
-                found[plate * 3 + 1]?,
-                found[plate * 3 + 2]?,
-            ];
-            let layout = kinematics::layout(m);
-            let d = [
-                map.to_plane(Vector2::new(bl[0].x, bl[0].y)),
-                map.to_plane(Vector2::new(bl[1].x, bl[1].y)),
-            ];
-            let (r, _) = kinematics::fit(&layout[..2], &d, mirror);
-            let pts = plate_points(&bl, &map, m, &r.r);
-            Some(kinematics::fit(&layout, &pts, mirror))
-        };
         let row = Row {
             markers_found: found.iter().filter(|f| f.is_some()).count() as u32,
             ..blank
         };
-        measured.push(Measured {
-            row,
-            base: plate_fit(0, &markers.base),
-            top: plate_fit(1, &markers.top),
-        });
+        measured.push(Measured { row, blobs: found });
         progress(frame.index + 1, info.frames);
     }
     let end = handle
@@ -487,8 +574,24 @@ pub fn analyse(
             ),
         ));
     }
+    // Which plate is the base: the one that does not move. With no motion
+    // at all, the one lower in the image (cameras stand upright).
+    let fits_a = fit_frames(&measured, 0, &markers.base, &map, mirror);
+    let fits_b = fit_frames(&measured, 1, &markers.base, &map, mirror);
+    let (sa, sb) = (spread_deg(&fits_a), spread_deg(&fits_b));
+    let (base_plate, identified_by) = if sa.max(sb) >= 0.5 {
+        (if sa <= sb { 0 } else { 1 }, "motion")
+    } else {
+        let tr = tracks.as_ref().expect("acquired");
+        (
+            if tr[0].last.y >= tr[3].last.y { 0 } else { 1 },
+            "image orientation (no motion seen)",
+        )
+    };
+    let base_fits = if base_plate == 0 { fits_a } else { fits_b };
+    let top_fits = fit_frames(&measured, 1 - base_plate, &markers.top, &map, mirror);
     // The base is fixed: its pose is the median over frames.
-    let bases: Vec<&(Rigid, f64)> = measured.iter().filter_map(|m| m.base.as_ref()).collect();
+    let bases: Vec<&(Rigid, f64)> = base_fits.iter().flatten().collect();
     if bases.is_empty() {
         return Err(Error::bad_file(
             video,
@@ -499,17 +602,18 @@ pub fn analyse(
         let mut v: Vec<f64> = bases.iter().map(|b| f(b)).collect();
         kinematics::median(&mut v)
     };
+    let angles: Vec<f64> = bases.iter().map(|b| b.0.angle()).collect();
     let base = Rigid::from_parts(
-        med(&|b| b.0.angle()),
+        median_angle(&angles),
         mirror,
         Vector2::new(med(&|b| b.0.t.x), med(&|b| b.0.t.y)),
     );
     let base_res = med(&|b| b.1);
     let to_p = base.inverse();
     let mut rows: Vec<Row> = pending;
-    for m in &measured {
+    for (m, top) in measured.iter().zip(&top_fits) {
         let mut row = m.row;
-        if let Some((top, res)) = m.top {
+        if let Some((top, res)) = *top {
             let pose = Rigid {
                 r: to_p.r * top.r,
                 t: to_p.apply(top.t),
@@ -541,6 +645,7 @@ pub fn analyse(
         calibration: cam_path.to_string_lossy().into_owned(),
         base_angle_deg: base.angle().to_degrees(),
         base_residual_mm: base_res,
+        identified_by: identified_by.into(),
         processing_s: elapsed,
         frames_per_second: rows.len() as f64 / elapsed.max(1e-9),
         stopped: match end {

@@ -19,3 +19,93 @@ pub fn mat(img: &[u8], w: usize, h: usize) -> opencv::core::Mat {
         .try_clone()
         .unwrap()
 }
+
+use tracker::calibration::{CameraFile, PlaneFix};
+use tracker::rig::Rig;
+use tracker::synth::{self, Effects, Protocol, RunSpec, Scene};
+
+/// The synthetic rig's true camera as a camera file: what a perfect
+/// calibration would give (to test tracking apart from calibration).
+pub fn truth_camera(hd: bool) -> CameraFile {
+    let rig = Rig::default();
+    let scene = Scene::default_rig(&rig, hd);
+    let ri = rig
+        .boards
+        .iter()
+        .position(|b| b.name == "reference")
+        .unwrap();
+    let pose = scene.camera_pose.compose(&scene.board_poses[ri]);
+    CameraFile {
+        image_width: scene.camera.width,
+        image_height: scene.camera.height,
+        intrinsics: scene.camera,
+        avg_reprojection_error: 0.0,
+        model: "truth".into(),
+        std_devs: None,
+        views: Vec::new(),
+        board_rms: Vec::new(),
+        plane: Some(PlaneFix {
+            board: "reference".into(),
+            offset_mm: 0.0,
+            rvec: pose.rvec().into(),
+            tvec: pose.t.into(),
+            rms_px: 0.0,
+        }),
+        uncertainty: None,
+        rig_file: String::new(),
+        warnings: Vec::new(),
+        distinct_poses: 0,
+    }
+}
+
+/// Synthesises runs into `out` (no calibration frames).
+pub fn synth_runs(
+    out: &std::path::Path,
+    runs: &[&str],
+    duration_s: f64,
+    effects: Effects,
+    hd: bool,
+    occlude: Option<(usize, usize)>,
+) {
+    let table = synth::ResponseTable::builtin();
+    let runs = runs
+        .iter()
+        .map(|r| {
+            let params = tracker::params::RunParams::parse(r).unwrap();
+            RunSpec {
+                params,
+                response: table.response(&params).unwrap(),
+            }
+        })
+        .collect();
+    let opts = synth::Options {
+        out: out.to_path_buf(),
+        runs,
+        hd,
+        fps: 30.0,
+        duration_s,
+        protocol: Protocol::default(),
+        leadin_s: Some(1.0),
+        effects,
+        format: synth::VideoFormat::Mp4,
+        stills: 0,
+        handheld: 0,
+        seed: 3,
+        occlude,
+    };
+    synth::write_campaign(&opts, &|_| {}).unwrap();
+}
+
+/// The truth table of a run: (alpha_deg, x_mm, y_mm) per frame.
+pub fn truth(out: &std::path::Path, run: &str) -> Vec<(f64, f64, f64)> {
+    let path = out.join(format!("truth/{run}.csv"));
+    let df = tracker::io::read_csv(&path).unwrap();
+    let a = tracker::io::f64_column(&df, "alpha_deg", &path).unwrap();
+    let x = tracker::io::f64_column(&df, "x_mm", &path).unwrap();
+    let y = tracker::io::f64_column(&df, "y_mm", &path).unwrap();
+    a.into_iter()
+        .zip(x)
+        .zip(y)
+        .map(|((a, x), y)| (a, x, y))
+        .collect()
+}
