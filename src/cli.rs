@@ -31,6 +31,22 @@ enum Command {
     Calibrate(CalibrateArgs),
     /// Measure the top plate's pose and bending angle in every frame of a run.
     Analyse(AnalyseArgs),
+    /// Benchmark: analyse throughput against decode-only on one synthetic
+    /// run, and the model grid's time.
+    Bench(BenchArgs),
+}
+
+#[derive(Parser)]
+struct BenchArgs {
+    /// Folder with (or for) the synthetic bench run; a temporary one if not given.
+    #[arg(long)]
+    dir: Option<PathBuf>,
+    /// Length of the bench run (s).
+    #[arg(long, default_value_t = 26.0)]
+    duration: f64,
+    /// Alternating rounds of decode-only and analyse; the best of each counts.
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
 }
 
 #[derive(Parser)]
@@ -167,6 +183,7 @@ pub fn run() -> i32 {
         Command::Synth(a) => synth_cmd(a, cli.quiet),
         Command::Calibrate(a) => calibrate_cmd(a, cli.quiet),
         Command::Analyse(a) => analyse_cmd(a, cli.quiet),
+        Command::Bench(a) => bench_cmd(a, cli.quiet),
     };
     match result {
         Ok(()) => 0,
@@ -391,5 +408,77 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<()> {
         }
         println!("wrote {}", dir.display());
     }
+    Ok(())
+}
+
+fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
+    use tracker::rig::Rig;
+    use tracker::synth::Scene;
+    let dir = match &a.dir {
+        Some(d) => d.clone(),
+        None => std::env::temp_dir().join(format!("tracker-bench-{}", std::process::id())),
+    };
+    let run = "a15c18t135";
+    let video = dir.join(format!("runs/{run}.mp4"));
+    let rig = Rig::default();
+    let scene = Scene::default_rig(&rig, false);
+    if !video.is_file() {
+        log(quiet, &format!("bench: synthesising a {:.0} s 720p H.264 run into {}", a.duration, dir.display()));
+        let table = ResponseTable::builtin();
+        let params = RunParams::parse(run)?;
+        let response = table.response(&params).context("the built-in table has the bench run")?;
+        let opts = synth::Options {
+            out: dir.clone(),
+            runs: vec![RunSpec { params, response }],
+            hd: false,
+            fps: 30.0,
+            duration_s: a.duration,
+            protocol: Protocol::default(),
+            leadin_s: Some(2.0),
+            effects: Effects::default(),
+            format: VideoFormat::Mp4,
+            stills: 0,
+            handheld: 0,
+            seed: 1,
+            occlude: None,
+        };
+        synth::write_campaign(&opts, &|_| {})?;
+    }
+    let cam = synth::truth_camera(&scene, &rig);
+    let mut best_decode = f64::MAX;
+    let mut best_analyse = f64::MAX;
+    let mut frames = 0;
+    // Alternate the two, a few rounds, and keep each one's best time.
+    for _ in 0..a.rounds {
+        let (n, t) = tracker::tracking::decode_only(&video)?;
+        frames = n;
+        best_decode = best_decode.min(t);
+        let track = tracker::tracking::analyse(
+            &video,
+            &cam,
+            std::path::Path::new("truth"),
+            &rig,
+            std::path::Path::new("rig.toml"),
+            &tracker::tracking::Options::default(),
+            &|_, _| {},
+        )?;
+        best_analyse = best_analyse.min(track.processing_s);
+    }
+    let (dec, ana) = (frames as f64 / best_decode, frames as f64 / best_analyse);
+    println!("video: {} ({frames} frames, 1280x720 H.264)", video.display());
+    println!("decode only: {dec:8.1} frames/s");
+    println!("analyse:     {ana:8.1} frames/s");
+    println!("ratio:       {:8.1} % of decode-only", 100.0 * ana / dec);
+    let model = tracker::model::ModelParams::preset(tracker::model::Preset::Calibrated);
+    let designs: Vec<RunParams> = [18.0, 21.0, 24.0, 27.0, 30.0]
+        .iter()
+        .flat_map(|&c| [15.0, 18.0].map(move |a| (a, c)))
+        .flat_map(|(a, c)| [1.35, 1.40, 1.45, 1.50].map(move |t| RunParams { a_mm: a, c_mm: c, t_mm: t }))
+        .collect();
+    let start = std::time::Instant::now();
+    let preds = tracker::model::predict_all(&model, &designs);
+    let t = start.elapsed().as_secs_f64();
+    let ok = preds.iter().filter(|p| p.is_ok()).count();
+    println!("model grid:  {t:8.3} s for {} designs with full up/down sweeps ({ok} solved)", designs.len());
     Ok(())
 }

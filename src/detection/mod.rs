@@ -6,12 +6,23 @@
 //! predicted positions are examined; the whole frame is searched only to
 //! acquire or re-acquire markers.
 
-/// A borrowed 8-bit grey frame.
+/// A borrowed 8-bit frame read as grey: one channel (`channel` of
+/// `channels` interleaved; the green of a BGR frame is its luminance for
+/// black markers on white plates, with no conversion pass).
 #[derive(Clone, Copy)]
 pub struct Gray<'a> {
     pub w: usize,
     pub h: usize,
     pub px: &'a [u8],
+    pub channels: usize,
+    pub channel: usize,
+}
+
+impl Gray<'_> {
+    #[inline]
+    pub fn at(&self, x: usize, y: usize) -> u8 {
+        self.px[(y * self.w + x) * self.channels + self.channel]
+    }
 }
 
 /// What kind of marker.
@@ -117,7 +128,7 @@ fn measure(
                 continue;
             }
             let (x, y) = (x0 + lx, y0 + ly);
-            let v = img.px[y * img.w + x] as f64;
+            let v = img.at(x, y) as f64;
             let wgt = (white - v).clamp(0.0, span);
             let (fx, fy) = (x as f64, y as f64);
             s += wgt;
@@ -164,7 +175,7 @@ fn components(
     let mut stack = Vec::new();
     for ly in 0..wh {
         for lx in 0..ww {
-            if seen[ly * ww + lx] != 0 || img.px[(y0 + ly) * img.w + x0 + lx] >= thr {
+            if seen[ly * ww + lx] != 0 || img.at(x0 + lx, y0 + ly) >= thr {
                 continue;
             }
             let mut comp = Component {
@@ -186,7 +197,7 @@ fn components(
                         }
                         let (nx, ny) = (nx as usize, ny as usize);
                         let i = ny * ww + nx;
-                        if seen[i] == 0 && img.px[(y0 + ny) * img.w + x0 + nx] < thr {
+                        if seen[i] == 0 && img.at(x0 + nx, y0 + ny) < thr {
                             seen[i] = 1;
                             stack.push((nx, ny));
                         }
@@ -219,8 +230,8 @@ fn levels(
     hist.clear();
     hist.resize(256, 0);
     for y in y0..y1 {
-        for &v in &img.px[y * img.w + x0..y * img.w + x1] {
-            hist[v as usize] += 1;
+        for x in x0..x1 {
+            hist[img.at(x, y) as usize] += 1;
         }
     }
     let n: u32 = hist.iter().sum();

@@ -161,6 +161,38 @@ struct BoardTruth {
     tvec: Vector3<f64>,
 }
 
+/// The synthetic rig's true camera as a camera file: what a perfect
+/// calibration would give (to test and benchmark tracking apart from
+/// calibration).
+pub fn truth_camera(scene: &Scene, rig: &Rig) -> crate::calibration::CameraFile {
+    let reference = rig.boards.iter().position(|b| b.role == BoardRole::Reference);
+    let plane = reference.map(|ri| {
+        let pose = scene.camera_pose.compose(&scene.board_poses[ri]);
+        crate::calibration::PlaneFix {
+            board: rig.boards[ri].name.clone(),
+            offset_mm: rig.boards[ri].plane_offset_mm,
+            rvec: pose.rvec().into(),
+            tvec: pose.t.into(),
+            rms_px: 0.0,
+        }
+    });
+    crate::calibration::CameraFile {
+        image_width: scene.camera.width,
+        image_height: scene.camera.height,
+        intrinsics: scene.camera,
+        avg_reprojection_error: 0.0,
+        model: "truth".into(),
+        std_devs: None,
+        views: Vec::new(),
+        board_rms: Vec::new(),
+        plane,
+        uncertainty: None,
+        rig_file: String::new(),
+        warnings: Vec::new(),
+        distinct_poses: 0,
+    }
+}
+
 /// Writes a whole campaign folder; `progress` is told each frame written.
 pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<PathBuf>> {
     let out = &opts.out;

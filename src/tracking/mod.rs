@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::{self, Rigid};
 use crate::rig::{Markers, PlateMarkers, Rig};
 use nalgebra::{Matrix2, Vector2, Vector3};
+use opencv::prelude::*;
 use serde::Serialize;
 use std::path::Path;
 
@@ -384,10 +385,14 @@ pub fn analyse(
     let (mut dot_sizes, mut line_sizes) = (Vec::new(), Vec::new());
     let beam = markers.beam_length_mm;
     for frame in rx.iter() {
+        let m = &frame.image;
+        let channels = m.channels() as usize;
         let img = Gray {
-            w: frame.w,
-            h: frame.h,
-            px: &frame.gray,
+            w: m.cols() as usize,
+            h: m.rows() as usize,
+            px: m.data_bytes().map_err(Error::cv("reading a frame"))?,
+            channels,
+            channel: if channels >= 3 { 1 } else { 0 },
         };
         let blank = Row {
             frame: frame.index,

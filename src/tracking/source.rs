@@ -5,19 +5,17 @@
 use crate::error::{Error, Result};
 use opencv::core::Mat;
 use opencv::prelude::*;
-use opencv::{imgproc, videoio};
+use opencv::videoio;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, Receiver};
 use std::thread::JoinHandle;
 
-/// One decoded frame.
+/// One decoded frame, as the decoder gave it (colour or grey).
 pub struct Frame {
     pub index: usize,
     /// Timestamp from the container (s), or index / fps.
     pub t_s: f64,
-    pub w: usize,
-    pub h: usize,
-    pub gray: Vec<u8>,
+    pub image: Mat,
 }
 
 /// What is known of a source before decoding.
@@ -45,25 +43,8 @@ enum Kind {
 
 /// An opened source.
 pub struct Source {
-    path: PathBuf,
     kind: Kind,
     pub info: SourceInfo,
-}
-
-fn gray_of(frame: &Mat, path: &Path) -> Result<Mat> {
-    if frame.channels() == 1 {
-        return Ok(frame.clone());
-    }
-    let mut g = Mat::default();
-    imgproc::cvt_color_def(frame, &mut g, imgproc::COLOR_BGR2GRAY).map_err(Error::cv(format!(
-        "{}: converting a frame to grey",
-        path.display()
-    )))?;
-    Ok(g)
-}
-
-fn mat_bytes(m: &Mat) -> Vec<u8> {
-    m.data_bytes().map(|b| b.to_vec()).unwrap_or_default()
 }
 
 impl Source {
@@ -73,7 +54,6 @@ impl Source {
             let files = crate::calibration::image_files(path)?;
             let first = crate::calibration::read_gray(&files[0])?;
             return Ok(Source {
-                path: path.to_path_buf(),
                 info: SourceInfo {
                     fps: stills_fps,
                     frames: files.len(),
@@ -120,7 +100,6 @@ impl Source {
             ));
         }
         Ok(Source {
-            path: path.to_path_buf(),
             kind: Kind::Video(cap),
             info,
         })
@@ -131,19 +110,12 @@ impl Source {
     pub fn start(self) -> (Receiver<Frame>, JoinHandle<Result<End>>) {
         let (tx, rx) = sync_channel::<Frame>(8);
         let handle = std::thread::spawn(move || -> Result<End> {
-            let path = self.path;
             let fps = self.info.fps;
             match self.kind {
                 Kind::Stills(files) => {
                     for (index, f) in files.iter().enumerate() {
-                        let g = crate::calibration::read_gray(f)?;
-                        let frame = Frame {
-                            index,
-                            t_s: index as f64 / fps,
-                            w: g.cols() as usize,
-                            h: g.rows() as usize,
-                            gray: mat_bytes(&g),
-                        };
+                        let image = crate::calibration::read_gray(f)?;
+                        let frame = Frame { index, t_s: index as f64 / fps, image };
                         if tx.send(frame).is_err() {
                             break;
                         }
@@ -151,10 +123,10 @@ impl Source {
                     Ok(End::Complete)
                 }
                 Kind::Video(mut cap) => {
-                    let mut m = Mat::default();
                     let mut index = 0;
                     let mut last_t = f64::NEG_INFINITY;
                     loop {
+                        let mut m = Mat::default();
                         match cap.read(&mut m) {
                             Ok(true) if !m.empty() => {}
                             Ok(_) => break,
@@ -171,14 +143,7 @@ impl Source {
                             index as f64 / fps
                         };
                         last_t = t_s;
-                        let g = gray_of(&m, &path)?;
-                        let frame = Frame {
-                            index,
-                            t_s,
-                            w: g.cols() as usize,
-                            h: g.rows() as usize,
-                            gray: mat_bytes(&g),
-                        };
+                        let frame = Frame { index, t_s, image: m };
                         if tx.send(frame).is_err() {
                             break;
                         }

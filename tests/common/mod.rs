@@ -20,42 +20,14 @@ pub fn mat(img: &[u8], w: usize, h: usize) -> opencv::core::Mat {
         .unwrap()
 }
 
-use tracker::calibration::{CameraFile, PlaneFix};
+use tracker::calibration::CameraFile;
 use tracker::rig::Rig;
 use tracker::synth::{self, Effects, Protocol, RunSpec, Scene};
 
-/// The synthetic rig's true camera as a camera file: what a perfect
-/// calibration would give (to test tracking apart from calibration).
+/// The synthetic rig's true camera as a camera file.
 pub fn truth_camera(hd: bool) -> CameraFile {
     let rig = Rig::default();
-    let scene = Scene::default_rig(&rig, hd);
-    let ri = rig
-        .boards
-        .iter()
-        .position(|b| b.name == "reference")
-        .unwrap();
-    let pose = scene.camera_pose.compose(&scene.board_poses[ri]);
-    CameraFile {
-        image_width: scene.camera.width,
-        image_height: scene.camera.height,
-        intrinsics: scene.camera,
-        avg_reprojection_error: 0.0,
-        model: "truth".into(),
-        std_devs: None,
-        views: Vec::new(),
-        board_rms: Vec::new(),
-        plane: Some(PlaneFix {
-            board: "reference".into(),
-            offset_mm: 0.0,
-            rvec: pose.rvec().into(),
-            tvec: pose.t.into(),
-            rms_px: 0.0,
-        }),
-        uncertainty: None,
-        rig_file: String::new(),
-        warnings: Vec::new(),
-        distinct_poses: 0,
-    }
+    synth::truth_camera(&Scene::default_rig(&rig, hd), &rig)
 }
 
 /// Synthesises runs into `out` (no calibration frames).
