@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job on an embedded default: synthesise a small campaign (calibration
-# frames, one bi-stable and one mono-stable run) into datasets/demo/.
+# frames, one bi-stable and one mono-stable run) into datasets/demo/,
+# calibrate the camera, analyse both runs and compare them with the truth.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -8,9 +9,38 @@ cargo build --release --locked
 bin=target/release/tracker
 demo=datasets/demo
 
-echo "== synthesise a small campaign into $demo"
+echo "== 1. synthesise a small campaign into $demo"
 rm -rf "$demo"
 $bin synth "$demo" --runs a15c18t135,a18c30t150 --duration 15 --leadin 1.5 --stills 3 --handheld 16
+
 echo
-echo "made:"
-find "$demo" -type f | sort | sed 's/^/  /'
+echo "== 2. calibrate: the lens from the hand-held set, then the motion plane from the rig's stills"
+$bin calibrate "$demo/calibration/handheld" --rig "$demo/calibration/handheld/rig.toml" --out "$demo/calibration/lens.yml"
+echo
+$bin calibrate "$demo/calibration/frames" --rig "$demo/calibration/rig.toml" \
+  --intrinsics "$demo/calibration/lens.yml" --out "$demo/calibration/camera.yml"
+
+echo
+echo "== 3. analyse both runs"
+for run in a15c18t135 a18c30t150; do
+  $bin analyse "$demo/runs/$run.mp4" --calib "$demo/calibration/camera.yml" \
+    --rig "$demo/calibration/rig.toml" --out "$demo/results"
+done
+
+echo
+echo "== 4. against the synthetic truth"
+for run in a15c18t135 a18c30t150; do
+  python3 - "$demo" "$run" <<'PY'
+import csv, math, sys
+d, run = sys.argv[1], sys.argv[2]
+truth = list(csv.DictReader(open(f"{d}/truth/{run}.csv")))
+got = list(csv.DictReader(open(f"{d}/results/{run}/angles.csv")))
+err = [float(g["alpha_deg"]) - float(t["alpha_deg"]) for g, t in zip(got, truth) if g["ok"] == "true"]
+rms = math.sqrt(sum(e * e for e in err) / len(err))
+span = max(float(t["alpha_deg"]) for t in truth) - min(float(t["alpha_deg"]) for t in truth)
+print(f"{run}: {len(got)} frames, {len(got) - len(err)} flagged, angle swing {span:.1f} deg, "
+      f"error RMS {rms:.3f} deg, worst {max(map(abs, err)):.3f} deg")
+PY
+done
+echo
+echo "outputs: $demo/calibration/camera.yml (+ .json, residuals PNG), $demo/results/<run>/angles.{parquet,csv}, track.json"

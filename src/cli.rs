@@ -423,10 +423,19 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
     let rig = Rig::default();
     let scene = Scene::default_rig(&rig, false);
     if !video.is_file() {
-        log(quiet, &format!("bench: synthesising a {:.0} s 720p H.264 run into {}", a.duration, dir.display()));
+        log(
+            quiet,
+            &format!(
+                "bench: synthesising a {:.0} s 720p H.264 run into {}",
+                a.duration,
+                dir.display()
+            ),
+        );
         let table = ResponseTable::builtin();
         let params = RunParams::parse(run)?;
-        let response = table.response(&params).context("the built-in table has the bench run")?;
+        let response = table
+            .response(&params)
+            .context("the built-in table has the bench run")?;
         let opts = synth::Options {
             out: dir.clone(),
             runs: vec![RunSpec { params, response }],
@@ -465,7 +474,10 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
         best_analyse = best_analyse.min(track.processing_s);
     }
     let (dec, ana) = (frames as f64 / best_decode, frames as f64 / best_analyse);
-    println!("video: {} ({frames} frames, 1280x720 H.264)", video.display());
+    println!(
+        "video: {} ({frames} frames, 1280x720 H.264)",
+        video.display()
+    );
     println!("decode only: {dec:8.1} frames/s");
     println!("analyse:     {ana:8.1} frames/s");
     println!("ratio:       {:8.1} % of decode-only", 100.0 * ana / dec);
@@ -473,12 +485,21 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
     let designs: Vec<RunParams> = [18.0, 21.0, 24.0, 27.0, 30.0]
         .iter()
         .flat_map(|&c| [15.0, 18.0].map(move |a| (a, c)))
-        .flat_map(|(a, c)| [1.35, 1.40, 1.45, 1.50].map(move |t| RunParams { a_mm: a, c_mm: c, t_mm: t }))
+        .flat_map(|(a, c)| {
+            [1.35, 1.40, 1.45, 1.50].map(move |t| RunParams {
+                a_mm: a,
+                c_mm: c,
+                t_mm: t,
+            })
+        })
         .collect();
     let start = std::time::Instant::now();
     let preds = tracker::model::predict_all(&model, &designs);
     let t = start.elapsed().as_secs_f64();
     let ok = preds.iter().filter(|p| p.is_ok()).count();
-    println!("model grid:  {t:8.3} s for {} designs with full up/down sweeps ({ok} solved)", designs.len());
+    println!(
+        "model grid:  {t:8.3} s for {} designs with full up/down sweeps ({ok} solved)",
+        designs.len()
+    );
     Ok(())
 }

@@ -126,3 +126,124 @@ fn occluded_marker_is_flagged_and_reacquired() {
     assert!(e.alpha_rms < 0.05 && e.alpha_max < 0.2);
     assert_eq!(track.frames_flagged, 10);
 }
+
+fn analyse_err(video: &Path, cam: &tracker::calibration::CameraFile, rig: &Rig) -> String {
+    tracking::analyse(
+        video,
+        cam,
+        Path::new("cam.yml"),
+        rig,
+        Path::new("rig.toml"),
+        &Options::default(),
+        &|_, _| {},
+    )
+    .unwrap_err()
+    .to_string()
+}
+
+#[test]
+fn bad_input_is_named() {
+    let dir = common::scratch("track-bad");
+    let cam = common::truth_camera(false);
+    let rig = Rig::default();
+    let e = analyse_err(&dir.join("nope.mp4"), &cam, &rig);
+    assert!(e.contains("nope.mp4") && e.contains("no such"), "{e}");
+    std::fs::write(dir.join("empty.mp4"), b"").unwrap();
+    let e = analyse_err(&dir.join("empty.mp4"), &cam, &rig);
+    assert!(e.contains("empty.mp4") && e.contains("empty"), "{e}");
+    std::fs::write(dir.join("text.mp4"), b"this is not a video at all").unwrap();
+    let e = analyse_err(&dir.join("text.mp4"), &cam, &rig);
+    assert!(e.contains("text.mp4"), "{e}");
+    // A video whose frame size is not the calibration's.
+    common::synth_runs(&dir, &["a18c30t150"], 2.0, Effects::default(), false, None);
+    let video = dir.join("runs/a18c30t150.mp4");
+    let e = analyse_err(&video, &common::truth_camera(true), &rig);
+    assert!(e.contains("1280x720") && e.contains("1920x1080"), "{e}");
+    // Markers that are not in the video (a rig file with other sizes).
+    let mut other = rig.clone();
+    let m = other.markers.as_mut().unwrap();
+    for p in [&mut m.base, &mut m.top] {
+        p.dot_diameter_mm = 9.0;
+        p.dots = [[-25.0, p.dots[0][1]], [25.0, p.dots[1][1]]];
+    }
+    let e = analyse_err(&video, &cam, &other);
+    assert!(e.contains("not found in the first"), "{e}");
+    // A calibration without a motion plane.
+    let mut no_plane = cam.clone();
+    no_plane.plane = None;
+    let e = analyse_err(&video, &no_plane, &rig);
+    assert!(
+        e.contains("cam.yml") && e.contains("no motion plane"),
+        "{e}"
+    );
+}
+
+#[test]
+fn truncated_mjpeg_analyses_what_decodes() {
+    let dir = common::scratch("track-trunc");
+    let table = tracker::synth::ResponseTable::builtin();
+    let params = tracker::params::RunParams::parse("a18c30t150").unwrap();
+    let opts = tracker::synth::Options {
+        out: dir.clone(),
+        runs: vec![tracker::synth::RunSpec {
+            params,
+            response: table.response(&params).unwrap(),
+        }],
+        hd: false,
+        fps: 30.0,
+        duration_s: 4.0,
+        protocol: tracker::synth::Protocol::default(),
+        leadin_s: Some(1.0),
+        effects: Effects::default(),
+        format: tracker::synth::VideoFormat::Avi,
+        stills: 0,
+        handheld: 0,
+        seed: 5,
+        occlude: None,
+    };
+    tracker::synth::write_campaign(&opts, &|_| {}).unwrap();
+    let full = dir.join("runs/a18c30t150.avi");
+    let bytes = std::fs::read(&full).unwrap();
+    let cut = dir.join("cut.avi");
+    std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
+    let cam = common::truth_camera(false);
+    let track = tracking::analyse(
+        &cut,
+        &cam,
+        Path::new("cam.yml"),
+        &Rig::default(),
+        Path::new("rig.toml"),
+        &Options::default(),
+        &|_, _| {},
+    )
+    .unwrap();
+    eprintln!(
+        "truncated: {} frames, stopped: {:?}",
+        track.frames, track.stopped
+    );
+    assert!(track.frames > 30 && track.frames < 120);
+    assert!(track.stopped.is_some(), "says where it stopped");
+    let truth = common::truth(&dir, "a18c30t150");
+    for r in track.rows.iter().filter(|r| r.ok) {
+        assert!(
+            (r.alpha_deg - truth[r.frame].0).abs() < 0.2,
+            "frame {}",
+            r.frame
+        );
+    }
+    assert!(track.rows.iter().filter(|r| r.ok).count() >= track.frames - 1);
+}
+
+#[test]
+fn cli_rejects_malformed_params() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
+        .args(["analyse", "somewhere.mp4", "--params", "a15x18"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("a15x18") && err.contains("a15c18t135"),
+        "{err}"
+    );
+}

@@ -165,7 +165,10 @@ struct BoardTruth {
 /// calibration would give (to test and benchmark tracking apart from
 /// calibration).
 pub fn truth_camera(scene: &Scene, rig: &Rig) -> crate::calibration::CameraFile {
-    let reference = rig.boards.iter().position(|b| b.role == BoardRole::Reference);
+    let reference = rig
+        .boards
+        .iter()
+        .position(|b| b.role == BoardRole::Reference);
     let plane = reference.map(|ri| {
         let pose = scene.camera_pose.compose(&scene.board_poses[ri]);
         crate::calibration::PlaneFix {

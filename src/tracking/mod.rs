@@ -565,6 +565,7 @@ pub fn analyse(
         measured.push(Measured { row, blobs: found });
         progress(frame.index + 1, info.frames);
     }
+    drop(rx);
     let end = handle
         .join()
         .map_err(|_| Error::bad_file(video, "the decoding thread failed"))??;

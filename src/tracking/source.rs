@@ -115,7 +115,11 @@ impl Source {
                 Kind::Stills(files) => {
                     for (index, f) in files.iter().enumerate() {
                         let image = crate::calibration::read_gray(f)?;
-                        let frame = Frame { index, t_s: index as f64 / fps, image };
+                        let frame = Frame {
+                            index,
+                            t_s: index as f64 / fps,
+                            image,
+                        };
                         if tx.send(frame).is_err() {
                             break;
                         }
@@ -143,7 +147,11 @@ impl Source {
                             index as f64 / fps
                         };
                         last_t = t_s;
-                        let frame = Frame { index, t_s, image: m };
+                        let frame = Frame {
+                            index,
+                            t_s,
+                            image: m,
+                        };
                         if tx.send(frame).is_err() {
                             break;
                         }
