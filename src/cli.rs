@@ -34,6 +34,73 @@ enum Command {
     /// Benchmark: analyse throughput against decode-only on one synthetic
     /// run, and the model grid's time.
     Bench(BenchArgs),
+    /// The quasi-static physics model: one design, a grid, or the best design.
+    Model(ModelArgs),
+}
+
+#[derive(Parser)]
+#[command(args_conflicts_with_subcommands = true)]
+struct ModelArgs {
+    #[command(subcommand)]
+    action: Option<ModelAction>,
+    /// The design, e.g. a15c18t135.
+    #[arg(long)]
+    params: Option<String>,
+    #[command(flatten)]
+    common: ModelCommon,
+}
+
+#[derive(Parser, Clone)]
+struct ModelCommon {
+    /// Parameter preset: calibrated (kappa 1.1615) or literal (kappa 1).
+    #[arg(long, default_value = "calibrated", global = true)]
+    preset: String,
+    /// Override a parameter: NAME=VALUE (SI units), repeatable.
+    #[arg(long = "set", global = true)]
+    sets: Vec<String>,
+    /// TOML file of NAME = VALUE overrides.
+    #[arg(long, global = true)]
+    model_file: Option<PathBuf>,
+    /// Output folder for tables and figures.
+    #[arg(long, default_value = "results/model", global = true)]
+    out: PathBuf,
+}
+
+#[derive(Subcommand)]
+enum ModelAction {
+    /// Predict a grid of designs (default: the campaign's 32 plus c = 27).
+    Grid {
+        #[arg(long, value_delimiter = ',', default_value = "18,21,24,27,30")]
+        c: Vec<f64>,
+        #[arg(long, value_delimiter = ',', default_value = "15,18")]
+        a: Vec<f64>,
+        #[arg(long, value_delimiter = ',', default_value = "1.35,1.40,1.45,1.50")]
+        t: Vec<f64>,
+    },
+    /// Search for the largest reversible peak within limits.
+    Optimise {
+        #[arg(long, value_delimiter = ',', num_args = 2, default_value = "12,20")]
+        a_range: Vec<f64>,
+        #[arg(long, value_delimiter = ',', num_args = 2, default_value = "15,32")]
+        c_range: Vec<f64>,
+        #[arg(long, value_delimiter = ',', num_args = 2, default_value = "1.25,1.60")]
+        t_range: Vec<f64>,
+        /// Grid step of a and c (mm).
+        #[arg(long, default_value_t = 1.0)]
+        step: f64,
+        /// Grid step of t_B (mm).
+        #[arg(long, default_value_t = 0.05)]
+        t_step: f64,
+        /// Largest roll strain allowed (stretch - 1).
+        #[arg(long, default_value_t = 0.5)]
+        max_strain: f64,
+        /// Largest electric field allowed (V/um).
+        #[arg(long, default_value_t = 80.0)]
+        max_field: f64,
+        /// Only designs that hold their angle without power.
+        #[arg(long)]
+        require_bistable: bool,
+    },
 }
 
 #[derive(Parser)]
@@ -152,7 +219,12 @@ struct SynthArgs {
     /// Frames of a single hand-held board.
     #[arg(long, default_value_t = 20)]
     handheld: usize,
-    /// Response table (run,class,peak_deg,held_deg) instead of the shipped one.
+    /// Where each run's class, peak and held angle come from: the physics
+    /// model (calibrated preset) or a table.
+    #[arg(long, value_enum, default_value = "model")]
+    responses: Responses,
+    /// Response table (run,class,peak_deg,held_deg) for --responses table
+    /// (default: datasets/synth_responses.csv, shipped).
     #[arg(long)]
     table: Option<PathBuf>,
     /// Cover the top plate's left dot for COUNT frames from FIRST: FIRST,COUNT.
@@ -160,6 +232,12 @@ struct SynthArgs {
     occlude: Vec<usize>,
     #[arg(long, default_value_t = 1)]
     seed: u64,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum Responses {
+    Model,
+    Table,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -184,6 +262,7 @@ pub fn run() -> i32 {
         Command::Calibrate(a) => calibrate_cmd(a, cli.quiet),
         Command::Analyse(a) => analyse_cmd(a, cli.quiet),
         Command::Bench(a) => bench_cmd(a, cli.quiet),
+        Command::Model(a) => model_cmd(a, cli.quiet),
     };
     match result {
         Ok(()) => 0,
@@ -217,10 +296,6 @@ fn log(quiet: bool, msg: &str) {
 }
 
 fn synth_cmd(a: &SynthArgs, quiet: bool) -> Result<()> {
-    let table = match &a.table {
-        Some(p) => ResponseTable::load(p)?,
-        None => ResponseTable::builtin(),
-    };
     let params: Vec<RunParams> = if a.campaign {
         RunParams::campaign()
     } else if a.runs.is_empty() {
@@ -234,18 +309,35 @@ fn synth_cmd(a: &SynthArgs, quiet: bool) -> Result<()> {
             .map(|r| RunParams::parse(r))
             .collect::<tracker::Result<_>>()?
     };
-    let runs = params
-        .iter()
-        .map(|p| {
-            table
-                .response(p)
-                .map(|response| RunSpec {
+    let runs = if a.responses == Responses::Model && a.table.is_none() {
+        let model = tracker::model::ModelParams::preset(tracker::model::Preset::Calibrated);
+        params
+            .iter()
+            .map(|p| {
+                Ok(RunSpec {
                     params: *p,
-                    response,
+                    response: synth::model_response(&model, p)?,
                 })
-                .with_context(|| format!("run {p}: the response table has no row for it"))
-        })
-        .collect::<Result<Vec<_>>>()?;
+            })
+            .collect::<Result<Vec<_>>>()?
+    } else {
+        let table = match &a.table {
+            Some(p) => ResponseTable::load(p)?,
+            None => ResponseTable::builtin(),
+        };
+        params
+            .iter()
+            .map(|p| {
+                table
+                    .response(p)
+                    .map(|response| RunSpec {
+                        params: *p,
+                        response,
+                    })
+                    .with_context(|| format!("run {p}: the response table has no row for it"))
+            })
+            .collect::<Result<Vec<_>>>()?
+    };
     if !(a.fps > 0.0 && a.duration > 0.0) {
         bail!("--fps and --duration must be positive");
     }
@@ -501,5 +593,184 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
         "model grid:  {t:8.3} s for {} designs with full up/down sweeps ({ok} solved)",
         designs.len()
     );
+    Ok(())
+}
+
+/// The model's parameters from the preset, the file and the overrides.
+fn model_params(c: &ModelCommon) -> Result<(tracker::model::ModelParams, tracker::model::Preset)> {
+    use tracker::model::{ModelParams, Preset};
+    let preset = Preset::parse(&c.preset)?;
+    let mut p = ModelParams::preset(preset);
+    if let Some(f) = &c.model_file {
+        p.apply_file(f)?;
+    }
+    for s in &c.sets {
+        p.set(s)?;
+    }
+    Ok((p, preset))
+}
+
+fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
+    use tracker::model;
+    let (p, preset) = model_params(&a.common)?;
+    let out = &a.common.out;
+    match &a.action {
+        None => {
+            let Some(name) = &a.params else {
+                bail!("tracker model needs --params (e.g. --params a15c18t135), or a subcommand: grid, optimise");
+            };
+            let d = RunParams::parse(name)?;
+            let pr = model::predict(&p, &d)?;
+            let list = |v: &[f64]| {
+                v.iter()
+                    .map(|x| format!("{x:+.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            println!(
+                "{} ({} preset), angles in RIG.md's sign (alpha = -theta):",
+                d.name(),
+                preset.as_str()
+            );
+            println!(
+                "  stable at 0 V:           {} deg",
+                list(&pr.stable_unactuated_deg)
+            );
+            println!(
+                "  stable at {:.0} V (left): {} deg",
+                p.v_max,
+                list(&pr.stable_actuated_deg)
+            );
+            println!(
+                "  left roll:  peak {:+.2} deg, held {:+.2} deg",
+                pr.peak_deg, pr.held_deg
+            );
+            println!(
+                "  right roll: peak {:+.2} deg, held {:+.2} deg (mirrored)",
+                -pr.peak_deg, -pr.held_deg
+            );
+            match pr.snap_v {
+                Some(v) => println!("  snaps at {v:.0} V"),
+                None => println!("  no snap (no jump over 2 degrees)"),
+            }
+            println!(
+                "  class {}: bistable unactuated {}, bistable actuated (latched) {}",
+                pr.class.as_str(),
+                pr.bistable_unactuated,
+                pr.bistable_actuated
+            );
+            println!(
+                "  largest strain {:.1} %, peak field {:.1} V/um, initial strain {:.1} %, initial tension {:.2} N",
+                100.0 * pr.strain_max,
+                pr.field_max_v_per_um,
+                100.0 * pr.strain_initial,
+                pr.tension_initial_n
+            );
+            let stem = out.join(format!("{}_sweep", d.name()));
+            tracker::report::write_figure(&stem, &tracker::report::SweepFigure(&pr))?;
+            tracker::io::write_json(&out.join(format!("{}.json", d.name())), &pr)?;
+            log(
+                quiet,
+                &format!(
+                    "wrote {}.png, .svg and {}.json",
+                    stem.display(),
+                    out.join(d.name()).display()
+                ),
+            );
+        }
+        Some(ModelAction::Grid { c, a: av, t }) => {
+            let designs: Vec<RunParams> = t
+                .iter()
+                .flat_map(|&t| {
+                    av.iter().flat_map(move |&a| {
+                        c.iter().map(move |&c| RunParams {
+                            a_mm: a,
+                            c_mm: c,
+                            t_mm: t,
+                        })
+                    })
+                })
+                .collect();
+            let start = std::time::Instant::now();
+            let preds = model::predict_all(&p, &designs);
+            let secs = start.elapsed().as_secs_f64();
+            let mut df = model::predictions_table(&p, preset, &designs, &preds);
+            tracker::io::write_table(&mut df, out, "predictions")?;
+            let ok: Vec<model::Prediction> = preds
+                .iter()
+                .filter_map(|r| r.as_ref().ok().cloned())
+                .collect();
+            tracker::report::write_figure(
+                &out.join("predictions"),
+                &tracker::report::GridFigure(&ok),
+            )?;
+            println!(
+                "{:<12} {:>9} {:>9} {:>11} {:>7}",
+                "run", "peak_deg", "held_deg", "class", "snap_V"
+            );
+            for (d, r) in designs.iter().zip(&preds) {
+                match r {
+                    Ok(q) => println!(
+                        "{:<12} {:>9.2} {:>9.2} {:>11} {:>7}",
+                        d.name(),
+                        q.peak_magnitude(),
+                        q.held_magnitude(),
+                        q.class.as_str(),
+                        q.snap_v
+                            .map(|v| format!("{v:.0}"))
+                            .unwrap_or_else(|| "-".into())
+                    ),
+                    Err(e) => println!("{:<12} {e}", d.name()),
+                }
+            }
+            log(
+                quiet,
+                &format!(
+                    "{} designs in {secs:.2} s; wrote {}/predictions.{{parquet,csv,png,svg}}",
+                    designs.len(),
+                    out.display()
+                ),
+            );
+        }
+        Some(ModelAction::Optimise {
+            a_range,
+            c_range,
+            t_range,
+            step,
+            t_step,
+            max_strain,
+            max_field,
+            require_bistable,
+        }) => {
+            let search = model::Search {
+                a_mm: (a_range[0], a_range[1]),
+                c_mm: (c_range[0], c_range[1]),
+                t_mm: (t_range[0], t_range[1]),
+                step_mm: *step,
+                t_step_mm: *t_step,
+                max_strain: *max_strain,
+                max_field_v_per_um: *max_field,
+                require_bistable: *require_bistable,
+            };
+            let o = model::optimise(&p, &search);
+            match &o.best {
+                Some(b) => println!(
+                    "best of {} designs: {} (a {} mm, c {} mm, t_B {:.2} mm): peak {:.2} deg, held {:.2} deg, {}, strain {:.1} %, field {:.1} V/um",
+                    o.designs,
+                    b.params.name(),
+                    b.params.a_mm,
+                    b.params.c_mm,
+                    b.params.t_mm,
+                    b.peak_magnitude(),
+                    b.held_magnitude(),
+                    b.class.as_str(),
+                    100.0 * b.strain_max,
+                    b.field_max_v_per_um
+                ),
+                None => println!("no design of the {} searched meets the constraints", o.designs),
+            }
+            println!("binding constraint: {}", o.binding);
+        }
+    }
     Ok(())
 }

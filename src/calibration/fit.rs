@@ -743,8 +743,17 @@ pub fn summary(cam: &CameraFile, det: &Detections, rig: &Rig) -> String {
                 );
             }
         }
+        (None, _) if rig.reference().is_none() => {
+            let _ = writeln!(
+                s,
+                "motion plane: not fixed (the rig file has no reference board: a lens-only set)"
+            );
+        }
         (None, _) => {
-            let _ = writeln!(s, "motion plane: not fixed (no reference board found)");
+            let _ = writeln!(
+                s,
+                "motion plane: not fixed (the reference board was not found)"
+            );
         }
     }
     for w in &cam.warnings {

@@ -206,3 +206,172 @@ pub fn predict(p: &ModelParams, d: &RunParams) -> Result<Prediction, ModelError>
 pub fn predict_all(p: &ModelParams, designs: &[RunParams]) -> Vec<Result<Prediction, ModelError>> {
     designs.par_iter().map(|d| predict(p, d)).collect()
 }
+
+impl Prediction {
+    /// Peak angle magnitude on the pushed side (degrees).
+    pub fn peak_magnitude(&self) -> f64 {
+        -self.peak_deg
+    }
+
+    /// Held angle on the pushed side (degrees; positive when it stayed
+    /// there, as a bi-stable design does).
+    pub fn held_magnitude(&self) -> f64 {
+        -self.held_deg
+    }
+}
+
+/// One row per design: the prediction, or why there is none, and every
+/// parameter used.
+pub fn predictions_table(
+    p: &ModelParams,
+    preset: Preset,
+    designs: &[RunParams],
+    preds: &[Result<Prediction, ModelError>],
+) -> polars::prelude::DataFrame {
+    use polars::prelude::*;
+    let get = |f: &dyn Fn(&Prediction) -> f64| -> Vec<Option<f64>> {
+        preds.iter().map(|r| r.as_ref().ok().map(f)).collect()
+    };
+    let mut cols: Vec<Column> = vec![
+        Column::new(
+            "run".into(),
+            designs.iter().map(|d| d.name()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "a_mm".into(),
+            designs.iter().map(|d| d.a_mm).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "c_mm".into(),
+            designs.iter().map(|d| d.c_mm).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "t_mm".into(),
+            designs.iter().map(|d| d.t_mm).collect::<Vec<_>>(),
+        ),
+        Column::new("peak_deg".into(), get(&|q| q.peak_magnitude())),
+        Column::new("held_deg".into(), get(&|q| q.held_magnitude())),
+        Column::new(
+            "class".into(),
+            preds
+                .iter()
+                .map(|r| {
+                    r.as_ref()
+                        .map(|q| q.class.as_str().to_string())
+                        .unwrap_or_else(|_| "none".into())
+                })
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "snap_V".into(),
+            preds
+                .iter()
+                .map(|r| r.as_ref().ok().and_then(|q| q.snap_v))
+                .collect::<Vec<_>>(),
+        ),
+        Column::new("strain_max".into(), get(&|q| q.strain_max)),
+        Column::new("field_max_V_per_um".into(), get(&|q| q.field_max_v_per_um)),
+        Column::new(
+            "error".into(),
+            preds
+                .iter()
+                .map(|r| r.as_ref().err().map(|e| e.to_string()).unwrap_or_default())
+                .collect::<Vec<_>>(),
+        ),
+        Column::new("preset".into(), vec![preset.as_str(); designs.len()]),
+    ];
+    let values = serde_json::to_value(p).expect("serialises");
+    for (k, v) in values.as_object().expect("a struct") {
+        cols.push(Column::new(
+            k.as_str().into(),
+            vec![v.as_f64().unwrap_or(f64::NAN); designs.len()],
+        ));
+    }
+    DataFrame::new(designs.len(), cols).expect("columns of equal length")
+}
+
+/// Ranges and limits of `tracker model optimise`.
+#[derive(Debug, Clone)]
+pub struct Search {
+    pub a_mm: (f64, f64),
+    pub c_mm: (f64, f64),
+    pub t_mm: (f64, f64),
+    pub step_mm: f64,
+    pub t_step_mm: f64,
+    pub max_strain: f64,
+    pub max_field_v_per_um: f64,
+    pub require_bistable: bool,
+}
+
+/// The best design found and the constraint that binds.
+#[derive(Debug, Clone)]
+pub struct Optimum {
+    pub best: Option<Prediction>,
+    /// What stops the designs with larger peaks than the best.
+    pub binding: String,
+    pub designs: usize,
+}
+
+/// Why a prediction fails the search's constraints, if it does.
+fn violation(p: &Prediction, s: &Search) -> Option<&'static str> {
+    if p.bistable_actuated {
+        Some("reversibility (the actuated state is bi-stable: latched)")
+    } else if p.strain_max > s.max_strain {
+        Some("the roll strain limit")
+    } else if p.field_max_v_per_um > s.max_field_v_per_um {
+        Some("the electric field limit")
+    } else if s.require_bistable && !p.bistable_unactuated {
+        Some("holding without power (the design is mono-stable)")
+    } else {
+        None
+    }
+}
+
+/// Searches the ranges for the largest reversible peak within the limits.
+pub fn optimise(p: &ModelParams, s: &Search) -> Optimum {
+    let steps = |(lo, hi): (f64, f64), st: f64| -> Vec<f64> {
+        let n = ((hi - lo) / st).round().max(0.0) as usize;
+        (0..=n).map(|k| lo + k as f64 * st).collect()
+    };
+    let mut designs = Vec::new();
+    for a in steps(s.a_mm, s.step_mm) {
+        for c in steps(s.c_mm, s.step_mm) {
+            for t in steps(s.t_mm, s.t_step_mm) {
+                designs.push(RunParams {
+                    a_mm: a,
+                    c_mm: c,
+                    t_mm: t,
+                });
+            }
+        }
+    }
+    let preds: Vec<Prediction> = predict_all(p, &designs).into_iter().flatten().collect();
+    let best = preds
+        .iter()
+        .filter(|q| violation(q, s).is_none())
+        .max_by(|x, y| x.peak_magnitude().total_cmp(&y.peak_magnitude()))
+        .cloned();
+    let floor = best
+        .as_ref()
+        .map(|b| b.peak_magnitude())
+        .unwrap_or(f64::MIN);
+    let mut counts: Vec<(&str, usize)> = Vec::new();
+    for q in preds.iter().filter(|q| q.peak_magnitude() > floor) {
+        if let Some(v) = violation(q, s) {
+            match counts.iter_mut().find(|c| c.0 == v) {
+                Some(c) => c.1 += 1,
+                None => counts.push((v, 1)),
+            }
+        }
+    }
+    counts.sort_by(|a, b| b.1.cmp(&a.1));
+    let binding = match counts.first() {
+        Some((v, n)) => format!("{v} ({n} larger-peak designs excluded by it)"),
+        None => "the search ranges (no larger peak was excluded by a constraint)".into(),
+    };
+    Optimum {
+        best,
+        binding,
+        designs: designs.len(),
+    }
+}

@@ -58,6 +58,22 @@ pub struct ResponseTable {
     rows: Vec<(String, Stability, f64, f64)>,
 }
 
+/// A run's response as the physics model predicts it for its parameters.
+pub fn model_response(p: &crate::model::ModelParams, params: &RunParams) -> Result<Response> {
+    let pr = crate::model::predict(p, params).map_err(|e| Error::BadValue(e.to_string()))?;
+    let held = match pr.class {
+        Stability::Monostable => 0.0,
+        _ => pr.held_magnitude().abs(),
+    };
+    Ok(Response {
+        class: pr.class,
+        peak_deg: pr.peak_magnitude().abs(),
+        held_deg: held,
+        natural_hz: 1.5,
+        damping: 0.6,
+    })
+}
+
 /// The hand-made response table shipped with the project.
 const DEFAULT_TABLE: &str = include_str!("../../datasets/synth_responses.csv");
 
