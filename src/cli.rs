@@ -47,22 +47,30 @@ struct ModelArgs {
     #[arg(long)]
     params: Option<String>,
     #[command(flatten)]
-    common: ModelCommon,
+    setup: ModelSetup,
 }
 
+/// The model's parameters: preset, file, overrides.
 #[derive(Parser, Clone)]
 struct ModelCommon {
-    /// Parameter preset: calibrated (kappa 1.1615) or literal (kappa 1).
-    #[arg(long, default_value = "calibrated", global = true)]
-    preset: String,
-    /// Override a parameter: NAME=VALUE (SI units), repeatable.
-    #[arg(long = "set", global = true)]
+    /// Model parameter preset: calibrated (kappa 1.1615) or literal (kappa 1).
+    #[arg(long = "preset", default_value = "calibrated")]
+    model_preset: String,
+    /// Override a model parameter: NAME=VALUE (SI units), repeatable.
+    #[arg(long = "set")]
     sets: Vec<String>,
-    /// TOML file of NAME = VALUE overrides.
-    #[arg(long, global = true)]
+    /// TOML file of NAME = VALUE model parameter overrides.
+    #[arg(long)]
     model_file: Option<PathBuf>,
+}
+
+/// The model's parameters and where its outputs go.
+#[derive(Parser, Clone)]
+struct ModelSetup {
+    #[command(flatten)]
+    common: ModelCommon,
     /// Output folder for tables and figures.
-    #[arg(long, default_value = "results/model", global = true)]
+    #[arg(long, default_value = "results/model")]
     out: PathBuf,
 }
 
@@ -70,6 +78,8 @@ struct ModelCommon {
 enum ModelAction {
     /// Predict a grid of designs (default: the campaign's 32 plus c = 27).
     Grid {
+        #[command(flatten)]
+        setup: ModelSetup,
         #[arg(long, value_delimiter = ',', default_value = "18,21,24,27,30")]
         c: Vec<f64>,
         #[arg(long, value_delimiter = ',', default_value = "15,18")]
@@ -79,6 +89,8 @@ enum ModelAction {
     },
     /// Search for the largest reversible peak within limits.
     Optimise {
+        #[command(flatten)]
+        setup: ModelSetup,
         #[arg(long, value_delimiter = ',', num_args = 2, default_value = "12,20")]
         a_range: Vec<f64>,
         #[arg(long, value_delimiter = ',', num_args = 2, default_value = "15,32")]
@@ -138,6 +150,33 @@ struct AnalyseArgs {
     /// Frame rate of a folder of frames.
     #[arg(long, default_value_t = 30.0)]
     fps: f64,
+    /// The amplifier's voltage log (CSV); without it the on-phases are found
+    /// from the angle's motion and the protocol.
+    #[arg(long)]
+    voltage: Option<PathBuf>,
+    /// Column names of the voltage log: time, left, right.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 3,
+        default_value = "t_s,v_left_V,v_right_V"
+    )]
+    voltage_columns: Vec<String>,
+    /// Protocol: seconds on per activation.
+    #[arg(long, default_value_t = 2.0)]
+    on: f64,
+    /// Protocol: seconds off between activations.
+    #[arg(long, default_value_t = 4.0)]
+    off: f64,
+    /// Classification: retained fraction below which an activation returns to rest.
+    #[arg(long, default_value_t = 0.25)]
+    returns_below: f64,
+    /// Classification: retained fraction above which an activation stays.
+    #[arg(long, default_value_t = 0.25)]
+    stays_above: f64,
+    /// Model parameters joined with the measurement.
+    #[command(flatten)]
+    model: ModelCommon,
 }
 
 #[derive(Parser)]
@@ -485,6 +524,7 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<()> {
     bar.finish_and_clear();
     let dir = a.out.join(params.name());
     track.write(&dir)?;
+    let outcome = cycles_and_summary(a, &params, &track, &dir);
     if !quiet {
         println!(
             "{}: {} frames, {} flagged, {:.0} frames/s; base plate at {:.3} deg (fit {:.3} mm)",
@@ -500,7 +540,85 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<()> {
         }
         println!("wrote {}", dir.display());
     }
+    let summary = outcome?;
+    if !quiet {
+        print!("{}", summary.text());
+    }
     Ok(())
+}
+
+/// Cycles, class, model join, summary and figure of an analysed run. The
+/// angle series is already written when this fails.
+fn cycles_and_summary(
+    a: &AnalyseArgs,
+    params: &RunParams,
+    track: &tracker::tracking::Track,
+    dir: &std::path::Path,
+) -> Result<tracker::report::RunSummary> {
+    use tracker::cycles::{self, Protocol, Series, Thresholds, VoltageLog};
+    let log = match &a.voltage {
+        Some(p) => {
+            let c = &a.voltage_columns;
+            Some(
+                VoltageLog::load(p, [&c[0], &c[1], &c[2]])
+                    .with_context(|| format!("reading the voltage log {}", p.display()))?,
+            )
+        }
+        None => None,
+    };
+    let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
+    let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
+    let th = Thresholds {
+        returns_below: a.returns_below,
+        stays_above: a.stays_above,
+        ..Default::default()
+    };
+    let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
+    let cyc = cycles::analyse(
+        &Series {
+            t: &t,
+            alpha: &alpha,
+        },
+        &Protocol {
+            on_s: a.on,
+            off_s: a.off,
+        },
+        log.as_ref(),
+        &th,
+        flagged,
+    );
+    tracker::io::write_table(&mut cyc.table(), dir, "cycles")?;
+    let (mp, preset) = model_params(&a.model)?;
+    let summary = tracker::report::RunSummary::new(
+        params,
+        &cyc,
+        track.frames,
+        track.frames_flagged,
+        Some((&mp, preset)),
+    );
+    tracker::io::write_json(&dir.join("summary.json"), &summary)?;
+    let title = format!(
+        "{}: {} (margin {:.2}), {} cycles",
+        params.name(),
+        cyc.class,
+        cyc.margin,
+        cyc.activations.len()
+    );
+    let fig = tracker::report::AngleFigure {
+        t: &t,
+        alpha: &alpha,
+        cycles: &cyc,
+        title,
+    };
+    tracker::report::write_figure(&dir.join("angle"), &fig)?;
+    if cyc.class == "unclear" && cyc.activations.is_empty() {
+        bail!(
+            "{}: no complete activation found ({}); the angle series is written",
+            params.name(),
+            cyc.reason
+        );
+    }
+    Ok(summary)
 }
 
 fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
@@ -599,7 +717,7 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
 /// The model's parameters from the preset, the file and the overrides.
 fn model_params(c: &ModelCommon) -> Result<(tracker::model::ModelParams, tracker::model::Preset)> {
     use tracker::model::{ModelParams, Preset};
-    let preset = Preset::parse(&c.preset)?;
+    let preset = Preset::parse(&c.model_preset)?;
     let mut p = ModelParams::preset(preset);
     if let Some(f) = &c.model_file {
         p.apply_file(f)?;
@@ -612,8 +730,12 @@ fn model_params(c: &ModelCommon) -> Result<(tracker::model::ModelParams, tracker
 
 fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
     use tracker::model;
-    let (p, preset) = model_params(&a.common)?;
-    let out = &a.common.out;
+    let setup = match &a.action {
+        None => &a.setup,
+        Some(ModelAction::Grid { setup, .. }) | Some(ModelAction::Optimise { setup, .. }) => setup,
+    };
+    let (p, preset) = model_params(&setup.common)?;
+    let out = &setup.out;
     match &a.action {
         None => {
             let Some(name) = &a.params else {
@@ -678,7 +800,7 @@ fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
                 ),
             );
         }
-        Some(ModelAction::Grid { c, a: av, t }) => {
+        Some(ModelAction::Grid { c, a: av, t, .. }) => {
             let designs: Vec<RunParams> = t
                 .iter()
                 .flat_map(|&t| {
@@ -741,6 +863,7 @@ fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
             max_strain,
             max_field,
             require_bistable,
+            ..
         }) => {
             let search = model::Search {
                 a_mm: (a_range[0], a_range[1]),

@@ -281,3 +281,279 @@ impl Figure for GridFigure<'_> {
         Ok(())
     }
 }
+
+/// What `summary.json` holds for one run.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunSummary {
+    pub run: String,
+    pub a_mm: f64,
+    pub c_mm: f64,
+    pub t_mm: f64,
+    pub class: String,
+    pub margin: f64,
+    pub reason: String,
+    pub cycles: usize,
+    pub frames: usize,
+    pub frames_flagged: usize,
+    /// Per side: largest plateau (signed), mean and standard deviation of
+    /// the plateaus, mean held angle (degrees).
+    pub peak_left_deg: f64,
+    pub peak_left_mean_deg: f64,
+    pub peak_left_sd_deg: f64,
+    pub held_left_deg: f64,
+    pub peak_right_deg: f64,
+    pub peak_right_mean_deg: f64,
+    pub peak_right_sd_deg: f64,
+    pub held_right_deg: f64,
+    pub segmentation: crate::cycles::Segmentation,
+    pub model: Option<ModelJoin>,
+}
+
+/// The model's prediction for the run's parameters, and measured minus
+/// predicted.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ModelJoin {
+    pub preset: String,
+    pub predicted_peak_deg: f64,
+    pub predicted_held_deg: f64,
+    pub predicted_class: String,
+    /// Mean over both sides of the largest plateau magnitude, minus the
+    /// predicted peak.
+    pub peak_diff_deg: f64,
+    /// Mean held angle on the pushed side, minus the predicted held angle.
+    pub held_diff_deg: f64,
+    pub error: Option<String>,
+    pub parameters: crate::model::ModelParams,
+}
+
+impl RunSummary {
+    pub fn new(
+        params: &crate::params::RunParams,
+        cycles: &crate::cycles::Cycles,
+        frames: usize,
+        flagged: usize,
+        model: Option<(&crate::model::ModelParams, crate::model::Preset)>,
+    ) -> RunSummary {
+        use crate::cycles::Side;
+        let (pl, plm, pls, hl) = cycles.side_stats(Side::Left);
+        let (pr, prm, prs, hr) = cycles.side_stats(Side::Right);
+        let measured_peak = 0.5 * (pl.abs() + pr.abs());
+        let measured_held = 0.5 * (-hl + hr);
+        let model = model.map(|(mp, preset)| match crate::model::predict(mp, params) {
+            Ok(p) => ModelJoin {
+                preset: preset.as_str().into(),
+                predicted_peak_deg: p.peak_magnitude(),
+                predicted_held_deg: p.held_magnitude(),
+                predicted_class: p.class.as_str().into(),
+                peak_diff_deg: measured_peak - p.peak_magnitude(),
+                held_diff_deg: measured_held - p.held_magnitude(),
+                error: None,
+                parameters: *mp,
+            },
+            Err(e) => ModelJoin {
+                preset: preset.as_str().into(),
+                predicted_peak_deg: f64::NAN,
+                predicted_held_deg: f64::NAN,
+                predicted_class: "none".into(),
+                peak_diff_deg: f64::NAN,
+                held_diff_deg: f64::NAN,
+                error: Some(e.to_string()),
+                parameters: *mp,
+            },
+        });
+        RunSummary {
+            run: params.name(),
+            a_mm: params.a_mm,
+            c_mm: params.c_mm,
+            t_mm: params.t_mm,
+            class: cycles.class.clone(),
+            margin: cycles.margin,
+            reason: cycles.reason.clone(),
+            cycles: cycles.activations.len(),
+            frames,
+            frames_flagged: flagged,
+            peak_left_deg: pl,
+            peak_left_mean_deg: plm,
+            peak_left_sd_deg: pls,
+            held_left_deg: hl,
+            peak_right_deg: pr,
+            peak_right_mean_deg: prm,
+            peak_right_sd_deg: prs,
+            held_right_deg: hr,
+            segmentation: cycles.segmentation.clone(),
+            model,
+        }
+    }
+
+    /// The short table printed on the terminal.
+    pub fn text(&self) -> String {
+        let mut s = format!(
+            "{}: {} (margin {:.2}; {}), {} cycles, {} of {} frames flagged\n",
+            self.run,
+            self.class,
+            self.margin,
+            self.reason,
+            self.cycles,
+            self.frames_flagged,
+            self.frames
+        );
+        s += &format!(
+            "  {:<6} {:>9} {:>15} {:>9}\n",
+            "side", "peak", "mean +- sd", "held"
+        );
+        for (side, p, m, sd, h) in [
+            (
+                "left",
+                self.peak_left_deg,
+                self.peak_left_mean_deg,
+                self.peak_left_sd_deg,
+                self.held_left_deg,
+            ),
+            (
+                "right",
+                self.peak_right_deg,
+                self.peak_right_mean_deg,
+                self.peak_right_sd_deg,
+                self.held_right_deg,
+            ),
+        ] {
+            s += &format!("  {side:<6} {p:>9.2} {m:>8.2} +- {sd:<4.2} {h:>9.2}   (degrees)\n");
+        }
+        if let Some(m) = &self.model {
+            s += &format!(
+                "  model ({}): peak {:.2}, held {:.2}, {}; measured - predicted: peak {:+.2}, held {:+.2}\n",
+                m.preset, m.predicted_peak_deg, m.predicted_held_deg, m.predicted_class, m.peak_diff_deg, m.held_diff_deg
+            );
+        }
+        for n in &self.segmentation.notes {
+            s += &format!("  note: {n}\n");
+        }
+        s
+    }
+}
+
+/// The angle over time with the on-phases shaded by side, peaks and held
+/// levels marked, the class in the title.
+pub struct AngleFigure<'a> {
+    pub t: &'a [f64],
+    pub alpha: &'a [f64],
+    pub cycles: &'a crate::cycles::Cycles,
+    pub title: String,
+}
+
+impl Figure for AngleFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1100, 500)
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
+        let valid: Vec<(f64, f64)> = self
+            .t
+            .iter()
+            .zip(self.alpha)
+            .filter(|p| p.1.is_finite())
+            .map(|(a, b)| (*a, *b))
+            .collect();
+        let (lo, hi) = valid
+            .iter()
+            .fold((-1.0f64, 1.0f64), |(l, h), p| (l.min(p.1), h.max(p.1)));
+        let pad = 0.08 * (hi - lo);
+        let (y0, y1) = (lo - pad, hi + pad);
+        let tmax = self.t.last().copied().unwrap_or(1.0);
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..tmax, y0..y1)
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("bending angle alpha (deg)")
+            .draw()
+            .map_err(s)?;
+        let left = RGBColor(70, 110, 220);
+        let right = RGBColor(220, 90, 60);
+        for a in &self.cycles.activations {
+            let c = if a.side == crate::cycles::Side::Left {
+                left
+            } else {
+                right
+            };
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(a.t_on, y0), (a.t_off, y1)],
+                    c.mix(0.15).filled(),
+                )))
+                .map_err(s)?;
+        }
+        // The angle, broken where frames are flagged.
+        let mut segs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for (t, a) in self.t.iter().zip(self.alpha) {
+            if a.is_finite() {
+                segs.last_mut().expect("one").push((*t, *a));
+            } else if !segs.last().expect("one").is_empty() {
+                segs.push(Vec::new());
+            }
+        }
+        for seg in segs {
+            chart
+                .draw_series(LineSeries::new(seg, BLACK.stroke_width(1)))
+                .map_err(s)?;
+        }
+        for a in &self.cycles.activations {
+            let c = if a.side == crate::cycles::Side::Left {
+                left
+            } else {
+                right
+            };
+            chart
+                .draw_series(std::iter::once(TriangleMarker::new(
+                    (a.t_peak, a.peak_deg),
+                    6,
+                    c.filled(),
+                )))
+                .map_err(s)?;
+            if a.held_deg.is_finite() {
+                let next = a.t_off + 1.0;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(a.t_off, a.held_deg), (next.min(tmax), a.held_deg)],
+                        c.stroke_width(3),
+                    )))
+                    .map_err(s)?;
+            }
+        }
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.0, y0), (0.0, y0)],
+                left.mix(0.3).filled(),
+            )))
+            .map_err(s)?
+            .label("left roll on")
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 15, y + 5)], left.mix(0.3).filled())
+            });
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.0, y0), (0.0, y0)],
+                right.mix(0.3).filled(),
+            )))
+            .map_err(s)?
+            .label("right roll on")
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 15, y + 5)], right.mix(0.3).filled())
+            });
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(s)?;
+        Ok(())
+    }
+}
