@@ -57,8 +57,9 @@ impl Default for Protocol {
     }
 }
 
-/// Classification thresholds on the retained fraction r = (held angle on
-/// the pushed side) / (plateau angle on the pushed side) of each activation.
+/// Classification thresholds on the retained fraction r of each activation:
+/// its held angle on the pushed side over the run's median plateau
+/// magnitude.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Thresholds {
     /// Every activation below this returns to rest: mono-stable.
@@ -104,7 +105,9 @@ pub struct Activation {
     pub overshoot: f64,
     /// From t_on until it stays within 2 % of the swing of the plateau (s).
     pub settling_s: f64,
-    /// Held on the pushed side over plateau on the pushed side.
+    /// Held angle on the pushed side over the run's median plateau
+    /// magnitude: about 0 returns to rest, about 1 stays, negative stays on
+    /// the other side.
     pub retained: f64,
 }
 
@@ -442,8 +445,15 @@ pub fn analyse(
             rise_s: rise,
             overshoot: (peak - plateau) / swing,
             settling_s: settle,
-            retained: (sign * held) / (sign * plateau),
+            retained: sign * held,
         });
+    }
+    // Retained: the held angle on the pushed side over the run's typical
+    // deflection (the median plateau magnitude).
+    let mut mags: Vec<f64> = acts.iter().map(|a| a.plateau_deg.abs()).collect();
+    let scale = crate::kinematics::median(&mut mags);
+    for a in &mut acts {
+        a.retained /= scale;
     }
     let (class, margin, reason) = classify(&acts, th, flagged);
     let mut segmentation = segmentation;
