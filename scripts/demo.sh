@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job on an embedded default: synthesise a small campaign (calibration
-# frames, one bi-stable and one mono-stable run) into datasets/demo/,
-# calibrate the camera, analyse both runs and compare them with the truth.
+# frames, one bi-stable and one mono-stable run, their class and angles from
+# the physics model) into datasets/demo/, calibrate the camera, analyse both
+# runs (angles, cycles, class, model beside them) and compare with the truth.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -21,14 +22,20 @@ $bin calibrate "$demo/calibration/frames" --rig "$demo/calibration/rig.toml" \
   --intrinsics "$demo/calibration/lens.yml" --out "$demo/calibration/camera.yml"
 
 echo
-echo "== 3. analyse both runs"
+echo "== 3. analyse both runs: angle series, cycles, class, the model beside them"
 for run in a15c18t135 a18c30t150; do
   $bin analyse "$demo/runs/$run.mp4" --calib "$demo/calibration/camera.yml" \
     --rig "$demo/calibration/rig.toml" --out "$demo/results"
+  echo
 done
 
+echo "== 4. the physics model over the campaign's grid"
+$bin model grid --out "$demo/results/model" | head -12
+echo "   ..."
+
 echo
-echo "== 4. against the synthetic truth"
+echo
+echo "== 5. against the synthetic truth"
 for run in a15c18t135 a18c30t150; do
   python3 - "$demo" "$run" <<'PY'
 import csv, math, sys
@@ -43,4 +50,6 @@ print(f"{run}: {len(got)} frames, {len(got) - len(err)} flagged, angle swing {sp
 PY
 done
 echo
-echo "outputs: $demo/calibration/camera.yml (+ .json, residuals PNG), $demo/results/<run>/angles.{parquet,csv}, track.json"
+echo "outputs: $demo/calibration/camera.yml (+ .json, residuals PNG);"
+echo "  $demo/results/<run>/: angles.{parquet,csv}, cycles.{parquet,csv}, summary.json, track.json, angle.{png,svg};"
+echo "  $demo/results/model/: predictions.{parquet,csv,png,svg}"

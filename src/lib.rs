@@ -5,6 +5,7 @@
 //! Data flows one way: [`synth`] makes frames with exact truth;
 //! [`rig`] and [`camera`] describe what is filmed and through what.
 
+pub mod batch;
 pub mod calibration;
 pub mod camera;
 pub mod cycles;

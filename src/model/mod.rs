@@ -111,6 +111,12 @@ pub fn predict(p: &ModelParams, d: &RunParams) -> Result<Prediction, ModelError>
             upright[0].stretch
         )));
     }
+    if upright.iter().any(|r| r.stretch > 2.5) {
+        return Err(bad(format!(
+            "the rolls cannot reach: they would be stretched {:.2} times at rest (a = {} mm, c = {} mm)",
+            upright[0].stretch, d.a_mm, d.c_mm
+        )));
+    }
     let rest = stable_states(&sys0);
     if rest.is_empty() {
         return Err(ModelError::NoConvergence(name, 0.0));
