@@ -36,6 +36,12 @@ enum Command {
     Bench(BenchArgs),
     /// The quasi-static physics model: one design, a grid, or the best design.
     Model(ModelArgs),
+    /// Reprocess a whole campaign: calibrate once, analyse every run in
+    /// parallel (resumably), and build the campaign's table, figures and report.
+    Batch(BatchArgs),
+    /// Build the campaign's table, figures and report from per-run outputs
+    /// (after sharded batches).
+    Merge(MergeArgs),
 }
 
 #[derive(Parser)]
@@ -144,16 +150,23 @@ struct AnalyseArgs {
     /// Results folder; the run's outputs go into <out>/<run>/.
     #[arg(long, default_value = "results")]
     out: PathBuf,
+    /// The amplifier's voltage log (CSV); without it the on-phases are found
+    /// from the angle's motion and the protocol.
+    #[arg(long)]
+    voltage: Option<PathBuf>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+/// What every run's analysis takes besides its files.
+#[derive(Parser, Clone)]
+struct RunArgs {
     /// Flag frames whose top-plate fit residual exceeds this (mm).
     #[arg(long, default_value_t = 0.3)]
     max_residual: f64,
     /// Frame rate of a folder of frames.
     #[arg(long, default_value_t = 30.0)]
     fps: f64,
-    /// The amplifier's voltage log (CSV); without it the on-phases are found
-    /// from the angle's motion and the protocol.
-    #[arg(long)]
-    voltage: Option<PathBuf>,
     /// Column names of the voltage log: time, left, right.
     #[arg(
         long,
@@ -169,12 +182,48 @@ struct AnalyseArgs {
     #[arg(long, default_value_t = 4.0)]
     off: f64,
     /// Classification: retained fraction below which an activation returns to rest.
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(long, default_value_t = 0.2)]
     returns_below: f64,
     /// Classification: retained fraction above which an activation stays.
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(long, default_value_t = 0.2)]
     stays_above: f64,
     /// Model parameters joined with the measurement.
+    #[command(flatten)]
+    model: ModelCommon,
+}
+
+#[derive(Parser)]
+struct BatchArgs {
+    /// Campaign folder: calibration/, runs/<run>.mp4|avi, voltage/<run>.csv.
+    campaign: PathBuf,
+    /// Rig file (default: <campaign>/calibration/rig.toml).
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    /// Camera file (default: <campaign>/calibration/camera.yml if there,
+    /// else calibrate from calibration/frames, with the lens from
+    /// calibration/handheld when there).
+    #[arg(long)]
+    calib: Option<PathBuf>,
+    /// Results folder.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Runs at a time (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Redo runs whose outputs are up to date.
+    #[arg(long)]
+    force: bool,
+    /// Process every N-th run starting at I (0-based): I/N.
+    #[arg(long)]
+    shard: Option<String>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(Parser)]
+struct MergeArgs {
+    /// Results folder of one or more (sharded) batches.
+    out: PathBuf,
     #[command(flatten)]
     model: ModelCommon,
 }
@@ -302,6 +351,8 @@ pub fn run() -> i32 {
         Command::Analyse(a) => analyse_cmd(a, cli.quiet),
         Command::Bench(a) => bench_cmd(a, cli.quiet),
         Command::Model(a) => model_cmd(a, cli.quiet),
+        Command::Batch(a) => batch_cmd(a, cli.quiet),
+        Command::Merge(a) => merge_cmd(a, cli.quiet),
     };
     match result {
         Ok(()) => 0,
@@ -504,27 +555,52 @@ fn run_params(given: Option<&str>, video: &std::path::Path) -> Result<RunParams>
     }
 }
 
+/// The per-run options of `analyse` (and `batch`).
+fn run_options(r: &RunArgs) -> Result<tracker::batch::RunOptions> {
+    let c = &r.voltage_columns;
+    Ok(tracker::batch::RunOptions {
+        tracking: tracker::tracking::Options {
+            max_residual_mm: r.max_residual,
+            stills_fps: r.fps,
+            ..Default::default()
+        },
+        protocol: tracker::cycles::Protocol {
+            on_s: r.on,
+            off_s: r.off,
+        },
+        thresholds: tracker::cycles::Thresholds {
+            returns_below: r.returns_below,
+            stays_above: r.stays_above,
+            ..Default::default()
+        },
+        voltage_columns: [c[0].clone(), c[1].clone(), c[2].clone()],
+        model: Some(model_params(&r.model)?),
+    })
+}
+
 fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<()> {
     use tracker::calibration::CameraFile;
     let params = run_params(a.params.as_deref(), &a.video)?;
     let cam = CameraFile::load(&a.calib)
         .with_context(|| format!("loading the calibration {}", a.calib.display()))?;
     let rig = tracker::rig::Rig::load(&a.rig)?;
-    let opts = tracker::tracking::Options {
-        max_residual_mm: a.max_residual,
-        stills_fps: a.fps,
-        ..Default::default()
-    };
+    let opts = run_options(&a.run)?;
     let bar = progress(0, quiet, params.name().as_str());
-    let track =
-        tracker::tracking::analyse(&a.video, &cam, &a.calib, &rig, &a.rig, &opts, &|i, n| {
-            bar.set_length(n.max(i) as u64);
-            bar.set_position(i as u64);
-        })?;
-    bar.finish_and_clear();
+    let input = tracker::batch::RunInput {
+        params,
+        video: a.video.clone(),
+        voltage: a.voltage.clone(),
+        cam: &cam,
+        cam_path: &a.calib,
+        rig: &rig,
+        rig_path: &a.rig,
+    };
     let dir = a.out.join(params.name());
-    track.write(&dir)?;
-    let outcome = cycles_and_summary(a, &params, &track, &dir);
+    let (track, summary) = tracker::batch::process_run(&input, &opts, &dir, &|i, n| {
+        bar.set_length(n.max(i) as u64);
+        bar.set_position(i as u64);
+    })?;
+    bar.finish_and_clear();
     if !quiet {
         println!(
             "{}: {} frames, {} flagged, {:.0} frames/s; base plate at {:.3} deg (fit {:.3} mm)",
@@ -540,85 +616,11 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<()> {
         }
         println!("wrote {}", dir.display());
     }
-    let summary = outcome?;
+    let summary = summary?;
     if !quiet {
         print!("{}", summary.text());
     }
     Ok(())
-}
-
-/// Cycles, class, model join, summary and figure of an analysed run. The
-/// angle series is already written when this fails.
-fn cycles_and_summary(
-    a: &AnalyseArgs,
-    params: &RunParams,
-    track: &tracker::tracking::Track,
-    dir: &std::path::Path,
-) -> Result<tracker::report::RunSummary> {
-    use tracker::cycles::{self, Protocol, Series, Thresholds, VoltageLog};
-    let log = match &a.voltage {
-        Some(p) => {
-            let c = &a.voltage_columns;
-            Some(
-                VoltageLog::load(p, [&c[0], &c[1], &c[2]])
-                    .with_context(|| format!("reading the voltage log {}", p.display()))?,
-            )
-        }
-        None => None,
-    };
-    let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
-    let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
-    let th = Thresholds {
-        returns_below: a.returns_below,
-        stays_above: a.stays_above,
-        ..Default::default()
-    };
-    let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
-    let cyc = cycles::analyse(
-        &Series {
-            t: &t,
-            alpha: &alpha,
-        },
-        &Protocol {
-            on_s: a.on,
-            off_s: a.off,
-        },
-        log.as_ref(),
-        &th,
-        flagged,
-    );
-    tracker::io::write_table(&mut cyc.table(), dir, "cycles")?;
-    let (mp, preset) = model_params(&a.model)?;
-    let summary = tracker::report::RunSummary::new(
-        params,
-        &cyc,
-        track.frames,
-        track.frames_flagged,
-        Some((&mp, preset)),
-    );
-    tracker::io::write_json(&dir.join("summary.json"), &summary)?;
-    let title = format!(
-        "{}: {} (margin {:.2}), {} cycles",
-        params.name(),
-        cyc.class,
-        cyc.margin,
-        cyc.activations.len()
-    );
-    let fig = tracker::report::AngleFigure {
-        t: &t,
-        alpha: &alpha,
-        cycles: &cyc,
-        title,
-    };
-    tracker::report::write_figure(&dir.join("angle"), &fig)?;
-    if cyc.class == "unclear" && cyc.activations.is_empty() {
-        bail!(
-            "{}: no complete activation found ({}); the angle series is written",
-            params.name(),
-            cyc.reason
-        );
-    }
-    Ok(summary)
 }
 
 fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
@@ -894,6 +896,236 @@ fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
             }
             println!("binding constraint: {}", o.binding);
         }
+    }
+    Ok(())
+}
+
+/// The campaign's calibration: the given file, calibration/camera.yml, or
+/// calibrated now from calibration/frames (lens from calibration/handheld
+/// when there) into <out>/calibration/camera.yml.
+fn campaign_calibration(
+    a: &BatchArgs,
+    rig: &tracker::rig::Rig,
+    rig_path: &std::path::Path,
+    quiet: bool,
+) -> Result<PathBuf> {
+    use tracker::calibration::{self, CameraFile, Options, Refine};
+    if let Some(c) = &a.calib {
+        return Ok(c.clone());
+    }
+    let ready = a.campaign.join("calibration/camera.yml");
+    if ready.is_file() {
+        return Ok(ready);
+    }
+    let frames = a.campaign.join("calibration/frames");
+    if !frames.is_dir() {
+        bail!(
+            "{}: no calibration: give --calib, or put camera.yml or frames/ in {}",
+            a.campaign.display(),
+            a.campaign.join("calibration").display()
+        );
+    }
+    let out = a.out.join("calibration/camera.yml");
+    let hand = a.campaign.join("calibration/handheld");
+    // Calibrate again only when the frames or the rig changed.
+    let mut inputs = calibration::image_files(&frames)?;
+    if hand.is_dir() {
+        inputs.extend(calibration::image_files(&hand).unwrap_or_default());
+    }
+    inputs.push(rig_path.to_path_buf());
+    let manifest = tracker::batch::content_manifest(&inputs)?;
+    let mpath = a.out.join("calibration/manifest.json");
+    if out.is_file()
+        && std::fs::read_to_string(&mpath)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            == Some(manifest.clone())
+    {
+        return Ok(out);
+    }
+    let _ = std::fs::remove_file(&mpath);
+    let fixed = if hand.is_dir() && hand.join("rig.toml").is_file() {
+        let hrig_path = hand.join("rig.toml");
+        let hrig = tracker::rig::Rig::load(&hrig_path)?;
+        let det = calibration::detect(&hand, &hrig, 1, &Refine::default(), &|_, _| {})?;
+        let lens = calibration::calibrate(&det, &hrig, &hrig_path, &Options::default())?;
+        lens.write(&a.out.join("calibration/lens.yml"))?;
+        Some(lens.intrinsics)
+    } else {
+        None
+    };
+    let det = calibration::detect(&frames, rig, 1, &Refine::default(), &|_, _| {})?;
+    let cam: CameraFile = calibration::calibrate(
+        &det,
+        rig,
+        rig_path,
+        &Options {
+            fixed,
+            ..Default::default()
+        },
+    )?;
+    cam.write(&out)?;
+    tracker::io::write_json(&mpath, &manifest)?;
+    log(
+        quiet,
+        &format!(
+            "batch: calibrated from {} into {}",
+            frames.display(),
+            out.display()
+        ),
+    );
+    Ok(out)
+}
+
+fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
+    use indicatif::MultiProgress;
+    use std::collections::HashMap;
+    use std::sync::Mutex;
+    let rig_path = a
+        .rig
+        .clone()
+        .unwrap_or_else(|| a.campaign.join("calibration/rig.toml"));
+    let rig = tracker::rig::Rig::load(&rig_path)?;
+    let (jobs, problems) = tracker::batch::discover(&a.campaign)?;
+    for p in &problems {
+        log(quiet, &format!("batch: {p}"));
+    }
+    let shard = match &a.shard {
+        None => None,
+        Some(s) => {
+            let parsed = s
+                .split_once('/')
+                .and_then(|(i, n)| Some((i.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
+            match parsed {
+                Some((i, n)) if n > 0 && i < n => Some((i, n)),
+                _ => bail!("--shard {s}: expected I/N with 0 <= I < N, e.g. 0/4"),
+            }
+        }
+    };
+    let cam_path = campaign_calibration(a, &rig, &rig_path, quiet)?;
+    let cam = tracker::calibration::CameraFile::load(&cam_path)
+        .with_context(|| format!("loading the calibration {}", cam_path.display()))?;
+    let opts = tracker::batch::CampaignOptions {
+        out: a.out.clone(),
+        jobs: a.jobs.unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(2)
+        }),
+        force: a.force,
+        shard,
+        run: run_options(&a.run)?,
+    };
+    let mine = jobs
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| shard.map(|(k, n)| i % n == k).unwrap_or(true))
+        .count();
+    let multi = MultiProgress::new();
+    if quiet || !std::io::stderr().is_terminal() {
+        multi.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    let overall = multi.add(progress(mine as u64, true, "runs"));
+    if !quiet && std::io::stderr().is_terminal() {
+        overall.set_draw_target(ProgressDrawTarget::stderr());
+    }
+    let bars: Mutex<HashMap<String, ProgressBar>> = Mutex::new(HashMap::new());
+    let start = std::time::Instant::now();
+    let outcome = tracker::batch::run_campaign(
+        &jobs,
+        &cam,
+        &cam_path,
+        &rig,
+        &rig_path,
+        &opts,
+        &|run, i, n| {
+            let mut b = bars.lock().expect("not poisoned");
+            if i == n && n == 1 {
+                if let Some(bar) = b.remove(run) {
+                    bar.finish_and_clear();
+                    multi.remove(&bar);
+                }
+                overall.inc(1);
+                log(
+                    quiet,
+                    &format!("batch: {run} done ({:.0} s)", start.elapsed().as_secs_f64()),
+                );
+                return;
+            }
+            let bar = b
+                .entry(run.to_string())
+                .or_insert_with(|| multi.add(progress(n as u64, quiet, run)));
+            bar.set_length(n.max(i) as u64);
+            bar.set_position(i as u64);
+        },
+    );
+    overall.finish_and_clear();
+    let secs = start.elapsed().as_secs_f64();
+    log(
+        quiet,
+        &format!(
+            "batch: {} analysed, {} up to date, {} failed in {secs:.1} s ({:.0} frames/s)",
+            outcome.done.len(),
+            outcome.skipped.len(),
+            outcome.failed.len(),
+            outcome.frames as f64 / secs.max(1e-9)
+        ),
+    );
+    let merged = a.out.join("report.html").is_file() && a.out.join("campaign.parquet").is_file();
+    if shard.is_none() && (!outcome.done.is_empty() || !outcome.failed.is_empty() || !merged) {
+        let (mp, _) = model_params(&a.run.model)?;
+        let rows = tracker::batch::merge(&a.out, &outcome.failed, Some(&mp))?;
+        if !quiet {
+            print_campaign(&rows);
+            println!(
+                "wrote {}/campaign.{{parquet,csv}}, figures and report.html",
+                a.out.display()
+            );
+        }
+    }
+    for (run, why) in &outcome.failed {
+        eprintln!("tracker: run {run} failed: {why}");
+    }
+    if !outcome.failed.is_empty() || !problems.is_empty() {
+        bail!(
+            "{} run(s) failed, {} file(s) not usable",
+            outcome.failed.len(),
+            problems.len()
+        );
+    }
+    Ok(())
+}
+
+fn print_campaign(rows: &[tracker::batch::CampaignRow]) {
+    println!(
+        "{:<12} {:>11} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>11}",
+        "run", "class", "margin", "peak_L", "peak_R", "held_L", "held_R", "model", "model_class"
+    );
+    for r in rows {
+        println!(
+            "{:<12} {:>11} {:>7.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>11}",
+            r.run,
+            r.class,
+            r.margin,
+            r.peak_left,
+            r.peak_right,
+            r.held_left,
+            r.held_right,
+            r.model_peak,
+            r.model_class
+        );
+    }
+}
+
+fn merge_cmd(a: &MergeArgs, quiet: bool) -> Result<()> {
+    let (mp, _) = model_params(&a.model)?;
+    let rows = tracker::batch::merge(&a.out, &[], Some(&mp))?;
+    if !quiet {
+        print_campaign(&rows);
+        println!(
+            "wrote {}/campaign.{{parquet,csv}}, figures and report.html",
+            a.out.display()
+        );
     }
     Ok(())
 }

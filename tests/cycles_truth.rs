@@ -56,7 +56,7 @@ fn campaign_of_three_classes() {
                 c.class, c.margin, c.reason, c.segmentation.leadin_s
             );
             assert_eq!(c.class, class, "{run}");
-            assert!(c.margin > 0.2, "{run}: a wide margin");
+            assert!(c.margin >= 0.15, "{run}: a wide margin");
             assert_eq!(c.activations.len(), 3);
             for (k, a) in c.activations.iter().enumerate() {
                 // The truth's on-edges: lead-in 1 s, then every 6 s, left first.

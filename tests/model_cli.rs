@@ -3,8 +3,15 @@
 mod common;
 
 fn run(args: &[&str]) -> (Option<i32>, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tracker")).args(args).output().unwrap();
-    (out.status.code(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -12,13 +19,74 @@ fn bad_input_exits_2_with_a_message() {
     let dir = common::scratch("model-cli");
     let o = dir.to_str().unwrap();
     for (args, needle) in [
-        (vec!["model", "--params", "a15c18", "--out", o], "a15c18t135"),
-        (vec!["model", "--params", "a15c18t135", "--set", "E_X=1", "--out", o], "E_X"),
-        (vec!["model", "--params", "a15c18t135", "--set", "E_B=-1", "--out", o], "E_B"),
-        (vec!["model", "--params", "a15c18t135", "--set", "E_B=abc", "--out", o], "not a number"),
-        (vec!["model", "--params", "a400c18t135", "--out", o], "cannot reach"),
-        (vec!["model", "--params", "a15c18t135", "--set", "v_max=20000", "--out", o], "slack"),
-        (vec!["model", "--params", "a15c18t135", "--preset", "other", "--out", o], "preset"),
+        (
+            vec!["model", "--params", "a15c18", "--out", o],
+            "a15c18t135",
+        ),
+        (
+            vec![
+                "model",
+                "--params",
+                "a15c18t135",
+                "--set",
+                "E_X=1",
+                "--out",
+                o,
+            ],
+            "E_X",
+        ),
+        (
+            vec![
+                "model",
+                "--params",
+                "a15c18t135",
+                "--set",
+                "E_B=-1",
+                "--out",
+                o,
+            ],
+            "E_B",
+        ),
+        (
+            vec![
+                "model",
+                "--params",
+                "a15c18t135",
+                "--set",
+                "E_B=abc",
+                "--out",
+                o,
+            ],
+            "not a number",
+        ),
+        (
+            vec!["model", "--params", "a400c18t135", "--out", o],
+            "cannot reach",
+        ),
+        (
+            vec![
+                "model",
+                "--params",
+                "a15c18t135",
+                "--set",
+                "v_max=20000",
+                "--out",
+                o,
+            ],
+            "slack",
+        ),
+        (
+            vec![
+                "model",
+                "--params",
+                "a15c18t135",
+                "--preset",
+                "other",
+                "--out",
+                o,
+            ],
+            "preset",
+        ),
     ] {
         let (code, _, err) = run(&args);
         assert_eq!(code, Some(2), "{args:?}: {err}");
@@ -32,11 +100,20 @@ fn one_design_and_grid_write_their_outputs() {
     let o = dir.to_str().unwrap();
     let (code, out, err) = run(&["model", "--params", "a15c18t135", "--out", o]);
     assert_eq!(code, Some(0), "{err}");
-    assert!(out.contains("peak -24.00") && out.contains("snaps at 400 V"), "{out}");
-    for f in ["a15c18t135_sweep.png", "a15c18t135_sweep.svg", "a15c18t135.json"] {
+    assert!(
+        out.contains("peak -24.00") && out.contains("snaps at 400 V"),
+        "{out}"
+    );
+    for f in [
+        "a15c18t135_sweep.png",
+        "a15c18t135_sweep.svg",
+        "a15c18t135.json",
+    ] {
         assert!(dir.join(f).is_file(), "{f}");
     }
-    let (code, _, err) = run(&["model", "grid", "--c", "18,30", "--a", "15", "--t", "1.35", "--out", o]);
+    let (code, _, err) = run(&[
+        "model", "grid", "--c", "18,30", "--a", "15", "--t", "1.35", "--out", o,
+    ]);
     assert_eq!(code, Some(0), "{err}");
     let path = dir.join("predictions.csv");
     let df = tracker::io::read_csv(&path).unwrap();

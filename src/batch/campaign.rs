@@ -26,28 +26,50 @@ pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
     let entries = std::fs::read_dir(&runs).map_err(|e| Error::io(&runs, e))?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().and_then(|e| e.to_str()).map(|e| matches!(e.to_ascii_lowercase().as_str(), "mp4" | "avi")).unwrap_or(false))
+        .filter(|p| {
+            p.extension()
+                .and_then(|e| e.to_str())
+                .map(|e| matches!(e.to_ascii_lowercase().as_str(), "mp4" | "avi"))
+                .unwrap_or(false)
+        })
         .collect();
     files.sort();
     let mut problems = Vec::new();
     let mut jobs: Vec<Job> = Vec::new();
     for f in files {
         let Some(params) = RunParams::from_file_name(&f) else {
-            problems.push(format!("{}: the name does not parse as a run (e.g. a15c18t135.mp4); skipped", f.display()));
+            problems.push(format!(
+                "{}: the name does not parse as a run (e.g. a15c18t135.mp4); skipped",
+                f.display()
+            ));
             continue;
         };
         let voltage = dir.join(format!("voltage/{}.csv", params.name()));
-        jobs.push(Job { params, video: f, voltage: voltage.is_file().then_some(voltage) });
+        jobs.push(Job {
+            params,
+            video: f,
+            voltage: voltage.is_file().then_some(voltage),
+        });
     }
     let mut names: Vec<String> = jobs.iter().map(|j| j.params.name()).collect();
     names.sort();
-    let dups: Vec<String> = names.windows(2).filter(|w| w[0] == w[1]).map(|w| w[0].clone()).collect();
+    let dups: Vec<String> = names
+        .windows(2)
+        .filter(|w| w[0] == w[1])
+        .map(|w| w[0].clone())
+        .collect();
     for d in &dups {
-        problems.push(format!("run {d} appears more than once in {}; none of its files is used", runs.display()));
+        problems.push(format!(
+            "run {d} appears more than once in {}; none of its files is used",
+            runs.display()
+        ));
     }
     jobs.retain(|j| !dups.contains(&j.params.name()));
     if jobs.is_empty() {
-        return Err(Error::bad_file(&runs, "no run videos (runs/<name>.mp4 or .avi) to process"));
+        return Err(Error::bad_file(
+            &runs,
+            "no run videos (runs/<name>.mp4 or .avi) to process",
+        ));
     }
     Ok((jobs, problems))
 }
@@ -74,12 +96,31 @@ pub struct CampaignOutcome {
 
 fn hash_file(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let h = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x100_0000_01b3));
+    let h = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x100_0000_01b3)
+    });
     Ok(format!("{h:016x}-{}", bytes.len()))
 }
 
+/// Content hashes of files, by path: what a step's outputs were made from.
+pub fn content_manifest(files: &[PathBuf]) -> Result<serde_json::Value> {
+    let mut m = serde_json::Map::new();
+    for f in files {
+        m.insert(
+            f.to_string_lossy().into_owned(),
+            serde_json::Value::String(hash_file(f)?),
+        );
+    }
+    Ok(serde_json::Value::Object(m))
+}
+
 /// The manifest of a run's inputs: content hashes and options.
-fn manifest(job: &Job, cam_path: &Path, rig_path: &Path, opts: &RunOptions) -> Result<serde_json::Value> {
+fn manifest(
+    job: &Job,
+    cam_path: &Path,
+    rig_path: &Path,
+    opts: &RunOptions,
+) -> Result<serde_json::Value> {
     Ok(serde_json::json!({
         "video": hash_file(&job.video)?,
         "voltage": job.voltage.as_ref().map(|v| hash_file(v)).transpose()?,
@@ -122,7 +163,11 @@ pub fn run_campaign(
                     let m = manifest(job, cam_path, rig_path, &opts.run)?;
                     if !opts.force && dir.join("summary.json").is_file() {
                         if let Ok(text) = std::fs::read_to_string(&mpath) {
-                            if serde_json::from_str::<serde_json::Value>(&text).ok().as_ref() == Some(&m) {
+                            if serde_json::from_str::<serde_json::Value>(&text)
+                                .ok()
+                                .as_ref()
+                                == Some(&m)
+                            {
                                 return Ok(None);
                             }
                         }
@@ -138,7 +183,8 @@ pub fn run_campaign(
                         rig,
                         rig_path,
                     };
-                    let (track, summary) = process_run(&input, &opts.run, &dir, &|f, n| progress(&name, f, n))?;
+                    let (track, summary) =
+                        process_run(&input, &opts.run, &dir, &|f, n| progress(&name, f, n))?;
                     summary?;
                     crate::io::write_json(&mpath, &m)?;
                     Ok(Some(track.frames))
@@ -190,9 +236,15 @@ impl CampaignRow {
 
 fn read_row(path: &Path) -> Result<CampaignRow> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))?;
     let f = |k: &str| v.get(k).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
-    let m = |k: &str| v.get("model").and_then(|m| m.get(k)).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
+    let m = |k: &str| {
+        v.get("model")
+            .and_then(|m| m.get(k))
+            .and_then(|x| x.as_f64())
+            .unwrap_or(f64::NAN)
+    };
     let s = |x: Option<&serde_json::Value>| x.and_then(|x| x.as_str()).unwrap_or("").to_string();
     Ok(CampaignRow {
         run: s(v.get("run")),
@@ -218,13 +270,26 @@ fn read_row(path: &Path) -> Result<CampaignRow> {
 /// Builds the campaign table (`campaign.parquet/.csv`), the figures and
 /// `report.html` from the per-run outputs in `out`. `failed` lists runs to
 /// report as failed.
-pub fn merge(out: &Path, failed: &[(String, String)], model: Option<&crate::model::ModelParams>) -> Result<Vec<CampaignRow>> {
+pub fn merge(
+    out: &Path,
+    failed: &[(String, String)],
+    model: Option<&crate::model::ModelParams>,
+) -> Result<Vec<CampaignRow>> {
     let entries = std::fs::read_dir(out).map_err(|e| Error::io(out, e))?;
-    let mut dirs: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.join("manifest.json").is_file()).collect();
+    let mut dirs: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("manifest.json").is_file())
+        .collect();
     dirs.sort();
-    let rows = dirs.iter().map(|d| read_row(&d.join("summary.json"))).collect::<Result<Vec<_>>>()?;
+    let rows = dirs
+        .iter()
+        .map(|d| read_row(&d.join("summary.json")))
+        .collect::<Result<Vec<_>>>()?;
     if rows.is_empty() {
-        return Err(Error::bad_file(out, "no finished runs (run folders with a manifest.json) to merge"));
+        return Err(Error::bad_file(
+            out,
+            "no finished runs (run folders with a manifest.json) to merge",
+        ));
     }
     use polars::prelude::*;
     let col = |f: &dyn Fn(&CampaignRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();

@@ -6,7 +6,10 @@
 
 mod campaign;
 
-pub use campaign::{discover, merge, run_campaign, CampaignOptions, CampaignOutcome, CampaignRow, Job};
+pub use campaign::{
+    content_manifest, discover, merge, run_campaign, CampaignOptions, CampaignOutcome, CampaignRow,
+    Job,
+};
 
 use crate::calibration::CameraFile;
 use crate::cycles::{self, Protocol, Series, Thresholds, VoltageLog};
@@ -37,7 +40,10 @@ impl RunOptions {
             self.protocol,
             self.thresholds,
             self.voltage_columns,
-            self.model.map(|m| (serde_json::to_string(&m.0).unwrap_or_default(), m.1.as_str())),
+            self.model.map(|m| (
+                serde_json::to_string(&m.0).unwrap_or_default(),
+                m.1.as_str()
+            )),
             env!("CARGO_PKG_VERSION")
         )
     }
@@ -65,7 +71,15 @@ pub fn process_run(
     dir: &Path,
     progress: &dyn Fn(usize, usize),
 ) -> Result<(Track, Result<RunSummary>)> {
-    let track = tracking::analyse(&input.video, input.cam, input.cam_path, input.rig, input.rig_path, &opts.tracking, progress)?;
+    let track = tracking::analyse(
+        &input.video,
+        input.cam,
+        input.cam_path,
+        input.rig,
+        input.rig_path,
+        &opts.tracking,
+        progress,
+    )?;
     track.write(dir)?;
     let summary = summarise(input, opts, &track, dir);
     Ok((track, summary))
@@ -82,12 +96,41 @@ fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> 
     let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
     let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
     let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
-    let cyc = cycles::analyse(&Series { t: &t, alpha: &alpha }, &opts.protocol, log.as_ref(), &opts.thresholds, flagged);
+    let cyc = cycles::analyse(
+        &Series {
+            t: &t,
+            alpha: &alpha,
+        },
+        &opts.protocol,
+        log.as_ref(),
+        &opts.thresholds,
+        flagged,
+    );
     crate::io::write_table(&mut cyc.table(), dir, "cycles")?;
-    let summary = RunSummary::new(&input.params, &cyc, track.frames, track.frames_flagged, opts.model.as_ref().map(|m| (&m.0, m.1)));
+    let summary = RunSummary::new(
+        &input.params,
+        &cyc,
+        track.frames,
+        track.frames_flagged,
+        opts.model.as_ref().map(|m| (&m.0, m.1)),
+    );
     crate::io::write_json(&dir.join("summary.json"), &summary)?;
-    let title = format!("{}: {} (margin {:.2}), {} cycles", input.params.name(), cyc.class, cyc.margin, cyc.activations.len());
-    crate::report::write_figure(&dir.join("angle"), &AngleFigure { t: &t, alpha: &alpha, cycles: &cyc, title })?;
+    let title = format!(
+        "{}: {} (margin {:.2}), {} cycles",
+        input.params.name(),
+        cyc.class,
+        cyc.margin,
+        cyc.activations.len()
+    );
+    crate::report::write_figure(
+        &dir.join("angle"),
+        &AngleFigure {
+            t: &t,
+            alpha: &alpha,
+            cycles: &cyc,
+            title,
+        },
+    )?;
     if cyc.activations.is_empty() {
         return Err(Error::BadValue(format!(
             "{}: no complete activation found ({}); the angle series is written",

@@ -561,10 +561,17 @@ impl Figure for AngleFigure<'_> {
 /// The campaign's three figures: peak against c (a panel per t_B, a series
 /// per a, the model's curve beside the points), peak against t_B by class
 /// with the threshold angle per t_B, and measured against predicted.
-pub fn campaign_figures(out: &Path, rows: &[crate::batch::CampaignRow], model: Option<&crate::model::ModelParams>) -> Result<()> {
+pub fn campaign_figures(
+    out: &Path,
+    rows: &[crate::batch::CampaignRow],
+    model: Option<&crate::model::ModelParams>,
+) -> Result<()> {
     write_figure(&out.join("peak_vs_c"), &PeakVsC { rows, model })?;
     write_figure(&out.join("peak_vs_t"), &PeakVsT(rows))?;
-    write_figure(&out.join("measured_vs_predicted"), &MeasuredVsPredicted(rows))
+    write_figure(
+        &out.join("measured_vs_predicted"),
+        &MeasuredVsPredicted(rows),
+    )
 }
 
 fn distinct(v: impl Iterator<Item = f64>) -> Vec<f64> {
@@ -584,12 +591,24 @@ impl Figure for PeakVsC<'_> {
         (1200, 800)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> std::result::Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
         let ts = distinct(self.rows.iter().map(|r| r.t_mm));
         let as_ = distinct(self.rows.iter().map(|r| r.a_mm));
         let cs = distinct(self.rows.iter().map(|r| r.c_mm));
-        let (cmin, cmax) = (cs.first().copied().unwrap_or(18.0) - 1.0, cs.last().copied().unwrap_or(30.0) + 1.0);
-        let ymax = self.rows.iter().map(|r| r.peak().max(r.model_peak)).filter(|x| x.is_finite()).fold(1.0, f64::max) * 1.15;
+        let (cmin, cmax) = (
+            cs.first().copied().unwrap_or(18.0) - 1.0,
+            cs.last().copied().unwrap_or(30.0) + 1.0,
+        );
+        let ymax = self
+            .rows
+            .iter()
+            .map(|r| r.peak().max(r.model_peak))
+            .filter(|x| x.is_finite())
+            .fold(1.0, f64::max)
+            * 1.15;
         let cols = 2usize;
         let panels = root.split_evenly((ts.len().div_ceil(cols).max(1), cols));
         for (panel, t) in panels.iter().zip(&ts) {
@@ -600,24 +619,42 @@ impl Figure for PeakVsC<'_> {
                 .y_label_area_size(40)
                 .build_cartesian_2d(cmin..cmax, 0.0..ymax)
                 .map_err(s)?;
-            chart.configure_mesh().x_desc("c (mm)").y_desc("max angle (deg)").draw().map_err(s)?;
+            chart
+                .configure_mesh()
+                .x_desc("c (mm)")
+                .y_desc("max angle (deg)")
+                .draw()
+                .map_err(s)?;
             for (k, a) in as_.iter().enumerate() {
                 let colour = Palette99::pick(k).to_rgba();
                 if let Some(m) = self.model {
                     let curve: Vec<(f64, f64)> = (0..=24)
                         .map(|i| cmin + 1.0 + (cmax - cmin - 2.0) * i as f64 / 24.0)
                         .filter_map(|c| {
-                            crate::model::predict(m, &crate::params::RunParams { a_mm: *a, c_mm: c, t_mm: *t })
-                                .ok()
-                                .map(|p| (c, p.peak_magnitude()))
+                            crate::model::predict(
+                                m,
+                                &crate::params::RunParams {
+                                    a_mm: *a,
+                                    c_mm: c,
+                                    t_mm: *t,
+                                },
+                            )
+                            .ok()
+                            .map(|p| (c, p.peak_magnitude()))
                         })
                         .collect();
-                    chart.draw_series(LineSeries::new(curve, colour.mix(0.6).stroke_width(2))).map_err(s)?;
+                    chart
+                        .draw_series(LineSeries::new(curve, colour.mix(0.6).stroke_width(2)))
+                        .map_err(s)?;
                 }
                 let pts: Vec<(f64, f64)> = self
                     .rows
                     .iter()
-                    .filter(|r| (r.t_mm - t).abs() < 1e-9 && (r.a_mm - a).abs() < 1e-9 && r.peak().is_finite())
+                    .filter(|r| {
+                        (r.t_mm - t).abs() < 1e-9
+                            && (r.a_mm - a).abs() < 1e-9
+                            && r.peak().is_finite()
+                    })
                     .map(|r| (r.c_mm, r.peak()))
                     .collect();
                 chart
@@ -626,7 +663,12 @@ impl Figure for PeakVsC<'_> {
                     .label(format!("a = {a} mm (points measured, line model)"))
                     .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
             }
-            chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(s)?;
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(s)?;
         }
         Ok(())
     }
@@ -635,21 +677,49 @@ impl Figure for PeakVsC<'_> {
 struct PeakVsT<'a>(&'a [crate::batch::CampaignRow]);
 
 impl Figure for PeakVsT<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> std::result::Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
         let rows = self.0;
         let ts = distinct(rows.iter().map(|r| r.t_mm));
-        let (t0, t1) = (ts.first().copied().unwrap_or(1.35) - 0.03, ts.last().copied().unwrap_or(1.5) + 0.03);
-        let ymax = rows.iter().map(|r| r.peak()).filter(|x| x.is_finite()).fold(1.0, f64::max) * 1.15;
+        let (t0, t1) = (
+            ts.first().copied().unwrap_or(1.35) - 0.03,
+            ts.last().copied().unwrap_or(1.5) + 0.03,
+        );
+        let ymax = rows
+            .iter()
+            .map(|r| r.peak())
+            .filter(|x| x.is_finite())
+            .fold(1.0, f64::max)
+            * 1.15;
         let mut chart = ChartBuilder::on(root)
-            .caption("max angle against t_B, by class (bar: threshold angle)", ("sans-serif", 18))
+            .caption(
+                "max angle against t_B, by class (bar: threshold angle)",
+                ("sans-serif", 18),
+            )
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(50)
             .build_cartesian_2d(t0..t1, 0.0..ymax)
             .map_err(s)?;
-        chart.configure_mesh().x_desc("t_B (mm)").y_desc("max angle (deg)").draw().map_err(s)?;
-        for (class, colour) in [("monostable", RGBColor(70, 110, 220)), ("bistable", RGBColor(220, 90, 60)), ("latched", RGBColor(120, 40, 140)), ("unclear", RGBColor(130, 130, 130))] {
-            let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.class == class && r.peak().is_finite()).map(|r| (r.t_mm, r.peak())).collect();
+        chart
+            .configure_mesh()
+            .x_desc("t_B (mm)")
+            .y_desc("max angle (deg)")
+            .draw()
+            .map_err(s)?;
+        for (class, colour) in [
+            ("monostable", RGBColor(70, 110, 220)),
+            ("bistable", RGBColor(220, 90, 60)),
+            ("latched", RGBColor(120, 40, 140)),
+            ("unclear", RGBColor(130, 130, 130)),
+        ] {
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.class == class && r.peak().is_finite())
+                .map(|r| (r.t_mm, r.peak()))
+                .collect();
             if pts.is_empty() {
                 continue;
             }
@@ -662,17 +732,30 @@ impl Figure for PeakVsT<'_> {
         // Threshold per t_B: midway between the largest mono-stable and the
         // smallest bi-stable angle, where both are seen.
         for t in &ts {
-            let at = |c: &str| -> Vec<f64> { rows.iter().filter(|r| (r.t_mm - t).abs() < 1e-9 && r.class == c).map(|r| r.peak()).collect() };
+            let at = |c: &str| -> Vec<f64> {
+                rows.iter()
+                    .filter(|r| (r.t_mm - t).abs() < 1e-9 && r.class == c)
+                    .map(|r| r.peak())
+                    .collect()
+            };
             let mono = at("monostable").into_iter().fold(f64::NAN, f64::max);
             let bi = at("bistable").into_iter().fold(f64::NAN, f64::min);
             if mono.is_finite() && bi.is_finite() {
                 let th = 0.5 * (mono + bi);
                 chart
-                    .draw_series(std::iter::once(PathElement::new(vec![(t - 0.015, th), (t + 0.015, th)], BLACK.stroke_width(3))))
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(t - 0.015, th), (t + 0.015, th)],
+                        BLACK.stroke_width(3),
+                    )))
                     .map_err(s)?;
             }
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(s)?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(s)?;
         Ok(())
     }
 }
@@ -684,8 +767,16 @@ impl Figure for MeasuredVsPredicted<'_> {
         (640, 600)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> std::result::Result<(), String> {
-        let pts: Vec<(f64, f64)> = self.0.iter().filter(|r| r.peak().is_finite() && r.model_peak.is_finite()).map(|r| (r.model_peak, r.peak())).collect();
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
+        let pts: Vec<(f64, f64)> = self
+            .0
+            .iter()
+            .filter(|r| r.peak().is_finite() && r.model_peak.is_finite())
+            .map(|r| (r.model_peak, r.peak()))
+            .collect();
         let m = pts.iter().map(|p| p.0.max(p.1)).fold(1.0, f64::max) * 1.1;
         let mut chart = ChartBuilder::on(root)
             .caption("measured against predicted peak angle", ("sans-serif", 18))
@@ -694,9 +785,21 @@ impl Figure for MeasuredVsPredicted<'_> {
             .y_label_area_size(50)
             .build_cartesian_2d(0.0..m, 0.0..m)
             .map_err(s)?;
-        chart.configure_mesh().x_desc("predicted (deg)").y_desc("measured (deg)").draw().map_err(s)?;
-        chart.draw_series(std::iter::once(PathElement::new(vec![(0.0, 0.0), (m, m)], BLACK.mix(0.5)))).map_err(s)?;
-        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE.filled()))).map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("predicted (deg)")
+            .y_desc("measured (deg)")
+            .draw()
+            .map_err(s)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(0.0, 0.0), (m, m)],
+                BLACK.mix(0.5),
+            )))
+            .map_err(s)?;
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))
+            .map_err(s)?;
         Ok(())
     }
 }
@@ -704,20 +807,37 @@ impl Figure for MeasuredVsPredicted<'_> {
 /// `report.html`: one self-contained page (figures inlined) with the
 /// campaign table, the figures, each run's angle figure, and what failed or
 /// was flagged.
-pub fn campaign_html(out: &Path, rows: &[crate::batch::CampaignRow], failed: &[(String, String)]) -> Result<()> {
+pub fn campaign_html(
+    out: &Path,
+    rows: &[crate::batch::CampaignRow],
+    failed: &[(String, String)],
+) -> Result<()> {
     use base64::Engine;
     let img = |p: &Path| -> String {
         std::fs::read(p)
-            .map(|b| format!("<img src=\"data:image/png;base64,{}\">", base64::engine::general_purpose::STANDARD.encode(b)))
+            .map(|b| {
+                format!(
+                    "<img src=\"data:image/png;base64,{}\">",
+                    base64::engine::general_purpose::STANDARD.encode(b)
+                )
+            })
             .unwrap_or_else(|_| format!("<p>(missing figure {})</p>", p.display()))
     };
-    let esc = |t: &str| t.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+    let esc = |t: &str| {
+        t.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
     let mut h = String::from(
         "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>tracker campaign report</title>\
          <style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}\
          img{max-width:100%}</style></head><body><h1>Campaign report</h1>",
     );
-    h += &format!("<p>{} runs merged from {}.</p>", rows.len(), esc(&out.display().to_string()));
+    h += &format!(
+        "<p>{} runs merged from {}.</p>",
+        rows.len(),
+        esc(&out.display().to_string())
+    );
     h += "<h2>Runs</h2><table><tr><th>run</th><th>class</th><th>margin</th><th>peak left</th><th>peak right</th><th>held left</th><th>held right</th><th>cycles</th><th>flagged</th><th>model peak</th><th>model class</th><th>measured - predicted</th></tr>";
     for r in rows {
         h += &format!(
@@ -733,11 +853,16 @@ pub fn campaign_html(out: &Path, rows: &[crate::batch::CampaignRow], failed: &[(
         }
         h += "</ul>";
     }
-    let flagged: Vec<&crate::batch::CampaignRow> = rows.iter().filter(|r| r.frames_flagged > 0.0).collect();
+    let flagged: Vec<&crate::batch::CampaignRow> =
+        rows.iter().filter(|r| r.frames_flagged > 0.0).collect();
     if !flagged.is_empty() {
         h += "<h2>Flagged frames</h2><ul>";
         for r in flagged {
-            h += &format!("<li>{}: {} frames flagged</li>", esc(&r.run), r.frames_flagged);
+            h += &format!(
+                "<li>{}: {} frames flagged</li>",
+                esc(&r.run),
+                r.frames_flagged
+            );
         }
         h += "</ul>";
     }
@@ -747,7 +872,11 @@ pub fn campaign_html(out: &Path, rows: &[crate::batch::CampaignRow], failed: &[(
     }
     h += "<h2>Each run</h2>";
     for r in rows {
-        h += &format!("<h3>{}</h3>{}", esc(&r.run), img(&out.join(&r.run).join("angle.png")));
+        h += &format!(
+            "<h3>{}</h3>{}",
+            esc(&r.run),
+            img(&out.join(&r.run).join("angle.png"))
+        );
     }
     h += "</body></html>\n";
     crate::io::write_bytes(&out.join("report.html"), h.as_bytes())
