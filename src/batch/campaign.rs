@@ -276,9 +276,16 @@ pub fn merge(
     model: Option<&crate::model::ModelParams>,
 ) -> Result<Vec<CampaignRow>> {
     let entries = std::fs::read_dir(out).map_err(|e| Error::io(out, e))?;
+    // Finished runs: folders named like a run, with a manifest (written last).
     let mut dirs: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("manifest.json").is_file())
+        .filter(|p| {
+            let named = p
+                .file_name()
+                .and_then(|n| n.to_str())
+                .map(|n| RunParams::parse(n).is_ok());
+            p.join("manifest.json").is_file() && named.unwrap_or(false)
+        })
         .collect();
     dirs.sort();
     let rows = dirs
