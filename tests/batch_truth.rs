@@ -1,0 +1,185 @@
+//! `tracker batch` and `tracker merge` end to end on a synthetic campaign:
+//! classes and peaks against the truth, an interrupted batch resumed, two
+//! shards merged into the same tables as one batch, and bad campaigns.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const RUNS: &str = "a15c18t135,a18c30t150,a15c24t140,a18c18t145,a15c30t150,a18c21t135";
+
+fn tracker(args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tracker"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+    )
+}
+
+fn campaign() -> PathBuf {
+    let dir = common::scratch("batch-campaign");
+    let d = dir.to_str().unwrap();
+    let (code, out) = tracker(&[
+        "synth",
+        d,
+        "--runs",
+        RUNS,
+        "--duration",
+        "10.5",
+        "--leadin",
+        "1",
+        "--fps",
+        "15",
+        "--stills",
+        "3",
+        "--handheld",
+        "0",
+        "--quiet",
+    ]);
+    assert_eq!(code, Some(0), "{out}");
+    dir
+}
+
+fn rows(path: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+#[test]
+fn campaign_end_to_end() {
+    let camp = campaign();
+    let c = camp.to_str().unwrap();
+    let res = common::scratch("batch-out");
+    let r = res.to_str().unwrap();
+    let (code, out) = tracker(&["batch", c, "--out", r, "--quiet"]);
+    assert_eq!(code, Some(0), "{out}");
+    // Classes and peaks against the truth.
+    let truth = rows(&camp.join("truth/runs.csv"));
+    let got = rows(&res.join("campaign.csv"));
+    let col = |t: &[Vec<String>], name: &str| t[0].iter().position(|h| h == name).unwrap();
+    assert_eq!(got.len(), truth.len());
+    for g in &got[1..] {
+        let t = truth.iter().find(|t| t[0] == g[0]).unwrap();
+        assert_eq!(g[col(&got, "class")], t[col(&truth, "class")], "{}", g[0]);
+        let peak = 0.5
+            * (g[col(&got, "peak_left_deg")].parse::<f64>().unwrap().abs()
+                + g[col(&got, "peak_right_deg")].parse::<f64>().unwrap().abs());
+        let want: f64 = t[col(&truth, "peak_deg")].parse().unwrap();
+        assert!((peak - want).abs() < 0.2, "{}: {peak} vs {want}", g[0]);
+    }
+    for f in [
+        "campaign.parquet",
+        "report.html",
+        "peak_vs_c.png",
+        "peak_vs_t.svg",
+        "measured_vs_predicted.png",
+    ] {
+        assert!(res.join(f).is_file(), "{f}");
+    }
+    let html = std::fs::read_to_string(res.join("report.html")).unwrap();
+    assert!(html.contains("data:image/png;base64,") && html.contains("a15c18t135"));
+    let reference = std::fs::read_to_string(res.join("campaign.csv")).unwrap();
+
+    // Interrupted: one run lost its manifest mid-way (killed), another's
+    // outputs are gone. The rerun redoes exactly those two.
+    std::fs::remove_file(res.join("a18c30t150/manifest.json")).unwrap();
+    std::fs::write(res.join("a18c30t150/summary.json"), b"{ half-writ").unwrap();
+    std::fs::remove_dir_all(res.join("a15c24t140")).unwrap();
+    let (code, out) = tracker(&["batch", c, "--out", r]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("2 analysed, 4 up to date"), "{out}");
+    assert_eq!(
+        std::fs::read_to_string(res.join("campaign.csv")).unwrap(),
+        reference
+    );
+    // Nothing to do.
+    let (code, out) = tracker(&["batch", c, "--out", r]);
+    assert!(
+        code == Some(0) && out.contains("0 analysed, 6 up to date"),
+        "{out}"
+    );
+
+    // Two shards, merged, give the same table.
+    let sh = common::scratch("batch-shards");
+    let s = sh.to_str().unwrap();
+    for k in ["0/2", "1/2"] {
+        let (code, out) = tracker(&["batch", c, "--out", s, "--shard", k, "--quiet"]);
+        assert_eq!(code, Some(0), "{out}");
+    }
+    assert!(!sh.join("campaign.csv").exists(), "shards do not merge");
+    let (code, out) = tracker(&["merge", s, "--quiet"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert_eq!(
+        std::fs::read_to_string(sh.join("campaign.csv")).unwrap(),
+        reference
+    );
+
+    // A run that cannot be processed is reported with its cause; the others
+    // go on; the exit code says so.
+    std::fs::write(camp.join("runs/a15c21t150.mp4"), b"not a video").unwrap();
+    let (code, out) = tracker(&["batch", c, "--out", r]);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(
+        out.contains("a15c21t150 failed") && out.contains("0 analysed, 6 up to date, 1 failed"),
+        "{out}"
+    );
+}
+
+#[test]
+fn bad_campaigns_are_named() {
+    let empty = common::scratch("batch-empty");
+    std::fs::create_dir_all(empty.join("runs")).unwrap();
+    let (code, out) = tracker(&[
+        "batch",
+        empty.to_str().unwrap(),
+        "--out",
+        empty.join("r").to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(
+        out.contains("rig.toml") || out.contains("no run videos"),
+        "{out}"
+    );
+    // Names that do not parse and duplicates are reported; a missing
+    // calibration stops the batch with a message.
+    let d = common::scratch("batch-names");
+    std::fs::create_dir_all(d.join("runs")).unwrap();
+    std::fs::create_dir_all(d.join("calibration")).unwrap();
+    std::fs::write(
+        d.join("calibration/rig.toml"),
+        tracker::rig::Rig::default().to_toml(),
+    )
+    .unwrap();
+    for f in [
+        "a15c18t135.mp4",
+        "a15c18t135.avi",
+        "test_run.mp4",
+        "a18c30t150.mp4",
+    ] {
+        std::fs::write(d.join("runs").join(f), b"x").unwrap();
+    }
+    let (jobs, problems) = tracker::batch::discover(&d).unwrap();
+    assert_eq!(jobs.len(), 1);
+    assert!(problems.iter().any(|p| p.contains("test_run.mp4")));
+    assert!(problems
+        .iter()
+        .any(|p| p.contains("a15c18t135") && p.contains("more than once")));
+    let (code, out) = tracker(&[
+        "batch",
+        d.to_str().unwrap(),
+        "--out",
+        d.join("r").to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(out.contains("no calibration"), "{out}");
+}
