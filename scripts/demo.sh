@@ -50,6 +50,14 @@ print(f"{run}: {len(got)} frames, {len(got) - len(err)} flagged, angle swing {sp
 PY
 done
 echo
-echo "outputs: $demo/calibration/camera.yml (+ .json, residuals PNG);"
+echo "== 6. the whole campaign in one command (calibrates once, analyses every run, merges)"
+$bin batch "$demo" --out "$demo/batch"
+echo
+echo "== 7. again: nothing to do"
+time $bin batch "$demo" --out "$demo/batch" --quiet
+
+echo
+echo "outputs: $demo/batch/report.html (one self-contained page), campaign.{parquet,csv}, figures;"
+echo "  $demo/calibration/camera.yml (+ .json, residuals PNG);"
 echo "  $demo/results/<run>/: angles.{parquet,csv}, cycles.{parquet,csv}, summary.json, track.json, angle.{png,svg};"
 echo "  $demo/results/model/: predictions.{parquet,csv,png,svg}"

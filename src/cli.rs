@@ -132,6 +132,10 @@ struct BenchArgs {
     /// Alternating rounds of decode-only and analyse; the best of each counts.
     #[arg(long, default_value_t = 3)]
     rounds: usize,
+    /// Also time a batch over this campaign folder against the sum of its
+    /// runs' decode-only times (the ceiling).
+    #[arg(long)]
+    campaign: Option<PathBuf>,
 }
 
 #[derive(Parser)]
@@ -712,6 +716,68 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
     println!(
         "model grid:  {t:8.3} s for {} designs with full up/down sweeps ({ok} solved)",
         designs.len()
+    );
+    if let Some(c) = &a.campaign {
+        bench_batch(c)?;
+    }
+    Ok(())
+}
+
+/// A batch's wall time against the sum of its runs' decode-only times.
+fn bench_batch(campaign: &std::path::Path) -> Result<()> {
+    let (jobs, _) = tracker::batch::discover(campaign)?;
+    let rig_path = campaign.join("calibration/rig.toml");
+    let rig = tracker::rig::Rig::load(&rig_path)?;
+    let scene = tracker::synth::Scene::default_rig(&rig, false);
+    let cam = synth::truth_camera(&scene, &rig);
+    let cam_path =
+        std::env::temp_dir().join(format!("tracker-bench-cam-{}.json", std::process::id()));
+    tracker::io::write_json(&cam_path, &cam)?;
+    let mut ceiling = 0.0;
+    let mut frames = 0;
+    for j in &jobs {
+        let (n, t) = tracker::tracking::decode_only(&j.video)?;
+        ceiling += t;
+        frames += n;
+    }
+    let out = std::env::temp_dir().join(format!("tracker-bench-batch-{}", std::process::id()));
+    let opts = tracker::batch::CampaignOptions {
+        out: out.clone(),
+        jobs: std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(2),
+        force: true,
+        shard: None,
+        run: tracker::batch::RunOptions {
+            tracking: Default::default(),
+            protocol: Default::default(),
+            thresholds: Default::default(),
+            voltage_columns: ["t_s".into(), "v_left_V".into(), "v_right_V".into()],
+            model: None,
+        },
+    };
+    let start = std::time::Instant::now();
+    let o = tracker::batch::run_campaign(
+        &jobs,
+        &cam,
+        &cam_path,
+        &rig,
+        &rig_path,
+        &opts,
+        &|_, _, _| {},
+    );
+    let wall = start.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_file(&cam_path);
+    println!(
+        "batch:       {} runs, {frames} frames: {wall:.2} s wall ({} failed)",
+        jobs.len(),
+        o.failed.len()
+    );
+    println!("ceiling:     {ceiling:.2} s (sum of decode-only times)");
+    println!(
+        "ratio:       {:8.1} % of the ceiling's throughput",
+        100.0 * ceiling / wall
     );
     Ok(())
 }
