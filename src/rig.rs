@@ -181,16 +181,16 @@ impl Rig {
             );
         }
         if let Some(m) = &self.markers {
-            if !(m.beam_length_mm > 0.0) {
+            if m.beam_length_mm.is_nan() || m.beam_length_mm <= 0.0 {
                 return Err("markers.beam_length_mm: expected a positive length in mm".into());
             }
             for (name, p) in [("base", &m.base), ("top", &m.top)] {
-                if !(p.dot_diameter_mm > 0.0) {
+                if p.dot_diameter_mm.is_nan() || p.dot_diameter_mm <= 0.0 {
                     return Err(format!(
                         "markers.{name}.dot_diameter_mm: expected a positive length in mm"
                     ));
                 }
-                if !(p.line_width_mm > 0.0) {
+                if p.line_width_mm.is_nan() || p.line_width_mm <= 0.0 {
                     return Err(format!(
                         "markers.{name}.line_width_mm: expected a positive length in mm"
                     ));

@@ -195,7 +195,7 @@ pub fn calibrate(
     let mut used: Vec<bool> = vec![true; views.len()];
     let mut fit = run_fit(&views, &used, size, model, opts.fixed.as_ref())?;
     if views.len() >= 4 {
-        let mut errs: Vec<f64> = fit.per_view.iter().copied().collect();
+        let mut errs: Vec<f64> = fit.per_view.to_vec();
         errs.sort_by(|a, b| a.total_cmp(b));
         let median = errs[errs.len() / 2];
         let limit = (opts.drop_ratio * median).max(0.3);

@@ -137,7 +137,7 @@ pub fn detect(
         let mut gray = Mat::default();
         let mut i = 0u64;
         while cap.read(&mut frame).unwrap_or(false) && !frame.empty() {
-            if i % every.max(1) as u64 == 0 {
+            if i.is_multiple_of(every.max(1) as u64) {
                 imgproc::cvt_color_def(&frame, &mut gray, imgproc::COLOR_BGR2GRAY)
                     .map_err(Error::cv("converting to grey"))?;
                 add(format!("{name}#{i}"), gray.clone())?;

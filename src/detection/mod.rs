@@ -94,6 +94,7 @@ fn classify(b: &Blob, e: &Expected) -> Option<Kind> {
 /// Measures the blob of `comp`: intensity-weighted centroid and second
 /// moments over the component grown by two pixels, weights the darkness
 /// below the local white, clamped to the local contrast.
+#[allow(clippy::too_many_arguments)]
 fn measure(
     img: &Gray,
     comp: &Component,

@@ -126,8 +126,7 @@ pub fn predict(p: &ModelParams, d: &RunParams) -> Result<Prediction, ModelError>
     // Start from the left-most rest state with theta <= 0 (alpha >= 0).
     let start = rest
         .iter()
-        .filter(|s| s[s.len() - 1] <= 1e-9)
-        .next()
+        .find(|s| s[s.len() - 1] <= 1e-9)
         .cloned()
         .unwrap_or_else(|| rest[0].clone());
     let steps = (p.v_max / p.v_step).round() as usize;
@@ -370,7 +369,7 @@ pub fn optimise(p: &ModelParams, s: &Search) -> Optimum {
             }
         }
     }
-    counts.sort_by(|a, b| b.1.cmp(&a.1));
+    counts.sort_by_key(|c| std::cmp::Reverse(c.1));
     let binding = match counts.first() {
         Some((v, n)) => format!("{v} ({n} larger-peak designs excluded by it)"),
         None => "the search ranges (no larger peak was excluded by a constraint)".into(),

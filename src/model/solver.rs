@@ -128,8 +128,7 @@ impl<'a> System<'a> {
         let mut g = Vector3::new(0.0, mg, -mg * p.h_cm * sn);
         let mut hs = Matrix3::zeros();
         hs[(2, 2)] = -mg * p.h_cm * cs;
-        for i in 0..2 {
-            let s = SIDES[i];
+        for (i, &s) in SIDES.iter().enumerate() {
             let dvec = self.span(i, q);
             let d = dvec.norm();
             let d_th = Vector2::new(

@@ -239,8 +239,8 @@ impl Scene {
             let f = pl.passive_mm / 2.0 / len;
             let a = [lower[0] + f * dx, lower[1] + f * dy];
             let b = [upper[0] - f * dx, upper[1] - f * dy];
-            rods.push(band(&[lower, upper], 1.0, |p| img(p)));
-            rolls.push(band(&[a, b], pl.roll_diameter_mm, |p| img(p)));
+            rods.push(band(&[lower, upper], 1.0, img));
+            rolls.push(band(&[a, b], pl.roll_diameter_mm, img));
         }
         let beam: Vec<[f64; 2]> = (0..=40)
             .map(|k| {
@@ -263,7 +263,7 @@ impl Scene {
             },
             Paint {
                 value: grey::BEAM,
-                polys: vec![band(&beam, params.t_mm, |p| img(p))],
+                polys: vec![band(&beam, params.t_mm, img)],
             },
             Paint {
                 value: grey::PLATE,
@@ -283,7 +283,7 @@ impl Scene {
         let cable = bezier(start, [start[0] - 30.0, start[1] + 40.0], [-90.0, 260.0]);
         out.push(Paint {
             value: grey::CABLE,
-            polys: vec![band(&cable, 2.2, |p| img(p))],
+            polys: vec![band(&cable, 2.2, img)],
         });
         out
     }
@@ -354,9 +354,9 @@ fn band<F: Fn([f64; 2]) -> Vector2<f64>>(line: &[[f64; 2]], w: f64, f: F) -> Vec
         [-dy / l * w / 2.0, dx / l * w / 2.0]
     };
     let mut out = Vec::with_capacity(2 * n);
-    for i in 0..n {
+    for (i, p) in line.iter().enumerate() {
         let m = normal(i);
-        out.push(f([line[i][0] + m[0], line[i][1] + m[1]]));
+        out.push(f([p[0] + m[0], p[1] + m[1]]));
     }
     for i in (0..n).rev() {
         let m = normal(i);
