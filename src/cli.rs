@@ -198,7 +198,8 @@ struct RunArgs {
 
 #[derive(Parser)]
 struct BatchArgs {
-    /// Campaign folder: calibration/, runs/<run>.mp4|avi, voltage/<run>.csv.
+    /// Campaign folder (calibration/, runs/<run>.mp4|avi, voltage/<run>.csv),
+    /// or a campaign file (TOML) for another layout.
     campaign: PathBuf,
     /// Rig file (default: <campaign>/calibration/rig.toml).
     #[arg(long)]
@@ -966,37 +967,34 @@ fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
     Ok(())
 }
 
-/// The campaign's calibration: the given file, calibration/camera.yml, or
-/// calibrated now from calibration/frames (lens from calibration/handheld
-/// when there) into <out>/calibration/camera.yml.
+/// The campaign's calibration: the given file, the layout's camera file, or
+/// calibrated now from the layout's frames (lens from its hand-held set when
+/// there) into <out>/calibration/camera.yml, again only when they change.
 fn campaign_calibration(
     a: &BatchArgs,
+    lay: &tracker::batch::Layout,
     rig: &tracker::rig::Rig,
     rig_path: &std::path::Path,
     quiet: bool,
 ) -> Result<PathBuf> {
     use tracker::calibration::{self, CameraFile, Options, Refine};
-    if let Some(c) = &a.calib {
+    if let Some(c) = a.calib.as_ref().or(lay.calibration.as_ref()) {
         return Ok(c.clone());
     }
-    let ready = a.campaign.join("calibration/camera.yml");
-    if ready.is_file() {
-        return Ok(ready);
-    }
-    let frames = a.campaign.join("calibration/frames");
+    let frames = &lay.frames;
     if !frames.is_dir() {
         bail!(
-            "{}: no calibration: give --calib, or put camera.yml or frames/ in {}",
+            "{}: no calibration: give --calib, or provide a camera.yml or calibration frames ({} is not there)",
             a.campaign.display(),
-            a.campaign.join("calibration").display()
+            frames.display()
         );
     }
     let out = a.out.join("calibration/camera.yml");
-    let hand = a.campaign.join("calibration/handheld");
+    let hand = &lay.handheld;
     // Calibrate again only when the frames or the rig changed.
-    let mut inputs = calibration::image_files(&frames)?;
+    let mut inputs = calibration::image_files(frames)?;
     if hand.is_dir() {
-        inputs.extend(calibration::image_files(&hand).unwrap_or_default());
+        inputs.extend(calibration::image_files(hand).unwrap_or_default());
     }
     inputs.push(rig_path.to_path_buf());
     let manifest = tracker::batch::content_manifest(&inputs)?;
@@ -1013,14 +1011,14 @@ fn campaign_calibration(
     let fixed = if hand.is_dir() && hand.join("rig.toml").is_file() {
         let hrig_path = hand.join("rig.toml");
         let hrig = tracker::rig::Rig::load(&hrig_path)?;
-        let det = calibration::detect(&hand, &hrig, 1, &Refine::default(), &|_, _| {})?;
+        let det = calibration::detect(hand, &hrig, 1, &Refine::default(), &|_, _| {})?;
         let lens = calibration::calibrate(&det, &hrig, &hrig_path, &Options::default())?;
         lens.write(&a.out.join("calibration/lens.yml"))?;
         Some(lens.intrinsics)
     } else {
         None
     };
-    let det = calibration::detect(&frames, rig, 1, &Refine::default(), &|_, _| {})?;
+    let det = calibration::detect(frames, rig, 1, &Refine::default(), &|_, _| {})?;
     let cam: CameraFile = calibration::calibrate(
         &det,
         rig,
@@ -1047,13 +1045,11 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
     use indicatif::MultiProgress;
     use std::collections::HashMap;
     use std::sync::Mutex;
-    let rig_path = a
-        .rig
-        .clone()
-        .unwrap_or_else(|| a.campaign.join("calibration/rig.toml"));
+    let lay = tracker::batch::layout(&a.campaign)?;
+    let rig_path = a.rig.clone().unwrap_or_else(|| lay.rig.clone());
     let rig = tracker::rig::Rig::load(&rig_path)?;
-    let (jobs, problems) = tracker::batch::discover(&a.campaign)?;
-    for p in &problems {
+    let (jobs, problems) = (&lay.jobs, &lay.problems);
+    for p in problems.iter() {
         log(quiet, &format!("batch: {p}"));
     }
     let shard = match &a.shard {
@@ -1068,7 +1064,7 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
             }
         }
     };
-    let cam_path = campaign_calibration(a, &rig, &rig_path, quiet)?;
+    let cam_path = campaign_calibration(a, &lay, &rig, &rig_path, quiet)?;
     let cam = tracker::calibration::CameraFile::load(&cam_path)
         .with_context(|| format!("loading the calibration {}", cam_path.display()))?;
     let opts = tracker::batch::CampaignOptions {

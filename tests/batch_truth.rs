@@ -124,6 +124,29 @@ fn campaign_end_to_end() {
         reference
     );
 
+    // Another layout, described by a campaign file (paths relative to it).
+    std::fs::write(
+        camp.join("other.toml"),
+        "rig = \"calibration/rig.toml\"\nframes = \"calibration/frames\"\n\
+         [[run]]\nparams = \"a15c18t135\"\nvideo = \"runs/a15c18t135.mp4\"\nvoltage = \"voltage/a15c18t135.csv\"\n\
+         [[run]]\nvideo = \"runs/a18c30t150.mp4\"\nvoltage = \"voltage/a18c30t150.csv\"\n",
+    )
+    .unwrap();
+    let other = common::scratch("batch-file");
+    let (code, out) = tracker(&[
+        "batch",
+        camp.join("other.toml").to_str().unwrap(),
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("2 analysed"), "{out}");
+    let merged = rows(&other.join("campaign.csv"));
+    let full = rows(&res.join("campaign.csv"));
+    for m in &merged[1..] {
+        assert_eq!(Some(m), full.iter().find(|f| f[0] == m[0]), "{}", m[0]);
+    }
+
     // A run that cannot be processed is reported with its cause; the others
     // go on; the exit code says so.
     std::fs::write(camp.join("runs/a15c21t150.mp4"), b"not a video").unwrap();

@@ -74,6 +74,114 @@ pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
     Ok((jobs, problems))
 }
 
+/// Where a campaign's files are: the default layout of a folder (what
+/// `tracker synth` writes), or a campaign file (TOML) for any other.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    pub jobs: Vec<Job>,
+    /// Files left out, and why.
+    pub problems: Vec<String>,
+    pub rig: PathBuf,
+    /// A ready camera file, when there is one.
+    pub calibration: Option<PathBuf>,
+    /// Stills of the rig to calibrate from, and an optional hand-held set.
+    pub frames: PathBuf,
+    pub handheld: PathBuf,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CampaignFile {
+    rig: Option<PathBuf>,
+    calibration: Option<PathBuf>,
+    frames: Option<PathBuf>,
+    handheld: Option<PathBuf>,
+    #[serde(rename = "run", default)]
+    runs: Vec<RunEntry>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunEntry {
+    params: Option<String>,
+    video: PathBuf,
+    voltage: Option<PathBuf>,
+}
+
+/// The layout of a campaign folder, or of a campaign file (`*.toml`, paths
+/// relative to the file).
+pub fn layout(path: &Path) -> Result<Layout> {
+    if path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let f: CampaignFile = toml::from_str(&text)
+            .map_err(|e| Error::bad_file(path, format!("not a campaign file: {e}")))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let at = |p: &Path| base.join(p);
+        let mut jobs = Vec::new();
+        let mut problems = Vec::new();
+        for (i, r) in f.runs.iter().enumerate() {
+            let video = at(&r.video);
+            let params = match &r.params {
+                Some(p) => RunParams::parse(p).map_err(|e| Error::bad_file(path, format!("run[{i}].params: {e}")))?,
+                None => RunParams::from_file_name(&video).ok_or_else(|| {
+                    Error::bad_file(path, format!("run[{i}]: give params (e.g. params = \"a15c18t135\"); the video's name does not say them"))
+                })?,
+            };
+            if jobs.iter().any(|j: &Job| j.params == params) {
+                problems.push(format!(
+                    "{}: run {params} is listed more than once; only the first is used",
+                    path.display()
+                ));
+                continue;
+            }
+            jobs.push(Job {
+                params,
+                video,
+                voltage: r.voltage.as_ref().map(|v| at(v)),
+            });
+        }
+        if jobs.is_empty() {
+            return Err(Error::bad_file(
+                path,
+                "no [[run]] tables: nothing to process",
+            ));
+        }
+        return Ok(Layout {
+            jobs,
+            problems,
+            rig: at(f
+                .rig
+                .as_deref()
+                .unwrap_or(Path::new("calibration/rig.toml"))),
+            calibration: f.calibration.map(|c| at(&c)),
+            frames: at(f
+                .frames
+                .as_deref()
+                .unwrap_or(Path::new("calibration/frames"))),
+            handheld: at(f
+                .handheld
+                .as_deref()
+                .unwrap_or(Path::new("calibration/handheld"))),
+        });
+    }
+    if !path.is_dir() {
+        return Err(Error::bad_file(
+            path,
+            "no such campaign folder or campaign file",
+        ));
+    }
+    let (jobs, problems) = discover(path)?;
+    let ready = path.join("calibration/camera.yml");
+    Ok(Layout {
+        jobs,
+        problems,
+        rig: path.join("calibration/rig.toml"),
+        calibration: ready.is_file().then_some(ready),
+        frames: path.join("calibration/frames"),
+        handheld: path.join("calibration/handheld"),
+    })
+}
+
 /// How to run a campaign.
 #[derive(Debug, Clone)]
 pub struct CampaignOptions {

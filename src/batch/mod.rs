@@ -7,8 +7,8 @@
 mod campaign;
 
 pub use campaign::{
-    content_manifest, discover, merge, run_campaign, CampaignOptions, CampaignOutcome, CampaignRow,
-    Job,
+    content_manifest, discover, layout, merge, run_campaign, CampaignOptions, CampaignOutcome,
+    CampaignRow, Job, Layout,
 };
 
 use crate::calibration::CameraFile;

@@ -113,6 +113,27 @@ struct View {
 /// Board poses that differ by under this many pixels are the same pose.
 const SAME_POSE_PX: f64 = 2.0;
 
+/// A view's object points (the board's inner corners in its own frame, mm,
+/// row by row) and image points.
+fn view_points(b: &crate::rig::Board, v: &super::BoardView) -> (Vector<Point3f>, Vector<Point2f>) {
+    let nc = b.inner_corners[0] as usize;
+    let object = (0..v.corners.len())
+        .map(|k| {
+            Point3f::new(
+                ((k % nc) as f64 * b.square_mm) as f32,
+                ((k / nc) as f64 * b.square_mm) as f32,
+                0.0,
+            )
+        })
+        .collect();
+    let image = v
+        .corners
+        .iter()
+        .map(|c| Point2f::new(c.x as f32, c.y as f32))
+        .collect();
+    (object, image)
+}
+
 /// Number of distinct board poses among the views.
 fn distinct_poses(det: &Detections) -> usize {
     let mut seen: Vec<(usize, Vec<Vector2<f64>>)> = Vec::new();
@@ -142,22 +163,7 @@ pub fn calibrate(
     let mut views = Vec::new();
     for (fi, f) in det.frames.iter().enumerate() {
         for v in &f.views {
-            let b = &rig.boards[v.board];
-            let nc = b.inner_corners[0] as usize;
-            let object: Vector<Point3f> = (0..v.corners.len())
-                .map(|k| {
-                    Point3f::new(
-                        ((k % nc) as f64 * b.square_mm) as f32,
-                        ((k / nc) as f64 * b.square_mm) as f32,
-                        0.0,
-                    )
-                })
-                .collect();
-            let image: Vector<Point2f> = v
-                .corners
-                .iter()
-                .map(|c| Point2f::new(c.x as f32, c.y as f32))
-                .collect();
+            let (object, image) = view_points(&rig.boards[v.board], v);
             views.push(View {
                 frame: fi,
                 board: v.board,
@@ -624,22 +630,7 @@ pub fn residuals(
             if !used {
                 continue;
             }
-            let b = &rig.boards[v.board];
-            let nc = b.inner_corners[0] as usize;
-            let obj: Vector<Point3f> = (0..v.corners.len())
-                .map(|k| {
-                    Point3f::new(
-                        ((k % nc) as f64 * b.square_mm) as f32,
-                        ((k / nc) as f64 * b.square_mm) as f32,
-                        0.0,
-                    )
-                })
-                .collect();
-            let img: Vector<Point2f> = v
-                .corners
-                .iter()
-                .map(|c| Point2f::new(c.x as f32, c.y as f32))
-                .collect();
+            let (obj, img) = view_points(&rig.boards[v.board], v);
             let (pose, _) = pose_and_rms(&intr, &obj, &img)?;
             for (o, c) in obj.iter().zip(&v.corners) {
                 let pc = pose.r * Vector3::new(o.x as f64, o.y as f64, 0.0) + pose.t;
