@@ -206,3 +206,48 @@ fn bad_campaigns_are_named() {
     assert_eq!(code, Some(2));
     assert!(out.contains("no calibration"), "{out}");
 }
+
+/// All 32 runs of RIG.md's campaign (short runs at 15 fps, default noise and
+/// H.264), their class and angles from the model: every class right, every
+/// peak within 0.2 degrees of the truth.
+#[test]
+fn all_32_runs_of_a_campaign() {
+    let camp = common::scratch("batch-32");
+    let c = camp.to_str().unwrap();
+    let (code, out) = tracker(&[
+        "synth",
+        c,
+        "--campaign",
+        "--duration",
+        "10.5",
+        "--leadin",
+        "1",
+        "--fps",
+        "15",
+        "--stills",
+        "3",
+        "--handheld",
+        "0",
+        "--quiet",
+    ]);
+    assert_eq!(code, Some(0), "{out}");
+    let res = common::scratch("batch-32-out");
+    let (code, out) = tracker(&["batch", c, "--out", res.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, Some(0), "{out}");
+    let truth = rows(&camp.join("truth/runs.csv"));
+    let got = rows(&res.join("campaign.csv"));
+    assert_eq!(got.len(), 33);
+    let col = |t: &[Vec<String>], name: &str| t[0].iter().position(|h| h == name).unwrap();
+    let mut worst: f64 = 0.0;
+    for g in &got[1..] {
+        let t = truth.iter().find(|t| t[0] == g[0]).unwrap();
+        assert_eq!(g[col(&got, "class")], t[col(&truth, "class")], "{}", g[0]);
+        let peak = 0.5
+            * (g[col(&got, "peak_left_deg")].parse::<f64>().unwrap().abs()
+                + g[col(&got, "peak_right_deg")].parse::<f64>().unwrap().abs());
+        let want: f64 = t[col(&truth, "peak_deg")].parse().unwrap();
+        worst = worst.max((peak - want).abs());
+    }
+    eprintln!("32 runs: worst peak error {worst:.4} deg");
+    assert!(worst < 0.2);
+}

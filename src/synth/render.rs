@@ -210,19 +210,30 @@ pub fn finish(frame: &[f32], w: usize, h: usize, fx: &Effects, seed: u64) -> Vec
         frame
     };
     let sigma = fx.noise_sigma as f32;
+    let table = noise_table();
     let mut out = vec![0u8; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        // Each row reads the shared table of normal samples from its own
+        // random offset: independent-looking noise at no per-pixel cost.
         let mut rng = SplitMix::new(seed ^ (y as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let start = (rng.next_u64() % (table.len() - w.min(table.len() - 1)) as u64) as usize;
+        let noise = &table[start..];
         for (x, o) in row.iter_mut().enumerate() {
-            let n = if sigma > 0.0 {
-                sigma * rng.gaussian()
-            } else {
-                0.0
-            };
+            let n = if sigma > 0.0 { sigma * noise[x] } else { 0.0 };
             *o = (src[y * w + x] + n).round().clamp(0.0, 255.0) as u8;
         }
     });
     out
+}
+
+/// A fixed table of standard normal samples (2^21 of them, a few image
+/// widths' worth per offset), drawn once.
+fn noise_table() -> &'static [f32] {
+    static TABLE: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut rng = SplitMix::new(0x6E6F_6973_65);
+        (0..1 << 21).map(|_| rng.gaussian()).collect()
+    })
 }
 
 /// Separable Gaussian blur, clamping at the borders.
