@@ -1094,7 +1094,7 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
     let bars: Mutex<HashMap<String, ProgressBar>> = Mutex::new(HashMap::new());
     let start = std::time::Instant::now();
     let outcome = tracker::batch::run_campaign(
-        &jobs,
+        jobs,
         &cam,
         &cam_path,
         &rig,

@@ -231,7 +231,7 @@ pub fn finish(frame: &[f32], w: usize, h: usize, fx: &Effects, seed: u64) -> Vec
 fn noise_table() -> &'static [f32] {
     static TABLE: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
     TABLE.get_or_init(|| {
-        let mut rng = SplitMix::new(0x6E6F_6973_65);
+        let mut rng = SplitMix::new(0x006E_6F69_7365);
         (0..1 << 21).map(|_| rng.gaussian()).collect()
     })
 }
