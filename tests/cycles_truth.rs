@@ -43,6 +43,24 @@ fn campaign_of_three_classes() {
         };
         let log_path = out.join(format!("voltage/{run}.csv"));
         let log = VoltageLog::load(&log_path, ["t_s", "v_left_V", "v_right_V"]).unwrap();
+        // A log whose clock runs 0.5 s ahead of the video's: the offset is
+        // found from the motion and applied, the edges stay right.
+        let shifted = VoltageLog {
+            t: log.t.iter().map(|t| t + 0.5).collect(),
+            ..log.clone()
+        };
+        let c = cycles::analyse(
+            &series,
+            &Protocol::default(),
+            Some(&shifted),
+            &Thresholds::default(),
+            0.0,
+        );
+        let off = c.segmentation.log_offset_s.expect("offset found");
+        assert!((off + 0.5).abs() <= 2.0 * dt, "{run}: offset {off}");
+        assert_eq!(c.class, class);
+        assert!((c.activations[0].t_on - 1.0).abs() <= 2.0 * dt);
+        assert!(c.segmentation.notes.iter().any(|n| n.contains("offset")));
         for with_log in [false, true] {
             let c = cycles::analyse(
                 &series,
