@@ -5,6 +5,14 @@ use crate::error::{Error, Result};
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 
+/// FNV-1a, 64 bits: a fast content hash for manifests and seeds (not for
+/// anything adversarial).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x100_0000_01b3)
+    })
+}
+
 /// A temporary path beside `path`, unique to this process.
 fn temp_path(path: &Path) -> PathBuf {
     let name = path

@@ -147,7 +147,7 @@ fn stills_alone_fix_the_plane() {
         cam.model, cam.intrinsics.fx
     );
     assert_eq!(cam.model, "reduced");
-    // Measured 0.064 mm and 0.033 deg: short of the 0.05 mm / 0.02 deg goal
+    // Measured 0.064 to 0.073 mm and 0.033 deg: short of the 0.05 mm / 0.02 deg goal
     // (the truth has k2 and an off-centre principal point that three fixed
     // planes cannot pin down); hand-held intrinsics meet it (below).
     assert!(mm < 0.1 && deg < 0.05);

@@ -204,9 +204,7 @@ pub struct CampaignOutcome {
 
 fn hash_file(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let h = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x100_0000_01b3)
-    });
+    let h = crate::io::fnv1a(&bytes);
     Ok(format!("{h:016x}-{}", bytes.len()))
 }
 

@@ -70,16 +70,6 @@ impl LensModel {
             LensModel::Rational => calib3d::CALIB_RATIONAL_MODEL,
         }
     }
-
-    /// Parameters fitted besides the views' poses.
-    fn parameters(&self) -> usize {
-        match self {
-            LensModel::Auto | LensModel::Full => 9,
-            LensModel::Reduced => 2,
-            LensModel::NoK3 => 8,
-            LensModel::Rational => 12,
-        }
-    }
 }
 
 /// How to calibrate.
@@ -459,7 +449,6 @@ fn run_fit(
     for (o, v) in std.iter_mut().zip(&sd) {
         *o = *v;
     }
-    let _ = model.parameters();
     Ok(Fit {
         intr: intrinsics_from(&k, &d, size)?,
         rms,

@@ -31,11 +31,6 @@ impl Rigid {
         self.r[(1, 0)].atan2(self.r[(0, 0)])
     }
 
-    /// Whether the transform mirrors.
-    pub fn reflects(&self) -> bool {
-        self.r.determinant() < 0.0
-    }
-
     /// A proper or mirrored rotation by `angle` with translation `t`.
     pub fn from_parts(angle: f64, mirror: bool, t: Vector2<f64>) -> Rigid {
         let (s, c) = angle.sin_cos();

@@ -460,7 +460,7 @@ fn write_run(
             w,
             h,
             &opts.effects,
-            opts.seed ^ ((i as u64) << 20) ^ hash(&name),
+            opts.seed ^ ((i as u64) << 20) ^ io::fnv1a(name.as_bytes()),
         );
         sink.write(&img)?;
         let (x, y) = tip_pose(s.alpha_deg, l);
@@ -549,12 +549,6 @@ impl Occluder {
             }
         }
     }
-}
-
-fn hash(s: &str) -> u64 {
-    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
-    })
 }
 
 /// Writes an 8-bit grey PNG atomically.

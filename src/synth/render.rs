@@ -126,11 +126,6 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// The static scene alone, sharp (no effects).
-    pub fn static_frame(&self) -> Vec<f32> {
-        self.sharp_static.px.clone()
-    }
-
     /// The background alone plus `paints` (used for hand-held board frames,
     /// where the whole scene changes every frame).
     pub fn still(&self, paints: &[Paint]) -> Vec<f32> {

@@ -53,11 +53,6 @@ impl Default for Protocol {
 }
 
 impl Protocol {
-    /// Left-then-right period.
-    pub fn period_s(&self) -> f64 {
-        2.0 * (self.on_s + self.off_s)
-    }
-
     /// Voltages (left, right) at time `t`. The left RDEA goes first.
     pub fn voltage(&self, t: f64) -> (f64, f64) {
         let tau = t - self.leadin_s;
