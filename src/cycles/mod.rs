@@ -75,8 +75,8 @@ pub struct Thresholds {
 impl Default for Thresholds {
     fn default() -> Self {
         Thresholds {
-            returns_below: 0.25,
-            stays_above: 0.25,
+            returns_below: 0.2,
+            stays_above: 0.2,
             latched_below: 0.25,
             max_flagged: 0.2,
         }
