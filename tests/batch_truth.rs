@@ -24,14 +24,14 @@ fn tracker(args: &[&str]) -> (Option<i32>, String) {
     )
 }
 
-fn campaign() -> PathBuf {
-    let dir = common::scratch("batch-campaign");
+/// Synthesises a campaign (short runs at 15 fps, default effects) into a
+/// fresh folder; `runs` are the synth arguments choosing the runs.
+fn campaign(name: &str, runs: &[&str]) -> PathBuf {
+    let dir = common::scratch(name);
     let d = dir.to_str().unwrap();
-    let (code, out) = tracker(&[
-        "synth",
-        d,
-        "--runs",
-        RUNS,
+    let mut args = vec!["synth", d];
+    args.extend_from_slice(runs);
+    args.extend_from_slice(&[
         "--duration",
         "10.5",
         "--leadin",
@@ -44,8 +44,28 @@ fn campaign() -> PathBuf {
         "0",
         "--quiet",
     ]);
+    let (code, out) = tracker(&args);
     assert_eq!(code, Some(0), "{out}");
     dir
+}
+
+/// Every run's class in `res/campaign.csv` against the truth of `camp`;
+/// returns the worst peak error (degrees).
+fn check_against_truth(camp: &Path, res: &Path) -> f64 {
+    let truth = rows(&camp.join("truth/runs.csv"));
+    let got = rows(&res.join("campaign.csv"));
+    assert_eq!(got.len(), truth.len());
+    let col = |t: &[Vec<String>], name: &str| t[0].iter().position(|h| h == name).unwrap();
+    let mut worst: f64 = 0.0;
+    for g in &got[1..] {
+        let t = truth.iter().find(|t| t[0] == g[0]).unwrap();
+        assert_eq!(g[col(&got, "class")], t[col(&truth, "class")], "{}", g[0]);
+        let side = |name: &str| g[col(&got, name)].parse::<f64>().unwrap().abs();
+        let peak = 0.5 * (side("peak_left_deg") + side("peak_right_deg"));
+        let want: f64 = t[col(&truth, "peak_deg")].parse().unwrap();
+        worst = worst.max((peak - want).abs());
+    }
+    worst
 }
 
 fn rows(path: &Path) -> Vec<Vec<String>> {
@@ -57,26 +77,14 @@ fn rows(path: &Path) -> Vec<Vec<String>> {
 
 #[test]
 fn campaign_end_to_end() {
-    let camp = campaign();
+    let camp = campaign("batch-campaign", &["--runs", RUNS]);
     let c = camp.to_str().unwrap();
     let res = common::scratch("batch-out");
     let r = res.to_str().unwrap();
     let (code, out) = tracker(&["batch", c, "--out", r, "--quiet"]);
     assert_eq!(code, Some(0), "{out}");
     // Classes and peaks against the truth.
-    let truth = rows(&camp.join("truth/runs.csv"));
-    let got = rows(&res.join("campaign.csv"));
-    let col = |t: &[Vec<String>], name: &str| t[0].iter().position(|h| h == name).unwrap();
-    assert_eq!(got.len(), truth.len());
-    for g in &got[1..] {
-        let t = truth.iter().find(|t| t[0] == g[0]).unwrap();
-        assert_eq!(g[col(&got, "class")], t[col(&truth, "class")], "{}", g[0]);
-        let peak = 0.5
-            * (g[col(&got, "peak_left_deg")].parse::<f64>().unwrap().abs()
-                + g[col(&got, "peak_right_deg")].parse::<f64>().unwrap().abs());
-        let want: f64 = t[col(&truth, "peak_deg")].parse().unwrap();
-        assert!((peak - want).abs() < 0.2, "{}: {peak} vs {want}", g[0]);
-    }
+    assert!(check_against_truth(&camp, &res) < 0.2);
     for f in [
         "campaign.parquet",
         "report.html",
@@ -212,42 +220,18 @@ fn bad_campaigns_are_named() {
 /// peak within 0.2 degrees of the truth.
 #[test]
 fn all_32_runs_of_a_campaign() {
-    let camp = common::scratch("batch-32");
-    let c = camp.to_str().unwrap();
+    let camp = campaign("batch-32", &["--campaign"]);
+    let res = common::scratch("batch-32-out");
     let (code, out) = tracker(&[
-        "synth",
-        c,
-        "--campaign",
-        "--duration",
-        "10.5",
-        "--leadin",
-        "1",
-        "--fps",
-        "15",
-        "--stills",
-        "3",
-        "--handheld",
-        "0",
+        "batch",
+        camp.to_str().unwrap(),
+        "--out",
+        res.to_str().unwrap(),
         "--quiet",
     ]);
     assert_eq!(code, Some(0), "{out}");
-    let res = common::scratch("batch-32-out");
-    let (code, out) = tracker(&["batch", c, "--out", res.to_str().unwrap(), "--quiet"]);
-    assert_eq!(code, Some(0), "{out}");
-    let truth = rows(&camp.join("truth/runs.csv"));
-    let got = rows(&res.join("campaign.csv"));
-    assert_eq!(got.len(), 33);
-    let col = |t: &[Vec<String>], name: &str| t[0].iter().position(|h| h == name).unwrap();
-    let mut worst: f64 = 0.0;
-    for g in &got[1..] {
-        let t = truth.iter().find(|t| t[0] == g[0]).unwrap();
-        assert_eq!(g[col(&got, "class")], t[col(&truth, "class")], "{}", g[0]);
-        let peak = 0.5
-            * (g[col(&got, "peak_left_deg")].parse::<f64>().unwrap().abs()
-                + g[col(&got, "peak_right_deg")].parse::<f64>().unwrap().abs());
-        let want: f64 = t[col(&truth, "peak_deg")].parse().unwrap();
-        worst = worst.max((peak - want).abs());
-    }
+    assert_eq!(rows(&res.join("campaign.csv")).len(), 33);
+    let worst = check_against_truth(&camp, &res);
     eprintln!("32 runs: worst peak error {worst:.4} deg");
     assert!(worst < 0.2);
 }
