@@ -67,6 +67,11 @@ impl Intrinsics {
         p
     }
 
+    /// A point in the camera frame to where the lens puts it in the image.
+    pub fn project(&self, c: Vector3<f64>) -> Vector2<f64> {
+        self.to_pixel(self.distort(Vector2::new(c.x / c.z, c.y / c.z)))
+    }
+
     /// Normalised coordinates to pixels (no distortion applied).
     pub fn to_pixel(&self, n: Vector2<f64>) -> Vector2<f64> {
         Vector2::new(self.fx * n.x + self.cx, self.fy * n.y + self.cy)

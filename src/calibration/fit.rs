@@ -486,8 +486,7 @@ fn pose_and_rms(
     );
     let mut ss = 0.0;
     for (o, i) in obj.iter().zip(img.iter()) {
-        let pc = pose.r * Vector3::new(o.x as f64, o.y as f64, o.z as f64) + pose.t;
-        let px = intr.to_pixel(intr.distort(Vector2::new(pc.x / pc.z, pc.y / pc.z)));
+        let px = intr.project(pose.r * Vector3::new(o.x as f64, o.y as f64, o.z as f64) + pose.t);
         ss += (px - Vector2::new(i.x as f64, i.y as f64)).norm_squared();
     }
     Ok((pose, (ss / obj.len().max(1) as f64).sqrt()))
@@ -622,8 +621,7 @@ pub fn residuals(
             let (obj, img) = view_points(&rig.boards[v.board], v);
             let (pose, _) = pose_and_rms(&intr, &obj, &img)?;
             for (o, c) in obj.iter().zip(&v.corners) {
-                let pc = pose.r * Vector3::new(o.x as f64, o.y as f64, 0.0) + pose.t;
-                let px = intr.to_pixel(intr.distort(Vector2::new(pc.x / pc.z, pc.y / pc.z)));
+                let px = intr.project(pose.r * Vector3::new(o.x as f64, o.y as f64, 0.0) + pose.t);
                 out.push((*c, c - px));
             }
         }

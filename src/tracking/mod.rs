@@ -93,9 +93,8 @@ impl PlaneMap {
 
     fn to_image(&self, p: Vector2<f64>) -> Vector2<f64> {
         let pose = self.plane.pose();
-        let c = pose.r * Vector3::new(p.x, p.y, 0.0) + pose.t;
         self.intr
-            .to_pixel(self.intr.distort(Vector2::new(c.x / c.z, c.y / c.z)))
+            .project(pose.r * Vector3::new(p.x, p.y, 0.0) + pose.t)
     }
 
     /// Whether P (Z towards the camera) is the plane frame mirrored: true
@@ -138,38 +137,31 @@ fn plate_points(
     kinematics::measured_points(dots, map.to_plane(c), dir, m, hint)
 }
 
-/// Fits a plate's layout to three blobs (both dot orders, both
-/// handednesses), keeping the best.
-fn fit_plate(
-    dots: [Blob; 2],
-    line: Blob,
+/// Fits layout `m` to three blobs (dot, dot, line) in either dot order,
+/// keeping the better: the blobs in that order, the plate frame to board
+/// frame, and the RMS residual (mm). The dots alone give the rotation hint
+/// for the sign of the line's direction.
+fn fit_layout(
+    bl: [Blob; 3],
     map: &PlaneMap,
     m: &PlateMarkers,
     mirror: bool,
-) -> Option<PlateFound> {
+) -> ([Blob; 3], Rigid, f64) {
     let layout = kinematics::layout(m);
-    let mut best: Option<PlateFound> = None;
-    for order in [[dots[0], dots[1]], [dots[1], dots[0]]] {
-        let blobs = [order[0], order[1], line];
-        {
-            let mir = mirror;
-            // The dots alone give the rotation hint for the line's sign.
+    [[bl[0], bl[1], bl[2]], [bl[1], bl[0], bl[2]]]
+        .into_iter()
+        .map(|bl| {
             let d = [
-                map.to_plane(Vector2::new(order[0].x, order[0].y)),
-                map.to_plane(Vector2::new(order[1].x, order[1].y)),
+                map.to_plane(Vector2::new(bl[0].x, bl[0].y)),
+                map.to_plane(Vector2::new(bl[1].x, bl[1].y)),
             ];
-            let (r, _) = kinematics::fit(&layout[..2], &d, mir);
-            let pts = plate_points(&blobs, map, m, &r.r);
-            let (_, res) = kinematics::fit(&layout, &pts, mir);
-            if best.as_ref().map(|b| res < b.residual).unwrap_or(true) {
-                best = Some(PlateFound {
-                    blobs,
-                    residual: res,
-                });
-            }
-        }
-    }
-    best
+            let (r, _) = kinematics::fit(&layout[..2], &d, mirror);
+            let pts = plate_points(&bl, map, m, &r.r);
+            let (pose, res) = kinematics::fit(&layout, &pts, mirror);
+            (bl, pose, res)
+        })
+        .min_by(|x, y| x.2.total_cmp(&y.2))
+        .expect("two orders")
 }
 
 /// All plates of layout `m` among the blobs, best first.
@@ -188,10 +180,9 @@ fn find_plates(blobs: &[Blob], map: &PlaneMap, m: &PlateMarkers, mirror: bool) -
                 continue;
             }
             for l in &lines {
-                if let Some(p) = fit_plate([*dots[i], *dots[j]], **l, map, m, mirror) {
-                    if p.residual < 1.0 {
-                        out.push(p);
-                    }
+                let (blobs, _, residual) = fit_layout([*dots[i], *dots[j], **l], map, m, mirror);
+                if residual < 1.0 {
+                    out.push(PlateFound { blobs, residual });
                 }
             }
         }
@@ -284,24 +275,12 @@ fn fit_frames(
     map: &PlaneMap,
     mirror: bool,
 ) -> Vec<Option<(Rigid, f64)>> {
-    let layout = kinematics::layout(m);
     measured
         .iter()
         .map(|f| {
             let b = &f.blobs[plate * 3..plate * 3 + 3];
-            let bl = [b[0]?, b[1]?, b[2]?];
-            [[bl[0], bl[1], bl[2]], [bl[1], bl[0], bl[2]]]
-                .iter()
-                .map(|bl| {
-                    let d = [
-                        map.to_plane(Vector2::new(bl[0].x, bl[0].y)),
-                        map.to_plane(Vector2::new(bl[1].x, bl[1].y)),
-                    ];
-                    let (r, _) = kinematics::fit(&layout[..2], &d, mirror);
-                    let pts = plate_points(bl, map, m, &r.r);
-                    kinematics::fit(&layout, &pts, mirror)
-                })
-                .min_by(|x, y| x.1.total_cmp(&y.1))
+            let (_, pose, res) = fit_layout([b[0]?, b[1]?, b[2]?], map, m, mirror);
+            Some((pose, res))
         })
         .collect()
 }
