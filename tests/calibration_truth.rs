@@ -26,7 +26,7 @@ fn set() -> &'static PathBuf {
             leadin_s: Some(1.0),
             effects: Effects::default(),
             format: synth::VideoFormat::Mp4,
-            stills: 3,
+            stills: 8,
             handheld: 16,
             seed: 7,
             occlude: None,
@@ -90,11 +90,43 @@ fn plane_errors(cam: &CameraFile) -> (f64, f64) {
         Vector2::new(q.x, q.y)
     };
     let map = |p: Vector2<f64>| plane.image_to_plane(&cam.intrinsics, scene.project_plane(p));
-    // The robot's area; origin and in-plane rotation are the base markers'
-    // to fix, so the best rigid motion is taken out first.
+    // The robot's area: the box the markers sweep (their extent included)
+    // for angles up to 30 degrees either way. Origin and in-plane rotation
+    // are the base markers' to fix, so the best rigid motion is taken out.
+    let m = rig.markers.as_ref().unwrap();
+    let (mut lo, mut hi) = (Vector2::repeat(f64::MAX), Vector2::repeat(f64::MIN));
+    let mut include = |p: Vector2<f64>, r: f64| {
+        lo = lo.inf(&p.add_scalar(-r));
+        hi = hi.sup(&p.add_scalar(r));
+    };
+    for k in -30..=30 {
+        let alpha = k as f64;
+        let (tx, ty) = synth::tip_pose(alpha, m.beam_length_mm);
+        let (s, c) = alpha.to_radians().sin_cos();
+        for (plate, on_top) in [(&m.base, false), (&m.top, true)] {
+            let place = |d: [f64; 2]| {
+                if on_top {
+                    Vector2::new(tx + c * d[0] - s * d[1], ty + s * d[0] + c * d[1])
+                } else {
+                    Vector2::new(d[0], d[1])
+                }
+            };
+            for d in plate.dots {
+                include(place(d), plate.dot_diameter_mm / 2.0);
+            }
+            for d in plate.line {
+                include(place(d), plate.line_width_mm / 2.0);
+            }
+        }
+    }
     let grid: Vec<Vector2<f64>> = (0..=20)
         .flat_map(|j| {
-            (0..=12).map(move |i| Vector2::new(-60.0 + 10.0 * i as f64, -35.0 + 9.0 * j as f64))
+            (0..=12).map(move |i| {
+                Vector2::new(
+                    lo.x + (hi.x - lo.x) * i as f64 / 12.0,
+                    lo.y + (hi.y - lo.y) * j as f64 / 20.0,
+                )
+            })
         })
         .collect();
     let got: Vec<Vector2<f64>> = grid.iter().map(|p| map(*p)).collect();
@@ -116,7 +148,6 @@ fn plane_errors(cam: &CameraFile) -> (f64, f64) {
         .zip(&want)
         .map(|(g, w)| (rot * (g - cg) + cw - w).norm())
         .fold(0.0, f64::max);
-    let m = rig.markers.as_ref().unwrap();
     let dir = |a: Vector2<f64>, b: Vector2<f64>| (b - a).y.atan2((b - a).x);
     let mut worst_deg: f64 = 0.0;
     for k in -6..=6 {
@@ -147,10 +178,7 @@ fn stills_alone_fix_the_plane() {
         cam.model, cam.intrinsics.fx
     );
     assert_eq!(cam.model, "reduced");
-    // Measured 0.064 to 0.073 mm and 0.033 deg: short of the 0.05 mm / 0.02 deg goal
-    // (the truth has k2 and an off-centre principal point that three fixed
-    // planes cannot pin down); hand-held intrinsics meet it (below).
-    assert!(mm < 0.1 && deg < 0.05);
+    assert!(mm < 0.05 && deg < 0.02);
 }
 
 #[test]
@@ -222,6 +250,7 @@ fn reproduces_opencv_on_its_own_sample_photos() {
         half_window: Some(5),
         iterations: 30,
         eps: 0.1,
+        model_fit: false,
     };
     let cam = run_with(&dir, &rig_path, &opts, &refine);
     let i = cam.intrinsics;
@@ -238,6 +267,19 @@ fn reproduces_opencv_on_its_own_sample_photos() {
     ] {
         assert!((got - want).abs() < 0.5, "{got} vs {want}");
     }
+    // The same photos with the project's default corners (cornerSubPix,
+    // then the X-junction fit).
+    let fitted = run_with(&dir, &rig_path, &opts, &Refine::default());
+    let j = fitted.intrinsics;
+    eprintln!(
+        "X-junction fit: rms {} fx {} fy {} cx {} cy {} unfitted {}",
+        fitted.avg_reprojection_error,
+        j.fx,
+        j.fy,
+        j.cx,
+        j.cy,
+        fitted.warnings.len()
+    );
 }
 
 #[test]

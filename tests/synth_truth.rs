@@ -4,7 +4,7 @@
 mod common;
 
 use nalgebra::Vector2;
-use tracker::calibration::find_boards;
+use tracker::calibration::{find_boards, Refine};
 use tracker::params::RunParams;
 use tracker::rig::Rig;
 use tracker::synth::{Effects, Renderer, Scene};
@@ -28,11 +28,12 @@ fn clean_frame(scene: &Scene, rig: &Rig, alpha: f64, blur: f64) -> Vec<u8> {
     )
 }
 
-/// With the default optical blur and no noise. (On perfectly sharp 8-bit
-/// edges OpenCV's cornerSubPix itself scatters by about 0.08 px RMS, while
-/// the dots below show the render exact to 0.003 px.)
+/// With the default optical blur and no noise. cornerSubPix locks onto the
+/// pixel grid (0.036 to 0.046 px RMS here; about 0.08 px on perfectly sharp
+/// edges, while the dots below show the render exact to 0.003 px); the
+/// X-junction fit that follows it is held to a quarter of that.
 #[test]
-fn chessboard_corners_within_0_05_px_rms() {
+fn chessboard_corners_within_0_015_px_rms() {
     let rig = Rig::default();
     let scene = Scene::default_rig(&rig, false);
     let img = clean_frame(&scene, &rig, 0.0, Effects::default().blur_sigma);
@@ -41,30 +42,34 @@ fn chessboard_corners_within_0_05_px_rms() {
         scene.camera.width as usize,
         scene.camera.height as usize,
     );
-    let views = find_boards(&m, &rig, &Default::default()).unwrap();
-    assert_eq!(views.len(), 3, "all three boards found");
-    for v in &views {
-        let truth = scene.board_corners(&rig, v.board);
-        let n = truth.len() as f64;
-        let rms = |order: &mut dyn Iterator<Item = &Vector2<f64>>| {
-            (order
-                .zip(&v.corners)
-                .map(|(t, c)| (t - c).norm_squared())
-                .sum::<f64>()
-                / n)
-                .sqrt()
+    let rms_of = |model_fit: bool| -> Vec<f64> {
+        let refine = Refine {
+            model_fit,
+            ..Refine::default()
         };
-        let e = rms(&mut truth.iter()).min(rms(&mut truth.iter().rev()));
-        let worst = truth
+        let views = find_boards(&m, &rig, &refine).unwrap();
+        assert_eq!(views.len(), 3, "all three boards found");
+        views
             .iter()
-            .zip(&v.corners)
-            .map(|(t, c)| (t - c).norm())
-            .fold(0.0, f64::max);
+            .map(|v| {
+                assert_eq!(v.unfitted, 0);
+                let truth = scene.board_corners(&rig, v.board);
+                let ss: f64 = truth
+                    .iter()
+                    .zip(&v.corners)
+                    .map(|(t, c)| (t - c).norm_squared())
+                    .sum();
+                (ss / truth.len() as f64).sqrt()
+            })
+            .collect()
+    };
+    let (subpix, fitted) = (rms_of(false), rms_of(true));
+    for (b, (s, f)) in rig.boards.iter().zip(subpix.iter().zip(&fitted)) {
         eprintln!(
-            "board {}: corner RMS {e:.4} px, worst {worst:.4} px",
-            rig.boards[v.board].name
+            "board {}: cornerSubPix {s:.4} px RMS, X-junction fit {f:.4} px RMS",
+            b.name
         );
-        assert!(e < 0.05, "board {}: RMS {e} px", rig.boards[v.board].name);
+        assert!(*f < 0.015 && *f < s / 3.0, "board {}: {f} px", b.name);
     }
 }
 

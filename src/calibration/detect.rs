@@ -3,6 +3,7 @@
 //! one found is painted out before the next is searched, so a smaller grid
 //! is never found inside a larger board.
 
+use super::corner::{fit_corner, GrayView};
 use crate::error::{Error, Result};
 use crate::rig::Rig;
 use nalgebra::Vector2;
@@ -19,6 +20,9 @@ pub struct BoardView {
     /// the board's x axis (along a row) and y axis (down the columns) as
     /// OpenCV's object points, seen from the front, first corner on the left.
     pub corners: Vec<Vector2<f64>>,
+    /// Corners where the X-junction fit failed and cornerSubPix's estimate
+    /// was kept (zero when the fit is off).
+    pub unfitted: usize,
 }
 
 /// Sub-pixel corner refinement (OpenCV's cornerSubPix).
@@ -30,6 +34,9 @@ pub struct Refine {
     pub half_window: Option<i32>,
     pub iterations: i32,
     pub eps: f64,
+    /// Refine cornerSubPix's corners further by fitting a model of the
+    /// blurred X-junction (see `corner`); measured better on the truth.
+    pub model_fit: bool,
 }
 
 impl Default for Refine {
@@ -38,6 +45,7 @@ impl Default for Refine {
             half_window: None,
             iterations: 100,
             eps: 1e-4,
+            model_fit: true,
         }
     }
 }
@@ -52,9 +60,13 @@ pub fn find_boards(gray: &Mat, rig: &Rig, refine: &Refine) -> Result<Vec<BoardVi
     let mut found = Vec::new();
     for i in order {
         let grid = rig.boards[i].inner_corners;
-        if let Some(corners) = find_board(&work, grid, refine)? {
+        if let Some((corners, unfitted)) = find_board(&work, grid, refine)? {
             paint_out(&mut work, &corners, grid)?;
-            found.push(BoardView { board: i, corners });
+            found.push(BoardView {
+                board: i,
+                corners,
+                unfitted,
+            });
         }
     }
     found.sort_by_key(|v| v.board);
@@ -62,12 +74,13 @@ pub fn find_boards(gray: &Mat, rig: &Rig, refine: &Refine) -> Result<Vec<BoardVi
 }
 
 /// Finds one board of `grid` inner corners (columns, rows) and refines its
-/// corners to sub-pixel precision.
+/// corners to sub-pixel precision; with them, how many corners the
+/// X-junction fit could not refine.
 pub fn find_board(
     gray: &Mat,
     grid: [u32; 2],
     refine: &Refine,
-) -> Result<Option<Vec<Vector2<f64>>>> {
+) -> Result<Option<(Vec<Vector2<f64>>, usize)>> {
     let size = Size::new(grid[0] as i32, grid[1] as i32);
     let mut pts = Vector::<Point2f>::new();
     let flags = calib3d::CALIB_CB_ADAPTIVE_THRESH
@@ -91,17 +104,33 @@ pub fn find_board(
         Size::new(-1, -1),
         TermCriteria::new(
             opencv::core::TermCriteria_COUNT + opencv::core::TermCriteria_EPS,
-            100,
-            1e-4,
+            refine.iterations,
+            refine.eps,
         )
         .map_err(Error::cv("corner refinement"))?,
     )
     .map_err(Error::cv("refining chessboard corners"))?;
-    let corners: Vec<Vector2<f64>> = pts
+    let mut corners: Vec<Vector2<f64>> = pts
         .iter()
         .map(|p| Vector2::new(p.x as f64, p.y as f64))
         .collect();
-    Ok(Some(canonical_order(corners, grid)))
+    let mut unfitted = 0;
+    if refine.model_fit {
+        let view = GrayView {
+            data: gray.data_bytes().map_err(Error::cv("reading a frame"))?,
+            width: gray.cols() as usize,
+            height: gray.rows() as usize,
+            stride: gray.step1_def().map_err(Error::cv("reading a frame"))?,
+        };
+        let fitted = fit_corners(&view, &corners, grid);
+        for (c, f) in corners.iter_mut().zip(fitted) {
+            match f {
+                Some(f) => *c = f,
+                None => unfitted += 1,
+            }
+        }
+    }
+    Ok(Some((canonical_order(corners, grid), unfitted)))
 }
 
 /// Puts the corners in the board's one consistent order: right-handed as
@@ -120,6 +149,29 @@ fn canonical_order(mut c: Vec<Vector2<f64>>, grid: [u32; 2]) -> Vec<Vector2<f64>
         c.reverse();
     }
     c
+}
+
+/// Each corner refined by the X-junction fit, its grid lines taken from its
+/// neighbours and its disc a little under half the distance to them.
+/// `None` where the fit failed.
+fn fit_corners(img: &GrayView, c: &[Vector2<f64>], grid: [u32; 2]) -> Vec<Option<Vector2<f64>>> {
+    let (nc, nr) = (grid[0] as usize, grid[1] as usize);
+    let along = |i: usize, j: usize, k: usize| c[j] - c[i] + (c[k] - c[j]);
+    (0..c.len())
+        .map(|k| {
+            let (col, row) = (k % nc, k / nc);
+            let u = along(k - usize::from(col > 0), k, k + usize::from(col + 1 < nc));
+            let v = along(
+                k - if row > 0 { nc } else { 0 },
+                k,
+                k + if row + 1 < nr { nc } else { 0 },
+            );
+            let steps = |n: usize, i: usize| (1 + usize::from(i > 0 && i + 1 < n)) as f64;
+            let spacing = (u.norm() / steps(nc, col)).min(v.norm() / steps(nr, row));
+            let radius = (0.45 * spacing).clamp(3.0, 10.0);
+            fit_corner(img, c[k], u, v, radius).ok()
+        })
+        .collect()
 }
 
 fn min_spacing(v: &[Point2f], grid: [u32; 2]) -> f64 {

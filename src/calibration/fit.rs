@@ -16,11 +16,18 @@ use std::path::Path;
 /// Which lens parameters to fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LensModel {
-    /// Choose from the views: `Reduced` for fixed-rig stills (few distinct
-    /// board poses), `Full` for a varied (hand-held) set.
+    /// Choose from the views: `Minimal` under three distinct board poses,
+    /// `Reduced` for fixed-rig stills (a few distinct poses), `Full` for a
+    /// varied (hand-held) set.
     Auto,
-    /// f (fx = fy) and k1; principal point at the image centre, no
-    /// tangential terms. What three fixed planes in one view support.
+    /// One focal length (fx = fy) and k1; principal point at the image
+    /// centre, no tangential terms. All that one or two planes support.
+    Minimal,
+    /// fx, fy, cx, cy, k1, k2: no tangential terms, no k3. What three
+    /// fixed planes in one view support. Measured on the synthetic rig,
+    /// pinning the principal point at the image centre instead biases the
+    /// plane map by 0.2 mm when the true one is 3 px off, and dropping k2
+    /// biases it as much.
     Reduced,
     /// fx, fy, cx, cy, k1, k2, p1, p2 (k3 fixed at zero).
     NoK3,
@@ -34,13 +41,14 @@ impl LensModel {
     pub fn parse(s: &str) -> Result<LensModel> {
         Ok(match s {
             "auto" => LensModel::Auto,
+            "minimal" => LensModel::Minimal,
             "reduced" => LensModel::Reduced,
             "no-k3" => LensModel::NoK3,
             "full" => LensModel::Full,
             "rational" => LensModel::Rational,
             _ => {
                 return Err(Error::BadValue(format!(
-                    "--model {s}: expected auto, reduced, no-k3, full or rational"
+                    "--model {s}: expected auto, minimal, reduced, no-k3, full or rational"
                 )))
             }
         })
@@ -49,6 +57,7 @@ impl LensModel {
     pub fn as_str(&self) -> &'static str {
         match self {
             LensModel::Auto => "auto",
+            LensModel::Minimal => "minimal",
             LensModel::Reduced => "reduced",
             LensModel::NoK3 => "no-k3",
             LensModel::Full => "full",
@@ -59,13 +68,14 @@ impl LensModel {
     fn flags(&self) -> i32 {
         match self {
             LensModel::Auto | LensModel::Full => 0,
-            LensModel::Reduced => {
+            LensModel::Minimal => {
                 calib3d::CALIB_FIX_PRINCIPAL_POINT
                     | calib3d::CALIB_ZERO_TANGENT_DIST
                     | calib3d::CALIB_FIX_K3
                     | calib3d::CALIB_FIX_K2
                     | calib3d::CALIB_FIX_ASPECT_RATIO
             }
+            LensModel::Reduced => calib3d::CALIB_ZERO_TANGENT_DIST | calib3d::CALIB_FIX_K3,
             LensModel::NoK3 => calib3d::CALIB_FIX_K3,
             LensModel::Rational => calib3d::CALIB_RATIONAL_MODEL,
         }
@@ -164,13 +174,31 @@ pub fn calibrate(
     }
     let poses = distinct_poses(det);
     let mut warnings = Vec::new();
+    for f in &det.frames {
+        for v in f.views.iter().filter(|v| v.unfitted > 0) {
+            warnings.push(format!(
+                "{}: board '{}': the X-junction fit failed at {} of {} corners; cornerSubPix's estimate was kept there",
+                f.source,
+                rig.boards[v.board].name,
+                v.unfitted,
+                v.corners.len()
+            ));
+        }
+    }
     let model = match (opts.model, &opts.fixed) {
         (_, Some(_)) => opts.model,
+        (LensModel::Auto, None) if poses < 3 => {
+            warnings.push(format!(
+                "only {poses} distinct board pose(s): using the minimal lens model (one focal length, principal \
+                 point at the image centre, k1); the plane map can be off by tenths of a millimetre; calibrate from \
+                 a hand-held set (--intrinsics)"
+            ));
+            LensModel::Minimal
+        }
         (LensModel::Auto, None) if poses < 8 => {
             warnings.push(format!(
                 "only {poses} distinct board poses (fixed-rig stills): using the reduced lens model \
-                 (one focal length, principal point at the image centre, k1); calibrate from a hand-held set \
-                 (--intrinsics) for the full model"
+                 (no tangential terms, no k3); calibrate from a hand-held set (--intrinsics) for the full model"
             ));
             LensModel::Reduced
         }
@@ -179,9 +207,15 @@ pub fn calibrate(
     };
     if opts.fixed.is_none() {
         // Each pose gives 6 unknowns and 2 per corner; the lens needs its own.
-        if poses < 2 && model != LensModel::Reduced || poses < 1 {
+        let need = match model {
+            LensModel::Minimal => 1,
+            LensModel::Reduced => 3,
+            _ => 2,
+        };
+        if poses < need {
             return Err(Error::BadValue(format!(
-                "too few views for the {} lens model: {poses} distinct board pose(s); need at least 2 (or use --model reduced)",
+                "too few views for the {} lens model: {poses} distinct board pose(s); need at least {need} \
+                 (or use --model minimal)",
                 model.as_str()
             )));
         }
@@ -242,6 +276,14 @@ pub fn calibrate(
                     "the focal length {name} is poorly determined: {v:.1} +- {sd:.1} px ({:.2} %); lengths and \
                      angles in the motion plane inherit this; add views with the boards tilted",
                     100.0 * sd / v
+                ));
+            }
+        }
+        for (name, v, sd) in [("cx", intr.cx, s[2]), ("cy", intr.cy, s[3])] {
+            if sd > 2.0 {
+                warnings.push(format!(
+                    "the principal point {name} is poorly determined: {v:.1} +- {sd:.1} px; add views with the boards \
+                     tilted, or calibrate the lens from a hand-held set (--intrinsics)"
                 ));
             }
         }

@@ -7,6 +7,7 @@
 //! poorly determined parameters are reported in words, and the result is
 //! written as OpenCV FileStorage YAML with a JSON twin.
 
+mod corner;
 mod detect;
 mod file;
 mod fit;
