@@ -246,7 +246,7 @@ struct CalibrateArgs {
     /// Use every N-th frame of a video.
     #[arg(long, default_value_t = 10)]
     every: usize,
-    /// Lens model: auto, reduced, no-k3, full, rational.
+    /// Lens model: auto, minimal, reduced, no-k3, full, rational.
     #[arg(long, default_value = "auto")]
     model: String,
     /// Hold these intrinsics fixed (a camera file from a hand-held session)
@@ -260,6 +260,10 @@ struct CalibrateArgs {
     /// corner spacing).
     #[arg(long)]
     subpix_window: Option<i32>,
+    /// Keep cornerSubPix's corners as they are (OpenCV's own protocol),
+    /// without the X-junction fit that follows it by default.
+    #[arg(long)]
+    subpix_only: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -502,6 +506,7 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
     let bar = progress(0, quiet, "frames");
     let refine = calibration::Refine {
         half_window: a.subpix_window,
+        model_fit: !a.subpix_only,
         ..Default::default()
     };
     let det = calibration::detect(&a.input, &rig, a.every, &refine, &|i, n| {

@@ -179,6 +179,15 @@ fn stills_alone_fix_the_plane() {
     );
     assert_eq!(cam.model, "reduced");
     assert!(mm < 0.05 && deg < 0.02);
+    // The stated uncertainty (one standard deviation) is honest: the true
+    // error lies within three of it, and it is not inflated either.
+    let u = cam.uncertainty.expect("uncertainty");
+    eprintln!(
+        "stated uncertainty: plane {:.4} mm, angle {:.4} deg",
+        u.plane_mm, u.angle_deg
+    );
+    assert!(mm < 3.0 * u.plane_mm && deg < 3.0 * u.angle_deg);
+    assert!(u.plane_mm < 0.1 && u.angle_deg < 0.05);
 }
 
 #[test]
@@ -341,4 +350,36 @@ fn bad_input_is_named() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("square grid"), "{e}");
+}
+
+/// A hand-held session filmed rather than photographed: every 2nd frame of
+/// a video (near-lossless H.264) gives the same camera as the stills.
+#[test]
+fn every_nth_frame_of_a_video() {
+    let s = set();
+    let dir = common::scratch("calib-video");
+    let video = dir.join("handheld.mp4");
+    let status = std::process::Command::new("ffmpeg")
+        .args(["-loglevel", "error", "-y", "-framerate", "5", "-i"])
+        .arg(s.join("calibration/handheld/hand_%02d.png"))
+        .args(["-c:v", "libx264", "-crf", "12", "-pix_fmt", "yuv420p"])
+        .arg(&video)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let rig_path = s.join("calibration/handheld/rig.toml");
+    let rig = Rig::load(&rig_path).unwrap();
+    let det = calibration::detect(&video, &rig, 2, &Refine::default(), &|_, _| {}).unwrap();
+    let sources: Vec<&str> = det.frames.iter().map(|f| f.source.as_str()).collect();
+    assert_eq!(det.frames.len(), 8, "{sources:?}");
+    assert!(sources[1].ends_with("handheld.mp4#2"), "{sources:?}");
+    let cam = calibration::calibrate(&det, &rig, &rig_path, &Options::default()).unwrap();
+    let truth = Scene::default_rig(&Rig::default(), false).camera;
+    let i = cam.intrinsics;
+    eprintln!(
+        "video, every 2nd frame: fx {} fy {} cx {} cy {} rms {}",
+        i.fx, i.fy, i.cx, i.cy, cam.avg_reprojection_error
+    );
+    assert!((i.fx / truth.fx - 1.0).abs() < 0.003);
+    assert!((i.cx - truth.cx).abs() < 2.0 && (i.cy - truth.cy).abs() < 2.0);
 }

@@ -7,7 +7,7 @@ use super::Detections;
 use crate::camera::{Intrinsics, Pose};
 use crate::error::{Error, Result};
 use crate::rig::{BoardRole, Rig};
-use nalgebra::{Matrix2, Vector2, Vector3};
+use nalgebra::{DMatrix, Matrix2, SMatrix, SVector, Vector2, Vector3};
 use opencv::calib3d;
 use opencv::core::{Mat, Point2f, Point3f, Size, TermCriteria, Vector, CV_64F};
 use opencv::prelude::*;
@@ -327,8 +327,8 @@ pub fn calibrate(
         }
         None => None,
     };
-    let uncertainty = match (&plane, &stds) {
-        (Some(p), Some(s)) => Some(plane_uncertainty(&intr, s, &views, &used, rig, p)?),
+    let uncertainty = match (&plane, &fit.cov) {
+        (Some(p), Some(c)) => Some(plane_uncertainty(&intr, c, &views, &used, rig, p)?),
         _ => None,
     };
     let mut board_rms = Vec::new();
@@ -374,7 +374,13 @@ struct Fit {
     per_view: Vec<f64>,
     /// Standard deviations of fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6.
     std: Option<[f64; 12]>,
+    /// Their covariance (same order; zero rows for fixed ones).
+    cov: Option<Slots>,
 }
+
+/// A covariance over the twelve intrinsic slots fx, fy, cx, cy, k1, k2,
+/// p1, p2, k3, k4, k5, k6.
+type Slots = SMatrix<f64, 12, 12>;
 
 pub(crate) fn mat_to_vec(m: &Mat) -> Result<Vec<f64>> {
     let mut v = Vec::new();
@@ -447,6 +453,7 @@ fn run_fit(
             rms: (ss / n.max(1) as f64).sqrt(),
             per_view,
             std: None,
+            cov: None,
         });
     }
     let obj: Vector<Vector<Point3f>> = sel.iter().map(|v| v.object.clone()).collect();
@@ -491,12 +498,109 @@ fn run_fit(
     for (o, v) in std.iter_mut().zip(&sd) {
         *o = *v;
     }
+    let intr = intrinsics_from(&k, &d, size)?;
+    let cov = intrinsic_covariance(&sel, &rvecs, &tvecs, &intr, flags, rms)?;
     Ok(Fit {
-        intr: intrinsics_from(&k, &d, size)?,
+        intr,
         rms,
         per_view: mat_to_vec(&per_view)?,
         std: Some(std),
+        cov,
     })
+}
+
+/// The covariance of the fitted intrinsics, correlations included: the
+/// fit's Jacobian (OpenCV's projectPoints) with every view's pose
+/// eliminated (Schur complement), scaled by the residual variance. The
+/// standard deviations alone overstate what the intrinsics' uncertainty does
+/// at the robot several times over, because errors in fx, fy and k1, k2
+/// largely cancel. `None` when the information matrix is singular.
+fn intrinsic_covariance(
+    sel: &[&View],
+    rvecs: &Vector<Mat>,
+    tvecs: &Vector<Mat>,
+    intr: &Intrinsics,
+    flags: i32,
+    rms: f64,
+) -> Result<Option<Slots>> {
+    use calib3d::*;
+    // The fitted directions in slot space.
+    let unit = |i: usize| SVector::<f64, 12>::from_fn(|r, _| f64::from(u8::from(r == i)));
+    let free = |flag: i32| flags & flag == 0;
+    let mut basis = Vec::new();
+    if free(CALIB_FIX_ASPECT_RATIO) {
+        basis.extend([unit(0), unit(1)]);
+    } else {
+        basis.push(unit(0) + unit(1) * (intr.fy / intr.fx));
+    }
+    if free(CALIB_FIX_PRINCIPAL_POINT) {
+        basis.extend([unit(2), unit(3)]);
+    }
+    for (flag, slot) in [(CALIB_FIX_K1, 4), (CALIB_FIX_K2, 5), (CALIB_FIX_K3, 8)] {
+        if free(flag) {
+            basis.push(unit(slot));
+        }
+    }
+    if free(CALIB_ZERO_TANGENT_DIST) {
+        basis.extend([unit(6), unit(7)]);
+    }
+    if !free(CALIB_RATIONAL_MODEL) {
+        basis.extend([unit(9), unit(10), unit(11)]);
+    }
+    let n = basis.len();
+    let (k, d) = cv_intrinsics(intr)?;
+    let mut info = DMatrix::<f64>::zeros(n, n);
+    let mut rows_total = 0;
+    for (i, v) in sel.iter().enumerate() {
+        let (rvec, tvec) = (
+            rvecs.get(i).map_err(Error::cv("a view's pose"))?,
+            tvecs.get(i).map_err(Error::cv("a view's pose"))?,
+        );
+        let (mut img, mut jac) = (Mat::default(), Mat::default());
+        project_points(&v.object, &rvec, &tvec, &k, &d, &mut img, &mut jac, 0.0)
+            .map_err(Error::cv("the calibration's Jacobian"))?;
+        let rows = jac.rows() as usize;
+        let at = |r: usize, c: usize| -> Result<f64> {
+            Ok(*jac
+                .at_2d::<f64>(r as i32, c as i32)
+                .map_err(Error::cv("the calibration's Jacobian"))?)
+        };
+        let (mut a, mut b) = (
+            DMatrix::<f64>::zeros(rows, n),
+            DMatrix::<f64>::zeros(rows, 6),
+        );
+        for r in 0..rows {
+            for c in 0..6 {
+                b[(r, c)] = at(r, c)?;
+            }
+            let mut slots = SVector::<f64, 12>::zeros();
+            for (s, o) in slots.iter_mut().enumerate().take(jac.cols() as usize - 6) {
+                *o = at(r, 6 + s)?;
+            }
+            for (j, e) in basis.iter().enumerate() {
+                a[(r, j)] = slots.dot(e);
+            }
+        }
+        let Some(pose_inv) = (b.transpose() * &b).try_inverse() else {
+            return Ok(None);
+        };
+        let atb = a.transpose() * &b;
+        info += a.transpose() * &a - &atb * pose_inv * atb.transpose();
+        rows_total += rows;
+    }
+    let dof = rows_total.saturating_sub(n + 6 * sel.len()).max(1);
+    // rms is over points (both coordinates): per coordinate, rms^2 N / dof.
+    let sigma2 = rms * rms * (rows_total / 2) as f64 / dof as f64;
+    let Some(cov) = info.try_inverse() else {
+        return Ok(None);
+    };
+    let mut slots = Slots::zeros();
+    for (i, ei) in basis.iter().enumerate() {
+        for (j, ej) in basis.iter().enumerate() {
+            slots += ei * ej.transpose() * (sigma2 * cov[(i, j)]);
+        }
+    }
+    Ok(Some(slots))
 }
 
 /// A planar target's pose from its corners, and the RMS reprojection error.
@@ -534,14 +638,14 @@ fn pose_and_rms(
     Ok((pose, (ss / obj.len().max(1) as f64).sqrt()))
 }
 
-/// What the intrinsics' standard deviations mean at the robot: each
-/// parameter moved by one standard deviation, the plane refitted, and the
-/// change of the image-to-plane map over the central image area measured
-/// once a rigid motion is taken out (the base markers fix origin and
-/// rotation); combined in quadrature.
+/// What the intrinsics' uncertainty means at the robot: the intrinsics
+/// moved by one standard deviation along each principal axis of their
+/// covariance, the plane refitted, and the change of the image-to-plane map
+/// over the central image area measured once a rigid motion is taken out
+/// (the base markers fix origin and rotation); combined in quadrature.
 fn plane_uncertainty(
     intr: &Intrinsics,
-    std: &[f64; 12],
+    cov: &Slots,
     views: &[View],
     used: &[bool],
     rig: &Rig,
@@ -583,17 +687,20 @@ fn plane_uncertainty(
     };
     let nominal = map(intr)?;
     let (mut mm2, mut deg2) = (0.0, 0.0);
-    for (k, sd) in std.iter().enumerate() {
-        if *sd <= 0.0 || !sd.is_finite() {
+    // One standard deviation along each principal axis of the covariance.
+    let eig = cov.symmetric_eigen();
+    for (lambda, axis) in eig.eigenvalues.iter().zip(eig.eigenvectors.column_iter()) {
+        if *lambda <= 0.0 || !lambda.is_finite() {
             continue;
         }
+        let step = axis * lambda.sqrt();
         let mut c = *intr;
-        match k {
-            0 => c.fx += sd,
-            1 => c.fy += sd,
-            2 => c.cx += sd,
-            3 => c.cy += sd,
-            _ => c.dist[k - 4] += sd,
+        c.fx += step[0];
+        c.fy += step[1];
+        c.cx += step[2];
+        c.cy += step[3];
+        for (o, s) in c.dist.iter_mut().zip(step.iter().skip(4)) {
+            *o += s;
         }
         let moved = map(&c)?;
         let (mm, deg) = non_rigid_change(&nominal, &moved);
