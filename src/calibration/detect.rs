@@ -156,18 +156,24 @@ fn canonical_order(mut c: Vec<Vector2<f64>>, grid: [u32; 2]) -> Vec<Vector2<f64>
 /// `None` where the fit failed.
 fn fit_corners(img: &GrayView, c: &[Vector2<f64>], grid: [u32; 2]) -> Vec<Option<Vector2<f64>>> {
     let (nc, nr) = (grid[0] as usize, grid[1] as usize);
-    let along = |i: usize, j: usize, k: usize| c[j] - c[i] + (c[k] - c[j]);
+    // The grid line through corner k, from its neighbours `step` apart in
+    // the corner list (one side only at the board's edge), and the mean
+    // corner spacing along it.
+    let line = |k: usize, step: usize, at_start: bool, at_end: bool| {
+        let (a, b) = (
+            if at_start { k } else { k - step },
+            if at_end { k } else { k + step },
+        );
+        let d = c[b] - c[a];
+        let n = (b - a) / step;
+        (d, d.norm() / n as f64)
+    };
     (0..c.len())
         .map(|k| {
             let (col, row) = (k % nc, k / nc);
-            let u = along(k - usize::from(col > 0), k, k + usize::from(col + 1 < nc));
-            let v = along(
-                k - if row > 0 { nc } else { 0 },
-                k,
-                k + if row + 1 < nr { nc } else { 0 },
-            );
-            let steps = |n: usize, i: usize| (1 + usize::from(i > 0 && i + 1 < n)) as f64;
-            let spacing = (u.norm() / steps(nc, col)).min(v.norm() / steps(nr, row));
+            let (u, su) = line(k, 1, col == 0, col + 1 == nc);
+            let (v, sv) = line(k, nc, row == 0, row + 1 == nr);
+            let spacing = su.min(sv);
             let radius = (0.45 * spacing).clamp(3.0, 10.0);
             fit_corner(img, c[k], u, v, radius).ok()
         })
