@@ -803,7 +803,13 @@ pub fn summary(cam: &CameraFile, det: &Detections, rig: &Rig) -> String {
     }
     let i = &cam.intrinsics;
     let sd = cam.std_devs.clone().unwrap_or_default();
-    let pm = |k: usize| sd.get(k).map(|v| format!(" +- {v:.3}")).unwrap_or_default();
+    // A standard deviation, to the precision its value is printed at; a
+    // parameter the model holds has none.
+    let pm = |k: usize, digits: usize| match sd.get(k) {
+        Some(v) if *v > 0.0 => format!(" +- {v:.digits$}"),
+        Some(_) => " (fixed)".to_string(),
+        None => String::new(),
+    };
     let _ = writeln!(
         s,
         "lens model: {} ({} distinct board poses)",
@@ -813,20 +819,20 @@ pub fn summary(cam: &CameraFile, det: &Detections, rig: &Rig) -> String {
         s,
         "  fx {:.2}{}  fy {:.2}{}  cx {:.2}{}  cy {:.2}{} px",
         i.fx,
-        pm(0),
+        pm(0, 2),
         i.fy,
-        pm(1),
+        pm(1, 2),
         i.cx,
-        pm(2),
+        pm(2, 2),
         i.cy,
-        pm(3)
+        pm(3, 2)
     );
     let names = ["k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"];
     let dist: Vec<String> = names
         .iter()
         .enumerate()
         .filter(|(k, _)| *k < 5 || i.dist[*k] != 0.0)
-        .map(|(k, n)| format!("{n} {:.5}{}", i.dist[k], pm(k + 4)))
+        .map(|(k, n)| format!("{n} {:.5}{}", i.dist[k], pm(k + 4, 5)))
         .collect();
     let _ = writeln!(s, "  {}", dist.join("  "));
     let _ = writeln!(
