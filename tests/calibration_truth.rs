@@ -281,14 +281,54 @@ fn reproduces_opencv_on_its_own_sample_photos() {
     let fitted = run_with(&dir, &rig_path, &opts, &Refine::default());
     let j = fitted.intrinsics;
     eprintln!(
-        "X-junction fit: rms {} fx {} fy {} cx {} cy {} unfitted {}",
-        fitted.avg_reprojection_error,
-        j.fx,
-        j.fy,
-        j.cx,
-        j.cy,
-        fitted.warnings.len()
+        "X-junction fit: rms {} fx {} fy {} cx {} cy {}; warnings {:?}",
+        fitted.avg_reprojection_error, j.fx, j.fy, j.cx, j.cy, fitted.warnings
     );
+    // Real photos agree: with the same lens model the corners fit it better
+    // (measured 0.160 px against 0.196 px).
+    assert!(fitted.avg_reprojection_error < cam.avg_reprojection_error - 0.02);
+}
+
+/// `tracker calibrate` on too few views for the model asked for: a message
+/// naming the model and the count, exit code 2, and no camera file.
+#[test]
+fn cli_refuses_too_few_views_and_writes_nothing() {
+    let s = set();
+    let dir = common::scratch("calib-few");
+    std::fs::copy(
+        s.join("calibration/handheld/hand_00.png"),
+        dir.join("hand_00.png"),
+    )
+    .unwrap();
+    let out = dir.join("out/camera.yml");
+    let rig = s.join("calibration/handheld/rig.toml");
+    let run = |model: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
+            .arg("calibrate")
+            .arg(&dir)
+            .arg("--rig")
+            .arg(&rig)
+            .arg("--out")
+            .arg(&out)
+            .args(["--model", model])
+            .output()
+            .unwrap()
+    };
+    let full = run("full");
+    let err = String::from_utf8_lossy(&full.stderr);
+    assert_eq!(full.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("too few views") && err.contains("full"),
+        "{err}"
+    );
+    assert!(!out.exists() && !dir.join("out/camera.json").exists());
+    // Left to choose, one view gets the minimal model, and says so.
+    let auto = run("auto");
+    let said = String::from_utf8_lossy(&auto.stdout) + String::from_utf8_lossy(&auto.stderr);
+    assert_eq!(auto.status.code(), Some(0), "{said}");
+    assert!(said.contains("minimal lens model"), "{said}");
+    let cam = CameraFile::load(&out).unwrap();
+    assert_eq!(cam.model, "minimal");
 }
 
 #[test]

@@ -499,6 +499,13 @@ fn run_fit(
         *o = *v;
     }
     let intr = intrinsics_from(&k, &d, size)?;
+    if flags & calib3d::CALIB_FIX_ASPECT_RATIO != 0 {
+        // One focal length fitted: OpenCV reports its deviation on one of
+        // the two.
+        let f = std[0].max(std[1]);
+        std[0] = f;
+        std[1] = f * (intr.fy / intr.fx);
+    }
     let cov = intrinsic_covariance(&sel, &rvecs, &tvecs, &intr, flags, rms)?;
     Ok(Fit {
         intr,
