@@ -16,7 +16,7 @@ use tracker::synth::{self, Effects, Protocol, ResponseTable, RunSpec, VideoForma
     about = "Calibrated bending angles of soft-robot T-platforms from video"
 )]
 struct Cli {
-    /// Print no progress bars or log lines.
+    /// Print no progress bars or log lines (warnings still go to stderr).
     #[arg(long, short, global = true)]
     quiet: bool,
     #[command(subcommand)]
@@ -543,7 +543,12 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
             .unwrap_or_default()
     ));
     tracker::report::residuals_figure(&cam, &det, &rig, &fig)?;
-    if !quiet {
+    if quiet {
+        // Quiet drops the summary, never what the user must know.
+        for w in &cam.warnings {
+            eprintln!("warning: {w}");
+        }
+    } else {
         print!("{}", calibration::summary(&cam, &det, &rig));
         for p in written.iter().chain([&fig]) {
             println!("wrote {}", p.display());

@@ -302,7 +302,7 @@ fn cli_refuses_too_few_views_and_writes_nothing() {
     .unwrap();
     let out = dir.join("out/camera.yml");
     let rig = s.join("calibration/handheld/rig.toml");
-    let run = |model: &str| {
+    let run = |extra: &[&str]| {
         std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
             .arg("calibrate")
             .arg(&dir)
@@ -310,11 +310,11 @@ fn cli_refuses_too_few_views_and_writes_nothing() {
             .arg(&rig)
             .arg("--out")
             .arg(&out)
-            .args(["--model", model])
+            .args(extra)
             .output()
             .unwrap()
     };
-    let full = run("full");
+    let full = run(&["--model", "full"]);
     let err = String::from_utf8_lossy(&full.stderr);
     assert_eq!(full.status.code(), Some(2), "{err}");
     assert!(
@@ -323,10 +323,14 @@ fn cli_refuses_too_few_views_and_writes_nothing() {
     );
     assert!(!out.exists() && !dir.join("out/camera.json").exists());
     // Left to choose, one view gets the minimal model, and says so.
-    let auto = run("auto");
+    let auto = run(&[]);
     let said = String::from_utf8_lossy(&auto.stdout) + String::from_utf8_lossy(&auto.stderr);
     assert_eq!(auto.status.code(), Some(0), "{said}");
     assert!(said.contains("minimal lens model"), "{said}");
+    // --quiet drops the summary but not the warning.
+    let quiet = run(&["--quiet"]);
+    assert!(quiet.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&quiet.stderr).contains("warning: only 1 distinct board pose"));
     let cam = CameraFile::load(&out).unwrap();
     assert_eq!(cam.model, "minimal");
 }
