@@ -335,22 +335,25 @@ fn cli_refuses_too_few_views_and_writes_nothing() {
     assert_eq!(cam.model, "minimal");
 }
 
+/// What `detect` says about a bad calibration set.
+fn detect_error(dir: &Path, rig: &Rig) -> String {
+    calibration::detect(dir, rig, 1, &Refine::default(), &|_, _| {})
+        .unwrap_err()
+        .to_string()
+}
+
 #[test]
 fn bad_input_is_named() {
     let rig = Rig::default();
     let empty = common::scratch("empty");
-    let e = calibration::detect(&empty, &rig, 1, &Refine::default(), &|_, _| {})
-        .unwrap_err()
-        .to_string();
+    let e = detect_error(&empty, &rig);
     assert!(e.contains("no PNG or JPEG") && e.contains("empty"), "{e}");
     let s = set();
     // A truncated image.
     let trunc = common::scratch("trunc");
     let bytes = std::fs::read(s.join("calibration/frames/still_00.png")).unwrap();
     std::fs::write(trunc.join("a.png"), &bytes[..bytes.len() / 3]).unwrap();
-    let e = calibration::detect(&trunc, &rig, 1, &Refine::default(), &|_, _| {})
-        .unwrap_err()
-        .to_string();
+    let e = detect_error(&trunc, &rig);
     assert!(e.contains("a.png"), "{e}");
     // Frames of different sizes.
     let mixed = common::scratch("mixed");
@@ -364,9 +367,7 @@ fn bad_input_is_named() {
         mixed.join("b.jpg"),
     )
     .unwrap();
-    let e = calibration::detect(&mixed, &rig, 1, &Refine::default(), &|_, _| {})
-        .unwrap_err()
-        .to_string();
+    let e = detect_error(&mixed, &rig);
     assert!(e.contains("b.jpg") && e.contains("size"), "{e}");
     // No board of the rig in any frame.
     let other = common::scratch("other");
@@ -380,9 +381,7 @@ fn bad_input_is_named() {
         Path::new("small.toml"),
     )
     .unwrap();
-    let e = calibration::detect(&other, &small, 1, &Refine::default(), &|_, _| {})
-        .unwrap_err()
-        .to_string();
+    let e = detect_error(&other, &small);
     assert!(e.contains("no board") && e.contains("7x4"), "{e}");
     // Square grids are refused.
     let square = Rig::parse(
@@ -390,9 +389,7 @@ fn bad_input_is_named() {
         Path::new("sq.toml"),
     )
     .unwrap();
-    let e = calibration::detect(&other, &square, 1, &Refine::default(), &|_, _| {})
-        .unwrap_err()
-        .to_string();
+    let e = detect_error(&other, &square);
     assert!(e.contains("square grid"), "{e}");
 }
 

@@ -62,7 +62,7 @@ pub(crate) fn fit_corner(
     // Offset and contrast from the start: both enter linearly.
     let (mut sw, mut si, mut sm, mut smm, mut sim) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for (x, i) in &pixels {
-        let w = weight(x, &q, radius);
+        let w = weight_at(x, start, radius);
         let m = shape(x, &q);
         sw += w;
         si += w * i;
@@ -133,10 +133,6 @@ fn weight_at(x: &Vector2<f64>, centre: Vector2<f64>, radius: f64) -> f64 {
     } else {
         (-d2 / (0.5 * radius * radius)).exp()
     }
-}
-
-fn weight(x: &Vector2<f64>, q: &Params, radius: f64) -> f64 {
-    weight_at(x, Vector2::new(q[0], q[1]), radius)
 }
 
 fn cost_of(pixels: &[(Vector2<f64>, f64)], q: &Params, centre: Vector2<f64>, radius: f64) -> f64 {

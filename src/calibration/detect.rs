@@ -76,7 +76,7 @@ pub fn find_boards(gray: &Mat, rig: &Rig, refine: &Refine) -> Result<Vec<BoardVi
 /// Finds one board of `grid` inner corners (columns, rows) and refines its
 /// corners to sub-pixel precision; with them, how many corners the
 /// X-junction fit could not refine.
-pub fn find_board(
+fn find_board(
     gray: &Mat,
     grid: [u32; 2],
     refine: &Refine,

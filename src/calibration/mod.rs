@@ -12,7 +12,7 @@ mod detect;
 mod file;
 mod fit;
 
-pub use detect::{find_board, find_boards, BoardView, Refine};
+pub use detect::{find_boards, BoardView, Refine};
 pub use file::{CameraFile, PlaneFix, Uncertainty, ViewRms};
 pub use fit::{calibrate, residuals, summary, LensModel, Options};
 
