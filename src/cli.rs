@@ -7,7 +7,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use tracker::params::RunParams;
-use tracker::synth::{self, Effects, Protocol, ResponseTable, RunSpec, VideoFormat};
+use tracker::protocol::{Protocol, Side};
+use tracker::synth::{self, Effects, ResponseTable, RunSpec, VideoFormat};
 
 #[derive(Parser)]
 #[command(
@@ -154,10 +155,19 @@ struct AnalyseArgs {
     /// Results folder; the run's outputs go into <out>/<run>/.
     #[arg(long, default_value = "results")]
     out: PathBuf,
-    /// The amplifier's voltage log (CSV); without it the on-phases are found
-    /// from the angle's motion and the protocol.
-    #[arg(long)]
+    /// The amplifier's voltage log (CSV). Default: ../voltage/<run>.csv
+    /// beside the video's folder (the campaign layout) when it is there;
+    /// without a log the on-phases are found from the angle's motion and
+    /// the protocol.
+    #[arg(long, conflicts_with = "no_voltage")]
     voltage: Option<PathBuf>,
+    /// Ignore any voltage log: on-phases from the motion alone.
+    #[arg(long)]
+    no_voltage: bool,
+    /// Protocol file (on_s, off_s, first, voltage_v). Default:
+    /// protocol.toml beside the video, else ../calibration/protocol.toml.
+    #[arg(long)]
+    protocol: Option<PathBuf>,
     #[command(flatten)]
     run: RunArgs,
 }
@@ -179,12 +189,18 @@ struct RunArgs {
         default_value = "t_s,v_left_V,v_right_V"
     )]
     voltage_columns: Vec<String>,
-    /// Protocol: seconds on per activation.
-    #[arg(long, default_value_t = 2.0)]
-    on: f64,
-    /// Protocol: seconds off between activations.
-    #[arg(long, default_value_t = 4.0)]
-    off: f64,
+    /// Protocol: seconds on per activation (default: the protocol file's,
+    /// else RIG.md's 2 s).
+    #[arg(long)]
+    on: Option<f64>,
+    /// Protocol: seconds off between activations (default: the protocol
+    /// file's, else RIG.md's 4 s).
+    #[arg(long)]
+    off: Option<f64>,
+    /// Protocol: the side of the first activation that starts in the video,
+    /// when known (default: the protocol file's, else fitted).
+    #[arg(long, value_enum)]
+    first: Option<FirstSide>,
     /// Classification: retained fraction below which an activation returns to rest.
     #[arg(long, default_value_t = 0.2)]
     returns_below: f64,
@@ -221,6 +237,10 @@ struct BatchArgs {
     /// Process every N-th run starting at I (0-based): I/N.
     #[arg(long)]
     shard: Option<String>,
+    /// Protocol file (default: <campaign>/calibration/protocol.toml, else
+    /// <campaign>/runs/protocol.toml).
+    #[arg(long)]
+    protocol: Option<PathBuf>,
     #[command(flatten)]
     run: RunArgs,
 }
@@ -266,6 +286,24 @@ struct CalibrateArgs {
     subpix_only: bool,
 }
 
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum FirstSide {
+    Left,
+    Right,
+    /// (synth only) drawn per run.
+    Random,
+}
+
+impl FirstSide {
+    fn side(self) -> Option<Side> {
+        match self {
+            FirstSide::Left => Some(Side::Left),
+            FirstSide::Right => Some(Side::Right),
+            FirstSide::Random => None,
+        }
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum Format {
     Mp4,
@@ -288,11 +326,31 @@ struct SynthArgs {
     #[arg(long, default_value_t = 30.0)]
     fps: f64,
     /// Length of each run (s).
-    #[arg(long, default_value_t = 26.0)]
+    #[arg(long, default_value_t = 26.0, conflicts_with = "periods")]
     duration: f64,
-    /// Idle lead-in before the first activation (s); drawn per run in 1..3 s if not given.
+    /// Length of each run in whole periods (two activations each) after
+    /// its lead-in, plus half a second.
     #[arg(long)]
-    leadin: Option<f64>,
+    periods: Option<usize>,
+    /// Idle lead-in before the first activation (s): one value, or MIN,MAX
+    /// to draw one per run. Negative starts the video inside the protocol.
+    #[arg(long, value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true, default_value = "1,3")]
+    leadin: Vec<f64>,
+    /// Which roll fires first: left, right, or random per run (recorded
+    /// in truth/runs.csv).
+    #[arg(long, value_enum, default_value = "random")]
+    first: FirstSide,
+    /// Protocol: seconds on per activation.
+    #[arg(long, default_value_t = 2.0)]
+    on: f64,
+    /// Protocol: seconds off between activations.
+    #[arg(long, default_value_t = 4.0)]
+    off: f64,
+    /// Where a run starts: natural (bi-stable designs held, others
+    /// upright), rest, or held (bi-stable and latched designs held on the
+    /// side opposite the first activation).
+    #[arg(long, value_enum, default_value = "natural")]
+    start: StartArg,
     /// Sensor noise, standard deviation in grey levels.
     #[arg(long, default_value_t = Effects::default().noise_sigma)]
     noise: f64,
@@ -332,6 +390,13 @@ struct SynthArgs {
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum StartArg {
+    Natural,
+    Rest,
+    Held,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
 enum Responses {
     Model,
     Table,
@@ -354,22 +419,31 @@ pub fn run() -> i32 {
             return if e.use_stderr() { 2 } else { 0 };
         }
     };
+    let done = |r: Result<()>| r.map(|()| Exit::Done);
     let result = match &cli.command {
-        Command::Synth(a) => synth_cmd(a, cli.quiet),
-        Command::Calibrate(a) => calibrate_cmd(a, cli.quiet),
+        Command::Synth(a) => done(synth_cmd(a, cli.quiet)),
+        Command::Calibrate(a) => done(calibrate_cmd(a, cli.quiet)),
         Command::Analyse(a) => analyse_cmd(a, cli.quiet),
-        Command::Bench(a) => bench_cmd(a, cli.quiet),
-        Command::Model(a) => model_cmd(a, cli.quiet),
+        Command::Bench(a) => done(bench_cmd(a, cli.quiet)),
+        Command::Model(a) => done(model_cmd(a, cli.quiet)),
         Command::Batch(a) => batch_cmd(a, cli.quiet),
-        Command::Merge(a) => merge_cmd(a, cli.quiet),
+        Command::Merge(a) => done(merge_cmd(a, cli.quiet)),
     };
     match result {
-        Ok(()) => 0,
+        Ok(Exit::Done) => 0,
+        Ok(Exit::Unclear) => 3,
         Err(e) => {
             eprintln!("tracker: error: {e:#}");
             2
         }
     }
+}
+
+/// How a command that ran to the end went: 0, or 3 when the outputs are
+/// written but a run's class is `unclear` (README, "Exit codes").
+enum Exit {
+    Done,
+    Unclear,
 }
 
 /// A progress bar on stderr when it is a terminal and not `--quiet`.
@@ -437,9 +511,27 @@ fn synth_cmd(a: &SynthArgs, quiet: bool) -> Result<()> {
             })
             .collect::<Result<Vec<_>>>()?
     };
-    if !(a.fps > 0.0 && a.duration > 0.0) {
-        bail!("--fps and --duration must be positive");
+    if !(a.fps.is_finite() && a.fps > 0.0 && a.duration.is_finite() && a.duration > 0.0) {
+        bail!("--fps and --duration must be positive numbers");
     }
+    if a.periods == Some(0) {
+        bail!("--periods must be at least 1");
+    }
+    let leadin = match a.leadin.as_slice() {
+        [x] => (*x, *x),
+        [lo, hi] if lo <= hi => (*lo, *hi),
+        _ => bail!("--leadin: expected S or MIN,MAX with MIN <= MAX"),
+    };
+    if !(leadin.0.is_finite() && leadin.1.is_finite()) {
+        bail!("--leadin must be finite");
+    }
+    let protocol = Protocol {
+        on_s: a.on,
+        off_s: a.off,
+        first: a.first.side(),
+        ..Protocol::default()
+    };
+    protocol.validate("--on/--off")?;
     let effects = if a.clean {
         Effects::clean()
     } else {
@@ -455,9 +547,17 @@ fn synth_cmd(a: &SynthArgs, quiet: bool) -> Result<()> {
         runs,
         hd: a.preset == Preset::P1080,
         fps: a.fps,
-        duration_s: a.duration,
-        protocol: Protocol::default(),
-        leadin_s: a.leadin,
+        length: match a.periods {
+            Some(n) => synth::Length::Periods(n),
+            None => synth::Length::Seconds(a.duration),
+        },
+        protocol,
+        leadin_s: leadin,
+        start: match a.start {
+            StartArg::Natural => synth::StartRule::Natural,
+            StartArg::Rest => synth::StartRule::Rest,
+            StartArg::Held => synth::StartRule::Held,
+        },
         effects,
         format: match a.format {
             Format::Mp4 => VideoFormat::Mp4,
@@ -471,7 +571,7 @@ fn synth_cmd(a: &SynthArgs, quiet: bool) -> Result<()> {
             _ => None,
         },
     };
-    let frames = (a.duration * a.fps).round() as u64 * opts.runs.len() as u64;
+    let frames = opts.total_frames();
     let bar = progress(frames, quiet, "synth");
     let start = std::time::Instant::now();
     let written = synth::write_campaign(&opts, &|n| bar.inc(n))
@@ -570,41 +670,99 @@ fn run_params(given: Option<&str>, video: &std::path::Path) -> Result<RunParams>
     }
 }
 
-/// The per-run options of `analyse` (and `batch`).
-fn run_options(r: &RunArgs) -> Result<tracker::batch::RunOptions> {
+/// The per-run options of `analyse` (and `batch`). The protocol: the
+/// flags over the protocol file (`file`, if any) over RIG.md's default.
+fn run_options(r: &RunArgs, file: Option<&std::path::Path>) -> Result<tracker::batch::RunOptions> {
     let c = &r.voltage_columns;
+    let (base, from) = match file {
+        Some(f) => (Protocol::load(f)?, f.display().to_string()),
+        None => (Protocol::default(), "RIG.md's default".to_string()),
+    };
+    let protocol = Protocol {
+        on_s: r.on.unwrap_or(base.on_s),
+        off_s: r.off.unwrap_or(base.off_s),
+        first: r.first.map(|f| f.side()).unwrap_or(base.first),
+        ..base
+    };
+    protocol.validate("--on/--off")?;
+    if r.first == Some(FirstSide::Random) {
+        bail!("--first: left or right (random is for synth)");
+    }
+    let flags: Vec<&str> = [
+        (r.on.is_some(), "--on"),
+        (r.off.is_some(), "--off"),
+        (r.first.is_some(), "--first"),
+    ]
+    .iter()
+    .filter(|x| x.0)
+    .map(|x| x.1)
+    .collect();
+    let protocol_source = if flags.is_empty() {
+        from
+    } else {
+        format!("{} over {from}", flags.join(", "))
+    };
+    let thresholds = tracker::cycles::Thresholds {
+        returns_below: r.returns_below,
+        stays_above: r.stays_above,
+        ..Default::default()
+    };
+    thresholds.validate()?;
     Ok(tracker::batch::RunOptions {
         tracking: tracker::tracking::Options {
             max_residual_mm: r.max_residual,
             stills_fps: r.fps,
             ..Default::default()
         },
-        protocol: tracker::cycles::Protocol {
-            on_s: r.on,
-            off_s: r.off,
-        },
-        thresholds: tracker::cycles::Thresholds {
-            returns_below: r.returns_below,
-            stays_above: r.stays_above,
-            ..Default::default()
-        },
+        protocol,
+        protocol_source,
+        thresholds,
         voltage_columns: [c[0].clone(), c[1].clone(), c[2].clone()],
         model: Some(model_params(&r.model)?),
     })
 }
 
-fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<()> {
+/// The voltage log of a run video in the campaign layout:
+/// `<video's folder>/../voltage/<run>.csv`.
+fn campaign_voltage_log(video: &std::path::Path, run: &RunParams) -> Option<PathBuf> {
+    let dir = video.parent().unwrap_or(std::path::Path::new("."));
+    let p = dir.join("../voltage").join(format!("{}.csv", run.name()));
+    p.is_file().then_some(p)
+}
+
+fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
     use tracker::calibration::CameraFile;
     let params = run_params(a.params.as_deref(), &a.video)?;
     let cam = CameraFile::load(&a.calib)
         .with_context(|| format!("loading the calibration {}", a.calib.display()))?;
     let rig = tracker::rig::Rig::load(&a.rig)?;
-    let opts = run_options(&a.run)?;
+    let protocol_file = a
+        .protocol
+        .clone()
+        .or_else(|| Protocol::file_for_video(&a.video));
+    let opts = run_options(&a.run, protocol_file.as_deref())?;
+    let voltage = if a.no_voltage {
+        None
+    } else if let Some(v) = &a.voltage {
+        Some(v.clone())
+    } else {
+        let found = campaign_voltage_log(&a.video, &params);
+        if let Some(v) = &found {
+            log(
+                quiet,
+                &format!(
+                    "analyse: using the voltage log {} (found beside the runs; --no-voltage to ignore it)",
+                    v.display()
+                ),
+            );
+        }
+        found
+    };
     let bar = progress(0, quiet, params.name().as_str());
     let input = tracker::batch::RunInput {
         params,
         video: a.video.clone(),
-        voltage: a.voltage.clone(),
+        voltage,
         cam: &cam,
         cam_path: &a.calib,
         rig: &rig,
@@ -635,7 +793,14 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<()> {
     if !quiet {
         print!("{}", summary.text());
     }
-    Ok(())
+    if summary.class == "unclear" {
+        eprintln!(
+            "warning: {}: class unclear: {}",
+            summary.run, summary.reason
+        );
+        return Ok(Exit::Unclear);
+    }
+    Ok(Exit::Done)
 }
 
 fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
@@ -666,17 +831,9 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
         let opts = synth::Options {
             out: dir.clone(),
             runs: vec![RunSpec { params, response }],
-            hd: false,
-            fps: 30.0,
-            duration_s: a.duration,
-            protocol: Protocol::default(),
-            leadin_s: Some(2.0),
-            effects: Effects::default(),
-            format: VideoFormat::Mp4,
-            stills: 0,
-            handheld: 0,
-            seed: 1,
-            occlude: None,
+            length: synth::Length::Seconds(a.duration),
+            leadin_s: (2.0, 2.0),
+            ..Default::default()
         };
         synth::write_campaign(&opts, &|_| {})?;
     }
@@ -762,6 +919,7 @@ fn bench_batch(campaign: &std::path::Path) -> Result<()> {
         run: tracker::batch::RunOptions {
             tracking: Default::default(),
             protocol: Default::default(),
+            protocol_source: "RIG.md's default".into(),
             thresholds: Default::default(),
             voltage_columns: ["t_s".into(), "v_left_V".into(), "v_right_V".into()],
             model: None,
@@ -1051,7 +1209,7 @@ fn campaign_calibration(
     Ok(out)
 }
 
-fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
+fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
     use indicatif::MultiProgress;
     use std::collections::HashMap;
     use std::sync::Mutex;
@@ -1077,6 +1235,10 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
     let cam_path = campaign_calibration(a, &lay, &rig, &rig_path, quiet)?;
     let cam = tracker::calibration::CameraFile::load(&cam_path)
         .with_context(|| format!("loading the calibration {}", cam_path.display()))?;
+    let protocol_file = a
+        .protocol
+        .clone()
+        .or_else(|| Protocol::file_for_campaign(&a.campaign));
     let opts = tracker::batch::CampaignOptions {
         out: a.out.clone(),
         jobs: a.jobs.unwrap_or_else(|| {
@@ -1086,7 +1248,7 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
         }),
         force: a.force,
         shard,
-        run: run_options(&a.run)?,
+        run: run_options(&a.run, protocol_file.as_deref())?,
     };
     let mine = jobs
         .iter()
@@ -1144,6 +1306,7 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
         ),
     );
     let merged = a.out.join("report.html").is_file() && a.out.join("campaign.parquet").is_file();
+    let mut unclear = Vec::new();
     if shard.is_none() && (!outcome.done.is_empty() || !outcome.failed.is_empty() || !merged) {
         let (mp, _) = model_params(&a.run.model)?;
         let rows = tracker::batch::merge(&a.out, &outcome.failed, Some(&mp))?;
@@ -1154,6 +1317,11 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
                 a.out.display()
             );
         }
+        unclear = rows
+            .iter()
+            .filter(|r| r.class == "unclear")
+            .map(|r| r.run.clone())
+            .collect();
     }
     for (run, why) in &outcome.failed {
         eprintln!("tracker: run {run} failed: {why}");
@@ -1165,13 +1333,21 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<()> {
             problems.len()
         );
     }
-    Ok(())
+    if !unclear.is_empty() {
+        eprintln!(
+            "warning: class unclear for {} run(s): {} (reasons in campaign.csv and report.html)",
+            unclear.len(),
+            unclear.join(", ")
+        );
+        return Ok(Exit::Unclear);
+    }
+    Ok(Exit::Done)
 }
 
 fn print_campaign(rows: &[tracker::batch::CampaignRow]) {
     println!(
         "{:<12} {:>11} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>11}",
-        "run", "class", "margin", "peak_L", "peak_R", "held_L", "held_R", "model", "model_class"
+        "run", "class", "margin", "plat_L", "plat_R", "held_L", "held_R", "model", "model_class"
     );
     for r in rows {
         println!(
@@ -1179,11 +1355,11 @@ fn print_campaign(rows: &[tracker::batch::CampaignRow]) {
             r.run,
             r.class,
             r.margin,
-            r.peak_left,
-            r.peak_right,
+            r.plateau_left,
+            r.plateau_right,
             r.held_left,
             r.held_right,
-            r.model_peak,
+            r.model_plateau,
             r.model_class
         );
     }

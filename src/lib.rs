@@ -3,7 +3,8 @@
 //! them.
 //!
 //! Data flows one way: [`synth`] makes frames with exact truth;
-//! [`rig`] and [`camera`] describe what is filmed and through what.
+//! [`rig`] and [`camera`] describe what is filmed and through what;
+//! [`protocol`] says which roll is on when.
 
 pub mod batch;
 pub mod calibration;
@@ -15,6 +16,7 @@ pub mod io;
 pub mod kinematics;
 pub mod model;
 pub mod params;
+pub mod protocol;
 pub mod report;
 pub mod rig;
 pub mod synth;

@@ -50,7 +50,7 @@ fn campaign(name: &str, runs: &[&str]) -> PathBuf {
 }
 
 /// Every run's class in `res/campaign.csv` against the truth of `camp`;
-/// returns the worst peak error (degrees).
+/// returns the worst plateau error against the response's target (degrees).
 fn check_against_truth(camp: &Path, res: &Path) -> f64 {
     let truth = rows(&camp.join("truth/runs.csv"));
     let got = rows(&res.join("campaign.csv"));
@@ -61,9 +61,9 @@ fn check_against_truth(camp: &Path, res: &Path) -> f64 {
         let t = truth.iter().find(|t| t[0] == g[0]).unwrap();
         assert_eq!(g[col(&got, "class")], t[col(&truth, "class")], "{}", g[0]);
         let side = |name: &str| g[col(&got, name)].parse::<f64>().unwrap().abs();
-        let peak = 0.5 * (side("peak_left_deg") + side("peak_right_deg"));
+        let plateau = 0.5 * (side("plateau_left_deg") + side("plateau_right_deg"));
         let want: f64 = t[col(&truth, "peak_deg")].parse().unwrap();
-        worst = worst.max((peak - want).abs());
+        worst = worst.max((plateau - want).abs());
     }
     worst
 }

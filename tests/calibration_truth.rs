@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use tracker::calibration::{self, CameraFile, LensModel, Options, Refine};
 use tracker::rig::Rig;
-use tracker::synth::{self, Effects, Protocol, Scene};
+use tracker::synth::{self, Scene};
 
 /// One synthetic calibration set (stills and hand-held frames, default
 /// noise) shared by the tests of this file.
@@ -18,18 +18,10 @@ fn set() -> &'static PathBuf {
         let out = common::scratch("calib-set");
         let opts = synth::Options {
             out: out.clone(),
-            runs: Vec::new(),
-            hd: false,
-            fps: 30.0,
-            duration_s: 1.0,
-            protocol: Protocol::default(),
-            leadin_s: Some(1.0),
-            effects: Effects::default(),
-            format: synth::VideoFormat::Mp4,
             stills: 8,
             handheld: 16,
             seed: 7,
-            occlude: None,
+            ..Default::default()
         };
         synth::write_campaign(&opts, &|_| {}).unwrap();
         out

@@ -3,7 +3,7 @@
 use nalgebra::DVector;
 use tracker::model::{predict, ModelParams, Preset, System};
 use tracker::params::RunParams;
-use tracker::synth::Stability;
+use tracker::protocol::Stability;
 
 fn design(a: f64, c: f64, t: f64) -> RunParams {
     RunParams {

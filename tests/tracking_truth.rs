@@ -189,17 +189,11 @@ fn truncated_mjpeg_analyses_what_decodes() {
             params,
             response: table.response(&params).unwrap(),
         }],
-        hd: false,
-        fps: 30.0,
-        duration_s: 4.0,
-        protocol: tracker::synth::Protocol::default(),
-        leadin_s: Some(1.0),
-        effects: Effects::default(),
+        length: tracker::synth::Length::Seconds(4.0),
+        leadin_s: (1.0, 1.0),
         format: tracker::synth::VideoFormat::Avi,
-        stills: 0,
-        handheld: 0,
         seed: 5,
-        occlude: None,
+        ..Default::default()
     };
     tracker::synth::write_campaign(&opts, &|_| {}).unwrap();
     let full = dir.join("runs/a18c30t150.avi");

@@ -320,23 +320,27 @@ pub struct CampaignRow {
     pub t_mm: f64,
     pub class: String,
     pub margin: f64,
+    pub reason: String,
     pub peak_left: f64,
     pub peak_right: f64,
+    pub plateau_left: f64,
+    pub plateau_right: f64,
     pub held_left: f64,
     pub held_right: f64,
     pub cycles: f64,
     pub frames_flagged: f64,
-    pub model_peak: f64,
+    pub model_plateau: f64,
     pub model_held: f64,
     pub model_class: String,
-    pub peak_diff: f64,
+    pub plateau_diff: f64,
     pub held_diff: f64,
 }
 
 impl CampaignRow {
-    /// The run's largest angle (mean of both sides' largest plateau).
-    pub fn peak(&self) -> f64 {
-        0.5 * (self.peak_left.abs() + self.peak_right.abs())
+    /// The run's settled angle: the mean of both sides' plateau
+    /// magnitudes (what the quasi-static model predicts).
+    pub fn plateau(&self) -> f64 {
+        0.5 * (self.plateau_left.abs() + self.plateau_right.abs())
     }
 }
 
@@ -359,16 +363,19 @@ fn read_row(path: &Path) -> Result<CampaignRow> {
         t_mm: f("t_mm"),
         class: s(v.get("class")),
         margin: f("margin"),
+        reason: s(v.get("reason")),
         peak_left: f("peak_left_deg"),
         peak_right: f("peak_right_deg"),
+        plateau_left: f("plateau_left_deg"),
+        plateau_right: f("plateau_right_deg"),
         held_left: f("held_left_deg"),
         held_right: f("held_right_deg"),
         cycles: f("cycles"),
         frames_flagged: f("frames_flagged"),
-        model_peak: m("predicted_peak_deg"),
+        model_plateau: m("predicted_plateau_deg"),
         model_held: m("predicted_held_deg"),
         model_class: s(v.get("model").and_then(|m| m.get("predicted_class"))),
-        peak_diff: m("peak_diff_deg"),
+        plateau_diff: m("plateau_diff_deg"),
         held_diff: m("held_diff_deg"),
     })
 }
@@ -416,15 +423,18 @@ pub fn merge(
         "margin" => col(&|r| r.margin),
         "peak_left_deg" => col(&|r| r.peak_left),
         "peak_right_deg" => col(&|r| r.peak_right),
+        "plateau_left_deg" => col(&|r| r.plateau_left),
+        "plateau_right_deg" => col(&|r| r.plateau_right),
         "held_left_deg" => col(&|r| r.held_left),
         "held_right_deg" => col(&|r| r.held_right),
         "cycles" => col(&|r| r.cycles),
         "frames_flagged" => col(&|r| r.frames_flagged),
-        "model_peak_deg" => col(&|r| r.model_peak),
+        "model_plateau_deg" => col(&|r| r.model_plateau),
         "model_held_deg" => col(&|r| r.model_held),
         "model_class" => txt(&|r| r.model_class.clone()),
-        "peak_diff_deg" => col(&|r| r.peak_diff),
+        "plateau_diff_deg" => col(&|r| r.plateau_diff),
         "held_diff_deg" => col(&|r| r.held_diff),
+        "reason" => txt(&|r| r.reason.clone()),
     )
     .expect("columns of equal length");
     crate::io::write_table(&mut df, out, "campaign")?;

@@ -12,10 +12,11 @@ pub use campaign::{
 };
 
 use crate::calibration::CameraFile;
-use crate::cycles::{self, Protocol, Series, Thresholds, VoltageLog};
+use crate::cycles::{self, Series, Thresholds, VoltageLog};
 use crate::error::{Error, Result};
 use crate::model::{ModelParams, Preset};
 use crate::params::RunParams;
+use crate::protocol::Protocol;
 use crate::report::{AngleFigure, RunSummary};
 use crate::rig::Rig;
 use crate::tracking::{self, Track};
@@ -26,6 +27,8 @@ use std::path::{Path, PathBuf};
 pub struct RunOptions {
     pub tracking: tracking::Options,
     pub protocol: Protocol,
+    /// Where the protocol came from (recorded in the summary's notes).
+    pub protocol_source: String,
     pub thresholds: Thresholds,
     pub voltage_columns: [String; 3],
     pub model: Option<(ModelParams, Preset)>,
@@ -96,7 +99,7 @@ fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> 
     let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
     let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
     let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
-    let cyc = cycles::analyse(
+    let mut cyc = cycles::analyse(
         &Series {
             t: &t,
             alpha: &alpha,
@@ -106,6 +109,21 @@ fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> 
         &opts.thresholds,
         flagged,
     );
+    let p = &opts.protocol;
+    let mut notes = vec![format!(
+        "protocol: {} s on, {} s off{}, from {}",
+        p.on_s,
+        p.off_s,
+        p.first
+            .map(|s| format!(", {} roll first", s.as_str()))
+            .unwrap_or_default(),
+        opts.protocol_source
+    )];
+    if let Some(v) = &input.voltage {
+        notes.push(format!("voltage log: {}", v.display()));
+    }
+    notes.append(&mut cyc.segmentation.notes);
+    cyc.segmentation.notes = notes;
     crate::io::write_table(&mut cyc.table(), dir, "cycles")?;
     let summary = RunSummary::new(
         &input.params,

@@ -1,65 +1,20 @@
 //! Actuation cycles and stability: segments a run's angle series into its
 //! activations (from the amplifier's voltage log, or from the angle's own
-//! motion and the known protocol), measures each one, and classifies the
-//! run as mono-stable, bi-stable or latched.
+//! motion and the known protocol), checks that the segmentation explains
+//! the motion, measures each activation, and classifies the run as
+//! mono-stable, bi-stable or latched, or `unclear` with the reason when the
+//! data cannot support a class.
+
+mod segment;
 
 use crate::error::{Error, Result};
-use crate::synth::Stability;
+use crate::protocol::{Phase, Protocol, Side, Stability};
 use serde::Serialize;
 use std::path::Path;
 
-/// Which roll was on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Side {
-    Left,
-    Right,
-}
-
-impl Side {
-    /// The sign of the angle this side pushes towards (RIG.md: the left roll
-    /// bends to negative alpha).
-    pub fn sign(&self) -> f64 {
-        match self {
-            Side::Left => -1.0,
-            Side::Right => 1.0,
-        }
-    }
-
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Side::Left => "left",
-            Side::Right => "right",
-        }
-    }
-
-    fn other(&self) -> Side {
-        match self {
-            Side::Left => Side::Right,
-            Side::Right => Side::Left,
-        }
-    }
-}
-
-/// The actuation protocol's durations (RIG.md), all options.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Protocol {
-    pub on_s: f64,
-    pub off_s: f64,
-}
-
-impl Default for Protocol {
-    fn default() -> Self {
-        Protocol {
-            on_s: 2.0,
-            off_s: 4.0,
-        }
-    }
-}
-
-/// Classification thresholds on the retained fraction r of each activation:
-/// its held angle on the pushed side over the run's median plateau
-/// magnitude.
+/// Classification thresholds on the retained fraction r of each activation
+/// (its held angle on the pushed side over the run's median plateau
+/// magnitude), and the checks a segmentation must pass.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Thresholds {
     /// Every activation below this returns to rest: mono-stable.
@@ -70,6 +25,12 @@ pub struct Thresholds {
     pub latched_below: f64,
     /// A run with a larger fraction of flagged frames is `unclear`.
     pub max_flagged: f64,
+    /// The share of the motion the phases must explain the way they say
+    /// (coherence, -1 to 1).
+    pub min_coherence: f64,
+    /// The phase must explain the motion this much better than its shift
+    /// onto the off-edges with the sides swapped (contrast, -1 to 1).
+    pub min_contrast: f64,
 }
 
 impl Default for Thresholds {
@@ -79,7 +40,38 @@ impl Default for Thresholds {
             stays_above: 0.2,
             latched_below: 0.25,
             max_flagged: 0.2,
+            min_coherence: 0.8,
+            min_contrast: 0.25,
         }
+    }
+}
+
+impl Thresholds {
+    /// Checks that the thresholds are numbers in range and do not
+    /// contradict each other.
+    pub fn validate(&self) -> Result<()> {
+        let unit = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 && v < 1.0 {
+                Ok(())
+            } else {
+                Err(Error::BadValue(format!(
+                    "{name} must be a number between 0 and 1 (exclusive), not {v}"
+                )))
+            }
+        };
+        unit("--returns-below", self.returns_below)?;
+        unit("--stays-above", self.stays_above)?;
+        unit("latched_below", self.latched_below)?;
+        unit("max_flagged", self.max_flagged)?;
+        unit("min_coherence", self.min_coherence)?;
+        unit("min_contrast", self.min_contrast)?;
+        if self.returns_below > self.stays_above {
+            return Err(Error::BadValue(format!(
+                "--returns-below ({}) is above --stays-above ({}): an activation could be both returned and stayed",
+                self.returns_below, self.stays_above
+            )));
+        }
+        Ok(())
     }
 }
 
@@ -88,14 +80,15 @@ impl Default for Thresholds {
 pub struct Activation {
     pub index: usize,
     pub side: Side,
-    pub t_on: f64,
-    pub t_off: f64,
+    pub t_on_s: f64,
+    pub t_off_s: f64,
     /// Median angle over the half second before t_on.
     pub angle_before_deg: f64,
-    /// Extreme angle in the pushed direction while on, and its time.
+    /// Extreme angle in the pushed direction while on (a parabola through
+    /// the extreme sample and its neighbours), and its time.
     pub peak_deg: f64,
-    pub t_peak: f64,
-    /// Median angle over the last half second of the on-phase.
+    pub t_peak_s: f64,
+    /// The settled on-level: median angle over the last half second on.
     pub plateau_deg: f64,
     /// Median angle over the last second before the next activation.
     pub held_deg: f64,
@@ -111,15 +104,32 @@ pub struct Activation {
     pub retained: f64,
 }
 
-/// How the on-phases were found.
+/// How the on-phases were found, and how well they explain the motion.
 #[derive(Debug, Clone, Serialize)]
 pub struct Segmentation {
+    /// "voltage log", "angle and protocol", or "none".
     pub source: String,
-    /// Lead-in before the first activation (s).
+    /// The protocol's timing used (the motion-only fit's, or the one the
+    /// log's edges are checked against).
+    pub protocol: Protocol,
+    /// Time of the first on-edge inside the video (s).
     pub leadin_s: f64,
-    pub first: Side,
+    /// The side of that activation.
+    pub first: Option<Side>,
     /// Offset applied to the voltage log's clock (s), if any.
     pub log_offset_s: Option<f64>,
+    /// The angle's frame-to-frame noise (robust standard deviation, deg).
+    pub noise_deg: f64,
+    /// How much of the motion the phases explain the way they say, from -1
+    /// to 1: (motion the right way - motion the wrong way or late) / all
+    /// motion, segment by segment (README, "Classification").
+    pub coherence: f64,
+    /// How much better the phases explain the motion than the phases
+    /// shifted onto the off-edges with the sides swapped, from -1 to 1: 1
+    /// when every on- and off-phase moves the angle the way it should and
+    /// the shifted phases explain none of it, 0 when no better than them
+    /// (README, "Classification").
+    pub contrast: f64,
     pub notes: Vec<String>,
 }
 
@@ -128,9 +138,11 @@ pub struct Segmentation {
 pub struct Cycles {
     pub segmentation: Segmentation,
     pub activations: Vec<Activation>,
+    /// "monostable", "bistable", "latched" or "unclear".
     pub class: String,
-    /// Distance of the deciding statistic from its threshold (retained
-    /// fraction units; larger is surer). NaN when unclear.
+    /// How far the deciding activation is from its threshold, as a
+    /// fraction of the way to the ideal case, 0 to 1 (README); NaN when
+    /// unclear.
     pub margin: f64,
     pub reason: String,
 }
@@ -167,7 +179,7 @@ impl VoltageLog {
 
     /// On-phases (start, end, side), with edges where the voltage crosses
     /// half its largest value.
-    fn phases(&self) -> Vec<(f64, f64, Side)> {
+    fn phases(&self) -> Vec<Phase> {
         let max = self
             .left
             .iter()
@@ -189,17 +201,25 @@ impl VoltageLog {
                 match (on, start) {
                     (true, None) => start = Some(cross(i)),
                     (false, Some(s)) => {
-                        out.push((s, cross(i), side));
+                        out.push(Phase {
+                            t_on: s,
+                            t_off: cross(i),
+                            side,
+                        });
                         start = None;
                     }
                     _ => {}
                 }
             }
             if let Some(s) = start {
-                out.push((s, *self.t.last().expect("two rows"), side));
+                out.push(Phase {
+                    t_on: s,
+                    t_off: *self.t.last().expect("two rows"),
+                    side,
+                });
             }
         }
-        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out.sort_by(|a, b| a.t_on.total_cmp(&b.t_on));
         out
     }
 }
@@ -240,60 +260,26 @@ impl Series<'_> {
     fn end(&self) -> f64 {
         self.t.last().copied().unwrap_or(0.0)
     }
-}
 
-/// The first time after `t0` (within `within` s) that the angle leaves its
-/// level before `t0` by more than `thr` degrees, towards `sign`.
-fn onset(s: &Series, t0: f64, within: f64, sign: f64, thr: f64) -> Option<f64> {
-    let before = s.median(t0 - 0.5, t0 - 0.05);
-    if !before.is_finite() {
-        return None;
+    /// The frame-to-frame noise: a robust standard deviation of the
+    /// differences of consecutive valid samples, over the square root of 2
+    /// (motion is rare enough not to move the median).
+    fn noise(&self) -> f64 {
+        let mut d: Vec<f64> = self
+            .alpha
+            .windows(2)
+            .filter(|w| w[0].is_finite() && w[1].is_finite())
+            .map(|w| w[1] - w[0])
+            .collect();
+        let m = crate::kinematics::median(&mut d);
+        let mut dev: Vec<f64> = d.iter().map(|x| (x - m).abs()).collect();
+        1.4826 * crate::kinematics::median(&mut dev) / std::f64::consts::SQRT_2
     }
-    s.window(t0 - 0.05, t0 + within)
-        .iter()
-        .find(|p| sign * (p.1 - before) > thr)
-        .map(|p| {
-            // Back to where the motion began: one sample before the crossing.
-            p.0 - 0.5 * s.dt()
-        })
 }
 
-/// Finds the protocol's phase and first side from the angle's motion.
-fn fit_protocol(s: &Series, p: &Protocol) -> Option<(f64, Side)> {
-    let half = p.on_s + p.off_s;
-    let end = s.end();
-    let dt = s.dt();
-    let mut best: Option<(f64, f64, Side)> = None;
-    let mut lead = 0.0;
-    while lead < end - p.on_s {
-        for first in [Side::Left, Side::Right] {
-            let mut score = 0.0;
-            let mut k = 0;
-            let mut side = first;
-            loop {
-                let t_on = lead + k as f64 * half;
-                if t_on + 0.5 > end {
-                    break;
-                }
-                let a = s.median(t_on - 0.3, t_on);
-                let b = s.median(t_on + 0.3, t_on + 0.6);
-                if a.is_finite() && b.is_finite() {
-                    score += side.sign() * (b - a);
-                }
-                side = side.other();
-                k += 1;
-            }
-            if best.map(|b| score > b.0).unwrap_or(true) {
-                best = Some((score, lead, first));
-            }
-        }
-        lead += dt;
-    }
-    best.filter(|b| b.0 > 0.0).map(|b| (b.1, b.2))
-}
-
-/// Segments the run, measures each activation and classifies the run.
-/// `flagged` is the fraction of flagged frames.
+/// Segments the run, checks the segmentation against the motion, measures
+/// each activation and classifies the run. `flagged` is the fraction of
+/// flagged frames.
 pub fn analyse(
     s: &Series,
     p: &Protocol,
@@ -301,118 +287,89 @@ pub fn analyse(
     th: &Thresholds,
     flagged: f64,
 ) -> Cycles {
-    let half = p.on_s + p.off_s;
-    let noise_thr = 0.15;
+    let noise = s.noise();
+    let noise = if noise.is_finite() { noise } else { 0.0 };
+    // What "more than the noise" means for a level (a median of many
+    // frames) and for one sample's departure from a level.
+    let tol = (6.0 * noise).max(0.1);
+    let onset_thr = (5.0 * noise).max(0.15);
     let mut notes = Vec::new();
-    let mut phases: Vec<(f64, f64, Side)> = Vec::new();
-    let segmentation = match log {
-        Some(log) => {
-            let (t0, t1) = (log.t[0], *log.t.last().expect("two rows"));
-            if t0 > s.t[0] + 0.5 || t1 < s.end() - 0.5 {
-                notes.push(format!(
-                    "the voltage log covers {t0:.2} to {t1:.2} s but the video {:.2} to {:.2} s",
-                    s.t[0],
-                    s.end()
-                ));
-            }
-            phases = log.phases();
-            // A clock offset: the motion's onsets against the log's edges.
-            let mut d: Vec<f64> = phases
-                .iter()
-                .filter_map(|(on, _, side)| {
-                    onset(s, on - 1.0, 2.0, side.sign(), noise_thr).map(|o| o - on)
-                })
-                .collect();
-            let offset = crate::kinematics::median(&mut d);
-            let spread = d.iter().map(|x| (x - offset).abs()).fold(0.0, f64::max);
-            let mut applied = None;
-            if d.len() >= 2 && offset.abs() > 2.0 * s.dt() {
-                if spread < 2.0 * s.dt() {
-                    notes.push(format!("the voltage log's clock is offset by {offset:+.3} s from the video's motion; applied"));
-                    for ph in &mut phases {
-                        ph.0 += offset;
-                        ph.1 += offset;
-                    }
-                    applied = Some(offset);
-                } else {
-                    notes.push(format!("the voltage log's edges and the motion disagree by {offset:+.3} s (not consistent; not applied)"));
-                }
-            }
-            let first = phases.first().map(|p| p.2).unwrap_or(Side::Left);
-            Segmentation {
-                source: "voltage log".into(),
-                leadin_s: phases.first().map(|p| p.0).unwrap_or(f64::NAN),
-                first,
-                log_offset_s: applied,
-                notes: Vec::new(),
-            }
-        }
-        None => match fit_protocol(s, p) {
-            Some((lead, first)) => {
-                // Refine the phase on the motion onsets.
-                let mut d = Vec::new();
-                let mut side = first;
-                let mut k = 0;
-                while lead + k as f64 * half + 0.5 < s.end() {
-                    let t_on = lead + k as f64 * half;
-                    if let Some(o) = onset(s, t_on - 0.3, 0.8, side.sign(), noise_thr) {
-                        d.push(o - t_on);
-                    }
-                    side = side.other();
-                    k += 1;
-                }
-                let shift = if d.is_empty() {
-                    0.0
-                } else {
-                    crate::kinematics::median(&mut d)
-                };
-                let lead = lead + shift;
-                let mut side = first;
-                let mut k = 0;
-                while lead + k as f64 * half < s.end() {
-                    let t_on = lead + k as f64 * half;
-                    phases.push((t_on, t_on + p.on_s, side));
-                    side = side.other();
-                    k += 1;
-                }
-                Segmentation {
-                    source: "angle and protocol".into(),
-                    leadin_s: lead,
-                    first,
-                    log_offset_s: None,
-                    notes: Vec::new(),
-                }
-            }
+    let (source, phases, log_offset_s) = if s.t.len() < 2 {
+        ("none", Vec::new(), None)
+    } else if let Some(log) = log {
+        let (ph, off) = segment::from_log(s, log, onset_thr, &mut notes);
+        ("voltage log", ph, off)
+    } else {
+        match segment::fit_protocol(s, p, onset_thr, &mut notes) {
+            Some(ph) => ("angle and protocol", ph, None),
             None => {
                 notes.push("no motion matching the protocol was found".into());
-                Segmentation {
-                    source: "none".into(),
-                    leadin_s: f64::NAN,
-                    first: Side::Left,
-                    log_offset_s: None,
-                    notes: Vec::new(),
-                }
+                ("none", Vec::new(), None)
             }
-        },
+        }
     };
-    // Measure each complete activation (its on-phase inside the video).
+    let t0 = s.t.first().copied().unwrap_or(0.0);
+    let first = phases.iter().find(|x| x.t_on > t0);
+    if let Some(ph) = phases.first().filter(|x| x.t_on <= t0) {
+        notes.push(format!(
+            "the video starts inside a {} activation (on since {:.2} s); it is not measured",
+            ph.side.as_str(),
+            ph.t_on
+        ));
+    }
+    let w = segment::level_window(&phases, p);
+    let coherence = segment::coherence(s, &phases, w);
+    let contrast = segment::contrast(s, &phases, w);
+    let acts = measure(s, &phases, p);
+    let inconsistent = check(&acts, coherence, contrast, tol, th);
+    let (class, margin, reason) = match inconsistent {
+        Some(why) if !acts.is_empty() => ("unclear".to_string(), f64::NAN, why),
+        _ => classify(&acts, th, flagged),
+    };
+    Cycles {
+        segmentation: Segmentation {
+            source: source.into(),
+            protocol: *p,
+            leadin_s: first.map(|x| x.t_on).unwrap_or(f64::NAN),
+            first: first.map(|x| x.side),
+            log_offset_s,
+            noise_deg: noise,
+            coherence,
+            contrast,
+            notes,
+        },
+        activations: acts,
+        class,
+        margin,
+        reason,
+    }
+}
+
+/// An activation is measured when the video holds at least this much
+/// before it (its angle before is the median of up to half a second).
+pub const MIN_BEFORE_S: f64 = 0.1;
+
+/// Measures each complete activation (its on-phase inside the video, with
+/// at least `MIN_BEFORE_S` before it).
+fn measure(s: &Series, phases: &[Phase], p: &Protocol) -> Vec<Activation> {
     let mut acts = Vec::new();
-    for (k, &(t_on, t_off, side)) in phases.iter().enumerate() {
-        if t_on < s.t[0] + 0.5 || t_off > s.end() {
+    for (k, ph) in phases.iter().enumerate() {
+        let (t_on, t_off, side) = (ph.t_on, ph.t_off, ph.side);
+        if t_on < s.t[0] + MIN_BEFORE_S || t_off > s.end() {
             continue;
         }
         let next = phases
             .get(k + 1)
-            .map(|p| p.0)
+            .map(|n| n.t_on)
             .unwrap_or(t_off + p.off_s)
             .min(s.end());
         let sign = side.sign();
         let before = s.median(t_on - 0.5, t_on);
+        if !before.is_finite() {
+            continue;
+        }
         let on: Vec<(f64, f64)> = s.window(t_on, t_off);
-        let Some(&(t_peak, peak)) = on
-            .iter()
-            .max_by(|a, b| (sign * a.1).total_cmp(&(sign * b.1)))
-        else {
+        let Some((t_peak, peak)) = extreme(&on, sign, s.dt()) else {
             continue;
         };
         let plateau = s.median(t_off - 0.5, t_off);
@@ -435,11 +392,11 @@ pub fn analyse(
         acts.push(Activation {
             index: acts.len(),
             side,
-            t_on,
-            t_off,
+            t_on_s: t_on,
+            t_off_s: t_off,
             angle_before_deg: before,
             peak_deg: peak,
-            t_peak,
+            t_peak_s: t_peak,
             plateau_deg: plateau,
             held_deg: held,
             rise_s: rise,
@@ -455,19 +412,111 @@ pub fn analyse(
     for a in &mut acts {
         a.retained /= scale;
     }
-    let (class, margin, reason) = classify(&acts, th, flagged);
-    let mut segmentation = segmentation;
-    segmentation.notes = notes;
-    Cycles {
-        segmentation,
-        activations: acts,
-        class,
-        margin,
-        reason,
-    }
+    acts
 }
 
-/// The rule (README, "Classification").
+/// The extreme angle towards `sign` while on, and its time: the samples
+/// smoothed by a local quadratic over 0.07 s either side (at least one
+/// sample; Savitzky-Golay), the extreme of the smoothed values, and the
+/// vertex of the parabola through it and its two neighbours when that lies
+/// between them. Smoothing first keeps the noisiest sample from being
+/// picked as the peak; over 0.07 s a damped peak is a parabola closely
+/// enough that the smoothing does not flatten it (README, "Cycles").
+fn extreme(on: &[(f64, f64)], sign: f64, dt: f64) -> Option<(f64, f64)> {
+    let n = ((0.07 / dt).round() as usize).max(1);
+    let smooth: Vec<f64> = (0..on.len())
+        .map(|j| {
+            let pts = &on[j.saturating_sub(n)..(j + n + 1).min(on.len())];
+            quadratic(pts, on[j].0).map(|c| c[0]).unwrap_or(on[j].1)
+        })
+        .collect();
+    let i = (0..on.len()).max_by(|&a, &b| (sign * smooth[a]).total_cmp(&(sign * smooth[b])))?;
+    let raw = (on[i].0, smooth[i]);
+    if i == 0 || i + 1 == on.len() {
+        return Some(raw);
+    }
+    let three: Vec<(f64, f64)> = (i - 1..=i + 1).map(|k| (on[k].0, smooth[k])).collect();
+    let Some(c) = quadratic(&three, raw.0) else {
+        return Some(raw);
+    };
+    if sign * c[2] < 0.0 {
+        let xv = -c[1] / (2.0 * c[2]);
+        if xv >= three[0].0 - raw.0 && xv <= three[2].0 - raw.0 {
+            return Some((raw.0 + xv, c[0] + c[1] * xv + c[2] * xv * xv));
+        }
+    }
+    Some(raw)
+}
+
+/// Least-squares y = c0 + c1 x + c2 x^2 with x = t - `at`; None under three
+/// points or when singular.
+fn quadratic(pts: &[(f64, f64)], at: f64) -> Option<nalgebra::Vector3<f64>> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    let mut v = nalgebra::Vector3::<f64>::zeros();
+    for &(t, y) in pts {
+        let x = t - at;
+        let row = nalgebra::Vector3::new(1.0, x, x * x);
+        m += row * row.transpose();
+        v += row * y;
+    }
+    m.lu().solve(&v)
+}
+
+/// The checks a segmentation must pass before any class is given (README,
+/// "Classification"): no activation moves the angle away from its pushed
+/// side by more than `tol`, the angle follows the protocol at all, the
+/// phases explain most of the motion the way they say, and clearly better
+/// than their shifted twin.
+/// Returns why it fails.
+fn check(
+    acts: &[Activation],
+    coherence: f64,
+    contrast: f64,
+    tol: f64,
+    th: &Thresholds,
+) -> Option<String> {
+    for a in acts {
+        let away = -a.side.sign() * (a.plateau_deg - a.angle_before_deg);
+        if away > tol {
+            return Some(format!(
+                "inconsistent segmentation: activation {} ({} roll at {:.2} s) moved the angle {away:.2} deg away from its pushed side",
+                a.index,
+                a.side.as_str(),
+                a.t_on_s
+            ));
+        }
+    }
+    let largest = acts
+        .iter()
+        .map(|a| (a.plateau_deg - a.angle_before_deg).abs())
+        .fold(0.0, f64::max);
+    if largest < 10.0 * tol {
+        return Some(format!(
+            "the angle does not follow the protocol: no activation moved it more than {largest:.2} deg (noise level {tol:.2} deg)"
+        ));
+    }
+    if !(coherence >= th.min_coherence) {
+        return Some(format!(
+            "inconsistent segmentation: the on- and off-phases explain only part of the motion the way they should (coherence {coherence:.2}, {:.2} needed)",
+            th.min_coherence
+        ));
+    }
+    if !(contrast >= th.min_contrast) {
+        return Some(format!(
+            "inconsistent segmentation: the on-phases explain the motion no better than the same phases moved onto the off-edges with the sides swapped (contrast {contrast:.2}, {:.2} needed)",
+            th.min_contrast
+        ));
+    }
+    None
+}
+
+/// The rule (README, "Classification"). The margin is how far the deciding
+/// retained fraction lies past its threshold, as a fraction of the way
+/// from the threshold to the ideal case (0 back at rest, 1 held whole, -1
+/// held whole on the other side), clamped to [0, 1].
 fn classify(acts: &[Activation], th: &Thresholds, flagged: f64) -> (String, f64, String) {
     let unclear = |why: String| ("unclear".to_string(), f64::NAN, why);
     if flagged > th.max_flagged {
@@ -484,30 +533,31 @@ fn classify(acts: &[Activation], th: &Thresholds, flagged: f64) -> (String, f64,
     if r.len() < 2 || !r.iter().any(|x| x.0 == Side::Left) || !r.iter().any(|x| x.0 == Side::Right)
     {
         return unclear(format!(
-            "{} complete activation(s); both sides are needed",
+            "{} complete activation(s) with a held angle; both sides are needed",
             r.len()
         ));
     }
     let min = r.iter().map(|x| x.1).fold(f64::MAX, f64::min);
     let max = r.iter().map(|x| x.1).fold(f64::MIN, f64::max);
+    let unit = |x: f64| x.clamp(0.0, 1.0);
     if min < -th.latched_below {
         return (
             Stability::Latched.as_str().into(),
-            -th.latched_below - min,
+            unit((-th.latched_below - min) / (1.0 - th.latched_below)),
             format!("an activation left it on the other side (retained {min:.2})"),
         );
     }
     if max < th.returns_below {
         return (
             Stability::Monostable.as_str().into(),
-            th.returns_below - max,
+            unit((th.returns_below - max) / th.returns_below),
             format!("every activation returned to rest (retained at most {max:.2})"),
         );
     }
     if min > th.stays_above {
         return (
             Stability::Bistable.as_str().into(),
-            min - th.stays_above,
+            unit((min - th.stays_above) / (1.0 - th.stays_above)),
             format!("every activation stayed where it was pushed (retained at least {min:.2})"),
         );
     }
@@ -525,11 +575,11 @@ impl Cycles {
         df!(
             "index" => a.iter().map(|x| x.index as u32).collect::<Vec<_>>(),
             "side" => a.iter().map(|x| x.side.as_str()).collect::<Vec<_>>(),
-            "t_on" => f(&|x| x.t_on),
-            "t_off" => f(&|x| x.t_off),
+            "t_on_s" => f(&|x| x.t_on_s),
+            "t_off_s" => f(&|x| x.t_off_s),
             "angle_before_deg" => f(&|x| x.angle_before_deg),
             "peak_deg" => f(&|x| x.peak_deg),
-            "t_peak" => f(&|x| x.t_peak),
+            "t_peak_s" => f(&|x| x.t_peak_s),
             "plateau_deg" => f(&|x| x.plateau_deg),
             "held_deg" => f(&|x| x.held_deg),
             "rise_s" => f(&|x| x.rise_s),
@@ -540,30 +590,51 @@ impl Cycles {
         .expect("columns of equal length")
     }
 
-    /// Per side: (max |plateau|, mean, std) of the plateau on the pushed
-    /// side, and the mean held angle.
-    pub fn side_stats(&self, side: Side) -> (f64, f64, f64, f64) {
+    /// One side's figures over its activations.
+    pub fn side_stats(&self, side: Side) -> SideStats {
         let v: Vec<&Activation> = self.activations.iter().filter(|a| a.side == side).collect();
-        if v.is_empty() {
-            return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
-        }
-        let p: Vec<f64> = v.iter().map(|a| a.plateau_deg).collect();
-        let n = p.len() as f64;
-        let mean = p.iter().sum::<f64>() / n;
-        let sd = (p.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
-        let max = p
-            .iter()
-            .fold(0.0f64, |m, x| if x.abs() > m.abs() { *x } else { m });
+        let mean = |x: &[f64]| {
+            if x.is_empty() {
+                f64::NAN
+            } else {
+                x.iter().sum::<f64>() / x.len() as f64
+            }
+        };
+        let plateaus: Vec<f64> = v.iter().map(|a| a.plateau_deg).collect();
+        let plateau = mean(&plateaus);
+        let sd = if plateaus.len() < 2 {
+            f64::NAN
+        } else {
+            (plateaus.iter().map(|x| (x - plateau).powi(2)).sum::<f64>()
+                / (plateaus.len() - 1) as f64)
+                .sqrt()
+        };
         let held: Vec<f64> = v
             .iter()
             .map(|a| a.held_deg)
             .filter(|h| h.is_finite())
             .collect();
-        let held_mean = if held.is_empty() {
-            f64::NAN
-        } else {
-            held.iter().sum::<f64>() / held.len() as f64
-        };
-        (max, mean, sd, held_mean)
+        SideStats {
+            peak_deg: v
+                .iter()
+                .map(|a| a.peak_deg)
+                .max_by(|a, b| (side.sign() * a).total_cmp(&(side.sign() * b)))
+                .unwrap_or(f64::NAN),
+            plateau_deg: plateau,
+            plateau_sd_deg: sd,
+            held_deg: mean(&held),
+        }
     }
+}
+
+/// One side's figures over its activations (degrees, RIG.md's sign).
+#[derive(Debug, Clone, Copy)]
+pub struct SideStats {
+    /// The extreme angle on the pushed side while on, over all of them.
+    pub peak_deg: f64,
+    /// Mean and standard deviation of the plateaus (NaN under two).
+    pub plateau_deg: f64,
+    pub plateau_sd_deg: f64,
+    /// Mean held angle.
+    pub held_deg: f64,
 }

@@ -13,7 +13,7 @@ pub use params::{ModelParams, Preset};
 pub use solver::{Roll, System};
 
 use crate::params::RunParams;
-use crate::synth::Stability;
+use crate::protocol::Stability;
 use nalgebra::DVector;
 use rayon::prelude::*;
 use serde::Serialize;

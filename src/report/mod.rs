@@ -295,15 +295,17 @@ pub struct RunSummary {
     pub cycles: usize,
     pub frames: usize,
     pub frames_flagged: usize,
-    /// Per side: largest plateau (signed), mean and standard deviation of
-    /// the plateaus, mean held angle (degrees).
+    /// Per side (RIG.md's sign): the extreme angle on the pushed side
+    /// while on (the maximum bending angle), the mean and standard
+    /// deviation of the plateaus (the settled on-level), the mean held
+    /// angle (degrees).
     pub peak_left_deg: f64,
-    pub peak_left_mean_deg: f64,
-    pub peak_left_sd_deg: f64,
+    pub plateau_left_deg: f64,
+    pub plateau_left_sd_deg: f64,
     pub held_left_deg: f64,
     pub peak_right_deg: f64,
-    pub peak_right_mean_deg: f64,
-    pub peak_right_sd_deg: f64,
+    pub plateau_right_deg: f64,
+    pub plateau_right_sd_deg: f64,
     pub held_right_deg: f64,
     pub segmentation: crate::cycles::Segmentation,
     pub model: Option<ModelJoin>,
@@ -314,12 +316,14 @@ pub struct RunSummary {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ModelJoin {
     pub preset: String,
-    pub predicted_peak_deg: f64,
+    /// The model's quasi-static angle at full voltage (its `peak_deg`),
+    /// which is what the measured plateau settles to.
+    pub predicted_plateau_deg: f64,
     pub predicted_held_deg: f64,
     pub predicted_class: String,
-    /// Mean over both sides of the largest plateau magnitude, minus the
-    /// predicted peak.
-    pub peak_diff_deg: f64,
+    /// Mean over both sides of the plateau's magnitude, minus the
+    /// predicted plateau.
+    pub plateau_diff_deg: f64,
     /// Mean held angle on the pushed side, minus the predicted held angle.
     pub held_diff_deg: f64,
     pub error: Option<String>,
@@ -334,28 +338,28 @@ impl RunSummary {
         flagged: usize,
         model: Option<(&crate::model::ModelParams, crate::model::Preset)>,
     ) -> RunSummary {
-        use crate::cycles::Side;
-        let (pl, plm, pls, hl) = cycles.side_stats(Side::Left);
-        let (pr, prm, prs, hr) = cycles.side_stats(Side::Right);
-        let measured_peak = 0.5 * (pl.abs() + pr.abs());
-        let measured_held = 0.5 * (-hl + hr);
+        use crate::protocol::Side;
+        let l = cycles.side_stats(Side::Left);
+        let r = cycles.side_stats(Side::Right);
+        let measured_plateau = 0.5 * (l.plateau_deg.abs() + r.plateau_deg.abs());
+        let measured_held = 0.5 * (-l.held_deg + r.held_deg);
         let model = model.map(|(mp, preset)| match crate::model::predict(mp, params) {
             Ok(p) => ModelJoin {
                 preset: preset.as_str().into(),
-                predicted_peak_deg: p.peak_magnitude(),
+                predicted_plateau_deg: p.peak_magnitude(),
                 predicted_held_deg: p.held_magnitude(),
                 predicted_class: p.class.as_str().into(),
-                peak_diff_deg: measured_peak - p.peak_magnitude(),
+                plateau_diff_deg: measured_plateau - p.peak_magnitude(),
                 held_diff_deg: measured_held - p.held_magnitude(),
                 error: None,
                 parameters: *mp,
             },
             Err(e) => ModelJoin {
                 preset: preset.as_str().into(),
-                predicted_peak_deg: f64::NAN,
+                predicted_plateau_deg: f64::NAN,
                 predicted_held_deg: f64::NAN,
                 predicted_class: "none".into(),
-                peak_diff_deg: f64::NAN,
+                plateau_diff_deg: f64::NAN,
                 held_diff_deg: f64::NAN,
                 error: Some(e.to_string()),
                 parameters: *mp,
@@ -372,14 +376,14 @@ impl RunSummary {
             cycles: cycles.activations.len(),
             frames,
             frames_flagged: flagged,
-            peak_left_deg: pl,
-            peak_left_mean_deg: plm,
-            peak_left_sd_deg: pls,
-            held_left_deg: hl,
-            peak_right_deg: pr,
-            peak_right_mean_deg: prm,
-            peak_right_sd_deg: prs,
-            held_right_deg: hr,
+            peak_left_deg: l.peak_deg,
+            plateau_left_deg: l.plateau_deg,
+            plateau_left_sd_deg: l.plateau_sd_deg,
+            held_left_deg: l.held_deg,
+            peak_right_deg: r.peak_deg,
+            plateau_right_deg: r.plateau_deg,
+            plateau_right_sd_deg: r.plateau_sd_deg,
+            held_right_deg: r.held_deg,
             segmentation: cycles.segmentation.clone(),
             model,
         }
@@ -398,31 +402,31 @@ impl RunSummary {
             self.frames
         );
         s += &format!(
-            "  {:<6} {:>9} {:>15} {:>9}\n",
-            "side", "peak", "mean +- sd", "held"
+            "  {:<6} {:>9} {:>17} {:>9}\n",
+            "side", "peak", "plateau +- sd", "held"
         );
         for (side, p, m, sd, h) in [
             (
                 "left",
                 self.peak_left_deg,
-                self.peak_left_mean_deg,
-                self.peak_left_sd_deg,
+                self.plateau_left_deg,
+                self.plateau_left_sd_deg,
                 self.held_left_deg,
             ),
             (
                 "right",
                 self.peak_right_deg,
-                self.peak_right_mean_deg,
-                self.peak_right_sd_deg,
+                self.plateau_right_deg,
+                self.plateau_right_sd_deg,
                 self.held_right_deg,
             ),
         ] {
-            s += &format!("  {side:<6} {p:>9.2} {m:>8.2} +- {sd:<4.2} {h:>9.2}   (degrees)\n");
+            s += &format!("  {side:<6} {p:>9.2} {m:>10.2} +- {sd:<4.2} {h:>9.2}   (degrees)\n");
         }
         if let Some(m) = &self.model {
             s += &format!(
-                "  model ({}): peak {:.2}, held {:.2}, {}; measured - predicted: peak {:+.2}, held {:+.2}\n",
-                m.preset, m.predicted_peak_deg, m.predicted_held_deg, m.predicted_class, m.peak_diff_deg, m.held_diff_deg
+                "  model ({}, quasi-static): plateau {:.2}, held {:.2}, {}; measured - predicted: plateau {:+.2}, held {:+.2}\n",
+                m.preset, m.predicted_plateau_deg, m.predicted_held_deg, m.predicted_class, m.plateau_diff_deg, m.held_diff_deg
             );
         }
         for n in &self.segmentation.notes {
@@ -479,14 +483,14 @@ impl Figure for AngleFigure<'_> {
         let left = RGBColor(70, 110, 220);
         let right = RGBColor(220, 90, 60);
         for a in &self.cycles.activations {
-            let c = if a.side == crate::cycles::Side::Left {
+            let c = if a.side == crate::protocol::Side::Left {
                 left
             } else {
                 right
             };
             chart
                 .draw_series(std::iter::once(Rectangle::new(
-                    [(a.t_on, y0), (a.t_off, y1)],
+                    [(a.t_on_s, y0), (a.t_off_s, y1)],
                     c.mix(0.15).filled(),
                 )))
                 .map_err(s)?;
@@ -506,23 +510,23 @@ impl Figure for AngleFigure<'_> {
                 .map_err(s)?;
         }
         for a in &self.cycles.activations {
-            let c = if a.side == crate::cycles::Side::Left {
+            let c = if a.side == crate::protocol::Side::Left {
                 left
             } else {
                 right
             };
             chart
                 .draw_series(std::iter::once(TriangleMarker::new(
-                    (a.t_peak, a.peak_deg),
+                    (a.t_peak_s, a.peak_deg),
                     6,
                     c.filled(),
                 )))
                 .map_err(s)?;
             if a.held_deg.is_finite() {
-                let next = a.t_off + 1.0;
+                let next = a.t_off_s + 1.0;
                 chart
                     .draw_series(std::iter::once(PathElement::new(
-                        vec![(a.t_off, a.held_deg), (next.min(tmax), a.held_deg)],
+                        vec![(a.t_off_s, a.held_deg), (next.min(tmax), a.held_deg)],
                         c.stroke_width(3),
                     )))
                     .map_err(s)?;
@@ -605,7 +609,7 @@ impl Figure for PeakVsC<'_> {
         let ymax = self
             .rows
             .iter()
-            .map(|r| r.peak().max(r.model_peak))
+            .map(|r| r.plateau().max(r.model_plateau))
             .filter(|x| x.is_finite())
             .fold(1.0, f64::max)
             * 1.15;
@@ -622,7 +626,7 @@ impl Figure for PeakVsC<'_> {
             chart
                 .configure_mesh()
                 .x_desc("c (mm)")
-                .y_desc("max angle (deg)")
+                .y_desc("plateau angle (deg)")
                 .draw()
                 .map_err(s)?;
             for (k, a) in as_.iter().enumerate() {
@@ -653,9 +657,9 @@ impl Figure for PeakVsC<'_> {
                     .filter(|r| {
                         (r.t_mm - t).abs() < 1e-9
                             && (r.a_mm - a).abs() < 1e-9
-                            && r.peak().is_finite()
+                            && r.plateau().is_finite()
                     })
-                    .map(|r| (r.c_mm, r.peak()))
+                    .map(|r| (r.c_mm, r.plateau()))
                     .collect();
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 5, colour.filled())))
@@ -689,7 +693,7 @@ impl Figure for PeakVsT<'_> {
         );
         let ymax = rows
             .iter()
-            .map(|r| r.peak())
+            .map(|r| r.plateau())
             .filter(|x| x.is_finite())
             .fold(1.0, f64::max)
             * 1.15;
@@ -706,7 +710,7 @@ impl Figure for PeakVsT<'_> {
         chart
             .configure_mesh()
             .x_desc("t_B (mm)")
-            .y_desc("max angle (deg)")
+            .y_desc("plateau angle (deg)")
             .draw()
             .map_err(s)?;
         for (class, colour) in [
@@ -717,8 +721,8 @@ impl Figure for PeakVsT<'_> {
         ] {
             let pts: Vec<(f64, f64)> = rows
                 .iter()
-                .filter(|r| r.class == class && r.peak().is_finite())
-                .map(|r| (r.t_mm, r.peak()))
+                .filter(|r| r.class == class && r.plateau().is_finite())
+                .map(|r| (r.t_mm, r.plateau()))
                 .collect();
             if pts.is_empty() {
                 continue;
@@ -735,7 +739,7 @@ impl Figure for PeakVsT<'_> {
             let at = |c: &str| -> Vec<f64> {
                 rows.iter()
                     .filter(|r| (r.t_mm - t).abs() < 1e-9 && r.class == c)
-                    .map(|r| r.peak())
+                    .map(|r| r.plateau())
                     .collect()
             };
             let mono = at("monostable").into_iter().fold(f64::NAN, f64::max);
@@ -774,12 +778,12 @@ impl Figure for MeasuredVsPredicted<'_> {
         let pts: Vec<(f64, f64)> = self
             .0
             .iter()
-            .filter(|r| r.peak().is_finite() && r.model_peak.is_finite())
-            .map(|r| (r.model_peak, r.peak()))
+            .filter(|r| r.plateau().is_finite() && r.model_plateau.is_finite())
+            .map(|r| (r.model_plateau, r.plateau()))
             .collect();
         let m = pts.iter().map(|p| p.0.max(p.1)).fold(1.0, f64::max) * 1.1;
         let mut chart = ChartBuilder::on(root)
-            .caption("measured against predicted peak angle", ("sans-serif", 18))
+            .caption("measured plateau against the model's quasi-static angle", ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(50)
@@ -838,11 +842,11 @@ pub fn campaign_html(
         rows.len(),
         esc(&out.display().to_string())
     );
-    h += "<h2>Runs</h2><table><tr><th>run</th><th>class</th><th>margin</th><th>peak left</th><th>peak right</th><th>held left</th><th>held right</th><th>cycles</th><th>flagged</th><th>model peak</th><th>model class</th><th>measured - predicted</th></tr>";
+    h += "<h2>Runs</h2><table><tr><th>run</th><th>class</th><th>margin</th><th>peak left</th><th>peak right</th><th>plateau left</th><th>plateau right</th><th>held left</th><th>held right</th><th>cycles</th><th>flagged</th><th>model plateau</th><th>model class</th><th>plateau - model</th></tr>";
     for r in rows {
         h += &format!(
-            "<tr><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td><td>{:+.2}</td></tr>",
-            esc(&r.run), esc(&r.class), r.margin, r.peak_left, r.peak_right, r.held_left, r.held_right, r.cycles, r.frames_flagged, r.model_peak, esc(&r.model_class), r.peak_diff
+            "<tr><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td><td>{:+.2}</td></tr>",
+            esc(&r.run), esc(&r.class), r.margin, r.peak_left, r.peak_right, r.plateau_left, r.plateau_right, r.held_left, r.held_right, r.cycles, r.frames_flagged, r.model_plateau, esc(&r.model_class), r.plateau_diff
         );
     }
     h += "</table>";

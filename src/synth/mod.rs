@@ -13,12 +13,13 @@ mod trajectory;
 
 pub use render::{finish, Effects, Renderer, SplitMix};
 pub use scene::{board_pose, Platform, Scene};
-pub use trajectory::{simulate, tip_pose, Protocol, Response, Stability, Trajectory};
+pub use trajectory::{simulate, tip_pose, true_activations, Response, Start, TrueActivation, Trajectory};
 
 use crate::camera::Pose;
 use crate::error::{Error, Result};
 use crate::io;
 use crate::params::RunParams;
+use crate::protocol::{Protocol, Schedule, Side, Stability};
 use crate::rig::{BoardRole, Rig};
 use nalgebra::{Rotation3, Vector3};
 use polars::prelude::*;
@@ -71,6 +72,7 @@ pub fn model_response(p: &crate::model::ModelParams, params: &RunParams) -> Resu
         held_deg: held,
         natural_hz: 1.5,
         damping: 0.6,
+        pullback: 0.4,
     })
 }
 
@@ -126,6 +128,7 @@ impl ResponseTable {
             held_deg: r.3,
             natural_hz: 1.5,
             damping: 0.6,
+            pullback: 0.4,
         })
     }
 }
@@ -138,11 +141,14 @@ pub struct Options {
     /// 1920 x 1080 instead of 1280 x 720.
     pub hd: bool,
     pub fps: f64,
-    pub duration_s: f64,
+    pub length: Length,
+    /// The protocol's timing; `first: None` draws the first side per run.
     pub protocol: Protocol,
-    /// Lead-in before the first activation; `None` draws one per run
-    /// between 1 and 3 s.
-    pub leadin_s: Option<f64>,
+    /// Lead-in before the first activation, drawn per run uniformly in
+    /// [min, max] s (equal ends fix it; negative starts the video inside
+    /// the protocol).
+    pub leadin_s: (f64, f64),
+    pub start: StartRule,
     pub effects: Effects,
     pub format: VideoFormat,
     /// Number of calibration stills of the static rig.
@@ -153,6 +159,71 @@ pub struct Options {
     /// Frames during which the top plate's left dot is covered (occlusion
     /// test): first frame and count.
     pub occlude: Option<(usize, usize)>,
+}
+
+impl Default for Options {
+    /// RIG.md's protocol with the lead-in drawn
+    /// in 1 to 3 s and the first side drawn per run, 26 s runs at 30 fps,
+    /// a lab camera's effects, H.264, no calibration frames.
+    fn default() -> Self {
+        Options {
+            out: PathBuf::from("synth"),
+            runs: Vec::new(),
+            hd: false,
+            fps: 30.0,
+            length: Length::Seconds(26.0),
+            protocol: Protocol::default(),
+            leadin_s: (1.0, 3.0),
+            start: StartRule::Natural,
+            effects: Effects::default(),
+            format: VideoFormat::Mp4,
+            stills: 0,
+            handheld: 0,
+            seed: 1,
+            occlude: None,
+        }
+    }
+}
+
+/// How long each run lasts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Length {
+    /// The same number of seconds for every run.
+    Seconds(f64),
+    /// The lead-in, this many whole periods (two activations each) and
+    /// half a second.
+    Periods(usize),
+}
+
+/// Where each run starts, before its first activation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartRule {
+    /// A bi-stable design held where the previous activation left it, the
+    /// others upright.
+    Natural,
+    /// Upright for every class.
+    Rest,
+    /// Bi-stable and latched designs held on the side opposite the first
+    /// activation; mono-stable ones upright.
+    Held,
+}
+
+impl StartRule {
+    fn start(&self, class: Stability, first: Side) -> Start {
+        match (self, class) {
+            (StartRule::Natural, _) => Start::natural(class, first),
+            (StartRule::Rest, _) | (StartRule::Held, Stability::Monostable) => Start::Rest,
+            (StartRule::Held, _) => Start::Held(first.other()),
+        }
+    }
+}
+
+/// One run as it was synthesised: what the truth table records.
+struct RunTruth<'a> {
+    spec: &'a RunSpec,
+    schedule: Schedule,
+    start: Start,
+    duration_s: f64,
 }
 
 /// The true camera, written to `truth/camera.json`.
@@ -243,27 +314,32 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
     written.extend(write_handheld(opts, &scene, &rig)?);
 
     let mut runs = Vec::new();
-    let mut rng = SplitMix::new(opts.seed);
     for spec in &opts.runs {
-        let leadin = opts.leadin_s.unwrap_or_else(|| 1.0 + 2.0 * rng.uniform());
-        let protocol = Protocol {
-            leadin_s: leadin,
-            ..opts.protocol
-        };
-        written.extend(write_run(
-            opts, &renderer, &scene, spec, &protocol, progress,
-        )?);
-        runs.push((spec, leadin));
+        let run = plan_run(opts, spec);
+        written.extend(write_run(opts, &renderer, &scene, &run, progress)?);
+        runs.push(run);
     }
+    let col = |f: &dyn Fn(&RunTruth) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
+    let txt = |f: &dyn Fn(&RunTruth) -> String| runs.iter().map(f).collect::<Vec<String>>();
     let mut df = df!(
-        "run" => runs.iter().map(|r| r.0.params.name()).collect::<Vec<_>>(),
-        "a_mm" => runs.iter().map(|r| r.0.params.a_mm).collect::<Vec<_>>(),
-        "c_mm" => runs.iter().map(|r| r.0.params.c_mm).collect::<Vec<_>>(),
-        "t_mm" => runs.iter().map(|r| r.0.params.t_mm).collect::<Vec<_>>(),
-        "class" => runs.iter().map(|r| r.0.response.class.as_str()).collect::<Vec<_>>(),
-        "peak_deg" => runs.iter().map(|r| r.0.response.peak_deg).collect::<Vec<_>>(),
-        "held_deg" => runs.iter().map(|r| r.0.response.held_deg).collect::<Vec<_>>(),
-        "leadin_s" => runs.iter().map(|r| r.1).collect::<Vec<_>>(),
+        "run" => txt(&|r| r.spec.params.name()),
+        "a_mm" => col(&|r| r.spec.params.a_mm),
+        "c_mm" => col(&|r| r.spec.params.c_mm),
+        "t_mm" => col(&|r| r.spec.params.t_mm),
+        "class" => txt(&|r| r.spec.response.class.as_str().into()),
+        "peak_deg" => col(&|r| r.spec.response.peak_deg),
+        "held_deg" => col(&|r| r.spec.response.held_deg),
+        "natural_hz" => col(&|r| r.spec.response.natural_hz),
+        "damping" => col(&|r| r.spec.response.damping),
+        "leadin_s" => col(&|r| r.schedule.leadin_s),
+        "first" => txt(&|r| r.schedule.first.as_str().into()),
+        "on_s" => col(&|r| r.schedule.on_s),
+        "off_s" => col(&|r| r.schedule.off_s),
+        "start" => txt(&|r| match r.start {
+            Start::Rest => "rest".into(),
+            Start::Held(s) => format!("held_{}", s.as_str()),
+        }),
+        "duration_s" => col(&|r| r.duration_s),
     )
     .expect("columns of equal length");
     let runs_csv = out.join("truth/runs.csv");
@@ -415,18 +491,54 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
     Ok(written)
 }
 
+/// Draws a run's lead-in and first side (from the seed and the run's name,
+/// so that adding a run changes no other) and fixes its length.
+fn plan_run<'a>(opts: &Options, spec: &'a RunSpec) -> RunTruth<'a> {
+    let mut rng = SplitMix::new(opts.seed ^ io::fnv1a(spec.params.name().as_bytes()));
+    let (lo, hi) = opts.leadin_s;
+    let leadin = lo + (hi - lo) * rng.uniform();
+    let first = opts.protocol.first.unwrap_or(if rng.uniform() < 0.5 {
+        Side::Left
+    } else {
+        Side::Right
+    });
+    let schedule = Schedule::new(&opts.protocol, leadin, first);
+    let duration_s = match opts.length {
+        Length::Seconds(s) => s,
+        Length::Periods(n) => {
+            leadin.max(0.0) + 2.0 * n as f64 * opts.protocol.half_period() + 0.5
+        }
+    };
+    RunTruth {
+        spec,
+        schedule,
+        start: opts.start.start(spec.response.class, first),
+        duration_s,
+    }
+}
+
+impl Options {
+    /// The number of frames the runs will have in all (for progress).
+    pub fn total_frames(&self) -> u64 {
+        self.runs
+            .iter()
+            .map(|spec| (plan_run(self, spec).duration_s * self.fps).round() as u64)
+            .sum()
+    }
+}
+
 /// Renders one run's video and writes its truth and voltage log.
 fn write_run(
     opts: &Options,
     renderer: &Renderer,
     scene: &Scene,
-    spec: &RunSpec,
-    protocol: &Protocol,
+    run: &RunTruth,
     progress: &dyn Fn(u64),
 ) -> Result<Vec<PathBuf>> {
+    let spec = run.spec;
     let name = spec.params.name();
-    let frames = (opts.duration_s * opts.fps).round() as usize;
-    let traj = simulate(&spec.response, protocol, opts.fps, frames);
+    let frames = (run.duration_s * opts.fps).round() as usize;
+    let traj = simulate(&spec.response, &run.schedule, run.start, run.duration_s);
     let max = spec.response.peak_deg.max(spec.response.held_deg) * 1.25 + 1.0;
     let region = renderer.moving_region(&spec.params, max);
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
@@ -485,10 +597,24 @@ fn write_run(
     .expect("columns of equal length");
     let truth_path = opts.out.join(format!("truth/{name}.csv"));
     io::write_csv(&mut truth, &truth_path)?;
+    let acts = true_activations(&traj, opts.fps, frames);
+    let col = |f: &dyn Fn(&TrueActivation) -> f64| acts.iter().map(f).collect::<Vec<f64>>();
+    let mut cycles = df!(
+        "side" => acts.iter().map(|a| a.side.as_str()).collect::<Vec<_>>(),
+        "t_on_s" => col(&|a| a.t_on_s),
+        "t_off_s" => col(&|a| a.t_off_s),
+        "peak_deg" => col(&|a| a.peak_deg),
+        "t_peak_s" => col(&|a| a.t_peak_s),
+        "plateau_deg" => col(&|a| a.plateau_deg),
+        "held_deg" => col(&|a| a.held_deg),
+    )
+    .expect("columns of equal length");
+    let cycles_path = opts.out.join(format!("truth/{name}_cycles.csv"));
+    io::write_csv(&mut cycles, &cycles_path)?;
     // The amplifier's log, at 100 Hz over the video.
-    let n = (opts.duration_s * 100.0).round() as usize + 1;
+    let n = (run.duration_s * 100.0).round() as usize + 1;
     let times: Vec<f64> = (0..n).map(|k| k as f64 / 100.0).collect();
-    let volts: Vec<(f64, f64)> = times.iter().map(|&t| protocol.voltage(t)).collect();
+    let volts: Vec<(f64, f64)> = times.iter().map(|&t| run.schedule.voltage(t)).collect();
     let mut log = df!(
         "t_s" => &times,
         "v_left_V" => volts.iter().map(|v| v.0).collect::<Vec<_>>(),
@@ -497,7 +623,7 @@ fn write_run(
     .expect("columns of equal length");
     let log_path = opts.out.join(format!("voltage/{name}.csv"));
     io::write_csv(&mut log, &log_path)?;
-    Ok(vec![video, truth_path, log_path])
+    Ok(vec![video, truth_path, cycles_path, log_path])
 }
 
 /// The angles to average over one exposure: enough sub-frames that the

@@ -1,77 +1,8 @@
-//! Angle trajectories of the synthetic rig: the actuation protocol of RIG.md
-//! and a second-order response of the top plate towards its targets.
+//! Angle trajectories of the synthetic rig: a second-order response of the
+//! top plate towards the targets the protocol's schedule sets.
 
+use crate::protocol::{Schedule, Side, Stability};
 use serde::{Deserialize, Serialize};
-
-/// How a design behaves (RIG.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Stability {
-    Monostable,
-    Bistable,
-    Latched,
-}
-
-impl Stability {
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Stability::Monostable => "monostable",
-            Stability::Bistable => "bistable",
-            Stability::Latched => "latched",
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<Stability> {
-        match s {
-            "monostable" => Some(Stability::Monostable),
-            "bistable" => Some(Stability::Bistable),
-            "latched" => Some(Stability::Latched),
-            _ => None,
-        }
-    }
-}
-
-/// The actuation protocol: alternating square waves (RIG.md).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Protocol {
-    pub on_s: f64,
-    pub off_s: f64,
-    pub volts: f64,
-    /// Idle time before the first activation.
-    pub leadin_s: f64,
-}
-
-impl Default for Protocol {
-    fn default() -> Self {
-        Protocol {
-            on_s: 2.0,
-            off_s: 4.0,
-            volts: 3000.0,
-            leadin_s: 2.0,
-        }
-    }
-}
-
-impl Protocol {
-    /// Voltages (left, right) at time `t`. The left RDEA goes first.
-    pub fn voltage(&self, t: f64) -> (f64, f64) {
-        let tau = t - self.leadin_s;
-        if tau < 0.0 {
-            return (0.0, 0.0);
-        }
-        let half = self.on_s + self.off_s;
-        let k = (tau / half).floor() as i64;
-        let within = tau - k as f64 * half;
-        if within >= self.on_s {
-            return (0.0, 0.0);
-        }
-        if k % 2 == 0 {
-            (self.volts, 0.0)
-        } else {
-            (0.0, self.volts)
-        }
-    }
-}
 
 /// What one run does: its class and angles (degrees, RIG.md's sign).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -85,6 +16,9 @@ pub struct Response {
     pub natural_hz: f64,
     /// Damping ratio of the plate's response.
     pub damping: f64,
+    /// Latched designs: the fraction of the held angle the other roll
+    /// takes back while it is on (it cannot snap the design back).
+    pub pullback: f64,
 }
 
 /// One sample of the true motion.
@@ -124,7 +58,7 @@ fn target(r: &Response, v: (f64, f64), side: i8, latched_side: i8) -> f64 {
                     on as f64 * r.peak_deg
                 } else if on != 0 {
                     // The other RDEA pulls it partway back but cannot snap it.
-                    0.6 * held
+                    (1.0 - r.pullback) * held
                 } else {
                     held
                 }
@@ -135,27 +69,52 @@ fn target(r: &Response, v: (f64, f64), side: i8, latched_side: i8) -> f64 {
     }
 }
 
-/// Simulates the run at `fps` for `frames` frames; each sample is taken at
-/// the middle of the frame's exposure, `t = i / fps`. Also returns a
-/// function-like table of angles at sub-frame times for motion blur.
-pub fn simulate(r: &Response, p: &Protocol, fps: f64, frames: usize) -> Trajectory {
+/// Where a run starts: upright at rest, or held on a side (where an earlier
+/// activation left a bi-stable or latched design).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Start {
+    Rest,
+    Held(Side),
+}
+
+impl Start {
+    /// What a run of this class does before the protocol starts, unless
+    /// told otherwise: a bi-stable design is held where the previous
+    /// activation (the other side than the first) left it; the others are
+    /// upright.
+    pub fn natural(class: Stability, first: Side) -> Start {
+        match class {
+            Stability::Bistable => Start::Held(first.other()),
+            _ => Start::Rest,
+        }
+    }
+}
+
+/// Simulates the run from the protocol's start (or from t = 0 when the
+/// protocol starts later) over `duration_s`; each frame's sample is taken
+/// at the middle of its exposure, `t = i / fps`.
+pub fn simulate(r: &Response, sch: &Schedule, start: Start, duration_s: f64) -> Trajectory {
     let dt = 1e-4;
-    let end = frames as f64 / fps + 0.1;
-    let steps = (end / dt).ceil() as usize + 1;
+    let t0 = sch.leadin_s.min(0.0);
+    let end = duration_s + 0.1;
+    let steps = ((end - t0) / dt).ceil() as usize + 1;
     let w = 2.0 * std::f64::consts::PI * r.natural_hz;
-    // A bi-stable run starts at rest on the held state where the previous
-    // (right) activation left it; the others start upright.
-    let (mut side, mut alpha) = match r.class {
-        Stability::Bistable => (1i8, r.held_deg),
-        _ => (0i8, 0.0),
+    // -1 after a left activation, +1 after a right one, 0 never actuated.
+    let (mut side, mut latched_side, mut alpha) = match start {
+        Start::Rest => (0i8, 0i8, 0.0),
+        Start::Held(s) => {
+            let k = s.sign() as i8;
+            let latched = if r.class == Stability::Latched { k } else { 0 };
+            (k, latched, s.sign() * r.held_deg)
+        }
     };
-    let mut latched_side = 0i8;
     let mut vel = 0.0;
     let mut alphas = Vec::with_capacity(steps);
     for k in 0..steps {
-        let t = k as f64 * dt;
+        let t = t0 + k as f64 * dt;
         alphas.push(alpha);
-        let v = p.voltage(t);
+        let v = sch.voltage(t);
         if v.0 > 0.0 {
             side = -1;
         } else if v.1 > 0.0 {
@@ -174,23 +133,25 @@ pub fn simulate(r: &Response, p: &Protocol, fps: f64, frames: usize) -> Trajecto
         alpha += dt * vel;
     }
     Trajectory {
+        t0,
         dt,
         alphas,
-        protocol: *p,
+        schedule: *sch,
     }
 }
 
 /// A finely sampled true trajectory.
 pub struct Trajectory {
+    t0: f64,
     dt: f64,
     alphas: Vec<f64>,
-    protocol: Protocol,
+    schedule: Schedule,
 }
 
 impl Trajectory {
     /// The angle at time `t` (linear interpolation of the fine samples).
     pub fn alpha_at(&self, t: f64) -> f64 {
-        let x = (t / self.dt).max(0.0);
+        let x = ((t - self.t0) / self.dt).max(0.0);
         let i = (x as usize).min(self.alphas.len() - 2);
         let f = x - i as f64;
         self.alphas[i] * (1.0 - f) + self.alphas[i + 1] * f
@@ -198,7 +159,7 @@ impl Trajectory {
 
     /// The sample at time `t`.
     pub fn sample(&self, t: f64) -> Sample {
-        let (v_left, v_right) = self.protocol.voltage(t);
+        let (v_left, v_right) = self.schedule.voltage(t);
         Sample {
             t,
             alpha_deg: self.alpha_at(t),
@@ -206,6 +167,75 @@ impl Trajectory {
             v_right,
         }
     }
+}
+
+/// One activation as the truth has it, by the definitions the cycles stage
+/// measures with (README, "Cycles and stability").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrueActivation {
+    pub side: Side,
+    pub t_on_s: f64,
+    pub t_off_s: f64,
+    /// The continuous trajectory's extreme on the pushed side while on.
+    pub peak_deg: f64,
+    pub t_peak_s: f64,
+    /// Median of the frames' true angles over the last half second on.
+    pub plateau_deg: f64,
+    /// Median of the frames' true angles over the last second before the
+    /// next activation (NaN when under a second is left).
+    pub held_deg: f64,
+}
+
+/// The complete activations of a run filmed at `fps` for `frames` frames:
+/// on-phases that start at least `cycles::MIN_BEFORE_S` into the video and
+/// end inside it.
+pub fn true_activations(traj: &Trajectory, fps: f64, frames: usize) -> Vec<TrueActivation> {
+    let times: Vec<f64> = (0..frames).map(|i| i as f64 / fps).collect();
+    let end = times.last().copied().unwrap_or(0.0);
+    let median = |a: f64, b: f64| {
+        let mut v: Vec<f64> = times
+            .iter()
+            .filter(|&&t| t >= a && t < b)
+            .map(|&t| traj.alpha_at(t))
+            .collect();
+        crate::kinematics::median(&mut v)
+    };
+    let sch = &traj.schedule;
+    let phases = sch.phases(0.0, end + sch.on_s + sch.off_s);
+    let mut out = Vec::new();
+    for (k, ph) in phases.iter().enumerate() {
+        if ph.t_on < crate::cycles::MIN_BEFORE_S || ph.t_off > end {
+            continue;
+        }
+        let next = phases
+            .get(k + 1)
+            .map(|n| n.t_on)
+            .unwrap_or(ph.t_off + sch.off_s)
+            .min(end);
+        let sign = ph.side.sign();
+        let steps = ((ph.t_off - ph.t_on) / traj.dt).floor() as usize;
+        let (t_peak, peak) = (0..=steps)
+            .map(|j| {
+                let t = ph.t_on + j as f64 * traj.dt;
+                (t, traj.alpha_at(t))
+            })
+            .max_by(|a, b| (sign * a.1).total_cmp(&(sign * b.1)))
+            .unwrap_or((ph.t_on, f64::NAN));
+        out.push(TrueActivation {
+            side: ph.side,
+            t_on_s: ph.t_on,
+            t_off_s: ph.t_off,
+            peak_deg: peak,
+            t_peak_s: t_peak,
+            plateau_deg: median(ph.t_off - 0.5, ph.t_off),
+            held_deg: if next - ph.t_off >= 1.0 {
+                median(next - 1.0, next)
+            } else {
+                f64::NAN
+            },
+        });
+    }
+    out
 }
 
 /// The top plate's pose for bending angle `alpha_deg` by a constant-curvature
@@ -233,16 +263,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn protocol_alternates() {
-        let p = Protocol::default();
-        assert_eq!(p.voltage(1.0), (0.0, 0.0));
-        assert_eq!(p.voltage(2.5), (3000.0, 0.0));
-        assert_eq!(p.voltage(5.0), (0.0, 0.0));
-        assert_eq!(p.voltage(8.5), (0.0, 3000.0));
-        assert_eq!(p.voltage(14.5), (3000.0, 0.0));
-    }
-
-    #[test]
     fn tip_pose_small_angle_limit() {
         let (x, y) = tip_pose(0.0, 110.0);
         assert!(x.abs() < 1e-9 && (y - 110.0).abs() < 1e-12);
@@ -260,12 +280,24 @@ mod tests {
             held_deg: 22.0,
             natural_hz: 1.5,
             damping: 0.6,
+            pullback: 0.4,
         };
-        let tr = simulate(&r, &Protocol::default(), 30.0, 30 * 26);
+        let p = crate::protocol::Protocol::default();
+        let sch = Schedule::new(&p, 2.0, Side::Left);
+        let tr = simulate(&r, &sch, Start::natural(r.class, Side::Left), 26.0);
         assert!((tr.alpha_at(1.0) - 22.0).abs() < 1e-6);
         assert!((tr.alpha_at(3.9) + 25.0).abs() < 0.2);
         assert!((tr.alpha_at(7.9) + 22.0).abs() < 0.2);
         assert!((tr.alpha_at(9.9) - 25.0).abs() < 0.2);
         assert!((tr.alpha_at(13.9) - 22.0).abs() < 0.2);
+        // Right first: held on the left before, snapped right at once.
+        let sch = Schedule::new(&p, 0.4, Side::Right);
+        let tr = simulate(&r, &sch, Start::natural(r.class, Side::Right), 26.0);
+        assert!((tr.alpha_at(0.2) + 22.0).abs() < 1e-6);
+        assert!((tr.alpha_at(2.3) - 25.0).abs() < 0.2);
+        // A protocol begun before the video.
+        let sch = Schedule::new(&p, -1.0, Side::Left);
+        let tr = simulate(&r, &sch, Start::natural(r.class, Side::Left), 26.0);
+        assert!(tr.alpha_at(0.0) < 0.0);
     }
 }

@@ -22,7 +22,7 @@ pub fn mat(img: &[u8], w: usize, h: usize) -> opencv::core::Mat {
 
 use tracker::calibration::CameraFile;
 use tracker::rig::Rig;
-use tracker::synth::{self, Effects, Protocol, RunSpec, Scene};
+use tracker::synth::{self, Effects, RunSpec, Scene};
 
 /// The synthetic rig's true camera as a camera file.
 pub fn truth_camera(hd: bool) -> CameraFile {
@@ -30,7 +30,8 @@ pub fn truth_camera(hd: bool) -> CameraFile {
     synth::truth_camera(&Scene::default_rig(&rig, hd), &rig)
 }
 
-/// Synthesises runs into `out` (no calibration frames).
+/// Synthesises runs into `out` (no calibration frames; lead-in 1 s, the
+/// first side drawn per run).
 pub fn synth_runs(
     out: &std::path::Path,
     runs: &[&str],
@@ -54,16 +55,12 @@ pub fn synth_runs(
         out: out.to_path_buf(),
         runs,
         hd,
-        fps: 30.0,
-        duration_s,
-        protocol: Protocol::default(),
-        leadin_s: Some(1.0),
+        length: synth::Length::Seconds(duration_s),
+        leadin_s: (1.0, 1.0),
         effects,
-        format: synth::VideoFormat::Mp4,
-        stills: 0,
-        handheld: 0,
         seed: 3,
         occlude,
+        ..Default::default()
     };
     synth::write_campaign(&opts, &|_| {}).unwrap();
 }
