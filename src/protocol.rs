@@ -146,7 +146,10 @@ impl Protocol {
         let first = match f.first.as_deref() {
             None => None,
             Some(s) => Some(Side::parse(s).ok_or_else(|| {
-                Error::bad_file(path, format!("first must be \"left\" or \"right\", not {s:?}"))
+                Error::bad_file(
+                    path,
+                    format!("first must be \"left\" or \"right\", not {s:?}"),
+                )
             })?),
         };
         let p = Protocol {
@@ -298,9 +301,16 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("tracker-proto-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let f = dir.join("protocol.toml");
-        std::fs::write(&f, "on_s = 3\noff_s = 5\nfirst = \"right\"\nvoltage_v = 2500\n").unwrap();
+        std::fs::write(
+            &f,
+            "on_s = 3\noff_s = 5\nfirst = \"right\"\nvoltage_v = 2500\n",
+        )
+        .unwrap();
         let p = Protocol::load(&f).unwrap();
-        assert_eq!((p.on_s, p.off_s, p.first, p.volts), (3.0, 5.0, Some(Side::Right), 2500.0));
+        assert_eq!(
+            (p.on_s, p.off_s, p.first, p.volts),
+            (3.0, 5.0, Some(Side::Right), 2500.0)
+        );
         for bad in [
             "on_s = 0\noff_s = 5\n",
             "on_s = 2\noff_s = nan\n",

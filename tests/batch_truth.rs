@@ -5,23 +5,13 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const RUNS: &str = "a15c18t135,a18c30t150,a15c24t140,a18c18t145,a15c30t150,a18c21t135";
 
+/// The tracker binary: exit code and everything it printed.
 fn tracker(args: &[&str]) -> (Option<i32>, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tracker"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code(),
-        format!(
-            "{}{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        ),
-    )
+    let (code, out, err) = common::tracker(args);
+    (code, out + &err)
 }
 
 /// Synthesises a campaign (short runs at 15 fps, default effects) into a
@@ -68,12 +58,7 @@ fn check_against_truth(camp: &Path, res: &Path) -> f64 {
     worst
 }
 
-fn rows(path: &Path) -> Vec<Vec<String>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    text.lines()
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
-}
+use common::rows;
 
 #[test]
 fn campaign_end_to_end() {

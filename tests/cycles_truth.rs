@@ -12,7 +12,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 use tracker::cycles::{self, Cycles, Series, Thresholds, VoltageLog};
 use tracker::protocol::{Protocol, Schedule, Side, Stability};
 use tracker::synth::{self, Response, SplitMix, Start, TrueActivation};
@@ -172,7 +171,11 @@ fn matrix_of_runs() {
     let mut peaks = Vec::new();
     let mut contrast = f64::MAX;
     let mut coherence = f64::MAX;
-    for class in [Stability::Monostable, Stability::Bistable, Stability::Latched] {
+    for class in [
+        Stability::Monostable,
+        Stability::Bistable,
+        Stability::Latched,
+    ] {
         for first in [Side::Left, Side::Right] {
             for (on, off) in [(2.0, 4.0), (3.0, 5.0), (2.5, 3.5)] {
                 let p = Protocol {
@@ -237,8 +240,17 @@ fn long_runs_and_clocks() {
     ] {
         let r = response(class, &mut rng);
         let sch = Schedule::new(&p, 1.9, Side::Right);
-        let duration = periods.map(|n| 1.9 + 12.0 * n as f64 + 0.5).unwrap_or(150.0);
-        let data = run(&r, &sch, Start::natural(class, Side::Right), fps, duration, 9);
+        let duration = periods
+            .map(|n| 1.9 + 12.0 * n as f64 + 0.5)
+            .unwrap_or(150.0);
+        let data = run(
+            &r,
+            &sch,
+            Start::natural(class, Side::Right),
+            fps,
+            duration,
+            9,
+        );
         for with_log in [false, true] {
             let case = format!("{} {duration} s, log {with_log}", class.as_str());
             let c = analyse(&data, &p, with_log.then_some(&data.log));
@@ -262,7 +274,13 @@ fn long_runs_and_clocks() {
         "{:?}",
         c.segmentation.notes
     );
-    check("clock 0.3 % fast", &c, &data, Stability::Monostable, 1.0 / 30.0);
+    check(
+        "clock 0.3 % fast",
+        &c,
+        &data,
+        Stability::Monostable,
+        1.0 / 30.0,
+    );
 }
 
 #[test]
@@ -282,7 +300,11 @@ fn a_video_that_starts_inside_an_activation() {
         for with_log in [false, true] {
             let c = analyse(&data, &p, with_log.then_some(&data.log));
             check(class.as_str(), &c, &data, class, 1.0 / 30.0);
-            assert!(c.segmentation.notes.iter().any(|n| n.contains("starts inside")));
+            assert!(c
+                .segmentation
+                .notes
+                .iter()
+                .any(|n| n.contains("starts inside")));
             assert_eq!(c.segmentation.first, Some(Side::Left));
         }
     }
@@ -319,7 +341,11 @@ fn a_known_first_side_is_honoured_and_a_wrong_one_is_unclear() {
 #[test]
 fn a_log_with_its_sides_swapped_is_unclear() {
     let mut rng = SplitMix::new(4);
-    for class in [Stability::Monostable, Stability::Bistable, Stability::Latched] {
+    for class in [
+        Stability::Monostable,
+        Stability::Bistable,
+        Stability::Latched,
+    ] {
         let r = response(class, &mut rng);
         let sch = Schedule::new(&Protocol::default(), 1.0, Side::Left);
         let data = run(&r, &sch, Start::natural(class, Side::Left), 30.0, 26.0, 6);
@@ -360,7 +386,11 @@ fn contradictory_thresholds_are_refused() {
         stays_above: 0.1,
         ..Thresholds::default()
     };
-    assert!(th.validate().unwrap_err().to_string().contains("returns-below"));
+    assert!(th
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("returns-below"));
     for bad in [f64::NAN, 0.0, f64::INFINITY, -0.2] {
         let th = Thresholds {
             returns_below: bad,
@@ -386,25 +416,30 @@ fn bad_voltage_logs_are_named() {
     assert!(e.contains("log.csv") && e.contains("v_left_V"), "{e}");
 }
 
-fn tracker(args: &[&str]) -> (Option<i32>, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tracker"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::{rows, tracker};
 
-/// A CSV file's rows as strings (no quoted fields in these tables).
-fn rows(path: &Path) -> Vec<Vec<String>> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
+/// `tracker analyse VIDEO` with the true camera and default rig in `dir`,
+/// into `out`, with `extra` arguments.
+fn analyse_cli(
+    dir: &Path,
+    video: &Path,
+    out: &Path,
+    extra: &[&str],
+) -> (Option<i32>, String, String) {
+    let cam = dir.join("camera.json");
+    let rig = dir.join("rig.toml");
+    let mut a = vec![
+        "analyse",
+        video.to_str().unwrap(),
+        "--calib",
+        cam.to_str().unwrap(),
+        "--rig",
+        rig.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    a.extend_from_slice(extra);
+    tracker(&a)
 }
 
 fn column(table: &[Vec<String>], name: &str) -> Vec<String> {
@@ -451,7 +486,15 @@ fn videos_end_to_end() {
             name: "mono-right-3-5",
             run: "a18c30t150",
             args: &[
-                "--first", "right", "--leadin", "0.4", "--on", "3", "--off", "5", "--periods",
+                "--first",
+                "right",
+                "--leadin",
+                "0.4",
+                "--on",
+                "3",
+                "--off",
+                "5",
+                "--periods",
                 "1",
             ],
             class: "monostable",
@@ -461,8 +504,16 @@ fn videos_end_to_end() {
             name: "latched-held",
             run: "a15c18t120",
             args: &[
-                "--first", "left", "--leadin", "2.6", "--start", "held", "--periods", "1",
-                "--responses", "table",
+                "--first",
+                "left",
+                "--leadin",
+                "2.6",
+                "--start",
+                "held",
+                "--periods",
+                "1",
+                "--responses",
+                "table",
             ],
             class: "latched",
             on_off: ("2", "4"),
@@ -471,8 +522,16 @@ fn videos_end_to_end() {
             name: "bi-60fps-mjpeg",
             run: "a15c18t135",
             args: &[
-                "--first", "right", "--leadin", "0.3", "--fps", "60", "--format", "avi",
-                "--duration", "13",
+                "--first",
+                "right",
+                "--leadin",
+                "0.3",
+                "--fps",
+                "60",
+                "--format",
+                "avi",
+                "--duration",
+                "13",
             ],
             class: "bistable",
             on_off: ("2", "4"),
@@ -485,39 +544,39 @@ fn videos_end_to_end() {
             on_off: ("2", "4"),
         },
     ];
+    let mut worst = std::collections::BTreeMap::new();
     for c in &cases {
         let camp = dir.join(c.name);
         let d = camp.to_str().unwrap();
         let mut args = vec![
-            "synth", d, "--runs", c.run, "--stills", "0", "--handheld", "0", "--quiet",
+            "synth",
+            d,
+            "--runs",
+            c.run,
+            "--stills",
+            "0",
+            "--handheld",
+            "0",
+            "--quiet",
         ];
         args.extend_from_slice(c.args);
         let (code, _, err) = tracker(&args);
         assert_eq!(code, Some(0), "{}: {err}", c.name);
-        let ext = if c.args.contains(&"avi") { "avi" } else { "mp4" };
+        let ext = if c.args.contains(&"avi") {
+            "avi"
+        } else {
+            "mp4"
+        };
         let video = camp.join(format!("runs/{}.{ext}", c.run));
         let truth = rows(&camp.join(format!("truth/{}_cycles.csv", c.run)));
         let fps: f64 = if c.args.contains(&"60") { 60.0 } else { 30.0 };
         for no_voltage in [false, true] {
             let out = camp.join(if no_voltage { "motion" } else { "log" });
-            let mut a = vec![
-                "analyse",
-                video.to_str().unwrap(),
-                "--calib",
-                cam.to_str().unwrap(),
-                "--rig",
-                rig.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--on",
-                c.on_off.0,
-                "--off",
-                c.on_off.1,
-            ];
+            let mut extra = vec!["--on", c.on_off.0, "--off", c.on_off.1];
             if no_voltage {
-                a.push("--no-voltage");
+                extra.push("--no-voltage");
             }
-            let (code, stdout, err) = tracker(&a);
+            let (code, stdout, err) = analyse_cli(&dir, &video, &out, &extra);
             let case = format!("{} (no voltage {no_voltage})", c.name);
             assert_eq!(code, Some(0), "{case}: {stdout}{err}");
             assert_eq!(
@@ -538,24 +597,39 @@ fn videos_end_to_end() {
                     assert!((g - t).abs() <= 1.0 / fps, "{case}: {name} {g} vs {t}");
                 }
             }
+            // Plateaus and held angles are medians of many frames: 0.05
+            // deg. A peak is a few frames, so one frame's tracking error
+            // (up to 0.13 deg on H.264 at the default noise, README's
+            // tracking table) goes into it: 0.1 deg.
             let before = numbers(&got, "angle_before_deg");
-            for name in ["plateau_deg", "peak_deg", "held_deg"] {
+            for (name, tol) in [("plateau_deg", 0.05), ("held_deg", 0.05), ("peak_deg", 0.1)] {
                 let g = numbers(&got, name);
                 let t = numbers(&truth, name);
                 for k in 0..g.len() {
                     let moved = (t[k] - before[k]).abs() > 1.0 || name != "peak_deg";
                     if moved && t[k].is_finite() {
-                        assert!(
-                            (g[k] - t[k]).abs() <= 0.05,
-                            "{case}: {name} {} vs {}",
-                            g[k],
-                            t[k]
-                        );
+                        let e = (g[k] - t[k]).abs();
+                        worst
+                            .entry(name)
+                            .and_modify(|w: &mut f64| *w = w.max(e))
+                            .or_insert(e);
+                        assert!(e <= tol, "{case}: {name} {} vs {}", g[k], t[k]);
                     }
                 }
             }
+            for (g, t) in numbers(&got, "t_on_s")
+                .iter()
+                .zip(numbers(&truth, "t_on_s"))
+            {
+                let e = (g - t).abs() * fps;
+                worst
+                    .entry("t_on (frames)")
+                    .and_modify(|w: &mut f64| *w = w.max(e))
+                    .or_insert(e);
+            }
         }
     }
+    eprintln!("worst against the truth over the videos: {worst:?}");
     // The same bi-stable video with its log's sides swapped: unclear, a
     // warning and exit code 3, never a class.
     let camp = dir.join("bi-60fps-mjpeg");
@@ -565,22 +639,23 @@ fn videos_end_to_end() {
         .map(|r| format!("{},{},{}\n", r[0], r[2], r[1]))
         .collect();
     let bad = dir.join("swapped.csv");
-    std::fs::write(&bad, swapped.replace("v_right_V,v_left_V", "v_left_V,v_right_V")).unwrap();
+    std::fs::write(
+        &bad,
+        swapped.replace("v_right_V,v_left_V", "v_left_V,v_right_V"),
+    )
+    .unwrap();
     let out = dir.join("swapped");
-    let (code, _, err) = tracker(&[
-        "analyse",
-        camp.join("runs/a15c18t135.avi").to_str().unwrap(),
-        "--calib",
-        cam.to_str().unwrap(),
-        "--rig",
-        rig.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--voltage",
-        bad.to_str().unwrap(),
-    ]);
+    let (code, _, err) = analyse_cli(
+        &dir,
+        &camp.join("runs/a15c18t135.avi"),
+        &out,
+        &["--voltage", bad.to_str().unwrap()],
+    );
     assert_eq!(code, Some(3), "{err}");
-    assert!(err.contains("unclear") && err.contains("inconsistent"), "{err}");
+    assert!(
+        err.contains("unclear") && err.contains("inconsistent"),
+        "{err}"
+    );
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.join("a15c18t135/summary.json")).unwrap(),
     )

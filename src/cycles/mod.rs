@@ -498,13 +498,13 @@ fn check(
             "the angle does not follow the protocol: no activation moved it more than {largest:.2} deg (noise level {tol:.2} deg)"
         ));
     }
-    if !(coherence >= th.min_coherence) {
+    if coherence.is_nan() || coherence < th.min_coherence {
         return Some(format!(
             "inconsistent segmentation: the on- and off-phases explain only part of the motion the way they should (coherence {coherence:.2}, {:.2} needed)",
             th.min_coherence
         ));
     }
-    if !(contrast >= th.min_contrast) {
+    if contrast.is_nan() || contrast < th.min_contrast {
         return Some(format!(
             "inconsistent segmentation: the on-phases explain the motion no better than the same phases moved onto the off-edges with the sides swapped (contrast {contrast:.2}, {:.2} needed)",
             th.min_contrast

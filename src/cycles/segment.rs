@@ -122,8 +122,8 @@ pub(super) fn onset(s: &Series, t0: f64, within: f64, sign: f64, thr: f64) -> Op
     }
     let win = s.window(t0 - 0.05, t0 + within);
     let dep = |p: &(f64, f64)| sign * (p.1 - before);
-    let i = (0..win.len().saturating_sub(1))
-        .find(|&i| dep(&win[i]) > thr && dep(&win[i + 1]) > thr)?;
+    let i =
+        (0..win.len().saturating_sub(1)).find(|&i| dep(&win[i]) > thr && dep(&win[i + 1]) > thr)?;
     let dt = s.dt();
     let cross = win[i].0;
     // The quadratic start holds for the first part of the swing only.
@@ -219,9 +219,8 @@ pub(super) fn fit_protocol(
     let half = p.half_period();
     let dt = s.dt();
     let steps = ((2.0 * half) / dt).ceil() as usize;
-    let candidates = |phi: f64| {
-        Schedule::new(p, t0 + phi - 2.0 * half, Side::Left).phases(t0 - half, t1 + half)
-    };
+    let candidates =
+        |phi: f64| Schedule::new(p, t0 + phi - 2.0 * half, Side::Left).phases(t0 - half, t1 + half);
     let first_inside = |ph: &[Phase]| ph.iter().find(|x| x.t_on > t0).map(|x| x.side);
     let w = level_window(&[], p);
     let mut best: Option<(f64, Vec<Phase>)> = None;
@@ -237,16 +236,14 @@ pub(super) fn fit_protocol(
         }
     }
     let (total, ph) = best?;
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return None;
     }
     // Refine on the onsets, then fit t_on = a + k H.
     let pts: Vec<(f64, f64)> = ph
         .iter()
         .enumerate()
-        .filter_map(|(k, x)| {
-            onset(s, x.t_on - 0.3, 0.9, x.side.sign(), thr).map(|o| (k as f64, o))
-        })
+        .filter_map(|(k, x)| onset(s, x.t_on - 0.3, 0.9, x.side.sign(), thr).map(|o| (k as f64, o)))
         .collect();
     if pts.is_empty() {
         return Some(ph);
@@ -314,7 +311,13 @@ pub(super) fn fit_protocol(
 /// leading and trailing ones over whose on- and off-phase the angle does
 /// not move by more than `moved` degrees (a fitted protocol is periodic
 /// and knows neither end of the run).
-fn trim_idle(s: &Series, phases: Vec<Phase>, w: f64, moved: f64, notes: &mut Vec<String>) -> Vec<Phase> {
+fn trim_idle(
+    s: &Series,
+    phases: Vec<Phase>,
+    w: f64,
+    moved: f64,
+    notes: &mut Vec<String>,
+) -> Vec<Phase> {
     let (t0, t1) = (s.t[0], s.end());
     let level_at_start = |a: f64| {
         if a - w >= t0 {
@@ -327,10 +330,19 @@ fn trim_idle(s: &Series, phases: Vec<Phase>, w: f64, moved: f64, notes: &mut Vec
     let idle = |k: usize| {
         let ph = &phases[k];
         let next = phases.get(k + 1).map(|n| n.t_on).unwrap_or(t1).min(t1);
-        let on = if ph.t_off <= t1 { motion(ph.t_on, ph.t_off) } else { motion(ph.t_on, t1) };
-        let off = if ph.t_off < next { motion(ph.t_off, next) } else { 0.0 };
+        let on = if ph.t_off <= t1 {
+            motion(ph.t_on, ph.t_off)
+        } else {
+            motion(ph.t_on, t1)
+        };
+        let off = if ph.t_off < next {
+            motion(ph.t_off, next)
+        } else {
+            0.0
+        };
         // NaN (no samples) counts as idle.
-        !(on > moved) && !(off > moved)
+        let still = |m: f64| m.is_nan() || m <= moved;
+        still(on) && still(off)
     };
     let first = (0..phases.len()).find(|&k| !idle(k));
     let last = (0..phases.len()).rev().find(|&k| !idle(k));

@@ -783,7 +783,10 @@ impl Figure for MeasuredVsPredicted<'_> {
             .collect();
         let m = pts.iter().map(|p| p.0.max(p.1)).fold(1.0, f64::max) * 1.1;
         let mut chart = ChartBuilder::on(root)
-            .caption("measured plateau against the model's quasi-static angle", ("sans-serif", 18))
+            .caption(
+                "measured plateau against the model's quasi-static angle",
+                ("sans-serif", 18),
+            )
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(50)

@@ -13,7 +13,9 @@ mod trajectory;
 
 pub use render::{finish, Effects, Renderer, SplitMix};
 pub use scene::{board_pose, Platform, Scene};
-pub use trajectory::{simulate, tip_pose, true_activations, Response, Start, TrueActivation, Trajectory};
+pub use trajectory::{
+    simulate, tip_pose, true_activations, Response, Start, Trajectory, TrueActivation,
+};
 
 use crate::camera::Pose;
 use crate::error::{Error, Result};
@@ -505,9 +507,7 @@ fn plan_run<'a>(opts: &Options, spec: &'a RunSpec) -> RunTruth<'a> {
     let schedule = Schedule::new(&opts.protocol, leadin, first);
     let duration_s = match opts.length {
         Length::Seconds(s) => s,
-        Length::Periods(n) => {
-            leadin.max(0.0) + 2.0 * n as f64 * opts.protocol.half_period() + 0.5
-        }
+        Length::Periods(n) => leadin.max(0.0) + 2.0 * n as f64 * opts.protocol.half_period() + 0.5,
     };
     RunTruth {
         spec,

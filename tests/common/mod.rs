@@ -78,3 +78,25 @@ pub fn truth(out: &std::path::Path, run: &str) -> Vec<(f64, f64, f64)> {
         .map(|((a, x), y)| (a, x, y))
         .collect()
 }
+
+/// Runs the tracker binary: exit code, stdout, stderr.
+pub fn tracker(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A CSV file's rows as strings (for tables without quoted fields).
+pub fn rows(path: &std::path::Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
