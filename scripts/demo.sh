@@ -29,6 +29,11 @@ for run in a15c18t135 a18c30t150; do
   echo
 done
 
+echo "   the bi-stable run again from its motion alone (no voltage log): the same edges and class"
+$bin analyse "$demo/runs/a15c18t135.mp4" --calib "$demo/calibration/camera.yml" \
+  --rig "$demo/calibration/rig.toml" --out "$demo/results-motion" --no-voltage | head -2
+echo
+
 echo "== 4. the physics model over the campaign's grid"
 $bin model grid --out "$demo/results/model" | head -12
 echo "   ..."

@@ -725,8 +725,12 @@ fn run_options(r: &RunArgs, file: Option<&std::path::Path>) -> Result<tracker::b
 /// The voltage log of a run video in the campaign layout:
 /// `<video's folder>/../voltage/<run>.csv`.
 fn campaign_voltage_log(video: &std::path::Path, run: &RunParams) -> Option<PathBuf> {
-    let dir = video.parent().unwrap_or(std::path::Path::new("."));
-    let p = dir.join("../voltage").join(format!("{}.csv", run.name()));
+    let runs = video.parent().unwrap_or(std::path::Path::new("."));
+    let campaign = match runs.parent() {
+        Some(c) if !runs.as_os_str().is_empty() => c.to_path_buf(),
+        _ => PathBuf::from(".."),
+    };
+    let p = campaign.join("voltage").join(format!("{}.csv", run.name()));
     p.is_file().then_some(p)
 }
 

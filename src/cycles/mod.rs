@@ -118,6 +118,9 @@ pub struct Segmentation {
     pub first: Option<Side>,
     /// Offset applied to the voltage log's clock (s), if any.
     pub log_offset_s: Option<f64>,
+    /// Every on-phase that overlaps the video, measured or not (one cut by
+    /// the video's start or end is not).
+    pub phases: Vec<Phase>,
     /// The angle's frame-to-frame noise (robust standard deviation, deg).
     pub noise_deg: f64,
     /// How much of the motion the phases explain the way they say, from -1
@@ -333,6 +336,11 @@ pub fn analyse(
             leadin_s: first.map(|x| x.t_on).unwrap_or(f64::NAN),
             first: first.map(|x| x.side),
             log_offset_s,
+            phases: phases
+                .iter()
+                .filter(|x| x.t_off > t0 && x.t_on < s.end())
+                .copied()
+                .collect(),
             noise_deg: noise,
             coherence,
             contrast,

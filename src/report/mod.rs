@@ -421,7 +421,12 @@ impl RunSummary {
                 self.held_right_deg,
             ),
         ] {
-            s += &format!("  {side:<6} {p:>9.2} {m:>10.2} +- {sd:<4.2} {h:>9.2}   (degrees)\n");
+            let sd = if sd.is_finite() {
+                format!("{sd:<4.2}")
+            } else {
+                "-   ".to_string()
+            };
+            s += &format!("  {side:<6} {p:>9.2} {m:>10.2} +- {sd} {h:>9.2}   (degrees)\n");
         }
         if let Some(m) = &self.model {
             s += &format!(
@@ -482,7 +487,7 @@ impl Figure for AngleFigure<'_> {
             .map_err(s)?;
         let left = RGBColor(70, 110, 220);
         let right = RGBColor(220, 90, 60);
-        for a in &self.cycles.activations {
+        for a in &self.cycles.segmentation.phases {
             let c = if a.side == crate::protocol::Side::Left {
                 left
             } else {
@@ -490,7 +495,7 @@ impl Figure for AngleFigure<'_> {
             };
             chart
                 .draw_series(std::iter::once(Rectangle::new(
-                    [(a.t_on_s, y0), (a.t_off_s, y1)],
+                    [(a.t_on.max(0.0), y0), (a.t_off.min(tmax), y1)],
                     c.mix(0.15).filled(),
                 )))
                 .map_err(s)?;
@@ -523,10 +528,19 @@ impl Figure for AngleFigure<'_> {
                 )))
                 .map_err(s)?;
             if a.held_deg.is_finite() {
-                let next = a.t_off_s + 1.0;
+                // Over the window it is measured in: the last second before
+                // the next activation.
+                let seg = &self.cycles.segmentation;
+                let next = seg
+                    .phases
+                    .iter()
+                    .map(|p| p.t_on)
+                    .find(|&t| t > a.t_off_s)
+                    .unwrap_or(a.t_off_s + seg.protocol.off_s)
+                    .min(tmax);
                 chart
                     .draw_series(std::iter::once(PathElement::new(
-                        vec![(a.t_off_s, a.held_deg), (next.min(tmax), a.held_deg)],
+                        vec![(next - 1.0, a.held_deg), (next, a.held_deg)],
                         c.stroke_width(3),
                     )))
                     .map_err(s)?;
