@@ -137,3 +137,15 @@ pub fn str_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>
         .map(|v| v.unwrap_or_default().to_string())
         .collect())
 }
+
+/// Reads a number that serde_json wrote as null (it writes NaN and the
+/// infinities so) back as NaN: `#[serde(deserialize_with = "nan_if_null")]`.
+pub fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    use serde::Deserialize;
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// NaN, for `#[serde(default = "nan")]`.
+pub fn nan() -> f64 {
+    f64::NAN
+}

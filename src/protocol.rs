@@ -188,7 +188,7 @@ impl Protocol {
 }
 
 /// One on-phase: a roll on from `t_on` to `t_off` (s).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Phase {
     pub t_on: f64,
     pub t_off: f64,

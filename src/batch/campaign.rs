@@ -1,11 +1,12 @@
 //! A campaign folder: its runs, the batch over them, and the merge of the
 //! per-run outputs into the campaign's table, figures and report.
 
-use super::{process_run, RunInput, RunOptions};
 use crate::calibration::CameraFile;
 use crate::error::{Error, Result};
 use crate::params::RunParams;
+use crate::pipeline::{process_run, RunInput, RunOptions};
 use crate::rig::Rig;
+use crate::summary::RunSummary;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -16,6 +17,18 @@ pub struct Job {
     pub params: RunParams,
     pub video: PathBuf,
     pub voltage: Option<PathBuf>,
+}
+
+/// The voltage log of a run video in the campaign layout:
+/// `<video's folder>/../voltage/<run>.csv`, when it is there.
+pub fn voltage_log_beside(video: &Path, run: &RunParams) -> Option<PathBuf> {
+    let runs = video.parent().unwrap_or(Path::new("."));
+    let campaign = match runs.parent() {
+        Some(c) if !runs.as_os_str().is_empty() => c.to_path_buf(),
+        _ => PathBuf::from(".."),
+    };
+    let p = campaign.join("voltage").join(format!("{}.csv", run.name()));
+    p.is_file().then_some(p)
 }
 
 /// The runs of a campaign folder (`runs/<name>.mp4|avi`, optional
@@ -44,11 +57,10 @@ pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
             ));
             continue;
         };
-        let voltage = dir.join(format!("voltage/{}.csv", params.name()));
         jobs.push(Job {
             params,
+            voltage: voltage_log_beside(&f, &params),
             video: f,
-            voltage: voltage.is_file().then_some(voltage),
         });
     }
     let mut names: Vec<String> = jobs.iter().map(|j| j.params.name()).collect();
@@ -182,14 +194,45 @@ pub fn layout(path: &Path) -> Result<Layout> {
     })
 }
 
+/// One machine's share of a campaign: every `count`-th run from `index`
+/// (0-based).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parses `I/N` with 0 <= I < N.
+    pub fn parse(s: &str) -> Result<Shard> {
+        let parsed = s
+            .split_once('/')
+            .and_then(|(i, n)| Some((i.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
+        match parsed {
+            Some((index, count)) if count > 0 && index < count => Ok(Shard { index, count }),
+            _ => Err(Error::BadValue(format!(
+                "--shard {s}: expected I/N with 0 <= I < N, e.g. 0/4"
+            ))),
+        }
+    }
+}
+
+/// The jobs a shard (or, without one, the whole batch) processes.
+pub fn shard_jobs(jobs: &[Job], shard: Option<Shard>) -> Vec<&Job> {
+    jobs.iter()
+        .enumerate()
+        .filter(|(i, _)| shard.map(|s| i % s.count == s.index).unwrap_or(true))
+        .map(|(_, j)| j)
+        .collect()
+}
+
 /// How to run a campaign.
 #[derive(Debug, Clone)]
 pub struct CampaignOptions {
     pub out: PathBuf,
     pub jobs: usize,
     pub force: bool,
-    /// Process every N-th run starting at I: (I, N).
-    pub shard: Option<(usize, usize)>,
+    pub shard: Option<Shard>,
     pub run: RunOptions,
 }
 
@@ -209,7 +252,7 @@ fn hash_file(path: &Path) -> Result<String> {
 }
 
 /// Content hashes of files, by path: what a step's outputs were made from.
-pub fn content_manifest(files: &[PathBuf]) -> Result<serde_json::Value> {
+fn content_manifest(files: &[PathBuf]) -> Result<serde_json::Value> {
     let mut m = serde_json::Map::new();
     for f in files {
         m.insert(
@@ -218,6 +261,82 @@ pub fn content_manifest(files: &[PathBuf]) -> Result<serde_json::Value> {
         );
     }
     Ok(serde_json::Value::Object(m))
+}
+
+/// Whether the manifest at `path` is `m` (the outputs it vouches for are
+/// up to date).
+fn manifest_matches(path: &Path, m: &serde_json::Value) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .as_ref()
+        == Some(m)
+}
+
+/// The campaign's camera file: `given`, the layout's ready camera file,
+/// or calibrated now from the layout's stills (with the lens from its
+/// hand-held set when there is one) into `<out>/calibration/camera.yml`
+/// with its residuals figure; calibrated again only when the frames or the
+/// rig change. Returns the file and whether it was calibrated now.
+pub fn campaign_calibration(
+    lay: &Layout,
+    given: Option<&Path>,
+    out: &Path,
+    rig: &Rig,
+    rig_path: &Path,
+) -> Result<(PathBuf, bool)> {
+    use crate::calibration::{Options, Refine};
+    use crate::pipeline::{self, CalibrationJob};
+    if let Some(c) = given.map(Path::to_path_buf).or(lay.calibration.clone()) {
+        return Ok((c, false));
+    }
+    let frames = &lay.frames;
+    if !frames.is_dir() {
+        return Err(Error::bad_file(
+            frames,
+            "no calibration: give --calib, or provide calibration/camera.yml or calibration frames here",
+        ));
+    }
+    let cam_path = out.join("calibration/camera.yml");
+    let hand = &lay.handheld;
+    let mut inputs = crate::source::image_files(frames)?;
+    if hand.is_dir() {
+        inputs.extend(crate::source::image_files(hand).unwrap_or_default());
+    }
+    inputs.push(rig_path.to_path_buf());
+    let m = content_manifest(&inputs)?;
+    let mpath = out.join("calibration/manifest.json");
+    if cam_path.is_file() && manifest_matches(&mpath, &m) {
+        return Ok((cam_path, false));
+    }
+    let _ = std::fs::remove_file(&mpath);
+    let fixed = if hand.is_dir() && hand.join("rig.toml").is_file() {
+        let hrig_path = hand.join("rig.toml");
+        let hrig = Rig::load(&hrig_path)?;
+        let lens = pipeline::calibrate(
+            hand,
+            &hrig,
+            &hrig_path,
+            &CalibrationJob::default(),
+            &out.join("calibration/lens.yml"),
+            &|_, _| {},
+        )?;
+        Some((lens.cam.intrinsics, out.join("calibration/lens.yml")))
+    } else {
+        None
+    };
+    let job = CalibrationJob {
+        options: Options {
+            fixed: fixed.as_ref().map(|f| f.0),
+            ..Default::default()
+        },
+        refine: Refine::default(),
+        every: 1,
+        fixed_from: fixed.map(|f| f.1),
+    };
+    pipeline::calibrate(frames, rig, rig_path, &job, &cam_path, &|_, _| {})?;
+    crate::io::write_json(&mpath, &m)?;
+    Ok((cam_path, true))
 }
 
 /// The manifest of a run's inputs: content hashes and options.
@@ -249,12 +368,7 @@ pub fn run_campaign(
     opts: &CampaignOptions,
     progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> CampaignOutcome {
-    let mine: Vec<&Job> = jobs
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| opts.shard.map(|(k, n)| i % n == k).unwrap_or(true))
-        .map(|(_, j)| j)
-        .collect();
+    let mine = shard_jobs(jobs, opts.shard);
     let next = AtomicUsize::new(0);
     let outcome = Mutex::new(CampaignOutcome::default());
     std::thread::scope(|s| {
@@ -267,16 +381,11 @@ pub fn run_campaign(
                 let mpath = dir.join("manifest.json");
                 let result = (|| -> Result<Option<usize>> {
                     let m = manifest(job, cam_path, rig_path, &opts.run)?;
-                    if !opts.force && dir.join("summary.json").is_file() {
-                        if let Ok(text) = std::fs::read_to_string(&mpath) {
-                            if serde_json::from_str::<serde_json::Value>(&text)
-                                .ok()
-                                .as_ref()
-                                == Some(&m)
-                            {
-                                return Ok(None);
-                            }
-                        }
+                    if !opts.force
+                        && dir.join("summary.json").is_file()
+                        && manifest_matches(&mpath, &m)
+                    {
+                        return Ok(None);
                     }
                     // An old manifest never vouches for new, half-written outputs.
                     let _ = std::fs::remove_file(&mpath);
@@ -311,73 +420,11 @@ pub fn run_campaign(
     outcome.into_inner().expect("not poisoned")
 }
 
-/// One row of the campaign table, read from a run's `summary.json`.
-#[derive(Debug, Clone)]
-pub struct CampaignRow {
-    pub run: String,
-    pub a_mm: f64,
-    pub c_mm: f64,
-    pub t_mm: f64,
-    pub class: String,
-    pub margin: f64,
-    pub reason: String,
-    pub peak_left: f64,
-    pub peak_right: f64,
-    pub plateau_left: f64,
-    pub plateau_right: f64,
-    pub held_left: f64,
-    pub held_right: f64,
-    pub cycles: f64,
-    pub frames_flagged: f64,
-    pub model_plateau: f64,
-    pub model_held: f64,
-    pub model_class: String,
-    pub plateau_diff: f64,
-    pub held_diff: f64,
-}
-
-impl CampaignRow {
-    /// The run's settled angle: the mean of both sides' plateau
-    /// magnitudes (what the quasi-static model predicts).
-    pub fn plateau(&self) -> f64 {
-        0.5 * (self.plateau_left.abs() + self.plateau_right.abs())
-    }
-}
-
-fn read_row(path: &Path) -> Result<CampaignRow> {
+/// A run's summary, read back from its `summary.json`.
+fn read_summary(path: &Path) -> Result<RunSummary> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))?;
-    let f = |k: &str| v.get(k).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
-    let m = |k: &str| {
-        v.get("model")
-            .and_then(|m| m.get(k))
-            .and_then(|x| x.as_f64())
-            .unwrap_or(f64::NAN)
-    };
-    let s = |x: Option<&serde_json::Value>| x.and_then(|x| x.as_str()).unwrap_or("").to_string();
-    Ok(CampaignRow {
-        run: s(v.get("run")),
-        a_mm: f("a_mm"),
-        c_mm: f("c_mm"),
-        t_mm: f("t_mm"),
-        class: s(v.get("class")),
-        margin: f("margin"),
-        reason: s(v.get("reason")),
-        peak_left: f("peak_left_deg"),
-        peak_right: f("peak_right_deg"),
-        plateau_left: f("plateau_left_deg"),
-        plateau_right: f("plateau_right_deg"),
-        held_left: f("held_left_deg"),
-        held_right: f("held_right_deg"),
-        cycles: f("cycles"),
-        frames_flagged: f("frames_flagged"),
-        model_plateau: m("predicted_plateau_deg"),
-        model_held: m("predicted_held_deg"),
-        model_class: s(v.get("model").and_then(|m| m.get("predicted_class"))),
-        plateau_diff: m("plateau_diff_deg"),
-        held_diff: m("held_diff_deg"),
-    })
+    serde_json::from_str(&text)
+        .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))
 }
 
 /// Builds the campaign table (`campaign.parquet/.csv`), the figures and
@@ -387,7 +434,7 @@ pub fn merge(
     out: &Path,
     failed: &[(String, String)],
     model: Option<&crate::model::ModelParams>,
-) -> Result<Vec<CampaignRow>> {
+) -> Result<Vec<RunSummary>> {
     let entries = std::fs::read_dir(out).map_err(|e| Error::io(out, e))?;
     // Finished runs: folders named like a run, with a manifest (written last).
     let mut dirs: Vec<PathBuf> = entries
@@ -403,7 +450,7 @@ pub fn merge(
     dirs.sort();
     let rows = dirs
         .iter()
-        .map(|d| read_row(&d.join("summary.json")))
+        .map(|d| read_summary(&d.join("summary.json")))
         .collect::<Result<Vec<_>>>()?;
     if rows.is_empty() {
         return Err(Error::bad_file(
@@ -411,34 +458,21 @@ pub fn merge(
             "no finished runs (run folders with a manifest.json) to merge",
         ));
     }
-    use polars::prelude::*;
-    let col = |f: &dyn Fn(&CampaignRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
-    let txt = |f: &dyn Fn(&CampaignRow) -> String| rows.iter().map(f).collect::<Vec<String>>();
-    let mut df = df!(
-        "run" => txt(&|r| r.run.clone()),
-        "a_mm" => col(&|r| r.a_mm),
-        "c_mm" => col(&|r| r.c_mm),
-        "t_mm" => col(&|r| r.t_mm),
-        "class" => txt(&|r| r.class.clone()),
-        "margin" => col(&|r| r.margin),
-        "peak_left_deg" => col(&|r| r.peak_left),
-        "peak_right_deg" => col(&|r| r.peak_right),
-        "plateau_left_deg" => col(&|r| r.plateau_left),
-        "plateau_right_deg" => col(&|r| r.plateau_right),
-        "held_left_deg" => col(&|r| r.held_left),
-        "held_right_deg" => col(&|r| r.held_right),
-        "cycles" => col(&|r| r.cycles),
-        "frames_flagged" => col(&|r| r.frames_flagged),
-        "model_plateau_deg" => col(&|r| r.model_plateau),
-        "model_held_deg" => col(&|r| r.model_held),
-        "model_class" => txt(&|r| r.model_class.clone()),
-        "plateau_diff_deg" => col(&|r| r.plateau_diff),
-        "held_diff_deg" => col(&|r| r.held_diff),
-        "reason" => txt(&|r| r.reason.clone()),
-    )
-    .expect("columns of equal length");
+    let mut df = crate::summary::campaign_table(&rows);
     crate::io::write_table(&mut df, out, "campaign")?;
-    crate::report::campaign_figures(out, &rows, model)?;
+    let distinct = |f: fn(&RunSummary) -> f64| crate::summary::distinct(&rows, f);
+    let cs = distinct(|r| r.c_mm);
+    let curves = match (model, cs.first(), cs.last()) {
+        (Some(m), Some(&c0), Some(&c1)) => crate::model::plateau_curves(
+            m,
+            &distinct(|r| r.a_mm),
+            &distinct(|r| r.t_mm),
+            (c0, c1),
+            24,
+        ),
+        _ => Vec::new(),
+    };
+    crate::report::campaign_figures(out, &rows, &curves)?;
     crate::report::campaign_html(out, &rows, failed)?;
     Ok(rows)
 }

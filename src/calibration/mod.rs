@@ -18,10 +18,11 @@ pub use fit::{calibrate, residuals, summary, LensModel, Options};
 
 use crate::error::{Error, Result};
 use crate::rig::Rig;
+use crate::source::{End, Source};
 use opencv::core::{Mat, Size};
+use opencv::imgproc;
 use opencv::prelude::*;
-use opencv::{imgcodecs, imgproc, videoio};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The boards found in one frame.
 #[derive(Debug, Clone)]
@@ -36,39 +37,6 @@ pub struct Detections {
     pub width: u32,
     pub height: u32,
     pub frames: Vec<FrameBoards>,
-}
-
-/// The image files of a folder (PNG and JPEG), sorted by name.
-pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
-    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .map(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg"))
-                .unwrap_or(false)
-        })
-        .collect();
-    files.sort();
-    if files.is_empty() {
-        return Err(Error::bad_file(dir, "no PNG or JPEG frames in this folder"));
-    }
-    Ok(files)
-}
-
-/// Reads a frame as 8-bit grey, or says which file is unreadable.
-pub fn read_gray(path: &Path) -> Result<Mat> {
-    let name = path.to_string_lossy();
-    let img = imgcodecs::imread(&*name, imgcodecs::IMREAD_GRAYSCALE)
-        .map_err(Error::cv(format!("reading {name}")))?;
-    if img.empty() {
-        return Err(Error::bad_file(
-            path,
-            "not a readable image (missing, truncated or not PNG/JPEG)",
-        ));
-    }
-    Ok(img)
 }
 
 /// Finds the boards of `rig` in every frame of `input`: a folder of stills,
@@ -113,44 +81,43 @@ pub fn detect(
         frames.push(FrameBoards { source, views });
         Ok(())
     };
-    if input.is_dir() {
-        let files = image_files(input)?;
-        let n = files.len() as u64;
-        for (i, f) in files.iter().enumerate() {
-            add(f.to_string_lossy().into_owned(), read_gray(f)?)?;
-            progress(i as u64 + 1, n);
-        }
-    } else if input.is_file() {
-        let name = input.to_string_lossy();
-        let mut cap = videoio::VideoCapture::from_file(&*name, videoio::CAP_ANY)
-            .map_err(Error::cv(format!("opening {name}")))?;
-        if !cap.is_opened().unwrap_or(false) {
-            return Err(Error::bad_file(
-                input,
-                "not a readable video or folder of frames",
-            ));
-        }
-        let total = cap
-            .get(videoio::CAP_PROP_FRAME_COUNT)
-            .unwrap_or(0.0)
-            .max(0.0) as u64;
-        let mut frame = Mat::default();
-        let mut gray = Mat::default();
-        let mut i = 0u64;
-        while cap.read(&mut frame).unwrap_or(false) && !frame.empty() {
-            if i.is_multiple_of(every.max(1) as u64) {
-                imgproc::cvt_color_def(&frame, &mut gray, imgproc::COLOR_BGR2GRAY)
-                    .map_err(Error::cv("converting to grey"))?;
-                add(format!("{name}#{i}"), gray.clone())?;
-            }
-            i += 1;
-            progress(i, total.max(i));
-        }
-        if i == 0 {
-            return Err(Error::bad_file(input, "the video has no decodable frame"));
-        }
-    } else {
+    if !input.exists() {
         return Err(Error::bad_file(input, "no such folder or video"));
+    }
+    let src = Source::open(input, 1.0)?;
+    let total = src.info.frames as u64;
+    let video = src.is_video();
+    let name = input.to_string_lossy().into_owned();
+    let (frames_rx, decoder) = src.start();
+    let mut gray = Mat::default();
+    let mut seen = 0u64;
+    for f in frames_rx {
+        seen += 1;
+        progress(seen, total.max(seen));
+        if video && !(f.index as u64).is_multiple_of(every.max(1) as u64) {
+            continue;
+        }
+        let label = match &f.file {
+            Some(p) => p.to_string_lossy().into_owned(),
+            None => format!("{name}#{}", f.index),
+        };
+        let img = if f.image.channels() == 1 {
+            f.image
+        } else {
+            imgproc::cvt_color_def(&f.image, &mut gray, imgproc::COLOR_BGR2GRAY)
+                .map_err(Error::cv("converting to grey"))?;
+            gray.clone()
+        };
+        add(label, img)?;
+    }
+    match decoder.join() {
+        Ok(Ok(End::Complete)) => {}
+        Ok(Ok(End::Truncated(why))) => return Err(Error::bad_file(input, why)),
+        Ok(Err(e)) => return Err(e),
+        Err(_) => return Err(Error::bad_file(input, "the decoding thread failed")),
+    }
+    if seen == 0 {
+        return Err(Error::bad_file(input, "the video has no decodable frame"));
     }
     let (s, _) = size.expect("at least one frame");
     if frames.iter().all(|f| f.views.is_empty()) {

@@ -9,7 +9,7 @@ mod segment;
 
 use crate::error::{Error, Result};
 use crate::protocol::{Phase, Protocol, Side, Stability};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Classification thresholds on the retained fraction r of each activation
@@ -105,7 +105,7 @@ pub struct Activation {
 }
 
 /// How the on-phases were found, and how well they explain the motion.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Segmentation {
     /// "voltage log", "angle and protocol", or "none".
     pub source: String,
@@ -113,6 +113,7 @@ pub struct Segmentation {
     /// log's edges are checked against).
     pub protocol: Protocol,
     /// Time of the first on-edge inside the video (s).
+    #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub leadin_s: f64,
     /// The side of that activation.
     pub first: Option<Side>,
@@ -122,16 +123,19 @@ pub struct Segmentation {
     /// the video's start or end is not).
     pub phases: Vec<Phase>,
     /// The angle's frame-to-frame noise (robust standard deviation, deg).
+    #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub noise_deg: f64,
     /// How much of the motion the phases explain the way they say, from -1
     /// to 1: (motion the right way - motion the wrong way or late) / all
     /// motion, segment by segment (README, "Classification").
+    #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub coherence: f64,
     /// How much better the phases explain the motion than the phases
     /// shifted onto the off-edges with the sides swapped, from -1 to 1: 1
     /// when every on- and off-phase moves the angle the way it should and
     /// the shifted phases explain none of it, 0 when no better than them
     /// (README, "Classification").
+    #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub contrast: f64,
     pub notes: Vec<String>,
 }

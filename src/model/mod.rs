@@ -8,9 +8,11 @@
 
 mod params;
 mod solver;
+mod text;
 
 pub use params::{ModelParams, Preset};
 pub use solver::{Roll, System};
+pub use text::{grid_designs, grid_text};
 
 use crate::params::RunParams;
 use crate::protocol::Stability;
@@ -210,6 +212,46 @@ pub fn predict(p: &ModelParams, d: &RunParams) -> Result<Prediction, ModelError>
 /// Predicts many designs in parallel, in the order given.
 pub fn predict_all(p: &ModelParams, designs: &[RunParams]) -> Vec<Result<Prediction, ModelError>> {
     designs.par_iter().map(|d| predict(p, d)).collect()
+}
+
+/// The model's quasi-static angle at full voltage against c for one
+/// (a, t_B): what a campaign's measured plateaus are drawn against.
+#[derive(Debug, Clone)]
+pub struct ModelCurve {
+    pub a_mm: f64,
+    pub t_mm: f64,
+    /// (c in mm, angle in degrees), where the solver follows the design.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One curve per (a, t_B) of `a` x `t`, `n` + 1 points over c in
+/// [c0, c1], the designs solved in parallel.
+pub fn plateau_curves(
+    p: &ModelParams,
+    a: &[f64],
+    t: &[f64],
+    c: (f64, f64),
+    n: usize,
+) -> Vec<ModelCurve> {
+    let cs: Vec<f64> = (0..=n)
+        .map(|i| c.0 + (c.1 - c.0) * i as f64 / n.max(1) as f64)
+        .collect();
+    let mut curves = Vec::new();
+    for &a_mm in a {
+        for &t_mm in t {
+            let designs: Vec<RunParams> = cs
+                .iter()
+                .map(|&c_mm| RunParams { a_mm, c_mm, t_mm })
+                .collect();
+            let points = predict_all(p, &designs)
+                .into_iter()
+                .zip(&cs)
+                .filter_map(|(r, &c)| r.ok().map(|pr| (c, pr.peak_magnitude())))
+                .collect();
+            curves.push(ModelCurve { a_mm, t_mm, points });
+        }
+    }
+    curves
 }
 
 impl Prediction {

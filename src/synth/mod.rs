@@ -78,6 +78,51 @@ pub fn model_response(p: &crate::model::ModelParams, params: &RunParams) -> Resu
     })
 }
 
+/// Where the synthetic runs' responses come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Responses {
+    /// The physics model's prediction (calibrated preset) per run.
+    Model,
+    /// A response table: the shipped one (None) or a file.
+    Table(Option<PathBuf>),
+}
+
+/// The runs to synthesise: each design with its response.
+pub fn run_specs(params: &[RunParams], from: &Responses) -> Result<Vec<RunSpec>> {
+    match from {
+        Responses::Model => {
+            let model = crate::model::ModelParams::preset(crate::model::Preset::Calibrated);
+            params
+                .iter()
+                .map(|p| {
+                    Ok(RunSpec {
+                        params: *p,
+                        response: model_response(&model, p)?,
+                    })
+                })
+                .collect()
+        }
+        Responses::Table(file) => {
+            let table = match file {
+                Some(f) => ResponseTable::load(f)?,
+                None => ResponseTable::builtin(),
+            };
+            params
+                .iter()
+                .map(|p| {
+                    let response = table.response(p).ok_or_else(|| {
+                        Error::BadValue(format!("run {p}: the response table has no row for it"))
+                    })?;
+                    Ok(RunSpec {
+                        params: *p,
+                        response,
+                    })
+                })
+                .collect()
+        }
+    }
+}
+
 /// The hand-made response table shipped with the project.
 const DEFAULT_TABLE: &str = include_str!("../../datasets/synth_responses.csv");
 

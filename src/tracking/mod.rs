@@ -5,9 +5,7 @@
 //! the top plate's pose per frame. A frame with a marker missing or a poor
 //! fit is flagged, never filled in.
 
-mod source;
-
-pub use source::{decode_only, Frame, Source, SourceInfo};
+use crate::source::{self, Source};
 
 use crate::calibration::{CameraFile, PlaneFix};
 use crate::camera::Intrinsics;

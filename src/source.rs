@@ -1,11 +1,12 @@
-//! Frame sources: a video decoded sequentially by OpenCV's videoio (never
-//! seeking), or a folder of still frames, delivered as grey frames on a
-//! decoding thread so that decoding and tracking overlap.
+//! Frames in, for calibration and tracking alike: a video decoded
+//! sequentially by OpenCV's videoio (never seeking), or a folder of still
+//! frames, delivered in order on a decoding thread so that decoding and
+//! the work on the frames overlap.
 
 use crate::error::{Error, Result};
 use opencv::core::Mat;
 use opencv::prelude::*;
-use opencv::videoio;
+use opencv::{imgcodecs, videoio};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, Receiver};
 use std::thread::JoinHandle;
@@ -13,6 +14,8 @@ use std::thread::JoinHandle;
 /// One decoded frame, as the decoder gave it (colour or grey).
 pub struct Frame {
     pub index: usize,
+    /// The file it came from, for a folder of frames.
+    pub file: Option<PathBuf>,
     /// Timestamp from the container (s), or index / fps.
     pub t_s: f64,
     pub image: Mat,
@@ -41,6 +44,39 @@ enum Kind {
     Stills(Vec<PathBuf>),
 }
 
+/// The image files of a folder (PNG and JPEG), sorted by name.
+pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension()
+                .and_then(|e| e.to_str())
+                .map(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg"))
+                .unwrap_or(false)
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(Error::bad_file(dir, "no PNG or JPEG frames in this folder"));
+    }
+    Ok(files)
+}
+
+/// Reads a frame as 8-bit grey, or says which file is unreadable.
+pub fn read_gray(path: &Path) -> Result<Mat> {
+    let name = path.to_string_lossy();
+    let img = imgcodecs::imread(&*name, imgcodecs::IMREAD_GRAYSCALE)
+        .map_err(Error::cv(format!("reading {name}")))?;
+    if img.empty() {
+        return Err(Error::bad_file(
+            path,
+            "not a readable image (missing, truncated or not PNG/JPEG)",
+        ));
+    }
+    Ok(img)
+}
+
 /// An opened source.
 pub struct Source {
     kind: Kind,
@@ -51,8 +87,8 @@ impl Source {
     /// Opens a video file or a folder of PNG/JPEG frames (at `fps`).
     pub fn open(path: &Path, stills_fps: f64) -> Result<Source> {
         if path.is_dir() {
-            let files = crate::calibration::image_files(path)?;
-            let first = crate::calibration::read_gray(&files[0])?;
+            let files = image_files(path)?;
+            let first = read_gray(&files[0])?;
             return Ok(Source {
                 info: SourceInfo {
                     fps: stills_fps,
@@ -105,6 +141,11 @@ impl Source {
         })
     }
 
+    /// Whether this is a video (else a folder of frames).
+    pub fn is_video(&self) -> bool {
+        matches!(self.kind, Kind::Video(_))
+    }
+
     /// Starts decoding on its own thread; frames arrive in order on the
     /// receiver, and the thread's result says how decoding ended.
     pub fn start(self) -> (Receiver<Frame>, JoinHandle<Result<End>>) {
@@ -114,9 +155,10 @@ impl Source {
             match self.kind {
                 Kind::Stills(files) => {
                     for (index, f) in files.iter().enumerate() {
-                        let image = crate::calibration::read_gray(f)?;
+                        let image = read_gray(f)?;
                         let frame = Frame {
                             index,
+                            file: Some(f.clone()),
                             t_s: index as f64 / fps,
                             image,
                         };
@@ -149,6 +191,7 @@ impl Source {
                         last_t = t_s;
                         let frame = Frame {
                             index,
+                            file: None,
                             t_s,
                             image: m,
                         };

@@ -1,0 +1,411 @@
+//! Command-line interface: parses the arguments (`args`), runs the
+//! library's job for the command, shows progress and prints the results,
+//! and turns errors into messages and exit codes (README, "Exit codes").
+
+mod args;
+mod model_args;
+mod synth_args;
+
+use anyhow::{Context, Result};
+use args::{
+    AnalyseArgs, BatchArgs, BenchArgs, CalibrateArgs, Cli, Command, MergeArgs, ModelAction,
+    ModelArgs, SynthArgs,
+};
+use clap::Parser;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::collections::HashMap;
+use std::io::IsTerminal;
+use std::sync::Mutex;
+use tracker::params::RunParams;
+use tracker::protocol::Protocol;
+
+/// Runs the CLI; returns the process exit code.
+pub fn run() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    let done = |r: Result<()>| r.map(|()| Exit::Done);
+    let result = match &cli.command {
+        Command::Synth(a) => done(synth_cmd(a, cli.quiet)),
+        Command::Calibrate(a) => done(calibrate_cmd(a, cli.quiet)),
+        Command::Analyse(a) => analyse_cmd(a, cli.quiet),
+        Command::Bench(a) => done(bench_cmd(a, cli.quiet)),
+        Command::Model(a) => done(model_cmd(a, cli.quiet)),
+        Command::Batch(a) => batch_cmd(a, cli.quiet),
+        Command::Merge(a) => done(merge_cmd(a, cli.quiet)),
+    };
+    match result {
+        Ok(Exit::Done) => 0,
+        Ok(Exit::Unclear) => 3,
+        Err(e) => {
+            eprintln!("tracker: error: {e:#}");
+            2
+        }
+    }
+}
+
+/// How a command that ran to the end went: 0, or 3 when the outputs are
+/// written but a run's class is `unclear` (README, "Exit codes").
+enum Exit {
+    Done,
+    Unclear,
+}
+
+/// A progress bar on stderr when it is a terminal and not `--quiet`.
+fn progress(len: u64, quiet: bool, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    if quiet || !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {per_sec} eta {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// A plain log line, unless `--quiet` (schedulers have no terminal).
+fn log(quiet: bool, msg: &str) {
+    if !quiet {
+        eprintln!("{msg}");
+    }
+}
+
+fn synth_cmd(a: &SynthArgs, quiet: bool) -> Result<()> {
+    let opts = a.options()?;
+    let frames = opts.total_frames();
+    let bar = progress(frames, quiet, "synth");
+    let start = std::time::Instant::now();
+    let written = tracker::synth::write_campaign(&opts, &|n| bar.inc(n))
+        .with_context(|| format!("synthesising into {}", a.out.display()))?;
+    bar.finish_and_clear();
+    log(
+        quiet,
+        &format!(
+            "synth: wrote {} files into {} ({} runs, {} frames, {:.1} s)",
+            written.len(),
+            a.out.display(),
+            opts.runs.len(),
+            frames,
+            start.elapsed().as_secs_f64()
+        ),
+    );
+    Ok(())
+}
+
+fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
+    let rig = tracker::rig::Rig::load(&a.rig)?;
+    let job = a.job()?;
+    let bar = progress(0, quiet, "frames");
+    let done = tracker::pipeline::calibrate(&a.input, &rig, &a.rig, &job, &a.out, &|i, n| {
+        bar.set_length(n);
+        bar.set_position(i);
+    })
+    .with_context(|| format!("calibrating from {}", a.input.display()))?;
+    bar.finish_and_clear();
+    if quiet {
+        // Quiet drops the summary, never what the user must know.
+        for w in &done.cam.warnings {
+            eprintln!("warning: {w}");
+        }
+    } else {
+        print!(
+            "{}",
+            tracker::calibration::summary(&done.cam, &done.det, &rig)
+        );
+        for p in &done.written {
+            println!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
+    use tracker::calibration::CameraFile;
+    let params = a.run_params()?;
+    let cam = CameraFile::load(&a.calib)
+        .with_context(|| format!("loading the calibration {}", a.calib.display()))?;
+    let rig = tracker::rig::Rig::load(&a.rig)?;
+    let protocol_file = a
+        .protocol
+        .clone()
+        .or_else(|| Protocol::file_for_video(&a.video));
+    let opts = a.run.options(protocol_file.as_deref())?;
+    let (voltage, beside) = a.voltage_log(&params);
+    if let (Some(v), true) = (&voltage, beside) {
+        log(
+            quiet,
+            &format!(
+                "analyse: using the voltage log {} (found beside the runs; --no-voltage to ignore it)",
+                v.display()
+            ),
+        );
+    }
+    let bar = progress(0, quiet, params.name().as_str());
+    let input = tracker::pipeline::RunInput {
+        params,
+        video: a.video.clone(),
+        voltage,
+        cam: &cam,
+        cam_path: &a.calib,
+        rig: &rig,
+        rig_path: &a.rig,
+    };
+    let dir = a.out.join(params.name());
+    let (track, summary) = tracker::pipeline::process_run(&input, &opts, &dir, &|i, n| {
+        bar.set_length(n.max(i) as u64);
+        bar.set_position(i as u64);
+    })?;
+    bar.finish_and_clear();
+    if !quiet {
+        println!(
+            "{}: {} frames, {} flagged, {:.0} frames/s; base plate at {:.3} deg (fit {:.3} mm)",
+            params.name(),
+            track.frames,
+            track.frames_flagged,
+            track.frames_per_second,
+            track.base_angle_deg,
+            track.base_residual_mm
+        );
+        if let Some(why) = &track.stopped {
+            println!("warning: {why}");
+        }
+        println!("wrote {}", dir.display());
+    }
+    let summary = summary?;
+    if !quiet {
+        print!("{}", summary.text());
+    }
+    if summary.class == "unclear" {
+        eprintln!(
+            "warning: {}: class unclear: {}",
+            summary.run, summary.reason
+        );
+        return Ok(Exit::Unclear);
+    }
+    Ok(Exit::Done)
+}
+
+fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
+    let dir = match &a.dir {
+        Some(d) => d.clone(),
+        None => std::env::temp_dir().join(format!("tracker-bench-{}", std::process::id())),
+    };
+    let video = tracker::bench::video(&dir, a.duration, &|m| log(quiet, m))?;
+    print!("{}", tracker::bench::run(&video, a.rounds)?);
+    if let Some(c) = &a.campaign {
+        print!("{}", tracker::bench::batch(c)?);
+    }
+    Ok(())
+}
+
+fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
+    use tracker::model;
+    let setup = match &a.action {
+        None => &a.setup,
+        Some(ModelAction::Grid { setup, .. }) | Some(ModelAction::Optimise { setup, .. }) => setup,
+    };
+    let (p, preset) = setup.common.params()?;
+    let out = &setup.out;
+    match &a.action {
+        None => {
+            let Some(name) = &a.params else {
+                anyhow::bail!("tracker model needs --params (e.g. --params a15c18t135), or a subcommand: grid, optimise");
+            };
+            let pr = model::predict(&p, &RunParams::parse(name)?)?;
+            print!("{}", pr.describe(&p, preset));
+            tracker::report::write_design(out, &pr)?;
+            log(
+                quiet,
+                &format!(
+                    "wrote {0}/{1}_sweep.png, .svg and {0}/{1}.json",
+                    out.display(),
+                    pr.params.name()
+                ),
+            );
+        }
+        Some(ModelAction::Grid { c, a: av, t, .. }) => {
+            let designs = model::grid_designs(av, c, t);
+            let start = std::time::Instant::now();
+            let preds = model::predict_all(&p, &designs);
+            let secs = start.elapsed().as_secs_f64();
+            tracker::report::write_grid(out, &p, preset, &designs, &preds)?;
+            print!("{}", model::grid_text(&designs, &preds));
+            log(
+                quiet,
+                &format!(
+                    "{} designs in {secs:.2} s; wrote {}/predictions.{{parquet,csv,png,svg}}",
+                    designs.len(),
+                    out.display()
+                ),
+            );
+        }
+        Some(action @ ModelAction::Optimise { .. }) => {
+            print!("{}", model::optimise(&p, &action.search()?).describe());
+        }
+    }
+    Ok(())
+}
+
+/// Progress of a batch: a bar per active run under one overall, or plain
+/// log lines when stderr is not a terminal.
+struct BatchProgress {
+    multi: MultiProgress,
+    overall: ProgressBar,
+    bars: Mutex<HashMap<String, ProgressBar>>,
+    start: std::time::Instant,
+    quiet: bool,
+}
+
+impl BatchProgress {
+    fn new(runs: usize, quiet: bool) -> BatchProgress {
+        let multi = MultiProgress::new();
+        let terminal = !quiet && std::io::stderr().is_terminal();
+        if !terminal {
+            multi.set_draw_target(ProgressDrawTarget::hidden());
+        }
+        let overall = multi.add(progress(runs as u64, true, "runs"));
+        if terminal {
+            overall.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        BatchProgress {
+            multi,
+            overall,
+            bars: Mutex::new(HashMap::new()),
+            start: std::time::Instant::now(),
+            quiet,
+        }
+    }
+
+    /// Told (run, frame, frames) as runs go, and (run, 1, 1) when one ends.
+    fn update(&self, run: &str, i: usize, n: usize) {
+        let mut b = self.bars.lock().expect("not poisoned");
+        if i == n && n == 1 {
+            if let Some(bar) = b.remove(run) {
+                bar.finish_and_clear();
+                self.multi.remove(&bar);
+            }
+            self.overall.inc(1);
+            let secs = self.start.elapsed().as_secs_f64();
+            log(self.quiet, &format!("batch: {run} done ({secs:.0} s)"));
+            return;
+        }
+        let bar = b
+            .entry(run.to_string())
+            .or_insert_with(|| self.multi.add(progress(n as u64, self.quiet, run)));
+        bar.set_length(n.max(i) as u64);
+        bar.set_position(i as u64);
+    }
+}
+
+fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
+    use tracker::batch::{self, Shard};
+    let lay = batch::layout(&a.campaign)?;
+    let rig_path = a.rig.clone().unwrap_or_else(|| lay.rig.clone());
+    let rig = tracker::rig::Rig::load(&rig_path)?;
+    for p in &lay.problems {
+        log(quiet, &format!("batch: {p}"));
+    }
+    let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
+    let (cam_path, calibrated) =
+        batch::campaign_calibration(&lay, a.calib.as_deref(), &a.out, &rig, &rig_path)?;
+    if calibrated {
+        log(
+            quiet,
+            &format!(
+                "batch: calibrated from {} into {}",
+                lay.frames.display(),
+                cam_path.display()
+            ),
+        );
+    }
+    let cam = tracker::calibration::CameraFile::load(&cam_path)
+        .with_context(|| format!("loading the calibration {}", cam_path.display()))?;
+    let protocol_file = a
+        .protocol
+        .clone()
+        .or_else(|| Protocol::file_for_campaign(&a.campaign));
+    let opts = batch::CampaignOptions {
+        out: a.out.clone(),
+        jobs: a.jobs()?,
+        force: a.force,
+        shard,
+        run: a.run.options(protocol_file.as_deref())?,
+    };
+    let shown = BatchProgress::new(batch::shard_jobs(&lay.jobs, shard).len(), quiet);
+    let outcome = batch::run_campaign(
+        &lay.jobs,
+        &cam,
+        &cam_path,
+        &rig,
+        &rig_path,
+        &opts,
+        &|r, i, n| shown.update(r, i, n),
+    );
+    shown.overall.finish_and_clear();
+    let secs = shown.start.elapsed().as_secs_f64();
+    log(
+        quiet,
+        &format!(
+            "batch: {} analysed, {} up to date, {} failed in {secs:.1} s ({:.0} frames/s)",
+            outcome.done.len(),
+            outcome.skipped.len(),
+            outcome.failed.len(),
+            outcome.frames as f64 / secs.max(1e-9)
+        ),
+    );
+    let merged = a.out.join("report.html").is_file() && a.out.join("campaign.parquet").is_file();
+    let mut unclear = Vec::new();
+    if shard.is_none() && (!outcome.done.is_empty() || !outcome.failed.is_empty() || !merged) {
+        let (mp, _) = a.run.model.params()?;
+        let rows = batch::merge(&a.out, &outcome.failed, Some(&mp))?;
+        print_campaign(&rows, &a.out, quiet);
+        unclear = rows
+            .iter()
+            .filter(|r| r.class == "unclear")
+            .map(|r| r.run.clone())
+            .collect();
+    }
+    for (run, why) in &outcome.failed {
+        eprintln!("tracker: run {run} failed: {why}");
+    }
+    if !outcome.failed.is_empty() || !lay.problems.is_empty() {
+        anyhow::bail!(
+            "{} run(s) failed, {} file(s) not usable",
+            outcome.failed.len(),
+            lay.problems.len()
+        );
+    }
+    if !unclear.is_empty() {
+        eprintln!(
+            "warning: class unclear for {} run(s): {} (reasons in campaign.csv and report.html)",
+            unclear.len(),
+            unclear.join(", ")
+        );
+        return Ok(Exit::Unclear);
+    }
+    Ok(Exit::Done)
+}
+
+fn print_campaign(rows: &[tracker::summary::RunSummary], out: &std::path::Path, quiet: bool) {
+    if !quiet {
+        print!("{}", tracker::summary::campaign_text(rows));
+        println!(
+            "wrote {}/campaign.{{parquet,csv}}, figures and report.html",
+            out.display()
+        );
+    }
+}
+
+fn merge_cmd(a: &MergeArgs, quiet: bool) -> Result<()> {
+    let (mp, _) = a.model.params()?;
+    let rows = tracker::batch::merge(&a.out, &[], Some(&mp))?;
+    print_campaign(&rows, &a.out, quiet);
+    Ok(())
+}

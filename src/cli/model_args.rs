@@ -1,0 +1,137 @@
+//! The arguments of `tracker model`, and their validation.
+
+use anyhow::{bail, Result};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(args_conflicts_with_subcommands = true)]
+pub(super) struct ModelArgs {
+    #[command(subcommand)]
+    pub(super) action: Option<ModelAction>,
+    /// The design, e.g. a15c18t135.
+    #[arg(long)]
+    pub(super) params: Option<String>,
+    #[command(flatten)]
+    pub(super) setup: ModelSetup,
+}
+
+/// The model's parameters: preset, file, overrides.
+#[derive(Parser, Clone)]
+pub(super) struct ModelCommon {
+    /// Model parameter preset: calibrated (kappa 1.1615) or literal (kappa 1).
+    #[arg(long = "preset", default_value = "calibrated")]
+    pub(super) model_preset: String,
+    /// Override a model parameter: NAME=VALUE (SI units), repeatable.
+    #[arg(long = "set")]
+    pub(super) sets: Vec<String>,
+    /// TOML file of NAME = VALUE model parameter overrides.
+    #[arg(long)]
+    pub(super) model_file: Option<PathBuf>,
+}
+
+/// The model's parameters and where its outputs go.
+#[derive(Parser, Clone)]
+pub(super) struct ModelSetup {
+    #[command(flatten)]
+    pub(super) common: ModelCommon,
+    /// Output folder for tables and figures.
+    #[arg(long, default_value = "results/model")]
+    pub(super) out: PathBuf,
+}
+
+#[derive(Subcommand)]
+pub(super) enum ModelAction {
+    /// Predict a grid of designs (default: the campaign's 32 plus c = 27).
+    Grid {
+        #[command(flatten)]
+        setup: ModelSetup,
+        #[arg(long, value_delimiter = ',', default_value = "18,21,24,27,30")]
+        c: Vec<f64>,
+        #[arg(long, value_delimiter = ',', default_value = "15,18")]
+        a: Vec<f64>,
+        #[arg(long, value_delimiter = ',', default_value = "1.35,1.40,1.45,1.50")]
+        t: Vec<f64>,
+    },
+    /// Search for the largest reversible peak within limits.
+    Optimise {
+        #[command(flatten)]
+        setup: ModelSetup,
+        #[arg(long, value_delimiter = ',', num_args = 2, default_value = "12,20")]
+        a_range: Vec<f64>,
+        #[arg(long, value_delimiter = ',', num_args = 2, default_value = "15,32")]
+        c_range: Vec<f64>,
+        #[arg(long, value_delimiter = ',', num_args = 2, default_value = "1.25,1.60")]
+        t_range: Vec<f64>,
+        /// Grid step of a and c (mm).
+        #[arg(long, default_value_t = 1.0)]
+        step: f64,
+        /// Grid step of t_B (mm).
+        #[arg(long, default_value_t = 0.05)]
+        t_step: f64,
+        /// Largest roll strain allowed (stretch - 1).
+        #[arg(long, default_value_t = 0.5)]
+        max_strain: f64,
+        /// Largest electric field allowed (V/um).
+        #[arg(long, default_value_t = 80.0)]
+        max_field: f64,
+        /// Only designs that hold their angle without power.
+        #[arg(long)]
+        require_bistable: bool,
+    },
+}
+
+impl ModelCommon {
+    /// The model's parameters: the preset, then the file, then `--set`.
+    pub(super) fn params(&self) -> Result<(tracker::model::ModelParams, tracker::model::Preset)> {
+        Ok(tracker::model::ModelParams::compose(
+            &self.model_preset,
+            self.model_file.as_deref(),
+            &self.sets,
+        )?)
+    }
+}
+
+impl ModelAction {
+    /// The search of `model optimise`, its ranges and steps checked.
+    pub(super) fn search(&self) -> Result<tracker::model::Search> {
+        let ModelAction::Optimise {
+            a_range,
+            c_range,
+            t_range,
+            step,
+            t_step,
+            max_strain,
+            max_field,
+            require_bistable,
+            ..
+        } = self
+        else {
+            bail!("not an optimise action");
+        };
+        for (name, v) in [("--step", *step), ("--t-step", *t_step)] {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("{name} must be a positive number of millimetres, not {v}");
+            }
+        }
+        for (name, r) in [
+            ("--a-range", a_range),
+            ("--c-range", c_range),
+            ("--t-range", t_range),
+        ] {
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] > 0.0 && r[0] <= r[1]) {
+                bail!("{name}: expected MIN,MAX with 0 < MIN <= MAX");
+            }
+        }
+        Ok(tracker::model::Search {
+            a_mm: (a_range[0], a_range[1]),
+            c_mm: (c_range[0], c_range[1]),
+            t_mm: (t_range[0], t_range[1]),
+            step_mm: *step,
+            t_step_mm: *t_step,
+            max_strain: *max_strain,
+            max_field_v_per_um: *max_field,
+            require_bistable: *require_bistable,
+        })
+    }
+}

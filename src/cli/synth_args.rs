@@ -1,0 +1,198 @@
+//! The arguments of `tracker synth`, and their validation into what to
+//! synthesise.
+
+use super::args::FirstSide;
+use anyhow::{bail, Result};
+use clap::{Parser, ValueEnum};
+use std::path::PathBuf;
+use tracker::params::RunParams;
+use tracker::protocol::Protocol;
+use tracker::synth::{self, Effects, VideoFormat};
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(super) enum Format {
+    Mp4,
+    Avi,
+}
+
+#[derive(Parser)]
+pub(super) struct SynthArgs {
+    /// Campaign folder to write.
+    pub(super) out: PathBuf,
+    /// Runs to render, by name (comma-separated), e.g. a15c18t135,a18c30t150.
+    #[arg(long, value_delimiter = ',', conflicts_with = "campaign")]
+    pub(super) runs: Vec<String>,
+    /// Render all 32 runs of a campaign.
+    #[arg(long)]
+    pub(super) campaign: bool,
+    /// Camera preset.
+    #[arg(long, value_enum, default_value = "720p")]
+    pub(super) preset: Preset,
+    #[arg(long, default_value_t = 30.0)]
+    pub(super) fps: f64,
+    /// Length of each run (s).
+    #[arg(long, default_value_t = 26.0, conflicts_with = "periods")]
+    pub(super) duration: f64,
+    /// Length of each run in whole periods (two activations each) after
+    /// its lead-in, plus half a second.
+    #[arg(long)]
+    pub(super) periods: Option<usize>,
+    /// Idle lead-in before the first activation (s): one value, or MIN,MAX
+    /// to draw one per run. Negative starts the video inside the protocol.
+    #[arg(long, value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true, default_value = "1,3")]
+    pub(super) leadin: Vec<f64>,
+    /// Which roll fires first: left, right, or random per run (recorded
+    /// in truth/runs.csv).
+    #[arg(long, value_enum, default_value = "random")]
+    pub(super) first: FirstSide,
+    /// Protocol: seconds on per activation.
+    #[arg(long, default_value_t = 2.0)]
+    pub(super) on: f64,
+    /// Protocol: seconds off between activations.
+    #[arg(long, default_value_t = 4.0)]
+    pub(super) off: f64,
+    /// Where a run starts: natural (bi-stable designs held, others
+    /// upright), rest, or held (bi-stable and latched designs held on the
+    /// side opposite the first activation).
+    #[arg(long, value_enum, default_value = "natural")]
+    pub(super) start: StartArg,
+    /// Sensor noise, standard deviation in grey levels.
+    #[arg(long, default_value_t = Effects::default().noise_sigma)]
+    pub(super) noise: f64,
+    /// Optical blur, Gaussian standard deviation in pixels.
+    #[arg(long, default_value_t = Effects::default().blur_sigma)]
+    pub(super) blur: f64,
+    /// Exposure time (s) over which motion blurs; 0 for none.
+    #[arg(long, default_value_t = Effects::default().exposure_s)]
+    pub(super) exposure: f64,
+    /// H.264 constant rate factor (MJPEG: quality crf/8).
+    #[arg(long, default_value_t = Effects::default().crf)]
+    pub(super) crf: u32,
+    /// No noise, blur, motion blur, and near-lossless compression.
+    #[arg(long)]
+    pub(super) clean: bool,
+    #[arg(long, value_enum, default_value = "mp4")]
+    pub(super) format: Format,
+    /// Calibration stills of the static rig.
+    #[arg(long, default_value_t = 4)]
+    pub(super) stills: usize,
+    /// Frames of a single hand-held board.
+    #[arg(long, default_value_t = 20)]
+    pub(super) handheld: usize,
+    /// Where each run's class, peak and held angle come from: the physics
+    /// model (calibrated preset) or a table.
+    #[arg(long, value_enum, default_value = "model")]
+    pub(super) responses: Responses,
+    /// Response table (run,class,peak_deg,held_deg) for --responses table
+    /// (default: datasets/synth_responses.csv, shipped).
+    #[arg(long)]
+    pub(super) table: Option<PathBuf>,
+    /// Cover the top plate's left dot for COUNT frames from FIRST: FIRST,COUNT.
+    #[arg(long, value_delimiter = ',', num_args = 2)]
+    pub(super) occlude: Vec<usize>,
+    #[arg(long, default_value_t = 1)]
+    pub(super) seed: u64,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(super) enum StartArg {
+    Natural,
+    Rest,
+    Held,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(super) enum Responses {
+    Model,
+    Table,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(super) enum Preset {
+    #[value(name = "720p")]
+    P720,
+    #[value(name = "1080p")]
+    P1080,
+}
+
+impl SynthArgs {
+    /// What to synthesise.
+    pub(super) fn options(&self) -> Result<synth::Options> {
+        let params: Vec<RunParams> = if self.campaign {
+            RunParams::campaign()
+        } else if self.runs.is_empty() {
+            vec![
+                RunParams::parse("a15c18t135")?,
+                RunParams::parse("a18c30t150")?,
+            ]
+        } else {
+            self.runs
+                .iter()
+                .map(|r| RunParams::parse(r))
+                .collect::<tracker::Result<_>>()?
+        };
+        let from = match (self.responses, &self.table) {
+            (Responses::Model, None) => synth::Responses::Model,
+            (_, table) => synth::Responses::Table(table.clone()),
+        };
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            bail!("--fps must be a positive number");
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            bail!("--duration must be a positive number");
+        }
+        if self.periods == Some(0) {
+            bail!("--periods must be at least 1");
+        }
+        let leadin = match self.leadin.as_slice() {
+            [x] if x.is_finite() => (*x, *x),
+            [lo, hi] if lo.is_finite() && hi.is_finite() && lo <= hi => (*lo, *hi),
+            _ => bail!("--leadin: expected S or MIN,MAX with MIN <= MAX"),
+        };
+        let protocol = Protocol {
+            on_s: self.on,
+            off_s: self.off,
+            first: self.first.side(),
+            ..Protocol::default()
+        };
+        protocol.validate("--on/--off")?;
+        Ok(synth::Options {
+            out: self.out.clone(),
+            runs: synth::run_specs(&params, &from)?,
+            hd: self.preset == Preset::P1080,
+            fps: self.fps,
+            length: match self.periods {
+                Some(n) => synth::Length::Periods(n),
+                None => synth::Length::Seconds(self.duration),
+            },
+            protocol,
+            leadin_s: leadin,
+            start: match self.start {
+                StartArg::Natural => synth::StartRule::Natural,
+                StartArg::Rest => synth::StartRule::Rest,
+                StartArg::Held => synth::StartRule::Held,
+            },
+            effects: if self.clean {
+                Effects::clean()
+            } else {
+                Effects {
+                    noise_sigma: self.noise,
+                    blur_sigma: self.blur,
+                    exposure_s: self.exposure,
+                    crf: self.crf,
+                }
+            },
+            format: match self.format {
+                Format::Mp4 => VideoFormat::Mp4,
+                Format::Avi => VideoFormat::Avi,
+            },
+            stills: self.stills,
+            handheld: self.handheld,
+            seed: self.seed,
+            occlude: match self.occlude.as_slice() {
+                [f, n] => Some((*f, *n)),
+                _ => None,
+            },
+        })
+    }
+}

@@ -1,0 +1,283 @@
+//! The jobs the commands run, end to end with their outputs: the camera's
+//! calibration (`calibrate`, and a batch's), and the per-run pipeline that
+//! `analyse` runs for one video and `batch` for each run of a campaign:
+//! track the markers, segment and classify the cycles, join the model's
+//! prediction, and write the run's tables, summary and figure.
+
+use crate::calibration::{self, CameraFile};
+use crate::cycles::{self, Cycles, Series, Thresholds, VoltageLog};
+use crate::error::{Error, Result};
+use crate::model::{ModelParams, Preset};
+use crate::params::RunParams;
+use crate::protocol::{Protocol, Side};
+use crate::report::AngleFigure;
+use crate::rig::Rig;
+use crate::summary::{ModelJoin, RunSummary};
+use crate::tracking::{self, Track};
+use std::path::{Path, PathBuf};
+
+/// How to calibrate: the fit's options, the corner refinement, which
+/// frames of a video (every `every`-th), and the file fixed intrinsics
+/// came from (for messages).
+#[derive(Debug, Clone, Default)]
+pub struct CalibrationJob {
+    pub options: calibration::Options,
+    pub refine: calibration::Refine,
+    pub every: usize,
+    pub fixed_from: Option<PathBuf>,
+}
+
+/// A finished calibration: the camera, the boards it came from, and the
+/// files written.
+pub struct Calibrated {
+    pub cam: CameraFile,
+    pub det: calibration::Detections,
+    pub written: Vec<PathBuf>,
+}
+
+/// `tracker calibrate` (and a batch's calibration): finds the boards of `rig` in `input`, calibrates,
+/// and writes the camera file `out` (YAML and its JSON twin) and
+/// `<out>_residuals.png` beside it. Fixed intrinsics must be for the
+/// frames' size.
+pub fn calibrate(
+    input: &Path,
+    rig: &Rig,
+    rig_path: &Path,
+    job: &CalibrationJob,
+    out: &Path,
+    progress: &dyn Fn(u64, u64),
+) -> Result<Calibrated> {
+    let det = calibration::detect(input, rig, job.every, &job.refine, progress)?;
+    if let Some(f) = &job.options.fixed {
+        if (f.width, f.height) != (det.width, det.height) {
+            let from = job
+                .fixed_from
+                .as_deref()
+                .unwrap_or(Path::new("the intrinsics"));
+            return Err(Error::bad_file(
+                from,
+                format!(
+                    "intrinsics are for {}x{} frames but {} has {}x{}",
+                    f.width,
+                    f.height,
+                    input.display(),
+                    det.width,
+                    det.height
+                ),
+            ));
+        }
+    }
+    let cam = calibration::calibrate(&det, rig, rig_path, &job.options)?;
+    let mut written = cam.write(out)?;
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let fig = out.with_file_name(format!("{stem}_residuals.png"));
+    let res = calibration::residuals(&cam, &det, rig)?;
+    crate::report::residuals_figure(
+        &res,
+        (cam.image_width, cam.image_height),
+        cam.avg_reprojection_error,
+        &fig,
+    )?;
+    written.push(fig);
+    Ok(Calibrated { cam, det, written })
+}
+
+/// Everything a run's analysis depends on besides its video and log.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    pub tracking: tracking::Options,
+    pub protocol: Protocol,
+    /// Where the protocol came from (recorded in the summary's notes).
+    pub protocol_source: String,
+    pub thresholds: Thresholds,
+    pub voltage_columns: [String; 3],
+    pub model: Option<(ModelParams, Preset)>,
+}
+
+impl RunOptions {
+    /// A text that changes whenever an option that changes the outputs does.
+    pub fn fingerprint(&self) -> String {
+        format!(
+            "{:?}|{:?}|{:?}|{:?}|{:?}|{}",
+            self.tracking,
+            self.protocol,
+            self.thresholds,
+            self.voltage_columns,
+            self.model.map(|m| (
+                serde_json::to_string(&m.0).unwrap_or_default(),
+                m.1.as_str()
+            )),
+            env!("CARGO_PKG_VERSION")
+        )
+    }
+}
+
+/// The inputs of one run.
+#[derive(Debug, Clone)]
+pub struct RunInput<'a> {
+    pub params: RunParams,
+    pub video: PathBuf,
+    pub voltage: Option<PathBuf>,
+    pub cam: &'a CameraFile,
+    pub cam_path: &'a Path,
+    pub rig: &'a Rig,
+    pub rig_path: &'a Path,
+}
+
+/// Analyses one run into `dir`: `angles.parquet/.csv` and `track.json`
+/// first, then `cycles.parquet/.csv`, `summary.json` and `angle.png/.svg`.
+/// When the cycles cannot be measured the angle series stays written and
+/// the error says why.
+pub fn process_run(
+    input: &RunInput,
+    opts: &RunOptions,
+    dir: &Path,
+    progress: &dyn Fn(usize, usize),
+) -> Result<(Track, Result<RunSummary>)> {
+    let track = tracking::analyse(
+        &input.video,
+        input.cam,
+        input.cam_path,
+        input.rig,
+        input.rig_path,
+        &opts.tracking,
+        progress,
+    )?;
+    track.write(dir)?;
+    let summary = summarise(input, opts, &track, dir);
+    Ok((track, summary))
+}
+
+fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> Result<RunSummary> {
+    let log = match &input.voltage {
+        Some(p) => {
+            let c = &opts.voltage_columns;
+            Some(VoltageLog::load(p, [&c[0], &c[1], &c[2]])?)
+        }
+        None => None,
+    };
+    let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
+    let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
+    let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
+    let mut cyc = cycles::analyse(
+        &Series {
+            t: &t,
+            alpha: &alpha,
+        },
+        &opts.protocol,
+        log.as_ref(),
+        &opts.thresholds,
+        flagged,
+    );
+    let p = &opts.protocol;
+    let mut notes = vec![format!(
+        "protocol: {} s on, {} s off{}, from {}",
+        p.on_s,
+        p.off_s,
+        p.first
+            .map(|s| format!(", {} roll first", s.as_str()))
+            .unwrap_or_default(),
+        opts.protocol_source
+    )];
+    if let Some(v) = &input.voltage {
+        notes.push(format!("voltage log: {}", v.display()));
+    }
+    notes.append(&mut cyc.segmentation.notes);
+    cyc.segmentation.notes = notes;
+    crate::io::write_table(&mut cyc.table(), dir, "cycles")?;
+    let summary = summary(
+        &input.params,
+        &cyc,
+        track.frames,
+        track.frames_flagged,
+        opts.model.as_ref().map(|m| (&m.0, m.1)),
+    );
+    crate::io::write_json(&dir.join("summary.json"), &summary)?;
+    let title = format!(
+        "{}: {} (margin {:.2}), {} cycles",
+        input.params.name(),
+        cyc.class,
+        cyc.margin,
+        cyc.activations.len()
+    );
+    crate::report::write_figure(
+        &dir.join("angle"),
+        &AngleFigure {
+            t: &t,
+            alpha: &alpha,
+            cycles: &cyc,
+            title,
+        },
+    )?;
+    if cyc.activations.is_empty() {
+        return Err(Error::BadValue(format!(
+            "{}: no complete activation found ({}); the angle series is written",
+            input.params.name(),
+            cyc.reason
+        )));
+    }
+    Ok(summary)
+}
+
+/// The run's summary: its cycles per side, and the model's prediction for
+/// its parameters beside them (measured minus predicted on the plateau:
+/// the model is quasi-static).
+pub fn summary(
+    params: &RunParams,
+    cycles: &Cycles,
+    frames: usize,
+    flagged: usize,
+    model: Option<(&ModelParams, Preset)>,
+) -> RunSummary {
+    let l = cycles.side_stats(Side::Left);
+    let r = cycles.side_stats(Side::Right);
+    let measured_plateau = 0.5 * (l.plateau_deg.abs() + r.plateau_deg.abs());
+    let measured_held = 0.5 * (-l.held_deg + r.held_deg);
+    let model = model.map(|(mp, preset)| match crate::model::predict(mp, params) {
+        Ok(p) => ModelJoin {
+            preset: preset.as_str().into(),
+            predicted_plateau_deg: p.peak_magnitude(),
+            predicted_held_deg: p.held_magnitude(),
+            predicted_class: p.class.as_str().into(),
+            plateau_diff_deg: measured_plateau - p.peak_magnitude(),
+            held_diff_deg: measured_held - p.held_magnitude(),
+            error: None,
+            parameters: *mp,
+        },
+        Err(e) => ModelJoin {
+            preset: preset.as_str().into(),
+            predicted_plateau_deg: f64::NAN,
+            predicted_held_deg: f64::NAN,
+            predicted_class: "none".into(),
+            plateau_diff_deg: f64::NAN,
+            held_diff_deg: f64::NAN,
+            error: Some(e.to_string()),
+            parameters: *mp,
+        },
+    });
+    RunSummary {
+        run: params.name(),
+        a_mm: params.a_mm,
+        c_mm: params.c_mm,
+        t_mm: params.t_mm,
+        class: cycles.class.clone(),
+        margin: cycles.margin,
+        reason: cycles.reason.clone(),
+        cycles: cycles.activations.len(),
+        frames,
+        frames_flagged: flagged,
+        peak_left_deg: l.peak_deg,
+        plateau_left_deg: l.plateau_deg,
+        plateau_left_sd_deg: l.plateau_sd_deg,
+        held_left_deg: l.held_deg,
+        peak_right_deg: r.peak_deg,
+        plateau_right_deg: r.plateau_deg,
+        plateau_right_sd_deg: r.plateau_sd_deg,
+        held_right_deg: r.held_deg,
+        segmentation: cycles.segmentation.clone(),
+        model,
+    }
+}

@@ -1,0 +1,299 @@
+//! The campaign's figures and its one-page HTML report.
+
+use super::{chart, s, write_figure, Figure};
+use crate::error::Result;
+use crate::model::ModelCurve;
+use crate::summary::{distinct, RunSummary, COLUMNS};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The campaign's three figures: plateau against c (a panel per t_B, a
+/// series per a, the model's `curves` beside the points), plateau against
+/// t_B by class with the threshold angle per t_B, and measured against
+/// predicted.
+pub fn campaign_figures(out: &Path, rows: &[RunSummary], curves: &[ModelCurve]) -> Result<()> {
+    write_figure(&out.join("peak_vs_c"), &PeakVsC { rows, curves })?;
+    write_figure(&out.join("peak_vs_t"), &PeakVsT(rows))?;
+    write_figure(
+        &out.join("measured_vs_predicted"),
+        &MeasuredVsPredicted(rows),
+    )
+}
+
+struct PeakVsC<'a> {
+    rows: &'a [RunSummary],
+    curves: &'a [ModelCurve],
+}
+
+impl Figure for PeakVsC<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1200, 800)
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
+        let ts = distinct(self.rows, |r| r.t_mm);
+        let as_ = distinct(self.rows, |r| r.a_mm);
+        let cs = distinct(self.rows, |r| r.c_mm);
+        let (cmin, cmax) = (
+            cs.first().copied().unwrap_or(18.0) - 1.0,
+            cs.last().copied().unwrap_or(30.0) + 1.0,
+        );
+        let ymax = self
+            .rows
+            .iter()
+            .map(|r| r.plateau().max(r.model_plateau()))
+            .filter(|x| x.is_finite())
+            .fold(1.0, f64::max)
+            * 1.15;
+        let cols = 2usize;
+        let panels = root.split_evenly((ts.len().div_ceil(cols).max(1), cols));
+        for (panel, t) in panels.iter().zip(&ts) {
+            let mut chart = chart(
+                panel,
+                format!("t_B = {t:.2} mm"),
+                16,
+                cmin..cmax,
+                0.0..ymax,
+                "c (mm)",
+                "plateau angle (deg)",
+            )?;
+            for (k, a) in as_.iter().enumerate() {
+                let colour = Palette99::pick(k).to_rgba();
+                for curve in self
+                    .curves
+                    .iter()
+                    .filter(|m| (m.a_mm - a).abs() < 1e-9 && (m.t_mm - t).abs() < 1e-9)
+                {
+                    chart
+                        .draw_series(LineSeries::new(
+                            curve.points.iter().copied(),
+                            colour.mix(0.6).stroke_width(2),
+                        ))
+                        .map_err(s)?;
+                }
+                let pts: Vec<(f64, f64)> = self
+                    .rows
+                    .iter()
+                    .filter(|r| {
+                        (r.t_mm - t).abs() < 1e-9
+                            && (r.a_mm - a).abs() < 1e-9
+                            && r.plateau().is_finite()
+                    })
+                    .map(|r| (r.c_mm, r.plateau()))
+                    .collect();
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 5, colour.filled())))
+                    .map_err(s)?
+                    .label(format!("a = {a} mm (points measured, line model)"))
+                    .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(s)?;
+        }
+        Ok(())
+    }
+}
+
+struct PeakVsT<'a>(&'a [RunSummary]);
+
+impl Figure for PeakVsT<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
+        let rows = self.0;
+        let ts = distinct(rows, |r| r.t_mm);
+        let (t0, t1) = (
+            ts.first().copied().unwrap_or(1.35) - 0.03,
+            ts.last().copied().unwrap_or(1.5) + 0.03,
+        );
+        let ymax = rows
+            .iter()
+            .map(|r| r.plateau())
+            .filter(|x| x.is_finite())
+            .fold(1.0, f64::max)
+            * 1.15;
+        let mut chart = chart(
+            root,
+            "max angle against t_B, by class (bar: threshold angle)",
+            18,
+            t0..t1,
+            0.0..ymax,
+            "t_B (mm)",
+            "plateau angle (deg)",
+        )?;
+        for (class, colour) in [
+            ("monostable", RGBColor(70, 110, 220)),
+            ("bistable", RGBColor(220, 90, 60)),
+            ("latched", RGBColor(120, 40, 140)),
+            ("unclear", RGBColor(130, 130, 130)),
+        ] {
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.class == class && r.plateau().is_finite())
+                .map(|r| (r.t_mm, r.plateau()))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 5, colour.filled())))
+                .map_err(s)?
+                .label(class)
+                .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
+        }
+        // Threshold per t_B: midway between the largest mono-stable and the
+        // smallest bi-stable angle, where both are seen.
+        for t in &ts {
+            let at = |c: &str| -> Vec<f64> {
+                rows.iter()
+                    .filter(|r| (r.t_mm - t).abs() < 1e-9 && r.class == c)
+                    .map(|r| r.plateau())
+                    .collect()
+            };
+            let mono = at("monostable").into_iter().fold(f64::NAN, f64::max);
+            let bi = at("bistable").into_iter().fold(f64::NAN, f64::min);
+            if mono.is_finite() && bi.is_finite() {
+                let th = 0.5 * (mono + bi);
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(t - 0.015, th), (t + 0.015, th)],
+                        BLACK.stroke_width(3),
+                    )))
+                    .map_err(s)?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(s)?;
+        Ok(())
+    }
+}
+
+struct MeasuredVsPredicted<'a>(&'a [RunSummary]);
+
+impl Figure for MeasuredVsPredicted<'_> {
+    fn size(&self) -> (u32, u32) {
+        (640, 600)
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
+        let pts: Vec<(f64, f64)> = self
+            .0
+            .iter()
+            .filter(|r| r.plateau().is_finite() && r.model_plateau().is_finite())
+            .map(|r| (r.model_plateau(), r.plateau()))
+            .collect();
+        let m = pts.iter().map(|p| p.0.max(p.1)).fold(1.0, f64::max) * 1.1;
+        let mut chart = chart(
+            root,
+            "measured plateau against the model's quasi-static angle",
+            18,
+            0.0..m,
+            0.0..m,
+            "predicted (deg)",
+            "measured (deg)",
+        )?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(0.0, 0.0), (m, m)],
+                BLACK.mix(0.5),
+            )))
+            .map_err(s)?;
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))
+            .map_err(s)?;
+        Ok(())
+    }
+}
+
+/// `report.html`: one self-contained page (figures inlined) with the
+/// campaign table, the figures, each run's angle figure, and what failed or
+/// was flagged.
+pub fn campaign_html(out: &Path, rows: &[RunSummary], failed: &[(String, String)]) -> Result<()> {
+    use base64::Engine;
+    let img = |p: &Path| -> String {
+        std::fs::read(p)
+            .map(|b| {
+                format!(
+                    "<img src=\"data:image/png;base64,{}\">",
+                    base64::engine::general_purpose::STANDARD.encode(b)
+                )
+            })
+            .unwrap_or_else(|_| format!("<p>(missing figure {})</p>", p.display()))
+    };
+    let esc = |t: &str| {
+        t.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let mut h = String::from(
+        "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>tracker campaign report</title>\
+         <style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}\
+         img{max-width:100%}</style></head><body><h1>Campaign report</h1>",
+    );
+    h += &format!(
+        "<p>{} runs merged from {}.</p>",
+        rows.len(),
+        esc(&out.display().to_string())
+    );
+    h += "<h2>Runs</h2><table><tr>";
+    for c in COLUMNS {
+        h += &format!("<th>{}</th>", esc(c.name));
+    }
+    h += "</tr>";
+    for r in rows {
+        h += "<tr>";
+        for c in COLUMNS {
+            h += &format!("<td>{}</td>", esc(&(c.value)(r).show()));
+        }
+        h += "</tr>";
+    }
+    h += "</table>";
+    if !failed.is_empty() {
+        h += "<h2>Failed</h2><ul>";
+        for (run, why) in failed {
+            h += &format!("<li><b>{}</b>: {}</li>", esc(run), esc(why));
+        }
+        h += "</ul>";
+    }
+    let flagged: Vec<&RunSummary> = rows.iter().filter(|r| r.frames_flagged > 0).collect();
+    if !flagged.is_empty() {
+        h += "<h2>Flagged frames</h2><ul>";
+        for r in flagged {
+            h += &format!(
+                "<li>{}: {} frames flagged</li>",
+                esc(&r.run),
+                r.frames_flagged
+            );
+        }
+        h += "</ul>";
+    }
+    h += "<h2>Figures</h2>";
+    for f in ["peak_vs_c", "peak_vs_t", "measured_vs_predicted"] {
+        h += &img(&out.join(format!("{f}.png")));
+    }
+    h += "<h2>Each run</h2>";
+    for r in rows {
+        h += &format!(
+            "<h3>{}</h3>{}",
+            esc(&r.run),
+            img(&out.join(&r.run).join("angle.png"))
+        );
+    }
+    h += "</body></html>\n";
+    crate::io::write_bytes(&out.join("report.html"), h.as_bytes())
+}

@@ -1,0 +1,343 @@
+//! A run's summary (`summary.json`), which is also its row of the campaign
+//! table: one serde type that reads back what it wrote (NaN is written as
+//! null and read back as NaN), and the one column list from which the
+//! campaign table, the HTML report and the terminal are made.
+
+use crate::cycles::Segmentation;
+use crate::io::{nan, nan_if_null};
+use crate::model::ModelParams;
+use serde::{Deserialize, Serialize};
+
+/// What `summary.json` holds for one run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RunSummary {
+    pub run: String,
+    pub a_mm: f64,
+    pub c_mm: f64,
+    pub t_mm: f64,
+    pub class: String,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub margin: f64,
+    pub reason: String,
+    pub cycles: usize,
+    pub frames: usize,
+    pub frames_flagged: usize,
+    /// Per side (RIG.md's sign): the extreme angle on the pushed side
+    /// while on (the maximum bending angle), the mean and standard
+    /// deviation of the plateaus (the settled on-level), the mean held
+    /// angle (degrees).
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub peak_left_deg: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub plateau_left_deg: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub plateau_left_sd_deg: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub held_left_deg: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub peak_right_deg: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub plateau_right_deg: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub plateau_right_sd_deg: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub held_right_deg: f64,
+    pub segmentation: Segmentation,
+    pub model: Option<ModelJoin>,
+}
+
+/// The model's prediction for the run's parameters, and measured minus
+/// predicted.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ModelJoin {
+    pub preset: String,
+    /// The model's quasi-static angle at full voltage (its `peak_deg`),
+    /// which is what the measured plateau settles to.
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub predicted_plateau_deg: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub predicted_held_deg: f64,
+    pub predicted_class: String,
+    /// Mean over both sides of the plateau's magnitude, minus the
+    /// predicted plateau.
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub plateau_diff_deg: f64,
+    /// Mean held angle on the pushed side, minus the predicted held angle.
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub held_diff_deg: f64,
+    pub error: Option<String>,
+    pub parameters: ModelParams,
+}
+
+impl RunSummary {
+    /// The run's settled angle: the mean of both sides' plateau
+    /// magnitudes (what the quasi-static model predicts).
+    pub fn plateau(&self) -> f64 {
+        0.5 * (self.plateau_left_deg.abs() + self.plateau_right_deg.abs())
+    }
+
+    /// The model's plateau (quasi-static angle), NaN without the model.
+    pub fn model_plateau(&self) -> f64 {
+        self.model_value(|m| m.predicted_plateau_deg)
+    }
+
+    /// A model figure, NaN without the model.
+    fn model_value(&self, f: fn(&ModelJoin) -> f64) -> f64 {
+        self.model.as_ref().map(f).unwrap_or(f64::NAN)
+    }
+
+    /// The short table printed on the terminal.
+    pub fn text(&self) -> String {
+        let mut s = format!(
+            "{}: {} (margin {:.2}; {}), {} cycles, {} of {} frames flagged\n",
+            self.run,
+            self.class,
+            self.margin,
+            self.reason,
+            self.cycles,
+            self.frames_flagged,
+            self.frames
+        );
+        s += &format!(
+            "  {:<6} {:>9} {:>17} {:>9}\n",
+            "side", "peak", "plateau +- sd", "held"
+        );
+        for (side, p, m, sd, h) in [
+            (
+                "left",
+                self.peak_left_deg,
+                self.plateau_left_deg,
+                self.plateau_left_sd_deg,
+                self.held_left_deg,
+            ),
+            (
+                "right",
+                self.peak_right_deg,
+                self.plateau_right_deg,
+                self.plateau_right_sd_deg,
+                self.held_right_deg,
+            ),
+        ] {
+            let sd = if sd.is_finite() {
+                format!("{sd:<4.2}")
+            } else {
+                "-   ".to_string()
+            };
+            s += &format!("  {side:<6} {p:>9.2} {m:>10.2} +- {sd} {h:>9.2}   (degrees)\n");
+        }
+        if let Some(m) = &self.model {
+            s += &format!(
+                "  model ({}, quasi-static): plateau {:.2}, held {:.2}, {}; measured - predicted: plateau {:+.2}, held {:+.2}\n",
+                m.preset, m.predicted_plateau_deg, m.predicted_held_deg, m.predicted_class, m.plateau_diff_deg, m.held_diff_deg
+            );
+        }
+        for n in &self.segmentation.notes {
+            s += &format!("  note: {n}\n");
+        }
+        s
+    }
+}
+
+/// One cell of the campaign table.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    Text(String),
+    Count(u64),
+    Number(f64),
+}
+
+impl Cell {
+    /// As the terminal and the HTML report show it.
+    pub fn show(&self) -> String {
+        match self {
+            Cell::Text(t) => t.clone(),
+            Cell::Count(n) => n.to_string(),
+            Cell::Number(x) => format!("{x:.2}"),
+        }
+    }
+}
+
+/// A column of the campaign table: its name (with its unit), what the
+/// terminal calls it (None: not on the terminal), and its value.
+pub struct CampaignColumn {
+    pub name: &'static str,
+    pub short: Option<&'static str>,
+    pub value: fn(&RunSummary) -> Cell,
+}
+
+/// The campaign table's columns, in order; the table, the HTML report and
+/// the terminal all take theirs from here.
+pub const COLUMNS: &[CampaignColumn] = &[
+    CampaignColumn {
+        name: "run",
+        short: Some("run"),
+        value: |r| Cell::Text(r.run.clone()),
+    },
+    CampaignColumn {
+        name: "a_mm",
+        short: None,
+        value: |r| Cell::Number(r.a_mm),
+    },
+    CampaignColumn {
+        name: "c_mm",
+        short: None,
+        value: |r| Cell::Number(r.c_mm),
+    },
+    CampaignColumn {
+        name: "t_mm",
+        short: None,
+        value: |r| Cell::Number(r.t_mm),
+    },
+    CampaignColumn {
+        name: "class",
+        short: Some("class"),
+        value: |r| Cell::Text(r.class.clone()),
+    },
+    CampaignColumn {
+        name: "margin",
+        short: Some("margin"),
+        value: |r| Cell::Number(r.margin),
+    },
+    CampaignColumn {
+        name: "peak_left_deg",
+        short: None,
+        value: |r| Cell::Number(r.peak_left_deg),
+    },
+    CampaignColumn {
+        name: "peak_right_deg",
+        short: None,
+        value: |r| Cell::Number(r.peak_right_deg),
+    },
+    CampaignColumn {
+        name: "plateau_left_deg",
+        short: Some("plat_L"),
+        value: |r| Cell::Number(r.plateau_left_deg),
+    },
+    CampaignColumn {
+        name: "plateau_right_deg",
+        short: Some("plat_R"),
+        value: |r| Cell::Number(r.plateau_right_deg),
+    },
+    CampaignColumn {
+        name: "held_left_deg",
+        short: Some("held_L"),
+        value: |r| Cell::Number(r.held_left_deg),
+    },
+    CampaignColumn {
+        name: "held_right_deg",
+        short: Some("held_R"),
+        value: |r| Cell::Number(r.held_right_deg),
+    },
+    CampaignColumn {
+        name: "cycles",
+        short: None,
+        value: |r| Cell::Count(r.cycles as u64),
+    },
+    CampaignColumn {
+        name: "frames_flagged",
+        short: None,
+        value: |r| Cell::Count(r.frames_flagged as u64),
+    },
+    CampaignColumn {
+        name: "model_plateau_deg",
+        short: Some("model"),
+        value: |r| Cell::Number(r.model_value(|m| m.predicted_plateau_deg)),
+    },
+    CampaignColumn {
+        name: "model_held_deg",
+        short: None,
+        value: |r| Cell::Number(r.model_value(|m| m.predicted_held_deg)),
+    },
+    CampaignColumn {
+        name: "model_class",
+        short: Some("model_class"),
+        value: |r| {
+            Cell::Text(
+                r.model
+                    .as_ref()
+                    .map(|m| m.predicted_class.clone())
+                    .unwrap_or_default(),
+            )
+        },
+    },
+    CampaignColumn {
+        name: "plateau_diff_deg",
+        short: None,
+        value: |r| Cell::Number(r.model_value(|m| m.plateau_diff_deg)),
+    },
+    CampaignColumn {
+        name: "held_diff_deg",
+        short: None,
+        value: |r| Cell::Number(r.model_value(|m| m.held_diff_deg)),
+    },
+    CampaignColumn {
+        name: "reason",
+        short: None,
+        value: |r| Cell::Text(r.reason.clone()),
+    },
+];
+
+/// The campaign table of `rows`, one column per entry of `COLUMNS`.
+pub fn campaign_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
+    use polars::prelude::*;
+    let columns: Vec<Column> = COLUMNS
+        .iter()
+        .map(|c| {
+            let cells: Vec<Cell> = rows.iter().map(c.value).collect();
+            let name = c.name.into();
+            let series = match cells.first() {
+                Some(Cell::Text(_)) => {
+                    Series::new(name, cells.iter().map(Cell::show).collect::<Vec<String>>())
+                }
+                Some(Cell::Count(_)) => Series::new(
+                    name,
+                    cells
+                        .iter()
+                        .map(|x| match x {
+                            Cell::Count(n) => *n,
+                            _ => 0,
+                        })
+                        .collect::<Vec<u64>>(),
+                ),
+                _ => Series::new(
+                    name,
+                    cells
+                        .iter()
+                        .map(|x| match x {
+                            Cell::Number(v) => *v,
+                            _ => f64::NAN,
+                        })
+                        .collect::<Vec<f64>>(),
+                ),
+            };
+            series.into()
+        })
+        .collect();
+    DataFrame::new(rows.len(), columns).expect("columns of equal length")
+}
+
+/// The campaign as the terminal shows it: the columns with a short name.
+pub fn campaign_text(rows: &[RunSummary]) -> String {
+    let cols: Vec<&CampaignColumn> = COLUMNS.iter().filter(|c| c.short.is_some()).collect();
+    let width = |c: &CampaignColumn| if c.name == "run" { 12 } else { 11 };
+    let mut s = String::new();
+    for c in &cols {
+        s += &format!("{:>w$} ", c.short.unwrap_or_default(), w = width(c));
+    }
+    s.push('\n');
+    for r in rows {
+        for c in &cols {
+            s += &format!("{:>w$} ", (c.value)(r).show(), w = width(c));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The distinct finite values of a field over the runs, sorted.
+pub fn distinct(rows: &[RunSummary], f: impl Fn(&RunSummary) -> f64) -> Vec<f64> {
+    let mut v: Vec<f64> = rows.iter().map(f).filter(|x| x.is_finite()).collect();
+    v.sort_by(|a, b| a.total_cmp(b));
+    v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    v
+}
