@@ -203,7 +203,7 @@ impl CameraFile {
             let m = node
                 .mat()
                 .map_err(|_| bad(&format!("key '{key}' is not a matrix")))?;
-            super::fit::mat_to_vec(&m)
+            super::views::mat_to_vec(&m)
         };
         let int = |key: &str| -> Result<u32> {
             let node = fs

@@ -8,13 +8,17 @@
 //! written as OpenCV FileStorage YAML with a JSON twin.
 
 mod corner;
+mod covariance;
 mod detect;
 mod file;
 mod fit;
+mod summary;
+mod views;
 
 pub use detect::{find_boards, BoardView, Refine};
 pub use file::{CameraFile, PlaneFix, Uncertainty, ViewRms};
-pub use fit::{calibrate, residuals, summary, LensModel, Options};
+pub use fit::{calibrate, residuals, LensModel, Options};
+pub use summary::summary;
 
 use crate::error::{Error, Result};
 use crate::rig::Rig;

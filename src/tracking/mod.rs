@@ -305,29 +305,284 @@ fn spread_deg(fits: &[Option<(Rigid, f64)>]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Analyses one video or folder of frames.
-pub fn analyse(
-    video: &Path,
+/// The frame-to-frame tracker: the six marker tracks (plate A's dots and
+/// line, then plate B's), the detector's scratch buffers, and what it has
+/// measured so far.
+struct Tracker<'a> {
+    map: &'a PlaneMap,
+    markers: &'a Markers,
+    expected: Expected,
+    mirror: bool,
+    scratch: Scratch,
+    tracks: Option<[MarkerTrack; 6]>,
+    measured: Vec<Measured>,
+    /// Frames before the markers were found.
+    pending: Vec<Row>,
+    dot_sizes: Vec<f64>,
+    line_sizes: Vec<f64>,
+}
+
+impl<'a> Tracker<'a> {
+    fn new(map: &'a PlaneMap, markers: &'a Markers, expected: Expected) -> Tracker<'a> {
+        Tracker {
+            map,
+            markers,
+            expected,
+            mirror: map.mirrored(),
+            scratch: Scratch::default(),
+            tracks: None,
+            measured: Vec::new(),
+            pending: Vec::new(),
+            dot_sizes: Vec::new(),
+            line_sizes: Vec::new(),
+        }
+    }
+
+    /// One frame: acquires the markers if they are not yet, else tracks
+    /// them and re-acquires a lost plate.
+    fn frame(&mut self, img: &Gray, blank: Row) {
+        if self.tracks.is_none() && !self.acquire(img) {
+            self.pending.push(blank);
+            return;
+        }
+        let mut found = self.step(img);
+        for plate in 0..2 {
+            self.reacquire(img, plate, blank.frame, &mut found);
+        }
+        let row = Row {
+            markers_found: found.iter().filter(|f| f.is_some()).count() as u32,
+            ..blank
+        };
+        self.measured.push(Measured { row, blobs: found });
+    }
+
+    /// Finds both plates by shape in the whole frame and starts their
+    /// tracks, each marker with the sharp contrast of its own window.
+    fn acquire(&mut self, img: &Gray) -> bool {
+        let expected = self.expected;
+        let blobs = detection::find_all(img, &expected, &mut self.scratch);
+        let beam = self.markers.beam_length_mm;
+        let Some((b, t)) = identify(&blobs, self.map, self.markers, beam) else {
+            return false;
+        };
+        let scratch = &mut self.scratch;
+        let mut mk = |bl: &Blob| {
+            let half = 2.2 * expected.dot_radius + 0.5 * expected.line_length;
+            let contrast = detection::find_near(
+                img, bl.kind, &expected, bl.x, bl.y, half, 2.0, None, scratch,
+            )
+            .map(|b| b.contrast)
+            .unwrap_or(bl.contrast);
+            MarkerTrack {
+                kind: bl.kind,
+                contrast,
+                last: Vector2::new(bl.x, bl.y),
+                velocity: Vector2::zeros(),
+                missing: 0,
+            }
+        };
+        self.tracks = Some([
+            mk(&b.blobs[0]),
+            mk(&b.blobs[1]),
+            mk(&b.blobs[2]),
+            mk(&t.blobs[0]),
+            mk(&t.blobs[1]),
+            mk(&t.blobs[2]),
+        ]);
+        true
+    }
+
+    /// Each marker in a small window around its constant-velocity
+    /// prediction, then in a larger one around where it was last.
+    fn step(&mut self, img: &Gray) -> [Option<Blob>; 6] {
+        let expected = self.expected;
+        let mut found: [Option<Blob>; 6] = [None; 6];
+        let tr = self.tracks.as_mut().expect("acquired");
+        for (k, t) in tr.iter_mut().enumerate() {
+            let p = t.predict();
+            let speed = t.velocity.norm();
+            let size = match t.kind {
+                Kind::Dot => 2.2 * expected.dot_radius,
+                Kind::Line => 0.5 * expected.line_length + 2.0 * expected.line_width,
+            };
+            let mut half = size + 0.6 * speed + 4.0;
+            // Motion blur lengthens a marker by at most its motion in a frame.
+            let blur = speed + 2.0;
+            let c = Some(t.contrast);
+            let scratch = &mut self.scratch;
+            let mut b =
+                detection::find_near(img, t.kind, &expected, p.x, p.y, half, blur, c, scratch);
+            if b.is_none() {
+                half = 2.0 * half + 4.0 * speed;
+                b = detection::find_near(
+                    img, t.kind, &expected, t.last.x, t.last.y, half, blur, c, scratch,
+                );
+            }
+            match b {
+                Some(bl) => {
+                    let now = Vector2::new(bl.x, bl.y);
+                    t.velocity = if t.missing == 0 {
+                        now - t.last
+                    } else {
+                        Vector2::zeros()
+                    };
+                    t.last = now;
+                    t.missing = 0;
+                    found[k] = Some(bl);
+                    match bl.kind {
+                        Kind::Dot => self.dot_sizes.push(bl.major),
+                        Kind::Line => self.line_sizes.push(bl.major),
+                    }
+                }
+                None => t.missing += 1,
+            }
+        }
+        found
+    }
+
+    /// Re-acquires a plate lost for three frames or more by a whole-frame
+    /// search (every fifth frame), never taking the other plate's markers
+    /// (the layouts may be congruent).
+    fn reacquire(&mut self, img: &Gray, plate: usize, index: usize, found: &mut [Option<Blob>; 6]) {
+        let tr = self.tracks.as_mut().expect("acquired");
+        let lost = (0..3).any(|k| tr[plate * 3 + k].missing >= 3);
+        if !lost || index % 5 != 0 {
+            return;
+        }
+        let blobs = detection::find_all(img, &self.expected, &mut self.scratch);
+        let m = if plate == 0 {
+            &self.markers.base
+        } else {
+            &self.markers.top
+        };
+        let last = (tr[plate * 3].last + tr[plate * 3 + 1].last) / 2.0;
+        let other: Vec<Vector2<f64>> = (0..3).map(|k| tr[(1 - plate) * 3 + k].last).collect();
+        let clear = 2.0 * self.expected.dot_radius;
+        let centre = |p: &PlateFound| {
+            (Vector2::new(p.blobs[0].x + p.blobs[1].x, p.blobs[0].y + p.blobs[1].y) / 2.0 - last)
+                .norm()
+        };
+        let near = find_plates(&blobs, self.map, m, self.mirror)
+            .into_iter()
+            .filter(|p| {
+                p.blobs.iter().all(|b| {
+                    other
+                        .iter()
+                        .all(|o| (Vector2::new(b.x, b.y) - o).norm() > clear)
+                })
+            })
+            .min_by(|a, b| centre(a).total_cmp(&centre(b)));
+        if let Some(p) = near {
+            for k in 0..3 {
+                let bl = p.blobs[k];
+                tr[plate * 3 + k] = MarkerTrack {
+                    kind: bl.kind,
+                    contrast: tr[plate * 3 + k].contrast,
+                    last: Vector2::new(bl.x, bl.y),
+                    velocity: Vector2::zeros(),
+                    missing: 0,
+                };
+                found[plate * 3 + k] = Some(bl);
+            }
+        }
+    }
+
+    /// The rows of every frame: which plate is the base (the one that does
+    /// not move; with no motion at all, the one lower in the image), its
+    /// pose (the median over frames), and the top plate's pose relative to
+    /// it, flagged where its fit is poor. Returns the rows, the base pose,
+    /// its fit residual and the rule that told the plates apart.
+    fn poses(self, video: &Path, max_residual: f64) -> Result<Poses> {
+        let (map, markers, mirror) = (self.map, self.markers, self.mirror);
+        let tr = self.tracks.as_ref().expect("acquired");
+        let fits_a = fit_frames(&self.measured, 0, &markers.base, map, mirror);
+        let fits_b = fit_frames(&self.measured, 1, &markers.base, map, mirror);
+        let (sa, sb) = (spread_deg(&fits_a), spread_deg(&fits_b));
+        let (base_plate, identified_by) = if sa.max(sb) >= 0.5 {
+            (if sa <= sb { 0 } else { 1 }, "motion")
+        } else {
+            (
+                if tr[0].last.y >= tr[3].last.y { 0 } else { 1 },
+                "image orientation (no motion seen)",
+            )
+        };
+        let base_fits = if base_plate == 0 { fits_a } else { fits_b };
+        let top_fits = fit_frames(&self.measured, 1 - base_plate, &markers.top, map, mirror);
+        let bases: Vec<&(Rigid, f64)> = base_fits.iter().flatten().collect();
+        if bases.is_empty() {
+            return Err(Error::bad_file(
+                video,
+                "the base plate's markers were never measured together",
+            ));
+        }
+        let med = |f: &dyn Fn(&(Rigid, f64)) -> f64| {
+            let mut v: Vec<f64> = bases.iter().map(|b| f(b)).collect();
+            kinematics::median(&mut v)
+        };
+        let angles: Vec<f64> = bases.iter().map(|b| b.0.angle()).collect();
+        let base = Rigid::from_parts(
+            median_angle(&angles),
+            mirror,
+            Vector2::new(med(&|b| b.0.t.x), med(&|b| b.0.t.y)),
+        );
+        let base_residual = med(&|b| b.1);
+        let to_p = base.inverse();
+        let mut rows: Vec<Row> = self.pending;
+        for (m, top) in self.measured.iter().zip(&top_fits) {
+            let mut row = m.row;
+            if let Some((top, res)) = *top {
+                let pose = Rigid {
+                    r: to_p.r * top.r,
+                    t: to_p.apply(top.t),
+                };
+                row.residual_mm = res;
+                row.ok = res <= max_residual;
+                if row.ok {
+                    row.alpha_deg = pose.angle().to_degrees();
+                    row.x_mm = pose.t.x;
+                    row.y_mm = pose.t.y;
+                }
+            }
+            rows.push(row);
+        }
+        let mut dot_sizes = self.dot_sizes;
+        let mut line_sizes = self.line_sizes;
+        Ok(Poses {
+            rows,
+            base,
+            base_residual,
+            identified_by,
+            seen_dot_px: kinematics::median(&mut dot_sizes),
+            seen_line_px: kinematics::median(&mut line_sizes),
+        })
+    }
+}
+
+/// What the tracker measured, in the motion plane.
+struct Poses {
+    rows: Vec<Row>,
+    base: Rigid,
+    base_residual: f64,
+    identified_by: &'static str,
+    seen_dot_px: f64,
+    seen_line_px: f64,
+}
+
+/// The image-to-plane map of a calibration, checked against the frames'
+/// size, and the marker sizes it predicts.
+fn geometry(
     cam: &CameraFile,
     cam_path: &Path,
-    rig: &Rig,
-    rig_path: &Path,
-    opts: &Options,
-    progress: &dyn Fn(usize, usize),
-) -> Result<Track> {
-    let markers = rig.markers(rig_path)?;
+    video: &Path,
+    info: &source::SourceInfo,
+    markers: &Markers,
+) -> Result<(PlaneMap, Expected)> {
     let plane = cam.plane.clone().ok_or_else(|| {
         Error::bad_file(
             cam_path,
             "this calibration has no motion plane (no reference board was found when calibrating)",
         )
     })?;
-    let map = PlaneMap {
-        intr: cam.intrinsics,
-        plane,
-    };
-    let src = Source::open(video, opts.stills_fps)?;
-    let info = src.info.clone();
     if (info.width, info.height) != (cam.image_width, cam.image_height) {
         return Err(Error::bad_file(
             video,
@@ -341,6 +596,10 @@ pub fn analyse(
             ),
         ));
     }
+    let map = PlaneMap {
+        intr: cam.intrinsics,
+        plane,
+    };
     let scale = map.scale_at(Vector2::new(
         info.width as f64 / 2.0,
         info.height as f64 / 2.0,
@@ -352,16 +611,30 @@ pub fn analyse(
             * scale,
         line_width: markers.top.line_width_mm * scale,
     };
+    Ok((map, expected))
+}
+
+/// Analyses one video or folder of frames.
+pub fn analyse(
+    video: &Path,
+    cam: &CameraFile,
+    cam_path: &Path,
+    rig: &Rig,
+    rig_path: &Path,
+    opts: &Options,
+    progress: &dyn Fn(usize, usize),
+) -> Result<Track> {
+    let markers = rig.markers(rig_path)?;
+    let src = Source::open(video, opts.stills_fps)?;
+    let info = src.info.clone();
+    let (map, expected) = geometry(cam, cam_path, video, &info, markers)?;
     let start = std::time::Instant::now();
     let (rx, handle) = src.start();
-    let mut scratch = Scratch::default();
-    let mut tracks: Option<[MarkerTrack; 6]> = None;
-    let mirror = map.mirrored();
-    let mut measured: Vec<Measured> = Vec::new();
-    let mut pending: Vec<Row> = Vec::new();
-    let (mut dot_sizes, mut line_sizes) = (Vec::new(), Vec::new());
-    let beam = markers.beam_length_mm;
+    let mut tracker = Tracker::new(&map, markers, expected);
     for frame in rx.iter() {
+        if tracker.tracks.is_none() && frame.index >= opts.search_frames {
+            break;
+        }
         let m = &frame.image;
         let channels = m.channels() as usize;
         let img = Gray {
@@ -381,261 +654,46 @@ pub fn analyse(
             markers_found: 0,
             ok: false,
         };
-        if tracks.is_none() {
-            if frame.index >= opts.search_frames {
-                break;
-            }
-            let blobs = detection::find_all(&img, &expected, &mut scratch);
-            if let Some((b, t)) = identify(&blobs, &map, markers, beam) {
-                // The contrast of each marker, measured in its own window.
-                let mut sharp = |bl: &Blob| {
-                    let half = 2.2 * expected.dot_radius + 0.5 * expected.line_length;
-                    detection::find_near(
-                        &img,
-                        bl.kind,
-                        &expected,
-                        bl.x,
-                        bl.y,
-                        half,
-                        2.0,
-                        None,
-                        &mut scratch,
-                    )
-                    .map(|b| b.contrast)
-                    .unwrap_or(bl.contrast)
-                };
-                let contrasts: Vec<f64> = b.blobs.iter().chain(&t.blobs).map(&mut sharp).collect();
-                let mut k = 0;
-                let mut mk = |bl: &Blob| MarkerTrack {
-                    kind: bl.kind,
-                    contrast: {
-                        k += 1;
-                        contrasts[k - 1]
-                    },
-                    last: Vector2::new(bl.x, bl.y),
-                    velocity: Vector2::zeros(),
-                    missing: 0,
-                };
-                tracks = Some([
-                    mk(&b.blobs[0]),
-                    mk(&b.blobs[1]),
-                    mk(&b.blobs[2]),
-                    mk(&t.blobs[0]),
-                    mk(&t.blobs[1]),
-                    mk(&t.blobs[2]),
-                ]);
-            } else {
-                pending.push(blank);
-                progress(frame.index + 1, info.frames);
-                continue;
-            }
-        }
-        let tr = tracks.as_mut().expect("acquired");
-        let mut found: [Option<Blob>; 6] = [None; 6];
-        for (k, t) in tr.iter_mut().enumerate() {
-            let p = t.predict();
-            let speed = t.velocity.norm();
-            let size = match t.kind {
-                Kind::Dot => 2.2 * expected.dot_radius,
-                Kind::Line => 0.5 * expected.line_length + 2.0 * expected.line_width,
-            };
-            let mut half = size + 0.6 * speed + 4.0;
-            // Motion blur lengthens a marker by at most its motion in a frame.
-            let blur = speed + 2.0;
-            let c = Some(t.contrast);
-            let mut b = detection::find_near(
-                &img,
-                t.kind,
-                &expected,
-                p.x,
-                p.y,
-                half,
-                blur,
-                c,
-                &mut scratch,
-            );
-            if b.is_none() {
-                half = 2.0 * half + 4.0 * speed;
-                b = detection::find_near(
-                    &img,
-                    t.kind,
-                    &expected,
-                    t.last.x,
-                    t.last.y,
-                    half,
-                    blur,
-                    c,
-                    &mut scratch,
-                );
-            }
-            match b {
-                Some(bl) => {
-                    let now = Vector2::new(bl.x, bl.y);
-                    t.velocity = if t.missing == 0 {
-                        now - t.last
-                    } else {
-                        Vector2::zeros()
-                    };
-                    t.last = now;
-                    t.missing = 0;
-                    found[k] = Some(bl);
-                    match bl.kind {
-                        Kind::Dot => dot_sizes.push(bl.major),
-                        Kind::Line => line_sizes.push(bl.major),
-                    }
-                }
-                None => t.missing += 1,
-            }
-        }
-        // Re-acquire a plate lost for a few frames by a whole-frame search.
-        for plate in 0..2 {
-            let lost = (0..3).any(|k| tr[plate * 3 + k].missing >= 3);
-            if lost && frame.index % 5 == 0 {
-                let blobs = detection::find_all(&img, &expected, &mut scratch);
-                let m = if plate == 0 {
-                    &markers.base
-                } else {
-                    &markers.top
-                };
-                let last = (tr[plate * 3].last + tr[plate * 3 + 1].last) / 2.0;
-                // Never the other plate (the layouts may be congruent).
-                let other: Vec<Vector2<f64>> =
-                    (0..3).map(|k| tr[(1 - plate) * 3 + k].last).collect();
-                let clear = 2.0 * expected.dot_radius;
-                let near = find_plates(&blobs, &map, m, mirror)
-                    .into_iter()
-                    .filter(|p| {
-                        p.blobs.iter().all(|b| {
-                            other
-                                .iter()
-                                .all(|o| (Vector2::new(b.x, b.y) - o).norm() > clear)
-                        })
-                    })
-                    .min_by(|a, b| {
-                        let c = |p: &PlateFound| {
-                            (Vector2::new(p.blobs[0].x + p.blobs[1].x, p.blobs[0].y + p.blobs[1].y)
-                                / 2.0
-                                - last)
-                                .norm()
-                        };
-                        c(a).total_cmp(&c(b))
-                    });
-                if let Some(p) = near {
-                    for k in 0..3 {
-                        let bl = p.blobs[k];
-                        tr[plate * 3 + k] = MarkerTrack {
-                            kind: bl.kind,
-                            contrast: tr[plate * 3 + k].contrast,
-                            last: Vector2::new(bl.x, bl.y),
-                            velocity: Vector2::zeros(),
-                            missing: 0,
-                        };
-                        found[plate * 3 + k] = Some(bl);
-                    }
-                }
-            }
-        }
-        let row = Row {
-            markers_found: found.iter().filter(|f| f.is_some()).count() as u32,
-            ..blank
-        };
-        measured.push(Measured { row, blobs: found });
+        tracker.frame(&img, blank);
         progress(frame.index + 1, info.frames);
     }
     drop(rx);
     let end = handle
         .join()
         .map_err(|_| Error::bad_file(video, "the decoding thread failed"))??;
-    if tracks.is_none() {
+    if tracker.tracks.is_none() {
         return Err(Error::bad_file(
             video,
             format!(
                 "the plate markers were not found in the first {} frames (expected dots of {:.1} px and lines of {:.1} px from the calibration)",
-                pending.len(),
+                tracker.pending.len(),
                 2.0 * expected.dot_radius,
                 expected.line_length
             ),
         ));
     }
-    // Which plate is the base: the one that does not move. With no motion
-    // at all, the one lower in the image (cameras stand upright).
-    let fits_a = fit_frames(&measured, 0, &markers.base, &map, mirror);
-    let fits_b = fit_frames(&measured, 1, &markers.base, &map, mirror);
-    let (sa, sb) = (spread_deg(&fits_a), spread_deg(&fits_b));
-    let (base_plate, identified_by) = if sa.max(sb) >= 0.5 {
-        (if sa <= sb { 0 } else { 1 }, "motion")
-    } else {
-        let tr = tracks.as_ref().expect("acquired");
-        (
-            if tr[0].last.y >= tr[3].last.y { 0 } else { 1 },
-            "image orientation (no motion seen)",
-        )
-    };
-    let base_fits = if base_plate == 0 { fits_a } else { fits_b };
-    let top_fits = fit_frames(&measured, 1 - base_plate, &markers.top, &map, mirror);
-    // The base is fixed: its pose is the median over frames.
-    let bases: Vec<&(Rigid, f64)> = base_fits.iter().flatten().collect();
-    if bases.is_empty() {
-        return Err(Error::bad_file(
-            video,
-            "the base plate's markers were never measured together",
-        ));
-    }
-    let med = |f: &dyn Fn(&(Rigid, f64)) -> f64| {
-        let mut v: Vec<f64> = bases.iter().map(|b| f(b)).collect();
-        kinematics::median(&mut v)
-    };
-    let angles: Vec<f64> = bases.iter().map(|b| b.0.angle()).collect();
-    let base = Rigid::from_parts(
-        median_angle(&angles),
-        mirror,
-        Vector2::new(med(&|b| b.0.t.x), med(&|b| b.0.t.y)),
-    );
-    let base_res = med(&|b| b.1);
-    let to_p = base.inverse();
-    let mut rows: Vec<Row> = pending;
-    for (m, top) in measured.iter().zip(&top_fits) {
-        let mut row = m.row;
-        if let Some((top, res)) = *top {
-            let pose = Rigid {
-                r: to_p.r * top.r,
-                t: to_p.apply(top.t),
-            };
-            row.alpha_deg = pose.angle().to_degrees();
-            row.x_mm = pose.t.x;
-            row.y_mm = pose.t.y;
-            row.residual_mm = res;
-            row.ok = res <= opts.max_residual_mm;
-            if !row.ok {
-                row.alpha_deg = f64::NAN;
-                row.x_mm = f64::NAN;
-                row.y_mm = f64::NAN;
-            }
-        }
-        rows.push(row);
-    }
+    let p = tracker.poses(video, opts.max_residual_mm)?;
     let elapsed = start.elapsed().as_secs_f64();
-    let seen = |v: &mut Vec<f64>| kinematics::median(v);
     Ok(Track {
         video: video.to_string_lossy().into_owned(),
-        frames: rows.len(),
+        frames: p.rows.len(),
         fps: info.fps,
-        frames_flagged: rows.iter().filter(|r| !r.ok).count(),
+        frames_flagged: p.rows.iter().filter(|r| !r.ok).count(),
         expected_dot_diameter_px: 2.0 * expected.dot_radius,
         expected_line_length_px: expected.line_length,
-        seen_dot_diameter_px: seen(&mut dot_sizes),
-        seen_line_length_px: seen(&mut line_sizes),
+        seen_dot_diameter_px: p.seen_dot_px,
+        seen_line_length_px: p.seen_line_px,
         calibration: cam_path.to_string_lossy().into_owned(),
-        base_angle_deg: base.angle().to_degrees(),
-        base_residual_mm: base_res,
-        identified_by: identified_by.into(),
+        base_angle_deg: p.base.angle().to_degrees(),
+        base_residual_mm: p.base_residual,
+        identified_by: p.identified_by.into(),
         processing_s: elapsed,
-        frames_per_second: rows.len() as f64 / elapsed.max(1e-9),
+        frames_per_second: p.rows.len() as f64 / elapsed.max(1e-9),
         stopped: match end {
             source::End::Complete => None,
             source::End::Truncated(why) => Some(why),
         },
-        rows,
+        rows: p.rows,
     })
 }
 
