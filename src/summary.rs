@@ -319,15 +319,22 @@ pub fn campaign_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
 /// The campaign as the terminal shows it: the columns with a short name.
 pub fn campaign_text(rows: &[RunSummary]) -> String {
     let cols: Vec<&CampaignColumn> = COLUMNS.iter().filter(|c| c.short.is_some()).collect();
-    let width = |c: &CampaignColumn| if c.name == "run" { 12 } else { 11 };
+    // The run's name left-aligned, the rest right-aligned.
+    let cell = |c: &CampaignColumn, text: &str| {
+        if c.name == "run" {
+            format!("{text:<12}")
+        } else {
+            format!(" {text:>11}")
+        }
+    };
     let mut s = String::new();
     for c in &cols {
-        s += &format!("{:>w$} ", c.short.unwrap_or_default(), w = width(c));
+        s += &cell(c, c.short.unwrap_or_default());
     }
     s.push('\n');
     for r in rows {
         for c in &cols {
-            s += &format!("{:>w$} ", (c.value)(r).show(), w = width(c));
+            s += &cell(c, &(c.value)(r).show());
         }
         s.push('\n');
     }

@@ -226,3 +226,13 @@ fn no_two_files_of_a_module_use_each_other() {
         }
     }
 }
+
+#[test]
+fn the_scanner_sees_every_form_of_use() {
+    let used = reached(
+        "use crate::{a::b, c, d::{e, f}};\nlet x = crate::g::h(); let y = notcrate::z;",
+        "crate::",
+    );
+    let want: BTreeSet<String> = ["a", "c", "d", "g"].iter().map(|s| s.to_string()).collect();
+    assert_eq!(used, want);
+}

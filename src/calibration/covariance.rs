@@ -3,13 +3,13 @@
 //! millimetres, the bending angle in degrees).
 
 use super::file::{PlaneFix, Uncertainty};
-use super::views::{cv_intrinsics, pose_and_rms, Slots, View};
+use super::views::{cv_intrinsics, pose_and_rms, reference_points, Slots, View};
 use crate::camera::{Intrinsics, Pose};
 use crate::error::{Error, Result};
-use crate::rig::{BoardRole, Rig};
+use crate::rig::Rig;
 use nalgebra::{DMatrix, Matrix2, SVector, Vector2, Vector3};
 use opencv::calib3d;
-use opencv::core::{Mat, Point2f, Point3f, Vector};
+use opencv::core::{Mat, Vector};
 use opencv::prelude::*;
 
 /// The covariance of the fitted intrinsics, correlations included: the
@@ -119,17 +119,7 @@ pub(super) fn plane_uncertainty(
     rig: &Rig,
     plane: &PlaneFix,
 ) -> Result<Uncertainty> {
-    let ri = rig
-        .boards
-        .iter()
-        .position(|b| b.role == BoardRole::Reference)
-        .expect("plane implies a reference");
-    let (obj, img): (Vector<Point3f>, Vector<Point2f>) = views
-        .iter()
-        .enumerate()
-        .filter(|(i, v)| v.board == ri && used[*i])
-        .flat_map(|(_, v)| v.object.iter().zip(v.image.iter()))
-        .unzip();
+    let (obj, img) = reference_points(views, used, rig);
     let offset = Vector3::new(0.0, 0.0, -plane.offset_mm);
     let grid: Vec<Vector2<f64>> = (0..=8)
         .flat_map(|j| (0..=8).map(move |i| (i, j)))

@@ -4,11 +4,11 @@
 
 use super::covariance::{intrinsic_covariance, plane_uncertainty};
 use super::file::{CameraFile, PlaneFix, ViewRms};
-use super::views::{mat_to_vec, pose_and_rms, view_points, Slots, View};
+use super::views::{mat_to_vec, pose_and_rms, reference_points, view_points, Slots, View};
 use super::Detections;
 use crate::camera::{Intrinsics, Pose};
 use crate::error::{Error, Result};
-use crate::rig::{BoardRole, Rig};
+use crate::rig::Rig;
 use nalgebra::{Vector2, Vector3};
 use opencv::calib3d;
 use opencv::core::{Mat, Point2f, Point3f, Size, TermCriteria, Vector};
@@ -344,17 +344,7 @@ fn fix_plane(
     let Some(reference) = rig.reference() else {
         return Ok(None);
     };
-    let ri = rig
-        .boards
-        .iter()
-        .position(|b| b.role == BoardRole::Reference)
-        .expect("the reference is one of the boards");
-    let (obj, img): (Vector<Point3f>, Vector<Point2f>) = views
-        .iter()
-        .enumerate()
-        .filter(|(i, v)| v.board == ri && used[*i])
-        .flat_map(|(_, v)| v.object.iter().zip(v.image.iter()))
-        .unzip();
+    let (obj, img) = reference_points(views, used, rig);
     if obj.is_empty() {
         warnings.push(format!(
             "the reference board '{}' was not found in any frame: the motion plane is not fixed",

@@ -104,3 +104,25 @@ pub(crate) fn cv_intrinsics(i: &Intrinsics) -> Result<(Mat, Mat)> {
         .map_err(Error::cv("distortion"))?;
     Ok((k, d))
 }
+
+/// The object and image points of every used view of the reference board
+/// (none without one).
+pub(super) fn reference_points(
+    views: &[View],
+    used: &[bool],
+    rig: &crate::rig::Rig,
+) -> (Vector<Point3f>, Vector<Point2f>) {
+    let Some(ri) = rig
+        .boards
+        .iter()
+        .position(|b| b.role == crate::rig::BoardRole::Reference)
+    else {
+        return (Vector::new(), Vector::new());
+    };
+    views
+        .iter()
+        .enumerate()
+        .filter(|(i, v)| v.board == ri && used[*i])
+        .flat_map(|(_, v)| v.object.iter().zip(v.image.iter()))
+        .unzip()
+}

@@ -5,10 +5,10 @@
 pub(super) use super::model_args::*;
 pub(super) use super::synth_args::*;
 use anyhow::{bail, Context, Result};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use tracker::params::RunParams;
-use tracker::protocol::{Protocol, Side};
+use tracker::protocol::Protocol;
 
 #[derive(Parser)]
 #[command(
@@ -207,24 +207,6 @@ pub(super) struct CalibrateArgs {
     /// without the X-junction fit that follows it by default.
     #[arg(long)]
     pub(super) subpix_only: bool,
-}
-
-#[derive(Clone, Copy, PartialEq, ValueEnum)]
-pub(super) enum FirstSide {
-    Left,
-    Right,
-    /// (synth only) drawn per run.
-    Random,
-}
-
-impl FirstSide {
-    pub(super) fn side(self) -> Option<Side> {
-        match self {
-            FirstSide::Left => Some(Side::Left),
-            FirstSide::Right => Some(Side::Right),
-            FirstSide::Random => None,
-        }
-    }
 }
 
 impl CalibrateArgs {

@@ -1,12 +1,11 @@
 //! The arguments of `tracker synth`, and their validation into what to
 //! synthesise.
 
-use super::args::FirstSide;
 use anyhow::{bail, Result};
 use clap::{Parser, ValueEnum};
 use std::path::PathBuf;
 use tracker::params::RunParams;
-use tracker::protocol::Protocol;
+use tracker::protocol::{Protocol, Side};
 use tracker::synth::{self, Effects, VideoFormat};
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -194,5 +193,23 @@ impl SynthArgs {
                 _ => None,
             },
         })
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(super) enum FirstSide {
+    Left,
+    Right,
+    /// (synth only) drawn per run.
+    Random,
+}
+
+impl FirstSide {
+    pub(super) fn side(self) -> Option<Side> {
+        match self {
+            FirstSide::Left => Some(Side::Left),
+            FirstSide::Right => Some(Side::Right),
+            FirstSide::Random => None,
+        }
     }
 }

@@ -1,6 +1,6 @@
 //! The campaign's figures and its one-page HTML report.
 
-use super::{chart, s, write_figure, Figure};
+use super::{chart, legend, s, write_figure, Figure};
 use crate::error::Result;
 use crate::model::ModelCurve;
 use crate::summary::{distinct, RunSummary, COLUMNS};
@@ -90,12 +90,7 @@ impl Figure for PeakVsC<'_> {
                     .label(format!("a = {a} mm (points measured, line model)"))
                     .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(s)?;
+            legend(&mut chart)?;
         }
         Ok(())
     }
@@ -170,12 +165,7 @@ impl Figure for PeakVsT<'_> {
                     .map_err(s)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(s)?;
+        legend(&mut chart)?;
         Ok(())
     }
 }

@@ -125,6 +125,22 @@ fn chart<'a, DB: DrawingBackend>(
     Ok(c)
 }
 
+/// The chart's legend, in a light box.
+fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+) -> std::result::Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(s)
+}
+
 fn s<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }

@@ -1,6 +1,6 @@
 //! The physics model's figures: one design's sweep, and a grid's angles against c.
 
-use super::{chart, s, Figure};
+use super::{chart, legend, s, Figure};
 use plotters::prelude::*;
 
 /// The model's angle against voltage over the up and down sweep.
@@ -59,12 +59,7 @@ impl Figure for SweepFigure<'_> {
                 .label(format!("snap at {v:.0} V"))
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.4)));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(s)?;
+        legend(&mut chart)?;
         Ok(())
     }
 }
@@ -127,12 +122,7 @@ impl Figure for GridFigure<'_> {
                 .draw_series(pts.iter().map(|&q| Circle::new(q, 3, colour.filled())))
                 .map_err(s)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(s)?;
+        legend(&mut chart)?;
         Ok(())
     }
 }

@@ -1,6 +1,6 @@
 //! A run's figure: the angle over time with its cycles.
 
-use super::{chart, s, Figure};
+use super::{chart, legend, s, Figure};
 use plotters::prelude::*;
 
 /// The angle over time with the on-phases shaded by side, peaks and held
@@ -124,12 +124,7 @@ impl Figure for AngleFigure<'_> {
             .legend(move |(x, y)| {
                 Rectangle::new([(x, y - 5), (x + 15, y + 5)], right.mix(0.3).filled())
             });
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(s)?;
+        legend(&mut chart)?;
         Ok(())
     }
 }
