@@ -199,7 +199,7 @@ fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> 
     let title = format!(
         "{}: {} (margin {:.2}), {} cycles",
         input.params.name(),
-        cyc.class,
+        cyc.class.as_str(),
         cyc.margin,
         cyc.activations.len()
     );
@@ -263,7 +263,7 @@ pub fn summary(
         a_mm: params.a_mm,
         c_mm: params.c_mm,
         t_mm: params.t_mm,
-        class: cycles.class.clone(),
+        class: cycles.class,
         margin: cycles.margin,
         reason: cycles.reason.clone(),
         cycles: cycles.activations.len(),

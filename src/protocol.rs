@@ -49,13 +49,15 @@ impl Side {
     }
 }
 
-/// How a design behaves (RIG.md).
+/// How a design behaves (RIG.md), or, for a measured run, `Unclear` when
+/// the data cannot support a class (the model never predicts it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Stability {
     Monostable,
     Bistable,
     Latched,
+    Unclear,
 }
 
 impl Stability {
@@ -64,6 +66,7 @@ impl Stability {
             Stability::Monostable => "monostable",
             Stability::Bistable => "bistable",
             Stability::Latched => "latched",
+            Stability::Unclear => "unclear",
         }
     }
 

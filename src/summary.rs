@@ -6,6 +6,7 @@
 use crate::cycles::Segmentation;
 use crate::io::{nan, nan_if_null};
 use crate::model::ModelParams;
+use crate::protocol::Stability;
 use serde::{Deserialize, Serialize};
 
 /// What `summary.json` holds for one run.
@@ -15,7 +16,7 @@ pub struct RunSummary {
     pub a_mm: f64,
     pub c_mm: f64,
     pub t_mm: f64,
-    pub class: String,
+    pub class: Stability,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub margin: f64,
     pub reason: String,
@@ -91,7 +92,7 @@ impl RunSummary {
         let mut s = format!(
             "{}: {} (margin {:.2}; {}), {} cycles, {} of {} frames flagged\n",
             self.run,
-            self.class,
+            self.class.as_str(),
             self.margin,
             self.reason,
             self.cycles,
@@ -191,7 +192,7 @@ pub const COLUMNS: &[CampaignColumn] = &[
     CampaignColumn {
         name: "class",
         short: Some("class"),
-        value: |r| Cell::Text(r.class.clone()),
+        value: |r| Cell::Text(r.class.as_str().into()),
     },
     CampaignColumn {
         name: "margin",

@@ -36,6 +36,7 @@ fn response(class: Stability, rng: &mut SplitMix) -> Response {
             let p = u(20.0, 32.0);
             (p, p * u(0.85, 0.95))
         }
+        Stability::Unclear => unreachable!("a response has a class"),
     };
     Response {
         class,
@@ -113,7 +114,7 @@ fn analyse(r: &Run, p: &Protocol, log: Option<&VoltageLog>) -> Cycles {
 fn check(case: &str, c: &Cycles, r: &Run, class: Stability, dt: f64) -> Vec<f64> {
     let peak_tol = if dt < 0.02 { 0.05 } else { 0.08 };
     let mut peak_errors = Vec::new();
-    assert_eq!(c.class, class.as_str(), "{case}: {}", c.reason);
+    assert_eq!(c.class, class, "{case}: {}", c.reason);
     assert!(
         (0.0..=1.0).contains(&c.margin),
         "{case}: margin {}",
@@ -334,7 +335,7 @@ fn a_known_first_side_is_honoured_and_a_wrong_one_is_unclear() {
         ..Protocol::default()
     };
     let c = analyse(&data, &left, None);
-    assert_eq!(c.class, "unclear", "{}", c.reason);
+    assert_eq!(c.class, Stability::Unclear, "{}", c.reason);
     assert!(c.margin.is_nan());
 }
 
@@ -355,7 +356,13 @@ fn a_log_with_its_sides_swapped_is_unclear() {
             t: data.log.t.clone(),
         };
         let c = analyse(&data, &Protocol::default(), Some(&swapped));
-        assert_eq!(c.class, "unclear", "{}: {}", class.as_str(), c.reason);
+        assert_eq!(
+            c.class,
+            Stability::Unclear,
+            "{}: {}",
+            class.as_str(),
+            c.reason
+        );
         assert!(c.reason.contains("inconsistent"), "{}", c.reason);
     }
 }
@@ -375,7 +382,7 @@ fn no_motion_is_unclear() {
         &Thresholds::default(),
         0.0,
     );
-    assert_eq!(c.class, "unclear");
+    assert_eq!(c.class, Stability::Unclear);
     assert!(c.margin.is_nan());
 }
 

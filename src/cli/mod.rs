@@ -182,7 +182,7 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
     if !quiet {
         print!("{}", summary.text());
     }
-    if summary.class == "unclear" {
+    if summary.class == tracker::protocol::Stability::Unclear {
         eprintln!(
             "warning: {}: class unclear: {}",
             summary.run, summary.reason
@@ -368,7 +368,7 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
         print_campaign(&rows, &a.out, quiet);
         unclear = rows
             .iter()
-            .filter(|r| r.class == "unclear")
+            .filter(|r| r.class == tracker::protocol::Stability::Unclear)
             .map(|r| r.run.clone())
             .collect();
     }

@@ -145,8 +145,7 @@ pub struct Segmentation {
 pub struct Cycles {
     pub segmentation: Segmentation,
     pub activations: Vec<Activation>,
-    /// "monostable", "bistable", "latched" or "unclear".
-    pub class: String,
+    pub class: Stability,
     /// How far the deciding activation is from its threshold, as a
     /// fraction of the way to the ideal case, 0 to 1 (README); NaN when
     /// unclear.
@@ -330,7 +329,7 @@ pub fn analyse(
     let acts = measure(s, &phases, p);
     let inconsistent = check(&acts, coherence, contrast, tol, th);
     let (class, margin, reason) = match inconsistent {
-        Some(why) if !acts.is_empty() => ("unclear".to_string(), f64::NAN, why),
+        Some(why) if !acts.is_empty() => (Stability::Unclear, f64::NAN, why),
         _ => classify(&acts, th, flagged),
     };
     Cycles {
@@ -529,8 +528,8 @@ fn check(
 /// retained fraction lies past its threshold, as a fraction of the way
 /// from the threshold to the ideal case (0 back at rest, 1 held whole, -1
 /// held whole on the other side), clamped to [0, 1].
-fn classify(acts: &[Activation], th: &Thresholds, flagged: f64) -> (String, f64, String) {
-    let unclear = |why: String| ("unclear".to_string(), f64::NAN, why);
+fn classify(acts: &[Activation], th: &Thresholds, flagged: f64) -> (Stability, f64, String) {
+    let unclear = |why: String| (Stability::Unclear, f64::NAN, why);
     if flagged > th.max_flagged {
         return unclear(format!(
             "{:.0} % of the frames are flagged",
@@ -554,21 +553,21 @@ fn classify(acts: &[Activation], th: &Thresholds, flagged: f64) -> (String, f64,
     let unit = |x: f64| x.clamp(0.0, 1.0);
     if min < -th.latched_below {
         return (
-            Stability::Latched.as_str().into(),
+            Stability::Latched,
             unit((-th.latched_below - min) / (1.0 - th.latched_below)),
             format!("an activation left it on the other side (retained {min:.2})"),
         );
     }
     if max < th.returns_below {
         return (
-            Stability::Monostable.as_str().into(),
+            Stability::Monostable,
             unit((th.returns_below - max) / th.returns_below),
             format!("every activation returned to rest (retained at most {max:.2})"),
         );
     }
     if min > th.stays_above {
         return (
-            Stability::Bistable.as_str().into(),
+            Stability::Bistable,
             unit((min - th.stays_above) / (1.0 - th.stays_above)),
             format!("every activation stayed where it was pushed (retained at least {min:.2})"),
         );

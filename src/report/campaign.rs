@@ -132,7 +132,7 @@ impl Figure for PeakVsT<'_> {
         ] {
             let pts: Vec<(f64, f64)> = rows
                 .iter()
-                .filter(|r| r.class == class && r.plateau().is_finite())
+                .filter(|r| r.class.as_str() == class && r.plateau().is_finite())
                 .map(|r| (r.t_mm, r.plateau()))
                 .collect();
             if pts.is_empty() {
@@ -149,7 +149,7 @@ impl Figure for PeakVsT<'_> {
         for t in &ts {
             let at = |c: &str| -> Vec<f64> {
                 rows.iter()
-                    .filter(|r| (r.t_mm - t).abs() < 1e-9 && r.class == c)
+                    .filter(|r| (r.t_mm - t).abs() < 1e-9 && r.class.as_str() == c)
                     .map(|r| r.plateau())
                     .collect()
             };

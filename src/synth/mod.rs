@@ -156,6 +156,7 @@ impl ResponseTable {
                 return Err(bad("expected 4 fields"));
             }
             let class = Stability::parse(f[1])
+                .filter(|c| *c != Stability::Unclear)
                 .ok_or_else(|| bad("class must be monostable, bistable or latched"))?;
             let num = |s: &str| s.parse::<f64>().ok().filter(|v| v.is_finite() && *v >= 0.0);
             let peak = num(f[2]).ok_or_else(|| bad("peak_deg must be a non-negative number"))?;

@@ -43,7 +43,8 @@ fn target(r: &Response, v: (f64, f64), side: i8, latched_side: i8) -> f64 {
         0
     };
     match r.class {
-        Stability::Monostable => on as f64 * r.peak_deg,
+        // A response is never unclear (the response table refuses it).
+        Stability::Monostable | Stability::Unclear => on as f64 * r.peak_deg,
         Stability::Bistable => {
             if on != 0 {
                 on as f64 * r.peak_deg

@@ -446,7 +446,7 @@ impl<'a> Tracker<'a> {
     fn reacquire(&mut self, img: &Gray, plate: usize, index: usize, found: &mut [Option<Blob>; 6]) {
         let tr = self.tracks.as_mut().expect("acquired");
         let lost = (0..3).any(|k| tr[plate * 3 + k].missing >= 3);
-        if !lost || index % 5 != 0 {
+        if !lost || !index.is_multiple_of(5) {
             return;
         }
         let blobs = detection::find_all(img, &self.expected, &mut self.scratch);
