@@ -11,9 +11,15 @@ use serde::{Deserialize, Serialize};
 pub struct Intrinsics {
     pub width: u32,
     pub height: u32,
+    // A non-finite value, which JSON writes as null, reads back as NaN so
+    // that the camera file's check can name it.
+    #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub fx: f64,
+    #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub fy: f64,
+    #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub cx: f64,
+    #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub cy: f64,
     /// k1, k2, p1, p2, k3, k4, k5, k6 (OpenCV's order; k4..k6 are the
     /// rational model's denominator, zero otherwise).

@@ -127,16 +127,25 @@ pub struct RunInput<'a> {
     pub rig_path: &'a Path,
 }
 
-/// Analyses one run into `dir`: `angles.parquet/.csv` and `track.json`
-/// first, then `cycles.parquet/.csv`, `summary.json` and `angle.png/.svg`.
-/// When the cycles cannot be measured the angle series stays written and
-/// the error says why.
+/// Analyses one run into `dir`: `angles.parquet/.csv`, `track.json`,
+/// `cycles.parquet/.csv`, `summary.json` and `angle.png/.svg`, written
+/// into a temporary folder beside it that replaces `dir` whole at the end,
+/// so that a failure leaves no half-written run. Every input (the voltage
+/// log too) is read before any work. When the cycles cannot be measured
+/// the angle series is still written and the summary's error says why.
 pub fn process_run(
     input: &RunInput,
     opts: &RunOptions,
     dir: &Path,
     progress: &dyn Fn(usize, usize),
 ) -> Result<(Track, Result<RunSummary>)> {
+    let log = match &input.voltage {
+        Some(p) => {
+            let c = &opts.voltage_columns;
+            Some(VoltageLog::load(p, [&c[0], &c[1], &c[2]])?)
+        }
+        None => None,
+    };
     let track = tracking::analyse(
         &input.video,
         input.cam,
@@ -146,19 +155,45 @@ pub fn process_run(
         &opts.tracking,
         progress,
     )?;
-    track.write(dir)?;
-    let summary = summarise(input, opts, &track, dir);
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let written = (|| {
+        track.write(&tmp)?;
+        Ok::<_, Error>(summarise(input, opts, &track, log.as_ref(), &tmp))
+    })();
+    let summary = match written {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&tmp);
+            return Err(e);
+        }
+    };
+    // A summary that failed to write leaves nothing; one without cycles
+    // keeps the angle series it has.
+    if let Err(e) = &summary {
+        if !tmp.join("angles.csv").is_file() || !tmp.join("summary.json").is_file() {
+            let _ = std::fs::remove_dir_all(&tmp);
+            return Err(Error::BadValue(e.to_string()));
+        }
+    }
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))?;
     Ok((track, summary))
 }
 
-fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> Result<RunSummary> {
-    let log = match &input.voltage {
-        Some(p) => {
-            let c = &opts.voltage_columns;
-            Some(VoltageLog::load(p, [&c[0], &c[1], &c[2]])?)
-        }
-        None => None,
-    };
+fn summarise(
+    input: &RunInput,
+    opts: &RunOptions,
+    track: &Track,
+    log: Option<&VoltageLog>,
+    dir: &Path,
+) -> Result<RunSummary> {
     let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
     let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
     let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
@@ -168,7 +203,7 @@ fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> 
             alpha: &alpha,
         },
         &opts.protocol,
-        log.as_ref(),
+        log,
         &opts.thresholds,
         flagged,
     );

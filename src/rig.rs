@@ -109,6 +109,36 @@ impl Default for Rig {
     }
 }
 
+/// The lengths of the rig file's arrays: two inner-corner counts per
+/// board, two dots of two coordinates and a line of two points per plate.
+fn array_lengths(raw: &toml::Table) -> std::result::Result<(), String> {
+    let len = |v: Option<&toml::Value>| v.and_then(|v| v.as_array()).map(|a| a.len());
+    if let Some(boards) = raw.get("board").and_then(|b| b.as_array()) {
+        for (i, b) in boards.iter().enumerate() {
+            if let Some(n) = len(b.get("inner_corners")).filter(|n| *n != 2) {
+                return Err(format!(
+                    "board[{i}].inner_corners: {n} numbers; expected two (columns, rows)"
+                ));
+            }
+        }
+    }
+    let markers = raw.get("markers");
+    for plate in ["base", "top"] {
+        let m = markers.and_then(|m| m.get(plate));
+        for (key, what) in [("dots", "two dots"), ("line", "a line's two ends")] {
+            let Some(points) = m.and_then(|m| m.get(key)).and_then(|v| v.as_array()) else {
+                continue;
+            };
+            if points.len() != 2 || points.iter().any(|p| len(Some(p)) != Some(2)) {
+                return Err(format!(
+                    "markers.{plate}.{key}: expected {what}, each [x, y] in mm"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Rig {
     /// Reads and validates a rig file.
     pub fn load(path: &Path) -> Result<Rig> {
@@ -120,6 +150,10 @@ impl Rig {
     pub fn parse(text: &str, path: &Path) -> Result<Rig> {
         let rig: Rig = toml::from_str(text)
             .map_err(|e| Error::bad_file(path, format!("not a valid rig file: {e}")))?;
+        // serde reads a fixed-size array from a longer list: check lengths.
+        let raw: toml::Table = toml::from_str(text)
+            .map_err(|e| Error::bad_file(path, format!("not a valid rig file: {e}")))?;
+        array_lengths(&raw).map_err(|msg| Error::bad_file(path, msg))?;
         rig.validate().map_err(|msg| Error::bad_file(path, msg))?;
         Ok(rig)
     }
@@ -141,6 +175,11 @@ impl Rig {
         }
         for (i, b) in self.boards.iter().enumerate() {
             let at = format!("board[{i}] ('{}')", b.name);
+            if let Some(j) = self.boards[..i].iter().position(|o| o.name == b.name) {
+                return Err(format!(
+                    "{at}.name: board[{j}] has the same name; each board needs its own"
+                ));
+            }
             if b.inner_corners[0] < 3 || b.inner_corners[1] < 3 {
                 return Err(format!(
                     "{at}.inner_corners = {:?}: expected at least 3 x 3 inner corners",

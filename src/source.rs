@@ -63,10 +63,32 @@ pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Reads a frame as 8-bit grey, or says which file is unreadable.
+/// Whether an image file's bytes end as a whole PNG (its IEND chunk) or
+/// JPEG (its end-of-image marker) does; libjpeg decodes a cut JPEG with
+/// only a warning, as grey where the data stops.
+fn complete(bytes: &[u8]) -> bool {
+    let tail = &bytes[bytes.len().saturating_sub(64)..];
+    if bytes.starts_with(b"\x89PNG") {
+        tail.windows(4).any(|w| w == b"IEND")
+    } else if bytes.starts_with(&[0xFF, 0xD8]) {
+        tail.windows(2).any(|w| w == [0xFF, 0xD9])
+    } else {
+        true
+    }
+}
+
+/// Reads a frame as 8-bit grey, or says which file is unreadable or cut.
 pub fn read_gray(path: &Path) -> Result<Mat> {
     let name = path.to_string_lossy();
-    let img = imgcodecs::imread(&*name, imgcodecs::IMREAD_GRAYSCALE)
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    if !complete(&bytes) {
+        return Err(Error::bad_file(
+            path,
+            "the image is truncated (its file ends before the image does)",
+        ));
+    }
+    let buf = opencv::core::Vector::<u8>::from_slice(&bytes);
+    let img = imgcodecs::imdecode(&buf, imgcodecs::IMREAD_GRAYSCALE)
         .map_err(Error::cv(format!("reading {name}")))?;
     if img.empty() {
         return Err(Error::bad_file(

@@ -347,6 +347,7 @@ fn manifest(
     opts: &RunOptions,
 ) -> Result<serde_json::Value> {
     Ok(serde_json::json!({
+        "video_path": job.video.to_string_lossy(),
         "video": hash_file(&job.video)?,
         "voltage": job.voltage.as_ref().map(|v| hash_file(v)).transpose()?,
         "calibration": hash_file(cam_path)?,
@@ -427,14 +428,99 @@ fn read_summary(path: &Path) -> Result<RunSummary> {
         .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))
 }
 
+/// A results folder held by one batch or merge at a time: `.tracker.lock`
+/// (holding the process id) while it lives, removed when dropped. A lock
+/// left by a process that no longer runs is taken over.
+pub struct OutLock {
+    path: PathBuf,
+}
+
+impl OutLock {
+    pub fn acquire(out: &Path) -> Result<OutLock> {
+        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        let path = out.join(".tracker.lock");
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    let _ = write!(f, "{}", std::process::id());
+                    return Ok(OutLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let pid = std::fs::read_to_string(&path).unwrap_or_default();
+                    let pid = pid.trim();
+                    let alive = !pid.is_empty() && Path::new("/proc").join(pid).exists();
+                    if alive {
+                        return Err(Error::bad_file(
+                            out,
+                            format!(
+                                "another batch or merge (process {pid}) is writing into this folder; wait for it, or use another --out"
+                            ),
+                        ));
+                    }
+                    // Left by a process that died: take it over.
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => return Err(Error::io(&path, e)),
+            }
+        }
+        Err(Error::bad_file(
+            &path,
+            "cannot take the results folder's lock",
+        ))
+    }
+}
+
+impl Drop for OutLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Whether `out`'s campaign table lists exactly the runs named (false when
+/// there is no table): a batch with nothing to analyse still merges when a
+/// run was added or removed.
+pub fn table_lists(out: &Path, runs: &[String]) -> bool {
+    let path = out.join("campaign.csv");
+    let Ok(df) = crate::io::read_csv(&path) else {
+        return false;
+    };
+    let Ok(col) = df.column("run") else {
+        return false;
+    };
+    let Ok(names) = col.str() else {
+        return false;
+    };
+    let mut have: Vec<String> = names.iter().flatten().map(String::from).collect();
+    let mut want = runs.to_vec();
+    have.sort();
+    want.sort();
+    have == want
+}
+
+/// What a merge put in the campaign table, and the run folders it left
+/// out as stale (their run is no longer in the campaign).
+pub struct Merged {
+    pub rows: Vec<RunSummary>,
+    pub stale: Vec<String>,
+}
+
 /// Builds the campaign table (`campaign.parquet/.csv`), the figures and
 /// `report.html` from the per-run outputs in `out`. `failed` lists runs to
-/// report as failed.
+/// report as failed. `present` names the campaign's runs (a batch knows
+/// them): other run folders are stale. Without it (`tracker merge`), a run
+/// whose video named in its manifest is gone is stale. Stale runs are left
+/// out of the table and named in the report.
 pub fn merge(
     out: &Path,
     failed: &[(String, String)],
     model: Option<&crate::model::ModelParams>,
-) -> Result<Vec<RunSummary>> {
+    present: Option<&[String]>,
+) -> Result<Merged> {
     let entries = std::fs::read_dir(out).map_err(|e| Error::io(out, e))?;
     // Finished runs: folders named like a run, with a manifest (written last).
     let mut dirs: Vec<PathBuf> = entries
@@ -448,6 +534,30 @@ pub fn merge(
         })
         .collect();
     dirs.sort();
+    let mut stale = Vec::new();
+    dirs.retain(|d| {
+        let name = d
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let keep = match present {
+            Some(p) => p.contains(&name),
+            None => std::fs::read_to_string(d.join("manifest.json"))
+                .ok()
+                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                .and_then(|m| {
+                    m.get("video_path")
+                        .and_then(|v| v.as_str())
+                        .map(String::from)
+                })
+                .map(|v| Path::new(&v).is_file())
+                .unwrap_or(true),
+        };
+        if !keep {
+            stale.push(name);
+        }
+        keep
+    });
     let rows = dirs
         .iter()
         .map(|d| read_summary(&d.join("summary.json")))
@@ -473,6 +583,6 @@ pub fn merge(
         _ => Vec::new(),
     };
     crate::report::campaign_figures(out, &rows, &curves)?;
-    crate::report::campaign_html(out, &rows, failed)?;
-    Ok(rows)
+    crate::report::campaign_html(out, &rows, failed, &stale)?;
+    Ok(Merged { rows, stale })
 }

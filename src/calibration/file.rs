@@ -154,8 +154,15 @@ impl CameraFile {
     }
 
     /// Writes `camera.yml` (or whatever `path` says) and its `.json` twin,
-    /// each atomically.
+    /// each atomically. The camera file is OpenCV's YAML: a `.json` path
+    /// is refused (its twin would overwrite it).
     pub fn write(&self, path: &Path) -> Result<Vec<PathBuf>> {
+        if path.extension().map(|e| e == "json").unwrap_or(false) {
+            return Err(Error::bad_file(
+                path,
+                "the camera file is OpenCV FileStorage YAML (.yml or .yaml); its JSON twin is written beside it",
+            ));
+        }
         let yaml = self.to_yaml()?;
         io::write_bytes(path, yaml.as_bytes())?;
         let json = path.with_extension("json");
@@ -163,31 +170,135 @@ impl CameraFile {
         Ok(vec![path.to_path_buf(), json])
     }
 
-    /// Loads a camera file: our JSON twin in full, or from a FileStorage
-    /// YAML (ours or OpenCV's own sample's) the keys the measuring stages
-    /// need.
+    /// Loads the camera file named: our JSON twin in full, or a FileStorage
+    /// YAML (ours or OpenCV's own). See `load_with_notes`.
     pub fn load(path: &Path) -> Result<CameraFile> {
+        Self::load_with_notes(path).map(|(c, _)| c)
+    }
+
+    /// Loads the camera file named, checked (positive focal lengths, finite
+    /// values, one image size, no repeated YAML key). A YAML file's JSON
+    /// twin beside it adds what the YAML does not hold (views,
+    /// uncertainty) when it agrees with the YAML; a twin that is broken or
+    /// disagrees is left out, and the notes say so.
+    pub fn load_with_notes(path: &Path) -> Result<(CameraFile, Vec<String>)> {
         if !path.is_file() {
             return Err(Error::bad_file(path, "no such calibration file"));
         }
         let is_json = path.extension().map(|e| e == "json").unwrap_or(false);
         if is_json {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-            return serde_json::from_str(&text)
-                .map_err(|e| Error::bad_file(path, format!("not a tracker camera file: {e}")));
+            let cam = Self::load_json(path)?;
+            cam.check().map_err(|m| Error::bad_file(path, m))?;
+            return Ok((cam, Vec::new()));
         }
+        let yaml = Self::load_yaml(path)?;
+        yaml.check().map_err(|m| Error::bad_file(path, m))?;
         let twin = path.with_extension("json");
-        if twin.is_file() {
-            if let Ok(c) = Self::load(&twin) {
-                return Ok(c);
+        if !twin.is_file() {
+            return Ok((yaml, Vec::new()));
+        }
+        let note =
+            |why: String| format!("{}: {why}; using {} alone", twin.display(), path.display());
+        match Self::load_json(&twin) {
+            Ok(j) if j.agrees(&yaml) => Ok((j, Vec::new())),
+            Ok(_) => Ok((yaml, vec![note("disagrees with the YAML beside it".into())])),
+            Err(e) => Ok((yaml, vec![note(format!("unreadable ({e})"))])),
+        }
+    }
+
+    fn load_json(path: &Path) -> Result<CameraFile> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        serde_json::from_str(&text)
+            .map_err(|e| Error::bad_file(path, format!("not a tracker camera file: {e}")))
+    }
+
+    /// Whether two camera files hold the same camera and plane.
+    fn agrees(&self, other: &CameraFile) -> bool {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
+        let (a, b) = (&self.intrinsics, &other.intrinsics);
+        let plane = match (&self.plane, &other.plane) {
+            (Some(p), Some(q)) => p
+                .rvec
+                .iter()
+                .chain(&p.tvec)
+                .zip(q.rvec.iter().chain(&q.tvec))
+                .all(|(x, y)| close(*x, *y)),
+            (None, None) => true,
+            _ => false,
+        };
+        (self.image_width, self.image_height) == (other.image_width, other.image_height)
+            && [a.fx, a.fy, a.cx, a.cy]
+                .iter()
+                .chain(&a.dist)
+                .zip([b.fx, b.fy, b.cx, b.cy].iter().chain(&b.dist))
+                .all(|(x, y)| close(*x, *y))
+            && plane
+    }
+
+    /// What a camera file must be to measure with (the bad value named).
+    fn check(&self) -> std::result::Result<(), String> {
+        let i = &self.intrinsics;
+        if self.image_width == 0 || self.image_height == 0 {
+            return Err(format!(
+                "image size {}x{}: expected a positive width and height",
+                self.image_width, self.image_height
+            ));
+        }
+        if (i.width, i.height) != (self.image_width, self.image_height) {
+            return Err(format!(
+                "the intrinsics are for {}x{} images but image_width/image_height say {}x{}",
+                i.width, i.height, self.image_width, self.image_height
+            ));
+        }
+        for (name, v) in [("fx", i.fx), ("fy", i.fy)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "camera_matrix: focal length {name} = {v}; expected a positive number of pixels"
+                ));
             }
         }
-        Self::load_yaml(path)
+        for (name, v) in [("cx", i.cx), ("cy", i.cy)] {
+            if !v.is_finite() {
+                return Err(format!(
+                    "camera_matrix: principal point {name} = {v}; expected a finite number"
+                ));
+            }
+        }
+        if let Some(k) = i.dist.iter().position(|d| !d.is_finite()) {
+            return Err(format!(
+                "distortion_coefficients[{k}] = {}; expected a finite number",
+                i.dist[k]
+            ));
+        }
+        if let Some(p) = &self.plane {
+            if p.rvec.iter().chain(&p.tvec).any(|v| !v.is_finite()) {
+                return Err("plane_rvec/plane_tvec: expected finite numbers".into());
+            }
+            if p.tvec[2] <= 0.0 {
+                return Err(format!(
+                    "plane_tvec: the motion plane is {} mm from the camera; expected it in front (positive)",
+                    p.tvec[2]
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn load_yaml(path: &Path) -> Result<CameraFile> {
         let name = path.to_string_lossy();
         let bad = |m: &str| Error::bad_file(path, m.to_string());
+        // FileStorage keeps one of a repeated key silently: refuse them.
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let mut keys = std::collections::BTreeSet::new();
+        for line in text.lines() {
+            let Some((key, _)) = line.split_once(':') else {
+                continue;
+            };
+            let top = !line.starts_with([' ', '\t', '-', '%', '#']);
+            if top && !key.is_empty() && !keys.insert(key.trim().to_string()) {
+                return Err(bad(&format!("key '{}' appears twice", key.trim())));
+            }
+        }
         let fs = FileStorage::new_def(&*name, FileStorage_Mode::READ as i32)
             .map_err(|_| bad("not an OpenCV FileStorage (YAML/XML) file"))?;
         if !fs.is_opened().unwrap_or(false) {

@@ -217,6 +217,12 @@ impl CalibrateArgs {
         if self.every == 0 {
             bail!("--every must be at least 1");
         }
+        if !(self.drop_ratio.is_finite() && self.drop_ratio > 1.0) {
+            bail!(
+                "--drop-ratio must be a number above 1 (a multiple of the median view RMS), not {}",
+                self.drop_ratio
+            );
+        }
         let fixed = match &self.intrinsics {
             Some(p) => Some(
                 CameraFile::load(p)
@@ -281,6 +287,11 @@ impl RunArgs {
             ..Default::default()
         };
         thresholds.validate()?;
+        for (name, v) in [("--max-residual", self.max_residual), ("--fps", self.fps)] {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("{name} must be a positive number, not {v}");
+            }
+        }
         Ok(tracker::pipeline::RunOptions {
             tracking: tracker::tracking::Options {
                 max_residual_mm: self.max_residual,

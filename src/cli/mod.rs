@@ -126,11 +126,20 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
     Ok(())
 }
 
+/// The camera file named, with a warning for a twin beside it that is
+/// left out.
+fn load_camera(path: &std::path::Path) -> Result<tracker::calibration::CameraFile> {
+    let (cam, notes) = tracker::calibration::CameraFile::load_with_notes(path)
+        .with_context(|| format!("loading the calibration {}", path.display()))?;
+    for n in notes {
+        eprintln!("warning: {n}");
+    }
+    Ok(cam)
+}
+
 fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
-    use tracker::calibration::CameraFile;
     let params = a.run_params()?;
-    let cam = CameraFile::load(&a.calib)
-        .with_context(|| format!("loading the calibration {}", a.calib.display()))?;
+    let cam = load_camera(&a.calib)?;
     let rig = tracker::rig::Rig::load(&a.rig)?;
     let protocol_file = a
         .protocol
@@ -231,6 +240,9 @@ fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
             );
         }
         Some(ModelAction::Grid { c, a: av, t, .. }) => {
+            for (name, v) in [("--c", c), ("--a", av), ("--t", t)] {
+                model_args::check_grid(name, v)?;
+            }
             let designs = model::grid_designs(av, c, t);
             let start = std::time::Instant::now();
             let preds = model::predict_all(&p, &designs);
@@ -307,6 +319,7 @@ impl BatchProgress {
 fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
     use tracker::batch::{self, Shard};
     let lay = batch::layout(&a.campaign)?;
+    let _lock = batch::OutLock::acquire(&a.out)?;
     let rig_path = a.rig.clone().unwrap_or_else(|| lay.rig.clone());
     let rig = tracker::rig::Rig::load(&rig_path)?;
     for p in &lay.problems {
@@ -325,8 +338,7 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
             ),
         );
     }
-    let cam = tracker::calibration::CameraFile::load(&cam_path)
-        .with_context(|| format!("loading the calibration {}", cam_path.display()))?;
+    let cam = load_camera(&cam_path)?;
     let protocol_file = a
         .protocol
         .clone()
@@ -360,13 +372,15 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
             outcome.frames as f64 / secs.max(1e-9)
         ),
     );
-    let merged = a.out.join("report.html").is_file() && a.out.join("campaign.parquet").is_file();
+    let names: Vec<String> = lay.jobs.iter().map(|j| j.params.name()).collect();
+    let merged = a.out.join("report.html").is_file() && batch::table_lists(&a.out, &names);
     let mut unclear = Vec::new();
     if shard.is_none() && (!outcome.done.is_empty() || !outcome.failed.is_empty() || !merged) {
         let (mp, _) = a.run.model.params()?;
-        let rows = batch::merge(&a.out, &outcome.failed, Some(&mp))?;
-        print_campaign(&rows, &a.out, quiet);
-        unclear = rows
+        let merged = batch::merge(&a.out, &outcome.failed, Some(&mp), Some(&names))?;
+        print_campaign(&merged, &a.out, quiet);
+        unclear = merged
+            .rows
             .iter()
             .filter(|r| r.class == tracker::protocol::Stability::Unclear)
             .map(|r| r.run.clone())
@@ -393,9 +407,15 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
     Ok(Exit::Done)
 }
 
-fn print_campaign(rows: &[tracker::summary::RunSummary], out: &std::path::Path, quiet: bool) {
+fn print_campaign(m: &tracker::batch::Merged, out: &std::path::Path, quiet: bool) {
+    if !m.stale.is_empty() {
+        eprintln!(
+            "warning: left out of the campaign table, as their runs are no longer in the campaign: {}",
+            m.stale.join(", ")
+        );
+    }
     if !quiet {
-        print!("{}", tracker::summary::campaign_text(rows));
+        print!("{}", tracker::summary::campaign_text(&m.rows));
         println!(
             "wrote {}/campaign.{{parquet,csv}}, figures and report.html",
             out.display()
@@ -405,7 +425,8 @@ fn print_campaign(rows: &[tracker::summary::RunSummary], out: &std::path::Path, 
 
 fn merge_cmd(a: &MergeArgs, quiet: bool) -> Result<()> {
     let (mp, _) = a.model.params()?;
-    let rows = tracker::batch::merge(&a.out, &[], Some(&mp))?;
-    print_campaign(&rows, &a.out, quiet);
+    let _lock = tracker::batch::OutLock::acquire(&a.out)?;
+    let merged = tracker::batch::merge(&a.out, &[], Some(&mp), None)?;
+    print_campaign(&merged, &a.out, quiet);
     Ok(())
 }

@@ -92,6 +92,14 @@ impl ModelCommon {
     }
 }
 
+/// Checks the values of a grid's axis: finite, positive millimetres.
+pub(super) fn check_grid(name: &str, v: &[f64]) -> Result<()> {
+    if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+        bail!("{name}: {x} is not a positive number of millimetres");
+    }
+    Ok(())
+}
+
 impl ModelAction {
     /// The search of `model optimise`, its ranges and steps checked.
     pub(super) fn search(&self) -> Result<tracker::model::Search> {
@@ -114,6 +122,11 @@ impl ModelAction {
                 bail!("{name} must be a positive number of millimetres, not {v}");
             }
         }
+        for (name, v) in [("--max-strain", *max_strain), ("--max-field", *max_field)] {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("{name} must be a positive number, not {v}");
+            }
+        }
         for (name, r) in [
             ("--a-range", a_range),
             ("--c-range", c_range),
@@ -122,6 +135,15 @@ impl ModelAction {
             if !(r[0].is_finite() && r[1].is_finite() && r[0] > 0.0 && r[0] <= r[1]) {
                 bail!("{name}: expected MIN,MAX with 0 < MIN <= MAX");
             }
+        }
+        let count = |(lo, hi): (f64, f64), st: f64| ((hi - lo) / st).round() + 1.0;
+        let designs = count((a_range[0], a_range[1]), *step)
+            * count((c_range[0], c_range[1]), *step)
+            * count((t_range[0], t_range[1]), *t_step);
+        // Each design is a full up/down sweep (a few ms): a million would
+        // take hours.
+        if designs > 100_000.0 {
+            bail!("the search would solve {designs:.0} designs; at most 100000 (larger --step or --t-step, or narrower ranges)");
         }
         Ok(tracker::model::Search {
             a_mm: (a_range[0], a_range[1]),

@@ -131,7 +131,21 @@ impl ModelParams {
         let (name, value) = (name.trim(), value.trim());
         let v: f64 = value
             .parse()
-            .map_err(|_| Error::BadValue(format!("--set {name}: '{value}' is not a number")))?;
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .ok_or_else(|| {
+                Error::BadValue(format!("--set {name}: '{value}' is not a finite number"))
+            })?;
+        if matches!(name, "segments" | "n") && (v.fract() != 0.0 || v < 1.0) {
+            return Err(Error::BadValue(format!(
+                "--set {name}: '{value}' is not a whole number of at least 1 ({name} counts {})",
+                if name == "n" {
+                    "dielectric layers"
+                } else {
+                    "beam segments"
+                }
+            )));
+        }
         let mut obj = serde_json::to_value(*self).expect("serialises");
         let map = obj.as_object_mut().expect("a struct");
         if !map.contains_key(name) {
@@ -211,6 +225,22 @@ impl ModelParams {
                     "model parameter {name} = {v}: expected a non-negative number"
                 ));
             }
+        }
+        // Each voltage step solves the beam's equilibrium (about 0.1 ms per
+        // step and design here): more than 10000 steps per sweep would take
+        // minutes per design, and an absurd v_max would exhaust memory.
+        let steps = self.v_max / self.v_step;
+        if steps > 10_000.0 {
+            return Err(format!(
+                "model parameters v_max = {} and v_step = {}: the sweep would take {steps:.0} steps; at most 10000 (raise v_step or lower v_max)",
+                self.v_max, self.v_step
+            ));
+        }
+        if self.n.fract() != 0.0 {
+            return Err(format!(
+                "model parameter n = {}: expected a whole number of dielectric layers",
+                self.n
+            ));
         }
         if self.segments < 4 || self.segments > 400 {
             return Err(format!(

@@ -213,7 +213,12 @@ impl Figure for MeasuredVsPredicted<'_> {
 /// `report.html`: one self-contained page (figures inlined) with the
 /// campaign table, the figures, each run's angle figure, and what failed or
 /// was flagged.
-pub fn campaign_html(out: &Path, rows: &[RunSummary], failed: &[(String, String)]) -> Result<()> {
+pub fn campaign_html(
+    out: &Path,
+    rows: &[RunSummary],
+    failed: &[(String, String)],
+    stale: &[String],
+) -> Result<()> {
     use base64::Engine;
     let img = |p: &Path| -> String {
         std::fs::read(p)
@@ -253,6 +258,12 @@ pub fn campaign_html(out: &Path, rows: &[RunSummary], failed: &[(String, String)
         h += "</tr>";
     }
     h += "</table>";
+    if !stale.is_empty() {
+        h += &format!(
+            "<h2>Stale</h2><p>Left out: results of runs no longer in the campaign: {}.</p>",
+            esc(&stale.join(", "))
+        );
+    }
     if !failed.is_empty() {
         h += "<h2>Failed</h2><ul>";
         for (run, why) in failed {

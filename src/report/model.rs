@@ -73,9 +73,14 @@ impl Figure for GridFigure<'_> {
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> std::result::Result<(), String> {
         let preds = self.0;
-        let (cmin, cmax) = preds.iter().fold((f64::MAX, f64::MIN), |(l, h), p| {
-            (l.min(p.params.c_mm), h.max(p.params.c_mm))
-        });
+        let (cmin, cmax) = if preds.is_empty() {
+            // No design was solved: an empty chart over RIG.md's range.
+            (18.0, 30.0)
+        } else {
+            preds.iter().fold((f64::MAX, f64::MIN), |(l, h), p| {
+                (l.min(p.params.c_mm), h.max(p.params.c_mm))
+            })
+        };
         let pmax = preds.iter().map(|p| p.peak_deg.abs()).fold(1.0, f64::max);
         let mut chart = chart(
             root,

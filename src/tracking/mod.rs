@@ -611,6 +611,17 @@ fn geometry(
             * scale,
         line_width: markers.top.line_width_mm * scale,
     };
+    let dot = 2.0 * expected.dot_radius;
+    if !(dot.is_finite() && dot >= 1.0 && dot <= info.width as f64 / 4.0) {
+        return Err(Error::bad_file(
+            cam_path,
+            format!(
+                "its motion plane puts the rig's {} mm dots at {dot:.1} px across in {}x{} frames: \
+                 the plane or the focal length is wrong (or this is another camera's file)",
+                markers.top.dot_diameter_mm, info.width, info.height
+            ),
+        ));
+    }
     Ok((map, expected))
 }
 
