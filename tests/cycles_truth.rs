@@ -577,9 +577,23 @@ fn videos_end_to_end() {
         let video = camp.join(format!("runs/{}.{ext}", c.run));
         let truth = rows(&camp.join(format!("truth/{}_cycles.csv", c.run)));
         let fps: f64 = if c.args.contains(&"60") { 60.0 } else { 30.0 };
+        // The 3/5 s protocol comes from the campaign's protocol file, the
+        // others from the flags.
+        let from_file = c.on_off == ("3", "5");
+        if from_file {
+            std::fs::write(
+                camp.join("calibration/protocol.toml"),
+                "on_s = 3.0\noff_s = 5.0\nvoltage_v = 3000\n",
+            )
+            .unwrap();
+        }
         for no_voltage in [false, true] {
             let out = camp.join(if no_voltage { "motion" } else { "log" });
-            let mut extra = vec!["--on", c.on_off.0, "--off", c.on_off.1];
+            let mut extra = if from_file {
+                vec![]
+            } else {
+                vec!["--on", c.on_off.0, "--off", c.on_off.1]
+            };
             if no_voltage {
                 extra.push("--no-voltage");
             }
@@ -596,6 +610,10 @@ fn videos_end_to_end() {
             )
             .unwrap();
             assert_eq!(summary["class"], c.class, "{case}: {}", summary["reason"]);
+            if from_file {
+                let notes = summary["segmentation"]["notes"].to_string();
+                assert!(notes.contains("protocol.toml"), "{case}: {notes}");
+            }
             let got = rows(&out.join(format!("{}/cycles.csv", c.run)));
             assert_eq!(got.len(), truth.len(), "{case}");
             assert_eq!(column(&got, "side"), column(&truth, "side"), "{case}");

@@ -131,11 +131,12 @@ impl ModelParams {
         let (name, value) = (name.trim(), value.trim());
         let v: f64 = value
             .parse()
-            .ok()
-            .filter(|v: &f64| v.is_finite())
-            .ok_or_else(|| {
-                Error::BadValue(format!("--set {name}: '{value}' is not a finite number"))
-            })?;
+            .map_err(|_| Error::BadValue(format!("--set {name}: '{value}' is not a number")))?;
+        if !v.is_finite() {
+            return Err(Error::BadValue(format!(
+                "--set {name}: '{value}' is not a finite number"
+            )));
+        }
         if matches!(name, "segments" | "n") && (v.fract() != 0.0 || v < 1.0) {
             return Err(Error::BadValue(format!(
                 "--set {name}: '{value}' is not a whole number of at least 1 ({name} counts {})",
