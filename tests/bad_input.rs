@@ -678,3 +678,50 @@ fn fuzz_files_never_panic_hang_or_leave_output() {
     eprintln!("{cases} fuzz cases");
     assert!(cases >= 300);
 }
+
+#[test]
+fn paired_flags_take_the_comma_form_and_refuse_one_value() {
+    let o = common::scratch("pairs");
+    let out = o.to_str().unwrap();
+    let (code, text) = run(
+        &[
+            "model",
+            "optimise",
+            "--a-range",
+            "12,14",
+            "--c-range",
+            "18,20",
+            "--t-range",
+            "1.35,1.40",
+            "--out",
+            out,
+        ],
+        60,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    refused(
+        &["model", "optimise", "--a-range", "12", "--out", out],
+        &["--a-range"],
+    );
+    let s = o.join("s");
+    let base = [
+        "synth",
+        s.to_str().unwrap(),
+        "--runs",
+        "a15c18t135",
+        "--duration",
+        "0.3",
+        "--stills",
+        "0",
+        "--handheld",
+        "0",
+        "--quiet",
+    ];
+    let (code, text) = run(&[&base[..], &["--occlude", "2,3"]].concat(), 60);
+    assert_eq!(code, Some(0), "{text}");
+    refused(&[&base[..], &["--occlude", "2"]].concat(), &["--occlude"]);
+    let c = Camp::get();
+    let (code, text) = c.analyse(&o.join("r"), &["--voltage-columns", "t_s,v_left_V"]);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("--voltage-columns"), "{text}");
+}

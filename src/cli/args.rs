@@ -108,7 +108,7 @@ pub(super) struct RunArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        num_args = 3,
+        num_args = 1..=3,
         default_value = "t_s,v_left_V,v_right_V"
     )]
     pub(super) voltage_columns: Vec<String>,
@@ -253,6 +253,9 @@ impl RunArgs {
     /// flags over the protocol file (`file`, if any) over RIG.md's default.
     pub(super) fn options(&self, file: Option<&Path>) -> Result<tracker::pipeline::RunOptions> {
         let c = &self.voltage_columns;
+        if c.len() != 3 {
+            bail!("--voltage-columns: expected three names, TIME,LEFT,RIGHT");
+        }
         let (base, from) = match file {
             Some(f) => (Protocol::load(f)?, f.display().to_string()),
             None => (Protocol::default(), "RIG.md's default".to_string()),

@@ -46,10 +46,13 @@ pub(super) enum ModelAction {
     Grid {
         #[command(flatten)]
         setup: ModelSetup,
+        /// Top attachment distances c to predict (mm, comma-separated).
         #[arg(long, value_delimiter = ',', default_value = "18,21,24,27,30")]
         c: Vec<f64>,
+        /// Base attachment distances a (mm, comma-separated).
         #[arg(long, value_delimiter = ',', default_value = "15,18")]
         a: Vec<f64>,
+        /// Beam thicknesses t_B (mm, comma-separated).
         #[arg(long, value_delimiter = ',', default_value = "1.35,1.40,1.45,1.50")]
         t: Vec<f64>,
     },
@@ -57,11 +60,14 @@ pub(super) enum ModelAction {
     Optimise {
         #[command(flatten)]
         setup: ModelSetup,
-        #[arg(long, value_delimiter = ',', num_args = 2, default_value = "12,20")]
+        /// Range of a searched (mm): MIN,MAX.
+        #[arg(long, value_delimiter = ',', num_args = 1..=2, default_value = "12,20")]
         a_range: Vec<f64>,
-        #[arg(long, value_delimiter = ',', num_args = 2, default_value = "15,32")]
+        /// Range of c searched (mm): MIN,MAX.
+        #[arg(long, value_delimiter = ',', num_args = 1..=2, default_value = "15,32")]
         c_range: Vec<f64>,
-        #[arg(long, value_delimiter = ',', num_args = 2, default_value = "1.25,1.60")]
+        /// Range of t_B searched (mm): MIN,MAX.
+        #[arg(long, value_delimiter = ',', num_args = 1..=2, default_value = "1.25,1.60")]
         t_range: Vec<f64>,
         /// Grid step of a and c (mm).
         #[arg(long, default_value_t = 1.0)]
@@ -132,7 +138,8 @@ impl ModelAction {
             ("--c-range", c_range),
             ("--t-range", t_range),
         ] {
-            if !(r[0].is_finite() && r[1].is_finite() && r[0] > 0.0 && r[0] <= r[1]) {
+            if r.len() != 2 || !(r[0].is_finite() && r[1].is_finite() && r[0] > 0.0 && r[0] <= r[1])
+            {
                 bail!("{name}: expected MIN,MAX with 0 < MIN <= MAX");
             }
         }

@@ -27,6 +27,7 @@ pub(super) struct SynthArgs {
     /// Camera preset.
     #[arg(long, value_enum, default_value = "720p")]
     pub(super) preset: Preset,
+    /// Frame rate of the run videos (frames per second).
     #[arg(long, default_value_t = 30.0)]
     pub(super) fps: f64,
     /// Length of each run (s).
@@ -70,6 +71,7 @@ pub(super) struct SynthArgs {
     /// No noise, blur, motion blur, and near-lossless compression.
     #[arg(long)]
     pub(super) clean: bool,
+    /// Run videos as H.264 MP4 or MJPEG AVI.
     #[arg(long, value_enum, default_value = "mp4")]
     pub(super) format: Format,
     /// Calibration stills of the static rig.
@@ -87,8 +89,9 @@ pub(super) struct SynthArgs {
     #[arg(long)]
     pub(super) table: Option<PathBuf>,
     /// Cover the top plate's left dot for COUNT frames from FIRST: FIRST,COUNT.
-    #[arg(long, value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_delimiter = ',', num_args = 1..=2)]
     pub(super) occlude: Vec<usize>,
+    /// Seed of every random draw (lead-ins, sides, noise, poses).
     #[arg(long, default_value_t = 1)]
     pub(super) seed: u64,
 }
@@ -189,8 +192,9 @@ impl SynthArgs {
             handheld: self.handheld,
             seed: self.seed,
             occlude: match self.occlude.as_slice() {
+                [] => None,
                 [f, n] => Some((*f, *n)),
-                _ => None,
+                _ => bail!("--occlude: expected FIRST,COUNT"),
             },
         })
     }
