@@ -5,3 +5,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 cargo test --release --locked "$@"
+# Older readers: every Parquet table read back with pyarrow 14.
+scripts/check-parquet.sh

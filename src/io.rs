@@ -58,7 +58,13 @@ pub fn write_table(df: &mut DataFrame, dir: &Path, stem: &str) -> Result<()> {
     let parquet = dir.join(format!("{stem}.parquet"));
     write_atomic(&parquet, |tmp| {
         let file = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
+        // polars embeds the newest Arrow types (string_view), which
+        // pyarrow before 15 refuses ("Unrecognized type: 24"); giving it
+        // the schema key in the oldest types (large_utf8) keeps ours.
+        let schema = df.schema().to_arrow(CompatLevel::oldest());
+        let key = polars_parquet::write::schema_to_metadata_key(&schema);
         ParquetWriter::new(file)
+            .with_key_value_metadata(Some(KeyValueMetadata::Static(vec![key])))
             .finish(df)
             .map(|_| ())
             .map_err(|source| Error::Table {
