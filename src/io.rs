@@ -53,8 +53,29 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     write_bytes(path, format!("{text}\n").as_bytes())
 }
 
-/// Writes `df` as `<stem>.parquet` and `<stem>.csv` in `dir`, each atomically.
+/// The table with every NaN of its float columns made null: a value that
+/// is missing (a flagged frame, an activation without a held angle) is
+/// null in Parquet, which every reader's "drop missing" and "mean" skip,
+/// and an empty field in CSV.
+fn nan_to_null(df: &DataFrame) -> DataFrame {
+    let cols: Vec<Column> = df
+        .columns()
+        .iter()
+        .map(|c| match c.f64() {
+            Ok(ca) => {
+                let out: Float64Chunked = ca.iter().map(|v| v.filter(|x| !x.is_nan())).collect();
+                out.with_name(c.name().clone()).into_column()
+            }
+            Err(_) => c.clone(),
+        })
+        .collect();
+    DataFrame::new(df.height(), cols).expect("the same columns")
+}
+
+/// Writes `df` as `<stem>.parquet` and `<stem>.csv` in `dir`, each
+/// atomically, missing values (NaN) as nulls.
 pub fn write_table(df: &mut DataFrame, dir: &Path, stem: &str) -> Result<()> {
+    let df = &mut nan_to_null(df);
     let parquet = dir.join(format!("{stem}.parquet"));
     write_atomic(&parquet, |tmp| {
         let file = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
