@@ -223,12 +223,16 @@ fn summarise(
     notes.append(&mut cyc.segmentation.notes);
     cyc.segmentation.notes = notes;
     crate::io::write_table(&mut cyc.table(), dir, "cycles")?;
+    let mut inputs = vec![input.video.as_path(), input.rig_path];
+    inputs.extend(input.voltage.as_deref());
+    let provenance = crate::io::Provenance::new(&inputs, Some(input.cam.reference(input.cam_path)));
     let summary = summary(
         &input.params,
         &cyc,
         track.frames,
         track.frames_flagged,
         opts.model.as_ref().map(|m| (&m.0, m.1)),
+        provenance,
     );
     crate::io::write_json(&dir.join("summary.json"), &summary)?;
     let title = format!(
@@ -266,6 +270,7 @@ pub fn summary(
     frames: usize,
     flagged: usize,
     model: Option<(&ModelParams, Preset)>,
+    provenance: crate::io::Provenance,
 ) -> RunSummary {
     let l = cycles.side_stats(Side::Left);
     let r = cycles.side_stats(Side::Right);
@@ -314,5 +319,6 @@ pub fn summary(
         held_right_deg: r.held_deg,
         segmentation: cycles.segmentation.clone(),
         model,
+        provenance,
     }
 }

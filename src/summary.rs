@@ -45,6 +45,9 @@ pub struct RunSummary {
     pub held_right_deg: f64,
     pub segmentation: Segmentation,
     pub model: Option<ModelJoin>,
+    /// The tool, command, inputs and calibration of this run's analysis.
+    #[serde(default)]
+    pub provenance: crate::io::Provenance,
 }
 
 /// The model's prediction for the run's parameters, and measured minus

@@ -245,11 +245,7 @@ pub struct CampaignOutcome {
     pub frames: usize,
 }
 
-fn hash_file(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let h = crate::io::fnv1a(&bytes);
-    Ok(format!("{h:016x}-{}", bytes.len()))
-}
+use crate::io::hash_file;
 
 /// Content hashes of files, by path: what a step's outputs were made from.
 fn content_manifest(files: &[PathBuf]) -> Result<serde_json::Value> {
@@ -570,6 +566,21 @@ pub fn merge(
     }
     let mut df = crate::summary::campaign_table(&rows);
     crate::io::write_table(&mut df, out, "campaign")?;
+    // Where the table came from: each run's summary, and the calibration
+    // the runs were measured with.
+    let summaries: Vec<PathBuf> = dirs.iter().map(|d| d.join("summary.json")).collect();
+    let paths: Vec<&Path> = summaries.iter().map(PathBuf::as_path).collect();
+    let calibration = rows.iter().find_map(|r| r.provenance.calibration.clone());
+    let provenance = crate::io::Provenance::new(&paths, calibration);
+    crate::io::write_json(
+        &out.join("campaign.json"),
+        &serde_json::json!({
+            "provenance": provenance,
+            "runs": rows.iter().map(|r| r.run.clone()).collect::<Vec<_>>(),
+            "stale": stale,
+            "failed": failed,
+        }),
+    )?;
     let distinct = |f: fn(&RunSummary) -> f64| crate::summary::distinct(&rows, f);
     let cs = distinct(|r| r.c_mm);
     let curves = match (model, cs.first(), cs.last()) {
@@ -583,6 +594,6 @@ pub fn merge(
         _ => Vec::new(),
     };
     crate::report::campaign_figures(out, &rows, &curves)?;
-    crate::report::campaign_html(out, &rows, failed, &stale)?;
+    crate::report::campaign_html(out, &rows, failed, &stale, &provenance)?;
     Ok(Merged { rows, stale })
 }

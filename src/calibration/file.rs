@@ -92,6 +92,19 @@ fn cv(ctx: &str) -> impl FnOnce(opencv::Error) -> Error + '_ {
 }
 
 impl CameraFile {
+    /// What an output measured with this camera file records of it.
+    pub fn reference(&self, path: &Path) -> io::CalibrationRef {
+        let u = self.uncertainty.as_ref();
+        io::CalibrationRef {
+            path: path.to_string_lossy().into_owned(),
+            hash: io::hash_file(path).ok(),
+            model: self.model.clone(),
+            rms_px: self.avg_reprojection_error,
+            plane_uncertainty_mm: u.map(|u| u.plane_mm).unwrap_or(f64::NAN),
+            angle_uncertainty_deg: u.map(|u| u.angle_deg).unwrap_or(f64::NAN),
+        }
+    }
+
     /// Number of distortion coefficients to write for the model.
     fn dist_len(&self) -> usize {
         if self.intrinsics.dist[5..].iter().any(|v| *v != 0.0) || self.model == "rational" {

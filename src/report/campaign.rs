@@ -218,6 +218,7 @@ pub fn campaign_html(
     rows: &[RunSummary],
     failed: &[(String, String)],
     stale: &[String],
+    provenance: &crate::io::Provenance,
 ) -> Result<()> {
     use base64::Engine;
     let img = |p: &Path| -> String {
@@ -241,8 +242,9 @@ pub fn campaign_html(
          img{max-width:100%}</style></head><body><h1>Campaign report</h1>",
     );
     h += &format!(
-        "<p>{} runs merged from {}.</p>",
+        "<p>{} run{} merged from {}.</p>",
         rows.len(),
+        if rows.len() == 1 { "" } else { "s" },
         esc(&out.display().to_string())
     );
     h += "<h2>Runs</h2><table><tr>";
@@ -295,6 +297,23 @@ pub fn campaign_html(
             img(&out.join(&r.run).join("angle.png"))
         );
     }
-    h += "</body></html>\n";
+    h += "<h2>Provenance</h2><p>";
+    h += &format!(
+        "{}, {} UTC; command: <code>{}</code>",
+        esc(&provenance.tool),
+        esc(&provenance.created),
+        esc(&provenance.command.join(" "))
+    );
+    if let Some(c) = &provenance.calibration {
+        h += &format!(
+            "<br>calibration: {} (lens model {}, RMS {:.3} px; stated plane map +- {:.3} mm, bending angle +- {:.3} deg)",
+            esc(&c.path),
+            esc(&c.model),
+            c.rms_px,
+            c.plane_uncertainty_mm,
+            c.angle_uncertainty_deg
+        );
+    }
+    h += "</p></body></html>\n";
     crate::io::write_bytes(&out.join("report.html"), h.as_bytes())
 }

@@ -74,6 +74,8 @@ pub struct Track {
     pub frames_per_second: f64,
     /// Set when the video ended early (truncated): where and why.
     pub stopped: Option<String>,
+    /// The tool, command, inputs (video, rig) and calibration.
+    pub provenance: crate::io::Provenance,
     #[serde(skip)]
     pub rows: Vec<Row>,
 }
@@ -704,6 +706,7 @@ pub fn analyse(
             source::End::Complete => None,
             source::End::Truncated(why) => Some(why),
         },
+        provenance: crate::io::Provenance::new(&[video, rig_path], Some(cam.reference(cam_path))),
         rows: p.rows,
     })
 }
