@@ -78,6 +78,53 @@ impl RunParams {
     }
 }
 
+/// One run of a campaign: its design and which trial of it (1 for the
+/// first). Files name repeated trials `a15c18t135_2` or `a15c18t135-r2`;
+/// the run's name is `a15c18t135` for the first trial and `a15c18t135-r2`
+/// for the others.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunId {
+    pub params: RunParams,
+    pub trial: u32,
+}
+
+impl RunId {
+    /// Parses `a15c18t135`, `a15c18t135_2` or `a15c18t135-r2`.
+    pub fn parse(name: &str) -> Result<RunId> {
+        let (design, trial) = match name.rsplit_once('_').or_else(|| name.rsplit_once("-r")) {
+            Some((d, k)) if !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()) => {
+                let trial: u32 = k.parse().map_err(|_| {
+                    Error::BadValue(format!("run '{name}': trial '{k}' is not a number"))
+                })?;
+                if trial == 0 {
+                    return Err(Error::BadValue(format!(
+                        "run '{name}': trials are numbered from 1"
+                    )));
+                }
+                (d, trial)
+            }
+            _ => (name, 1),
+        };
+        Ok(RunId {
+            params: RunParams::parse(design)?,
+            trial,
+        })
+    }
+
+    /// Finds a run in a file name such as `runs/a15c18t135-r2.mp4`.
+    pub fn from_file_name(path: &std::path::Path) -> Option<RunId> {
+        Self::parse(path.file_stem()?.to_str()?).ok()
+    }
+
+    /// The run's name: the design's, with `-r<trial>` after the first trial.
+    pub fn name(&self) -> String {
+        match self.trial {
+            1 => self.params.name(),
+            k => format!("{}-r{k}", self.params.name()),
+        }
+    }
+}
+
 impl fmt::Display for RunParams {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.name())
@@ -94,6 +141,21 @@ mod tests {
         assert_eq!((p.a_mm, p.c_mm, p.t_mm), (15.0, 18.0, 1.35));
         assert_eq!(p.name(), "a15c18t135");
         assert_eq!(RunParams::parse("a18c30t150").unwrap().name(), "a18c30t150");
+    }
+
+    #[test]
+    fn trials_are_named_one_way() {
+        for (file, name, trial) in [
+            ("a15c18t135", "a15c18t135", 1),
+            ("a15c18t135_2", "a15c18t135-r2", 2),
+            ("a15c18t135-r3", "a15c18t135-r3", 3),
+        ] {
+            let id = RunId::parse(file).unwrap();
+            assert_eq!((id.name().as_str(), id.trial), (name, trial));
+            assert_eq!(id.params.name(), "a15c18t135");
+        }
+        assert!(RunId::parse("a15c18t135_0").is_err());
+        assert!(RunId::parse("a15c18t135_x").is_err());
     }
 
     #[test]

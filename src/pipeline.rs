@@ -8,7 +8,7 @@ use crate::calibration::{self, CameraFile};
 use crate::cycles::{self, Cycles, Series, Thresholds, VoltageLog};
 use crate::error::{Error, Result};
 use crate::model::{ModelParams, Preset};
-use crate::params::RunParams;
+use crate::params::RunId;
 use crate::protocol::{Protocol, Side};
 use crate::report::AngleFigure;
 use crate::rig::Rig;
@@ -118,7 +118,7 @@ impl RunOptions {
 /// The inputs of one run.
 #[derive(Debug, Clone)]
 pub struct RunInput<'a> {
-    pub params: RunParams,
+    pub run: RunId,
     pub video: PathBuf,
     pub voltage: Option<PathBuf>,
     pub cam: &'a CameraFile,
@@ -227,7 +227,7 @@ fn summarise(
     inputs.extend(input.voltage.as_deref());
     let provenance = crate::io::Provenance::new(&inputs, Some(input.cam.reference(input.cam_path)));
     let summary = summary(
-        &input.params,
+        &input.run,
         &cyc,
         track.frames,
         track.frames_flagged,
@@ -237,7 +237,7 @@ fn summarise(
     crate::io::write_json(&dir.join("summary.json"), &summary)?;
     let title = format!(
         "{}: {} (margin {:.2}), {} cycles",
-        input.params.name(),
+        input.run.name(),
         cyc.class.as_str(),
         cyc.margin,
         cyc.activations.len()
@@ -254,7 +254,7 @@ fn summarise(
     if cyc.activations.is_empty() {
         return Err(Error::BadValue(format!(
             "{}: no complete activation found ({}); the angle series is written",
-            input.params.name(),
+            input.run.name(),
             cyc.reason
         )));
     }
@@ -265,7 +265,7 @@ fn summarise(
 /// its parameters beside them (measured minus predicted on the plateau:
 /// the model is quasi-static).
 pub fn summary(
-    params: &RunParams,
+    id: &RunId,
     cycles: &Cycles,
     frames: usize,
     flagged: usize,
@@ -276,6 +276,7 @@ pub fn summary(
     let r = cycles.side_stats(Side::Right);
     let measured_plateau = 0.5 * (l.plateau_deg.abs() + r.plateau_deg.abs());
     let measured_held = 0.5 * (-l.held_deg + r.held_deg);
+    let params = &id.params;
     let model = model.map(|(mp, preset)| match crate::model::predict(mp, params) {
         Ok(p) => ModelJoin {
             preset: preset.as_str().into(),
@@ -299,7 +300,8 @@ pub fn summary(
         },
     });
     RunSummary {
-        run: params.name(),
+        run: id.name(),
+        trial: id.trial,
         a_mm: params.a_mm,
         c_mm: params.c_mm,
         t_mm: params.t_mm,

@@ -5,6 +5,10 @@
 
 use crate::cycles::Segmentation;
 use crate::io::{nan, nan_if_null};
+
+fn first_trial() -> u32 {
+    1
+}
 use crate::model::ModelParams;
 use crate::protocol::Stability;
 use serde::{Deserialize, Serialize};
@@ -12,7 +16,11 @@ use serde::{Deserialize, Serialize};
 /// What `summary.json` holds for one run.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunSummary {
+    /// The run's name: the design's, with `-r<trial>` after the first.
     pub run: String,
+    /// Which trial of the design (1 for the first).
+    #[serde(default = "first_trial")]
+    pub trial: u32,
     pub a_mm: f64,
     pub c_mm: f64,
     pub t_mm: f64,
@@ -176,6 +184,11 @@ pub const COLUMNS: &[CampaignColumn] = &[
         name: "run",
         short: Some("run"),
         value: |r| Cell::Text(r.run.clone()),
+    },
+    CampaignColumn {
+        name: "trial",
+        short: None,
+        value: |r| Cell::Count(r.trial as u64),
     },
     CampaignColumn {
         name: "a_mm",
@@ -351,4 +364,93 @@ pub fn distinct(rows: &[RunSummary], f: impl Fn(&RunSummary) -> f64) -> Vec<f64>
     v.sort_by(|a, b| a.total_cmp(b));
     v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     v
+}
+
+/// Per design, over its trials: how many, their classes, and the mean and
+/// standard deviation (null under two trials) of the plateaus and held
+/// angles per side (`campaign_designs.*`).
+pub fn designs_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
+    use polars::prelude::*;
+    let mut designs: Vec<(String, Vec<&RunSummary>)> = Vec::new();
+    for r in rows {
+        let name = crate::params::RunParams {
+            a_mm: r.a_mm,
+            c_mm: r.c_mm,
+            t_mm: r.t_mm,
+        }
+        .name();
+        match designs.iter_mut().find(|d| d.0 == name) {
+            Some(d) => d.1.push(r),
+            None => designs.push((name, vec![r])),
+        }
+    }
+    let stat = |f: fn(&RunSummary) -> f64, sd: bool| -> Vec<Option<f64>> {
+        designs
+            .iter()
+            .map(|(_, rs)| {
+                let v: Vec<f64> = rs.iter().map(|r| f(r)).filter(|x| x.is_finite()).collect();
+                let n = v.len() as f64;
+                let mean = v.iter().sum::<f64>() / n;
+                match (sd, v.len()) {
+                    (_, 0) | (true, 1) => None,
+                    (false, _) => Some(mean),
+                    (true, _) => {
+                        Some((v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
+                    }
+                }
+            })
+            .collect()
+    };
+    let mut cols: Vec<Column> = vec![
+        Column::new(
+            "design".into(),
+            designs.iter().map(|d| d.0.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "a_mm".into(),
+            designs.iter().map(|d| d.1[0].a_mm).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "c_mm".into(),
+            designs.iter().map(|d| d.1[0].c_mm).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "t_mm".into(),
+            designs.iter().map(|d| d.1[0].t_mm).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "trials".into(),
+            designs.iter().map(|d| d.1.len() as u32).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "classes".into(),
+            designs
+                .iter()
+                .map(|d| {
+                    let mut c: Vec<&str> = d.1.iter().map(|r| r.class.as_str()).collect();
+                    c.sort();
+                    c.dedup();
+                    c.join("/")
+                })
+                .collect::<Vec<_>>(),
+        ),
+    ];
+    let fields: [(&str, fn(&RunSummary) -> f64); 4] = [
+        ("plateau_left", |r| r.plateau_left_deg),
+        ("plateau_right", |r| r.plateau_right_deg),
+        ("held_left", |r| r.held_left_deg),
+        ("held_right", |r| r.held_right_deg),
+    ];
+    for (name, f) in fields {
+        cols.push(Column::new(
+            format!("{name}_mean_deg").into(),
+            stat(f, false),
+        ));
+        cols.push(Column::new(format!("{name}_sd_deg").into(), stat(f, true)));
+    }
+    cols.push(Column::new(
+        "model_plateau_deg".into(),
+        stat(|r| r.model_plateau(), false),
+    ));
+    DataFrame::new(designs.len(), cols).expect("columns of equal length")
 }

@@ -725,3 +725,67 @@ fn paired_flags_take_the_comma_form_and_refuse_one_value() {
     assert_eq!(code, Some(2), "{text}");
     assert!(text.contains("--voltage-columns"), "{text}");
 }
+
+#[test]
+fn repeated_trials_are_all_kept() {
+    let src = Camp::get();
+    let camp = common::scratch("trials");
+    for d in ["runs", "calibration"] {
+        std::fs::create_dir_all(camp.join(d)).unwrap();
+    }
+    for name in ["a18c30t150", "a18c30t150_2", "a18c30t150-r3"] {
+        std::fs::copy(
+            src.dir.join("runs/a18c30t150.mp4"),
+            camp.join(format!("runs/{name}.mp4")),
+        )
+        .unwrap();
+    }
+    for f in ["rig.toml", "camera.yml", "camera.json"] {
+        std::fs::copy(
+            src.dir.join("calibration").join(f),
+            camp.join("calibration").join(f),
+        )
+        .unwrap();
+    }
+    let res = camp.join("results");
+    let (code, out) = run(
+        &[
+            "batch",
+            camp.to_str().unwrap(),
+            "--out",
+            res.to_str().unwrap(),
+            "--quiet",
+        ],
+        120,
+    );
+    assert!(code == Some(0) || code == Some(3), "{out}");
+    let rows = common::rows(&res.join("campaign.csv"));
+    let runs: Vec<&str> = rows[1..].iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(runs, ["a18c30t150", "a18c30t150-r2", "a18c30t150-r3"]);
+    let trial = rows[0].iter().position(|h| h == "trial").unwrap();
+    assert_eq!(rows[2][trial], "2");
+    let designs = common::rows(&res.join("campaign_designs.csv"));
+    assert_eq!(designs.len(), 2, "{designs:?}");
+    let trials = designs[0].iter().position(|h| h == "trials").unwrap();
+    assert_eq!(designs[1][trials], "3");
+    // Two names of one trial are one run twice: reported, neither used.
+    std::fs::copy(
+        src.dir.join("runs/a18c30t150.mp4"),
+        camp.join("runs/a18c30t150-r2.mp4"),
+    )
+    .unwrap();
+    let (code, out) = run(
+        &[
+            "batch",
+            camp.to_str().unwrap(),
+            "--out",
+            res.to_str().unwrap(),
+        ],
+        120,
+    );
+    assert_eq!(code, Some(2), "{out}");
+    assert!(
+        out.contains("a18c30t150-r2 appears more than once"),
+        "{out}"
+    );
+}

@@ -3,7 +3,7 @@
 
 use crate::calibration::CameraFile;
 use crate::error::{Error, Result};
-use crate::params::RunParams;
+use crate::params::RunId;
 use crate::pipeline::{process_run, RunInput, RunOptions};
 use crate::rig::Rig;
 use crate::summary::RunSummary;
@@ -14,14 +14,14 @@ use std::sync::Mutex;
 /// One run of a campaign.
 #[derive(Debug, Clone)]
 pub struct Job {
-    pub params: RunParams,
+    pub run: RunId,
     pub video: PathBuf,
     pub voltage: Option<PathBuf>,
 }
 
 /// The voltage log of a run video in the campaign layout:
 /// `<video's folder>/../voltage/<run>.csv`, when it is there.
-pub fn voltage_log_beside(video: &Path, run: &RunParams) -> Option<PathBuf> {
+pub fn voltage_log_beside(video: &Path, run: &RunId) -> Option<PathBuf> {
     let runs = video.parent().unwrap_or(Path::new("."));
     let campaign = match runs.parent() {
         Some(c) if !runs.as_os_str().is_empty() => c.to_path_buf(),
@@ -50,7 +50,7 @@ pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
     let mut problems = Vec::new();
     let mut jobs: Vec<Job> = Vec::new();
     for f in files {
-        let Some(params) = RunParams::from_file_name(&f) else {
+        let Some(run) = RunId::from_file_name(&f) else {
             problems.push(format!(
                 "{}: the name does not parse as a run (e.g. a15c18t135.mp4); skipped",
                 f.display()
@@ -58,12 +58,12 @@ pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
             continue;
         };
         jobs.push(Job {
-            params,
-            voltage: voltage_log_beside(&f, &params),
+            run,
+            voltage: voltage_log_beside(&f, &run),
             video: f,
         });
     }
-    let mut names: Vec<String> = jobs.iter().map(|j| j.params.name()).collect();
+    let mut names: Vec<String> = jobs.iter().map(|j| j.run.name()).collect();
     names.sort();
     let dups: Vec<String> = names
         .windows(2)
@@ -76,7 +76,7 @@ pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
             runs.display()
         ));
     }
-    jobs.retain(|j| !dups.contains(&j.params.name()));
+    jobs.retain(|j| !dups.contains(&j.run.name()));
     if jobs.is_empty() {
         return Err(Error::bad_file(
             &runs,
@@ -133,21 +133,22 @@ pub fn layout(path: &Path) -> Result<Layout> {
         let mut problems = Vec::new();
         for (i, r) in f.runs.iter().enumerate() {
             let video = at(&r.video);
-            let params = match &r.params {
-                Some(p) => RunParams::parse(p).map_err(|e| Error::bad_file(path, format!("run[{i}].params: {e}")))?,
-                None => RunParams::from_file_name(&video).ok_or_else(|| {
+            let run = match &r.params {
+                Some(p) => RunId::parse(p).map_err(|e| Error::bad_file(path, format!("run[{i}].params: {e}")))?,
+                None => RunId::from_file_name(&video).ok_or_else(|| {
                     Error::bad_file(path, format!("run[{i}]: give params (e.g. params = \"a15c18t135\"); the video's name does not say them"))
                 })?,
             };
-            if jobs.iter().any(|j: &Job| j.params == params) {
+            if jobs.iter().any(|j: &Job| j.run == run) {
                 problems.push(format!(
-                    "{}: run {params} is listed more than once; only the first is used",
+                    "{}: run {} is listed more than once; only the first is used",
+                    run.name(),
                     path.display()
                 ));
                 continue;
             }
             jobs.push(Job {
-                params,
+                run,
                 video,
                 voltage: r.voltage.as_ref().map(|v| at(v)),
             });
@@ -373,7 +374,7 @@ pub fn run_campaign(
             s.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(job) = mine.get(i) else { break };
-                let name = job.params.name();
+                let name = job.run.name();
                 let dir = opts.out.join(&name);
                 let mpath = dir.join("manifest.json");
                 let result = (|| -> Result<Option<usize>> {
@@ -387,7 +388,7 @@ pub fn run_campaign(
                     // An old manifest never vouches for new, half-written outputs.
                     let _ = std::fs::remove_file(&mpath);
                     let input = RunInput {
-                        params: job.params,
+                        run: job.run,
                         video: job.video.clone(),
                         voltage: job.voltage.clone(),
                         cam,
@@ -525,7 +526,7 @@ pub fn merge(
             let named = p
                 .file_name()
                 .and_then(|n| n.to_str())
-                .map(|n| RunParams::parse(n).is_ok());
+                .map(|n| RunId::parse(n).is_ok());
             p.join("manifest.json").is_file() && named.unwrap_or(false)
         })
         .collect();
@@ -566,6 +567,8 @@ pub fn merge(
     }
     let mut df = crate::summary::campaign_table(&rows);
     crate::io::write_table(&mut df, out, "campaign")?;
+    let mut designs = crate::summary::designs_table(&rows);
+    crate::io::write_table(&mut designs, out, "campaign_designs")?;
     // Where the table came from: each run's summary, and the calibration
     // the runs were measured with.
     let summaries: Vec<PathBuf> = dirs.iter().map(|d| d.join("summary.json")).collect();

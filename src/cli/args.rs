@@ -7,7 +7,6 @@ pub(super) use super::synth_args::*;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
-use tracker::params::RunParams;
 use tracker::protocol::Protocol;
 
 #[derive(Parser)]
@@ -312,10 +311,10 @@ impl RunArgs {
 
 impl AnalyseArgs {
     /// The run parameters of `--params`, or of the file name.
-    pub(super) fn run_params(&self) -> Result<RunParams> {
+    pub(super) fn run_id(&self) -> Result<tracker::params::RunId> {
         match &self.params {
-            Some(p) => Ok(RunParams::parse(p)?),
-            None => RunParams::from_file_name(&self.video).with_context(|| {
+            Some(p) => Ok(tracker::params::RunId::parse(p)?),
+            None => tracker::params::RunId::from_file_name(&self.video).with_context(|| {
                 format!(
                     "{}: the file name does not name the run's parameters; give --params (e.g. --params a15c18t135)",
                     self.video.display()
@@ -326,7 +325,7 @@ impl AnalyseArgs {
 
     /// The voltage log: `--voltage`, none with `--no-voltage`, else the
     /// campaign layout's (and whether it was found there).
-    pub(super) fn voltage_log(&self, run: &RunParams) -> (Option<PathBuf>, bool) {
+    pub(super) fn voltage_log(&self, run: &tracker::params::RunId) -> (Option<PathBuf>, bool) {
         if self.no_voltage {
             (None, false)
         } else if let Some(v) = &self.voltage {

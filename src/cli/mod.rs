@@ -138,7 +138,7 @@ fn load_camera(path: &std::path::Path) -> Result<tracker::calibration::CameraFil
 }
 
 fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
-    let params = a.run_params()?;
+    let id = a.run_id()?;
     let cam = load_camera(&a.calib)?;
     let rig = tracker::rig::Rig::load(&a.rig)?;
     let protocol_file = a
@@ -146,7 +146,7 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         .clone()
         .or_else(|| Protocol::file_for_video(&a.video));
     let opts = a.run.options(protocol_file.as_deref())?;
-    let (voltage, beside) = a.voltage_log(&params);
+    let (voltage, beside) = a.voltage_log(&id);
     if let (Some(v), true) = (&voltage, beside) {
         log(
             quiet,
@@ -156,9 +156,9 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
             ),
         );
     }
-    let bar = progress(0, quiet, params.name().as_str());
+    let bar = progress(0, quiet, id.name().as_str());
     let input = tracker::pipeline::RunInput {
-        params,
+        run: id,
         video: a.video.clone(),
         voltage,
         cam: &cam,
@@ -166,7 +166,7 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         rig: &rig,
         rig_path: &a.rig,
     };
-    let dir = a.out.join(params.name());
+    let dir = a.out.join(id.name());
     let (track, summary) = tracker::pipeline::process_run(&input, &opts, &dir, &|i, n| {
         bar.set_length(n.max(i) as u64);
         bar.set_position(i as u64);
@@ -175,7 +175,7 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
     if !quiet {
         println!(
             "{}: {} frames, {} flagged, {:.0} frames/s; base plate at {:.3} deg (fit {:.3} mm)",
-            params.name(),
+            id.name(),
             track.frames,
             track.frames_flagged,
             track.frames_per_second,
@@ -372,7 +372,7 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
             outcome.frames as f64 / secs.max(1e-9)
         ),
     );
-    let names: Vec<String> = lay.jobs.iter().map(|j| j.params.name()).collect();
+    let names: Vec<String> = lay.jobs.iter().map(|j| j.run.name()).collect();
     let merged = a.out.join("report.html").is_file() && batch::table_lists(&a.out, &names);
     let mut unclear = Vec::new();
     if shard.is_none() && (!outcome.done.is_empty() || !outcome.failed.is_empty() || !merged) {
