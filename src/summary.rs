@@ -435,7 +435,8 @@ pub fn designs_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
                 .collect::<Vec<_>>(),
         ),
     ];
-    let fields: [(&str, fn(&RunSummary) -> f64); 4] = [
+    type Field = fn(&RunSummary) -> f64;
+    let fields: [(&str, Field); 4] = [
         ("plateau_left", |r| r.plateau_left_deg),
         ("plateau_right", |r| r.plateau_right_deg),
         ("held_left", |r| r.held_left_deg),

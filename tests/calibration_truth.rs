@@ -359,8 +359,17 @@ fn bad_input_is_named() {
         mixed.join("b.jpg"),
     )
     .unwrap();
-    let e = detect_error(&mixed, &rig);
-    assert!(e.contains("b.jpg") && e.contains("size"), "{e}");
+    // Frames of another size (portrait among landscape, another camera)
+    // are left out, named, and the rest calibrate.
+    let det = calibration::detect(&mixed, &rig, 1, &Refine::default(), &|_, _| {}).unwrap();
+    assert_eq!(det.frames.len(), 1);
+    assert!(
+        det.left_out
+            .iter()
+            .any(|l| l.contains("b.jpg") && l.contains("640x480")),
+        "{:?}",
+        det.left_out
+    );
     // No board of the rig in any frame.
     let other = common::scratch("other");
     std::fs::copy(
@@ -375,9 +384,18 @@ fn bad_input_is_named() {
     .unwrap();
     let e = detect_error(&other, &small);
     assert!(e.contains("no board") && e.contains("7x4"), "{e}");
-    // Square grids are refused.
-    let square = Rig::parse(
+    // A square reference board is refused (its axes are ambiguous); a
+    // square calibration board is searched for like any other.
+    let square_cal = Rig::parse(
         "[[board]]\nname = \"sq\"\ninner_corners = [6, 6]\nsquare_mm = 10.0\nrole = \"calibration\"\n",
+        Path::new("sq.toml"),
+    )
+    .unwrap();
+    if let Err(e) = calibration::detect(&other, &square_cal, 1, &Refine::default(), &|_, _| {}) {
+        assert!(!e.to_string().contains("square grid"), "{e}");
+    }
+    let square = Rig::parse(
+        "[[board]]\nname = \"sq\"\ninner_corners = [6, 6]\nsquare_mm = 10.0\nrole = \"reference\"\n",
         Path::new("sq.toml"),
     )
     .unwrap();

@@ -135,7 +135,7 @@ pub fn calibrate(
 ) -> Result<CameraFile> {
     let views = views_of(det, rig);
     let poses = distinct_poses(det);
-    let mut warnings = Vec::new();
+    let mut warnings = det.left_out.clone();
     for f in &det.frames {
         for v in f.views.iter().filter(|v| v.unfitted > 0) {
             warnings.push(format!(

@@ -41,6 +41,8 @@ pub struct Detections {
     pub width: u32,
     pub height: u32,
     pub frames: Vec<FrameBoards>,
+    /// Frames left out, and why (a size other than the first frame's).
+    pub left_out: Vec<String>,
 }
 
 /// Finds the boards of `rig` in every frame of `input`: a folder of stills,
@@ -53,31 +55,34 @@ pub fn detect(
     refine: &Refine,
     progress: &dyn Fn(u64, u64),
 ) -> Result<Detections> {
-    if let Some(b) = rig
-        .boards
-        .iter()
-        .find(|b| b.inner_corners[0] == b.inner_corners[1])
-    {
+    // A square grid's corner order is ambiguous by 90 degrees. That does
+    // not matter to the lens fit (each view has its own pose), but the
+    // reference board fixes the motion plane's axes.
+    if let Some(b) = rig.boards.iter().find(|b| {
+        b.inner_corners[0] == b.inner_corners[1] && b.role == crate::rig::BoardRole::Reference
+    }) {
         return Err(Error::BadValue(format!(
-            "board '{}' has a square grid ({} x {} inner corners): its corner order is ambiguous by 90 degrees; \
-             use a board with different numbers of columns and rows",
+            "the reference board '{}' has a square grid ({} x {} inner corners): its corner order, and so the \
+             motion plane's axes, is ambiguous by 90 degrees; use a reference board with different numbers of \
+             columns and rows (square grids are fine for calibration boards)",
             b.name, b.inner_corners[0], b.inner_corners[1]
         )));
     }
     let mut size: Option<(Size, String)> = None;
     let mut frames = Vec::new();
+    let mut left_out = Vec::new();
     let mut add = |source: String, img: Mat| -> Result<()> {
         let s = img.size().map_err(Error::cv("frame size"))?;
         match &size {
             None => size = Some((s, source.clone())),
             Some((first, name)) if *first != s => {
-                return Err(Error::bad_file(
-                    &source,
-                    format!(
-                        "frame is {}x{} but {name} is {}x{}: all frames must have one size",
-                        s.width, s.height, first.width, first.height
-                    ),
-                ))
+                // Portrait among landscape, or another camera's: one
+                // camera, one size.
+                left_out.push(format!(
+                    "{source}: {}x{}, not {}x{} as {name}; left out",
+                    s.width, s.height, first.width, first.height
+                ));
+                return Ok(());
             }
             _ => {}
         }
@@ -143,5 +148,6 @@ pub fn detect(
         width: s.width as u32,
         height: s.height as u32,
         frames,
+        left_out,
     })
 }
