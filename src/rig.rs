@@ -142,6 +142,12 @@ fn array_lengths(raw: &toml::Table) -> std::result::Result<(), String> {
 impl Rig {
     /// Reads and validates a rig file.
     pub fn load(path: &Path) -> Result<Rig> {
+        if !path.is_file() {
+            return Err(Error::bad_file(
+                path,
+                "no such rig file (README, \"The rig file\", says what it holds; `tracker synth` writes the synthetic rig's)",
+            ));
+        }
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::parse(&text, path)
     }

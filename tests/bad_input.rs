@@ -789,3 +789,41 @@ fn repeated_trials_are_all_kept() {
         "{out}"
     );
 }
+
+#[test]
+fn completions_and_missing_files_say_what_to_do() {
+    for shell in ["bash", "zsh", "fish"] {
+        let (code, out) = run(&["completions", shell], 30);
+        assert_eq!(code, Some(0), "{out}");
+        assert!(
+            out.contains("tracker") && out.contains("analyse"),
+            "{shell}"
+        );
+    }
+    let c = Camp::get();
+    let o = common::scratch("missing");
+    let nope = o.join("nope.yml");
+    let (code, out) = c.analyse_with(Some(&nope), &o, &[]);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(out.contains("tracker calibrate"), "{out}");
+    assert_eq!(
+        out.matches("nope.yml").count(),
+        1,
+        "the file is named once: {out}"
+    );
+    let video = c.p("runs/a18c30t150.mp4");
+    let cam = c.p("calibration/camera.yml");
+    refused(
+        &[
+            "analyse",
+            &video,
+            "--calib",
+            &cam,
+            "--rig",
+            o.join("no.toml").to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ],
+        &["no.toml", "no such rig file"],
+    );
+}

@@ -319,9 +319,13 @@ fn cli_refuses_too_few_views_and_writes_nothing() {
     let said = String::from_utf8_lossy(&auto.stdout) + String::from_utf8_lossy(&auto.stderr);
     assert_eq!(auto.status.code(), Some(0), "{said}");
     assert!(said.contains("minimal lens model"), "{said}");
-    // --quiet drops the summary but not the warning.
+    // --quiet drops the "wrote" lines, never the result or the warning.
     let quiet = run(&["--quiet"]);
-    assert!(quiet.stdout.is_empty());
+    let stdout = String::from_utf8_lossy(&quiet.stdout);
+    assert!(
+        stdout.contains("lens model: minimal") && !stdout.contains("wrote"),
+        "{stdout}"
+    );
     assert!(String::from_utf8_lossy(&quiet.stderr).contains("warning: only 1 distinct board pose"));
     let cam = CameraFile::load(&out).unwrap();
     assert_eq!(cam.model, "minimal");

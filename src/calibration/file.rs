@@ -196,7 +196,10 @@ impl CameraFile {
     /// disagrees is left out, and the notes say so.
     pub fn load_with_notes(path: &Path) -> Result<(CameraFile, Vec<String>)> {
         if !path.is_file() {
-            return Err(Error::bad_file(path, "no such calibration file"));
+            return Err(Error::bad_file(
+                path,
+                "no such calibration file (`tracker calibrate FRAMES --rig RIG --out FILE` makes one)",
+            ));
         }
         let is_json = path.extension().map(|e| e == "json").unwrap_or(false);
         if is_json {

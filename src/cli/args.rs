@@ -16,7 +16,8 @@ use tracker::protocol::Protocol;
     about = "Calibrated bending angles of soft-robot T-platforms from video"
 )]
 pub(super) struct Cli {
-    /// Print no progress bars or log lines (warnings still go to stderr).
+    /// Print no progress bars or log lines; results and warnings are still
+    /// printed (results on stdout, warnings on stderr).
     #[arg(long, short, global = true)]
     pub(super) quiet: bool,
     #[command(subcommand)]
@@ -42,6 +43,12 @@ pub(super) enum Command {
     /// Build the campaign's table, figures and report from per-run outputs
     /// (after sharded batches).
     Merge(MergeArgs),
+    /// Print a shell completion script: `tracker completions bash >
+    /// ~/.local/share/bash-completion/completions/tracker`.
+    Completions {
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
 }
 
 #[derive(Parser)]

@@ -37,6 +37,12 @@ pub fn run() -> i32 {
         Command::Model(a) => done(model_cmd(a, cli.quiet)),
         Command::Batch(a) => batch_cmd(a, cli.quiet),
         Command::Merge(a) => done(merge_cmd(a, cli.quiet)),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut cmd = Cli::command();
+            clap_complete::generate(*shell, &mut cmd, "tracker", &mut std::io::stdout());
+            Ok(Exit::Done)
+        }
     };
     match result {
         Ok(Exit::Done) => 0,
@@ -62,8 +68,14 @@ fn progress(len: u64, quiet: bool, what: &str) -> ProgressBar {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
     bar.set_style(
-        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {per_sec} eta {eta}")
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {rate} eta {eta}")
             .expect("valid template")
+            .with_key(
+                "rate",
+                |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{:.0}/s", s.per_sec());
+                },
+            )
             .progress_chars("=> "),
     );
     bar.set_message(what.to_string());
@@ -109,16 +121,17 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
     })
     .with_context(|| format!("calibrating from {}", a.input.display()))?;
     bar.finish_and_clear();
+    // The summary is the result: printed with --quiet too (its warnings
+    // are in it); --quiet drops the progress and the "wrote" lines.
+    print!(
+        "{}",
+        tracker::calibration::summary(&done.cam, &done.det, &rig)
+    );
     if quiet {
-        // Quiet drops the summary, never what the user must know.
         for w in &done.cam.warnings {
             eprintln!("warning: {w}");
         }
     } else {
-        print!(
-            "{}",
-            tracker::calibration::summary(&done.cam, &done.det, &rig)
-        );
         for p in &done.written {
             println!("wrote {}", p.display());
         }
@@ -129,8 +142,8 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
 /// The camera file named, with a warning for a twin beside it that is
 /// left out.
 fn load_camera(path: &std::path::Path) -> Result<tracker::calibration::CameraFile> {
-    let (cam, notes) = tracker::calibration::CameraFile::load_with_notes(path)
-        .with_context(|| format!("loading the calibration {}", path.display()))?;
+    // The error names the file already.
+    let (cam, notes) = tracker::calibration::CameraFile::load_with_notes(path)?;
     for n in notes {
         eprintln!("warning: {n}");
     }
@@ -188,9 +201,7 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         println!("wrote {}", dir.display());
     }
     let summary = summary?;
-    if !quiet {
-        print!("{}", summary.text());
-    }
+    print!("{}", summary.text());
     if summary.class == tracker::protocol::Stability::Unclear {
         eprintln!(
             "warning: {}: class unclear: {}",
@@ -414,8 +425,8 @@ fn print_campaign(m: &tracker::batch::Merged, out: &std::path::Path, quiet: bool
             m.stale.join(", ")
         );
     }
+    print!("{}", tracker::summary::campaign_text(&m.rows));
     if !quiet {
-        print!("{}", tracker::summary::campaign_text(&m.rows));
         println!(
             "wrote {}/campaign.{{parquet,csv}}, figures and report.html",
             out.display()
