@@ -1,6 +1,6 @@
 //! The campaign's figures and its one-page HTML report.
 
-use super::{chart, legend, s, write_figure, Figure};
+use super::{chart, class_colour, legend, s, series, write_figure, Figure};
 use crate::error::Result;
 use crate::model::ModelCurve;
 use crate::summary::{distinct, RunSummary, COLUMNS};
@@ -61,7 +61,7 @@ impl Figure for PeakVsC<'_> {
                 "plateau angle (deg)",
             )?;
             for (k, a) in as_.iter().enumerate() {
-                let colour = Palette99::pick(k).to_rgba();
+                let colour = series(k);
                 for curve in self
                     .curves
                     .iter()
@@ -125,10 +125,10 @@ impl Figure for PeakVsT<'_> {
             "plateau angle (deg)",
         )?;
         for (class, colour) in [
-            ("monostable", RGBColor(70, 110, 220)),
-            ("bistable", RGBColor(220, 90, 60)),
-            ("latched", RGBColor(120, 40, 140)),
-            ("unclear", RGBColor(130, 130, 130)),
+            ("monostable", class_colour("monostable")),
+            ("bistable", class_colour("bistable")),
+            ("latched", class_colour("latched")),
+            ("unclear", class_colour("unclear")),
         ] {
             let pts: Vec<(f64, f64)> = rows
                 .iter()
@@ -181,13 +181,16 @@ impl Figure for MeasuredVsPredicted<'_> {
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> std::result::Result<(), String> {
-        let pts: Vec<(f64, f64)> = self
+        let rows: Vec<&RunSummary> = self
             .0
             .iter()
             .filter(|r| r.plateau().is_finite() && r.model_plateau().is_finite())
-            .map(|r| (r.model_plateau(), r.plateau()))
             .collect();
-        let m = pts.iter().map(|p| p.0.max(p.1)).fold(1.0, f64::max) * 1.1;
+        let m = rows
+            .iter()
+            .map(|r| r.model_plateau().max(r.plateau()))
+            .fold(1.0, f64::max)
+            * 1.1;
         let mut chart = chart(
             root,
             "measured plateau against the model's quasi-static angle",
@@ -203,9 +206,24 @@ impl Figure for MeasuredVsPredicted<'_> {
                 BLACK.mix(0.5),
             )))
             .map_err(s)?;
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))
-            .map_err(s)?;
+        // Coloured by the measured class, one legend entry per class seen.
+        for class in ["monostable", "bistable", "latched", "unclear"] {
+            let colour = class_colour(class);
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.class.as_str() == class)
+                .map(|r| (r.model_plateau(), r.plateau()))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))
+                .map_err(s)?
+                .label(class)
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, colour.filled()));
+        }
+        legend(&mut chart)?;
         Ok(())
     }
 }

@@ -125,6 +125,33 @@ fn chart<'a, DB: DrawingBackend>(
     Ok(c)
 }
 
+/// Okabe and Ito's colour-blind-safe palette, without its yellow (too
+/// light on white): series colours.
+const SERIES: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(86, 180, 233),
+    RGBColor(230, 159, 0),
+    RGBColor(0, 0, 0),
+];
+
+/// The `k`-th series colour.
+fn series(k: usize) -> RGBColor {
+    SERIES[k % SERIES.len()]
+}
+
+/// The colour of a stability class, the same in every figure.
+fn class_colour(class: &str) -> RGBColor {
+    match class {
+        "monostable" => SERIES[0],
+        "bistable" => SERIES[1],
+        "latched" => SERIES[3],
+        _ => RGBColor(130, 130, 130),
+    }
+}
+
 /// The chart's legend, in a light box.
 fn legend<'a, DB: DrawingBackend + 'a>(
     chart: &mut ChartContext<

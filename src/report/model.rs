@@ -1,6 +1,6 @@
 //! The physics model's figures: one design's sweep, and a grid's angles against c.
 
-use super::{chart, legend, s, Figure};
+use super::{chart, legend, s, series, Figure};
 use plotters::prelude::*;
 
 /// The model's angle against voltage over the up and down sweep.
@@ -111,7 +111,7 @@ impl Figure for GridFigure<'_> {
                 .map(|p| (p.params.c_mm, p.peak_deg.abs()))
                 .collect();
             pts.sort_by(|x, y| x.0.total_cmp(&y.0));
-            let colour = Palette99::pick(k).to_rgba();
+            let colour = series(k);
             chart
                 .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
                 .map_err(s)?

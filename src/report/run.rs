@@ -1,6 +1,6 @@
 //! A run's figure: the angle over time with its cycles.
 
-use super::{chart, legend, s, Figure};
+use super::{chart, legend, s, series, Figure};
 use plotters::prelude::*;
 
 /// The angle over time with the on-phases shaded by side, peaks and held
@@ -43,8 +43,7 @@ impl Figure for AngleFigure<'_> {
             "time (s)",
             "bending angle alpha (deg)",
         )?;
-        let left = RGBColor(70, 110, 220);
-        let right = RGBColor(220, 90, 60);
+        let (left, right) = (series(0), series(1));
         for a in &self.cycles.segmentation.phases {
             let c = if a.side == crate::protocol::Side::Left {
                 left
