@@ -75,10 +75,22 @@ pub fn calibrate(
         .unwrap_or_default();
     let fig = out.with_file_name(format!("{stem}_residuals.png"));
     let res = calibration::residuals(&cam, &det, rig)?;
+    let boards: Vec<String> = rig.boards.iter().map(|b| b.name.clone()).collect();
+    let mut views: Vec<&calibration::ViewRms> = cam.views.iter().filter(|v| v.used).collect();
+    views.sort_by(|a, b| b.rms_px.total_cmp(&a.rms_px));
+    let worst: Vec<String> = views
+        .iter()
+        .take(3)
+        .map(|v| format!("{} board '{}': {:.3} px", v.frame, v.board, v.rms_px))
+        .collect();
     crate::report::residuals_figure(
-        &res,
-        (cam.image_width, cam.image_height),
-        cam.avg_reprojection_error,
+        &crate::report::Residuals {
+            corners: &res,
+            boards: &boards,
+            size: (cam.image_width, cam.image_height),
+            rms: cam.avg_reprojection_error,
+            worst: &worst,
+        },
         &fig,
     )?;
     written.push(fig);

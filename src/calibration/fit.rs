@@ -513,13 +513,14 @@ fn run_fit(
     })
 }
 
-/// Every used corner's position and its residual (detected minus
-/// reprojected, pixels), each view's pose refitted with the final intrinsics.
+/// Every used corner's board (index in the rig file), position and
+/// residual (detected minus reprojected, pixels), each view's pose refitted
+/// with the final intrinsics.
 pub fn residuals(
     cam: &CameraFile,
     det: &Detections,
     rig: &Rig,
-) -> Result<Vec<(Vector2<f64>, Vector2<f64>)>> {
+) -> Result<Vec<(usize, Vector2<f64>, Vector2<f64>)>> {
     let intr = cam.intrinsics;
     let mut out = Vec::new();
     for f in &det.frames {
@@ -535,7 +536,7 @@ pub fn residuals(
             let (pose, _) = pose_and_rms(&intr, &obj, &img)?;
             for (o, c) in obj.iter().zip(&v.corners) {
                 let px = intr.project(pose.r * Vector3::new(o.x as f64, o.y as f64, 0.0) + pose.t);
-                out.push((*c, c - px));
+                out.push((v.board, *c, c - px));
             }
         }
     }

@@ -265,7 +265,14 @@ pub fn campaign_html(
         if rows.len() == 1 { "" } else { "s" },
         esc(&out.display().to_string())
     );
-    h += "<h2>Runs</h2><table><tr>";
+    h += "<h2>Runs</h2><p>Angles in degrees (RIG.md's sign: the right roll bends to positive \
+          angles), lengths in millimetres. <i>peak</i>: the extreme angle on the pushed side while \
+          on; <i>plateau</i>: the settled on-level (median of the last half second on); \
+          <i>held</i>: the angle held after the voltage goes off. <i>model_*</i>: the quasi-static \
+          model's prediction for the run's parameters; <i>plateau_diff_deg</i> and \
+          <i>held_diff_deg</i>: measured minus predicted (on the plateau, as the model is \
+          quasi-static). <i>margin</i>: 0 to 1, how far the deciding activation is past its \
+          threshold towards the textbook case. Every column: docs/outputs.md.</p><table><tr>";
     for c in COLUMNS {
         h += &format!("<th>{}</th>", esc(c.name));
     }
@@ -304,15 +311,31 @@ pub fn campaign_html(
         h += "</ul>";
     }
     h += "<h2>Figures</h2>";
-    for f in ["peak_vs_c", "peak_vs_t", "measured_vs_predicted"] {
-        h += &img(&out.join(format!("{f}.png")));
+    for (f, caption) in [
+        ("peak_vs_c", "Plateau angle against c, a panel per t_B and a series per a: measured points, the model's quasi-static curve."),
+        ("peak_vs_t", "Plateau angle against t_B by measured class, with the threshold angle per t_B where both classes are seen."),
+        ("measured_vs_predicted", "Measured plateau against the model's quasi-static angle, coloured by measured class; the line is equality."),
+    ] {
+        h += &format!(
+            "<figure>{}<figcaption>{}</figcaption></figure>",
+            img(&out.join(format!("{f}.png"))),
+            esc(caption)
+        );
     }
     h += "<h2>Each run</h2>";
     for r in rows {
         h += &format!(
-            "<h3>{}</h3>{}",
+            "<h3>{}</h3><figure>{}<figcaption>{}: {} (margin {:.2}; {}); {} of {} frames flagged. \
+             On-phases shaded by side, peaks marked, held levels drawn over the second they are \
+             measured in.</figcaption></figure>",
             esc(&r.run),
-            img(&out.join(&r.run).join("angle.png"))
+            img(&out.join(&r.run).join("angle.png")),
+            esc(&r.run),
+            esc(r.class.as_str()),
+            r.margin,
+            esc(&r.reason),
+            r.frames_flagged,
+            r.frames
         );
     }
     h += "<h2>Provenance</h2><p>";

@@ -7,7 +7,7 @@ mod campaign;
 mod model;
 mod run;
 
-pub use calibration::residuals_figure;
+pub use calibration::{residuals_figure, Residuals};
 pub use campaign::{campaign_figures, campaign_html};
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
 pub use run::AngleFigure;
