@@ -513,6 +513,10 @@ fn run_fit(
     })
 }
 
+/// A corner's board (index in the rig file), image position and residual
+/// (px).
+pub type CornerResidual = (usize, Vector2<f64>, Vector2<f64>);
+
 /// Every used corner's board (index in the rig file), position and
 /// residual (detected minus reprojected, pixels), each view's pose refitted
 /// with the final intrinsics.
@@ -520,7 +524,7 @@ pub fn residuals(
     cam: &CameraFile,
     det: &Detections,
     rig: &Rig,
-) -> Result<Vec<(usize, Vector2<f64>, Vector2<f64>)>> {
+) -> Result<Vec<CornerResidual>> {
     let intr = cam.intrinsics;
     let mut out = Vec::new();
     for f in &det.frames {
