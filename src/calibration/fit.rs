@@ -520,11 +520,7 @@ pub type CornerResidual = (usize, Vector2<f64>, Vector2<f64>);
 /// Every used corner's board (index in the rig file), position and
 /// residual (detected minus reprojected, pixels), each view's pose refitted
 /// with the final intrinsics.
-pub fn residuals(
-    cam: &CameraFile,
-    det: &Detections,
-    rig: &Rig,
-) -> Result<Vec<CornerResidual>> {
+pub fn residuals(cam: &CameraFile, det: &Detections, rig: &Rig) -> Result<Vec<CornerResidual>> {
     let intr = cam.intrinsics;
     let mut out = Vec::new();
     for f in &det.frames {
