@@ -249,11 +249,6 @@ pub fn campaign_html(
             })
             .unwrap_or_else(|_| format!("<p>(missing figure {})</p>", p.display()))
     };
-    let esc = |t: &str| {
-        t.replace('&', "&amp;")
-            .replace('<', "&lt;")
-            .replace('>', "&gt;")
-    };
     let mut h = String::from(
         "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>tracker campaign report</title>\
          <style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}\
@@ -338,6 +333,21 @@ pub fn campaign_html(
             r.frames
         );
     }
+    h += &provenance_html(provenance);
+    h += "</body></html>\n";
+    crate::io::write_bytes(&out.join("report.html"), h.as_bytes())
+}
+
+/// Text escaped for HTML.
+fn esc(t: &str) -> String {
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The report's provenance section.
+fn provenance_html(provenance: &crate::io::Provenance) -> String {
+    let mut h = String::new();
     h += "<h2>Provenance</h2><p>";
     h += &format!(
         "{}, {} UTC; command: <code>{}</code>",
@@ -355,6 +365,6 @@ pub fn campaign_html(
             c.angle_uncertainty_deg
         );
     }
-    h += "</p></body></html>\n";
-    crate::io::write_bytes(&out.join("report.html"), h.as_bytes())
+    h += "</p>";
+    h
 }
