@@ -43,12 +43,6 @@ impl RunParams {
         })
     }
 
-    /// Finds run parameters in a file name such as `runs/a15c18t135.mp4`.
-    pub fn from_file_name(path: &std::path::Path) -> Option<Self> {
-        let stem = path.file_stem()?.to_str()?;
-        Self::parse(stem).ok()
-    }
-
     /// The run's canonical name.
     pub fn name(&self) -> String {
         format!(

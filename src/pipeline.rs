@@ -235,9 +235,12 @@ fn summarise(
     notes.append(&mut cyc.segmentation.notes);
     cyc.segmentation.notes = notes;
     crate::io::write_table(&mut cyc.table(), dir, "cycles")?;
-    let mut inputs = vec![input.video.as_path(), input.rig_path];
-    inputs.extend(input.voltage.as_deref());
-    let provenance = crate::io::Provenance::new(&inputs, Some(input.cam.reference(input.cam_path)));
+    // The track's provenance already holds the video, rig and calibration
+    // with their hashes: add the voltage log rather than hash them again.
+    let mut provenance = track.provenance.clone();
+    provenance
+        .inputs
+        .extend(input.voltage.as_deref().map(crate::io::Input::of));
     let summary = summary(
         &input.run,
         &cyc,

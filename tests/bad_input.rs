@@ -89,6 +89,24 @@ impl Camp {
         })
     }
 
+    /// A new campaign folder `name` whose runs are the tiny run's video
+    /// under each of `runs`' names, with its rig and camera files.
+    fn copied_as(&self, name: &str, runs: &[&str]) -> PathBuf {
+        let camp = common::scratch(name);
+        for d in ["runs", "calibration"] {
+            std::fs::create_dir_all(camp.join(d)).unwrap();
+        }
+        for run in runs {
+            let to = camp.join(format!("runs/{run}.mp4"));
+            std::fs::copy(self.dir.join("runs/a18c30t150.mp4"), to).unwrap();
+        }
+        for f in ["rig.toml", "camera.yml", "camera.json"] {
+            let to = camp.join("calibration").join(f);
+            std::fs::copy(self.dir.join("calibration").join(f), to).unwrap();
+        }
+        camp
+    }
+
     fn p(&self, rel: &str) -> String {
         self.dir.join(rel).to_string_lossy().into_owned()
     }
@@ -471,26 +489,8 @@ fn case_14_nothing_half_written() {
 
 #[test]
 fn case_15_16_stale_runs_and_one_batch_at_a_time() {
-    let src = Camp::get();
-    let camp = common::scratch("bad-batch");
     // A campaign of two runs: the tiny run twice under two names.
-    for d in ["runs", "voltage", "calibration"] {
-        std::fs::create_dir_all(camp.join(d)).unwrap();
-    }
-    for name in ["a18c30t150", "a15c30t150"] {
-        std::fs::copy(
-            src.dir.join("runs/a18c30t150.mp4"),
-            camp.join(format!("runs/{name}.mp4")),
-        )
-        .unwrap();
-    }
-    for f in ["rig.toml", "camera.yml", "camera.json"] {
-        std::fs::copy(
-            src.dir.join("calibration").join(f),
-            camp.join("calibration").join(f),
-        )
-        .unwrap();
-    }
+    let camp = Camp::get().copied_as("bad-batch", &["a18c30t150", "a15c30t150"]);
     let c = camp.to_str().unwrap();
     let res = camp.join("results");
     let r = res.to_str().unwrap();
@@ -729,24 +729,7 @@ fn paired_flags_take_the_comma_form_and_refuse_one_value() {
 #[test]
 fn repeated_trials_are_all_kept() {
     let src = Camp::get();
-    let camp = common::scratch("trials");
-    for d in ["runs", "calibration"] {
-        std::fs::create_dir_all(camp.join(d)).unwrap();
-    }
-    for name in ["a18c30t150", "a18c30t150_2", "a18c30t150-r3"] {
-        std::fs::copy(
-            src.dir.join("runs/a18c30t150.mp4"),
-            camp.join(format!("runs/{name}.mp4")),
-        )
-        .unwrap();
-    }
-    for f in ["rig.toml", "camera.yml", "camera.json"] {
-        std::fs::copy(
-            src.dir.join("calibration").join(f),
-            camp.join("calibration").join(f),
-        )
-        .unwrap();
-    }
+    let camp = src.copied_as("trials", &["a18c30t150", "a18c30t150_2", "a18c30t150-r3"]);
     let res = camp.join("results");
     let (code, out) = run(
         &[

@@ -325,7 +325,7 @@ pub fn analyse(
     }
     let w = segment::level_window(&phases, p);
     let coherence = segment::coherence(s, &phases, w);
-    let contrast = segment::contrast(s, &phases, w);
+    let contrast = segment::contrast(s, &phases, w, coherence);
     let acts = measure(s, &phases, p);
     let inconsistent = check(&acts, coherence, contrast, tol, th);
     let (class, margin, reason) = match inconsistent {

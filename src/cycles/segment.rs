@@ -97,13 +97,13 @@ pub(super) fn coherence(s: &Series, phases: &[Phase], w: f64) -> f64 {
 }
 
 /// How much better a phase list explains the motion than its shifted twin
-/// (on at its off-edges, sides swapped): its coherence minus the twin's
+/// (on at its off-edges, sides swapped): its `coherence` minus the twin's
 /// (the twin's counted only when positive), in [-1, 1]. The true phases
 /// of a mono-stable or bi-stable design score about 1; of a latched one,
 /// whose relaxation after the held side's pull-back the twin also
 /// explains, 0.4 or more; a phase no better than its twin about 0.
-pub(super) fn contrast(s: &Series, phases: &[Phase], w: f64) -> f64 {
-    coherence(s, phases, w) - coherence(s, &shifted(phases), w).max(0.0)
+pub(super) fn contrast(s: &Series, phases: &[Phase], w: f64, coherence_of_phases: f64) -> f64 {
+    coherence_of_phases - coherence(s, &shifted(phases), w).max(0.0)
 }
 
 /// Where the angle starts to leave its level before `t0` towards `sign`,
