@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::model::{ModelParams, Preset};
 use crate::params::RunId;
 use crate::protocol::{Protocol, Side};
-use crate::report::AngleFigure;
+use crate::report::{AngleFigure, ModelLevels};
 use crate::rig::Rig;
 use crate::summary::{ModelJoin, RunSummary};
 use crate::tracking::{self, Track};
@@ -263,6 +263,10 @@ fn summarise(
             t: &t,
             alpha: &alpha,
             cycles: &cyc,
+            model: summary.model.as_ref().map(|m| ModelLevels {
+                plateau_deg: m.predicted_plateau_deg,
+                held_deg: m.predicted_held_deg,
+            }),
             title,
         },
     )?;

@@ -88,6 +88,20 @@ impl RunSummary {
         0.5 * (self.plateau_left_deg.abs() + self.plateau_right_deg.abs())
     }
 
+    /// The spread of one activation's plateau about the run's: the two
+    /// sides' activation-to-activation standard deviations pooled (NaN when
+    /// neither side repeats).
+    pub fn plateau_sd(&self) -> f64 {
+        let sds: Vec<f64> = [self.plateau_left_sd_deg, self.plateau_right_sd_deg]
+            .into_iter()
+            .filter(|x| x.is_finite())
+            .collect();
+        if sds.is_empty() {
+            return f64::NAN;
+        }
+        (sds.iter().map(|x| x * x).sum::<f64>() / sds.len() as f64).sqrt()
+    }
+
     /// The model's plateau (quasi-static angle), NaN without the model.
     pub fn model_plateau(&self) -> f64 {
         self.model_value(|m| m.predicted_plateau_deg)

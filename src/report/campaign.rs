@@ -1,6 +1,9 @@
 //! The campaign's figures and its one-page HTML report.
 
-use super::{chart, class_colour, legend, s, series, write_figure, Figure};
+use super::{
+    chart, class_colour, legend_band, s, series, write_figure, Chart, Figure, Key, Mark, GREY,
+    TICK_PT, TITLE_PT,
+};
 use crate::error::Result;
 use crate::model::ModelCurve;
 use crate::summary::{distinct, RunSummary, COLUMNS};
@@ -25,9 +28,38 @@ struct PeakVsC<'a> {
     curves: &'a [ModelCurve],
 }
 
+/// Classes in the order every figure lists them.
+const CLASSES: [&str; 4] = ["monostable", "bistable", "latched", "unclear"];
+
+/// A measured point with its error bar (± the pooled activation spread,
+/// when the run repeats a side).
+fn point_with_bar<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    (x, y): (f64, f64),
+    sd: f64,
+    colour: RGBColor,
+) -> std::result::Result<(), String> {
+    if sd.is_finite() && sd > 0.0 {
+        chart
+            .draw_series(std::iter::once(ErrorBar::new_vertical(
+                x,
+                y - sd,
+                y,
+                y + sd,
+                colour.stroke_width(2),
+                8,
+            )))
+            .map_err(s)?;
+    }
+    chart
+        .draw_series(std::iter::once(Circle::new((x, y), 6, colour.filled())))
+        .map_err(s)?;
+    Ok(())
+}
+
 impl Figure for PeakVsC<'_> {
     fn size(&self) -> (u32, u32) {
-        (1200, 800)
+        (1200, 860)
     }
 
     fn draw<DB: DrawingBackend>(
@@ -44,17 +76,34 @@ impl Figure for PeakVsC<'_> {
         let ymax = self
             .rows
             .iter()
-            .map(|r| r.plateau().max(r.model_plateau()))
+            .map(|r| (r.plateau() + r.plateau_sd().max(0.0)).max(r.model_plateau()))
+            .chain(
+                self.curves
+                    .iter()
+                    .flat_map(|c| c.points.iter().map(|p| p.1)),
+            )
             .filter(|x| x.is_finite())
             .fold(1.0, f64::max)
-            * 1.15;
-        let cols = 2usize;
-        let panels = root.split_evenly((ts.len().div_ceil(cols).max(1), cols));
+            * 1.1;
+        let mut keys: Vec<Key> = as_
+            .iter()
+            .enumerate()
+            .map(|(k, a)| Key::new(format!("a = {a} mm"), series(k), Mark::Dot))
+            .collect();
+        keys.push(Key::new(
+            "measured plateau ± activation sd",
+            BLACK,
+            Mark::Dot,
+        ));
+        keys.push(Key::new("model (quasi-static)", GREY, Mark::Line));
+        let area = legend_band(root, "plateau angle against c: measured and model", &keys)?;
+        let cols = if ts.len() > 1 { 2usize } else { 1 };
+        let panels = area.split_evenly((ts.len().div_ceil(cols).max(1), cols));
         for (panel, t) in panels.iter().zip(&ts) {
             let mut chart = chart(
                 panel,
                 format!("t_B = {t:.2} mm"),
-                16,
+                18,
                 cmin..cmax,
                 0.0..ymax,
                 "c (mm)",
@@ -74,29 +123,35 @@ impl Figure for PeakVsC<'_> {
                         ))
                         .map_err(s)?;
                 }
-                let pts: Vec<(f64, f64)> = self
-                    .rows
-                    .iter()
-                    .filter(|r| {
-                        (r.t_mm - t).abs() < 1e-9
-                            && (r.a_mm - a).abs() < 1e-9
-                            && r.plateau().is_finite()
-                    })
-                    .map(|r| (r.c_mm, r.plateau()))
-                    .collect();
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 5, colour.filled())))
-                    .map_err(s)?
-                    .label(format!("a = {a} mm (points measured, line model)"))
-                    .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
+                for r in self.rows.iter().filter(|r| {
+                    (r.t_mm - t).abs() < 1e-9
+                        && (r.a_mm - a).abs() < 1e-9
+                        && r.plateau().is_finite()
+                }) {
+                    point_with_bar(&mut chart, (r.c_mm, r.plateau()), r.plateau_sd(), colour)?;
+                }
             }
-            legend(&mut chart)?;
         }
         Ok(())
     }
 }
 
 struct PeakVsT<'a>(&'a [RunSummary]);
+
+/// The threshold angle at one t_B, where the runs bracket it: midway
+/// between the largest mono-stable plateau and the smallest bi-stable one,
+/// when the first is below the second.
+fn threshold(rows: &[RunSummary], t: f64) -> Option<f64> {
+    let at = |c: &'static str| {
+        rows.iter()
+            .filter(move |r| (r.t_mm - t).abs() < 1e-9 && r.class.as_str() == c)
+            .map(|r| r.plateau())
+            .filter(|x| x.is_finite())
+    };
+    let mono = at("monostable").fold(f64::NAN, f64::max);
+    let bi = at("bistable").fold(f64::NAN, f64::min);
+    (mono < bi).then(|| 0.5 * (mono + bi))
+}
 
 impl Figure for PeakVsT<'_> {
     fn draw<DB: DrawingBackend>(
@@ -111,61 +166,70 @@ impl Figure for PeakVsT<'_> {
         );
         let ymax = rows
             .iter()
-            .map(|r| r.plateau())
+            .map(|r| r.plateau() + r.plateau_sd().max(0.0))
             .filter(|x| x.is_finite())
             .fold(1.0, f64::max)
-            * 1.15;
+            * 1.1;
+        let thresholds: Vec<(f64, f64)> = ts
+            .iter()
+            .filter_map(|&t| threshold(rows, t).map(|th| (t, th)))
+            .collect();
+        let mut keys: Vec<Key> = CLASSES
+            .iter()
+            .filter(|c| rows.iter().any(|r| r.class.as_str() == **c))
+            .map(|c| Key::new(*c, class_colour(c), Mark::Dot))
+            .collect();
+        if !thresholds.is_empty() {
+            keys.push(Key::new(
+                "threshold (between the classes)",
+                BLACK,
+                Mark::Line,
+            ));
+        }
+        let caption = if thresholds.len() == ts.len() {
+            "plateau angle against t_B, by class".to_string()
+        } else {
+            // Say where no threshold could be drawn, and why.
+            "plateau angle against t_B (no threshold where one class only)".to_string()
+        };
+        let area = legend_band(root, &caption, &keys)?;
         let mut chart = chart(
-            root,
-            "max angle against t_B, by class (bar: threshold angle)",
-            18,
+            &area,
+            "",
+            TITLE_PT,
             t0..t1,
             0.0..ymax,
             "t_B (mm)",
             "plateau angle (deg)",
         )?;
-        for (class, colour) in [
-            ("monostable", class_colour("monostable")),
-            ("bistable", class_colour("bistable")),
-            ("latched", class_colour("latched")),
-            ("unclear", class_colour("unclear")),
-        ] {
-            let pts: Vec<(f64, f64)> = rows
+        for class in CLASSES {
+            for r in rows
                 .iter()
                 .filter(|r| r.class.as_str() == class && r.plateau().is_finite())
-                .map(|r| (r.t_mm, r.plateau()))
-                .collect();
-            if pts.is_empty() {
-                continue;
+            {
+                point_with_bar(
+                    &mut chart,
+                    (r.t_mm, r.plateau()),
+                    r.plateau_sd(),
+                    class_colour(class),
+                )?;
             }
+        }
+        for (t, th) in thresholds {
             chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 5, colour.filled())))
-                .map_err(s)?
-                .label(class)
-                .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(t - 0.015, th), (t + 0.015, th)],
+                    BLACK.stroke_width(3),
+                )))
+                .map_err(s)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{th:.1}°"),
+                    (t + 0.017, th),
+                    ("sans-serif", TICK_PT),
+                )))
+                .map_err(s)?;
         }
-        // Threshold per t_B: midway between the largest mono-stable and the
-        // smallest bi-stable angle, where both are seen.
-        for t in &ts {
-            let at = |c: &str| -> Vec<f64> {
-                rows.iter()
-                    .filter(|r| (r.t_mm - t).abs() < 1e-9 && r.class.as_str() == c)
-                    .map(|r| r.plateau())
-                    .collect()
-            };
-            let mono = at("monostable").into_iter().fold(f64::NAN, f64::max);
-            let bi = at("bistable").into_iter().fold(f64::NAN, f64::min);
-            if mono.is_finite() && bi.is_finite() {
-                let th = 0.5 * (mono + bi);
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(t - 0.015, th), (t + 0.015, th)],
-                        BLACK.stroke_width(3),
-                    )))
-                    .map_err(s)?;
-            }
-        }
-        legend(&mut chart)?;
         Ok(())
     }
 }
@@ -174,7 +238,7 @@ struct MeasuredVsPredicted<'a>(&'a [RunSummary]);
 
 impl Figure for MeasuredVsPredicted<'_> {
     fn size(&self) -> (u32, u32) {
-        (640, 600)
+        (700, 720)
     }
 
     fn draw<DB: DrawingBackend>(
@@ -188,17 +252,25 @@ impl Figure for MeasuredVsPredicted<'_> {
             .collect();
         let m = rows
             .iter()
-            .map(|r| r.model_plateau().max(r.plateau()))
+            .map(|r| r.model_plateau().max(r.plateau() + r.plateau_sd().max(0.0)))
             .fold(1.0, f64::max)
             * 1.1;
+        // Coloured by the measured class, one legend entry per class seen.
+        let mut keys: Vec<Key> = CLASSES
+            .iter()
+            .filter(|c| rows.iter().any(|r| r.class.as_str() == **c))
+            .map(|c| Key::new(format!("measured {c}"), class_colour(c), Mark::Dot))
+            .collect();
+        keys.push(Key::new("measured = predicted", GREY, Mark::Line));
+        let area = legend_band(root, "plateau: measured against the model", &keys)?;
         let mut chart = chart(
-            root,
-            "measured plateau against the model's quasi-static angle",
-            18,
+            &area,
+            "",
+            TITLE_PT,
             0.0..m,
             0.0..m,
-            "predicted (deg)",
-            "measured (deg)",
+            "predicted quasi-static angle (deg)",
+            "measured plateau (deg)",
         )?;
         chart
             .draw_series(std::iter::once(PathElement::new(
@@ -206,24 +278,16 @@ impl Figure for MeasuredVsPredicted<'_> {
                 BLACK.mix(0.5),
             )))
             .map_err(s)?;
-        // Coloured by the measured class, one legend entry per class seen.
-        for class in ["monostable", "bistable", "latched", "unclear"] {
-            let colour = class_colour(class);
-            let pts: Vec<(f64, f64)> = rows
-                .iter()
-                .filter(|r| r.class.as_str() == class)
-                .map(|r| (r.model_plateau(), r.plateau()))
-                .collect();
-            if pts.is_empty() {
-                continue;
+        for class in CLASSES {
+            for r in rows.iter().filter(|r| r.class.as_str() == class) {
+                point_with_bar(
+                    &mut chart,
+                    (r.model_plateau(), r.plateau()),
+                    r.plateau_sd(),
+                    class_colour(class),
+                )?;
             }
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))
-                .map_err(s)?
-                .label(class)
-                .legend(move |(x, y)| Circle::new((x + 8, y), 4, colour.filled()));
         }
-        legend(&mut chart)?;
         Ok(())
     }
 }

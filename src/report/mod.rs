@@ -10,10 +10,11 @@ mod run;
 pub use calibration::{residuals_figure, Residuals};
 pub use campaign::{campaign_figures, campaign_html};
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
-pub use run::AngleFigure;
+pub use run::{AngleFigure, ModelLevels};
 
 use crate::error::{Error, Result};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -90,8 +91,22 @@ pub fn write_figure(stem: &Path, fig: &impl Figure) -> Result<()> {
     crate::io::write_bytes(&svg, text.as_bytes())
 }
 
+/// Text sizes that survive a figure scaled into one column of a
+/// two-column paper (a 900 px figure printed 85 mm wide).
+const TITLE_PT: u32 = 22;
+const LABEL_PT: u32 = 18;
+const TICK_PT: u32 = 16;
+
+/// The chart type every figure draws on.
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
 /// A chart with its caption and labelled axes: the set-up every figure
-/// shares (smaller margins under a small caption, for panels).
+/// shares (a light grid of major lines only; smaller margins and text
+/// under a small caption, for panels).
 #[allow(clippy::too_many_arguments)]
 fn chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, plotters::coord::Shift>,
@@ -101,17 +116,19 @@ fn chart<'a, DB: DrawingBackend>(
     y: std::ops::Range<f64>,
     x_desc: &str,
     y_desc: &str,
-) -> std::result::Result<
-    ChartContext<
-        'a,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    String,
-> {
-    let (margin, xa, ya) = if size < 18 { (8, 30, 40) } else { (12, 40, 50) };
-    let mut c = ChartBuilder::on(area)
-        .caption(caption.as_ref(), ("sans-serif", size))
+) -> std::result::Result<Chart<'a, DB>, String> {
+    let panel = size < TITLE_PT;
+    let (margin, xa, ya) = if panel { (8, 44, 56) } else { (14, 52, 66) };
+    let (label, tick) = if panel {
+        (LABEL_PT - 2, TICK_PT - 2)
+    } else {
+        (LABEL_PT, TICK_PT)
+    };
+    let mut b = ChartBuilder::on(area);
+    if !caption.as_ref().is_empty() {
+        b.caption(caption.as_ref(), ("sans-serif", size));
+    }
+    let mut c = b
         .margin(margin)
         .x_label_area_size(xa)
         .y_label_area_size(ya)
@@ -120,9 +137,148 @@ fn chart<'a, DB: DrawingBackend>(
     c.configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
+        .axis_desc_style(("sans-serif", label))
+        .label_style(("sans-serif", tick))
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(TRANSPARENT)
+        .x_labels(8)
+        .y_labels(7)
         .draw()
         .map_err(s)?;
     Ok(c)
+}
+
+/// How a legend entry is drawn.
+#[derive(Clone, Copy)]
+enum Mark {
+    Dot,
+    Triangle,
+    Line,
+    Dashed,
+    Band,
+    Cross,
+}
+
+/// One legend entry.
+struct Key {
+    label: String,
+    colour: RGBColor,
+    mark: Mark,
+}
+
+impl Key {
+    fn new(label: impl Into<String>, colour: RGBColor, mark: Mark) -> Key {
+        Key {
+            label: label.into(),
+            colour,
+            mark,
+        }
+    }
+}
+
+/// Draws the figure's title and its legend in a band across the top of
+/// `root`, outside the data, and returns the area left for the chart(s).
+/// Entries wrap onto as many rows as they need.
+fn legend_band<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    keys: &[Key],
+) -> std::result::Result<DrawingArea<DB, plotters::coord::Shift>, String> {
+    const ROW: i32 = 28;
+    let title_h = if title.is_empty() {
+        0
+    } else {
+        TITLE_PT as i32 + 16
+    };
+    let width = root.dim_in_pixel().0 as i32;
+    let text_w = |k: &Key| (k.label.chars().count() as f64 * 0.56 * TICK_PT as f64) as i32;
+    let mut rows: Vec<Vec<&Key>> = vec![Vec::new()];
+    let mut x = 20;
+    for k in keys {
+        let w = 30 + text_w(k) + 24;
+        if x + w > width - 10 && !rows.last().is_some_and(|r| r.is_empty()) {
+            rows.push(Vec::new());
+            x = 20;
+        }
+        rows.last_mut().expect("one row").push(k);
+        x += w;
+    }
+    let band = title_h
+        + if keys.is_empty() {
+            0
+        } else {
+            ROW * rows.len() as i32 + 8
+        };
+    let (top, rest) = root.split_vertically(band as u32);
+    let centred = |size: u32, h: HPos| {
+        ("sans-serif", size)
+            .into_font()
+            .into_text_style(root)
+            .pos(Pos::new(h, VPos::Center))
+    };
+    if !title.is_empty() {
+        top.draw(&Text::new(
+            title.to_string(),
+            (width / 2, 8 + TITLE_PT as i32 / 2),
+            centred(TITLE_PT, HPos::Center),
+        ))
+        .map_err(s)?;
+    }
+    let font = centred(TICK_PT, HPos::Left);
+    for (r, row) in rows.iter().enumerate() {
+        let y = title_h + 6 + ROW * r as i32 + ROW / 2;
+        let mut x = 20;
+        for k in row {
+            let c = k.colour;
+            match k.mark {
+                Mark::Dot => top.draw(&Circle::new((x + 12, y), 6, c.filled())),
+                Mark::Triangle => top.draw(&TriangleMarker::new((x + 12, y), 7, c.filled())),
+                Mark::Line => top.draw(&PathElement::new(
+                    vec![(x, y), (x + 24, y)],
+                    c.stroke_width(3),
+                )),
+                Mark::Dashed => top
+                    .draw(&PathElement::new(
+                        vec![(x, y), (x + 9, y)],
+                        c.stroke_width(2),
+                    ))
+                    .and_then(|_| {
+                        top.draw(&PathElement::new(
+                            vec![(x + 15, y), (x + 24, y)],
+                            c.stroke_width(2),
+                        ))
+                    }),
+                Mark::Band => top.draw(&Rectangle::new(
+                    [(x, y - 8), (x + 24, y + 8)],
+                    c.mix(0.3).filled(),
+                )),
+                Mark::Cross => top.draw(&Cross::new((x + 12, y), 6, c.stroke_width(2))),
+            }
+            .map_err(s)?;
+            top.draw(&Text::new(k.label.clone(), (x + 30, y), font.clone()))
+                .map_err(s)?;
+            x += 30 + text_w(k) + 24;
+        }
+    }
+    Ok(rest)
+}
+
+/// A dashed horizontal level from `x0` to `x1`.
+fn dashed<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    (x0, x1): (f64, f64),
+    y: f64,
+    colour: RGBColor,
+) -> std::result::Result<(), String> {
+    chart
+        .draw_series(DashedLineSeries::new(
+            [(x0, y), (x1, y)],
+            10,
+            6,
+            colour.stroke_width(2),
+        ))
+        .map_err(s)?;
+    Ok(())
 }
 
 /// Okabe and Ito's colour-blind-safe palette, without its yellow (too
@@ -137,6 +293,9 @@ const SERIES: [RGBColor; 7] = [
     RGBColor(0, 0, 0),
 ];
 
+/// Reference lines and model curves drawn in one colour.
+const GREY: RGBColor = RGBColor(120, 120, 120);
+
 /// The `k`-th series colour.
 fn series(k: usize) -> RGBColor {
     SERIES[k % SERIES.len()]
@@ -150,22 +309,6 @@ fn class_colour(class: &str) -> RGBColor {
         "latched" => SERIES[3],
         _ => RGBColor(130, 130, 130),
     }
-}
-
-/// The chart's legend, in a light box.
-fn legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut ChartContext<
-        'a,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-) -> std::result::Result<(), String> {
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(s)
 }
 
 fn s<E: std::fmt::Display>(e: E) -> String {

@@ -1,6 +1,6 @@
 //! The physics model's figures: one design's sweep, and a grid's angles against c.
 
-use super::{chart, legend, s, series, Figure};
+use super::{chart, legend_band, s, series, Figure, Key, Mark, GREY, TITLE_PT};
 use plotters::prelude::*;
 
 /// The model's angle against voltage over the up and down sweep.
@@ -24,10 +24,19 @@ impl Figure for SweepFigure<'_> {
             p.peak_deg,
             p.held_deg
         );
+        let (up, down) = (series(0), series(1));
+        let mut keys = vec![
+            Key::new("voltage up", up, Mark::Line),
+            Key::new("voltage down", down, Mark::Line),
+        ];
+        if let Some(v) = p.snap_v {
+            keys.push(Key::new(format!("snap at {v:.0} V"), GREY, Mark::Line));
+        }
+        let area = legend_band(root, &title, &keys)?;
         let mut chart = chart(
-            root,
-            title,
-            18,
+            &area,
+            "",
+            TITLE_PT,
             0.0..vmax,
             (lo - 2.0)..(hi + 2.0),
             "voltage on the left roll (V)",
@@ -36,30 +45,23 @@ impl Figure for SweepFigure<'_> {
         chart
             .draw_series(LineSeries::new(
                 p.up.iter().map(|q| (q.v, q.alpha_deg)),
-                BLUE.stroke_width(2),
+                up.stroke_width(2),
             ))
-            .map_err(s)?
-            .label("voltage up")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+            .map_err(s)?;
         chart
             .draw_series(LineSeries::new(
                 p.down.iter().map(|q| (q.v, q.alpha_deg)),
-                RED.stroke_width(2),
+                down.stroke_width(2),
             ))
-            .map_err(s)?
-            .label("voltage down")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+            .map_err(s)?;
         if let Some(v) = p.snap_v {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(v, lo - 2.0), (v, hi + 2.0)],
-                    BLACK.mix(0.4),
+                    GREY,
                 )))
-                .map_err(s)?
-                .label(format!("snap at {v:.0} V"))
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.4)));
+                .map_err(s)?;
         }
-        legend(&mut chart)?;
         Ok(())
     }
 }
@@ -82,52 +84,70 @@ impl Figure for GridFigure<'_> {
             })
         };
         let pmax = preds.iter().map(|p| p.peak_deg.abs()).fold(1.0, f64::max);
+        // A colour per t_B, a line style per a (solid, then dashed), as in
+        // the paper's figure 14.
+        let key = |x: f64| (x * 100.0).round() as i64;
+        let sorted = |f: fn(&crate::model::Prediction) -> f64| {
+            let mut v: Vec<i64> = preds.iter().map(|p| key(f(p))).collect();
+            v.sort();
+            v.dedup();
+            v
+        };
+        let ts = sorted(|p| p.params.t_mm);
+        let as_ = sorted(|p| p.params.a_mm);
+        let mut legend: Vec<Key> = ts
+            .iter()
+            .enumerate()
+            .map(|(k, t)| {
+                Key::new(
+                    format!("t_B = {:.2} mm", *t as f64 / 100.0),
+                    series(k),
+                    Mark::Line,
+                )
+            })
+            .collect();
+        legend.extend(as_.iter().enumerate().map(|(k, a)| {
+            let mark = if k % 2 == 0 { Mark::Line } else { Mark::Dashed };
+            Key::new(format!("a = {} mm", *a as f64 / 100.0), GREY, mark)
+        }));
+        let area = legend_band(root, "model: peak bending angle against c", &legend)?;
         let mut chart = chart(
-            root,
-            "model: peak bending angle against c",
-            18,
+            &area,
+            "",
+            TITLE_PT,
             (cmin - 1.0)..(cmax + 1.0),
             0.0..(pmax * 1.1),
             "c (mm)",
             "peak angle (deg)",
         )?;
-        let mut keys: Vec<(i64, i64)> = preds
-            .iter()
-            .map(|p| {
-                (
-                    (p.params.a_mm * 100.0) as i64,
-                    (p.params.t_mm * 100.0) as i64,
-                )
-            })
-            .collect();
-        keys.sort();
-        keys.dedup();
-        for (k, (a, t)) in keys.iter().enumerate() {
-            let mut pts: Vec<(f64, f64)> = preds
-                .iter()
-                .filter(|p| {
-                    (p.params.a_mm * 100.0) as i64 == *a && (p.params.t_mm * 100.0) as i64 == *t
-                })
-                .map(|p| (p.params.c_mm, p.peak_deg.abs()))
-                .collect();
-            pts.sort_by(|x, y| x.0.total_cmp(&y.0));
-            let colour = series(k);
-            chart
-                .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
-                .map_err(s)?
-                .label(format!(
-                    "a = {} mm, t_B = {:.2} mm",
-                    a / 100,
-                    *t as f64 / 100.0
-                ))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
-            chart
-                .draw_series(pts.iter().map(|&q| Circle::new(q, 3, colour.filled())))
-                .map_err(s)?;
+        for (ti, t) in ts.iter().enumerate() {
+            for (ai, a) in as_.iter().enumerate() {
+                let mut pts: Vec<(f64, f64)> = preds
+                    .iter()
+                    .filter(|p| key(p.params.a_mm) == *a && key(p.params.t_mm) == *t)
+                    .map(|p| (p.params.c_mm, p.peak_deg.abs()))
+                    .collect();
+                pts.sort_by(|x, y| x.0.total_cmp(&y.0));
+                let colour = series(ti);
+                if ai % 2 == 0 {
+                    chart
+                        .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+                        .map_err(s)?;
+                } else {
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            pts.clone(),
+                            10,
+                            6,
+                            colour.stroke_width(2),
+                        ))
+                        .map_err(s)?;
+                }
+                chart
+                    .draw_series(pts.iter().map(|&q| Circle::new(q, 4, colour.filled())))
+                    .map_err(s)?;
+            }
         }
-        legend(&mut chart)?;
         Ok(())
     }
 }

@@ -1,59 +1,156 @@
 //! A run's figure: the angle over time with its cycles.
 
-use super::{chart, legend, s, series, Figure};
+use super::{chart, dashed, legend_band, s, series, Chart, Figure, Key, Mark, GREY, TITLE_PT};
+use crate::protocol::Side;
 use plotters::prelude::*;
 
-/// The angle over time with the on-phases shaded by side, peaks and held
-/// levels marked, the class in the title.
+/// The model's levels drawn beside a run: magnitudes, signed per side.
+pub struct ModelLevels {
+    pub plateau_deg: f64,
+    pub held_deg: f64,
+}
+
+/// The angle over time with every on-phase shaded by side; each
+/// activation's peak (triangle), plateau (over its last 0.5 s on) and held
+/// level (over the last second before the next activation) as the tables
+/// name them; flagged frames as crosses along the bottom; the model's
+/// quasi-static plateau and held angle as dashed levels; the class in the
+/// title.
 pub struct AngleFigure<'a> {
     pub t: &'a [f64],
     pub alpha: &'a [f64],
     pub cycles: &'a crate::cycles::Cycles,
+    pub model: Option<ModelLevels>,
     pub title: String,
+}
+
+/// The window a plateau is measured in (see `cycles`).
+const PLATEAU_WINDOW_S: f64 = 0.5;
+/// The window a held level is measured in.
+const HELD_WINDOW_S: f64 = 1.0;
+
+fn side_colour(side: Side) -> RGBColor {
+    match side {
+        Side::Left => series(0),
+        Side::Right => series(1),
+    }
+}
+
+impl AngleFigure<'_> {
+    fn keys(&self, flagged: bool) -> Vec<Key> {
+        let mut keys = vec![
+            Key::new("left roll on", series(0), Mark::Band),
+            Key::new("right roll on", series(1), Mark::Band),
+            Key::new("angle", BLACK, Mark::Line),
+            Key::new("peak", GREY, Mark::Triangle),
+            Key::new("plateau (last 0.5 s on)", GREY, Mark::Line),
+            Key::new("held (last 1 s off)", GREY, Mark::Line),
+        ];
+        if flagged {
+            keys.push(Key::new("flagged frame", RED, Mark::Cross));
+        }
+        if self.model.is_some() {
+            keys.push(Key::new("model plateau / held", GREY, Mark::Dashed));
+        }
+        keys
+    }
+
+    fn levels<DB: DrawingBackend>(
+        &self,
+        chart: &mut Chart<'_, DB>,
+        tmax: f64,
+    ) -> std::result::Result<(), String> {
+        let seg = &self.cycles.segmentation;
+        for a in &self.cycles.activations {
+            let c = side_colour(a.side);
+            chart
+                .draw_series(std::iter::once(TriangleMarker::new(
+                    (a.t_peak_s, a.peak_deg),
+                    7,
+                    c.filled(),
+                )))
+                .map_err(s)?;
+            let mut level = |t0: f64, t1: f64, y: f64| {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(t0, y), (t1, y)],
+                        c.stroke_width(4),
+                    )))
+                    .map(|_| ())
+                    .map_err(s)
+            };
+            level(a.t_off_s - PLATEAU_WINDOW_S, a.t_off_s, a.plateau_deg)?;
+            if a.held_deg.is_finite() {
+                let next = seg
+                    .phases
+                    .iter()
+                    .map(|p| p.t_on)
+                    .find(|&t| t > a.t_off_s)
+                    .unwrap_or(a.t_off_s + seg.protocol.off_s)
+                    .min(tmax);
+                level(next - HELD_WINDOW_S, next, a.held_deg)?;
+            }
+        }
+        if let Some(m) = &self.model {
+            for side in [Side::Left, Side::Right] {
+                for y in [m.plateau_deg, m.held_deg] {
+                    if y.is_finite() && y.abs() > 1e-9 {
+                        dashed(chart, (0.0, tmax), side.sign() * y, side_colour(side))?;
+                    }
+                }
+            }
+            if m.held_deg.abs() <= 1e-9 {
+                dashed(chart, (0.0, tmax), 0.0, GREY)?;
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Figure for AngleFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        (1100, 500)
+        (1100, 560)
     }
 
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> std::result::Result<(), String> {
-        let valid: Vec<(f64, f64)> = self
+        let flagged: Vec<f64> = self
             .t
             .iter()
             .zip(self.alpha)
-            .filter(|p| p.1.is_finite())
-            .map(|(a, b)| (*a, *b))
+            .filter(|p| !p.1.is_finite())
+            .map(|p| *p.0)
             .collect();
-        let (lo, hi) = valid
-            .iter()
-            .fold((-1.0f64, 1.0f64), |(l, h), p| (l.min(p.1), h.max(p.1)));
+        let model_max = self
+            .model
+            .as_ref()
+            .map(|m| m.plateau_deg.abs().max(m.held_deg.abs()))
+            .filter(|x| x.is_finite())
+            .unwrap_or(0.0);
+        let (lo, hi) = self.alpha.iter().filter(|a| a.is_finite()).fold(
+            (-1.0f64.min(-model_max), 1.0f64.max(model_max)),
+            |(l, h), a| (l.min(*a), h.max(*a)),
+        );
         let pad = 0.08 * (hi - lo);
         let (y0, y1) = (lo - pad, hi + pad);
         let tmax = self.t.last().copied().unwrap_or(1.0);
+        let area = legend_band(root, &self.title, &self.keys(!flagged.is_empty()))?;
         let mut chart = chart(
-            root,
-            &self.title,
-            18,
+            &area,
+            "",
+            TITLE_PT,
             0.0..tmax,
             y0..y1,
             "time (s)",
             "bending angle alpha (deg)",
         )?;
-        let (left, right) = (series(0), series(1));
         for a in &self.cycles.segmentation.phases {
-            let c = if a.side == crate::protocol::Side::Left {
-                left
-            } else {
-                right
-            };
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(a.t_on.max(0.0), y0), (a.t_off.min(tmax), y1)],
-                    c.mix(0.15).filled(),
+                    side_colour(a.side).mix(0.15).filled(),
                 )))
                 .map_err(s)?;
         }
@@ -71,59 +168,14 @@ impl Figure for AngleFigure<'_> {
                 .draw_series(LineSeries::new(seg, BLACK.stroke_width(1)))
                 .map_err(s)?;
         }
-        for a in &self.cycles.activations {
-            let c = if a.side == crate::protocol::Side::Left {
-                left
-            } else {
-                right
-            };
-            chart
-                .draw_series(std::iter::once(TriangleMarker::new(
-                    (a.t_peak_s, a.peak_deg),
-                    6,
-                    c.filled(),
-                )))
-                .map_err(s)?;
-            if a.held_deg.is_finite() {
-                // Over the window it is measured in: the last second before
-                // the next activation.
-                let seg = &self.cycles.segmentation;
-                let next = seg
-                    .phases
+        let mark_y = y0 + 0.03 * (y1 - y0);
+        chart
+            .draw_series(
+                flagged
                     .iter()
-                    .map(|p| p.t_on)
-                    .find(|&t| t > a.t_off_s)
-                    .unwrap_or(a.t_off_s + seg.protocol.off_s)
-                    .min(tmax);
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(next - 1.0, a.held_deg), (next, a.held_deg)],
-                        c.stroke_width(3),
-                    )))
-                    .map_err(s)?;
-            }
-        }
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(0.0, y0), (0.0, y0)],
-                left.mix(0.3).filled(),
-            )))
-            .map_err(s)?
-            .label("left roll on")
-            .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 5), (x + 15, y + 5)], left.mix(0.3).filled())
-            });
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(0.0, y0), (0.0, y0)],
-                right.mix(0.3).filled(),
-            )))
-            .map_err(s)?
-            .label("right roll on")
-            .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 5), (x + 15, y + 5)], right.mix(0.3).filled())
-            });
-        legend(&mut chart)?;
-        Ok(())
+                    .map(|&t| Cross::new((t, mark_y), 5, RED.stroke_width(2))),
+            )
+            .map_err(s)?;
+        self.levels(&mut chart, tmax)
     }
 }
