@@ -150,7 +150,7 @@ fn threshold(rows: &[RunSummary], t: f64) -> Option<f64> {
     };
     let mono = at("monostable").fold(f64::NAN, f64::max);
     let bi = at("bistable").fold(f64::NAN, f64::min);
-    (mono < bi).then(|| 0.5 * (mono + bi))
+    (mono < bi).then_some(0.5 * (mono + bi))
 }
 
 impl Figure for PeakVsT<'_> {
