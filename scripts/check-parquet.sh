@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Reads every Parquet table tracker writes with the oldest pyarrow that
 # installs here (14.0.2, in a virtual environment under target/), so that
-# older readers keep opening them. Run by scripts/test.sh after the tests.
+# older readers keep opening them, and checks that every column carries its
+# description (field metadata from docs/outputs.md). Run by scripts/test.sh after the tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=target/release/tracker
@@ -24,5 +25,8 @@ assert files, "no Parquet files written"
 for f in files:
     t = pq.read_table(f)
     assert t.num_rows > 0, f
-print(f"pyarrow {pyarrow.__version__} read {len(files)} Parquet tables")
+    # Every column carries its description from docs/outputs.md.
+    bare = [fl.name for fl in t.schema if b"description" not in (fl.metadata or {})]
+    assert not bare, f"{f}: columns without a description: {bare}"
+print(f"pyarrow {pyarrow.__version__} read {len(files)} Parquet tables, every column described")
 PY

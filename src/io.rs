@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use polars::prelude::*;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// FNV-1a, 64 bits: a fast content hash for manifests and seeds (not for
@@ -72,8 +73,91 @@ fn nan_to_null(df: &DataFrame) -> DataFrame {
     DataFrame::new(df.height(), cols).expect("the same columns")
 }
 
+/// The one documented schema of every table (docs/outputs.md), embedded so
+/// that each Parquet file carries its columns' descriptions.
+const OUTPUTS_DOC: &str = include_str!("../docs/outputs.md");
+
+/// What docs/outputs.md says of one column of one table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnDoc {
+    pub unit: String,
+    pub meaning: String,
+}
+
+/// The names a documentation row gives: every backticked name, with a
+/// `{left,right}` group expanded (`plateau_{left,right}_deg` names
+/// `plateau_left_deg` and `plateau_right_deg`).
+fn row_names(cell: &str) -> Vec<String> {
+    let mut names = Vec::new();
+    for name in cell.split('`').skip(1).step_by(2) {
+        match (name.find('{'), name.find('}')) {
+            (Some(a), Some(b)) if a < b => {
+                for part in name[a + 1..b].split(',') {
+                    names.push(format!("{}{}{}", &name[..a], part, &name[b + 1..]));
+                }
+            }
+            _ => names.push(name.to_string()),
+        }
+    }
+    names
+}
+
+/// docs/outputs.md's description of column `column` of the table written
+/// as `<stem>.parquet`: its section's row that names it, else the
+/// section's "(every other column)" row. None if the table or the column
+/// is not documented (a test keeps that from happening).
+pub fn column_doc(stem: &str, column: &str) -> Option<ColumnDoc> {
+    let heading = format!("/{stem}.{{parquet,csv}}`");
+    let mut lines = OUTPUTS_DOC.lines();
+    lines.find(|l| l.starts_with("## ") && l.contains(&heading))?;
+    let mut fallback = None;
+    for line in lines.take_while(|l| !l.starts_with("## ")) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let [_, names, unit, meaning, ..] = cells[..] else {
+            continue;
+        };
+        let doc = |unit: &str| ColumnDoc {
+            unit: unit.to_string(),
+            meaning: meaning.to_string(),
+        };
+        if names == "(every other column)" {
+            fallback = Some(doc(unit));
+            continue;
+        }
+        // A row of several names may give a unit for each ("deg, s").
+        let names = row_names(names);
+        let units: Vec<&str> = unit.split(", ").collect();
+        if let Some(i) = names.iter().position(|n| n == column) {
+            return Some(doc(if units.len() == names.len() {
+                units[i]
+            } else {
+                unit
+            }));
+        }
+    }
+    fallback
+}
+
+/// The Arrow schema of `df` in the oldest types, each field carrying its
+/// `description` and `unit` from docs/outputs.md as field metadata.
+fn documented_schema(df: &DataFrame, stem: &str) -> ArrowSchema {
+    let mut schema = df.schema().to_arrow(CompatLevel::oldest());
+    for field in schema.iter_values_mut() {
+        if let Some(doc) = column_doc(stem, field.name.as_str()) {
+            let mut meta = BTreeMap::new();
+            meta.insert("description".into(), doc.meaning.as_str().into());
+            if !doc.unit.is_empty() {
+                meta.insert("unit".into(), doc.unit.as_str().into());
+            }
+            field.metadata = Some(std::sync::Arc::new(meta));
+        }
+    }
+    schema
+}
+
 /// Writes `df` as `<stem>.parquet` and `<stem>.csv` in `dir`, each
-/// atomically, missing values (NaN) as nulls.
+/// atomically, missing values (NaN) as nulls, each Parquet column
+/// described (`documented_schema`).
 pub fn write_table(df: &mut DataFrame, dir: &Path, stem: &str) -> Result<()> {
     let df = &mut nan_to_null(df);
     let parquet = dir.join(format!("{stem}.parquet"));
@@ -81,8 +165,9 @@ pub fn write_table(df: &mut DataFrame, dir: &Path, stem: &str) -> Result<()> {
         let file = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
         // polars embeds the newest Arrow types (string_view), which
         // pyarrow before 15 refuses ("Unrecognized type: 24"); giving it
-        // the schema key in the oldest types (large_utf8) keeps ours.
-        let schema = df.schema().to_arrow(CompatLevel::oldest());
+        // the schema key in the oldest types (large_utf8) keeps ours, and
+        // carries the descriptions.
+        let schema = documented_schema(df, stem);
         let key = polars_parquet::write::schema_to_metadata_key(&schema);
         ParquetWriter::new(file)
             .with_key_value_metadata(Some(KeyValueMetadata::Static(vec![key])))

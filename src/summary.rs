@@ -250,6 +250,16 @@ pub const COLUMNS: &[CampaignColumn] = &[
         value: |r| Cell::Number(r.plateau_right_deg),
     },
     CampaignColumn {
+        name: "plateau_left_sd_deg",
+        short: None,
+        value: |r| Cell::Number(r.plateau_left_sd_deg),
+    },
+    CampaignColumn {
+        name: "plateau_right_sd_deg",
+        short: None,
+        value: |r| Cell::Number(r.plateau_right_sd_deg),
+    },
+    CampaignColumn {
         name: "held_left_deg",
         short: Some("held_L"),
         value: |r| Cell::Number(r.held_left_deg),

@@ -58,3 +58,43 @@ fn every_column_and_field_is_documented() {
     }
     assert!(missing.is_empty(), "not in docs/outputs.md: {missing:?}");
 }
+
+/// Each Parquet table's columns are described in docs/outputs.md, which
+/// `write_table` stores as field metadata (scripts/check-parquet.sh reads
+/// it back with pyarrow): the campaign's, the cycles', the predictions'.
+#[test]
+fn every_table_column_has_a_stored_description() {
+    use tracker::io::column_doc;
+    let mut missing = Vec::new();
+    for c in tracker::summary::COLUMNS {
+        if column_doc("campaign", c.name).is_none() {
+            missing.push(format!("campaign.{}", c.name));
+        }
+    }
+    for name in [
+        "frame",
+        "t_s",
+        "alpha_deg",
+        "x_mm",
+        "y_mm",
+        "residual_mm",
+        "markers_found",
+        "ok",
+    ] {
+        if column_doc("angles", name).is_none() {
+            missing.push(format!("angles.{name}"));
+        }
+    }
+    assert!(missing.is_empty(), "undocumented: {missing:?}");
+    // A unit per name where a row names several with several units.
+    let peak = column_doc("cycles", "t_peak_s").unwrap();
+    assert_eq!(peak.unit, "s");
+    assert_eq!(column_doc("cycles", "peak_deg").unwrap().unit, "deg");
+    // The grouped names expand; an unknown table or column is None.
+    assert!(column_doc("campaign", "held_right_deg").is_some());
+    assert!(column_doc("campaign", "no_such_column").is_none());
+    assert!(column_doc("no_such_table", "run").is_none());
+    // The predictions' model parameters fall back to the section's
+    // "(every other column)" row.
+    assert_eq!(column_doc("predictions", "kappa").unwrap().unit, "SI");
+}
