@@ -43,12 +43,29 @@ pub(super) enum Command {
     /// Build the campaign's table, figures and report from per-run outputs
     /// (after sharded batches).
     Merge(MergeArgs),
+    /// Write each board of a rig file as a printable page at true scale
+    /// (SVG and PDF, with a 50 mm scale bar to check the printer).
+    Boards(BoardsArgs),
     /// Print a shell completion script: `tracker completions bash >
     /// ~/.local/share/bash-completion/completions/tracker`.
     Completions {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
     },
+}
+
+#[derive(Parser)]
+pub(super) struct BoardsArgs {
+    /// Rig file whose boards to print.
+    #[arg(long, default_value = "calibration/rig.toml")]
+    pub(super) rig: PathBuf,
+    /// Folder for `<board>.svg` and `<board>.pdf`.
+    #[arg(long, default_value = "calibration/boards")]
+    pub(super) out: PathBuf,
+    /// Paper: a4, a3 or letter (a board is turned to landscape if it fits
+    /// only so).
+    #[arg(long, default_value = "a4")]
+    pub(super) paper: String,
 }
 
 #[derive(Parser)]

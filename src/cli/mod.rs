@@ -8,8 +8,8 @@ mod synth_args;
 
 use anyhow::{Context, Result};
 use args::{
-    AnalyseArgs, BatchArgs, BenchArgs, CalibrateArgs, Cli, Command, MergeArgs, ModelAction,
-    ModelArgs, SynthArgs,
+    AnalyseArgs, BatchArgs, BenchArgs, BoardsArgs, CalibrateArgs, Cli, Command, MergeArgs,
+    ModelAction, ModelArgs, SynthArgs,
 };
 use clap::Parser;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -37,6 +37,7 @@ pub fn run() -> i32 {
         Command::Model(a) => done(model_cmd(a, cli.quiet)),
         Command::Batch(a) => batch_cmd(a, cli.quiet),
         Command::Merge(a) => done(merge_cmd(a, cli.quiet)),
+        Command::Boards(a) => done(boards_cmd(a)),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut cmd = Cli::command();
@@ -432,6 +433,22 @@ fn print_campaign(m: &tracker::batch::Merged, out: &std::path::Path, quiet: bool
             out.display()
         );
     }
+}
+
+fn boards_cmd(a: &BoardsArgs) -> Result<()> {
+    use tracker::report::boards;
+    let paper = boards::Paper::parse(&a.paper).context("--paper")?;
+    let rig = tracker::rig::Rig::load(&a.rig)?;
+    let written = boards::write_boards(&rig, &a.out, paper)
+        .with_context(|| format!("boards of {}", a.rig.display()))?;
+    for f in written {
+        println!("wrote {}", f.display());
+    }
+    println!(
+        "print at 100 % scale, then check the {} mm scale bar with a ruler",
+        boards::SCALE_BAR_MM
+    );
+    Ok(())
 }
 
 fn merge_cmd(a: &MergeArgs, quiet: bool) -> Result<()> {

@@ -2,6 +2,7 @@
 //! given and compute nothing. Text is drawn with the DejaVu Sans font that
 //! `scripts/setup.sh` installs.
 
+pub mod boards;
 mod calibration;
 mod campaign;
 mod model;

@@ -1,0 +1,305 @@
+//! Printable chessboards: each board of a rig file as one page at true
+//! scale, in SVG (editable text) and PDF, with a white border of a square
+//! on every side (the detector needs it), a caption saying what the board
+//! is, and a 50 mm scale bar to check that the printer did not scale it.
+//!
+//! The squares follow the rig's convention (and the synthetic rig's): the
+//! board's origin is its first inner corner, x along its columns, y along
+//! its rows, and the square just before the origin is black.
+
+use crate::error::{Error, Result};
+use crate::rig::{Board, Rig};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// A paper size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Paper {
+    A4,
+    A3,
+    Letter,
+}
+
+impl Paper {
+    /// Parses `a4`, `a3` or `letter`.
+    pub fn parse(s: &str) -> Result<Paper> {
+        match s.to_ascii_lowercase().as_str() {
+            "a4" => Ok(Paper::A4),
+            "a3" => Ok(Paper::A3),
+            "letter" => Ok(Paper::Letter),
+            _ => Err(Error::BadValue(format!(
+                "paper '{s}': expected a4, a3 or letter"
+            ))),
+        }
+    }
+
+    /// Portrait width and height (mm).
+    fn size_mm(self) -> (f64, f64) {
+        match self {
+            Paper::A4 => (210.0, 297.0),
+            Paper::A3 => (297.0, 420.0),
+            Paper::Letter => (215.9, 279.4),
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Paper::A4 => "A4",
+            Paper::A3 => "A3",
+            Paper::Letter => "letter",
+        }
+    }
+}
+
+/// The length of the scale bar (mm).
+pub const SCALE_BAR_MM: f64 = 50.0;
+/// The page margin every printer keeps (mm).
+const MARGIN_MM: f64 = 12.0;
+/// Room for the caption above the board and the scale bar below it (mm).
+const CAPTION_MM: f64 = 16.0;
+const FOOTER_MM: f64 = 24.0;
+
+/// One page: filled black rectangles and text, in mm from the top left.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sheet {
+    pub width_mm: f64,
+    pub height_mm: f64,
+    /// x, y, width, height (mm).
+    pub rects: Vec<[f64; 4]>,
+    /// x (left), y (baseline), size (pt), text.
+    pub texts: Vec<(f64, f64, f64, String)>,
+    /// Where the board's origin (its first inner corner) lies on the page (mm).
+    pub origin_mm: [f64; 2],
+    /// The scale bar's rectangle (one of `rects`).
+    pub scale_bar: [f64; 4],
+}
+
+/// The board's page: the smallest orientation of `paper` that holds it,
+/// or an error saying how large it is.
+pub fn sheet(board: &Board, paper: Paper) -> Result<Sheet> {
+    let s = board.square_mm;
+    let [nc, nr] = board.inner_corners.map(|n| n as f64);
+    // The squares span (nc + 1) x (nr + 1); a square of white around them.
+    let (bw, bh) = ((nc + 3.0) * s, (nr + 3.0) * s);
+    let (pw, ph) = paper.size_mm();
+    let fits = |w: f64, h: f64| {
+        bw <= w - 2.0 * MARGIN_MM && bh <= h - 2.0 * MARGIN_MM - CAPTION_MM - FOOTER_MM
+    };
+    let (w, h) = if fits(pw, ph) {
+        (pw, ph)
+    } else if fits(ph, pw) {
+        (ph, pw)
+    } else {
+        return Err(Error::BadValue(format!(
+            "board '{}' is {bw:.0} x {bh:.0} mm with its white border: it does not fit on {} \
+             with {MARGIN_MM} mm margins; choose a larger --paper, or have it printed at that size",
+            board.name,
+            paper.name()
+        )));
+    };
+    // The board centred in the room between caption and footer, on whole
+    // millimetres.
+    let left = (0.5 * (w - bw)).floor();
+    let top = (MARGIN_MM + CAPTION_MM + 0.5 * (h - 2.0 * MARGIN_MM - CAPTION_MM - FOOTER_MM - bh))
+        .floor();
+    let origin = [left + 2.0 * s, top + 2.0 * s];
+    let mut rects = Vec::new();
+    for m in 0..=board.inner_corners[0] {
+        for n in 0..=board.inner_corners[1] {
+            if (m + n) % 2 == 0 {
+                rects.push([
+                    origin[0] + (m as f64 - 1.0) * s,
+                    origin[1] + (n as f64 - 1.0) * s,
+                    s,
+                    s,
+                ]);
+            }
+        }
+    }
+    let bar_y = h - MARGIN_MM - 8.0;
+    let scale_bar = [MARGIN_MM, bar_y, SCALE_BAR_MM, 2.0];
+    rects.push(scale_bar);
+    for k in 0..=5 {
+        rects.push([MARGIN_MM + 10.0 * k as f64 - 0.2, bar_y - 3.0, 0.4, 3.0]);
+    }
+    let role = match board.role {
+        crate::rig::BoardRole::Reference => "reference board (lies in the motion plane)",
+        crate::rig::BoardRole::Calibration => "calibration board",
+    };
+    let texts = vec![
+        (
+            MARGIN_MM,
+            MARGIN_MM + 5.0,
+            14.0,
+            format!(
+                "tracker board '{}': {} x {} inner corners, {} mm squares",
+                board.name, board.inner_corners[0], board.inner_corners[1], s
+            ),
+        ),
+        (
+            MARGIN_MM,
+            MARGIN_MM + 11.0,
+            10.0,
+            format!("{role}; print at 100 % (no \"fit to page\"), glue flat"),
+        ),
+        (
+            MARGIN_MM + SCALE_BAR_MM + 4.0,
+            bar_y + 2.0,
+            10.0,
+            format!(
+                "{SCALE_BAR_MM} mm: measure it; a square must measure {s} mm ({} paper)",
+                paper.name()
+            ),
+        ),
+    ];
+    Ok(Sheet {
+        width_mm: w,
+        height_mm: h,
+        rects,
+        texts,
+        origin_mm: origin,
+        scale_bar,
+    })
+}
+
+fn num(x: f64) -> String {
+    let t = format!("{x:.3}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+fn xml_escape(t: &str) -> String {
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The page as SVG, sized in millimetres (user units are mm).
+pub fn to_svg(sh: &Sheet) -> String {
+    let mut o = String::new();
+    let (w, h) = (num(sh.width_mm), num(sh.height_mm));
+    let _ = writeln!(
+        o,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}mm" height="{h}mm" viewBox="0 0 {w} {h}">"#
+    );
+    let _ = writeln!(o, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    let _ = writeln!(o, r#"<g fill="black" shape-rendering="crispEdges">"#);
+    for r in &sh.rects {
+        let _ = writeln!(
+            o,
+            r#"<rect x="{}" y="{}" width="{}" height="{}"/>"#,
+            num(r[0]),
+            num(r[1]),
+            num(r[2]),
+            num(r[3])
+        );
+    }
+    let _ = writeln!(o, "</g>");
+    for (x, y, pt, text) in &sh.texts {
+        let _ = writeln!(
+            o,
+            r#"<text x="{}" y="{}" font-family="Helvetica, Arial, sans-serif" font-size="{}">{}</text>"#,
+            num(*x),
+            num(*y),
+            num(pt * 25.4 / 72.0),
+            xml_escape(text)
+        );
+    }
+    o.push_str("</svg>\n");
+    o
+}
+
+/// The page as a one-page PDF (1.4, Helvetica, uncompressed): points are
+/// 1/72 inch, y upwards.
+pub fn to_pdf(sh: &Sheet) -> Vec<u8> {
+    let k = 72.0 / 25.4;
+    let hp = sh.height_mm * k;
+    let mut content = String::from("0 g\n");
+    for r in &sh.rects {
+        let _ = writeln!(
+            content,
+            "{} {} {} {} re f",
+            num(r[0] * k),
+            num(hp - (r[1] + r[3]) * k),
+            num(r[2] * k),
+            num(r[3] * k)
+        );
+    }
+    for (x, y, pt, text) in &sh.texts {
+        let esc = text
+            .replace('\\', "\\\\")
+            .replace('(', "\\(")
+            .replace(')', "\\)");
+        let _ = writeln!(
+            content,
+            "BT /F1 {} Tf {} {} Td ({esc}) Tj ET",
+            num(*pt),
+            num(x * k),
+            num(hp - y * k)
+        );
+    }
+    let objects = [
+        "<< /Type /Catalog /Pages 2 0 R >>".to_string(),
+        "<< /Type /Pages /Kids [3 0 R] /Count 1 >>".to_string(),
+        format!(
+            "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {} {}] /Contents 4 0 R \
+             /Resources << /Font << /F1 5 0 R >> >> >>",
+            num(sh.width_mm * k),
+            num(hp)
+        ),
+        format!(
+            "<< /Length {} >>\nstream\n{content}endstream",
+            content.len()
+        ),
+        "<< /Type /Font /Subtype /Type1 /BaseFont /Helvetica /Encoding /WinAnsiEncoding >>"
+            .to_string(),
+    ];
+    let mut out = String::from("%PDF-1.4\n");
+    let mut offsets = Vec::new();
+    for (i, body) in objects.iter().enumerate() {
+        offsets.push(out.len());
+        let _ = write!(out, "{} 0 obj\n{body}\nendobj\n", i + 1);
+    }
+    let xref = out.len();
+    let _ = write!(out, "xref\n0 {}\n0000000000 65535 f \n", objects.len() + 1);
+    for off in offsets {
+        let _ = writeln!(out, "{off:010} 00000 n ");
+    }
+    let _ = write!(
+        out,
+        "trailer\n<< /Size {} /Root 1 0 R >>\nstartxref\n{xref}\n%%EOF\n",
+        objects.len() + 1
+    );
+    out.into_bytes()
+}
+
+/// Writes `<board>.svg` and `<board>.pdf` into `out` for every board of
+/// the rig; returns the files written.
+pub fn write_boards(rig: &Rig, out: &Path, paper: Paper) -> Result<Vec<PathBuf>> {
+    if let Some(b) = rig.boards.iter().find(|b| {
+        b.name.is_empty()
+            || !b
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    }) {
+        return Err(Error::BadValue(format!(
+            "board name '{}' cannot name a file: use letters, digits, '-' and '_'",
+            b.name
+        )));
+    }
+    let sheets: Vec<(&Board, Sheet)> = rig
+        .boards
+        .iter()
+        .map(|b| sheet(b, paper).map(|s| (b, s)))
+        .collect::<Result<_>>()?;
+    let mut written = Vec::new();
+    for (b, sh) in sheets {
+        let svg = out.join(format!("{}.svg", b.name));
+        crate::io::write_bytes(&svg, to_svg(&sh).as_bytes())?;
+        let pdf = out.join(format!("{}.pdf", b.name));
+        crate::io::write_bytes(&pdf, &to_pdf(&sh))?;
+        written.extend([svg, pdf]);
+    }
+    Ok(written)
+}

@@ -1,0 +1,181 @@
+//! `tracker boards`: each page, rendered from its SVG (resvg) and from its
+//! PDF (poppler's pdftoppm), holds a board our own detector finds, at the
+//! stated square size; the 50 mm scale bar is 50 mm; the boards committed
+//! under calibration/boards/ are what the command writes for
+//! calibration/rig.toml.
+
+mod common;
+
+use nalgebra::Vector2;
+use opencv::prelude::*;
+use tracker::calibration::{find_boards, Refine};
+use tracker::report::boards::{sheet, to_svg, write_boards, Paper, Sheet, SCALE_BAR_MM};
+use tracker::rig::Rig;
+
+/// Pixels per millimetre of the renderings (127 dpi).
+const PX_PER_MM: f64 = 5.0;
+
+fn rig() -> Rig {
+    Rig::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/calibration/rig.toml"
+    )))
+    .unwrap()
+}
+
+/// The SVG page rendered at PX_PER_MM, as a grey image.
+fn render_svg(sh: &Sheet) -> (usize, usize, Vec<u8>) {
+    let tree = resvg::usvg::Tree::from_str(&to_svg(sh), &resvg::usvg::Options::default()).unwrap();
+    let (w, h) = (
+        (sh.width_mm * PX_PER_MM).round() as u32,
+        (sh.height_mm * PX_PER_MM).round() as u32,
+    );
+    let mut pix = resvg::tiny_skia::Pixmap::new(w, h).unwrap();
+    // resvg sizes the page at 96 px per inch; scale that to ours.
+    let scale = w as f32 / tree.size().width();
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::from_scale(scale, scale),
+        &mut pix.as_mut(),
+    );
+    let grey = pix.pixels().iter().map(|p| p.demultiply().red()).collect();
+    (w as usize, h as usize, grey)
+}
+
+/// The PDF page rendered by pdftoppm at PX_PER_MM, as a grey image.
+fn render_pdf(pdf: &std::path::Path, work: &std::path::Path) -> (usize, usize, Vec<u8>) {
+    let stem = work.join("page");
+    let status = std::process::Command::new("pdftoppm")
+        .args(["-r", "127", "-gray", "-singlefile"])
+        .arg(pdf)
+        .arg(&stem)
+        .status()
+        .expect("pdftoppm (poppler-utils) runs: scripts/setup.sh installs it");
+    assert!(status.success(), "pdftoppm failed on {}", pdf.display());
+    let img = opencv::imgcodecs::imread(
+        stem.with_extension("pgm").to_str().unwrap(),
+        opencv::imgcodecs::IMREAD_GRAYSCALE,
+    )
+    .unwrap();
+    let (w, h) = (img.cols() as usize, img.rows() as usize);
+    (w, h, img.data_bytes().unwrap().to_vec())
+}
+
+/// Finds board `i` of the rig in a rendered page and returns its mean
+/// corner spacing (mm on the page) and where its first corner lies (mm).
+fn measure(rig: &Rig, i: usize, (w, h, px): &(usize, usize, Vec<u8>)) -> (f64, Vector2<f64>) {
+    let one = Rig {
+        boards: vec![rig.boards[i].clone()],
+        markers: None,
+    };
+    let m = common::mat(px, *w, *h);
+    let views = find_boards(&m, &one, &Refine::default()).unwrap();
+    assert_eq!(views.len(), 1, "board '{}' not found", rig.boards[i].name);
+    let c = &views[0].corners;
+    let nc = rig.boards[i].inner_corners[0] as usize;
+    let mut d = Vec::new();
+    for (k, p) in c.iter().enumerate() {
+        if (k + 1) % nc != 0 {
+            d.push((c[k + 1] - p).norm());
+        }
+        if k + nc < c.len() {
+            d.push((c[k + nc] - p).norm());
+        }
+    }
+    let spacing = d.iter().sum::<f64>() / d.len() as f64 / PX_PER_MM;
+    // Pixel centres: a page coordinate x mm is at pixel x * PX_PER_MM - 0.5.
+    let first = c
+        .iter()
+        .fold(c[0], |m, p| if p.x + p.y < m.x + m.y { *p } else { m });
+    (spacing, (first.add_scalar(0.5)) / PX_PER_MM)
+}
+
+/// The scale bar's length (mm) in a rendered page: the dark run along the
+/// bar's middle row.
+fn bar_length(sh: &Sheet, (w, _, px): &(usize, usize, Vec<u8>)) -> f64 {
+    let bar = sh.scale_bar;
+    let row = ((bar[1] + 0.5 * bar[3]) * PX_PER_MM) as usize;
+    let line = &px[row * w..(row + 1) * w];
+    // The first dark run (the caption beside the bar is text).
+    let start = line.iter().position(|&v| v < 128).unwrap();
+    let run = line[start..].iter().take_while(|&&v| v < 128).count();
+    run as f64 / PX_PER_MM
+}
+
+#[test]
+fn printed_boards_are_found_at_their_stated_size() {
+    let rig = rig();
+    let work = common::scratch("boards");
+    let written = write_boards(&rig, &work, Paper::A4).unwrap();
+    assert_eq!(written.len(), 2 * rig.boards.len());
+    for (i, b) in rig.boards.iter().enumerate() {
+        let sh = sheet(b, Paper::A4).unwrap();
+        let pdf = render_pdf(&work.join(format!("{}.pdf", b.name)), &work);
+        for (what, page) in [("svg", render_svg(&sh)), ("pdf", pdf)] {
+            let (spacing, first) = measure(&rig, i, &page);
+            let rel = (spacing - b.square_mm).abs() / b.square_mm;
+            assert!(
+                rel < 0.001,
+                "{} {what}: squares {spacing:.4} mm, stated {}",
+                b.name,
+                b.square_mm
+            );
+            let off = (first - Vector2::from(sh.origin_mm)).norm();
+            assert!(
+                off < 0.05,
+                "{} {what}: first corner {off:.3} mm from the origin",
+                b.name
+            );
+            let bar = bar_length(&sh, &page);
+            eprintln!(
+                "{} {what}: {spacing:.4} mm, first off {off:.3} mm, bar {bar:.2}",
+                b.name
+            );
+            assert!(
+                (bar - SCALE_BAR_MM).abs() <= 0.2,
+                "{} {what}: scale bar {bar:.2} mm",
+                b.name
+            );
+        }
+    }
+}
+
+#[test]
+fn committed_boards_are_what_the_command_writes() {
+    let rig = rig();
+    let work = common::scratch("boards-committed");
+    for f in write_boards(&rig, &work, Paper::A4).unwrap() {
+        let name = f.file_name().unwrap();
+        let committed = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("calibration/boards")
+            .join(name);
+        assert_eq!(
+            std::fs::read(&f).unwrap(),
+            std::fs::read(&committed).unwrap_or_default(),
+            "{} is stale: run `tracker boards`",
+            committed.display()
+        );
+    }
+}
+
+#[test]
+fn boards_that_do_not_fit_or_cannot_name_a_file_are_refused() {
+    let mut rig = rig();
+    rig.boards[1].square_mm = 25.0;
+    let e = write_boards(&rig, &common::scratch("big"), Paper::A4)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("'left'") && e.contains("does not fit on A4"),
+        "{e}"
+    );
+    // It fits on A3 in landscape.
+    let sh = sheet(&rig.boards[1], Paper::A3).unwrap();
+    assert!(sh.width_mm > sh.height_mm);
+    let mut rig = self::rig();
+    rig.boards[0].name = "../x".into();
+    let e = write_boards(&rig, &common::scratch("name"), Paper::A4)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cannot name a file"), "{e}");
+}
