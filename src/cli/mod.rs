@@ -294,16 +294,26 @@ impl BatchProgress {
         if !terminal {
             multi.set_draw_target(ProgressDrawTarget::hidden());
         }
-        let overall = multi.add(progress(runs as u64, true, "runs"));
-        if terminal {
-            overall.set_draw_target(ProgressDrawTarget::stderr());
-        }
+        // Every bar draws through `multi` (one redraw, no bar left frozen on
+        // the screen), and log lines go above the bars (`line`).
+        let overall = multi.add(ProgressBar::new(runs as u64));
+        overall.set_style(progress(0, true, "").style());
+        overall.set_message("runs");
         BatchProgress {
             multi,
             overall,
             bars: Mutex::new(HashMap::new()),
             start: std::time::Instant::now(),
             quiet,
+        }
+    }
+
+    /// A log line above the bars (a plain line without a terminal).
+    fn line(&self, msg: &str) {
+        if self.multi.is_hidden() {
+            log(self.quiet, msg);
+        } else {
+            let _ = self.multi.println(msg);
         }
     }
 
@@ -317,12 +327,12 @@ impl BatchProgress {
             }
             self.overall.inc(1);
             let secs = self.start.elapsed().as_secs_f64();
-            log(self.quiet, &format!("batch: {run} done ({secs:.0} s)"));
+            self.line(&format!("batch: {run} done ({secs:.0} s)"));
             return;
         }
         let bar = b
             .entry(run.to_string())
-            .or_insert_with(|| self.multi.add(progress(n as u64, self.quiet, run)));
+            .or_insert_with(|| self.multi.insert_before(&self.overall, progress(n as u64, true, run)));
         bar.set_length(n.max(i) as u64);
         bar.set_position(i as u64);
     }
