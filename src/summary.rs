@@ -173,11 +173,13 @@ pub enum Cell {
 }
 
 impl Cell {
-    /// As the terminal and the HTML report show it.
+    /// As the terminal and the HTML report show it: a missing number as
+    /// "-" (null in the tables).
     pub fn show(&self) -> String {
         match self {
             Cell::Text(t) => t.clone(),
             Cell::Count(n) => n.to_string(),
+            Cell::Number(x) if x.is_nan() => "-".to_string(),
             Cell::Number(x) => format!("{x:.2}"),
         }
     }

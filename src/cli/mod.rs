@@ -330,9 +330,10 @@ impl BatchProgress {
             self.line(&format!("batch: {run} done ({secs:.0} s)"));
             return;
         }
-        let bar = b
-            .entry(run.to_string())
-            .or_insert_with(|| self.multi.insert_before(&self.overall, progress(n as u64, true, run)));
+        let bar = b.entry(run.to_string()).or_insert_with(|| {
+            self.multi
+                .insert_before(&self.overall, progress(n as u64, true, run))
+        });
         bar.set_length(n.max(i) as u64);
         bar.set_position(i as u64);
     }

@@ -315,8 +315,11 @@ pub fn campaign_html(
     };
     let mut h = String::from(
         "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>tracker campaign report</title>\
-         <style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}\
-         img{max-width:100%}</style></head><body><h1>Campaign report</h1>",
+         <style>body{font-family:sans-serif;margin:2em;max-width:1400px}\
+         .wide{overflow-x:auto}table{border-collapse:collapse;font-size:0.9em}\
+         td,th{border:1px solid #bbb;padding:2px 6px;text-align:right;white-space:nowrap;vertical-align:top}\
+         td.text{text-align:left;white-space:normal;min-width:28em}th{background:#f2f2f2}\
+         img{max-width:100%}figure{margin:1.5em 0}figcaption{max-width:60em}</style></head><body><h1>Campaign report</h1>",
     );
     h += &format!(
         "<p>{} run{} merged from {}.</p>",
@@ -331,19 +334,39 @@ pub fn campaign_html(
           model's prediction for the run's parameters; <i>plateau_diff_deg</i> and \
           <i>held_diff_deg</i>: measured minus predicted (on the plateau, as the model is \
           quasi-static). <i>margin</i>: 0 to 1, how far the deciding activation is past its \
-          threshold towards the textbook case. Every column: docs/outputs.md.</p><table><tr>";
+          threshold towards the textbook case. Every column: docs/outputs.md.</p><div class=\"wide\"><table><tr>";
     for c in COLUMNS {
-        h += &format!("<th>{}</th>", esc(c.name));
+        // The column's meaning and unit (docs/outputs.md) on hover.
+        let title = crate::io::column_doc("campaign", c.name)
+            .map(|d| {
+                format!(
+                    "{} ({})",
+                    d.meaning,
+                    if d.unit.is_empty() {
+                        "no unit"
+                    } else {
+                        &d.unit
+                    }
+                )
+            })
+            .unwrap_or_default();
+        h += &format!("<th title=\"{}\">{}</th>", esc(&title), esc(c.name));
     }
     h += "</tr>";
     for r in rows {
         h += "<tr>";
         for c in COLUMNS {
-            h += &format!("<td>{}</td>", esc(&(c.value)(r).show()));
+            let cell = (c.value)(r);
+            let class = if c.name == "reason" {
+                " class=\"text\""
+            } else {
+                ""
+            };
+            h += &format!("<td{class}>{}</td>", esc(&cell.show()));
         }
         h += "</tr>";
     }
-    h += "</table>";
+    h += "</table></div>";
     if !stale.is_empty() {
         h += &format!(
             "<h2>Stale</h2><p>Left out: results of runs no longer in the campaign: {}.</p>",
@@ -371,9 +394,9 @@ pub fn campaign_html(
     }
     h += "<h2>Figures</h2>";
     for (f, caption) in [
-        ("peak_vs_c", "Plateau angle against c, a panel per t_B and a series per a: measured points, the model's quasi-static curve."),
-        ("peak_vs_t", "Plateau angle against t_B by measured class, with the threshold angle per t_B where both classes are seen."),
-        ("measured_vs_predicted", "Measured plateau against the model's quasi-static angle, coloured by measured class; the line is equality."),
+        ("peak_vs_c", "Plateau angle against c, a panel per t_B and a series per a: measured points (bars: ± the standard deviation of one activation's plateau, when a side repeats), the model's quasi-static curve."),
+        ("peak_vs_t", "Plateau angle against t_B by measured class, with the threshold angle per t_B (midway between the largest mono-stable and the smallest bi-stable plateau) where the runs bracket it; bars as above."),
+        ("measured_vs_predicted", "Measured plateau against the model's quasi-static angle, coloured by measured class, bars as above; the line is equality."),
     ] {
         h += &format!(
             "<figure>{}<figcaption>{}</figcaption></figure>",
@@ -385,8 +408,9 @@ pub fn campaign_html(
     for r in rows {
         h += &format!(
             "<h3>{}</h3><figure>{}<figcaption>{}: {} (margin {:.2}; {}); {} of {} frames flagged. \
-             On-phases shaded by side, peaks marked, held levels drawn over the second they are \
-             measured in.</figcaption></figure>",
+             On-phases shaded by side; peaks as triangles; plateaus and held levels as bars over \
+             the windows they are measured in; flagged frames as red crosses along the bottom; \
+             the model's plateau and held angle dashed.</figcaption></figure>",
             esc(&r.run),
             img(&out.join(&r.run).join("angle.png")),
             esc(&r.run),
@@ -407,6 +431,7 @@ fn esc(t: &str) -> String {
     t.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// The report's provenance section.
