@@ -65,6 +65,63 @@ pub struct Blob {
     pub minor: f64,
     /// Local white minus the blob's darkest level.
     pub contrast: f64,
+    /// The centroid's covariance from the frame's own pixel noise
+    /// (`cov_xx`, `cov_xy`, `cov_yy`, px^2): each pixel whose weight is not
+    /// clamped moves the centroid by its offset over the total weight.
+    pub cov: [f64; 3],
+    /// The variance of `angle` from the same noise (rad^2).
+    pub angle_var: f64,
+}
+
+/// The 8-bit rounding noise (grey levels, one sd): a floor under every
+/// noise estimate, since a flat compressed patch shows none.
+const QUANTISATION_SD: f64 = 0.288_675;
+
+/// The window's pixel noise (grey levels, one sd) from differences of
+/// horizontally adjacent pixels both brighter than `bright` (the white
+/// face, off the markers' edges): the root mean square of the differences
+/// within four times their median absolute value (edges and specks left
+/// out), over the square root of two.
+#[allow(clippy::too_many_arguments)]
+fn noise(
+    img: &Gray,
+    x0: usize,
+    y0: usize,
+    x1: usize,
+    y1: usize,
+    bright: f64,
+    hist: &mut Vec<u32>,
+) -> f64 {
+    hist.clear();
+    hist.resize(256, 0);
+    let mut n = 0u32;
+    for y in y0..y1 {
+        for x in x0..x1.saturating_sub(1) {
+            let (a, b) = (img.at(x, y), img.at(x + 1, y));
+            if a as f64 >= bright && b as f64 >= bright {
+                hist[a.abs_diff(b) as usize] += 1;
+                n += 1;
+            }
+        }
+    }
+    if n < 16 {
+        return QUANTISATION_SD;
+    }
+    let mut acc = 0;
+    let med = hist
+        .iter()
+        .position(|&c| {
+            acc += c;
+            2 * acc > n
+        })
+        .unwrap_or(0);
+    let cut = (4 * med).clamp(3, 255);
+    let (mut m, mut ss) = (0.0, 0.0);
+    for (d, &c) in hist.iter().enumerate().take(cut + 1) {
+        m += c as f64;
+        ss += c as f64 * (d * d) as f64;
+    }
+    (ss / m.max(1.0) / 2.0).sqrt().max(QUANTISATION_SD)
 }
 
 /// A dark connected component in a window, with its pixel list.
@@ -93,13 +150,15 @@ fn classify(b: &Blob, e: &Expected) -> Option<Kind> {
 
 /// Measures the blob of `comp`: intensity-weighted centroid and second
 /// moments over the component grown by two pixels, weights the darkness
-/// below the local white, clamped to the local contrast.
+/// below the local white, clamped to the local contrast; and their
+/// uncertainty from pixel noise `sigma` (grey levels).
 #[allow(clippy::too_many_arguments)]
 fn measure(
     img: &Gray,
     comp: &Component,
     white: f64,
     black: f64,
+    sigma: f64,
     mask: &mut Vec<u8>,
     x0: usize,
     y0: usize,
@@ -145,11 +204,37 @@ fn measure(
     let common = ((mxx - myy).powi(2) / 4.0 + mxy * mxy).sqrt();
     let l1 = (mxx + myy) / 2.0 + common;
     let l2 = ((mxx + myy) / 2.0 - common).max(0.0);
+    let angle = 0.5 * (2.0 * mxy).atan2(mxx - myy);
+    // First-order noise propagation: a pixel whose weight is not clamped
+    // moves the centroid by (x - c) / s and the orientation by
+    // (along * across) / (s (l1 - l2)) per grey level.
+    let (sa, ca) = angle.sin_cos();
+    let (mut vxx, mut vxy, mut vyy, mut vang) = (0.0, 0.0, 0.0, 0.0);
+    for ly in 0..wh {
+        for lx in 0..ww {
+            if mask[ly * ww + lx] == 0 {
+                continue;
+            }
+            let w = white - img.at(x0 + lx, y0 + ly) as f64;
+            if w <= 0.0 || w >= span {
+                continue;
+            }
+            let (dx, dy) = ((x0 + lx) as f64 - cx, (y0 + ly) as f64 - cy);
+            vxx += dx * dx;
+            vxy += dx * dy;
+            vyy += dy * dy;
+            let (along, across) = (dx * ca + dy * sa, -dx * sa + dy * ca);
+            vang += (along * across).powi(2);
+        }
+    }
+    let k = (sigma / s).powi(2);
     Blob {
         kind: Kind::Dot,
         x: cx,
         y: cy,
-        angle: 0.5 * (2.0 * mxy).atan2(mxx - myy),
+        cov: [k * vxx, k * vxy, k * vyy],
+        angle_var: k * vang / (l1 - l2).max(1e-9).powi(2),
+        angle,
         area: s / span,
         // A uniform rectangle of length L has variance L^2 / 12.
         major: (12.0 * l1).sqrt(),
@@ -304,6 +389,8 @@ pub fn find_near(
         return None;
     }
     let thr = ((white + black) / 2.0).round() as u8;
+    let bright = white - 0.15 * (white - black);
+    let sigma = noise(img, x0, y0, x1, y1, bright, &mut scratch.hist);
     let comps = components(img, x0, y0, x1, y1, thr, &mut scratch.seen);
     let mut best: Option<(f64, Blob)> = None;
     for c in comps
@@ -315,6 +402,7 @@ pub fn find_near(
             c,
             white,
             white - span,
+            sigma,
             &mut scratch.mask,
             x0,
             y0,
@@ -355,6 +443,8 @@ pub fn find_all(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Blob> {
             let (white, black) = levels(img, x0, y0, x1, y1, &mut scratch.hist);
             if white - black >= 40.0 {
                 let thr = ((white + black) / 2.0).round() as u8;
+                let bright = white - 0.15 * (white - black);
+                let sigma = noise(img, x0, y0, x1, y1, bright, &mut scratch.hist);
                 for c in components(img, x0, y0, x1, y1, thr, &mut scratch.seen) {
                     if c.touches_border || c.pixels.len() < 4 {
                         continue;
@@ -364,6 +454,7 @@ pub fn find_all(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Blob> {
                         &c,
                         white,
                         black,
+                        sigma,
                         &mut scratch.mask,
                         x0,
                         y0,

@@ -76,6 +76,40 @@ pub fn fit(from: &[Vector2<f64>], to: &[Vector2<f64>], mirror: bool) -> (Rigid, 
     (rig, (ss / n).sqrt())
 }
 
+/// The first-order sensitivity of `fit`'s result to its measured points:
+/// rows the rotation angle (rad) and the translation's x and y, columns
+/// the x and y of each of `to`'s points in turn. `fitted` is the fit of
+/// `from` onto them. (Perturbing a point by d turns the least-squares
+/// angle by cross(u, d) / sum |u|^2, u the point's centred layout position
+/// rotated into the measurement frame; the translation follows as
+/// mean(d) minus the turn of the layout's centroid.)
+pub fn fit_jacobian(from: &[Vector2<f64>], fitted: &Rigid, mirror: bool) -> nalgebra::DMatrix<f64> {
+    let n = from.len();
+    let m = if mirror {
+        Matrix2::new(1.0, 0.0, 0.0, -1.0)
+    } else {
+        Matrix2::identity()
+    };
+    let rot = fitted.r * m; // the proper part: r = rot * m, m its own inverse
+    let src: Vec<Vector2<f64>> = from.iter().map(|p| m * p).collect();
+    let cf = src.iter().sum::<Vector2<f64>>() / n as f64;
+    let u: Vec<Vector2<f64>> = src.iter().map(|p| rot * (p - cf)).collect();
+    let norm: f64 = u.iter().map(|v| v.norm_squared()).sum();
+    // d t / d angle: the layout centroid's turn.
+    let turn = Matrix2::new(0.0, -1.0, 1.0, 0.0) * rot * cf;
+    let mut j = nalgebra::DMatrix::zeros(3, 2 * n);
+    for (i, ui) in u.iter().enumerate() {
+        let (da_dx, da_dy) = (-ui.y / norm, ui.x / norm);
+        j[(0, 2 * i)] = da_dx;
+        j[(0, 2 * i + 1)] = da_dy;
+        for r in 0..2 {
+            j[(1 + r, 2 * i)] = if r == 0 { 1.0 / n as f64 } else { 0.0 } - turn[r] * da_dx;
+            j[(1 + r, 2 * i + 1)] = if r == 1 { 1.0 / n as f64 } else { 0.0 } - turn[r] * da_dy;
+        }
+    }
+    j
+}
+
 /// A plate's four fit points in its own frame: the two dot centres and the
 /// line's two ends.
 pub fn layout(m: &PlateMarkers) -> [Vector2<f64>; 4] {
@@ -83,31 +117,24 @@ pub fn layout(m: &PlateMarkers) -> [Vector2<f64>; 4] {
     [v(m.dots[0]), v(m.dots[1]), v(m.line[0]), v(m.line[1])]
 }
 
-/// Measured fit points of a plate: dot centres, and the line's ends from
-/// its measured centre and direction (the direction's sign chosen to match
-/// the layout's order, given an estimate `hint` of the plate's rotation from
-/// its frame into the measurement frame).
-pub fn measured_points(
-    dots: [Vector2<f64>; 2],
-    line_centre: Vector2<f64>,
-    line_dir: Vector2<f64>,
+/// A line's two ends (measurement frame) from its measured centre and
+/// direction and the layout's length, the direction's sign chosen to match
+/// the layout's order (`line[0]` to `line[1]`) given an estimate `hint` of
+/// the plate's rotation from its frame into the measurement frame.
+pub fn line_ends(
+    centre: Vector2<f64>,
+    dir: Vector2<f64>,
     m: &PlateMarkers,
     hint: &Matrix2<f64>,
-) -> [Vector2<f64>; 4] {
+) -> [Vector2<f64>; 2] {
     let l = layout(m);
-    let expected = hint * (l[3] - l[2]);
-    let d = if line_dir.dot(&expected) >= 0.0 {
-        line_dir
+    let d = if dir.dot(&(hint * (l[3] - l[2]))) >= 0.0 {
+        dir
     } else {
-        -line_dir
+        -dir
     };
     let half = 0.5 * (l[3] - l[2]).norm();
-    [
-        dots[0],
-        dots[1],
-        line_centre - d * half,
-        line_centre + d * half,
-    ]
+    [centre - d * half, centre + d * half]
 }
 
 /// The median of a set of values (NaN for none).
@@ -142,6 +169,42 @@ mod tests {
             let (got, rms) = fit(&pts, &moved, mirror);
             assert!(rms < 1e-12);
             assert!((got.r - truth.r).norm() < 1e-12 && (got.t - truth.t).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn fit_jacobian_matches_finite_differences() {
+        let pts = [
+            Vector2::new(-15.0, 8.0),
+            Vector2::new(15.0, 8.0),
+            Vector2::new(0.0, 14.0),
+            Vector2::new(0.0, 26.0),
+        ];
+        for mirror in [false, true] {
+            let truth = Rigid::from_parts(0.4, mirror, Vector2::new(3.0, 110.0));
+            let moved: Vec<_> = pts.iter().map(|p| truth.apply(*p)).collect();
+            let (fitted, _) = fit(&pts, &moved, mirror);
+            let j = fit_jacobian(&pts, &fitted, mirror);
+            let h = 1e-6;
+            for col in 0..8 {
+                let mut q = moved.clone();
+                q[col / 2][col % 2] += h;
+                let (f, _) = fit(&pts, &q, mirror);
+                let num = [
+                    (f.angle() - fitted.angle()) / h,
+                    (f.t.x - fitted.t.x) / h,
+                    (f.t.y - fitted.t.y) / h,
+                ];
+                for r in 0..3 {
+                    let d = num[r] - j[(r, col)];
+                    assert!(
+                        d.abs() < 1e-5,
+                        "mirror {mirror}, row {r}, col {col}: {} vs {}",
+                        j[(r, col)],
+                        num[r]
+                    );
+                }
+            }
         }
     }
 }

@@ -5,6 +5,10 @@
 //! the top plate's pose per frame. A frame with a marker missing or a poor
 //! fit is flagged, never filled in.
 
+mod points;
+
+pub use points::{MarkerRow, MARKER_NAMES};
+
 use crate::source::{self, Source};
 
 use crate::calibration::{CameraFile, PlaneFix};
@@ -47,6 +51,11 @@ pub struct Row {
     pub alpha_deg: f64,
     pub x_mm: f64,
     pub y_mm: f64,
+    /// One standard deviation of the pose from this frame's own pixel
+    /// noise (README, "Uncertainty"); NaN where the pose is.
+    pub alpha_sd_deg: f64,
+    pub x_sd_mm: f64,
+    pub y_sd_mm: f64,
     pub residual_mm: f64,
     pub markers_found: u32,
     pub ok: bool,
@@ -76,8 +85,16 @@ pub struct Track {
     pub stopped: Option<String>,
     /// The tool, command, inputs (video, rig) and calibration.
     pub provenance: crate::io::Provenance,
+    /// Systematic angle errors shared by every frame, not in
+    /// `alpha_sd_deg` (deg, one sd): the base pose's fixed-pattern part,
+    /// and the calibration's own stated angle uncertainty.
+    pub base_alpha_sd_deg: f64,
+    pub calibration_alpha_sd_deg: f64,
     #[serde(skip)]
     pub rows: Vec<Row>,
+    /// Eight rows per frame (`MARKER_NAMES`).
+    #[serde(skip)]
+    pub markers: Vec<MarkerRow>,
 }
 
 /// The image-to-plane geometry of a calibration.
@@ -118,35 +135,38 @@ struct PlateFound {
     residual: f64,
 }
 
+/// A plate's four measured fit points (board frame, mm): its dot centres
+/// and its line's ends.
 fn plate_points(
     blobs: &[Blob; 3],
     map: &PlaneMap,
     m: &PlateMarkers,
     hint: &Matrix2<f64>,
 ) -> [Vector2<f64>; 4] {
-    let dots = [
+    let [a, b] = points::line_ends(&blobs[2], map, m, hint);
+    [
         map.to_plane(Vector2::new(blobs[0].x, blobs[0].y)),
         map.to_plane(Vector2::new(blobs[1].x, blobs[1].y)),
-    ];
-    let c = Vector2::new(blobs[2].x, blobs[2].y);
-    let (s, co) = blobs[2].angle.sin_cos();
-    let half = 0.25 * blobs[2].major;
-    let a = map.to_plane(c - Vector2::new(co, s) * half);
-    let b = map.to_plane(c + Vector2::new(co, s) * half);
-    let dir = (b - a).normalize();
-    kinematics::measured_points(dots, map.to_plane(c), dir, m, hint)
+        a,
+        b,
+    ]
+}
+
+/// One plate fitted in one frame: its blobs (dot, dot, line, in the
+/// layout's order), the plate frame to board frame, the RMS residual (mm)
+/// and the four measured fit points (board frame, mm).
+#[derive(Debug, Clone, Copy)]
+struct PlateFit {
+    blobs: [Blob; 3],
+    pose: Rigid,
+    residual: f64,
+    points: [Vector2<f64>; 4],
 }
 
 /// Fits layout `m` to three blobs (dot, dot, line) in either dot order,
-/// keeping the better: the blobs in that order, the plate frame to board
-/// frame, and the RMS residual (mm). The dots alone give the rotation hint
-/// for the sign of the line's direction.
-fn fit_layout(
-    bl: [Blob; 3],
-    map: &PlaneMap,
-    m: &PlateMarkers,
-    mirror: bool,
-) -> ([Blob; 3], Rigid, f64) {
+/// keeping the better. The dots alone give the rotation hint for the sign
+/// of the line's direction.
+fn fit_layout(bl: [Blob; 3], map: &PlaneMap, m: &PlateMarkers, mirror: bool) -> PlateFit {
     let layout = kinematics::layout(m);
     [[bl[0], bl[1], bl[2]], [bl[1], bl[0], bl[2]]]
         .into_iter()
@@ -156,11 +176,16 @@ fn fit_layout(
                 map.to_plane(Vector2::new(bl[1].x, bl[1].y)),
             ];
             let (r, _) = kinematics::fit(&layout[..2], &d, mirror);
-            let pts = plate_points(&bl, map, m, &r.r);
-            let (pose, res) = kinematics::fit(&layout, &pts, mirror);
-            (bl, pose, res)
+            let points = plate_points(&bl, map, m, &r.r);
+            let (pose, residual) = kinematics::fit(&layout, &points, mirror);
+            PlateFit {
+                blobs: bl,
+                pose,
+                residual,
+                points,
+            }
         })
-        .min_by(|x, y| x.2.total_cmp(&y.2))
+        .min_by(|x, y| x.residual.total_cmp(&y.residual))
         .expect("two orders")
 }
 
@@ -180,9 +205,12 @@ fn find_plates(blobs: &[Blob], map: &PlaneMap, m: &PlateMarkers, mirror: bool) -
                 continue;
             }
             for l in &lines {
-                let (blobs, _, residual) = fit_layout([*dots[i], *dots[j], **l], map, m, mirror);
-                if residual < 1.0 {
-                    out.push(PlateFound { blobs, residual });
+                let f = fit_layout([*dots[i], *dots[j], **l], map, m, mirror);
+                if f.residual < 1.0 {
+                    out.push(PlateFound {
+                        blobs: f.blobs,
+                        residual: f.residual,
+                    });
                 }
             }
         }
@@ -266,21 +294,20 @@ struct Measured {
     blobs: [Option<Blob>; 6],
 }
 
-/// Fits layout `m` to plate `plate`'s blobs in every frame (plate frame to
-/// board frame, with the RMS residual); both dot orders are tried.
+/// Fits layout `m` to plate `plate`'s blobs in every frame where all
+/// three were found; both dot orders are tried.
 fn fit_frames(
     measured: &[Measured],
     plate: usize,
     m: &PlateMarkers,
     map: &PlaneMap,
     mirror: bool,
-) -> Vec<Option<(Rigid, f64)>> {
+) -> Vec<Option<PlateFit>> {
     measured
         .iter()
         .map(|f| {
             let b = &f.blobs[plate * 3..plate * 3 + 3];
-            let (_, pose, res) = fit_layout([b[0]?, b[1]?, b[2]?], map, m, mirror);
-            Some((pose, res))
+            Some(fit_layout([b[0]?, b[1]?, b[2]?], map, m, mirror))
         })
         .collect()
 }
@@ -299,8 +326,8 @@ fn median_angle(v: &[f64]) -> f64 {
 }
 
 /// Spread (degrees) of a plate's rotation over the frames.
-fn spread_deg(fits: &[Option<(Rigid, f64)>]) -> f64 {
-    let a: Vec<f64> = fits.iter().flatten().map(|f| f.0.angle()).collect();
+fn spread_deg(fits: &[Option<PlateFit>]) -> f64 {
+    let a: Vec<f64> = fits.iter().flatten().map(|f| f.pose.angle()).collect();
     let m = median_angle(&a);
     a.iter()
         .map(|x| (x - m).sin().abs().asin().to_degrees())
@@ -510,39 +537,81 @@ impl<'a> Tracker<'a> {
         };
         let base_fits = if base_plate == 0 { fits_a } else { fits_b };
         let top_fits = fit_frames(&self.measured, 1 - base_plate, &markers.top, map, mirror);
-        let bases: Vec<&(Rigid, f64)> = base_fits.iter().flatten().collect();
+        let bases: Vec<&PlateFit> = base_fits.iter().flatten().collect();
         if bases.is_empty() {
             return Err(Error::bad_file(
                 video,
                 "the base plate's markers were never measured together",
             ));
         }
-        let med = |f: &dyn Fn(&(Rigid, f64)) -> f64| {
+        let med = |f: &dyn Fn(&PlateFit) -> f64| {
             let mut v: Vec<f64> = bases.iter().map(|b| f(b)).collect();
             kinematics::median(&mut v)
         };
-        let angles: Vec<f64> = bases.iter().map(|b| b.0.angle()).collect();
+        let angles: Vec<f64> = bases.iter().map(|b| b.pose.angle()).collect();
         let base = Rigid::from_parts(
             median_angle(&angles),
             mirror,
-            Vector2::new(med(&|b| b.0.t.x), med(&|b| b.0.t.y)),
+            Vector2::new(med(&|b| b.pose.t.x), med(&|b| b.pose.t.y)),
         );
-        let base_residual = med(&|b| b.1);
+        let base_residual = med(&|b| b.residual);
         let to_p = base.inverse();
+        let mut marker_rows: Vec<MarkerRow> = Vec::with_capacity(8 * self.measured.len());
+        for r in &self.pending {
+            marker_rows.extend(points::none_found(r.frame));
+        }
         let mut rows: Vec<Row> = self.pending;
-        for (m, top) in self.measured.iter().zip(&top_fits) {
+        let mut top_hint = base.r;
+        let point_var = points::point_variance(&top_fits);
+        let (base_var, base_fixed) =
+            points::base_covariance(&base_fits, map, &markers.base, mirror);
+        for (k, ((m, top), basef)) in self
+            .measured
+            .iter()
+            .zip(&top_fits)
+            .zip(&base_fits)
+            .enumerate()
+        {
             let mut row = m.row;
-            if let Some((top, res)) = *top {
+            let plate = |p: usize| &m.blobs[p * 3..p * 3 + 3];
+            marker_rows.extend(points::plate_rows(
+                row.frame,
+                0,
+                basef.as_ref(),
+                plate(base_plate),
+                map,
+                &markers.base,
+                &to_p,
+                &base.r,
+            ));
+            marker_rows.extend(points::plate_rows(
+                row.frame,
+                4,
+                top.as_ref(),
+                plate(1 - base_plate),
+                map,
+                &markers.top,
+                &to_p,
+                &top_hint,
+            ));
+            if let Some(top) = top {
+                top_hint = top.pose.r;
                 let pose = Rigid {
-                    r: to_p.r * top.r,
-                    t: to_p.apply(top.t),
+                    r: to_p.r * top.pose.r,
+                    t: to_p.apply(top.pose.t),
                 };
-                row.residual_mm = res;
-                row.ok = res <= max_residual;
+                row.residual_mm = top.residual;
+                row.ok = top.residual <= max_residual;
                 if row.ok {
+                    let cov = points::pose_covariance(top, map, &markers.top, mirror, point_var[k])
+                        + base_var;
+                    let ct = to_p.r * cov.fixed_view::<2, 2>(1, 1) * to_p.r.transpose();
                     row.alpha_deg = pose.angle().to_degrees();
                     row.x_mm = pose.t.x;
                     row.y_mm = pose.t.y;
+                    row.alpha_sd_deg = cov[(0, 0)].sqrt().to_degrees();
+                    row.x_sd_mm = ct[(0, 0)].sqrt();
+                    row.y_sd_mm = ct[(1, 1)].sqrt();
                 }
             }
             rows.push(row);
@@ -551,6 +620,8 @@ impl<'a> Tracker<'a> {
         let mut line_sizes = self.line_sizes;
         Ok(Poses {
             rows,
+            markers: marker_rows,
+            base_alpha_sd_deg: base_fixed[(0, 0)].sqrt().to_degrees(),
             base,
             base_residual,
             identified_by,
@@ -563,6 +634,8 @@ impl<'a> Tracker<'a> {
 /// What the tracker measured, in the motion plane.
 struct Poses {
     rows: Vec<Row>,
+    markers: Vec<MarkerRow>,
+    base_alpha_sd_deg: f64,
     base: Rigid,
     base_residual: f64,
     identified_by: &'static str,
@@ -663,6 +736,9 @@ pub fn analyse(
             alpha_deg: f64::NAN,
             x_mm: f64::NAN,
             y_mm: f64::NAN,
+            alpha_sd_deg: f64::NAN,
+            x_sd_mm: f64::NAN,
+            y_sd_mm: f64::NAN,
             residual_mm: f64::NAN,
             markers_found: 0,
             ok: false,
@@ -707,7 +783,14 @@ pub fn analyse(
             source::End::Truncated(why) => Some(why),
         },
         provenance: crate::io::Provenance::new(&[video, rig_path], Some(cam.reference(cam_path))),
+        base_alpha_sd_deg: p.base_alpha_sd_deg,
+        calibration_alpha_sd_deg: cam
+            .uncertainty
+            .as_ref()
+            .map(|u| u.angle_deg)
+            .unwrap_or(f64::NAN),
         rows: p.rows,
+        markers: p.markers,
     })
 }
 
@@ -722,6 +805,9 @@ impl Track {
             "alpha_deg" => r.iter().map(|r| r.alpha_deg).collect::<Vec<_>>(),
             "x_mm" => r.iter().map(|r| r.x_mm).collect::<Vec<_>>(),
             "y_mm" => r.iter().map(|r| r.y_mm).collect::<Vec<_>>(),
+            "alpha_sd_deg" => r.iter().map(|r| r.alpha_sd_deg).collect::<Vec<_>>(),
+            "x_sd_mm" => r.iter().map(|r| r.x_sd_mm).collect::<Vec<_>>(),
+            "y_sd_mm" => r.iter().map(|r| r.y_sd_mm).collect::<Vec<_>>(),
             "residual_mm" => r.iter().map(|r| r.residual_mm).collect::<Vec<_>>(),
             "markers_found" => r.iter().map(|r| r.markers_found).collect::<Vec<_>>(),
             "ok" => r.iter().map(|r| r.ok).collect::<Vec<_>>(),
@@ -729,9 +815,26 @@ impl Track {
         .expect("columns of equal length")
     }
 
-    /// Writes `angles.parquet`, `angles.csv` and `track.json` into `dir`.
+    /// The raw marker points: eight rows per frame.
+    pub fn markers_table(&self) -> polars::prelude::DataFrame {
+        use polars::prelude::*;
+        let m = &self.markers;
+        df!(
+            "frame" => m.iter().map(|r| r.frame as u32).collect::<Vec<_>>(),
+            "marker" => m.iter().map(|r| MARKER_NAMES[r.marker]).collect::<Vec<_>>(),
+            "u_px" => m.iter().map(|r| r.u_px).collect::<Vec<_>>(),
+            "v_px" => m.iter().map(|r| r.v_px).collect::<Vec<_>>(),
+            "x_mm" => m.iter().map(|r| r.x_mm).collect::<Vec<_>>(),
+            "y_mm" => m.iter().map(|r| r.y_mm).collect::<Vec<_>>(),
+            "found" => m.iter().map(|r| r.found).collect::<Vec<_>>(),
+        )
+        .expect("columns of equal length")
+    }
+
+    /// Writes `angles.*`, `markers.*` and `track.json` into `dir`.
     pub fn write(&self, dir: &Path) -> Result<()> {
         crate::io::write_table(&mut self.table(), dir, "angles")?;
+        crate::io::write_table(&mut self.markers_table(), dir, "markers")?;
         crate::io::write_json(&dir.join("track.json"), self)
     }
 }

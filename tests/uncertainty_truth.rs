@@ -1,0 +1,187 @@
+//! The per-frame uncertainty against the synthetic truth: over pixel noise
+//! of 1, 2 and 4 grey levels and H.264 and MJPEG, the share of frames whose
+//! true angle error lies within two of the reported standard deviations
+//! (near 95 % if the sd is honest; the README gives the figures). And the
+//! raw marker points against the truth's projected centres.
+
+mod common;
+
+use std::path::Path;
+use tracker::rig::Rig;
+use tracker::synth::{self, Effects, VideoFormat};
+use tracker::tracking::{self, Options, Track};
+
+fn synth_run(out: &Path, run: &str, fx: Effects, format: VideoFormat, seed: u64) {
+    let table = synth::ResponseTable::builtin();
+    let params = tracker::params::RunParams::parse(run).unwrap();
+    let opts = synth::Options {
+        out: out.to_path_buf(),
+        runs: vec![synth::RunSpec {
+            params,
+            response: table.response(&params).unwrap(),
+        }],
+        length: synth::Length::Seconds(9.0),
+        leadin_s: (0.5, 1.5),
+        effects: fx,
+        format,
+        seed,
+        stills: 0,
+        handheld: 0,
+        ..Default::default()
+    };
+    synth::write_campaign(&opts, &|_| {}).unwrap();
+}
+
+fn analyse(video: &Path) -> Track {
+    tracking::analyse(
+        video,
+        &common::truth_camera(false),
+        Path::new("truth"),
+        &Rig::default(),
+        Path::new("rig.toml"),
+        &Options::default(),
+        &|_, _| {},
+    )
+    .unwrap()
+}
+
+/// The share of good frames whose alpha error, less the run's shared
+/// (systematic) error, lies within 2 sd; the median sd; and the shared
+/// error (the mean) against its stated sd.
+fn coverage(out: &Path, run: &str, track: &Track) -> (f64, f64, f64) {
+    let truth = common::truth(out, run);
+    let errors: Vec<f64> = track
+        .rows
+        .iter()
+        .zip(&truth)
+        .filter(|(r, _)| r.ok)
+        .map(|(r, t)| r.alpha_deg - t.0)
+        .collect();
+    let shared = errors.iter().sum::<f64>() / errors.len() as f64;
+    let (mut inside, mut n) = (0usize, 0usize);
+    let mut sds = Vec::new();
+    for (r, t) in track.rows.iter().zip(&truth) {
+        if !r.ok {
+            assert!(r.alpha_sd_deg.is_nan(), "a flagged frame has no sd");
+            continue;
+        }
+        assert!(r.alpha_sd_deg > 0.0 && r.x_sd_mm > 0.0 && r.y_sd_mm > 0.0);
+        n += 1;
+        sds.push(r.alpha_sd_deg);
+        if (r.alpha_deg - t.0 - shared).abs() <= 2.0 * r.alpha_sd_deg {
+            inside += 1;
+        }
+    }
+    sds.sort_by(f64::total_cmp);
+    (inside as f64 / n as f64, sds[sds.len() / 2], shared)
+}
+
+#[test]
+fn two_sd_cover_about_95_percent_of_true_errors() {
+    let mut report = Vec::new();
+    let mut cases = Vec::new();
+    for (k, noise) in [1.0, 2.0, 4.0].into_iter().enumerate() {
+        for (format, ext) in [(VideoFormat::Mp4, "mp4"), (VideoFormat::Avi, "avi")] {
+            let out = common::scratch(&format!("cover-{noise}-{ext}"));
+            let run = ["a15c18t135", "a18c30t150", "a15c21t140"][k];
+            let fx = Effects {
+                noise_sigma: noise,
+                ..Effects::default()
+            };
+            synth_run(&out, run, fx, format, 11 + k as u64);
+            let track = analyse(&out.join(format!("runs/{run}.{ext}")));
+            let (c, sd, shared) = coverage(&out, run, &track);
+            report.push(format!(
+                "noise {noise} {ext}: {:.1} % within 2 sd (median sd {sd:.4} deg); shared error \
+                 {shared:+.4} deg, base sd {:.4} deg",
+                100.0 * c,
+                track.base_alpha_sd_deg
+            ));
+            cases.push((c, shared, track.base_alpha_sd_deg));
+            let _ = std::fs::remove_dir_all(&out);
+        }
+    }
+    eprintln!("{}", report.join("\n"));
+    let mut mean = 0.0;
+    for (line, (c, shared, base_sd)) in report.iter().zip(&cases) {
+        assert!((0.8..=1.0).contains(c), "{line}");
+        assert!(
+            shared.abs() <= 2.5 * base_sd,
+            "{line}: the shared error is not covered"
+        );
+        mean += c / cases.len() as f64;
+    }
+    assert!((0.88..=0.99).contains(&mean), "mean coverage {mean:.3}");
+}
+
+/// The true image position of every marker point in every frame, in
+/// `MARKER_NAMES` order (through the synthetic scene's own projection).
+fn true_points(out: &Path, run: &str) -> Vec<[(f64, f64); 8]> {
+    use nalgebra::Vector2;
+    let rig = Rig::default();
+    let scene = synth::Scene::default_rig(&rig, false);
+    let m = rig.markers.as_ref().unwrap();
+    let plate = |pm: &tracker::rig::PlateMarkers| [pm.dots[0], pm.dots[1], pm.line[0], pm.line[1]];
+    common::truth(out, run)
+        .iter()
+        .map(|&(alpha, x, y)| {
+            let (s, c) = alpha.to_radians().sin_cos();
+            let mut pts = [(0.0, 0.0); 8];
+            for (k, p) in plate(&m.base).into_iter().chain(plate(&m.top)).enumerate() {
+                let q = if k < 4 {
+                    Vector2::new(p[0], p[1])
+                } else {
+                    Vector2::new(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1])
+                };
+                let px = scene.project_plane(q);
+                pts[k] = (px.x, px.y);
+            }
+            pts
+        })
+        .collect()
+}
+
+#[test]
+fn marker_points_sit_on_the_truth() {
+    let out = common::scratch("markers-truth");
+    common::synth_runs(&out, &["a15c18t135"], 9.0, Effects::clean(), false, None);
+    let track = analyse(&out.join("runs/a15c18t135.mp4"));
+    let truth = true_points(&out, "a15c18t135");
+    assert_eq!(track.markers.len(), 8 * truth.len(), "eight rows per frame");
+    let mut worst = [0.0f64; 8];
+    let mut sum = [0.0f64; 8];
+    let mut n = 0usize;
+    for (i, m) in track.markers.iter().enumerate() {
+        assert_eq!(
+            (m.frame, m.marker),
+            (i / 8, i % 8),
+            "frame by frame, in order"
+        );
+        if !m.found {
+            continue;
+        }
+        let t = truth[m.frame][m.marker];
+        let e = (m.u_px - t.0).hypot(m.v_px - t.1);
+        worst[m.marker] = worst[m.marker].max(e);
+        sum[m.marker] += e * e;
+        n += 1;
+    }
+    let rms: Vec<f64> = sum.iter().map(|s| (s / (n / 8) as f64).sqrt()).collect();
+    eprintln!("marker centres against the truth: RMS {rms:.4?} px, worst {worst:.4?} px");
+    assert!(n > 7 * truth.len(), "nearly every marker found");
+    // Measured: the static base dots 0.004 px; the moving top dots 0.013
+    // px RMS, 0.05 px at worst; line ends (rebuilt from the line's centre
+    // and direction with the rig's length) 0.02 px RMS.
+    for k in 0..8 {
+        let name = tracker::tracking::MARKER_NAMES[k];
+        assert!(
+            rms[k] < 0.025,
+            "{name}: RMS {:.4} px from the truth",
+            rms[k]
+        );
+        assert!(worst[k] < 0.06, "{name}: {:.4} px from the truth", worst[k]);
+        if k < 2 {
+            assert!(worst[k] < 0.01, "{name}: {:.4} px from the truth", worst[k]);
+        }
+    }
+}
