@@ -24,10 +24,13 @@ $bin calibrate "$demo/calibration/frames" --rig "$demo/calibration/rig.toml" \
 echo
 echo "== 3. analyse both runs: angle series, cycles, class, the model beside them"
 for run in a15c18t135 a18c30t150; do
+  overlay=""
+  [ "$run" = a15c18t135 ] && overlay="--overlay"   # the tracking drawn on the video, for one run
   $bin analyse "$demo/runs/$run.mp4" --calib "$demo/calibration/camera.yml" \
-    --rig "$demo/calibration/rig.toml" --out "$demo/results"
+    --rig "$demo/calibration/rig.toml" --out "$demo/results" $overlay
   echo
 done
+echo "   what was measured, drawn on every frame: $demo/results/a15c18t135/overlay.mp4"
 
 echo "   the bi-stable run again from its motion alone (no voltage log): the same edges and class"
 $bin analyse "$demo/runs/a15c18t135.mp4" --calib "$demo/calibration/camera.yml" \

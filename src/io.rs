@@ -1,6 +1,10 @@
 //! Output files written atomically (temporary file, then rename) and tables
 //! written as Parquet and CSV twins.
 
+mod video;
+
+pub use video::{Pixels, VideoFormat, VideoSink};
+
 use crate::error::{Error, Result};
 use polars::prelude::*;
 use std::collections::BTreeMap;
@@ -209,8 +213,9 @@ pub fn read_csv(path: &Path) -> Result<DataFrame> {
         })
 }
 
-/// A float column of a table, or an error naming the file and the column.
-pub fn f64_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>> {
+/// A column's values as floats (None where missing), or an error naming
+/// the file and the column.
+fn float_values(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<Option<f64>>> {
     let col = df
         .column(name)
         .map_err(|_| Error::bad_file(path, format!("missing column '{name}'")))?;
@@ -220,7 +225,23 @@ pub fn f64_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>> {
     let ca = col
         .f64()
         .map_err(|_| Error::bad_file(path, format!("column '{name}' is not numeric")))?;
-    ca.iter()
+    Ok(ca.iter().collect())
+}
+
+/// A column of one of our own tables where a missing value (null, an empty
+/// CSV field) means "flagged": NaN there.
+pub fn f64_column_or_nan(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>> {
+    Ok(float_values(df, name, path)?
+        .into_iter()
+        .map(|v| v.unwrap_or(f64::NAN))
+        .collect())
+}
+
+/// A float column of a table, or an error naming the file and the column
+/// (and the first row with no number).
+pub fn f64_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>> {
+    float_values(df, name, path)?
+        .into_iter()
         .enumerate()
         .map(|(i, v)| {
             v.ok_or_else(|| {

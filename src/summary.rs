@@ -82,6 +82,14 @@ pub struct ModelJoin {
 }
 
 impl RunSummary {
+    /// A run's summary, read back from its `summary.json`.
+    pub fn load(path: &std::path::Path) -> crate::error::Result<RunSummary> {
+        use crate::error::Error;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        serde_json::from_str(&text)
+            .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))
+    }
+
     /// The run's settled angle: the mean of both sides' plateau
     /// magnitudes (what the quasi-static model predicts).
     pub fn plateau(&self) -> f64 {

@@ -418,13 +418,6 @@ pub fn run_campaign(
     outcome.into_inner().expect("not poisoned")
 }
 
-/// A run's summary, read back from its `summary.json`.
-fn read_summary(path: &Path) -> Result<RunSummary> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    serde_json::from_str(&text)
-        .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))
-}
-
 /// A results folder held by one batch or merge at a time: `.tracker.lock`
 /// (holding the process id) while it lives, removed when dropped. A lock
 /// left by a process that no longer runs is taken over.
@@ -557,7 +550,7 @@ pub fn merge(
     });
     let rows = dirs
         .iter()
-        .map(|d| read_summary(&d.join("summary.json")))
+        .map(|d| RunSummary::load(&d.join("summary.json")))
         .collect::<Result<Vec<_>>>()?;
     if rows.is_empty() {
         return Err(Error::bad_file(

@@ -43,6 +43,8 @@ pub(super) enum Command {
     /// Build the campaign's table, figures and report from per-run outputs
     /// (after sharded batches).
     Merge(MergeArgs),
+    /// Draw a finished run's measurements on its video: <dir>/overlay.mp4.
+    Overlay(OverlayArgs),
     /// Write each board of a rig file as a printable page at true scale
     /// (SVG and PDF, with a 50 mm scale bar to check the printer).
     Boards(BoardsArgs),
@@ -114,8 +116,28 @@ pub(super) struct AnalyseArgs {
     /// protocol.toml beside the video, else ../calibration/protocol.toml.
     #[arg(long)]
     pub(super) protocol: Option<PathBuf>,
+    /// Also write <out>/<run>/overlay.mp4: every frame with what was
+    /// measured drawn on it (costs a second decode and an H.264 encode).
+    #[arg(long)]
+    pub(super) overlay: bool,
     #[command(flatten)]
     pub(super) run: RunArgs,
+}
+
+#[derive(Parser)]
+pub(super) struct OverlayArgs {
+    /// A finished run's results folder (<out>/<run>/ of `tracker analyse`).
+    pub(super) dir: PathBuf,
+    /// The run's video (default: the one its track.json names).
+    #[arg(long)]
+    pub(super) video: Option<PathBuf>,
+    /// Camera file (default: the one its track.json names).
+    #[arg(long)]
+    pub(super) calib: Option<PathBuf>,
+    /// The flagging threshold the run was analysed with (mm), for the
+    /// flags' reasons.
+    #[arg(long, default_value_t = 0.3)]
+    pub(super) max_residual: f64,
 }
 
 /// What every run's analysis takes besides its files.

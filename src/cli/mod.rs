@@ -6,10 +6,10 @@ mod args;
 mod model_args;
 mod synth_args;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use args::{
     AnalyseArgs, BatchArgs, BenchArgs, BoardsArgs, CalibrateArgs, Cli, Command, MergeArgs,
-    ModelAction, ModelArgs, SynthArgs,
+    ModelAction, ModelArgs, OverlayArgs, SynthArgs,
 };
 use clap::Parser;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -38,6 +38,7 @@ pub fn run() -> i32 {
         Command::Batch(a) => batch_cmd(a, cli.quiet),
         Command::Merge(a) => done(merge_cmd(a, cli.quiet)),
         Command::Boards(a) => done(boards_cmd(a)),
+        Command::Overlay(a) => done(overlay_cmd(a, cli.quiet)),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut cmd = Cli::command();
@@ -186,6 +187,9 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         bar.set_position(i as u64);
     })?;
     bar.finish_and_clear();
+    if a.overlay {
+        write_overlay(&dir, Some(&a.video), &cam, a.run.max_residual, quiet)?;
+    }
     if !quiet {
         println!(
             "{}: {} frames, {} flagged, {:.0} frames/s; base plate at {:.3} deg (fit {:.3} mm)",
@@ -444,6 +448,56 @@ fn print_campaign(m: &tracker::batch::Merged, out: &std::path::Path, quiet: bool
             out.display()
         );
     }
+}
+
+/// Draws a finished run's overlay video, with a progress bar.
+fn write_overlay(
+    dir: &std::path::Path,
+    video: Option<&std::path::Path>,
+    cam: &tracker::calibration::CameraFile,
+    max_residual: f64,
+    quiet: bool,
+) -> Result<()> {
+    let bar = progress(0, quiet, "overlay");
+    let start = std::time::Instant::now();
+    let out = tracker::report::write_overlay(dir, video, cam, max_residual, &|i, n| {
+        bar.set_length(n.max(i) as u64);
+        bar.set_position(i as u64);
+    })
+    .with_context(|| format!("the overlay of {}", dir.display()))?;
+    bar.finish_and_clear();
+    log(
+        quiet,
+        &format!(
+            "overlay: wrote {} in {:.1} s",
+            out.display(),
+            start.elapsed().as_secs_f64()
+        ),
+    );
+    Ok(())
+}
+
+fn overlay_cmd(a: &OverlayArgs, quiet: bool) -> Result<()> {
+    let track = a.dir.join("track.json");
+    let calib = match &a.calib {
+        Some(c) => c.clone(),
+        None => {
+            let text = std::fs::read_to_string(&track).with_context(|| {
+                format!(
+                    "{}: no track.json (is this a results folder of `tracker analyse`?)",
+                    a.dir.display()
+                )
+            })?;
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a track file", track.display()))?;
+            match v["calibration"].as_str() {
+                Some(c) => std::path::PathBuf::from(c),
+                None => bail!("{}: names no calibration; give --calib", track.display()),
+            }
+        }
+    };
+    let cam = load_camera(&calib)?;
+    write_overlay(&a.dir, a.video.as_deref(), &cam, a.max_residual, quiet)
 }
 
 fn boards_cmd(a: &BoardsArgs) -> Result<()> {

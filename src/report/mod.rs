@@ -6,11 +6,13 @@ pub mod boards;
 mod calibration;
 mod campaign;
 mod model;
+mod overlay;
 mod run;
 
 pub use calibration::{residuals_figure, Residuals};
 pub use campaign::{campaign_figures, campaign_html};
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
+pub use overlay::{write_overlay, CROSS_BGR};
 pub use run::{AngleFigure, ModelLevels};
 
 use crate::error::{Error, Result};

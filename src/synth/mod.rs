@@ -20,33 +20,15 @@ pub use trajectory::{
 use crate::camera::Pose;
 use crate::error::{Error, Result};
 use crate::io;
+pub use crate::io::VideoFormat;
+use crate::io::{Pixels, VideoSink};
 use crate::params::RunParams;
 use crate::protocol::{Protocol, Schedule, Side, Stability};
 use crate::rig::{BoardRole, Rig};
 use nalgebra::{Rotation3, Vector3};
 use polars::prelude::*;
 use serde::Serialize;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-
-/// Container and codec of the run videos.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum VideoFormat {
-    /// H.264 in MP4, as a lab camera records.
-    Mp4,
-    /// Motion JPEG in AVI.
-    Avi,
-}
-
-impl VideoFormat {
-    pub fn extension(&self) -> &'static str {
-        match self {
-            VideoFormat::Mp4 => "mp4",
-            VideoFormat::Avi => "avi",
-        }
-    }
-}
 
 /// One run to synthesise: its parameters and how it responds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -591,7 +573,15 @@ fn write_run(
     let video = opts
         .out
         .join(format!("runs/{name}.{}", opts.format.extension()));
-    let mut sink = VideoSink::open(&video, w, h, opts.fps, opts.format, opts.effects.crf)?;
+    let mut sink = VideoSink::open(
+        &video,
+        w,
+        h,
+        opts.fps,
+        opts.format,
+        opts.effects.crf,
+        Pixels::Gray,
+    )?;
     let l = scene.platform.beam_length_mm;
     let (mut t_s, mut alpha, mut xs, mut ys, mut vl, mut vr) = (
         Vec::new(),
@@ -734,102 +724,4 @@ pub fn write_png(path: &Path, img: &[u8], w: usize, h: usize) -> Result<()> {
             .map_err(Error::cv("encoding PNG"))?;
         std::fs::write(tmp, buf.as_slice()).map_err(|e| Error::io(path, e))
     })
-}
-
-/// An ffmpeg process encoding raw grey frames into a video file, written
-/// to a temporary name and renamed when complete.
-struct VideoSink {
-    child: Child,
-    tmp: PathBuf,
-    path: PathBuf,
-}
-
-impl VideoSink {
-    fn open(
-        path: &Path,
-        w: usize,
-        h: usize,
-        fps: f64,
-        format: VideoFormat,
-        crf: u32,
-    ) -> Result<VideoSink> {
-        let dir = path.parent().unwrap_or(Path::new("."));
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let tmp = path.with_extension(format!("{}.tmp", format.extension()));
-        let mut cmd = Command::new("ffmpeg");
-        cmd.args([
-            "-hide_banner",
-            "-loglevel",
-            "error",
-            "-y",
-            "-f",
-            "rawvideo",
-            "-pix_fmt",
-            "gray",
-        ])
-        .args([
-            "-s",
-            &format!("{w}x{h}"),
-            "-r",
-            &format!("{fps}"),
-            "-i",
-            "-",
-        ]);
-        match format {
-            VideoFormat::Mp4 => cmd
-                .args([
-                    "-c:v",
-                    "libx264",
-                    "-preset",
-                    "veryfast",
-                    "-crf",
-                    &crf.to_string(),
-                ])
-                .args(["-pix_fmt", "yuv420p", "-f", "mp4"]),
-            VideoFormat::Avi => cmd
-                .args(["-c:v", "mjpeg", "-q:v", &(crf / 8).max(1).to_string()])
-                .args(["-pix_fmt", "yuvj420p", "-f", "avi"]),
-        };
-        cmd.arg(&tmp)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped());
-        let child = cmd.spawn().map_err(|e| {
-            Error::bad_file(
-                path,
-                format!("cannot start ffmpeg to encode this video ({e}); run scripts/setup.sh"),
-            )
-        })?;
-        Ok(VideoSink {
-            child,
-            tmp,
-            path: path.to_path_buf(),
-        })
-    }
-
-    fn write(&mut self, frame: &[u8]) -> Result<()> {
-        let stdin = self.child.stdin.as_mut().expect("stdin is piped");
-        stdin
-            .write_all(frame)
-            .map_err(|e| Error::bad_file(&self.path, format!("ffmpeg stopped taking frames: {e}")))
-    }
-
-    fn finish(mut self) -> Result<()> {
-        drop(self.child.stdin.take());
-        let out = self
-            .child
-            .wait_with_output()
-            .map_err(|e| Error::io(&self.path, e))?;
-        if !out.status.success() {
-            let _ = std::fs::remove_file(&self.tmp);
-            return Err(Error::bad_file(
-                &self.path,
-                format!(
-                    "ffmpeg failed: {}",
-                    String::from_utf8_lossy(&out.stderr).trim()
-                ),
-            ));
-        }
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
-    }
 }

@@ -76,6 +76,8 @@ pub struct Track {
     pub seen_line_length_px: f64,
     pub calibration: String,
     pub base_angle_deg: f64,
+    /// The base plate frame P's origin in the reference board's frame (mm).
+    pub base_origin_mm: [f64; 2],
     pub base_residual_mm: f64,
     /// How the base plate was told from the top plate.
     pub identified_by: String,
@@ -126,6 +128,27 @@ impl PlaneMap {
         let p = self.to_plane(px);
         (self.to_image(p + Vector2::new(1.0, 0.0)) - self.to_image(p)).norm()
     }
+}
+
+/// Where a point of the motion plane P (mm) lands in the distorted image,
+/// through the calibration and a run's base pose (`track.json`'s
+/// `base_angle_deg` and `base_origin_mm`). None without a motion plane.
+pub fn project_p(
+    cam: &CameraFile,
+    base_angle_deg: f64,
+    base_origin_mm: [f64; 2],
+    p: Vector2<f64>,
+) -> Option<Vector2<f64>> {
+    let map = PlaneMap {
+        intr: cam.intrinsics,
+        plane: cam.plane.clone()?,
+    };
+    let base = Rigid::from_parts(
+        base_angle_deg.to_radians(),
+        map.mirrored(),
+        Vector2::from(base_origin_mm),
+    );
+    Some(map.to_image(base.apply(p)))
 }
 
 /// A candidate plate: dots and line found together in the layout's shape.
@@ -774,6 +797,7 @@ pub fn analyse(
         seen_line_length_px: p.seen_line_px,
         calibration: cam_path.to_string_lossy().into_owned(),
         base_angle_deg: p.base.angle().to_degrees(),
+        base_origin_mm: [p.base.t.x, p.base.t.y],
         base_residual_mm: p.base_residual,
         identified_by: p.identified_by.into(),
         processing_s: elapsed,

@@ -1,0 +1,381 @@
+//! The overlay video (`<run>/overlay.mp4`): every frame of a run with what
+//! the tracker measured drawn on it, read back from the run's finished
+//! outputs (`track.json`, `angles.csv`, `markers.csv`, `summary.json`), so
+//! that it can be made afterwards without tracking again. Each found marker
+//! point is a magenta cross (dots with their expected outline, lines with
+//! their fitted axis); the base frame P and the top plate's frame are drawn
+//! through the calibration, so a wrong calibration shows as axes off their
+//! plates; a panel gives the time, angle, sd, status and the active roll,
+//! and a flagged frame gets a red border and says why.
+
+use crate::calibration::CameraFile;
+use crate::error::{Error, Result};
+use crate::io::{f64_column_or_nan, read_csv, Pixels, VideoFormat, VideoSink};
+use crate::protocol::{Phase, Side};
+use crate::source::Source;
+use crate::summary::RunSummary;
+use nalgebra::Vector2;
+use opencv::core::{Mat, Point, Scalar};
+use opencv::imgproc;
+use opencv::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// The colour of the crosses on the marker points (BGR): magenta, which
+/// nothing in a rig's grey scene has, so a test can find them again.
+pub const CROSS_BGR: [f64; 3] = [255.0, 0.0, 255.0];
+const BASE_BGR: [f64; 3] = [255.0, 160.0, 0.0];
+const TOP_BGR: [f64; 3] = [0.0, 140.0, 255.0];
+const X_AXIS_BGR: [f64; 3] = [0.0, 0.0, 230.0];
+const Y_AXIS_BGR: [f64; 3] = [0.0, 170.0, 0.0];
+/// Axis length (mm in the motion plane).
+const AXIS_MM: f64 = 10.0;
+/// Sub-pixel bits for OpenCV's drawing (coordinates times 16).
+const SHIFT: i32 = 4;
+
+/// What `track.json` says that the overlay needs.
+struct TrackInfo {
+    video: PathBuf,
+    fps: f64,
+    dot_radius_px: f64,
+    base_angle_deg: f64,
+    base_origin_mm: [f64; 2],
+}
+
+impl TrackInfo {
+    fn load(path: &Path) -> Result<TrackInfo> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| Error::bad_file(path, format!("not a track file: {e}")))?;
+        let num = |k: &str| {
+            v[k].as_f64().ok_or_else(|| {
+                Error::bad_file(
+                    path,
+                    format!("no '{k}': made by an older tracker; run `tracker analyse` again"),
+                )
+            })
+        };
+        let origin = v["base_origin_mm"]
+            .as_array()
+            .and_then(|a| Some([a.first()?.as_f64()?, a.get(1)?.as_f64()?]))
+            .ok_or_else(|| {
+                Error::bad_file(
+                    path,
+                    "no 'base_origin_mm': made by an older tracker; run `tracker analyse` again",
+                )
+            })?;
+        Ok(TrackInfo {
+            video: PathBuf::from(v["video"].as_str().unwrap_or_default()),
+            fps: num("fps")?,
+            dot_radius_px: 0.5 * num("expected_dot_diameter_px")?,
+            base_angle_deg: num("base_angle_deg")?,
+            base_origin_mm: origin,
+        })
+    }
+}
+
+/// One frame's measurements, from `angles.csv`.
+struct FrameRow {
+    t_s: f64,
+    alpha_deg: f64,
+    alpha_sd_deg: f64,
+    x_mm: f64,
+    y_mm: f64,
+    residual_mm: f64,
+    markers_found: f64,
+    ok: bool,
+}
+
+fn frame_rows(path: &Path) -> Result<Vec<FrameRow>> {
+    let df = read_csv(path)?;
+    let col = |n: &str| f64_column_or_nan(&df, n, path);
+    let (t, a, sd, x, y, res, found, ok) = (
+        col("t_s")?,
+        col("alpha_deg")?,
+        col("alpha_sd_deg")?,
+        col("x_mm")?,
+        col("y_mm")?,
+        col("residual_mm")?,
+        col("markers_found")?,
+        col("ok")?,
+    );
+    Ok((0..t.len())
+        .map(|i| FrameRow {
+            t_s: t[i],
+            alpha_deg: a[i],
+            alpha_sd_deg: sd[i],
+            x_mm: x[i],
+            y_mm: y[i],
+            residual_mm: res[i],
+            markers_found: found[i],
+            ok: ok[i] > 0.5,
+        })
+        .collect())
+}
+
+/// Each frame's eight marker points (pixels; None where not found), from
+/// `markers.csv`.
+fn marker_points(path: &Path, frames: usize) -> Result<Vec<[Option<Vector2<f64>>; 8]>> {
+    let df = read_csv(path)?;
+    let (frame, u, v, found) = (
+        f64_column_or_nan(&df, "frame", path)?,
+        f64_column_or_nan(&df, "u_px", path)?,
+        f64_column_or_nan(&df, "v_px", path)?,
+        f64_column_or_nan(&df, "found", path)?,
+    );
+    if frame.len() != 8 * frames {
+        return Err(Error::bad_file(
+            path,
+            format!(
+                "{} rows for {frames} frames (eight per frame expected)",
+                frame.len()
+            ),
+        ));
+    }
+    Ok((0..frames)
+        .map(|f| {
+            std::array::from_fn(|k| {
+                let i = 8 * f + k;
+                (found[i] > 0.5).then(|| Vector2::new(u[i], v[i]))
+            })
+        })
+        .collect())
+}
+
+fn colour(c: [f64; 3]) -> Scalar {
+    Scalar::new(c[0], c[1], c[2], 0.0)
+}
+
+fn at(p: Vector2<f64>) -> Point {
+    let k = (1 << SHIFT) as f64;
+    Point::new((p.x * k).round() as i32, (p.y * k).round() as i32)
+}
+
+fn cv(e: opencv::Error) -> Error {
+    Error::BadValue(format!("drawing the overlay: {e}"))
+}
+
+fn line(img: &mut Mat, a: Vector2<f64>, b: Vector2<f64>, c: [f64; 3], width: i32) -> Result<()> {
+    imgproc::line(img, at(a), at(b), colour(c), width, imgproc::LINE_AA, SHIFT).map_err(cv)
+}
+
+fn cross(img: &mut Mat, p: Vector2<f64>) -> Result<()> {
+    let d = 5.0;
+    line(
+        img,
+        p - Vector2::new(d, 0.0),
+        p + Vector2::new(d, 0.0),
+        CROSS_BGR,
+        1,
+    )?;
+    line(
+        img,
+        p - Vector2::new(0.0, d),
+        p + Vector2::new(0.0, d),
+        CROSS_BGR,
+        1,
+    )
+}
+
+fn text(img: &mut Mat, s: &str, x: i32, y: i32, c: [f64; 3]) -> Result<()> {
+    imgproc::put_text(
+        img,
+        s,
+        Point::new(x, y),
+        imgproc::FONT_HERSHEY_SIMPLEX,
+        0.6,
+        colour(c),
+        1,
+        imgproc::LINE_AA,
+        false,
+    )
+    .map_err(cv)
+}
+
+/// The side whose roll is on at `t`, if any.
+fn active(phases: &[Phase], t: f64) -> Option<Side> {
+    phases
+        .iter()
+        .find(|p| p.t_on <= t && t < p.t_off)
+        .map(|p| p.side)
+}
+
+/// Everything the overlay draws on the frames.
+struct Scene<'a> {
+    info: TrackInfo,
+    rows: Vec<FrameRow>,
+    points: Vec<[Option<Vector2<f64>>; 8]>,
+    summary: RunSummary,
+    cam: &'a CameraFile,
+    max_residual_mm: f64,
+}
+
+impl Scene<'_> {
+    /// A point of P in the image, through the calibration.
+    fn image_of(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
+        crate::tracking::project_p(
+            self.cam,
+            self.info.base_angle_deg,
+            self.info.base_origin_mm,
+            p,
+        )
+    }
+
+    /// A plate frame's axes at `origin` (P, mm) turned by `angle` (rad).
+    fn axes(&self, img: &mut Mat, origin: Vector2<f64>, angle: f64) -> Result<()> {
+        let (s, c) = angle.sin_cos();
+        let ex = origin + AXIS_MM * Vector2::new(c, s);
+        let ey = origin + AXIS_MM * Vector2::new(-s, c);
+        if let (Some(o), Some(x), Some(y)) =
+            (self.image_of(origin), self.image_of(ex), self.image_of(ey))
+        {
+            line(img, o, x, X_AXIS_BGR, 2)?;
+            line(img, o, y, Y_AXIS_BGR, 2)?;
+        }
+        Ok(())
+    }
+
+    fn draw(&self, img: &mut Mat, k: usize) -> Result<()> {
+        let (w, h) = (img.cols(), img.rows());
+        let pts = self.points.get(k).copied().unwrap_or([None; 8]);
+        for (plate, c) in [(0, BASE_BGR), (1, TOP_BGR)] {
+            let p = &pts[4 * plate..4 * plate + 4];
+            if let (Some(a), Some(b)) = (p[2], p[3]) {
+                line(img, a, b, c, 1)?;
+            }
+            for d in p[..2].iter().flatten() {
+                let r = (self.info.dot_radius_px * (1 << SHIFT) as f64).round() as i32;
+                imgproc::circle(img, at(*d), r, colour(c), 1, imgproc::LINE_AA, SHIFT)
+                    .map_err(cv)?;
+            }
+            for q in p.iter().flatten() {
+                cross(img, *q)?;
+            }
+        }
+        self.axes(img, Vector2::zeros(), 0.0)?;
+        let Some(row) = self.rows.get(k) else {
+            return Ok(());
+        };
+        if row.ok {
+            self.axes(
+                img,
+                Vector2::new(row.x_mm, row.y_mm),
+                row.alpha_deg.to_radians(),
+            )?;
+        }
+        let roll = match active(&self.summary.segmentation.phases, row.t_s) {
+            Some(Side::Left) => "left roll on",
+            Some(Side::Right) => "right roll on",
+            None => "rolls off",
+        };
+        let status = if row.ok {
+            format!("ok, fit residual {:.3} mm", row.residual_mm)
+        } else if row.markers_found < 6.0 {
+            format!("FLAGGED: {} of 6 markers found", row.markers_found)
+        } else {
+            format!(
+                "FLAGGED: fit residual {:.3} mm > {} mm",
+                row.residual_mm, self.max_residual_mm
+            )
+        };
+        let lines = [
+            format!("{}  frame {k}  t {:.3} s", self.summary.run, row.t_s),
+            if row.ok {
+                format!(
+                    "alpha {:.3} deg (sd {:.3})  x {:.2} mm  y {:.2} mm",
+                    row.alpha_deg, row.alpha_sd_deg, row.x_mm, row.y_mm
+                )
+            } else {
+                "alpha -".to_string()
+            },
+            status,
+            format!("{roll}; run: {}", self.summary.class.as_str()),
+        ];
+        imgproc::rectangle(
+            img,
+            opencv::core::Rect::new(0, 0, 640.min(w), 24 * lines.len() as i32 + 10),
+            Scalar::all(0.0),
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .map_err(cv)?;
+        for (i, l) in lines.iter().enumerate() {
+            let c = if !row.ok && i == 2 {
+                [80.0, 80.0, 255.0]
+            } else {
+                [255.0, 255.0, 255.0]
+            };
+            text(img, l, 8, 24 * (i as i32 + 1), c)?;
+        }
+        if !row.ok {
+            imgproc::rectangle(
+                img,
+                opencv::core::Rect::new(0, 0, w, h),
+                colour([0.0, 0.0, 255.0]),
+                8,
+                imgproc::LINE_8,
+                0,
+            )
+            .map_err(cv)?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes `<dir>/overlay.mp4` (H.264, the run's size and frame rate) from a
+/// finished run's outputs in `dir` and its video (`video`, else the one
+/// `track.json` names), through the calibration `cam`. `max_residual_mm` is
+/// the flagging threshold the run used (for the flag's reason). Returns the
+/// file written.
+pub fn write_overlay(
+    dir: &Path,
+    video: Option<&Path>,
+    cam: &CameraFile,
+    max_residual_mm: f64,
+    progress: &dyn Fn(usize, usize),
+) -> Result<PathBuf> {
+    let info = TrackInfo::load(&dir.join("track.json"))?;
+    let rows = frame_rows(&dir.join("angles.csv"))?;
+    let points = marker_points(&dir.join("markers.csv"), rows.len())?;
+    let summary = RunSummary::load(&dir.join("summary.json"))?;
+    let video = video
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| info.video.clone());
+    let src = Source::open(&video, info.fps)?;
+    let (w, h) = (src.info.width as usize, src.info.height as usize);
+    let fps = if src.info.fps > 0.0 {
+        src.info.fps
+    } else {
+        info.fps
+    };
+    let scene = Scene {
+        info,
+        rows,
+        points,
+        summary,
+        cam,
+        max_residual_mm,
+    };
+    let out = dir.join("overlay.mp4");
+    let mut sink = VideoSink::open(&out, w, h, fps, VideoFormat::Mp4, 20, Pixels::Bgr)?;
+    let (rx, handle) = src.start();
+    let total = scene.rows.len();
+    let mut bgr = Mat::default();
+    for frame in rx.iter() {
+        let img = &frame.image;
+        if img.channels() == 1 {
+            imgproc::cvt_color_def(img, &mut bgr, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
+        } else {
+            img.copy_to(&mut bgr).map_err(cv)?;
+        }
+        scene.draw(&mut bgr, frame.index)?;
+        sink.write(bgr.data_bytes().map_err(cv)?)?;
+        progress(frame.index + 1, total);
+    }
+    drop(rx);
+    handle
+        .join()
+        .map_err(|_| Error::bad_file(&video, "the decoding thread failed"))??;
+    sink.finish()?;
+    Ok(out)
+}
