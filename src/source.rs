@@ -163,6 +163,39 @@ impl Source {
         })
     }
 
+    /// The frame at index `frame`, or the first at or after `t_s` seconds,
+    /// decoded in order from the start (never seeking, so the index is
+    /// the one analyse gives it). An error names the file and how many
+    /// frames it has when there is no such frame.
+    pub fn frame_at(self, path: &Path, frame: Option<usize>, t_s: Option<f64>) -> Result<Frame> {
+        let (rx, handle) = self.start();
+        let mut seen = 0;
+        let mut last_t = f64::NAN;
+        for f in rx.iter() {
+            seen = f.index + 1;
+            last_t = f.t_s;
+            let hit = match (frame, t_s) {
+                (Some(n), _) => f.index == n,
+                (None, Some(t)) => f.t_s >= t - 1e-9,
+                (None, None) => true,
+            };
+            if hit {
+                return Ok(f);
+            }
+        }
+        drop(rx);
+        handle
+            .join()
+            .map_err(|_| Error::bad_file(path, "the decoding thread failed"))??;
+        Err(Error::bad_file(
+            path,
+            format!(
+                "no such frame: it has {seen} frames (0 to {}), the last at {last_t:.3} s",
+                seen.saturating_sub(1)
+            ),
+        ))
+    }
+
     /// Whether this is a video (else a folder of frames).
     pub fn is_video(&self) -> bool {
         matches!(self.kind, Kind::Video(_))

@@ -114,39 +114,12 @@ fn two_sd_cover_about_95_percent_of_true_errors() {
     assert!((0.88..=0.99).contains(&mean), "mean coverage {mean:.3}");
 }
 
-/// The true image position of every marker point in every frame, in
-/// `MARKER_NAMES` order (through the synthetic scene's own projection).
-fn true_points(out: &Path, run: &str) -> Vec<[(f64, f64); 8]> {
-    use nalgebra::Vector2;
-    let rig = Rig::default();
-    let scene = synth::Scene::default_rig(&rig, false);
-    let m = rig.markers.as_ref().unwrap();
-    let plate = |pm: &tracker::rig::PlateMarkers| [pm.dots[0], pm.dots[1], pm.line[0], pm.line[1]];
-    common::truth(out, run)
-        .iter()
-        .map(|&(alpha, x, y)| {
-            let (s, c) = alpha.to_radians().sin_cos();
-            let mut pts = [(0.0, 0.0); 8];
-            for (k, p) in plate(&m.base).into_iter().chain(plate(&m.top)).enumerate() {
-                let q = if k < 4 {
-                    Vector2::new(p[0], p[1])
-                } else {
-                    Vector2::new(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1])
-                };
-                let px = scene.project_plane(q);
-                pts[k] = (px.x, px.y);
-            }
-            pts
-        })
-        .collect()
-}
-
 #[test]
 fn marker_points_sit_on_the_truth() {
     let out = common::scratch("markers-truth");
     common::synth_runs(&out, &["a15c18t135"], 9.0, Effects::clean(), false, None);
     let track = analyse(&out.join("runs/a15c18t135.mp4"));
-    let truth = true_points(&out, "a15c18t135");
+    let truth = common::true_points(&out, "a15c18t135");
     assert_eq!(track.markers.len(), 8 * truth.len(), "eight rows per frame");
     let mut worst = [0.0f64; 8];
     let mut sum = [0.0f64; 8];

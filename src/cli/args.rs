@@ -43,6 +43,9 @@ pub(super) enum Command {
     /// Build the campaign's table, figures and report from per-run outputs
     /// (after sharded batches).
     Merge(MergeArgs),
+    /// Inspect one frame: every dark blob considered, the markers found, and
+    /// why the others were not taken (a PNG and a table).
+    Inspect(InspectArgs),
     /// Draw a finished run's measurements on its video: <dir>/overlay.mp4.
     Overlay(OverlayArgs),
     /// Write each board of a rig file as a printable page at true scale
@@ -122,6 +125,30 @@ pub(super) struct AnalyseArgs {
     pub(super) overlay: bool,
     #[command(flatten)]
     pub(super) run: RunArgs,
+}
+
+#[derive(Parser)]
+pub(super) struct InspectArgs {
+    /// Run video or folder of frames.
+    pub(super) video: PathBuf,
+    /// The frame's index (from 0, in decoding order, as in angles.csv).
+    #[arg(long, conflicts_with = "t", required_unless_present = "t")]
+    pub(super) frame: Option<usize>,
+    /// The first frame at or after this time (s).
+    #[arg(long)]
+    pub(super) t: Option<f64>,
+    /// Camera file from `tracker calibrate`.
+    #[arg(long, default_value = "calibration/camera.yml")]
+    pub(super) calib: PathBuf,
+    /// Rig file with the plate markers.
+    #[arg(long, default_value = "calibration/rig.toml")]
+    pub(super) rig: PathBuf,
+    /// The PNG to write (default: inspect-<frame>.png beside the current folder).
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+    /// Frame rate of a folder of frames.
+    #[arg(long, default_value_t = 30.0)]
+    pub(super) fps: f64,
 }
 
 #[derive(Parser)]

@@ -8,8 +8,8 @@ mod synth_args;
 
 use anyhow::{bail, Context, Result};
 use args::{
-    AnalyseArgs, BatchArgs, BenchArgs, BoardsArgs, CalibrateArgs, Cli, Command, MergeArgs,
-    ModelAction, ModelArgs, OverlayArgs, SynthArgs,
+    AnalyseArgs, BatchArgs, BenchArgs, BoardsArgs, CalibrateArgs, Cli, Command, InspectArgs,
+    MergeArgs, ModelAction, ModelArgs, OverlayArgs, SynthArgs,
 };
 use clap::Parser;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -39,6 +39,7 @@ pub fn run() -> i32 {
         Command::Merge(a) => done(merge_cmd(a, cli.quiet)),
         Command::Boards(a) => done(boards_cmd(a)),
         Command::Overlay(a) => done(overlay_cmd(a, cli.quiet)),
+        Command::Inspect(a) => done(inspect_cmd(a)),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut cmd = Cli::command();
@@ -474,6 +475,33 @@ fn write_overlay(
             start.elapsed().as_secs_f64()
         ),
     );
+    Ok(())
+}
+
+fn inspect_cmd(a: &InspectArgs) -> Result<()> {
+    if let Some(t) = a.t {
+        if !(t.is_finite() && t >= 0.0) {
+            bail!("--t must be a time in seconds from 0, not {t}");
+        }
+    }
+    let cam = load_camera(&a.calib)?;
+    let rig = tracker::rig::Rig::load(&a.rig)?;
+    let frame = tracker::source::Source::open(&a.video, a.fps)?.frame_at(&a.video, a.frame, a.t)?;
+    let ins =
+        tracker::tracking::inspect_frame(&frame.image, &a.video, &cam, &a.calib, &rig, &a.rig)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| std::path::PathBuf::from(format!("inspect-{}.png", frame.index)));
+    tracker::report::inspection_png(&frame.image, &ins, &out)?;
+    println!(
+        "{} frame {} (t {:.3} s)",
+        a.video.display(),
+        frame.index,
+        frame.t_s
+    );
+    print!("{}", tracker::tracking::inspection_table(&ins));
+    println!("wrote {}", out.display());
     Ok(())
 }
 

@@ -130,22 +130,42 @@ struct Component {
     touches_border: bool,
 }
 
-/// Classifies a blob's shape as a dot or a line of the expected size.
-fn classify(b: &Blob, e: &Expected) -> Option<Kind> {
+/// Classifies a blob's shape as a dot or a line of the expected size, or
+/// says why it is neither (with its measures against the expected ones).
+fn classify(b: &Blob, e: &Expected) -> std::result::Result<Kind, String> {
     let ratio = b.major / b.minor.max(1e-6);
-    let dot_ok = ratio < 1.5
-        && (b.area / e.area(Kind::Dot) - 1.0).abs() < 0.45
-        && (b.major / (2.0 * e.dot_radius) - 1.0).abs() < 0.4;
-    let line_ok = ratio > 3.0
-        && (b.area / e.area(Kind::Line) - 1.0).abs() < 0.5
-        && (b.major / e.line_length - 1.0).abs() < 0.3;
-    if dot_ok {
-        Some(Kind::Dot)
-    } else if line_ok {
-        Some(Kind::Line)
-    } else {
-        None
+    let dot_area = b.area / e.area(Kind::Dot);
+    let dot_size = b.major / (2.0 * e.dot_radius);
+    let line_area = b.area / e.area(Kind::Line);
+    let line_length = b.major / e.line_length;
+    if ratio < 1.5 && (dot_area - 1.0).abs() < 0.45 && (dot_size - 1.0).abs() < 0.4 {
+        return Ok(Kind::Dot);
     }
+    if ratio > 3.0 && (line_area - 1.0).abs() < 0.5 && (line_length - 1.0).abs() < 0.3 {
+        return Ok(Kind::Line);
+    }
+    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    Err(if ratio < 1.5 {
+        if dot_area < 1.0 {
+            format!("round but too small: {} of a dot's area", pct(dot_area))
+        } else {
+            format!("round but too large: {} of a dot's area", pct(dot_area))
+        }
+    } else if ratio > 3.0 {
+        if (line_length - 1.0).abs() >= 0.3 {
+            format!(
+                "thin but of the wrong length: {} of a line's",
+                pct(line_length)
+            )
+        } else {
+            format!(
+                "thin but of the wrong width: {} of a line's area",
+                pct(line_area)
+            )
+        }
+    } else {
+        format!("not round (length / width {ratio:.1}) and not thin")
+    })
 }
 
 /// Measures the blob of `comp`: intensity-weighted centroid and second
@@ -427,14 +447,22 @@ pub fn find_near(
     best.map(|(_, b)| b)
 }
 
-/// Every dot- or line-shaped blob in the whole frame (tiled local
-/// thresholds, so that lighting gradients do not matter).
-pub fn find_all(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Blob> {
+/// A dark blob the whole-frame search considered: a marker's shape, or
+/// why not.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    pub blob: Blob,
+    pub verdict: std::result::Result<Kind, String>,
+}
+
+/// Every dark blob in the whole frame (tiled local thresholds, so that
+/// lighting gradients do not matter), classified.
+pub fn candidates(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Candidate> {
     // Tiles a few marker sizes wide, overlapping by half, so that every
     // marker lies wholly inside at least one tile.
     let tile = (4.0 * e.line_length.max(4.0 * e.dot_radius)).ceil() as usize;
     let step = (tile / 2).max(8);
-    let mut found: Vec<Blob> = Vec::new();
+    let mut found: Vec<Candidate> = Vec::new();
     let mut y0 = 0;
     while y0 < img.h {
         let mut x0 = 0;
@@ -461,10 +489,22 @@ pub fn find_all(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Blob> {
                         x1 - x0,
                         y1 - y0,
                     );
-                    if let Some(kind) = classify(&b, e) {
-                        if found.iter().all(|f| (f.x - b.x).hypot(f.y - b.y) > 2.0) {
-                            found.push(Blob { kind, ..b });
+                    let verdict = classify(&b, e);
+                    let blob = Blob {
+                        kind: *verdict.as_ref().unwrap_or(&Kind::Dot),
+                        ..b
+                    };
+                    // A blob seen from two overlapping tiles: a marker's
+                    // shape wins over a rejection.
+                    match found
+                        .iter_mut()
+                        .find(|f| (f.blob.x - b.x).hypot(f.blob.y - b.y) <= 2.0)
+                    {
+                        Some(f) if f.verdict.is_err() && verdict.is_ok() => {
+                            *f = Candidate { blob, verdict };
                         }
+                        Some(_) => {}
+                        None => found.push(Candidate { blob, verdict }),
                     }
                 }
             }
@@ -473,4 +513,13 @@ pub fn find_all(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Blob> {
         y0 += step;
     }
     found
+}
+
+/// Every dot- or line-shaped blob in the whole frame.
+pub fn find_all(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Blob> {
+    candidates(img, e, scratch)
+        .into_iter()
+        .filter(|c| c.verdict.is_ok())
+        .map(|c| c.blob)
+        .collect()
 }

@@ -12,7 +12,7 @@ mod run;
 pub use calibration::{residuals_figure, Residuals};
 pub use campaign::{campaign_figures, campaign_html};
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
-pub use overlay::{write_overlay, CROSS_BGR};
+pub use overlay::{inspection_png, write_overlay, CROSS_BGR};
 pub use run::{AngleFigure, ModelLevels};
 
 use crate::error::{Error, Result};

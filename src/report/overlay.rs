@@ -379,3 +379,100 @@ pub fn write_overlay(
     sink.finish()?;
     Ok(out)
 }
+
+/// The inspection of one frame as a PNG: every considered blob circled,
+/// markers with a magenta cross and their name, marker-shaped strays in
+/// yellow, rejected blobs in red with their number in the table (which
+/// gives the reason), each missing marker's
+/// expected place as a red ring with its name; the expected sizes at the
+/// top.
+pub fn inspection_png(frame: &Mat, ins: &crate::tracking::Inspection, path: &Path) -> Result<()> {
+    use crate::tracking::{Label, MARKERS};
+    let mut img = Mat::default();
+    if frame.channels() == 1 {
+        imgproc::cvt_color_def(frame, &mut img, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
+    } else {
+        frame.copy_to(&mut img).map_err(cv)?;
+    }
+    let e = &ins.expected;
+    for (n, (c, label)) in ins.blobs.iter().enumerate() {
+        let b = &c.blob;
+        let p = Vector2::new(b.x, b.y);
+        let r = ((0.5 * b.major + 3.0) * (1 << SHIFT) as f64).round() as i32;
+        // Markers by name; the others by their number in the table, which
+        // gives the reason.
+        let (col, name) = match label {
+            Label::Marker(k) => (CROSS_BGR, MARKERS[*k].to_string()),
+            Label::Stray => ([0.0, 220.0, 255.0], format!("{n} stray")),
+            Label::Rejected(_) => ([40.0, 40.0, 230.0], n.to_string()),
+        };
+        imgproc::circle(&mut img, at(p), r, colour(col), 1, imgproc::LINE_AA, SHIFT).map_err(cv)?;
+        if matches!(label, Label::Marker(_)) {
+            cross(&mut img, p)?;
+        }
+        let x = (b.x + 0.5 * b.major + 6.0) as i32;
+        imgproc::put_text(
+            &mut img,
+            &name,
+            Point::new(x, b.y as i32 + 4),
+            imgproc::FONT_HERSHEY_SIMPLEX,
+            0.4,
+            colour(col),
+            1,
+            imgproc::LINE_AA,
+            false,
+        )
+        .map_err(cv)?;
+    }
+    for (k, f) in ins.markers.iter().enumerate() {
+        if let (None, Some(p)) = (f.found, f.expected) {
+            let r = ((2.0 * e.dot_radius) * (1 << SHIFT) as f64).round() as i32;
+            imgproc::circle(
+                &mut img,
+                at(p),
+                r,
+                colour([0.0, 0.0, 255.0]),
+                2,
+                imgproc::LINE_AA,
+                SHIFT,
+            )
+            .map_err(cv)?;
+            text(
+                &mut img,
+                &format!("{} missing", MARKERS[k]),
+                p.x as i32 + 20,
+                p.y as i32 - 10,
+                [0.0, 0.0, 255.0],
+            )?;
+        }
+    }
+    let width = 760.min(img.cols());
+    imgproc::rectangle(
+        &mut img,
+        opencv::core::Rect::new(0, 0, width, 34),
+        Scalar::all(0.0),
+        -1,
+        imgproc::LINE_8,
+        0,
+    )
+    .map_err(cv)?;
+    text(
+        &mut img,
+        &format!(
+            "expected: dots {:.1} px across, lines {:.1} x {:.1} px; {} blobs considered",
+            2.0 * e.dot_radius,
+            e.line_length,
+            e.line_width,
+            ins.blobs.len()
+        ),
+        8,
+        24,
+        [255.0, 255.0, 255.0],
+    )?;
+    crate::io::write_atomic(path, |tmp| {
+        let mut buf = opencv::core::Vector::<u8>::new();
+        opencv::imgcodecs::imencode(".png", &img, &mut buf, &opencv::core::Vector::new())
+            .map_err(cv)?;
+        std::fs::write(tmp, buf.as_slice()).map_err(|e| Error::io(path, e))
+    })
+}

@@ -5,8 +5,10 @@
 //! the top plate's pose per frame. A frame with a marker missing or a poor
 //! fit is flagged, never filled in.
 
+mod inspect;
 mod points;
 
+pub use inspect::{table as inspection_table, Inspection, Label, MarkerFinding, MARKERS};
 pub use points::{MarkerRow, MARKER_NAMES};
 
 use crate::source::{self, Source};
@@ -816,6 +818,36 @@ pub fn analyse(
         rows: p.rows,
         markers: p.markers,
     })
+}
+
+/// Inspects one frame of `video` (`tracker inspect`): every dark blob the
+/// whole-frame search considered and what became of it, and every marker
+/// found or why not (see `inspect`'s module doc).
+pub fn inspect_frame(
+    frame: &opencv::core::Mat,
+    video: &Path,
+    cam: &CameraFile,
+    cam_path: &Path,
+    rig: &Rig,
+    rig_path: &Path,
+) -> Result<Inspection> {
+    let markers = rig.markers(rig_path)?;
+    let info = source::SourceInfo {
+        fps: 0.0,
+        frames: 1,
+        width: frame.cols() as u32,
+        height: frame.rows() as u32,
+    };
+    let (map, expected) = geometry(cam, cam_path, video, &info, markers)?;
+    let channels = frame.channels() as usize;
+    let img = Gray {
+        w: frame.cols() as usize,
+        h: frame.rows() as usize,
+        px: frame.data_bytes().map_err(Error::cv("reading a frame"))?,
+        channels,
+        channel: if channels >= 3 { 1 } else { 0 },
+    };
+    Ok(inspect::inspect(&img, &map, markers, expected))
 }
 
 impl Track {

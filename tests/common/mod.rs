@@ -100,3 +100,30 @@ pub fn rows(path: &std::path::Path) -> Vec<Vec<String>> {
         .map(|l| l.split(',').map(str::to_string).collect())
         .collect()
 }
+
+/// The true image position of every marker point in every frame, in
+/// `MARKER_NAMES` order (through the synthetic scene's own projection).
+pub fn true_points(out: &std::path::Path, run: &str) -> Vec<[(f64, f64); 8]> {
+    use nalgebra::Vector2;
+    let rig = Rig::default();
+    let scene = Scene::default_rig(&rig, false);
+    let m = rig.markers.as_ref().unwrap();
+    let plate = |pm: &tracker::rig::PlateMarkers| [pm.dots[0], pm.dots[1], pm.line[0], pm.line[1]];
+    truth(out, run)
+        .iter()
+        .map(|&(alpha, x, y)| {
+            let (s, c) = alpha.to_radians().sin_cos();
+            let mut pts = [(0.0, 0.0); 8];
+            for (k, p) in plate(&m.base).into_iter().chain(plate(&m.top)).enumerate() {
+                let q = if k < 4 {
+                    Vector2::new(p[0], p[1])
+                } else {
+                    Vector2::new(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1])
+                };
+                let px = scene.project_plane(q);
+                pts[k] = (px.x, px.y);
+            }
+            pts
+        })
+        .collect()
+}
