@@ -746,15 +746,7 @@ pub fn analyse(
         if tracker.tracks.is_none() && frame.index >= opts.search_frames {
             break;
         }
-        let m = &frame.image;
-        let channels = m.channels() as usize;
-        let img = Gray {
-            w: m.cols() as usize,
-            h: m.rows() as usize,
-            px: m.data_bytes().map_err(Error::cv("reading a frame"))?,
-            channels,
-            channel: if channels >= 3 { 1 } else { 0 },
-        };
+        let img = gray(&frame.image)?;
         let blank = Row {
             frame: frame.index,
             t_s: frame.t_s,
@@ -820,6 +812,19 @@ pub fn analyse(
     })
 }
 
+/// A decoded frame read as grey in place: a grey frame as it is, a
+/// colour one through its green channel.
+fn gray(m: &opencv::core::Mat) -> Result<Gray<'_>> {
+    let channels = m.channels() as usize;
+    Ok(Gray {
+        w: m.cols() as usize,
+        h: m.rows() as usize,
+        px: m.data_bytes().map_err(Error::cv("reading a frame"))?,
+        channels,
+        channel: if channels >= 3 { 1 } else { 0 },
+    })
+}
+
 /// Inspects one frame of `video` (`tracker inspect`): every dark blob the
 /// whole-frame search considered and what became of it, and every marker
 /// found or why not (see `inspect`'s module doc).
@@ -839,15 +844,7 @@ pub fn inspect_frame(
         height: frame.rows() as u32,
     };
     let (map, expected) = geometry(cam, cam_path, video, &info, markers)?;
-    let channels = frame.channels() as usize;
-    let img = Gray {
-        w: frame.cols() as usize,
-        h: frame.rows() as usize,
-        px: frame.data_bytes().map_err(Error::cv("reading a frame"))?,
-        channels,
-        channel: if channels >= 3 { 1 } else { 0 },
-    };
-    Ok(inspect::inspect(&img, &map, markers, expected))
+    Ok(inspect::inspect(&gray(frame)?, &map, markers, expected))
 }
 
 impl Track {
