@@ -219,6 +219,8 @@ fn summarise(
         &opts.thresholds,
         flagged,
     );
+    let sd: Vec<f64> = track.rows.iter().map(|r| r.alpha_sd_deg).collect();
+    cyc.attach_sd(&t, &sd);
     let p = &opts.protocol;
     let mut notes = vec![format!(
         "protocol: {} s on, {} s off{}, from {}",
@@ -333,10 +335,12 @@ pub fn summary(
         peak_left_deg: l.peak_deg,
         plateau_left_deg: l.plateau_deg,
         plateau_left_sd_deg: l.plateau_sd_deg,
+        plateau_left_meas_sd_deg: l.plateau_meas_sd_deg,
         held_left_deg: l.held_deg,
         peak_right_deg: r.peak_deg,
         plateau_right_deg: r.plateau_deg,
         plateau_right_sd_deg: r.plateau_sd_deg,
+        plateau_right_meas_sd_deg: r.plateau_meas_sd_deg,
         held_right_deg: r.held_deg,
         segmentation: cycles.segmentation.clone(),
         model,

@@ -41,6 +41,9 @@ pub struct RunSummary {
     pub plateau_left_deg: f64,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub plateau_left_sd_deg: f64,
+    /// The plateaus' measurement sd (from the frames' own sd).
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub plateau_left_meas_sd_deg: f64,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub held_left_deg: f64,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
@@ -49,6 +52,8 @@ pub struct RunSummary {
     pub plateau_right_deg: f64,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub plateau_right_sd_deg: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub plateau_right_meas_sd_deg: f64,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub held_right_deg: f64,
     pub segmentation: Segmentation,
@@ -96,14 +101,24 @@ impl RunSummary {
         0.5 * (self.plateau_left_deg.abs() + self.plateau_right_deg.abs())
     }
 
-    /// The spread of one activation's plateau about the run's: the two
-    /// sides' activation-to-activation standard deviations pooled (NaN when
-    /// neither side repeats).
+    /// The uncertainty of one activation's plateau about the run's: the
+    /// two sides' activation-to-activation spread and measurement sd, each
+    /// pooled over the sides and combined (NaN when neither is known).
     pub fn plateau_sd(&self) -> f64 {
-        let sds: Vec<f64> = [self.plateau_left_sd_deg, self.plateau_right_sd_deg]
-            .into_iter()
-            .filter(|x| x.is_finite())
-            .collect();
+        // Per side: the spread and the measurement sd combined, or
+        // whichever is known.
+        let side = |spread: f64, meas: f64| match (spread.is_finite(), meas.is_finite()) {
+            (true, true) => spread.hypot(meas),
+            (true, false) => spread,
+            (false, _) => meas,
+        };
+        let sds: Vec<f64> = [
+            side(self.plateau_left_sd_deg, self.plateau_left_meas_sd_deg),
+            side(self.plateau_right_sd_deg, self.plateau_right_meas_sd_deg),
+        ]
+        .into_iter()
+        .filter(|x| x.is_finite())
+        .collect();
         if sds.is_empty() {
             return f64::NAN;
         }
@@ -268,6 +283,16 @@ pub const COLUMNS: &[CampaignColumn] = &[
         name: "plateau_right_sd_deg",
         short: None,
         value: |r| Cell::Number(r.plateau_right_sd_deg),
+    },
+    CampaignColumn {
+        name: "plateau_left_meas_sd_deg",
+        short: None,
+        value: |r| Cell::Number(r.plateau_left_meas_sd_deg),
+    },
+    CampaignColumn {
+        name: "plateau_right_meas_sd_deg",
+        short: None,
+        value: |r| Cell::Number(r.plateau_right_meas_sd_deg),
     },
     CampaignColumn {
         name: "held_left_deg",

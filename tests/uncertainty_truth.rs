@@ -76,10 +76,43 @@ fn coverage(out: &Path, run: &str, track: &Track) -> (f64, f64, f64) {
     (inside as f64 / n as f64, sds[sds.len() / 2], shared)
 }
 
+/// Each measured activation's plateau error (less the run's shared error)
+/// and its stated sd, matched to the truth's activation by its on-edge.
+fn plateau_errors(out: &Path, run: &str, track: &Track, shared: f64) -> Vec<(f64, f64)> {
+    use tracker::cycles::{self, Series, Thresholds};
+    let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
+    let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
+    let sd: Vec<f64> = track.rows.iter().map(|r| r.alpha_sd_deg).collect();
+    let mut c = cycles::analyse(
+        &Series {
+            t: &t,
+            alpha: &alpha,
+        },
+        &tracker::protocol::Protocol::default(),
+        None,
+        &Thresholds::default(),
+        0.0,
+    );
+    c.attach_sd(&t, &sd);
+    let path = out.join(format!("truth/{run}_cycles.csv"));
+    let df = tracker::io::read_csv(&path).unwrap();
+    let on = tracker::io::f64_column(&df, "t_on_s", &path).unwrap();
+    let plateau = tracker::io::f64_column(&df, "plateau_deg", &path).unwrap();
+    c.activations
+        .iter()
+        .filter_map(|a| {
+            let k = (0..on.len()).find(|&k| (on[k] - a.t_on_s).abs() < 0.1)?;
+            assert!(a.plateau_sd_deg > 0.0 && a.peak_sd_deg > 0.0);
+            Some((a.plateau_deg - plateau[k] - shared, a.plateau_sd_deg))
+        })
+        .collect()
+}
+
 #[test]
 fn two_sd_cover_about_95_percent_of_true_errors() {
     let mut report = Vec::new();
     let mut cases = Vec::new();
+    let mut plateaus = Vec::new();
     for (k, noise) in [1.0, 2.0, 4.0].into_iter().enumerate() {
         for (format, ext) in [(VideoFormat::Mp4, "mp4"), (VideoFormat::Avi, "avi")] {
             let out = common::scratch(&format!("cover-{noise}-{ext}"));
@@ -91,6 +124,7 @@ fn two_sd_cover_about_95_percent_of_true_errors() {
             synth_run(&out, run, fx, format, 11 + k as u64);
             let track = analyse(&out.join(format!("runs/{run}.{ext}")));
             let (c, sd, shared) = coverage(&out, run, &track);
+            plateaus.extend(plateau_errors(&out, run, &track, shared));
             report.push(format!(
                 "noise {noise} {ext}: {:.1} % within 2 sd (median sd {sd:.4} deg); shared error \
                  {shared:+.4} deg, base sd {:.4} deg",
@@ -112,6 +146,15 @@ fn two_sd_cover_about_95_percent_of_true_errors() {
         mean += c / cases.len() as f64;
     }
     assert!((0.88..=0.99).contains(&mean), "mean coverage {mean:.3}");
+    // Each activation's plateau against the truth's, less the run's shared
+    // error, in units of its stated sd.
+    let z: Vec<f64> = plateaus.iter().map(|(e, sd)| e / sd).collect();
+    eprintln!("plateau errors / sd over {} activations: {z:.2?}", z.len());
+    assert!(z.len() >= 6, "activations measured: {}", z.len());
+    assert!(
+        z.iter().all(|z| z.abs() < 3.0),
+        "a plateau off by 3 sd or more"
+    );
 }
 
 #[test]

@@ -90,6 +90,12 @@ pub struct Activation {
     pub t_peak_s: f64,
     /// The settled on-level: median angle over the last half second on.
     pub plateau_deg: f64,
+    /// The measurement's standard deviations of the peak (the per-frame sd
+    /// at the peak's frame) and of the plateau (the median per-frame sd
+    /// over its window, not divided by the frames: at rest they repeat the
+    /// same error); NaN until `attach_sd`.
+    pub peak_sd_deg: f64,
+    pub plateau_sd_deg: f64,
     /// Median angle over the last second before the next activation.
     pub held_deg: f64,
     /// 10 % to 90 % of the swing from angle_before to the plateau (s).
@@ -409,6 +415,8 @@ fn measure(s: &Series, phases: &[Phase], p: &Protocol) -> Vec<Activation> {
             peak_deg: peak,
             t_peak_s: t_peak,
             plateau_deg: plateau,
+            peak_sd_deg: f64::NAN,
+            plateau_sd_deg: f64::NAN,
             held_deg: held,
             rise_s: rise,
             overshoot: (peak - plateau) / swing,
@@ -592,6 +600,8 @@ impl Cycles {
             "peak_deg" => f(&|x| x.peak_deg),
             "t_peak_s" => f(&|x| x.t_peak_s),
             "plateau_deg" => f(&|x| x.plateau_deg),
+            "peak_sd_deg" => f(&|x| x.peak_sd_deg),
+            "plateau_sd_deg" => f(&|x| x.plateau_sd_deg),
             "held_deg" => f(&|x| x.held_deg),
             "rise_s" => f(&|x| x.rise_s),
             "overshoot" => f(&|x| x.overshoot),
@@ -599,6 +609,32 @@ impl Cycles {
             "retained" => f(&|x| x.retained),
         )
         .expect("columns of equal length")
+    }
+
+    /// Each activation's peak and plateau measurement sd from the per-frame
+    /// sd `sd` at times `t` (the series `analyse` was given).
+    pub fn attach_sd(&mut self, t: &[f64], sd: &[f64]) {
+        let window = |a: f64, b: f64| -> Vec<f64> {
+            t.iter()
+                .zip(sd)
+                .filter(|(t, s)| **t >= a && **t <= b && s.is_finite())
+                .map(|p| *p.1)
+                .collect()
+        };
+        for a in &mut self.activations {
+            a.plateau_sd_deg = crate::kinematics::median(&mut window(a.t_off_s - 0.5, a.t_off_s));
+            a.peak_sd_deg = t
+                .iter()
+                .zip(sd)
+                .filter(|p| p.1.is_finite())
+                .min_by(|x, y| {
+                    (x.0 - a.t_peak_s)
+                        .abs()
+                        .total_cmp(&(y.0 - a.t_peak_s).abs())
+                })
+                .map(|p| *p.1)
+                .unwrap_or(f64::NAN);
+        }
     }
 
     /// One side's figures over its activations.
@@ -625,7 +661,9 @@ impl Cycles {
             .map(|a| a.held_deg)
             .filter(|h| h.is_finite())
             .collect();
+        let meas: Vec<f64> = v.iter().map(|a| a.plateau_sd_deg).collect();
         SideStats {
+            plateau_meas_sd_deg: mean(&meas),
             peak_deg: v
                 .iter()
                 .map(|a| a.peak_deg)
@@ -646,6 +684,8 @@ pub struct SideStats {
     /// Mean and standard deviation of the plateaus (NaN under two).
     pub plateau_deg: f64,
     pub plateau_sd_deg: f64,
+    /// The plateaus' mean measurement sd (`Activation::plateau_sd_deg`).
+    pub plateau_meas_sd_deg: f64,
     /// Mean held angle.
     pub held_deg: f64,
 }
