@@ -1,6 +1,8 @@
-//! `tracker bench`: analyse's throughput against a decode-only loop over
-//! the same synthetic video, the model grid's time, and a batch against
-//! the sum of its runs' decode-only times. Tooling beside the pipeline: it
+//! `tracker bench`: on a 720p H.264 and a 1080p MJPEG synthetic run,
+//! analyse's throughput against FFmpeg's own decoder (`ffmpeg -f null`)
+//! and the project's decode-only loop, measured in alternating rounds; the
+//! model grid's time; and a batch against the sum of its runs' decode-only
+//! times. Tooling beside the pipeline: it
 //! synthesises its own run with `synth`.
 
 use crate::error::{Error, Result};
@@ -10,61 +12,129 @@ use crate::synth::{self, Scene};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// Tracking and model figures of one bench run.
-pub struct Report {
+/// One video's three figures, frames per second of whole runs (opening
+/// the file included): FFmpeg's own command decoding to nothing (`ffmpeg
+/// -f null`, the decoder's limit), the project's decode-only loop, and
+/// analyse.
+pub struct VideoReport {
     pub video: PathBuf,
+    pub what: String,
     pub frames: usize,
+    /// None when the `ffmpeg` command is not installed.
+    pub ffmpeg_fps: Option<f64>,
     pub decode_fps: f64,
     pub analyse_fps: f64,
+}
+
+/// Tracking and model figures of one bench.
+pub struct Report {
+    pub videos: Vec<VideoReport>,
     pub grid_s: f64,
     pub designs: usize,
     pub solved: usize,
 }
 
-/// The bench run's video in `dir`, synthesised (`duration` s of the
-/// bi-stable a15c18t135, 720p H.264, default effects) when it is not
-/// there; `log` is told when it is.
-pub fn video(dir: &Path, duration: f64, log: &dyn Fn(&str)) -> Result<PathBuf> {
+/// The bench videos in `dir`, synthesised when they are not there
+/// (`duration` s of the bi-stable a15c18t135 as 720p H.264, and a third as
+/// long as 1080p MJPEG, default effects); `log` is told when they are.
+pub fn videos(dir: &Path, duration: f64, log: &dyn Fn(&str)) -> Result<Vec<(PathBuf, String)>> {
     let run = "a15c18t135";
-    let video = dir.join(format!("runs/{run}.mp4"));
-    if !video.is_file() {
-        log(&format!(
-            "bench: synthesising a {duration:.0} s 720p H.264 run into {}",
-            dir.display()
-        ));
-        let params = RunParams::parse(run)?;
-        let opts = synth::Options {
-            out: dir.to_path_buf(),
-            runs: synth::run_specs(&[params], &synth::Responses::Table(None))?,
-            length: synth::Length::Seconds(duration),
-            leadin_s: (2.0, 2.0),
-            ..Default::default()
-        };
-        synth::write_campaign(&opts, &|_| {})?;
+    let mut out = Vec::new();
+    for (sub, hd, format, length, what) in [
+        (
+            "720p",
+            false,
+            synth::VideoFormat::Mp4,
+            duration,
+            "1280x720 H.264",
+        ),
+        (
+            "1080p",
+            true,
+            synth::VideoFormat::Avi,
+            duration / 3.0,
+            "1920x1080 MJPEG",
+        ),
+    ] {
+        let d = dir.join(sub);
+        let video = d.join(format!("runs/{run}.{}", format.extension()));
+        if !video.is_file() {
+            log(&format!(
+                "bench: synthesising a {length:.0} s {what} run into {}",
+                d.display()
+            ));
+            let params = RunParams::parse(run)?;
+            let opts = synth::Options {
+                out: d.clone(),
+                runs: synth::run_specs(&[params], &synth::Responses::Table(None))?,
+                length: synth::Length::Seconds(length),
+                leadin_s: (2.0, 2.0),
+                hd,
+                format,
+                stills: 0,
+                handheld: 0,
+                ..Default::default()
+            };
+            synth::write_campaign(&opts, &|_| {})?;
+        }
+        out.push((video, what.to_string()));
     }
-    Ok(video)
+    Ok(out)
 }
 
-/// Times decode-only and analyse on `video`, alternating for `rounds`
-/// rounds and keeping each one's best, then the model's 40-design grid.
-pub fn run(video: &Path, rounds: usize) -> Result<Report> {
-    let rig = Rig::default();
-    let cam = synth::truth_camera(&Scene::default_rig(&rig, false), &rig);
-    let (mut best_decode, mut best_analyse, mut frames) = (f64::MAX, f64::MAX, 0);
-    for _ in 0..rounds.max(1) {
-        let (n, t) = crate::source::decode_only(video)?;
-        frames = n;
-        best_decode = best_decode.min(t);
-        let track = crate::tracking::analyse(
-            video,
-            &cam,
-            Path::new("truth"),
-            &rig,
-            Path::new("rig.toml"),
-            &crate::tracking::Options::default(),
-            &|_, _| {},
-        )?;
-        best_analyse = best_analyse.min(track.processing_s);
+/// `ffmpeg -f null` on `video`: the whole process's seconds, or None when
+/// the command is not installed.
+fn ffmpeg_null(video: &Path) -> Option<f64> {
+    let start = std::time::Instant::now();
+    let status = std::process::Command::new("ffmpeg")
+        .args(["-v", "error", "-nostdin", "-i"])
+        .arg(video)
+        .args(["-f", "null", "-"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .ok()?;
+    status.success().then(|| start.elapsed().as_secs_f64())
+}
+
+/// Times the three on each video, alternating for `rounds` rounds and
+/// keeping each one's best, then the model's 40-design grid.
+pub fn run(videos: &[(PathBuf, String)], rounds: usize) -> Result<Report> {
+    let mut reports = Vec::new();
+    for (video, what) in videos {
+        let hd = what.starts_with("1920");
+        let rig = Rig::default();
+        let cam = synth::truth_camera(&Scene::default_rig(&rig, hd), &rig);
+        let (mut ffmpeg, mut decode, mut analyse) = (None::<f64>, f64::MAX, f64::MAX);
+        let mut frames = 0;
+        for _ in 0..rounds.max(1) {
+            if let Some(t) = ffmpeg_null(video) {
+                ffmpeg = Some(ffmpeg.map_or(t, |b| b.min(t)));
+            }
+            let (n, t) = crate::source::decode_only(video)?;
+            frames = n;
+            decode = decode.min(t);
+            let start = std::time::Instant::now();
+            crate::tracking::analyse(
+                video,
+                &cam,
+                Path::new("truth"),
+                &rig,
+                Path::new("rig.toml"),
+                &crate::tracking::Options::default(),
+                &|_, _| {},
+            )?;
+            analyse = analyse.min(start.elapsed().as_secs_f64());
+        }
+        let fps = |t: f64| frames as f64 / t;
+        reports.push(VideoReport {
+            video: video.clone(),
+            what: what.clone(),
+            frames,
+            ffmpeg_fps: ffmpeg.map(fps),
+            decode_fps: fps(decode),
+            analyse_fps: fps(analyse),
+        });
     }
     let model = crate::model::ModelParams::preset(crate::model::Preset::Calibrated);
     let designs = crate::model::grid_designs(
@@ -75,10 +145,7 @@ pub fn run(video: &Path, rounds: usize) -> Result<Report> {
     let start = std::time::Instant::now();
     let preds = crate::model::predict_all(&model, &designs);
     Ok(Report {
-        video: video.to_path_buf(),
-        frames,
-        decode_fps: frames as f64 / best_decode,
-        analyse_fps: frames as f64 / best_analyse,
+        videos: reports,
         grid_s: start.elapsed().as_secs_f64(),
         designs: designs.len(),
         solved: preds.iter().filter(|p| p.is_ok()).count(),
@@ -87,22 +154,40 @@ pub fn run(video: &Path, rounds: usize) -> Result<Report> {
 
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        for v in &self.videos {
+            writeln!(
+                f,
+                "video: {} ({} frames, {})",
+                v.video.display(),
+                v.frames,
+                v.what
+            )?;
+            match v.ffmpeg_fps {
+                Some(x) => writeln!(
+                    f,
+                    "  ffmpeg -f null: {x:8.1} frames/s (the decoder's limit)"
+                )?,
+                None => writeln!(f, "  ffmpeg -f null:     (no ffmpeg command installed)")?,
+            }
+            writeln!(f, "  decode only:    {:8.1} frames/s", v.decode_fps)?;
+            writeln!(f, "  analyse:        {:8.1} frames/s", v.analyse_fps)?;
+            if let Some(x) = v.ffmpeg_fps {
+                writeln!(
+                    f,
+                    "  ratios: analyse {:.3} and decode-only {:.3} of ffmpeg -f null",
+                    v.analyse_fps / x,
+                    v.decode_fps / x
+                )?;
+            }
+            writeln!(
+                f,
+                "  analyse {:.3} of decode-only",
+                v.analyse_fps / v.decode_fps
+            )?;
+        }
         writeln!(
             f,
-            "video: {} ({} frames, 1280x720 H.264)",
-            self.video.display(),
-            self.frames
-        )?;
-        writeln!(f, "decode only: {:8.1} frames/s", self.decode_fps)?;
-        writeln!(f, "analyse:     {:8.1} frames/s", self.analyse_fps)?;
-        writeln!(
-            f,
-            "ratio:       {:8.1} % of decode-only",
-            100.0 * self.analyse_fps / self.decode_fps
-        )?;
-        writeln!(
-            f,
-            "model grid:  {:8.3} s for {} designs with full up/down sweeps ({} solved)",
+            "model grid: {:.3} s for {} designs with full up/down sweeps ({} solved)",
             self.grid_s, self.designs, self.solved
         )
     }

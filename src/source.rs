@@ -1,17 +1,24 @@
 //! Frames in, for calibration and tracking alike: a video decoded
-//! sequentially by OpenCV's videoio (never seeking), or a folder of still
-//! frames, delivered in order on a decoding thread so that decoding and
-//! the work on the frames overlap.
+//! sequentially to its luma plane by FFmpeg's libraries (`luma`, never
+//! seeking), or a folder of still frames read as grey, delivered in order
+//! on a decoding thread so that decoding and the work on the frames
+//! overlap. Frame buffers go back to the decoder when a frame is dropped,
+//! so a run allocates a handful of them, not one per frame.
+
+mod luma;
 
 use crate::error::{Error, Result};
-use opencv::core::Mat;
+use opencv::core::{Mat, CV_8UC1};
+use opencv::imgcodecs;
 use opencv::prelude::*;
-use opencv::{imgcodecs, videoio};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{sync_channel, Receiver};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
-/// One decoded frame, as the decoder gave it (colour or grey).
+/// Frames in flight between the decoder and its consumer.
+const IN_FLIGHT: usize = 8;
+
+/// One decoded frame: grey, one byte per pixel.
 pub struct Frame {
     pub index: usize,
     /// The file it came from, for a folder of frames.
@@ -19,6 +26,16 @@ pub struct Frame {
     /// Timestamp from the container (s), or index / fps.
     pub t_s: f64,
     pub image: Mat,
+    /// Where the buffer goes back to when the frame is dropped.
+    pool: Option<SyncSender<Mat>>,
+}
+
+impl Drop for Frame {
+    fn drop(&mut self) {
+        if let Some(pool) = &self.pool {
+            let _ = pool.try_send(std::mem::take(&mut self.image));
+        }
+    }
 }
 
 /// What is known of a source before decoding.
@@ -40,7 +57,7 @@ pub enum End {
 }
 
 enum Kind {
-    Video(videoio::VideoCapture),
+    Video(Box<luma::Luma>),
     Stills(Vec<PathBuf>),
 }
 
@@ -131,34 +148,15 @@ impl Source {
         if meta.len() == 0 {
             return Err(Error::bad_file(path, "the video file is empty"));
         }
-        let cap = videoio::VideoCapture::from_file(&*path.to_string_lossy(), videoio::CAP_FFMPEG)
-            .map_err(Error::cv(format!("opening {}", path.display())))?;
-        if !cap.is_opened().unwrap_or(false) {
-            return Err(Error::bad_file(
-                path,
-                "not a video that OpenCV can decode (MP4/H.264, AVI/MJPEG)",
-            ));
-        }
-        let get = |p| cap.get(p).unwrap_or(0.0);
-        let fps = get(videoio::CAP_PROP_FPS);
+        let video = luma::Luma::open(path)?;
         let info = SourceInfo {
-            fps: if fps > 0.0 && fps.is_finite() {
-                fps
-            } else {
-                30.0
-            },
-            frames: get(videoio::CAP_PROP_FRAME_COUNT).max(0.0) as usize,
-            width: get(videoio::CAP_PROP_FRAME_WIDTH) as u32,
-            height: get(videoio::CAP_PROP_FRAME_HEIGHT) as u32,
+            fps: video.fps,
+            frames: video.claimed,
+            width: video.width,
+            height: video.height,
         };
-        if info.width == 0 || info.height == 0 {
-            return Err(Error::bad_file(
-                path,
-                "the video has no frame size (not a video?)",
-            ));
-        }
         Ok(Source {
-            kind: Kind::Video(cap),
+            kind: Kind::Video(Box::new(video)),
             info,
         })
     }
@@ -204,7 +202,7 @@ impl Source {
     /// Starts decoding on its own thread; frames arrive in order on the
     /// receiver, and the thread's result says how decoding ended.
     pub fn start(self) -> (Receiver<Frame>, JoinHandle<Result<End>>) {
-        let (tx, rx) = sync_channel::<Frame>(8);
+        let (tx, rx) = sync_channel::<Frame>(IN_FLIGHT);
         let handle = std::thread::spawn(move || -> Result<End> {
             let fps = self.info.fps;
             match self.kind {
@@ -216,6 +214,7 @@ impl Source {
                             file: Some(f.clone()),
                             t_s: index as f64 / fps,
                             image,
+                            pool: None,
                         };
                         if tx.send(frame).is_err() {
                             break;
@@ -223,25 +222,30 @@ impl Source {
                     }
                     Ok(End::Complete)
                 }
-                Kind::Video(mut cap) => {
+                Kind::Video(mut video) => {
+                    let (pool_tx, pool_rx) = sync_channel::<Mat>(IN_FLIGHT + 2);
+                    let (w, h) = (video.width as i32, video.height as i32);
                     let mut index = 0;
                     let mut last_t = f64::NEG_INFINITY;
                     loop {
-                        let mut m = Mat::default();
-                        match cap.read(&mut m) {
-                            Ok(true) if !m.empty() => {}
-                            Ok(_) => break,
+                        let mut m = match pool_rx.try_recv() {
+                            Ok(m) if m.rows() == h && m.cols() == w => m,
+                            _ => Mat::new_rows_cols_with_default(h, w, CV_8UC1, 0.into())
+                                .map_err(Error::cv("a frame buffer"))?,
+                        };
+                        let out = m.data_bytes_mut().map_err(Error::cv("a frame buffer"))?;
+                        let pts = match video.next(out) {
+                            Ok(Some(pts)) => pts,
+                            Ok(None) => break,
                             Err(e) => {
                                 return Ok(End::Truncated(format!(
                                     "decoding stopped after frame {index}: {e}"
                                 )))
                             }
-                        }
-                        let pos = cap.get(videoio::CAP_PROP_POS_MSEC).unwrap_or(-1.0) / 1000.0;
-                        let t_s = if pos.is_finite() && pos >= 0.0 && pos > last_t && index > 0 {
-                            pos
-                        } else {
-                            index as f64 / fps
+                        };
+                        let t_s = match pts {
+                            Some(t) if t.is_finite() && t >= 0.0 && t > last_t => t,
+                            _ => index as f64 / fps,
                         };
                         last_t = t_s;
                         let frame = Frame {
@@ -249,16 +253,17 @@ impl Source {
                             file: None,
                             t_s,
                             image: m,
+                            pool: Some(pool_tx.clone()),
                         };
                         if tx.send(frame).is_err() {
                             break;
                         }
                         index += 1;
                     }
-                    let claimed = cap.get(videoio::CAP_PROP_FRAME_COUNT).unwrap_or(0.0) as usize;
-                    if claimed > index + 1 && index > 0 {
+                    if video.claimed > index + 1 && index > 0 {
                         return Ok(End::Truncated(format!(
-                            "the video stopped decoding at frame {index} of the {claimed} its container declares (truncated?)"
+                            "the video ends after {index} of the {} frames its header claims",
+                            video.claimed
                         )));
                     }
                     Ok(End::Complete)
@@ -269,17 +274,15 @@ impl Source {
     }
 }
 
-/// Decode-only throughput: the same videoio read loop doing nothing else.
-/// Returns (frames, seconds).
+/// Decode-only throughput: the project's own decoding loop (the luma
+/// plane into one reused buffer) doing nothing else. Returns (frames,
+/// seconds).
 pub fn decode_only(path: &Path) -> Result<(usize, f64)> {
-    let src = Source::open(path, 30.0)?;
-    let Kind::Video(mut cap) = src.kind else {
-        return Err(Error::bad_file(path, "decode-only needs a video file"));
-    };
     let start = std::time::Instant::now();
-    let mut m = Mat::default();
+    let mut video = luma::Luma::open(path)?;
+    let mut buf = vec![0u8; video.width as usize * video.height as usize];
     let mut n = 0;
-    while cap.read(&mut m).unwrap_or(false) && !m.empty() {
+    while let Ok(Some(_)) = video.next(&mut buf) {
         n += 1;
     }
     Ok((n, start.elapsed().as_secs_f64()))

@@ -100,7 +100,7 @@ pub fn detect(
     let (frames_rx, decoder) = src.start();
     let mut gray = Mat::default();
     let mut seen = 0u64;
-    for f in frames_rx {
+    for mut f in frames_rx {
         seen += 1;
         progress(seen, total.max(seen));
         if video && !(f.index as u64).is_multiple_of(every.max(1) as u64) {
@@ -111,7 +111,7 @@ pub fn detect(
             None => format!("{name}#{}", f.index),
         };
         let img = if f.image.channels() == 1 {
-            f.image
+            std::mem::take(&mut f.image)
         } else {
             imgproc::cvt_color_def(&f.image, &mut gray, imgproc::COLOR_BGR2GRAY)
                 .map_err(Error::cv("converting to grey"))?;

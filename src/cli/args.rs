@@ -78,7 +78,7 @@ pub(super) struct BenchArgs {
     /// Folder with (or for) the synthetic bench run; a temporary one if not given.
     #[arg(long)]
     pub(super) dir: Option<PathBuf>,
-    /// Length of the bench run (s).
+    /// Length of the 720p bench run (s); the 1080p one is a third as long.
     #[arg(long, default_value_t = 26.0)]
     pub(super) duration: f64,
     /// Alternating rounds of decode-only and analyse; the best of each counts.

@@ -223,8 +223,8 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
         Some(d) => d.clone(),
         None => std::env::temp_dir().join(format!("tracker-bench-{}", std::process::id())),
     };
-    let video = tracker::bench::video(&dir, a.duration, &|m| log(quiet, m))?;
-    print!("{}", tracker::bench::run(&video, a.rounds)?);
+    let videos = tracker::bench::videos(&dir, a.duration, &|m| log(quiet, m))?;
+    print!("{}", tracker::bench::run(&videos, a.rounds)?);
     if let Some(c) = &a.campaign {
         print!("{}", tracker::bench::batch(c)?);
     }

@@ -1,0 +1,171 @@
+//! A video decoded by FFmpeg's own libraries (Debian's libavcodec and
+//! libavformat, through `ffmpeg-next`) straight to its luma plane: no
+//! colour conversion, the decoder's frame threads on, the plane copied row
+//! by row into a buffer the caller reuses. The tracker needs only the
+//! brightness of black markers on white plates, which the luma plane is.
+
+use crate::error::{Error, Result};
+use ffmpeg_next as ff;
+use std::path::Path;
+
+/// An open video and its decoder.
+pub(super) struct Luma {
+    input: ff::format::context::Input,
+    decoder: ff::decoder::Video,
+    stream: usize,
+    time_base: f64,
+    first_pts: Option<i64>,
+    frame: ff::frame::Video,
+    packet: ff::Packet,
+    flushed: bool,
+    pub(super) width: u32,
+    pub(super) height: u32,
+    pub(super) fps: f64,
+    /// The frame count the container claims (0 when unknown).
+    pub(super) claimed: usize,
+}
+
+// SAFETY: the input and decoder are used by one thread at a time (the
+// decoding thread owns the `Luma`); FFmpeg's contexts may move between
+// threads.
+unsafe impl Send for Luma {}
+
+/// Pixel formats whose first plane is the luma at one byte per pixel.
+fn luma_first(f: ff::format::Pixel) -> bool {
+    use ff::format::Pixel::*;
+    matches!(
+        f,
+        YUV420P
+            | YUVJ420P
+            | YUV422P
+            | YUVJ422P
+            | YUV444P
+            | YUVJ444P
+            | YUV440P
+            | YUVJ440P
+            | YUV411P
+            | GRAY8
+            | NV12
+            | NV21
+            | NV16
+    )
+}
+
+impl Luma {
+    /// Opens `path`, or says why it is not a video FFmpeg can decode.
+    pub(super) fn open(path: &Path) -> Result<Luma> {
+        ff::init().map_err(|e| Error::bad_file(path, format!("FFmpeg does not start: {e}")))?;
+        let not_video = |e: ff::Error| {
+            Error::bad_file(
+                path,
+                format!("not a video that FFmpeg can decode (MP4/H.264, AVI/MJPEG): {e}"),
+            )
+        };
+        let input = ff::format::input(&path).map_err(not_video)?;
+        let stream = input
+            .streams()
+            .best(ff::media::Type::Video)
+            .ok_or_else(|| Error::bad_file(path, "the file has no video stream"))?;
+        let index = stream.index();
+        let tb = stream.time_base();
+        let rate = stream.avg_frame_rate();
+        let fps = if rate.denominator() != 0 && rate.numerator() > 0 {
+            rate.numerator() as f64 / rate.denominator() as f64
+        } else {
+            30.0
+        };
+        let claimed = stream.frames().max(0) as usize;
+        let mut ctx =
+            ff::codec::context::Context::from_parameters(stream.parameters()).map_err(not_video)?;
+        let threads = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(2);
+        ctx.set_threading(ff::threading::Config {
+            kind: ff::threading::Type::Frame,
+            count: threads,
+            safe: false,
+        });
+        let decoder = ctx.decoder().video().map_err(not_video)?;
+        let (width, height) = (decoder.width(), decoder.height());
+        if width == 0 || height == 0 {
+            return Err(Error::bad_file(path, "the video has no frame size"));
+        }
+        Ok(Luma {
+            input,
+            decoder,
+            stream: index,
+            time_base: tb.numerator() as f64 / tb.denominator().max(1) as f64,
+            first_pts: None,
+            frame: ff::frame::Video::empty(),
+            packet: ff::Packet::empty(),
+            flushed: false,
+            width,
+            height,
+            fps,
+            claimed,
+        })
+    }
+
+    /// Decodes the next frame's luma into `out` (`width * height` bytes,
+    /// row by row) and returns its time from the first frame (s) when the
+    /// container gives one. `Ok(None)` at the end; `Err` with what went
+    /// wrong when the stream cannot be decoded further.
+    pub(super) fn next(
+        &mut self,
+        out: &mut [u8],
+    ) -> std::result::Result<Option<Option<f64>>, String> {
+        loop {
+            match self.decoder.receive_frame(&mut self.frame) {
+                Ok(()) => return self.take(out).map(Some),
+                Err(ff::Error::Eof) => return Ok(None),
+                Err(ff::Error::Other { errno }) if errno == ff::util::error::EAGAIN => {}
+                Err(e) => return Err(format!("decoding: {e}")),
+            }
+            if self.flushed {
+                return Ok(None);
+            }
+            match self.packet.read(&mut self.input) {
+                Ok(()) => {
+                    if self.packet.stream() == self.stream {
+                        self.decoder
+                            .send_packet(&self.packet)
+                            .map_err(|e| format!("decoding: {e}"))?;
+                    }
+                }
+                Err(ff::Error::Eof) => {
+                    self.flushed = true;
+                    let _ = self.decoder.send_eof();
+                }
+                Err(e) => return Err(format!("reading the file: {e}")),
+            }
+        }
+    }
+
+    /// Copies the decoded frame's luma plane into `out`.
+    fn take(&mut self, out: &mut [u8]) -> std::result::Result<Option<f64>, String> {
+        let f = &self.frame;
+        if !luma_first(f.format()) {
+            return Err(format!(
+                "pixel format {:?} is not one with a luma plane",
+                f.format()
+            ));
+        }
+        let (w, h) = (self.width as usize, self.height as usize);
+        if (f.width() as usize, f.height() as usize) != (w, h) {
+            return Err(format!(
+                "the frame size changed to {}x{} from {w}x{h}",
+                f.width(),
+                f.height()
+            ));
+        }
+        let stride = f.stride(0);
+        let plane = f.data(0);
+        for (y, row) in out.chunks_exact_mut(w).take(h).enumerate() {
+            row.copy_from_slice(&plane[y * stride..y * stride + w]);
+        }
+        Ok(f.timestamp().map(|pts| {
+            let first = *self.first_pts.get_or_insert(pts);
+            (pts - first) as f64 * self.time_base
+        }))
+    }
+}
