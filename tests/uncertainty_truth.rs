@@ -160,7 +160,13 @@ fn two_sd_cover_about_95_percent_of_true_errors() {
 #[test]
 fn marker_points_sit_on_the_truth() {
     let out = common::scratch("markers-truth");
-    common::synth_runs(&out, &["a15c18t135"], 9.0, Effects::clean(), false, None);
+    // Noise-free and lossless (x264 at crf 0), so that what is left is the
+    // tracker's own error.
+    let fx = Effects {
+        crf: 0,
+        ..Effects::clean()
+    };
+    common::synth_runs(&out, &["a15c18t135"], 9.0, fx, false, None);
     let track = analyse(&out.join("runs/a15c18t135.mp4"));
     let truth = common::true_points(&out, "a15c18t135");
     assert_eq!(track.markers.len(), 8 * truth.len(), "eight rows per frame");
@@ -185,19 +191,14 @@ fn marker_points_sit_on_the_truth() {
     let rms: Vec<f64> = sum.iter().map(|s| (s / (n / 8) as f64).sqrt()).collect();
     eprintln!("marker centres against the truth: RMS {rms:.4?} px, worst {worst:.4?} px");
     assert!(n > 7 * truth.len(), "nearly every marker found");
-    // Measured: the static base dots 0.004 px; the moving top dots 0.013
-    // px RMS, 0.05 px at worst; line ends (rebuilt from the line's centre
-    // and direction with the rig's length) 0.02 px RMS.
+    // Measured: every dot centre within 0.005 px; the line ends (rebuilt
+    // from the line's centroid and direction with the rig's length, so
+    // not centres) 0.011 to 0.021 px.
     for k in 0..8 {
         let name = tracker::tracking::MARKER_NAMES[k];
-        assert!(
-            rms[k] < 0.025,
-            "{name}: RMS {:.4} px from the truth",
-            rms[k]
-        );
-        assert!(worst[k] < 0.06, "{name}: {:.4} px from the truth", worst[k]);
-        if k < 2 {
-            assert!(worst[k] < 0.01, "{name}: {:.4} px from the truth", worst[k]);
-        }
+        let dot = matches!(k, 0 | 1 | 4 | 5);
+        let limit = if dot { 0.01 } else { 0.03 };
+        assert!(worst[k] < limit, "{name}: {:.4} px from the truth", worst[k]);
+        assert!(rms[k] < 0.025, "{name}: RMS {:.4} px from the truth", rms[k]);
     }
 }
