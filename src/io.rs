@@ -283,11 +283,23 @@ pub fn nan() -> f64 {
     f64::NAN
 }
 
-/// A file's content hash as manifests and provenance record it: FNV-1a of
-/// its bytes and its length.
+/// A file's content hash as manifests and provenance record it: XXH3-64
+/// of its bytes (read in 1 MiB pieces) and its length.
 pub fn hash_file(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    Ok(format!("{:016x}-{}", fnv1a(&bytes), bytes.len()))
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut h = xxhash_rust::xxh3::Xxh3::new();
+    let mut buf = vec![0u8; 1 << 20];
+    let mut len = 0u64;
+    loop {
+        let n = f.read(&mut buf).map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+        len += n as u64;
+    }
+    Ok(format!("{:016x}-{len}", h.digest()))
 }
 
 /// Where an output came from: the tool, the command line, when, the input
