@@ -4,15 +4,17 @@
 
 mod common;
 
-use opencv::prelude::*;
 use std::path::Path;
 use tracker::source::Source;
 use tracker::synth::Effects;
 
-/// The centroid of the magenta pixels within `r` px of `p`, if any.
-fn magenta_near(img: &opencv::core::Mat, p: (f64, f64), r: f64) -> Option<(f64, f64, usize)> {
-    let (w, h) = (img.cols() as i64, img.rows() as i64);
-    let px = img.data_bytes().unwrap();
+const W: usize = 1280;
+const H: usize = 720;
+
+/// The centroid of the magenta pixels within `r` px of `p`, if any, in a
+/// BGR frame.
+fn magenta_near(px: &[u8], p: (f64, f64), r: f64) -> Option<(f64, f64, usize)> {
+    let (w, h) = (W as i64, H as i64);
     let (mut sx, mut sy, mut n) = (0.0, 0.0, 0usize);
     for y in (p.1 - r).floor() as i64..=(p.1 + r).ceil() as i64 {
         for x in (p.0 - r).floor() as i64..=(p.0 + r).ceil() as i64 {
@@ -66,49 +68,54 @@ fn overlay_has_every_frame_and_its_crosses_sit_on_the_markers() {
     let dir = res.join("a15c18t135");
     let angles = rows(&dir.join("angles.csv"));
     let markers = rows(&dir.join("markers.csv"));
-    let src = Source::open(&dir.join("overlay.mp4"), 30.0).unwrap();
-    assert_eq!((src.info.width, src.info.height), (1280, 720));
-    let (rx, handle) = src.start();
+    // The overlay in colour, frame by frame, through the ffmpeg command.
+    let mut child = std::process::Command::new("ffmpeg")
+        .args(["-v", "error", "-i"])
+        .arg(dir.join("overlay.mp4"))
+        .args(["-f", "rawvideo", "-pix_fmt", "bgr24", "-"])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = child.stdout.take().unwrap();
+    let mut px = vec![0u8; W * H * 3];
     let mut frames = 0;
     let mut checked = 0;
     let mut worst = 0.0f64;
     let mut flagged = 0;
-    for f in rx.iter() {
+    while std::io::Read::read_exact(&mut stdout, &mut px).is_ok() {
+        let index = frames;
         frames += 1;
-        if angles[f.index][10] == "false" {
+        if angles[index][10] == "false" {
             // A flagged frame stands out: a red border.
-            let px = f.image.data_bytes().unwrap();
-            let i = 3 * (360 * 1280 + 2);
+            let i = 3 * (360 * W + 2);
             assert!(
                 px[i + 2] > 180 && px[i + 1] < 90 && px[i] < 90,
-                "frame {} has no red border",
-                f.index
+                "frame {index} has no red border"
             );
             flagged += 1;
         }
-        if f.index % 29 != 0 {
+        if index % 29 != 0 {
             continue;
         }
-        for m in &markers[8 * f.index..8 * f.index + 8] {
+        for m in &markers[8 * index..8 * index + 8] {
             if m[6] != "true" {
                 continue;
             }
             let p: (f64, f64) = (m[2].parse().unwrap(), m[3].parse().unwrap());
-            let (cx, cy, n) = magenta_near(&f.image, p, 6.0)
-                .unwrap_or_else(|| panic!("frame {}: no cross at {} {p:?}", f.index, m[1]));
+            let (cx, cy, n) = magenta_near(&px, p, 6.0)
+                .unwrap_or_else(|| panic!("frame {index}: no cross at {} {p:?}", m[1]));
             let off = (cx - p.0).hypot(cy - p.1);
             // H.264's half-resolution colour blurs a cross by about a pixel.
             assert!(
                 n >= 8 && off < 1.2,
-                "frame {}: {}'s cross {off:.2} px off",
-                f.index,
+                "frame {index}: {}'s cross {off:.2} px off",
                 m[1]
             );
             worst = worst.max(off);
             checked += 1;
         }
     }
-    handle.join().unwrap().unwrap();
+    assert!(child.wait().unwrap().success());
     assert_eq!(frames, angles.len(), "every frame");
     assert!(flagged >= 5, "the occluded frames are flagged: {flagged}");
     assert!(checked >= 60, "{checked} crosses checked");

@@ -198,7 +198,15 @@ fn marker_points_sit_on_the_truth() {
         let name = tracker::tracking::MARKER_NAMES[k];
         let dot = matches!(k, 0 | 1 | 4 | 5);
         let limit = if dot { 0.01 } else { 0.03 };
-        assert!(worst[k] < limit, "{name}: {:.4} px from the truth", worst[k]);
-        assert!(rms[k] < 0.025, "{name}: RMS {:.4} px from the truth", rms[k]);
+        assert!(
+            worst[k] < limit,
+            "{name}: {:.4} px from the truth",
+            worst[k]
+        );
+        assert!(
+            rms[k] < 0.025,
+            "{name}: RMS {:.4} px from the truth",
+            rms[k]
+        );
     }
 }

@@ -43,6 +43,9 @@ pub(super) enum Command {
     /// Build the campaign's table, figures and report from per-run outputs
     /// (after sharded batches).
     Merge(MergeArgs),
+    /// The tracker as a real-time angle sensor: frames from stdin or a
+    /// video, one line per frame on stdout (and UDP).
+    Live(LiveArgs),
     /// Inspect one frame: every dark blob considered, the markers found, and
     /// why the others were not taken (a PNG and a table).
     Inspect(InspectArgs),
@@ -125,6 +128,45 @@ pub(super) struct AnalyseArgs {
     pub(super) overlay: bool,
     #[command(flatten)]
     pub(super) run: RunArgs,
+}
+
+#[derive(Parser)]
+pub(super) struct LiveArgs {
+    /// `-` for raw frames on stdin (`--size`, `--fps`, `--pix`), or a video
+    /// file.
+    pub(super) source: PathBuf,
+    /// Frame size of stdin's raw frames: WIDTHxHEIGHT (px).
+    #[arg(long)]
+    pub(super) size: Option<String>,
+    /// Frame rate of stdin's frames (frames/s); their times are frame / fps.
+    #[arg(long, default_value_t = 30.0)]
+    pub(super) fps: f64,
+    /// Pixel layout of stdin's frames: gray (one byte a pixel) or yuv420p
+    /// (the luma plane is used).
+    #[arg(long, default_value = "gray")]
+    pub(super) pix: String,
+    /// Play a video file at its own frame rate (frames that arrive while
+    /// one is processed are dropped, as from a camera).
+    #[arg(long)]
+    pub(super) realtime: bool,
+    /// JSON lines instead of CSV.
+    #[arg(long)]
+    pub(super) json: bool,
+    /// Also send each line as a UDP datagram to HOST:PORT.
+    #[arg(long)]
+    pub(super) udp: Option<String>,
+    /// Folder to save the angle series in (angles.parquet, angles.csv).
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+    /// Camera file from `tracker calibrate`.
+    #[arg(long, default_value = "calibration/camera.yml")]
+    pub(super) calib: PathBuf,
+    /// Rig file with the plate markers.
+    #[arg(long, default_value = "calibration/rig.toml")]
+    pub(super) rig: PathBuf,
+    /// Flag frames whose top-plate fit residual exceeds this (mm).
+    #[arg(long, default_value_t = 0.3)]
+    pub(super) max_residual: f64,
 }
 
 #[derive(Parser)]

@@ -3,6 +3,7 @@
 //! and turns errors into messages and exit codes (README, "Exit codes").
 
 mod args;
+mod live;
 mod model_args;
 mod synth_args;
 
@@ -40,6 +41,7 @@ pub fn run() -> i32 {
         Command::Boards(a) => done(boards_cmd(a)),
         Command::Overlay(a) => done(overlay_cmd(a, cli.quiet)),
         Command::Inspect(a) => done(inspect_cmd(a)),
+        Command::Live(a) => live::live_cmd(a, cli.quiet),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut cmd = Cli::command();

@@ -6,9 +6,11 @@
 //! fit is flagged, never filled in.
 
 mod inspect;
+mod live;
 mod points;
 
 pub use inspect::{table as inspection_table, Inspection, Label, MarkerFinding, MARKERS};
+pub use live::{Live, LiveGeometry, LivePose};
 pub use points::{MarkerRow, MARKER_NAMES};
 
 use crate::source::{self, Source};

@@ -1,0 +1,144 @@
+//! The tracker frame by frame, for `tracker live`: each frame's pose as
+//! soon as the frame is in, with no look at later frames. The markers are
+//! acquired as analyse acquires them; the base is the plate lower in the
+//! image (no motion has been seen yet) and its pose the median of its
+//! first `BASE_FRAMES` fits, then fixed.
+
+use super::{fit_layout, geometry, gray, PlaneMap, Tracker};
+use crate::calibration::CameraFile;
+use crate::detection::Expected;
+use crate::error::Result;
+use crate::kinematics::{self, Rigid};
+use crate::rig::{Markers, Rig};
+use nalgebra::Vector2;
+use std::path::Path;
+
+/// Base fits whose median fixes the base pose.
+const BASE_FRAMES: usize = 15;
+
+/// The calibration's geometry for frames of one size.
+pub struct LiveGeometry {
+    map: PlaneMap,
+    expected: Expected,
+    markers: Markers,
+    max_residual_mm: f64,
+}
+
+impl LiveGeometry {
+    /// The geometry of `cam` and `rig` for `width` x `height` frames; a
+    /// frame whose top-plate fit residual exceeds `max_residual_mm` is
+    /// flagged.
+    pub fn new(
+        cam: &CameraFile,
+        cam_path: &Path,
+        rig: &Rig,
+        rig_path: &Path,
+        (width, height): (u32, u32),
+        max_residual_mm: f64,
+    ) -> Result<LiveGeometry> {
+        let markers = rig.markers(rig_path)?.clone();
+        let info = crate::source::SourceInfo {
+            fps: 0.0,
+            frames: 0,
+            width,
+            height,
+        };
+        let (map, expected) = geometry(cam, cam_path, Path::new("-"), &info, &markers)?;
+        Ok(LiveGeometry {
+            map,
+            expected,
+            markers,
+            max_residual_mm,
+        })
+    }
+}
+
+/// One frame's pose in P (NaN and `ok = false` when not measured).
+#[derive(Debug, Clone, Copy)]
+pub struct LivePose {
+    pub alpha_deg: f64,
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub ok: bool,
+}
+
+/// The frame-by-frame tracker.
+pub struct Live<'a> {
+    geo: &'a LiveGeometry,
+    tracker: Tracker<'a>,
+    base_plate: usize,
+    base_fits: Vec<Rigid>,
+    base: Option<Rigid>,
+}
+
+impl<'a> Live<'a> {
+    pub fn new(geo: &'a LiveGeometry) -> Live<'a> {
+        Live {
+            geo,
+            tracker: Tracker::new(&geo.map, &geo.markers, geo.expected),
+            base_plate: 0,
+            base_fits: Vec::new(),
+            base: None,
+        }
+    }
+
+    /// Tracks one grey frame (`index` counts frames seen, dropped ones
+    /// included) and returns its pose.
+    pub fn frame(&mut self, frame: &opencv::core::Mat, index: usize) -> Result<LivePose> {
+        let none = LivePose {
+            alpha_deg: f64::NAN,
+            x_mm: f64::NAN,
+            y_mm: f64::NAN,
+            ok: false,
+        };
+        let img = gray(frame)?;
+        if self.tracker.tracks.is_none() {
+            if !self.tracker.acquire(&img) {
+                return Ok(none);
+            }
+            let tr = self.tracker.tracks.as_ref().expect("acquired");
+            let y = |p: usize| (0..3).map(|k| tr[3 * p + k].last.y).sum::<f64>();
+            self.base_plate = if y(0) >= y(1) { 0 } else { 1 };
+        }
+        let mut found = self.tracker.step(&img);
+        for plate in 0..2 {
+            self.tracker.reacquire(&img, plate, index, &mut found);
+        }
+        let (map, m, mirror) = (&self.geo.map, &self.geo.markers, self.tracker.mirror);
+        let plate = |p: usize| -> Option<[crate::detection::Blob; 3]> {
+            Some([found[3 * p]?, found[3 * p + 1]?, found[3 * p + 2]?])
+        };
+        if self.base_fits.len() < BASE_FRAMES {
+            if let Some(b) = plate(self.base_plate) {
+                self.base_fits
+                    .push(fit_layout(b, map, &m.base, mirror).pose);
+                let a: Vec<f64> = self.base_fits.iter().map(|r| r.angle()).collect();
+                let mut x: Vec<f64> = self.base_fits.iter().map(|r| r.t.x).collect();
+                let mut yv: Vec<f64> = self.base_fits.iter().map(|r| r.t.y).collect();
+                self.base = Some(Rigid::from_parts(
+                    super::median_angle(&a),
+                    mirror,
+                    Vector2::new(kinematics::median(&mut x), kinematics::median(&mut yv)),
+                ));
+            }
+        }
+        let (Some(base), Some(top)) = (self.base, plate(1 - self.base_plate)) else {
+            return Ok(none);
+        };
+        let fit = fit_layout(top, map, &m.top, mirror);
+        if fit.residual > self.geo.max_residual_mm {
+            return Ok(none);
+        }
+        let to_p = base.inverse();
+        let pose = Rigid {
+            r: to_p.r * fit.pose.r,
+            t: to_p.apply(fit.pose.t),
+        };
+        Ok(LivePose {
+            alpha_deg: pose.angle().to_degrees(),
+            x_mm: pose.t.x,
+            y_mm: pose.t.y,
+            ok: true,
+        })
+    }
+}

@@ -1,0 +1,155 @@
+//! `tracker live`: a synthetic run piped through stdin at its frame rate,
+//! and the same file read directly, give analyse's angles (within 0.001
+//! degrees) with no drops; the UDP datagrams received on loopback are the
+//! lines on stdout; stdin without a frame size is refused.
+
+mod common;
+
+use std::collections::HashMap;
+use std::process::{Command, Stdio};
+use tracker::synth::Effects;
+
+/// frame -> alpha_deg (None when flagged) from CSV text with a header.
+fn angles(text: &str, frame_col: usize, alpha_col: usize) -> HashMap<usize, Option<f64>> {
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[frame_col].parse().unwrap(), c[alpha_col].parse().ok())
+        })
+        .collect()
+}
+
+fn worst_diff(a: &HashMap<usize, Option<f64>>, b: &HashMap<usize, Option<f64>>) -> (f64, usize) {
+    let mut worst = 0.0f64;
+    let mut n = 0;
+    for (f, x) in b {
+        if let (Some(x), Some(Some(y))) = (x, a.get(f)) {
+            worst = worst.max((x - y).abs());
+            n += 1;
+        }
+    }
+    (worst, n)
+}
+
+#[test]
+fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
+    let out = common::scratch("live");
+    // Noise-free and lossless: the frames live and analyse see are the same.
+    let fx = Effects {
+        crf: 0,
+        ..Effects::clean()
+    };
+    common::synth_runs(&out, &["a15c18t135"], 5.0, fx, false, None);
+    let cam = out.join("camera.yml");
+    common::truth_camera(false).write(&cam).unwrap();
+    let (video, rig) = (
+        out.join("runs/a15c18t135.mp4"),
+        out.join("calibration/rig.toml"),
+    );
+    let (v, c, r) = (
+        video.to_str().unwrap(),
+        cam.to_str().unwrap(),
+        rig.to_str().unwrap(),
+    );
+    let res = out.join("results");
+    let (code, _, err) = common::tracker(&[
+        "analyse",
+        v,
+        "--calib",
+        c,
+        "--rig",
+        r,
+        "--out",
+        res.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(code == Some(0) || code == Some(3), "{err}");
+    let analysed = std::fs::read_to_string(res.join("a15c18t135/angles.csv")).unwrap();
+    let truth = angles(&analysed, 0, 2);
+
+    // From the file, as fast as it decodes.
+    let (code, stdout, err) = common::tracker(&["live", v, "--calib", c, "--rig", r]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains(" 0 dropped"), "{err}");
+    let (worst, n) = worst_diff(&truth, &angles(&stdout, 1, 2));
+    eprintln!(
+        "file: {n} frames, worst {worst:.6} deg from analyse; {}",
+        err.lines().next().unwrap()
+    );
+    assert!(
+        n + 5 >= truth.len() && worst < 0.001,
+        "{n} frames, worst {worst}"
+    );
+
+    // Through stdin at the run's frame rate (ffmpeg -re), YUV 4:2:0, and
+    // over UDP on loopback.
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    sock.set_read_timeout(Some(std::time::Duration::from_secs(3)))
+        .unwrap();
+    let port = sock.local_addr().unwrap().port();
+    let udp = std::thread::spawn(move || {
+        let mut lines = Vec::new();
+        let mut buf = [0u8; 2048];
+        while let Ok(n) = sock.recv(&mut buf) {
+            lines.push(String::from_utf8_lossy(&buf[..n]).into_owned());
+        }
+        lines
+    });
+    let mut ff = Command::new("ffmpeg")
+        .args([
+            "-v", "error", "-re", "-i", v, "-f", "rawvideo", "-pix_fmt", "yuv420p", "-",
+        ])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let live = Command::new(env!("CARGO_BIN_EXE_tracker"))
+        .args([
+            "live", "-", "--size", "1280x720", "--fps", "30", "--pix", "yuv420p", "--json",
+        ])
+        .args([
+            "--udp",
+            &format!("127.0.0.1:{port}"),
+            "--calib",
+            c,
+            "--rig",
+            r,
+        ])
+        .args(["--out", out.join("live").to_str().unwrap()])
+        .stdin(ff.stdout.take().unwrap())
+        .output()
+        .unwrap();
+    assert!(ff.wait().unwrap().success());
+    let err = String::from_utf8_lossy(&live.stderr);
+    assert_eq!(live.status.code(), Some(0), "{err}");
+    assert!(err.contains(" 0 dropped"), "{err}");
+    let stdout = String::from_utf8_lossy(&live.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    let got: HashMap<usize, Option<f64>> = lines
+        .iter()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            (
+                v["frame"].as_u64().unwrap() as usize,
+                v["alpha_deg"].as_f64(),
+            )
+        })
+        .collect();
+    let (worst, n) = worst_diff(&truth, &got);
+    eprintln!(
+        "stdin: {n} frames, worst {worst:.6} deg from analyse; {}",
+        err.lines().next().unwrap()
+    );
+    assert!(
+        n + 5 >= truth.len() && worst < 0.001,
+        "{n} frames, worst {worst}"
+    );
+    assert!(out.join("live/angles.csv").is_file(), "the series is saved");
+    let received = udp.join().unwrap();
+    assert_eq!(received, lines, "UDP datagrams are stdout's lines");
+
+    // Stdin without a frame size: named, exit 2.
+    let (code, _, err) = common::tracker(&["live", "-", "--calib", c, "--rig", r]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--size"), "{err}");
+}
