@@ -91,6 +91,10 @@ pub(super) struct BenchArgs {
     /// runs' decode-only times (the ceiling).
     #[arg(long)]
     pub(super) campaign: Option<PathBuf>,
+    /// Also run `tracker live` on the 720p run played at 30 and 120
+    /// frames/s: latency p50, p99, max and drops.
+    #[arg(long)]
+    pub(super) live: bool,
 }
 
 #[derive(Parser)]
@@ -149,6 +153,11 @@ pub(super) struct LiveArgs {
     /// one is processed are dropped, as from a camera).
     #[arg(long)]
     pub(super) realtime: bool,
+    /// With --realtime, play the file this many times faster than its own
+    /// frame rate (4: a 30 frames/s file arrives at 120 frames/s); the
+    /// lines keep the file's times.
+    #[arg(long, default_value_t = 1.0)]
+    pub(super) speed: f64,
     /// JSON lines instead of CSV.
     #[arg(long)]
     pub(super) json: bool,

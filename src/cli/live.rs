@@ -109,12 +109,13 @@ fn reader(
     let src = tracker::source::Source::open(&a.source, a.fps)?;
     let dims = (src.info.width, src.info.height);
     let realtime = a.realtime;
+    let speed = a.speed;
     let (frames, _decoder) = src.start();
     std::thread::spawn(move || {
         let start = Instant::now();
         for mut f in frames {
             if realtime {
-                let due = start + Duration::from_secs_f64(f.t_s.max(0.0));
+                let due = start + Duration::from_secs_f64(f.t_s.max(0.0) / speed);
                 if let Some(wait) = due.checked_duration_since(Instant::now()) {
                     std::thread::sleep(wait);
                 }
@@ -140,7 +141,40 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((p * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1)]
 }
 
+/// What one live session saw.
+pub(super) struct Session {
+    t: Vec<f64>,
+    alpha: Vec<f64>,
+    /// Milliseconds from each frame's arrival to its line written, sorted.
+    latency: Vec<f64>,
+    dropped: usize,
+    rows: Vec<(usize, f64, tracker::tracking::LivePose)>,
+}
+
+impl Session {
+    /// Frames tracked, dropped, and the latency's p50, p99 and max.
+    pub(super) fn line(&self) -> String {
+        format!(
+            "{} frames tracked, {} dropped; latency p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+            self.rows.len(),
+            self.dropped,
+            percentile(&self.latency, 0.5),
+            percentile(&self.latency, 0.99),
+            self.latency.last().copied().unwrap_or(f64::NAN)
+        )
+    }
+}
+
 pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
+    let s = run(a, &mut std::io::stdout().lock())?;
+    summary(a, &s, quiet)
+}
+
+/// Runs a live session, writing its lines to `out`.
+pub(super) fn run(a: &LiveArgs, out: &mut dyn Write) -> Result<Session> {
+    if !(a.speed.is_finite() && a.speed > 0.0) {
+        bail!("--speed must be a positive factor, not {}", a.speed);
+    }
     if !(a.fps.is_finite() && a.fps > 0.0) {
         bail!(
             "--fps must be a positive number of frames per second, not {}",
@@ -170,7 +204,6 @@ pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     }
     let paced = a.realtime || a.source.as_os_str() == "-";
-    let mut out = std::io::stdout().lock();
     if !a.json {
         writeln!(out, "t_s,frame,alpha_deg,x_mm,y_mm,ok,latency_ms")?;
     }
@@ -232,37 +265,21 @@ pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
         alpha.push(p.alpha_deg);
         rows.push((f.index, f.t_s, p));
     }
-    drop(out);
-    summary(
-        a,
-        &t,
-        &alpha,
-        &mut latency,
-        dropped.load(Ordering::Relaxed),
-        &rows,
-        quiet,
-    )
+    latency.sort_by(f64::total_cmp);
+    Ok(Session {
+        t,
+        alpha,
+        latency,
+        dropped: dropped.load(Ordering::Relaxed),
+        rows,
+    })
 }
 
 /// The end: latency and drops, the cycles and class of what was seen, and
 /// the angle series saved.
-fn summary(
-    a: &LiveArgs,
-    t: &[f64],
-    alpha: &[f64],
-    latency: &mut [f64],
-    dropped: usize,
-    rows: &[(usize, f64, tracker::tracking::LivePose)],
-    quiet: bool,
-) -> Result<Exit> {
-    latency.sort_by(f64::total_cmp);
-    eprintln!(
-        "live: {} frames tracked, {dropped} dropped; latency p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
-        rows.len(),
-        percentile(latency, 0.5),
-        percentile(latency, 0.99),
-        latency.last().copied().unwrap_or(f64::NAN)
-    );
+fn summary(a: &LiveArgs, s: &Session, quiet: bool) -> Result<Exit> {
+    let (t, alpha, rows) = (&s.t, &s.alpha, &s.rows);
+    eprintln!("live: {}", s.line());
     let c = tracker::cycles::analyse(
         &tracker::cycles::Series { t, alpha },
         &tracker::protocol::Protocol::default(),
