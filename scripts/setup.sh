@@ -3,7 +3,8 @@
 # they are missing. Idempotent and quiet when everything is already there.
 set -euo pipefail
 
-packages=(libopencv-dev clang libclang-dev ffmpeg pkg-config fonts-dejavu-core poppler-utils)
+packages=(libopencv-dev clang libclang-dev ffmpeg pkg-config fonts-dejavu-core poppler-utils
+  libavcodec-dev libavformat-dev libavutil-dev)
 
 missing=()
 for p in "${packages[@]}"; do
