@@ -74,17 +74,12 @@ fn partial_plate(
     let layout = kinematics::layout(m);
     let mut best: Option<Partial> = None;
     for l in blobs.iter().filter(|b| b.kind == Kind::Line).filter(free) {
+        // The line's ends, either way round (one frame gives no hint of the
+        // plate's rotation).
+        let e = super::points::line_ends(l, map, m, &nalgebra::Matrix2::identity());
         for d in blobs.iter().filter(|b| b.kind == Kind::Dot).filter(free) {
-            let c = Vector2::new(l.x, l.y);
-            let (sn, co) = l.angle.sin_cos();
-            let (h, dir) = (0.25 * l.major, Vector2::new(co, sn));
-            let along = (map.to_plane(c + dir * h) - map.to_plane(c - dir * h)).normalize();
-            let half = 0.5 * (layout[3] - layout[2]).norm();
-            let centre = map.to_plane(c);
             for dot in 0..2 {
-                // The line's ends either way round, the dot as layout dot `dot`.
-                for sign in [1.0, -1.0] {
-                    let ends = [centre - along * half * sign, centre + along * half * sign];
+                for ends in [e, [e[1], e[0]]] {
                     let from = [layout[dot], layout[2], layout[3]];
                     let to = [map.to_plane(Vector2::new(d.x, d.y)), ends[0], ends[1]];
                     let (pose, residual) = kinematics::fit(&from, &to, mirror);

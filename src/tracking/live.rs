@@ -37,13 +37,7 @@ impl LiveGeometry {
         max_residual_mm: f64,
     ) -> Result<LiveGeometry> {
         let markers = rig.markers(rig_path)?.clone();
-        let info = crate::source::SourceInfo {
-            fps: 0.0,
-            frames: 0,
-            width,
-            height,
-        };
-        let (map, expected) = geometry(cam, cam_path, Path::new("-"), &info, &markers)?;
+        let (map, expected) = geometry(cam, cam_path, Path::new("-"), (width, height), &markers)?;
         Ok(LiveGeometry {
             map,
             expected,

@@ -676,7 +676,7 @@ fn geometry(
     cam: &CameraFile,
     cam_path: &Path,
     video: &Path,
-    info: &source::SourceInfo,
+    (width, height): (u32, u32),
     markers: &Markers,
 ) -> Result<(PlaneMap, Expected)> {
     let plane = cam.plane.clone().ok_or_else(|| {
@@ -685,13 +685,13 @@ fn geometry(
             "this calibration has no motion plane (no reference board was found when calibrating)",
         )
     })?;
-    if (info.width, info.height) != (cam.image_width, cam.image_height) {
+    if (width, height) != (cam.image_width, cam.image_height) {
         return Err(Error::bad_file(
             video,
             format!(
                 "frames are {}x{} but the calibration {} is for {}x{}",
-                info.width,
-                info.height,
+                width,
+                height,
                 cam_path.display(),
                 cam.image_width,
                 cam.image_height
@@ -702,10 +702,7 @@ fn geometry(
         intr: cam.intrinsics,
         plane,
     };
-    let scale = map.scale_at(Vector2::new(
-        info.width as f64 / 2.0,
-        info.height as f64 / 2.0,
-    ));
+    let scale = map.scale_at(Vector2::new(width as f64 / 2.0, height as f64 / 2.0));
     let expected = Expected {
         dot_radius: 0.5 * markers.top.dot_diameter_mm * scale,
         line_length: (Vector2::from(markers.top.line[0]) - Vector2::from(markers.top.line[1]))
@@ -714,13 +711,13 @@ fn geometry(
         line_width: markers.top.line_width_mm * scale,
     };
     let dot = 2.0 * expected.dot_radius;
-    if !(dot.is_finite() && dot >= 1.0 && dot <= info.width as f64 / 4.0) {
+    if !(dot.is_finite() && dot >= 1.0 && dot <= width as f64 / 4.0) {
         return Err(Error::bad_file(
             cam_path,
             format!(
                 "its motion plane puts the rig's {} mm dots at {dot:.1} px across in {}x{} frames: \
                  the plane or the focal length is wrong (or this is another camera's file)",
-                markers.top.dot_diameter_mm, info.width, info.height
+                markers.top.dot_diameter_mm, width, height
             ),
         ));
     }
@@ -740,7 +737,7 @@ pub fn analyse(
     let markers = rig.markers(rig_path)?;
     let src = Source::open(video, opts.stills_fps)?;
     let info = src.info.clone();
-    let (map, expected) = geometry(cam, cam_path, video, &info, markers)?;
+    let (map, expected) = geometry(cam, cam_path, video, (info.width, info.height), markers)?;
     let start = std::time::Instant::now();
     let (rx, handle) = src.start();
     let mut tracker = Tracker::new(&map, markers, expected);
@@ -839,13 +836,8 @@ pub fn inspect_frame(
     rig_path: &Path,
 ) -> Result<Inspection> {
     let markers = rig.markers(rig_path)?;
-    let info = source::SourceInfo {
-        fps: 0.0,
-        frames: 1,
-        width: frame.cols() as u32,
-        height: frame.rows() as u32,
-    };
-    let (map, expected) = geometry(cam, cam_path, video, &info, markers)?;
+    let size = (frame.cols() as u32, frame.rows() as u32);
+    let (map, expected) = geometry(cam, cam_path, video, size, markers)?;
     Ok(inspect::inspect(&gray(frame)?, &map, markers, expected))
 }
 

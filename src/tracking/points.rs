@@ -83,7 +83,8 @@ pub(super) fn plate_rows(
     to_p: &Rigid,
     hint: &Matrix2<f64>,
 ) -> [MarkerRow; 4] {
-    let mut rows: [MarkerRow; 4] = std::array::from_fn(|k| none_found(frame)[first + k]);
+    let blank = none_found(frame);
+    let mut rows: [MarkerRow; 4] = std::array::from_fn(|k| blank[first + k]);
     let mut put = |k: usize, q: Vector2<f64>, uv: Vector2<f64>| {
         let p = to_p.apply(q);
         rows[k] = MarkerRow {
@@ -169,7 +170,8 @@ pub(super) fn point_variance(fits: &[Option<PlateFit>]) -> Vec<f64> {
 
 /// The covariance of a plate fit's angle (rad) and translation (mm, board
 /// frame): the larger of the blobs' pixel noise propagated through the fit
-/// (`fit_covariance`) and `point_var` on every fit coordinate.
+/// (`fit_covariance`) and `point_var` on every fit coordinate, both through
+/// the fit's Jacobian, computed once.
 pub(super) fn pose_covariance(
     fit: &PlateFit,
     map: &PlaneMap,
@@ -177,8 +179,8 @@ pub(super) fn pose_covariance(
     mirror: bool,
     point_var: f64,
 ) -> Matrix3<f64> {
-    let noise = fit_covariance(fit, map, m, mirror);
     let g = kinematics::fit_jacobian(&kinematics::layout(m), &fit.pose, mirror);
+    let noise = fit_covariance(fit, map, &g);
     let c = &g * g.transpose() * point_var;
     let spread = Matrix3::from_fn(|i, j| c[(i, j)]);
     if spread[(0, 0)] > noise[(0, 0)] {
@@ -228,7 +230,7 @@ pub(super) fn base_covariance(
 /// frame) from its blobs' noise: each dot centre's covariance and the
 /// line's centre and direction mapped into the plane, then through the
 /// rigid fit's Jacobian.
-fn fit_covariance(fit: &PlateFit, map: &PlaneMap, m: &PlateMarkers, mirror: bool) -> Matrix3<f64> {
+fn fit_covariance(fit: &PlateFit, map: &PlaneMap, g: &DMatrix<f64>) -> Matrix3<f64> {
     let mut cq = DMatrix::<f64>::zeros(8, 8);
     for k in 0..2 {
         let b = &fit.blobs[k];
@@ -255,7 +257,6 @@ fn fit_covariance(fit: &PlateFit, map: &PlaneMap, m: &PlateMarkers, mirror: bool
         cq.view_mut((2 * i, 2 * j), (2, 2))
             .copy_from(&(cc + turn * sign));
     }
-    let g = kinematics::fit_jacobian(&kinematics::layout(m), &fit.pose, mirror);
-    let c = &g * cq * g.transpose();
+    let c = g * cq * g.transpose();
     Matrix3::from_fn(|i, j| c[(i, j)])
 }
