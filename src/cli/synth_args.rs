@@ -81,7 +81,8 @@ pub(super) struct SynthArgs {
     #[arg(long, default_value_t = 20)]
     pub(super) handheld: usize,
     /// Where each run's class, peak and held angle come from: the physics
-    /// model (calibrated preset) or a table.
+    /// model (its parameters from --preset, --model-file and --set) or a
+    /// table.
     #[arg(long, value_enum, default_value = "model")]
     pub(super) responses: Responses,
     /// Response table (run,class,peak_deg,held_deg) for --responses table
@@ -94,6 +95,17 @@ pub(super) struct SynthArgs {
     /// Seed of every random draw (lead-ins, sides, noise, poses).
     #[arg(long, default_value_t = 1)]
     pub(super) seed: u64,
+    /// --responses model: the model's preset, calibrated or literal
+    /// (`--preset` here is the camera's).
+    #[arg(long, default_value = "calibrated")]
+    pub(super) model_preset: String,
+    /// --responses model: override a model parameter, NAME=VALUE (SI
+    /// units), repeatable; recorded in truth/model.toml.
+    #[arg(long = "set")]
+    pub(super) sets: Vec<String>,
+    /// --responses model: TOML file of NAME = VALUE model parameters.
+    #[arg(long)]
+    pub(super) model_file: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -133,8 +145,18 @@ impl SynthArgs {
                 .map(|r| RunParams::parse(r))
                 .collect::<tracker::Result<_>>()?
         };
+        let model = tracker::model::ModelParams::compose(
+            &self.model_preset,
+            self.model_file.as_deref(),
+            &self.sets,
+        )?
+        .0;
+        let model_given = !self.sets.is_empty() || self.model_file.is_some();
+        if model_given && (self.responses == Responses::Table || self.table.is_some()) {
+            bail!("--set and --model-file choose the model of --responses model; the responses here come from a table");
+        }
         let from = match (self.responses, &self.table) {
-            (Responses::Model, None) => synth::Responses::Model,
+            (Responses::Model, None) => synth::Responses::Model(model),
             (_, table) => synth::Responses::Table(table.clone()),
         };
         if !(self.fps.is_finite() && self.fps > 0.0) {
@@ -196,6 +218,7 @@ impl SynthArgs {
                 [f, n] => Some((*f, *n)),
                 _ => bail!("--occlude: expected FIRST,COUNT"),
             },
+            model: matches!(from, synth::Responses::Model(_)).then_some(model),
         })
     }
 }

@@ -129,6 +129,11 @@ pub(super) fn onset(s: &Series, t0: f64, within: f64, sign: f64, thr: f64) -> Op
     // The quadratic start holds for the first part of the swing only.
     let swing = sign * (s.median(cross + 0.3, cross + 0.6) - before);
     let upto = (10.0 * thr).min(0.3 * swing);
+    // Timing the onset needs two samples on the quadratic start; a swing
+    // faster than the frame rate (a snap at 12 fps) has none to fit.
+    if win[i..].iter().take_while(|p| dep(p) < upto).count() < 2 {
+        return None;
+    }
     let mut pts: Vec<(f64, f64)> = s
         .window(cross - 4.5 * dt, cross)
         .iter()

@@ -168,6 +168,17 @@ impl ModelParams {
         self.validate().map_err(Error::BadValue)
     }
 
+    /// Every parameter as `name = value` lines under a comment header: a
+    /// file `--model-file` reads back whatever the preset.
+    pub fn to_toml(&self, header: &str) -> String {
+        let mut text: String = header.lines().map(|l| format!("# {l}\n")).collect();
+        let values = serde_json::to_value(self).expect("serialises");
+        for (k, v) in values.as_object().expect("a struct") {
+            text += &format!("{k} = {v}\n");
+        }
+        text
+    }
+
     /// Overrides parameters from a TOML file of `name = value` lines.
     pub fn apply_file(&mut self, path: &Path) -> Result<()> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;

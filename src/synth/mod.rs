@@ -63,8 +63,8 @@ pub fn model_response(p: &crate::model::ModelParams, params: &RunParams) -> Resu
 /// Where the synthetic runs' responses come from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Responses {
-    /// The physics model's prediction (calibrated preset) per run.
-    Model,
+    /// The physics model's prediction per run, with these parameters.
+    Model(crate::model::ModelParams),
     /// A response table: the shipped one (None) or a file.
     Table(Option<PathBuf>),
 }
@@ -72,18 +72,15 @@ pub enum Responses {
 /// The runs to synthesise: each design with its response.
 pub fn run_specs(params: &[RunParams], from: &Responses) -> Result<Vec<RunSpec>> {
     match from {
-        Responses::Model => {
-            let model = crate::model::ModelParams::preset(crate::model::Preset::Calibrated);
-            params
-                .iter()
-                .map(|p| {
-                    Ok(RunSpec {
-                        params: *p,
-                        response: model_response(&model, p)?,
-                    })
+        Responses::Model(model) => params
+            .iter()
+            .map(|p| {
+                Ok(RunSpec {
+                    params: *p,
+                    response: model_response(model, p)?,
                 })
-                .collect()
-        }
+            })
+            .collect(),
         Responses::Table(file) => {
             let table = match file {
                 Some(f) => ResponseTable::load(f)?,
@@ -189,6 +186,9 @@ pub struct Options {
     /// Frames during which the top plate's left dot is covered (occlusion
     /// test): first frame and count.
     pub occlude: Option<(usize, usize)>,
+    /// The model the responses came from, if they did: written as
+    /// truth/model.toml.
+    pub model: Option<crate::model::ModelParams>,
 }
 
 impl Default for Options {
@@ -211,6 +211,7 @@ impl Default for Options {
             handheld: 0,
             seed: 1,
             occlude: None,
+            model: None,
         }
     }
 }
@@ -375,6 +376,12 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
     let runs_csv = out.join("truth/runs.csv");
     io::write_csv(&mut df, &runs_csv)?;
     written.push(runs_csv);
+    if let Some(model) = &opts.model {
+        let path = out.join("truth/model.toml");
+        let header = "The model parameters the synthetic runs' responses came from (SI units).";
+        io::write_bytes(&path, model.to_toml(header).as_bytes())?;
+        written.push(path);
+    }
     Ok(written)
 }
 

@@ -94,10 +94,7 @@ impl<'a> Live<'a> {
             let y = |p: usize| (0..3).map(|k| tr[3 * p + k].last.y).sum::<f64>();
             self.base_plate = if y(0) >= y(1) { 0 } else { 1 };
         }
-        let mut found = self.tracker.step(&img);
-        for plate in 0..2 {
-            self.tracker.reacquire(&img, plate, index, &mut found);
-        }
+        let found = self.tracker.track(&img, index);
         let (map, m, mirror) = (&self.geo.map, &self.geo.markers, self.tracker.mirror);
         let plate = |p: usize| -> Option<[crate::detection::Blob; 3]> {
             Some([found[3 * p]?, found[3 * p + 1]?, found[3 * p + 2]?])

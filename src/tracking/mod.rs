@@ -401,15 +401,33 @@ impl<'a> Tracker<'a> {
             self.pending.push(blank);
             return;
         }
-        let mut found = self.step(img);
-        for plate in 0..2 {
-            self.reacquire(img, plate, blank.frame, &mut found);
-        }
+        let found = self.track(img, blank.frame);
         let row = Row {
             markers_found: found.iter().filter(|f| f.is_some()).count() as u32,
             ..blank
         };
         self.measured.push(Measured { row, blobs: found });
+    }
+
+    /// The markers of frame `index` once acquired: each tracked in its
+    /// window, a plate whose layout broke dropped, a lost plate
+    /// re-acquired.
+    fn track(&mut self, img: &Gray, index: usize) -> [Option<Blob>; 6] {
+        let mut found = self.step(img);
+        for plate in 0..2 {
+            let broken = !self.consistent(plate, &found);
+            if broken {
+                // Two tracks on one blob, or one on a stray: the plate is
+                // lost, whatever the windows found.
+                let tr = self.tracks.as_mut().expect("acquired");
+                for k in 0..3 {
+                    found[plate * 3 + k] = None;
+                    tr[plate * 3 + k].missing = tr[plate * 3 + k].missing.max(3);
+                }
+            }
+            self.reacquire(img, plate, index, broken, &mut found);
+        }
+        found
     }
 
     /// Finds both plates by shape in the whole frame and starts their
@@ -496,13 +514,51 @@ impl<'a> Tracker<'a> {
         found
     }
 
+    /// Whether the markers found for `plate` keep its layout: the
+    /// distances between its dots and its line's centre, in the plane,
+    /// within 15 % (at least a dot's diameter) of the rig file's. A fast
+    /// swing can pull both dot windows onto one dot; this catches it.
+    fn consistent(&self, plate: usize, found: &[Option<Blob>; 6]) -> bool {
+        let m = if plate == 0 {
+            &self.markers.base
+        } else {
+            &self.markers.top
+        };
+        let v = |p: [f64; 2]| Vector2::new(p[0], p[1]);
+        let layout = [
+            v(m.dots[0]),
+            v(m.dots[1]),
+            (v(m.line[0]) + v(m.line[1])) / 2.0,
+        ];
+        let seen: Vec<Option<Vector2<f64>>> = (0..3)
+            .map(|k| found[plate * 3 + k].map(|b| self.map.to_plane(Vector2::new(b.x, b.y))))
+            .collect();
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            if let (Some(a), Some(b)) = (seen[i], seen[j]) {
+                let want = (layout[i] - layout[j]).norm();
+                if ((a - b).norm() - want).abs() > (0.15 * want).max(m.dot_diameter_mm) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
     /// Re-acquires a plate lost for three frames or more by a whole-frame
-    /// search (every fifth frame), never taking the other plate's markers
-    /// (the layouts may be congruent).
-    fn reacquire(&mut self, img: &Gray, plate: usize, index: usize, found: &mut [Option<Blob>; 6]) {
+    /// search (every fifth frame, or at once when its layout just broke),
+    /// never taking the other plate's markers (the layouts may be
+    /// congruent).
+    fn reacquire(
+        &mut self,
+        img: &Gray,
+        plate: usize,
+        index: usize,
+        broken: bool,
+        found: &mut [Option<Blob>; 6],
+    ) {
         let tr = self.tracks.as_mut().expect("acquired");
         let lost = (0..3).any(|k| tr[plate * 3 + k].missing >= 3);
-        if !lost || !index.is_multiple_of(5) {
+        if !lost || !(broken || index.is_multiple_of(5)) {
             return;
         }
         let blobs = detection::find_all(img, &self.expected, &mut self.scratch);
