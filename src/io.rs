@@ -213,6 +213,21 @@ pub fn read_csv(path: &Path) -> Result<DataFrame> {
         })
 }
 
+/// Reads a table written by `write_table`: Parquet by its extension,
+/// else CSV.
+pub fn read_table(path: &Path) -> Result<DataFrame> {
+    if path.extension().is_some_and(|e| e == "parquet") {
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        return ParquetReader::new(file)
+            .finish()
+            .map_err(|source| Error::Table {
+                path: path.to_path_buf(),
+                source,
+            });
+    }
+    read_csv(path)
+}
+
 /// A column's values as floats (None where missing), or an error naming
 /// the file and the column.
 fn float_values(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<Option<f64>>> {

@@ -55,6 +55,34 @@ fn default_beam() -> f64 {
     110.0
 }
 
+/// The compliance experiment's rope (README, "Compliance"): it pulls
+/// the top plate from a point on it towards a fixed pulley, and a load
+/// cell measures its force.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rope {
+    /// Where the rope is tied to the top plate, in T (mm).
+    pub attach_mm: [f64; 2],
+    /// The pulley the rope runs over, fixed, in P (mm).
+    pub pulley_mm: [f64; 2],
+    /// The top plate's centre of mass, in T (mm): the moment is taken
+    /// about it.
+    pub centre_of_mass_mm: [f64; 2],
+}
+
+impl Default for Rope {
+    /// The synthetic rig's rope: tied at the top plate's left edge at the
+    /// upper pivots' height, running down beside the left roll; the centre
+    /// of mass half a plate height above the beam's tip (MODEL.md).
+    fn default() -> Rope {
+        Rope {
+            attach_mm: [-28.0, 15.0],
+            pulley_mm: [-52.0, -60.0],
+            centre_of_mass_mm: [0.0, 7.5],
+        }
+    }
+}
+
 /// A whole rig file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -63,6 +91,9 @@ pub struct Rig {
     pub boards: Vec<Board>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub markers: Option<Markers>,
+    /// The compliance rope, for `tracker compliance`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rope: Option<Rope>,
 }
 
 impl Default for Rig {
@@ -105,6 +136,7 @@ impl Default for Rig {
                 base: plate(-1.0),
                 top,
             }),
+            rope: None,
         }
     }
 }

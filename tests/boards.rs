@@ -67,6 +67,7 @@ fn measure(rig: &Rig, i: usize, (w, h, px): &(usize, usize, Vec<u8>)) -> (f64, V
     let one = Rig {
         boards: vec![rig.boards[i].clone()],
         markers: None,
+        rope: None,
     };
     let m = common::mat(px, *w, *h);
     let views = find_boards(&m, &one, &Refine::default()).unwrap();

@@ -272,6 +272,12 @@ fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
     let setup = match &a.action {
         None => &a.setup,
         Some(ModelAction::Grid { setup, .. }) | Some(ModelAction::Optimise { setup, .. }) => setup,
+        Some(ModelAction::Fit {
+            campaign,
+            free,
+            common,
+            out,
+        }) => return fit_cmd(campaign, free, common, out.as_deref(), quiet),
     };
     let (p, preset) = setup.common.params()?;
     let out = &setup.out;
@@ -314,7 +320,78 @@ fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
         Some(action @ ModelAction::Optimise { .. }) => {
             print!("{}", model::optimise(&p, &action.search()?).describe());
         }
+        Some(ModelAction::Fit { .. }) => unreachable!("handled above"),
     }
+    Ok(())
+}
+
+/// `tracker model fit`: the fit, its tables, fitted.toml and the figure.
+fn fit_cmd(
+    campaign: &std::path::Path,
+    free: &str,
+    common: &model_args::ModelCommon,
+    out: Option<&std::path::Path>,
+    quiet: bool,
+) -> Result<()> {
+    use tracker::model::{self, fit};
+    let (start, _) = common.params()?;
+    let free = fit::parse_free(free, &start)?;
+    let observed = fit::observations(campaign)?;
+    let out = match out {
+        Some(o) => o.to_path_buf(),
+        None => campaign
+            .parent()
+            .unwrap_or(std::path::Path::new("."))
+            .join("fit"),
+    };
+    let clock = std::time::Instant::now();
+    let result = fit::fit(&start, &free, &observed)?;
+    let secs = clock.elapsed().as_secs_f64();
+    print!("{}", result.describe());
+    println!("fit: {secs:.1} s");
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut inputs = vec![campaign];
+    if let Some(f) = &common.model_file {
+        inputs.push(f);
+    }
+    result.write(&out, secs, &tracker::io::Provenance::new(&inputs, None))?;
+    let distinct = |f: fn(&fit::Observed) -> f64| {
+        let mut v: Vec<f64> = result.runs.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    let (a, t, c) = (
+        distinct(|o| o.params.a_mm),
+        distinct(|o| o.params.t_mm),
+        distinct(|o| o.params.c_mm),
+    );
+    let range = (c[0], c[c.len() - 1]);
+    let curves = |p| model::plateau_curves(p, &a, &t, range, 24);
+    let points: Vec<tracker::report::Plateau> = result
+        .runs
+        .iter()
+        .map(|o| tracker::report::Plateau {
+            a_mm: o.params.a_mm,
+            c_mm: o.params.c_mm,
+            t_mm: o.params.t_mm,
+            deg: o.plateau_deg,
+            sd_deg: o.sd_deg,
+        })
+        .collect();
+    tracker::report::fit_figure(
+        &out.join("fit_peak_vs_c"),
+        &points,
+        &curves(&result.start),
+        &curves(&result.fitted),
+    )?;
+    log(
+        quiet,
+        &format!(
+            "wrote {0}/fit.json, {0}/fit_runs.{{parquet,csv}}, {0}/fitted.toml, {0}/fit_peak_vs_c.{{png,svg}}",
+            out.display()
+        ),
+    );
     Ok(())
 }
 

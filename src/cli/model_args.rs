@@ -56,6 +56,25 @@ pub(super) enum ModelAction {
         #[arg(long, value_delimiter = ',', default_value = "1.35,1.40,1.45,1.50")]
         t: Vec<f64>,
     },
+    /// Fit model parameters to a campaign's measured plateaus and held
+    /// angles (weighted least squares), with standard errors and
+    /// correlations; writes fitted.toml for --model-file.
+    Fit {
+        /// The campaign table, campaign.parquet or campaign.csv as batch
+        /// writes it.
+        campaign: PathBuf,
+        /// Parameters to fit, comma-separated: NAME, or NAME=LO:HI (SI
+        /// units; default bounds a quarter to four times the start), e.g.
+        /// kappa,E_B=1e9:3e9,l_cr.
+        #[arg(long)]
+        free: String,
+        /// The starting model.
+        #[command(flatten)]
+        common: ModelCommon,
+        /// Output folder (default: fit/ beside the campaign table).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Search for the largest reversible peak within limits.
     Optimise {
         #[command(flatten)]

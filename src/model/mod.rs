@@ -6,6 +6,7 @@
 //! at the interface millimetres, volts and RIG.md's bending angle
 //! alpha = -theta in degrees.
 
+pub mod fit;
 mod params;
 mod solver;
 mod text;
@@ -421,4 +422,56 @@ pub fn optimise(p: &ModelParams, s: &Search) -> Optimum {
         binding,
         designs: designs.len(),
     }
+}
+
+/// One point of the moment-angle curve at 0 V.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct MomentPoint {
+    /// Bending angle held (degrees, RIG.md's sign).
+    pub alpha_deg: f64,
+    /// Moment on the top plate that holds it there (N m, counter-clockwise
+    /// positive like alpha): the energy's slope in the angle, with the
+    /// beam's shape free.
+    pub moment_nm: f64,
+}
+
+/// The moment needed to hold each angle of `alphas` (degrees, in order)
+/// at 0 V: the energy minimised over the beam's shape with the tip angle
+/// held, followed from one angle to the next. This is the curve a
+/// displacement-controlled rope traces, negative stiffness included.
+pub fn moment_curve(
+    p: &ModelParams,
+    d: &RunParams,
+    alphas: &[f64],
+) -> Result<Vec<MomentPoint>, ModelError> {
+    let name = d.name();
+    if let Err(m) = p.validate() {
+        return Err(ModelError::NonPhysical(name, m));
+    }
+    let sys = System::new(p, d.a_mm, d.c_mm, d.t_mm, [0.0, 0.0]);
+    let n = p.segments;
+    let mut phi: Option<DVector<f64>> = None;
+    let mut out = Vec::with_capacity(alphas.len());
+    for &alpha in alphas {
+        let theta = -alpha.to_radians();
+        // From the previous shape, the tip turned to the new angle with the
+        // rest of the shape shifted in proportion; the first from MODEL.md's
+        // starting shape.
+        let start = match &phi {
+            Some(prev) => {
+                let dt = theta - prev[n - 1];
+                DVector::from_fn(n, |k, _| prev[k] + dt * (k + 1) as f64 / n as f64)
+            }
+            None => sys.start_shape(theta),
+        };
+        let held = sys
+            .minimise_held(start)
+            .ok_or_else(|| ModelError::NoConvergence(name.clone(), 0.0))?;
+        out.push(MomentPoint {
+            alpha_deg: alpha,
+            moment_nm: -sys.eval(&held).grad[n - 1],
+        });
+        phi = Some(held);
+    }
+    Ok(out)
 }

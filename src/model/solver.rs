@@ -258,10 +258,36 @@ impl<'a> System<'a> {
     /// positive definite; elsewhere the eigen-decomposition with absolute
     /// eigenvalues, so that saddles repel; a backtracking line search on the
     /// energy. Returns the minimum, or `None` if it does not converge.
-    pub fn minimise(&self, mut phi: DVector<f64>) -> Option<DVector<f64>> {
+    pub fn minimise(&self, phi: DVector<f64>) -> Option<DVector<f64>> {
+        self.descend(phi, false)
+    }
+
+    /// The same descent with the tip angle held at its value in `phi`
+    /// (the shape's other angles free): the beam a moment at the top plate
+    /// holds there. The moment is the energy's slope in the tip angle,
+    /// `eval(..).grad[n - 1]` at the result.
+    pub fn minimise_held(&self, phi: DVector<f64>) -> Option<DVector<f64>> {
+        self.descend(phi, true)
+    }
+
+    /// The energy, gradient and Hessian with the tip angle held: its
+    /// gradient entry zero and its Hessian row and column decoupled.
+    fn eval_held(&self, phi: &DVector<f64>, hold: bool) -> Eval {
+        let mut ev = self.eval(phi);
+        if hold {
+            let n = self.n() - 1;
+            ev.grad[n] = 0.0;
+            ev.hess.row_mut(n).fill(0.0);
+            ev.hess.column_mut(n).fill(0.0);
+            ev.hess[(n, n)] = self.ei / self.h();
+        }
+        ev
+    }
+
+    fn descend(&self, mut phi: DVector<f64>, hold: bool) -> Option<DVector<f64>> {
         let tol = 1e-10 * self.ei / self.h();
         for _ in 0..300 {
-            let ev = self.eval(&phi);
+            let ev = self.eval_held(&phi, hold);
             let gnorm = ev.grad.norm();
             let chol = ev.hess.clone().cholesky();
             if gnorm < tol {
@@ -305,7 +331,9 @@ impl<'a> System<'a> {
                 let e = self.energy(&trial);
                 if e.is_finite()
                     && (e <= ev.energy + 1e-4 * t * slope
-                        || (chol.is_some() && t == 1.0 && self.eval(&trial).grad.norm() < gnorm))
+                        || (chol.is_some()
+                            && t == 1.0
+                            && self.eval_held(&trial, hold).grad.norm() < gnorm))
                 {
                     phi = trial;
                     accepted = true;

@@ -15,7 +15,24 @@ use std::path::Path;
 /// t_B by class with the threshold angle per t_B, and measured against
 /// predicted.
 pub fn campaign_figures(out: &Path, rows: &[RunSummary], curves: &[ModelCurve]) -> Result<()> {
-    write_figure(&out.join("peak_vs_c"), &PeakVsC { rows, curves })?;
+    let points: Vec<Plateau> = rows
+        .iter()
+        .map(|r| Plateau {
+            a_mm: r.a_mm,
+            c_mm: r.c_mm,
+            t_mm: r.t_mm,
+            deg: r.plateau(),
+            sd_deg: r.plateau_sd(),
+        })
+        .collect();
+    write_figure(
+        &out.join("peak_vs_c"),
+        &PeakVsC {
+            title: "plateau angle against c: measured and model",
+            points: &points,
+            curves: &[("model (quasi-static)", curves, false)],
+        },
+    )?;
     write_figure(&out.join("peak_vs_t"), &PeakVsT(rows))?;
     write_figure(
         &out.join("measured_vs_predicted"),
@@ -23,9 +40,44 @@ pub fn campaign_figures(out: &Path, rows: &[RunSummary], curves: &[ModelCurve]) 
     )
 }
 
+/// One run's measured plateau, as the plateau-against-c figure draws it.
+#[derive(Debug, Clone, Copy)]
+pub struct Plateau {
+    pub a_mm: f64,
+    pub c_mm: f64,
+    pub t_mm: f64,
+    pub deg: f64,
+    /// The error bar's half height (NaN: none).
+    pub sd_deg: f64,
+}
+
+/// The plateau-against-c figure of a model fit (the paper's figure 14):
+/// the measured points, the starting model's curves dashed and the
+/// fitted model's solid.
+pub fn fit_figure(
+    stem: &Path,
+    points: &[Plateau],
+    start: &[ModelCurve],
+    fitted: &[ModelCurve],
+) -> Result<()> {
+    write_figure(
+        stem,
+        &PeakVsC {
+            title: "plateau angle against c: measured, model before and after the fit",
+            points,
+            curves: &[
+                ("model before the fit", start, true),
+                ("model fitted", fitted, false),
+            ],
+        },
+    )
+}
+
+/// Plateau against c; each curve set is (legend label, curves, dashed).
 struct PeakVsC<'a> {
-    rows: &'a [RunSummary],
-    curves: &'a [ModelCurve],
+    title: &'a str,
+    points: &'a [Plateau],
+    curves: &'a [(&'a str, &'a [ModelCurve], bool)],
 }
 
 /// Classes in the order every figure lists them.
@@ -66,22 +118,25 @@ impl Figure for PeakVsC<'_> {
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> std::result::Result<(), String> {
-        let ts = distinct(self.rows, |r| r.t_mm);
-        let as_ = distinct(self.rows, |r| r.a_mm);
-        let cs = distinct(self.rows, |r| r.c_mm);
+        let axis = |f: fn(&Plateau) -> f64| {
+            let mut v: Vec<f64> = self.points.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+            v
+        };
+        let ts = axis(|p| p.t_mm);
+        let as_ = axis(|p| p.a_mm);
+        let cs = axis(|p| p.c_mm);
         let (cmin, cmax) = (
             cs.first().copied().unwrap_or(18.0) - 1.0,
             cs.last().copied().unwrap_or(30.0) + 1.0,
         );
+        let all_curves = || self.curves.iter().flat_map(|c| c.1.iter());
         let ymax = self
-            .rows
+            .points
             .iter()
-            .map(|r| (r.plateau() + r.plateau_sd().max(0.0)).max(r.model_plateau()))
-            .chain(
-                self.curves
-                    .iter()
-                    .flat_map(|c| c.points.iter().map(|p| p.1)),
-            )
+            .map(|p| p.deg + p.sd_deg.max(0.0))
+            .chain(all_curves().flat_map(|c| c.points.iter().map(|p| p.1)))
             .filter(|x| x.is_finite())
             .fold(1.0, f64::max)
             * 1.1;
@@ -95,10 +150,14 @@ impl Figure for PeakVsC<'_> {
             BLACK,
             Mark::Dot,
         ));
-        keys.push(Key::new("model (quasi-static)", GREY, Mark::Line));
-        let area = legend_band(root, "plateau angle against c: measured and model", &keys)?;
+        for (label, _, dash) in self.curves {
+            let mark = if *dash { Mark::Dashed } else { Mark::Line };
+            keys.push(Key::new(*label, GREY, mark));
+        }
+        let area = legend_band(root, self.title, &keys)?;
         let cols = if ts.len() > 1 { 2usize } else { 1 };
         let panels = area.split_evenly((ts.len().div_ceil(cols).max(1), cols));
+        let same = |x: f64, y: f64| (x - y).abs() < 1e-9;
         for (panel, t) in panels.iter().zip(&ts) {
             let mut chart = chart(
                 panel,
@@ -111,24 +170,28 @@ impl Figure for PeakVsC<'_> {
             )?;
             for (k, a) in as_.iter().enumerate() {
                 let colour = series(k);
-                for curve in self
-                    .curves
-                    .iter()
-                    .filter(|m| (m.a_mm - a).abs() < 1e-9 && (m.t_mm - t).abs() < 1e-9)
-                {
-                    chart
-                        .draw_series(LineSeries::new(
-                            curve.points.iter().copied(),
-                            colour.mix(0.6).stroke_width(2),
-                        ))
-                        .map_err(s)?;
+                for (_, curves, dash) in self.curves {
+                    for curve in curves
+                        .iter()
+                        .filter(|m| same(m.a_mm, *a) && same(m.t_mm, *t))
+                    {
+                        let style = colour.mix(0.6).stroke_width(2);
+                        let pts = curve.points.iter().copied();
+                        if *dash {
+                            chart
+                                .draw_series(DashedLineSeries::new(pts, 10, 6, style))
+                                .map_err(s)?;
+                        } else {
+                            chart.draw_series(LineSeries::new(pts, style)).map_err(s)?;
+                        }
+                    }
                 }
-                for r in self.rows.iter().filter(|r| {
-                    (r.t_mm - t).abs() < 1e-9
-                        && (r.a_mm - a).abs() < 1e-9
-                        && r.plateau().is_finite()
-                }) {
-                    point_with_bar(&mut chart, (r.c_mm, r.plateau()), r.plateau_sd(), colour)?;
+                for p in self
+                    .points
+                    .iter()
+                    .filter(|p| same(p.t_mm, *t) && same(p.a_mm, *a) && p.deg.is_finite())
+                {
+                    point_with_bar(&mut chart, (p.c_mm, p.deg), p.sd_deg, colour)?;
                 }
             }
         }

@@ -10,7 +10,7 @@ mod overlay;
 mod run;
 
 pub use calibration::{residuals_figure, Residuals};
-pub use campaign::{campaign_figures, campaign_html};
+pub use campaign::{campaign_figures, campaign_html, fit_figure, Plateau};
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
 pub use overlay::{inspection_png, write_overlay, CROSS_BGR};
 pub use run::{AngleFigure, ModelLevels};

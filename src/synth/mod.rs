@@ -429,10 +429,12 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
     let hand_rig = Rig {
         boards: vec![board.clone()],
         markers: None,
+        rope: None,
     };
     let empty = Rig {
         boards: Vec::new(),
         markers: None,
+        rope: None,
     };
     let bare = Scene {
         board_poses: Vec::new(),

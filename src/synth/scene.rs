@@ -279,6 +279,12 @@ impl Scene {
                 polys: marker_polys(&m.top, |p| img(to_p([p.x, p.y]))),
             });
         }
+        if let Some(rope) = &rig.rope {
+            out.push(Paint {
+                value: grey::CABLE,
+                polys: vec![band(&[to_p(rope.attach_mm), rope.pulley_mm], 0.8, img)],
+            });
+        }
         let start = to_p([-22.0, 31.0]);
         let cable = bezier(start, [start[0] - 30.0, start[1] + 40.0], [-90.0, 260.0]);
         out.push(Paint {

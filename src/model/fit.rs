@@ -1,0 +1,652 @@
+//! `tracker model fit`: chosen model parameters fitted to a measured
+//! campaign's plateaus and held angles by weighted least squares
+//! (Levenberg–Marquardt within bounds), with standard errors and
+//! correlations from the Jacobian at the optimum.
+//!
+//! The class enters as a penalty through the held angle, not as a
+//! constraint: the held angle is the class's continuous measure (zero for
+//! a mono-stable design, the second state's angle for a bi-stable one), so
+//! a parameter set that puts a run in the wrong class pays in proportion
+//! to how far its held angle is off. A hard constraint would cut the
+//! parameter space into pieces with edges where the Jacobian is undefined,
+//! and a single misjudged run would leave no feasible set at all.
+
+use super::{predict_all, ModelParams, Prediction};
+use crate::error::{Error, Result};
+use crate::params::RunParams;
+use crate::protocol::Stability;
+use nalgebra::{DMatrix, DVector};
+use std::path::Path;
+
+/// One run's measurement, as the campaign table gives it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observed {
+    pub run: String,
+    pub params: RunParams,
+    pub class: Stability,
+    /// Mean plateau magnitude of the sides measured (degrees).
+    pub plateau_deg: f64,
+    /// Mean held angle on the pushed side (degrees).
+    pub held_deg: f64,
+    /// Standard deviation of one run's plateau (activation spread and
+    /// measurement combined), NaN when the table has none.
+    pub sd_deg: f64,
+}
+
+/// A free parameter and its bounds (SI units, as MODEL.md names them).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Free {
+    pub name: String,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// The smallest standard deviation a run is weighted by (degrees): below
+/// it a run's weight would rest on noise the tracker does not resolve.
+pub const SD_FLOOR_DEG: f64 = 0.02;
+
+/// Correlation above which two free parameters are reported as not
+/// separately identified.
+pub const CORRELATION_WARN: f64 = 0.95;
+
+/// The fit's result.
+#[derive(Debug, Clone)]
+pub struct Fit {
+    pub start: ModelParams,
+    pub fitted: ModelParams,
+    pub free: Vec<Free>,
+    /// Fitted values and standard errors of the free parameters.
+    pub values: Vec<f64>,
+    pub std_errors: Vec<f64>,
+    /// Correlation matrix of the free parameters (row-major).
+    pub correlation: Vec<Vec<f64>>,
+    /// Runs used (the unclear ones are not).
+    pub runs: Vec<Observed>,
+    /// Runs left out, with why.
+    pub excluded: Vec<(String, String)>,
+    pub before: Vec<Prediction>,
+    pub after: Vec<Prediction>,
+    /// Whether each run's weights came from its own sd (else equal).
+    pub weighted: bool,
+    /// Weighted sum of squares divided by its degrees of freedom, at the
+    /// optimum.
+    pub reduced_chi2: f64,
+    pub iterations: usize,
+    /// Model evaluations of the whole campaign.
+    pub evaluations: usize,
+    pub warnings: Vec<String>,
+}
+
+/// Parses `--free`: `NAME` or `NAME=LO:HI`, comma-separated. Without
+/// bounds a parameter may move from a quarter to four times its start.
+pub fn parse_free(spec: &str, start: &ModelParams) -> Result<Vec<Free>> {
+    let values = serde_json::to_value(start).expect("serialises");
+    let map = values.as_object().expect("a struct");
+    let mut free: Vec<Free> = Vec::new();
+    for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let (name, bounds) = match item.split_once('=') {
+            Some((n, b)) => (n.trim(), Some(b)),
+            None => (item, None),
+        };
+        if matches!(name, "segments" | "n") {
+            return Err(Error::BadValue(format!(
+                "--free {name}: a whole number, not fitted"
+            )));
+        }
+        let Some(v) = map.get(name).and_then(|v| v.as_f64()) else {
+            return Err(Error::BadValue(format!(
+                "--free {name}: no such model parameter; the parameters are {}",
+                ModelParams::names().join(", ")
+            )));
+        };
+        if free.iter().any(|f| f.name == name) {
+            return Err(Error::BadValue(format!("--free {name}: given twice")));
+        }
+        let (lo, hi) = match bounds {
+            None if v > 0.0 => (v / 4.0, v * 4.0),
+            None => {
+                return Err(Error::BadValue(format!(
+                    "--free {name}: it starts at {v}, so it needs bounds: {name}=LO:HI"
+                )))
+            }
+            Some(b) => {
+                let parse = |s: &str| s.trim().parse::<f64>().ok().filter(|x| x.is_finite());
+                match b.split_once(':').map(|(l, h)| (parse(l), parse(h))) {
+                    Some((Some(l), Some(h))) if l < h => (l, h),
+                    _ => {
+                        return Err(Error::BadValue(format!(
+                            "--free {name}={b}: expected LO:HI with LO < HI, e.g. {name}={}:{}",
+                            v / 2.0,
+                            v * 2.0
+                        )))
+                    }
+                }
+            }
+        };
+        if !(lo..=hi).contains(&v) {
+            return Err(Error::BadValue(format!(
+                "--free {name}: its start {v} is outside its bounds {lo}:{hi}"
+            )));
+        }
+        free.push(Free {
+            name: name.to_string(),
+            lo,
+            hi,
+        });
+    }
+    if free.is_empty() {
+        return Err(Error::BadValue(
+            "--free: name at least one model parameter, e.g. --free kappa,E_B".into(),
+        ));
+    }
+    Ok(free)
+}
+
+/// The runs of a campaign table (`campaign.parquet` or `.csv`, as batch
+/// writes it).
+pub fn observations(path: &Path) -> Result<Vec<Observed>> {
+    use crate::io::{f64_column, f64_column_or_nan, read_table, str_column};
+    let df = read_table(path)?;
+    let runs = str_column(&df, "run", path)?;
+    let a = f64_column(&df, "a_mm", path)?;
+    let c = f64_column(&df, "c_mm", path)?;
+    let t = f64_column(&df, "t_mm", path)?;
+    let class = str_column(&df, "class", path)?;
+    let col = |n: &str| f64_column_or_nan(&df, n, path);
+    let (pl, pr) = (col("plateau_left_deg")?, col("plateau_right_deg")?);
+    let (hl, hr) = (col("held_left_deg")?, col("held_right_deg")?);
+    let sd = |n: &str| -> Result<Vec<f64>> {
+        Ok(if df.column(n).is_ok() {
+            col(n)?
+        } else {
+            vec![f64::NAN; df.height()]
+        })
+    };
+    let (sl, sr) = (sd("plateau_left_sd_deg")?, sd("plateau_right_sd_deg")?);
+    let (ml, mr) = (
+        sd("plateau_left_meas_sd_deg")?,
+        sd("plateau_right_meas_sd_deg")?,
+    );
+    let mean = |v: &[f64]| {
+        let f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        if f.is_empty() {
+            f64::NAN
+        } else {
+            f.iter().sum::<f64>() / f.len() as f64
+        }
+    };
+    (0..df.height())
+        .map(|i| {
+            let class = Stability::parse(&class[i]).ok_or_else(|| {
+                Error::bad_file(path, format!("row {}: unknown class '{}'", i + 1, class[i]))
+            })?;
+            // Per side: spread and measurement sd combined, as the
+            // campaign figures' error bars.
+            let side = |s: f64, m: f64| match (s.is_finite(), m.is_finite()) {
+                (true, true) => s.hypot(m),
+                (true, false) => s,
+                _ => m,
+            };
+            let sds = [side(sl[i], ml[i]), side(sr[i], mr[i])];
+            let sd2 = mean(&sds.map(|x| x * x));
+            Ok(Observed {
+                run: runs[i].clone(),
+                params: RunParams {
+                    a_mm: a[i],
+                    c_mm: c[i],
+                    t_mm: t[i],
+                },
+                class,
+                plateau_deg: mean(&[pl[i].abs(), pr[i].abs()]),
+                held_deg: mean(&[-hl[i], hr[i]]),
+                sd_deg: sd2.sqrt(),
+            })
+        })
+        .collect()
+}
+
+/// The free parameters' values in `p`.
+fn get(p: &ModelParams, free: &[Free]) -> Vec<f64> {
+    let v = serde_json::to_value(p).expect("serialises");
+    free.iter()
+        .map(|f| v[f.name.as_str()].as_f64().expect("a number"))
+        .collect()
+}
+
+/// `p` with the free parameters set to `x`.
+fn with(p: &ModelParams, free: &[Free], x: &[f64]) -> Option<ModelParams> {
+    let mut q = *p;
+    for (f, v) in free.iter().zip(x) {
+        q.set(&format!("{}={v:e}", f.name)).ok()?;
+    }
+    Some(q)
+}
+
+/// The campaign's weighted residuals under parameters `p`: each run's
+/// plateau, then each run's held angle, divided by its sd; None when a
+/// design has no prediction there.
+fn residuals(
+    p: &ModelParams,
+    runs: &[Observed],
+    sd: &[f64],
+) -> Option<(DVector<f64>, Vec<Prediction>)> {
+    let designs: Vec<RunParams> = runs.iter().map(|r| r.params).collect();
+    let preds: Vec<Prediction> = predict_all(p, &designs)
+        .into_iter()
+        .collect::<std::result::Result<_, _>>()
+        .ok()?;
+    let n = runs.len();
+    let mut r = DVector::zeros(2 * n);
+    for (i, (o, q)) in runs.iter().zip(&preds).enumerate() {
+        r[i] = (o.plateau_deg - q.peak_magnitude()) / sd[i];
+        r[n + i] = if o.held_deg.is_finite() {
+            (o.held_deg - q.held_magnitude()) / sd[i]
+        } else {
+            0.0
+        };
+    }
+    Some((r, preds))
+}
+
+/// Fits the free parameters of `start` to the runs. Scaled so that each
+/// free parameter is 1 at its start value; central differences for the
+/// Jacobian.
+pub fn fit(start: &ModelParams, free: &[Free], observed: &[Observed]) -> Result<Fit> {
+    let mut runs = Vec::new();
+    let mut excluded = Vec::new();
+    for o in observed {
+        if o.class == Stability::Unclear {
+            excluded.push((o.run.clone(), "class unclear".to_string()));
+        } else if !o.plateau_deg.is_finite() {
+            excluded.push((o.run.clone(), "no plateau measured".to_string()));
+        } else {
+            runs.push(o.clone());
+        }
+    }
+    let m = free.len();
+    let n_res = runs.len() + runs.iter().filter(|r| r.held_deg.is_finite()).count();
+    if n_res <= m {
+        return Err(Error::BadValue(format!(
+            "model fit: {} usable runs give {n_res} measurements for {m} free parameters; need more measurements than parameters",
+            runs.len()
+        )));
+    }
+    let weighted = runs.iter().all(|r| r.sd_deg.is_finite());
+    let sd: Vec<f64> = runs
+        .iter()
+        .map(|r| {
+            if weighted {
+                r.sd_deg.max(SD_FLOOR_DEG)
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let x0 = get(start, free);
+    let lo: Vec<f64> = free.iter().zip(&x0).map(|(f, s)| f.lo / s).collect();
+    let hi: Vec<f64> = free.iter().zip(&x0).map(|(f, s)| f.hi / s).collect();
+    let unscale =
+        |u: &DVector<f64>| -> Vec<f64> { u.iter().zip(&x0).map(|(a, s)| a * s).collect() };
+    let eval = |u: &DVector<f64>, evals: &mut usize| {
+        *evals += 1;
+        with(start, free, &unscale(u)).and_then(|p| residuals(&p, &runs, &sd))
+    };
+    let mut evals = 0;
+    let mut u = DVector::from_element(m, 1.0);
+    let (mut r, before) = eval(&u, &mut evals).ok_or_else(|| {
+        Error::BadValue("model fit: the starting parameters give no prediction for some run (see tracker model grid)".into())
+    })?;
+    let rows = r.len();
+    let jacobian = |u: &DVector<f64>, evals: &mut usize| -> Option<DMatrix<f64>> {
+        let mut j = DMatrix::zeros(rows, m);
+        for k in 0..m {
+            let h = 1e-4;
+            let (mut up, mut dn) = (u.clone(), u.clone());
+            up[k] = (u[k] + h).min(hi[k]);
+            dn[k] = (u[k] - h).max(lo[k]);
+            let (ru, _) = eval(&up, evals)?;
+            let (rd, _) = eval(&dn, evals)?;
+            j.set_column(k, &((ru - rd) / (up[k] - dn[k])));
+        }
+        Some(j)
+    };
+    let mut lambda = 1e-3;
+    let mut iterations = 0;
+    let mut cost = r.norm_squared();
+    let mut jac = jacobian(&u, &mut evals).ok_or_else(|| {
+        Error::BadValue("model fit: no prediction next to the starting parameters".into())
+    })?;
+    for _ in 0..100 {
+        iterations += 1;
+        let jtj = jac.transpose() * &jac;
+        let g = jac.transpose() * &r;
+        let mut improved = false;
+        for _ in 0..30 {
+            let mut a = jtj.clone();
+            for k in 0..m {
+                a[(k, k)] += lambda * jtj[(k, k)].max(1e-12);
+            }
+            let Some(step) = a.cholesky().map(|c| -c.solve(&g)) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let trial = DVector::from_fn(m, |k, _| (u[k] + step[k]).clamp(lo[k], hi[k]));
+            match eval(&trial, &mut evals) {
+                Some((rt, _)) if rt.norm_squared() < cost => {
+                    let moved = (&trial - &u).amax();
+                    u = trial;
+                    r = rt;
+                    let new_cost = r.norm_squared();
+                    let gain = cost - new_cost;
+                    cost = new_cost;
+                    lambda = (lambda / 3.0).max(1e-9);
+                    improved = gain > 1e-12 * cost.max(1e-30) && moved > 1e-9;
+                    break;
+                }
+                _ => lambda *= 4.0,
+            }
+        }
+        if !improved {
+            break;
+        }
+        jac = jacobian(&u, &mut evals).ok_or_else(|| {
+            Error::BadValue("model fit: no prediction next to the fitted parameters".into())
+        })?;
+    }
+    let (_, after) = eval(&u, &mut evals).expect("the accepted point evaluates");
+    let dof = (r.len() - m) as f64;
+    let reduced_chi2 = cost / dof;
+    let jtj = jac.transpose() * &jac;
+    let cov = jtj
+        .clone()
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(m, m, f64::NAN))
+        * reduced_chi2;
+    let values = unscale(&u);
+    let std_errors: Vec<f64> = (0..m).map(|k| cov[(k, k)].sqrt() * x0[k]).collect();
+    let correlation: Vec<Vec<f64>> = (0..m)
+        .map(|i| {
+            (0..m)
+                .map(|j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
+                .collect()
+        })
+        .collect();
+    let mut warnings = Vec::new();
+    for i in 0..m {
+        for j in i + 1..m {
+            let c = correlation[i][j];
+            if c.is_nan() || c.abs() > CORRELATION_WARN {
+                warnings.push(format!(
+                    "{} and {} are correlated {c:+.3}: the campaign does not tell them apart; fix one (or add designs that move them differently)",
+                    free[i].name, free[j].name
+                ));
+            }
+        }
+        let at = |b: f64| (u[i] - b).abs() <= 1e-6 * b.abs().max(1e-12);
+        if at(lo[i]) || at(hi[i]) {
+            warnings.push(format!(
+                "{} = {:e} is at its bound {}:{}: the optimum may lie beyond it, and its standard error does not hold there",
+                free[i].name, values[i], free[i].lo, free[i].hi
+            ));
+        }
+    }
+    if !weighted {
+        warnings.push(
+            "the campaign table has no plateau standard deviations: every run weighted equally"
+                .into(),
+        );
+    }
+    let fitted = with(start, free, &values).expect("evaluated");
+    Ok(Fit {
+        start: *start,
+        fitted,
+        free: free.to_vec(),
+        values,
+        std_errors,
+        correlation,
+        runs,
+        excluded,
+        before,
+        after,
+        weighted,
+        reduced_chi2,
+        iterations,
+        evaluations: evals,
+        warnings,
+    })
+}
+
+impl Fit {
+    /// RMS of measured minus predicted plateau (degrees), before and after.
+    pub fn rms_plateau(&self) -> (f64, f64) {
+        let rms = |p: &[Prediction]| {
+            let s: f64 = self
+                .runs
+                .iter()
+                .zip(p)
+                .map(|(o, q)| (o.plateau_deg - q.peak_magnitude()).powi(2))
+                .sum();
+            (s / self.runs.len() as f64).sqrt()
+        };
+        (rms(&self.before), rms(&self.after))
+    }
+
+    /// RMS of measured minus predicted held angle (degrees), before and
+    /// after.
+    pub fn rms_held(&self) -> (f64, f64) {
+        let rms = |p: &[Prediction]| {
+            let d: Vec<f64> = self
+                .runs
+                .iter()
+                .zip(p)
+                .filter(|(o, _)| o.held_deg.is_finite())
+                .map(|(o, q)| (o.held_deg - q.held_magnitude()).powi(2))
+                .collect();
+            (d.iter().sum::<f64>() / d.len().max(1) as f64).sqrt()
+        };
+        (rms(&self.before), rms(&self.after))
+    }
+
+    /// Runs whose class the model predicts right, before and after.
+    pub fn classes_right(&self) -> (usize, usize) {
+        let right = |p: &[Prediction]| {
+            self.runs
+                .iter()
+                .zip(p)
+                .filter(|(o, q)| o.class == q.class)
+                .count()
+        };
+        (right(&self.before), right(&self.after))
+    }
+
+    /// One row per run used: measured, predicted before and after, and
+    /// the residuals.
+    pub fn runs_table(&self) -> polars::prelude::DataFrame {
+        use polars::prelude::*;
+        let f = |g: &dyn Fn(usize) -> f64| (0..self.runs.len()).map(g).collect::<Vec<f64>>();
+        let s = |g: &dyn Fn(usize) -> String| (0..self.runs.len()).map(g).collect::<Vec<String>>();
+        let (o, b, a) = (&self.runs, &self.before, &self.after);
+        df!(
+            "run" => s(&|i| o[i].run.clone()),
+            "a_mm" => f(&|i| o[i].params.a_mm),
+            "c_mm" => f(&|i| o[i].params.c_mm),
+            "t_mm" => f(&|i| o[i].params.t_mm),
+            "class" => s(&|i| o[i].class.as_str().into()),
+            "plateau_deg" => f(&|i| o[i].plateau_deg),
+            "held_deg" => f(&|i| o[i].held_deg),
+            "sd_deg" => f(&|i| o[i].sd_deg),
+            "before_plateau_deg" => f(&|i| b[i].peak_magnitude()),
+            "before_held_deg" => f(&|i| b[i].held_magnitude()),
+            "before_class" => s(&|i| b[i].class.as_str().into()),
+            "after_plateau_deg" => f(&|i| a[i].peak_magnitude()),
+            "after_held_deg" => f(&|i| a[i].held_magnitude()),
+            "after_class" => s(&|i| a[i].class.as_str().into()),
+            "before_plateau_diff_deg" => f(&|i| o[i].plateau_deg - b[i].peak_magnitude()),
+            "after_plateau_diff_deg" => f(&|i| o[i].plateau_deg - a[i].peak_magnitude()),
+            "before_held_diff_deg" => f(&|i| o[i].held_deg - b[i].held_magnitude()),
+            "after_held_diff_deg" => f(&|i| o[i].held_deg - a[i].held_magnitude()),
+        )
+        .expect("columns of equal length")
+    }
+
+    /// The fit as text: parameters with standard errors, correlations,
+    /// RMS and classes before and after, warnings.
+    pub fn describe(&self) -> String {
+        let mut s = format!(
+            "model fit to {} runs ({} measurements; {}), {} iterations, {} campaign evaluations\n",
+            self.runs.len(),
+            self.runs.len() + self.runs.iter().filter(|r| r.held_deg.is_finite()).count(),
+            if self.weighted {
+                "weighted by each run's plateau sd"
+            } else {
+                "equal weights"
+            },
+            self.iterations,
+            self.evaluations
+        );
+        let start = get(&self.start, &self.free);
+        s += "parameter          start          fitted      std error\n";
+        for (k, f) in self.free.iter().enumerate() {
+            s += &format!(
+                "{:<10} {:>14.6e} {:>14.6e} {:>14.3e}\n",
+                f.name, start[k], self.values[k], self.std_errors[k]
+            );
+        }
+        if self.free.len() > 1 {
+            s += "correlation\n";
+            for (k, f) in self.free.iter().enumerate() {
+                s += &format!("{:<10}", f.name);
+                for c in &self.correlation[k] {
+                    s += &format!(" {c:+8.4}");
+                }
+                s += "\n";
+            }
+        }
+        let (pb, pa) = self.rms_plateau();
+        let (hb, ha) = self.rms_held();
+        let (cb, ca) = self.classes_right();
+        s += &format!(
+            "RMS plateau residual {pb:.3} -> {pa:.3} deg; held {hb:.3} -> {ha:.3} deg; classes right {cb} -> {ca} of {}; reduced chi-square {:.3}\n",
+            self.runs.len(),
+            self.reduced_chi2
+        );
+        for (run, why) in &self.excluded {
+            s += &format!("left out: {run} ({why})\n");
+        }
+        for w in &self.warnings {
+            s += &format!("warning: {w}\n");
+        }
+        s
+    }
+}
+
+/// What `fit.json` holds.
+#[derive(serde::Serialize)]
+struct FitJson<'a> {
+    free: Vec<FreeJson<'a>>,
+    correlation: &'a [Vec<f64>],
+    runs: usize,
+    excluded: Vec<ExcludedJson<'a>>,
+    weighted: bool,
+    rms_plateau_before_deg: f64,
+    rms_plateau_after_deg: f64,
+    rms_held_before_deg: f64,
+    rms_held_after_deg: f64,
+    classes_right_before: usize,
+    classes_right_after: usize,
+    reduced_chi2: f64,
+    iterations: usize,
+    evaluations: usize,
+    seconds: f64,
+    warnings: &'a [String],
+    start: &'a ModelParams,
+    fitted: &'a ModelParams,
+    provenance: &'a crate::io::Provenance,
+}
+
+#[derive(serde::Serialize)]
+struct FreeJson<'a> {
+    name: &'a str,
+    start: f64,
+    fitted: f64,
+    std_error: f64,
+    lo: f64,
+    hi: f64,
+}
+
+#[derive(serde::Serialize)]
+struct ExcludedJson<'a> {
+    run: &'a str,
+    reason: &'a str,
+}
+
+impl Fit {
+    /// Writes `fit.json`, `fit_runs.{parquet,csv}` and `fitted.toml` (every
+    /// parameter, for `--model-file`) in `dir`.
+    pub fn write(
+        &self,
+        dir: &Path,
+        seconds: f64,
+        provenance: &crate::io::Provenance,
+    ) -> Result<()> {
+        let start = get(&self.start, &self.free);
+        let (pb, pa) = self.rms_plateau();
+        let (hb, ha) = self.rms_held();
+        let (cb, ca) = self.classes_right();
+        let json = FitJson {
+            free: self
+                .free
+                .iter()
+                .enumerate()
+                .map(|(k, f)| FreeJson {
+                    name: &f.name,
+                    start: start[k],
+                    fitted: self.values[k],
+                    std_error: self.std_errors[k],
+                    lo: f.lo,
+                    hi: f.hi,
+                })
+                .collect(),
+            correlation: &self.correlation,
+            runs: self.runs.len(),
+            excluded: self
+                .excluded
+                .iter()
+                .map(|(run, reason)| ExcludedJson { run, reason })
+                .collect(),
+            weighted: self.weighted,
+            rms_plateau_before_deg: pb,
+            rms_plateau_after_deg: pa,
+            rms_held_before_deg: hb,
+            rms_held_after_deg: ha,
+            classes_right_before: cb,
+            classes_right_after: ca,
+            reduced_chi2: self.reduced_chi2,
+            iterations: self.iterations,
+            evaluations: self.evaluations,
+            seconds,
+            warnings: &self.warnings,
+            start: &self.start,
+            fitted: &self.fitted,
+            provenance,
+        };
+        crate::io::write_json(&dir.join("fit.json"), &json)?;
+        crate::io::write_table(&mut self.runs_table(), dir, "fit_runs")?;
+        let mut header = format!(
+            "Model parameters fitted by: {}\n",
+            provenance.command.join(" ")
+        );
+        for (k, f) in self.free.iter().enumerate() {
+            header += &format!(
+                "{} = {:e} +- {:e} (from {:e})\n",
+                f.name, self.values[k], self.std_errors[k], start[k]
+            );
+        }
+        header +=
+            "Every parameter follows, so that --model-file gives this model whatever the preset.";
+        crate::io::write_bytes(
+            &dir.join("fitted.toml"),
+            self.fitted.to_toml(&header).as_bytes(),
+        )
+    }
+}
