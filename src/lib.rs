@@ -13,6 +13,8 @@ pub mod bench;
 pub mod calibration;
 /// Camera intrinsics, poses and projection.
 pub mod camera;
+/// The compliance experiment: rope force to moment, stiffness regions.
+pub mod compliance;
 /// Actuation cycles segmented, checked, measured and classified.
 pub mod cycles;
 /// The plate markers found in a frame.

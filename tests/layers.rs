@@ -14,7 +14,7 @@ const LAYERS: &[&[&str]] = &[
     &["source", "model"],
     &["calibration", "detection", "kinematics"],
     &["tracking", "cycles"],
-    &["summary"],
+    &["summary", "compliance"],
     &["report"],
     &["pipeline"],
     &["batch"],

@@ -46,6 +46,9 @@ pub(super) enum Command {
     /// The tracker as a real-time angle sensor: frames from stdin or a
     /// video, one line per frame on stdout (and UDP).
     Live(LiveArgs),
+    /// The compliance experiment: moment against angle from a video and a
+    /// load cell's log, with the stiffness per region (and the model's).
+    Compliance(ComplianceArgs),
     /// Inspect one frame: every dark blob considered, the markers found, and
     /// why the others were not taken (a PNG and a table).
     Inspect(InspectArgs),
@@ -132,6 +135,44 @@ pub(super) struct AnalyseArgs {
     pub(super) overlay: bool,
     #[command(flatten)]
     pub(super) run: RunArgs,
+}
+
+#[derive(Parser)]
+pub(super) struct ComplianceArgs {
+    /// The compliance run's video (the rope pulling the top plate at 0 V).
+    pub(super) video: PathBuf,
+    /// The load cell's log (CSV): time and rope force.
+    #[arg(long)]
+    pub(super) force: PathBuf,
+    /// Column names of the log: time (s), force (N).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 2,
+        default_value = "t_s,force_N"
+    )]
+    pub(super) force_columns: Vec<String>,
+    /// Run parameters such as a18c24t140 for the model's stiffness
+    /// (default: from the file name; none if it does not name them).
+    #[arg(long)]
+    pub(super) params: Option<String>,
+    /// Camera file from `tracker calibrate`.
+    #[arg(long, default_value = "calibration/camera.yml")]
+    pub(super) calib: PathBuf,
+    /// Rig file with the plate markers and the [rope] table.
+    #[arg(long, default_value = "calibration/rig.toml")]
+    pub(super) rig: PathBuf,
+    /// Results folder; the outputs go into <out>/<run>/.
+    #[arg(long, default_value = "results/compliance")]
+    pub(super) out: PathBuf,
+    /// Flag frames whose top-plate fit residual exceeds this (mm).
+    #[arg(long, default_value_t = 0.3)]
+    pub(super) max_residual: f64,
+    /// Leave the model out.
+    #[arg(long)]
+    pub(super) no_model: bool,
+    #[command(flatten)]
+    pub(super) model: ModelCommon,
 }
 
 #[derive(Parser)]

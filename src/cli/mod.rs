@@ -41,6 +41,7 @@ pub fn run() -> i32 {
         Command::Boards(a) => done(boards_cmd(a)),
         Command::Overlay(a) => done(overlay_cmd(a, cli.quiet)),
         Command::Inspect(a) => done(inspect_cmd(a)),
+        Command::Compliance(a) => done(compliance_cmd(a, cli.quiet)),
         Command::Live(a) => live::live_cmd(a, cli.quiet),
         Command::Completions { shell } => {
             use clap::CommandFactory;
@@ -218,6 +219,60 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         return Ok(Exit::Unclear);
     }
     Ok(Exit::Done)
+}
+
+fn compliance_cmd(a: &args::ComplianceArgs, quiet: bool) -> Result<()> {
+    let cam = load_camera(&a.calib)?;
+    let rig = tracker::rig::Rig::load(&a.rig)?;
+    let params = match &a.params {
+        Some(p) => Some(RunParams::parse(p)?),
+        None => tracker::params::RunId::from_file_name(&a.video).map(|id| id.params),
+    };
+    let model = if a.no_model {
+        None
+    } else {
+        Some(a.model.params()?.0)
+    };
+    if !(a.max_residual.is_finite() && a.max_residual > 0.0) {
+        bail!("--max-residual must be a positive number of millimetres");
+    }
+    let tracking = tracker::tracking::Options {
+        max_residual_mm: a.max_residual,
+        ..Default::default()
+    };
+    let input = tracker::pipeline::ComplianceInput {
+        video: a.video.clone(),
+        log: a.force.clone(),
+        columns: [a.force_columns[0].clone(), a.force_columns[1].clone()],
+        rig: &rig,
+        rig_path: &a.rig,
+        cam: &cam,
+        cam_path: &a.calib,
+        params,
+    };
+    let run = a
+        .video
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "compliance".into());
+    let dir = a.out.join(&run);
+    let bar = progress(0, quiet, &run);
+    let result =
+        tracker::pipeline::process_compliance(&input, &tracking, model.as_ref(), &dir, &|i, n| {
+            bar.set_length(n.max(i) as u64);
+            bar.set_position(i as u64);
+        })?;
+    bar.finish_and_clear();
+    println!(
+        "{run}: {} frames, {} flagged; load-cell clock offset {:+.3} s",
+        result.frames, result.frames_flagged, result.log_offset_s
+    );
+    print!("{}", tracker::compliance::regions_text(&result.regions));
+    if let Some(e) = &result.model_error {
+        eprintln!("warning: the model has no moment curve: {e}");
+    }
+    log(quiet, &format!("wrote {}", dir.display()));
+    Ok(())
 }
 
 fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {

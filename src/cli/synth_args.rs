@@ -95,6 +95,10 @@ pub(super) struct SynthArgs {
     /// Seed of every random draw (lead-ins, sides, noise, poses).
     #[arg(long, default_value_t = 1)]
     pub(super) seed: u64,
+    /// Also render compliance runs (compliance/: the rope pulling the top
+    /// plate out and back at 0 V, and a load-cell log) of these designs.
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_missing_value = "a18c18t140,a15c18t135")]
+    pub(super) compliance: Option<Vec<String>>,
     /// --responses model: the model's preset, calibrated or literal
     /// (`--preset` here is the camera's).
     #[arg(long, default_value = "calibrated")]
@@ -219,6 +223,12 @@ impl SynthArgs {
                 _ => bail!("--occlude: expected FIRST,COUNT"),
             },
             model: matches!(from, synth::Responses::Model(_)).then_some(model),
+            compliance: self
+                .compliance
+                .iter()
+                .flatten()
+                .map(|r| RunParams::parse(r))
+                .collect::<tracker::Result<_>>()?,
         })
     }
 }

@@ -5,12 +5,14 @@
 pub mod boards;
 mod calibration;
 mod campaign;
+mod compliance;
 mod model;
 mod overlay;
 mod run;
 
 pub use calibration::{residuals_figure, Residuals};
 pub use campaign::{campaign_figures, campaign_html, fit_figure, Plateau};
+pub use compliance::ComplianceFigure;
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
 pub use overlay::{inspection_png, write_overlay, CROSS_BGR};
 pub use run::{AngleFigure, ModelLevels};

@@ -6,11 +6,13 @@
 //! of every frame, voltage logs and the rig file. Every later stage is
 //! tested against what this module writes.
 
+mod compliance;
 mod raster;
 mod render;
 mod scene;
 mod trajectory;
 
+pub use compliance::{ComplianceTruth, Ramp, FORCE_NOISE_N};
 pub use render::{finish, Effects, Renderer, SplitMix};
 pub use scene::{board_pose, Platform, Scene};
 pub use trajectory::{
@@ -189,6 +191,10 @@ pub struct Options {
     /// The model the responses came from, if they did: written as
     /// truth/model.toml.
     pub model: Option<crate::model::ModelParams>,
+    /// Designs to render compliance runs of (`compliance/`), the rope
+    /// pulling through the model's holding moment (`model`, else the
+    /// calibrated preset).
+    pub compliance: Vec<RunParams>,
 }
 
 impl Default for Options {
@@ -212,6 +218,7 @@ impl Default for Options {
             seed: 1,
             occlude: None,
             model: None,
+            compliance: Vec::new(),
         }
     }
 }
@@ -318,7 +325,11 @@ pub fn truth_camera(scene: &Scene, rig: &Rig) -> crate::calibration::CameraFile 
 pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<PathBuf>> {
     let out = &opts.out;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let rig = Rig::default();
+    let plain = Rig::default();
+    let rig = Rig {
+        rope: (!opts.compliance.is_empty()).then(crate::rig::Rope::default),
+        ..plain.clone()
+    };
     let scene = Scene::default_rig(&rig, opts.hd);
     let mut written = Vec::new();
 
@@ -327,7 +338,7 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
     written.push(rig_path);
     written.push(write_camera_truth(out, &scene, &rig)?);
 
-    let renderer = Renderer::new(&scene, &rig);
+    let renderer = Renderer::new(&scene, &plain);
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let rest = RunParams {
         a_mm: 15.0,
@@ -349,6 +360,14 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
         let run = plan_run(opts, spec);
         written.extend(write_run(opts, &renderer, &scene, &run, progress)?);
         runs.push(run);
+    }
+    let model = opts
+        .model
+        .unwrap_or_else(|| crate::model::ModelParams::preset(crate::model::Preset::Calibrated));
+    for d in &opts.compliance {
+        written.extend(compliance::write_compliance_run(
+            opts, &scene, &rig, d, &model, progress,
+        )?);
     }
     let col = |f: &dyn Fn(&RunTruth) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
     let txt = |f: &dyn Fn(&RunTruth) -> String| runs.iter().map(f).collect::<Vec<String>>();
@@ -604,7 +623,7 @@ fn write_run(
     for i in 0..frames {
         let t = i as f64 / opts.fps;
         let s = traj.sample(t);
-        let alphas = exposure_angles(&traj, t, opts.effects.exposure_s);
+        let alphas = exposure_angles(|t| traj.alpha_at(t), t, opts.effects.exposure_s);
         let mut sharp = renderer.frame(&region, &spec.params, &alphas);
         if let Some((first, count)) = opts.occlude {
             if i >= first && i < first + count {
@@ -673,19 +692,19 @@ fn write_run(
 
 /// The angles to average over one exposure: enough sub-frames that the
 /// plate moves under half a pixel between them.
-fn exposure_angles(traj: &Trajectory, t: f64, exposure: f64) -> Vec<f64> {
+fn exposure_angles(alpha_at: impl Fn(f64) -> f64, t: f64, exposure: f64) -> Vec<f64> {
     if exposure <= 0.0 {
-        return vec![traj.alpha_at(t)];
+        return vec![alpha_at(t)];
     }
-    let a0 = traj.alpha_at(t - exposure / 2.0);
-    let a1 = traj.alpha_at(t + exposure / 2.0);
+    let a0 = alpha_at(t - exposure / 2.0);
+    let a1 = alpha_at(t + exposure / 2.0);
     // About 7 px of plate motion per degree at the default scale.
     let k = ((a1 - a0).abs() * 14.0).ceil().clamp(1.0, 24.0) as usize;
     if k == 1 {
-        return vec![traj.alpha_at(t)];
+        return vec![alpha_at(t)];
     }
     (0..k)
-        .map(|j| traj.alpha_at(t - exposure / 2.0 + exposure * (j as f64 + 0.5) / k as f64))
+        .map(|j| alpha_at(t - exposure / 2.0 + exposure * (j as f64 + 0.5) / k as f64))
         .collect()
 }
 

@@ -1,0 +1,108 @@
+//! The compliance figure (the paper's figure 17): moment against angle,
+//! loading and unloading apart, each stiffness region's line, and the
+//! model's holding moment.
+
+use super::{chart, legend_band, s, series, Figure, Key, Mark, GREY};
+use crate::compliance::{Branch, Region, Sample};
+use plotters::prelude::*;
+
+/// A compliance run's moment-angle figure; `model` is the model's (angle,
+/// moment) curve, empty without the model.
+pub struct ComplianceFigure<'a> {
+    pub run: &'a str,
+    pub samples: &'a [Sample],
+    pub regions: &'a [Region],
+    pub model: &'a [(f64, f64)],
+}
+
+impl Figure for ComplianceFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1000, 700)
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
+        // Millinewton metres read better than 1e-3 N m.
+        let ok: Vec<&Sample> = self.samples.iter().filter(|s| s.ok).collect();
+        let xs = ok
+            .iter()
+            .map(|s| s.alpha_deg)
+            .chain(self.model.iter().map(|m| m.0));
+        let ys = ok
+            .iter()
+            .map(|s| 1e3 * s.moment_nm)
+            .chain(self.model.iter().map(|m| 1e3 * m.1));
+        let (x0, x1) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+        let (y0, y1) = ys.fold((0.0f64, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
+        let (x0, x1) = if x0 < x1 {
+            (x0 - 1.0, x1 + 1.0)
+        } else {
+            (-1.0, 1.0)
+        };
+        let pad = 0.08 * (y1 - y0).max(1e-3);
+        let colour = |b: Branch| match b {
+            Branch::Loading => series(0),
+            Branch::Unloading => series(1),
+        };
+        let mut keys = vec![
+            Key::new("loading", colour(Branch::Loading), Mark::Dot),
+            Key::new("unloading", colour(Branch::Unloading), Mark::Dot),
+            Key::new("stiffness region (linear fit)", BLACK, Mark::Line),
+        ];
+        if !self.model.is_empty() {
+            keys.push(Key::new("model, 0 V (quasi-static)", GREY, Mark::Dashed));
+        }
+        let area = legend_band(root, &format!("{}: moment against angle", self.run), &keys)?;
+        let mut c = chart(
+            &area,
+            "",
+            super::TITLE_PT,
+            x0..x1,
+            (y0 - pad)..(y1 + pad),
+            "bending angle (deg)",
+            "moment about the top plate's centre of mass (mN m)",
+        )?;
+        for b in [Branch::Loading, Branch::Unloading] {
+            c.draw_series(
+                ok.iter()
+                    .filter(|s| s.branch == b)
+                    .map(|s| Circle::new((s.alpha_deg, 1e3 * s.moment_nm), 2, colour(b).filled())),
+            )
+            .map_err(s)?;
+        }
+        if !self.model.is_empty() {
+            c.draw_series(DashedLineSeries::new(
+                self.model.iter().map(|m| (m.0, 1e3 * m.1)),
+                10,
+                6,
+                GREY.stroke_width(2),
+            ))
+            .map_err(s)?;
+        }
+        for r in self.regions {
+            // The region's line through its points' mean.
+            let pts: Vec<(f64, f64)> = ok
+                .iter()
+                .filter(|s| {
+                    s.branch == r.branch && s.alpha_deg >= r.from_deg && s.alpha_deg <= r.to_deg
+                })
+                .map(|s| (s.alpha_deg, 1e3 * s.moment_nm))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let n = pts.len() as f64;
+            let (mx, my) = (
+                pts.iter().map(|p| p.0).sum::<f64>() / n,
+                pts.iter().map(|p| p.1).sum::<f64>() / n,
+            );
+            let k = 1e3 * r.stiffness_nm_per_deg;
+            let line = [r.from_deg, r.to_deg].map(|a| (a, my + k * (a - mx)));
+            c.draw_series(LineSeries::new(line, BLACK.stroke_width(2)))
+                .map_err(s)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,213 @@
+//! Synthetic compliance runs: the top plate driven by the rope through an
+//! angle ramp out and back at 0 V, the rope drawn, and a load-cell log
+//! made from the model's holding moment through the rope's geometry, with
+//! noise and a clock offset. The truth (moment, force, the regions'
+//! stiffness) is written beside it.
+
+use super::{exposure_angles, render, tip_pose, Options, Renderer, Scene, SplitMix};
+use crate::compliance::{self, Branch};
+use crate::error::{Error, Result};
+use crate::io::{self, Pixels, VideoSink};
+use crate::model::{self, ModelParams};
+use crate::params::RunParams;
+use polars::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Load-cell noise, standard deviation (N).
+pub const FORCE_NOISE_N: f64 = 2e-4;
+
+/// The drive's protocol for one run: where it starts and turns, how fast
+/// it goes, and how long it waits.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Ramp {
+    pub from_deg: f64,
+    pub to_deg: f64,
+    pub speed_deg_per_s: f64,
+    pub leadin_s: f64,
+    pub hold_s: f64,
+}
+
+impl Ramp {
+    fn duration(&self) -> f64 {
+        self.leadin_s + 2.0 * self.travel() + self.hold_s + 1.0
+    }
+
+    fn travel(&self) -> f64 {
+        (self.to_deg - self.from_deg).abs() / self.speed_deg_per_s
+    }
+
+    /// The angle at time t: held, out, held at the turn, back, held.
+    fn alpha(&self, t: f64) -> f64 {
+        let (a0, a1, tr) = (self.from_deg, self.to_deg, self.travel());
+        let t = t - self.leadin_s;
+        if t <= 0.0 {
+            a0
+        } else if t < tr {
+            a0 + (a1 - a0) * t / tr
+        } else if t < tr + self.hold_s {
+            a1
+        } else if t < 2.0 * tr + self.hold_s {
+            a1 - (a1 - a0) * (t - tr - self.hold_s) / tr
+        } else {
+            a0
+        }
+    }
+}
+
+/// The truth of one compliance run (`truth/compliance_<run>.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ComplianceTruth {
+    pub run: String,
+    pub ramp: Ramp,
+    /// Load-cell clock minus video clock (s).
+    pub log_offset_s: f64,
+    pub force_noise_n: f64,
+    /// The model's moment-angle curve over the ramp, cut into regions as
+    /// `tracker compliance` cuts the measured one.
+    pub regions: Vec<compliance::Region>,
+}
+
+/// Where the drive starts and turns for a design: from its left-most
+/// stable state at 0 V (upright for a mono-stable design) towards
+/// positive angles, 12 degrees for a mono-stable design; a bi-stable one
+/// until the holding moment, past its peak, falls to a fifth of it (the
+/// rope would go slack where it changes sign).
+fn ramp_ends(p: &ModelParams, d: &RunParams) -> Result<(f64, f64, Vec<model::MomentPoint>)> {
+    let pr = model::predict(p, d).map_err(|e| Error::BadValue(e.to_string()))?;
+    let from = pr
+        .stable_unactuated_deg
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+        .min(0.0);
+    let angles: Vec<f64> = (0..=800).map(|k| from + k as f64 * 0.05).collect();
+    let curve = model::moment_curve(p, d, &angles).map_err(|e| Error::BadValue(e.to_string()))?;
+    let to = if pr.bistable_unactuated {
+        // The first peak: where the moment stops rising.
+        let peak_i = (1..curve.len())
+            .find(|&i| curve[i].moment_nm < curve[i - 1].moment_nm)
+            .map_or(curve.len() - 1, |i| i - 1);
+        let peak = curve[peak_i].moment_nm;
+        curve[peak_i..]
+            .iter()
+            .find(|m| m.moment_nm < 0.2 * peak)
+            .map(|m| m.alpha_deg)
+            .unwrap_or(from + 25.0)
+    } else {
+        from + 12.0
+    };
+    Ok((from, to, curve))
+}
+
+/// Renders one compliance run: `compliance/<run>.<ext>`, its load-cell
+/// log `compliance/<run>_force.csv`, and the truth.
+pub fn write_compliance_run(
+    opts: &Options,
+    scene: &Scene,
+    rig: &crate::rig::Rig,
+    params: &RunParams,
+    model: &ModelParams,
+    progress: &dyn Fn(u64),
+) -> Result<Vec<PathBuf>> {
+    let name = params.name();
+    let rope = rig.rope.unwrap_or_default();
+    let renderer = Renderer::new(scene, rig);
+    let mut rng = SplitMix::new(opts.seed ^ io::fnv1a(name.as_bytes()) ^ 0xC0);
+    let (from, to, curve) = ramp_ends(model, params)?;
+    let ramp = Ramp {
+        from_deg: from,
+        to_deg: to,
+        speed_deg_per_s: 3.0 + 3.0 * rng.uniform(),
+        leadin_s: 0.8 + 1.2 * rng.uniform(),
+        hold_s: 0.5,
+    };
+    let offset = (0.2 + 1.3 * rng.uniform()) * if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+    let moment_at = |a: f64| {
+        let i = curve
+            .partition_point(|m| m.alpha_deg < a)
+            .clamp(1, curve.len() - 1);
+        let (m0, m1) = (curve[i - 1], curve[i]);
+        let w = (a - m0.alpha_deg) / (m1.alpha_deg - m0.alpha_deg);
+        m0.moment_nm + w * (m1.moment_nm - m0.moment_nm)
+    };
+    let l = scene.platform.beam_length_mm;
+    let force_at = |t: f64| {
+        let a = ramp.alpha(t);
+        let (x, y) = tip_pose(a, l);
+        moment_at(a) / compliance::lever_m(&rope, x, y, a)
+    };
+    let duration = ramp.duration();
+    let frames = (duration * opts.fps).round() as usize;
+    let region = renderer.moving_region(params, from.abs().max(to.abs()) + 2.0);
+    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    let video = opts
+        .out
+        .join(format!("compliance/{name}.{}", opts.format.extension()));
+    let mut sink = VideoSink::open(
+        &video,
+        w,
+        h,
+        opts.fps,
+        opts.format,
+        opts.effects.crf,
+        Pixels::Gray,
+    )?;
+    let mut rows: Vec<[f64; 6]> = Vec::with_capacity(frames);
+    for i in 0..frames {
+        let t = i as f64 / opts.fps;
+        let alphas = exposure_angles(|t| ramp.alpha(t), t, opts.effects.exposure_s);
+        let sharp = renderer.frame(&region, params, &alphas);
+        let img = render::finish(
+            &sharp,
+            w,
+            h,
+            &opts.effects,
+            opts.seed ^ ((i as u64) << 20) ^ io::fnv1a(name.as_bytes()) ^ 0xC0,
+        );
+        sink.write(&img)?;
+        let a = ramp.alpha(t);
+        let (x, y) = tip_pose(a, l);
+        rows.push([t, a, x, y, moment_at(a), force_at(t)]);
+        progress(1);
+    }
+    sink.finish()?;
+    let col = |k: usize| rows.iter().map(|r| r[k]).collect::<Vec<f64>>();
+    let mut truth = df!(
+        "t_s" => col(0),
+        "alpha_deg" => col(1),
+        "x_mm" => col(2),
+        "y_mm" => col(3),
+        "moment_Nm" => col(4),
+        "force_N" => col(5),
+    )
+    .expect("columns of equal length");
+    let truth_csv = opts.out.join(format!("truth/compliance_{name}.csv"));
+    io::write_csv(&mut truth, &truth_csv)?;
+    // The load cell at 200 Hz, on its own clock, from before the video to
+    // after it.
+    let n = ((duration + 1.0) * 200.0).round() as usize;
+    let log_t: Vec<f64> = (0..n).map(|k| offset - 0.5 + k as f64 / 200.0).collect();
+    let log_f: Vec<f64> = log_t
+        .iter()
+        .map(|&tl| force_at(tl - offset) + FORCE_NOISE_N * rng.gaussian() as f64)
+        .collect();
+    let mut log = df!("t_s" => &log_t, "force_N" => &log_f).expect("columns of equal length");
+    let log_path = opts.out.join(format!("compliance/{name}_force.csv"));
+    io::write_csv(&mut log, &log_path)?;
+    let on_ramp: Vec<(f64, f64)> = curve
+        .iter()
+        .filter(|m| m.alpha_deg <= to + 1e-9)
+        .map(|m| (m.alpha_deg, m.moment_nm))
+        .collect();
+    let json = ComplianceTruth {
+        run: name.clone(),
+        ramp,
+        log_offset_s: offset,
+        force_noise_n: FORCE_NOISE_N,
+        regions: compliance::regions(Branch::Loading, &on_ramp),
+    };
+    let json_path = opts.out.join(format!("truth/compliance_{name}.json"));
+    io::write_json(&json_path, &json)?;
+    Ok(vec![video, log_path, truth_csv, json_path])
+}
