@@ -203,8 +203,11 @@ pub fn read_csv(path: &Path) -> Result<DataFrame> {
     if !path.is_file() {
         return Err(Error::bad_file(path, "no such file"));
     }
+    // Types from every row: a log that starts with whole numbers ("0")
+    // and turns to decimals later is still numbers.
     CsvReadOptions::default()
         .with_has_header(true)
+        .with_infer_schema_length(None)
         .try_into_reader_with_file_path(Some(path.to_path_buf()))
         .and_then(|r| r.finish())
         .map_err(|source| Error::Table {

@@ -363,23 +363,6 @@ pub struct ComplianceInput<'a> {
     pub params: Option<crate::params::RunParams>,
 }
 
-/// What a compliance run gave.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct ComplianceRun {
-    pub run: String,
-    pub video: String,
-    pub log: String,
-    /// Load-cell clock minus the video's (s).
-    pub log_offset_s: f64,
-    pub frames: usize,
-    pub frames_flagged: usize,
-    pub regions: Vec<crate::compliance::Region>,
-    /// The model used for the predicted stiffness, if any.
-    pub model: Option<ModelParams>,
-    pub model_error: Option<String>,
-    pub provenance: crate::io::Provenance,
-}
-
 /// `tracker compliance` (and a batch's compliance runs): tracks the video,
 /// joins the log, and writes `compliance.{parquet,csv}`,
 /// `compliance_regions.{parquet,csv}`, `compliance.json` and
@@ -391,8 +374,8 @@ pub fn process_compliance(
     model: Option<&ModelParams>,
     dir: &Path,
     progress: &dyn Fn(usize, usize),
-) -> Result<ComplianceRun> {
-    use crate::compliance::{self, ForceLog};
+) -> Result<crate::compliance::ComplianceRun> {
+    use crate::compliance::{self, ComplianceRun, ForceLog};
     let rope = input.rig.rope.ok_or_else(|| {
         Error::bad_file(
             input.rig_path,

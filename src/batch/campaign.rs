@@ -499,6 +499,46 @@ pub struct Merged {
     pub stale: Vec<String>,
 }
 
+/// The compliance results under `<out>/compliance/`, by run name.
+fn compliance_results(out: &Path) -> Result<Vec<crate::compliance::ComplianceRun>> {
+    let dir = out.join("compliance");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return Ok(Vec::new());
+    };
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path().join("compliance.json")))
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    files
+        .iter()
+        .map(|p| crate::compliance::ComplianceRun::load(p))
+        .collect()
+}
+
+/// The compliance runs of a campaign folder: each `compliance/<run>.mp4`
+/// (or .avi) with its load-cell log `compliance/<run>_force.csv`.
+pub fn compliance_jobs(campaign: &Path) -> Vec<(PathBuf, PathBuf)> {
+    let dir = campaign.join("compliance");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return Vec::new();
+    };
+    let mut jobs: Vec<(PathBuf, PathBuf)> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "mp4" || e == "avi"))
+        .map(|v| {
+            let stem = v
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let log = dir.join(format!("{stem}_force.csv"));
+            (v, log)
+        })
+        .collect();
+    jobs.sort();
+    jobs
+}
+
 /// Builds the campaign table (`campaign.parquet/.csv`), the figures and
 /// `report.html` from the per-run outputs in `out`. `failed` lists runs to
 /// report as failed. `present` names the campaign's runs (a batch knows
@@ -590,6 +630,7 @@ pub fn merge(
         _ => Vec::new(),
     };
     crate::report::campaign_figures(out, &rows, &curves)?;
-    crate::report::campaign_html(out, &rows, failed, &stale, &provenance)?;
+    let compliance = compliance_results(out)?;
+    crate::report::campaign_html(out, &rows, failed, &stale, &compliance, &provenance)?;
     Ok(Merged { rows, stale })
 }

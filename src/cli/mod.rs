@@ -568,8 +568,51 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
             outcome.frames as f64 / secs.max(1e-9)
         ),
     );
+    let mut compliance_failed = Vec::new();
+    let compliance = batch::compliance_jobs(&a.campaign);
+    if shard.is_none() && !compliance.is_empty() {
+        let (mp, _) = a.run.model.params()?;
+        for (video, force) in &compliance {
+            let params = tracker::params::RunId::from_file_name(video).map(|id| id.params);
+            let input = tracker::pipeline::ComplianceInput {
+                video: video.clone(),
+                log: force.clone(),
+                columns: ["t_s".into(), "force_N".into()],
+                rig: &rig,
+                rig_path: &rig_path,
+                cam: &cam,
+                cam_path: &cam_path,
+                params,
+            };
+            let run = video
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let dir = a.out.join("compliance").join(&run);
+            match tracker::pipeline::process_compliance(
+                &input,
+                &opts.run.tracking,
+                Some(&mp),
+                &dir,
+                &|_, _| {},
+            ) {
+                Ok(r) => log(
+                    quiet,
+                    &format!(
+                        "batch: compliance {run}: {} region(s)\n{}",
+                        r.regions.len(),
+                        tracker::compliance::regions_text(&r.regions).trim_end()
+                    ),
+                ),
+                Err(e) => compliance_failed.push((run, e.to_string())),
+            }
+        }
+    }
     let names: Vec<String> = lay.jobs.iter().map(|j| j.run.name()).collect();
-    let merged = a.out.join("report.html").is_file() && batch::table_lists(&a.out, &names);
+    // Compliance results are always re-merged into the report.
+    let merged = compliance.is_empty()
+        && a.out.join("report.html").is_file()
+        && batch::table_lists(&a.out, &names);
     let mut unclear = Vec::new();
     if shard.is_none() && (!outcome.done.is_empty() || !outcome.failed.is_empty() || !merged) {
         let (mp, _) = a.run.model.params()?;
@@ -582,13 +625,14 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
             .map(|r| r.run.clone())
             .collect();
     }
-    for (run, why) in &outcome.failed {
+    for (run, why) in outcome.failed.iter().chain(&compliance_failed) {
         eprintln!("tracker: run {run} failed: {why}");
     }
-    if !outcome.failed.is_empty() || !lay.problems.is_empty() {
+    if !outcome.failed.is_empty() || !lay.problems.is_empty() || !compliance_failed.is_empty() {
         anyhow::bail!(
-            "{} run(s) failed, {} file(s) not usable",
+            "{} run(s) failed, {} compliance run(s) failed, {} file(s) not usable",
             outcome.failed.len(),
+            compliance_failed.len(),
             lay.problems.len()
         );
     }

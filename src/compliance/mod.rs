@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::rig::Rope;
 use crate::tracking::Row;
 use nalgebra::{Rotation2, Vector2};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// A load cell's log: time (s, its own clock) and rope force (N).
@@ -125,7 +125,7 @@ fn line_fit(pts: &[(f64, f64)]) -> Option<((f64, f64), f64)> {
 }
 
 /// Which way the rope was moving the plate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Branch {
     /// Away from where the plate started, up to the furthest angle.
@@ -243,7 +243,7 @@ pub fn join(
 
 /// A stretch of a moment-angle curve of one sign of stiffness, and its
 /// linear fit.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Region {
     pub branch: Branch,
     /// Angle range (degrees), low to high.
@@ -253,6 +253,8 @@ pub struct Region {
     pub stiffness_nm_per_deg: f64,
     /// Its standard error from the fit's residuals.
     pub stiffness_se_nm_per_deg: f64,
+    /// The fitted line's moment at 0 degrees (N m).
+    pub intercept_nm: f64,
     pub samples: usize,
     /// The model's slope over the same range, if the model was given.
     pub predicted_nm_per_deg: Option<f64>,
@@ -353,13 +355,14 @@ pub fn regions(branch: Branch, points: &[(f64, f64)]) -> Vec<Region> {
                 .copied()
                 .filter(|p| p.0 >= e[0] && p.0 <= e[1])
                 .collect();
-            let ((k, _), se) = line_fit(&inside)?;
+            let ((k, b), se) = line_fit(&inside)?;
             Some(Region {
                 branch,
                 from_deg: e[0],
                 to_deg: e[1],
                 stiffness_nm_per_deg: k,
                 stiffness_se_nm_per_deg: se,
+                intercept_nm: b,
                 samples: raw.iter().filter(|p| p.0 >= e[0] && p.0 <= e[1]).count(),
                 predicted_nm_per_deg: None,
             })
@@ -390,6 +393,32 @@ pub fn run_regions(samples: &[Sample]) -> Vec<Region> {
             regions(b, &pts)
         })
         .collect()
+}
+
+/// What a compliance run gave.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ComplianceRun {
+    pub run: String,
+    pub video: String,
+    pub log: String,
+    /// Load-cell clock minus the video's (s).
+    pub log_offset_s: f64,
+    pub frames: usize,
+    pub frames_flagged: usize,
+    pub regions: Vec<Region>,
+    /// The model used for the predicted stiffness, if any.
+    pub model: Option<crate::model::ModelParams>,
+    pub model_error: Option<String>,
+    pub provenance: crate::io::Provenance,
+}
+
+impl ComplianceRun {
+    /// A compliance run's result, read back from its `compliance.json`.
+    pub fn load(path: &Path) -> Result<ComplianceRun> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        serde_json::from_str(&text)
+            .map_err(|e| Error::bad_file(path, format!("not a compliance result: {e}")))
+    }
 }
 
 /// The table of a compliance run: one row per frame.

@@ -363,6 +363,7 @@ pub fn campaign_html(
     rows: &[RunSummary],
     failed: &[(String, String)],
     stale: &[String],
+    compliance: &[crate::compliance::ComplianceRun],
     provenance: &crate::io::Provenance,
 ) -> Result<()> {
     use base64::Engine;
@@ -483,6 +484,42 @@ pub fn campaign_html(
             r.frames_flagged,
             r.frames
         );
+    }
+    if !compliance.is_empty() {
+        h += "<h2>Compliance</h2><p>Moment of the rope's force about the top plate's centre \
+              of mass against the bending angle, loading and unloading apart; the stiffness of \
+              each region (split where the slope changes sign) from a linear fit, ± its standard \
+              error, and the model's over the same range (0 V, quasi-static).</p>\
+              <table><tr><th>run</th><th>branch</th><th>from (deg)</th><th>to (deg)</th>\
+              <th>stiffness (N m/deg)</th><th>± (N m/deg)</th><th>model (N m/deg)</th></tr>";
+        for c in compliance {
+            for r in &c.regions {
+                h += &format!(
+                    "<tr><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.4e}</td><td>{:.1e}</td><td>{}</td></tr>",
+                    esc(&c.run),
+                    r.branch.as_str(),
+                    r.from_deg,
+                    r.to_deg,
+                    r.stiffness_nm_per_deg,
+                    r.stiffness_se_nm_per_deg,
+                    r.predicted_nm_per_deg
+                        .map(|p| format!("{p:.4e}"))
+                        .unwrap_or_else(|| "-".into())
+                );
+            }
+        }
+        h += "</table>";
+        for c in compliance {
+            h += &format!(
+                "<h3>{0}</h3><figure>{1}<figcaption>{0}: moment against angle; load-cell clock \
+                 offset {2:+.3} s; {3} of {4} frames flagged.</figcaption></figure>",
+                esc(&c.run),
+                img(&out.join("compliance").join(&c.run).join("compliance.png")),
+                c.log_offset_s,
+                c.frames_flagged,
+                c.frames
+            );
+        }
     }
     h += &provenance_html(provenance);
     h += "</body></html>\n";

@@ -82,24 +82,8 @@ impl Figure for ComplianceFigure<'_> {
             .map_err(s)?;
         }
         for r in self.regions {
-            // The region's line through its points' mean.
-            let pts: Vec<(f64, f64)> = ok
-                .iter()
-                .filter(|s| {
-                    s.branch == r.branch && s.alpha_deg >= r.from_deg && s.alpha_deg <= r.to_deg
-                })
-                .map(|s| (s.alpha_deg, 1e3 * s.moment_nm))
-                .collect();
-            if pts.is_empty() {
-                continue;
-            }
-            let n = pts.len() as f64;
-            let (mx, my) = (
-                pts.iter().map(|p| p.0).sum::<f64>() / n,
-                pts.iter().map(|p| p.1).sum::<f64>() / n,
-            );
-            let k = 1e3 * r.stiffness_nm_per_deg;
-            let line = [r.from_deg, r.to_deg].map(|a| (a, my + k * (a - mx)));
+            let line = [r.from_deg, r.to_deg]
+                .map(|a| (a, 1e3 * (r.intercept_nm + r.stiffness_nm_per_deg * a)));
             c.draw_series(LineSeries::new(line, BLACK.stroke_width(2)))
                 .map_err(s)?;
         }
