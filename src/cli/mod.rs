@@ -326,7 +326,9 @@ fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
     use tracker::model;
     let setup = match &a.action {
         None => &a.setup,
-        Some(ModelAction::Grid { setup, .. }) | Some(ModelAction::Optimise { setup, .. }) => setup,
+        Some(ModelAction::Grid { setup, .. })
+        | Some(ModelAction::Optimise { setup, .. })
+        | Some(ModelAction::Moment { setup, .. }) => setup,
         Some(ModelAction::Fit {
             campaign,
             free,
@@ -374,6 +376,31 @@ fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
         }
         Some(action @ ModelAction::Optimise { .. }) => {
             print!("{}", model::optimise(&p, &action.search()?).describe());
+        }
+        Some(ModelAction::Moment {
+            params, range, step, ..
+        }) => {
+            let d = RunParams::parse(params)?;
+            if !(step.is_finite() && *step > 0.0) || !(range[0] < range[1]) {
+                bail!("--range FROM,TO with FROM < TO and a positive --step");
+            }
+            let n = ((range[1] - range[0]) / step).round() as usize;
+            if n > 100_000 {
+                bail!("--range and --step give {n} angles; at most 100000");
+            }
+            let angles: Vec<f64> = (0..=n).map(|k| range[0] + k as f64 * step).collect();
+            let curve = model::moment_curve(&p, &d, &angles)?;
+            std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+            let mut df = polars::prelude::df!(
+                "alpha_deg" => curve.iter().map(|m| m.alpha_deg).collect::<Vec<_>>(),
+                "moment_Nm" => curve.iter().map(|m| m.moment_nm).collect::<Vec<_>>(),
+            )?;
+            tracker::io::write_table(&mut df, out, &format!("{}_moment", d.name()))?;
+            let pts: Vec<(f64, f64)> = curve.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
+            let regions = tracker::compliance::regions(tracker::compliance::Branch::Loading, &pts);
+            println!("{}: the moment holding each angle at 0 V ({preset:?} preset)", d.name());
+            print!("{}", tracker::compliance::regions_text(&regions).replace("loading  ", "model    "));
+            log(quiet, &format!("wrote {}/{}_moment.{{parquet,csv}}", out.display(), d.name()));
         }
         Some(ModelAction::Fit { .. }) => unreachable!("handled above"),
     }

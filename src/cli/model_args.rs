@@ -75,6 +75,22 @@ pub(super) enum ModelAction {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// The moment that holds each angle at 0 V (tip angle held, beam
+    /// shape free: what a displacement-controlled rope traces), with its
+    /// stiffness regions.
+    Moment {
+        #[command(flatten)]
+        setup: ModelSetup,
+        /// The design, e.g. a18c24t140.
+        #[arg(long)]
+        params: String,
+        /// Angle range (degrees): FROM,TO.
+        #[arg(long, value_delimiter = ',', num_args = 2, allow_negative_numbers = true, default_value = "-25,25")]
+        range: Vec<f64>,
+        /// Angle step (degrees).
+        #[arg(long, default_value_t = 0.25)]
+        step: f64,
+    },
     /// Search for the largest reversible peak within limits.
     Optimise {
         #[command(flatten)]
