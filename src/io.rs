@@ -163,6 +163,12 @@ fn documented_schema(df: &DataFrame, stem: &str) -> ArrowSchema {
 /// atomically, missing values (NaN) as nulls, each Parquet column
 /// described (`documented_schema`).
 pub fn write_table(df: &mut DataFrame, dir: &Path, stem: &str) -> Result<()> {
+    write_table_as(df, dir, stem, stem)
+}
+
+/// `write_table` for a file whose name varies (`a18c24t140_moment`):
+/// `doc_stem` names its docs/outputs.md section (`<run>_moment`).
+pub fn write_table_as(df: &mut DataFrame, dir: &Path, stem: &str, doc_stem: &str) -> Result<()> {
     let df = &mut nan_to_null(df);
     let parquet = dir.join(format!("{stem}.parquet"));
     write_atomic(&parquet, |tmp| {
@@ -171,7 +177,7 @@ pub fn write_table(df: &mut DataFrame, dir: &Path, stem: &str) -> Result<()> {
         // pyarrow before 15 refuses ("Unrecognized type: 24"); giving it
         // the schema key in the oldest types (large_utf8) keeps ours, and
         // carries the descriptions.
-        let schema = documented_schema(df, stem);
+        let schema = documented_schema(df, doc_stem);
         let key = polars_parquet::write::schema_to_metadata_key(&schema);
         ParquetWriter::new(file)
             .with_key_value_metadata(Some(KeyValueMetadata::Static(vec![key])))

@@ -1,6 +1,10 @@
 //! `tracker batch` and `tracker merge` end to end on a synthetic campaign:
 //! classes and peaks against the truth, an interrupted batch resumed, two
 //! shards merged into the same tables as one batch, and bad campaigns.
+//! The 32-run campaign's responses come from the model with kappa = 1.25
+//! and E_B = 1.7 GPa, and `tracker model fit` on its table recovers both
+//! from the calibrated preset (within 2 %, the standard errors covering
+//! the truth, every class right afterwards).
 
 mod common;
 
@@ -204,8 +208,11 @@ fn bad_campaigns_are_named() {
 /// H.264), their class and angles from the model: every class right, every
 /// peak within 0.2 degrees of the truth.
 #[test]
-fn all_32_runs_of_a_campaign() {
-    let camp = campaign("batch-32", &["--campaign"]);
+fn all_32_runs_of_a_campaign_and_the_model_fitted_to_them() {
+    let camp = campaign(
+        "batch-32",
+        &["--campaign", "--set", "kappa=1.25", "--set", "E_B=1.7e9"],
+    );
     let res = common::scratch("batch-32-out");
     let (code, out) = tracker(&[
         "batch",
@@ -219,4 +226,121 @@ fn all_32_runs_of_a_campaign() {
     let worst = check_against_truth(&camp, &res);
     eprintln!("32 runs: worst peak error {worst:.4} deg");
     assert!(worst < 0.2);
+    fit_recovers_the_model(&res);
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// `tracker model fit` on the campaign table `res/campaign.parquet`:
+/// kappa and E_B against the truth, `fitted.toml` read back, bad input.
+fn fit_recovers_the_model(res: &Path) {
+    let table = res.join("campaign.parquet");
+    let t = table.to_str().unwrap();
+    let (code, out) = tracker(&["model", "fit", t, "--free", "kappa,E_B", "-q"]);
+    assert_eq!(code, Some(0), "fit: {out}");
+    println!("{out}");
+    let fit = json(&res.join("fit/fit.json"));
+    for (k, (name, truth)) in [("kappa", 1.25), ("E_B", 1.7e9)].iter().enumerate() {
+        let f = &fit["free"][k];
+        assert_eq!(f["name"], *name);
+        let (v, se) = (
+            f["fitted"].as_f64().unwrap(),
+            f["std_error"].as_f64().unwrap(),
+        );
+        let rel = (v - truth) / truth;
+        println!(
+            "{name}: fitted {v:e} (truth {truth:e}, {:+.3} %), se {se:e}, error {:.2} se",
+            100.0 * rel,
+            (v - truth) / se
+        );
+        assert!(rel.abs() < 0.02, "{name} {v} not within 2 % of {truth}");
+        assert!(
+            (v - truth).abs() < 2.0 * se,
+            "{name}: the standard error {se} does not cover the truth {truth} (fitted {v})"
+        );
+    }
+    let runs = fit["runs"].as_u64().unwrap();
+    assert_eq!(runs, 32, "every run classified and used");
+    assert_eq!(fit["classes_right_after"].as_u64().unwrap(), runs);
+    assert!(fit["classes_right_before"].as_u64().unwrap() < runs);
+    assert!(fit["rms_plateau_after_deg"].as_f64().unwrap() < 0.1);
+    assert!(fit["rms_plateau_before_deg"].as_f64().unwrap() > 1.0);
+    // The rolls' force and the beam's stiffness trade against each other;
+    // only the plate's weight tells them apart: the fit says so.
+    let warnings = fit["warnings"].to_string();
+    assert!(warnings.contains("correlated"), "{warnings}");
+    for f in ["fit_peak_vs_c.png", "fit_peak_vs_c.svg", "fit_runs.parquet"] {
+        assert!(res.join("fit").join(f).is_file(), "{f}");
+    }
+    // fitted.toml is the fitted model: the one-design command reproduces
+    // the fit's own prediction for a run.
+    let rows = rows(&res.join("fit/fit_runs.csv"));
+    let col = |n: &str| rows[0].iter().position(|c| c == n).unwrap();
+    let row = rows.iter().find(|r| r[0] == "a15c21t140").unwrap();
+    let after: f64 = row[col("after_plateau_deg")].parse().unwrap();
+    let toml = res.join("fit/fitted.toml");
+    let one = res.join("one");
+    let (code, out) = tracker(&[
+        "model",
+        "--params",
+        "a15c21t140",
+        "--model-file",
+        toml.to_str().unwrap(),
+        "--out",
+        one.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, Some(0), "{out}");
+    let peak = -json(&one.join("a15c21t140.json"))["peak_deg"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (peak - after).abs() < 1e-6,
+        "fitted.toml gives {peak}, the fit {after}"
+    );
+
+    // Bad input: named, exit 2, nothing written.
+    let bad = res.join("bad_fit");
+    let b = bad.to_str().unwrap();
+    for (free, says) in [
+        ("kapa", "no such model parameter"),
+        ("kappa=2:1", "LO < HI"),
+        ("segments", "whole number"),
+        ("l_cr=0.02:0.03", "outside its bounds"),
+    ] {
+        let (code, out) = tracker(&["model", "fit", t, "--free", free, "--out", b]);
+        assert_eq!(code, Some(2), "--free {free}: {out}");
+        assert!(out.contains(says), "--free {free}: {out}");
+    }
+    let missing = res.join("nope.parquet");
+    let (code, out) = tracker(&[
+        "model",
+        "fit",
+        missing.to_str().unwrap(),
+        "--free",
+        "kappa",
+        "--out",
+        b,
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(out.contains("nope.parquet"), "{out}");
+    let truncated = res.join("truncated.csv");
+    std::fs::write(&truncated, "run,a_mm,c_mm\na15c18t135,15,18\n").unwrap();
+    let (code, out) = tracker(&[
+        "model",
+        "fit",
+        truncated.to_str().unwrap(),
+        "--free",
+        "kappa",
+        "--out",
+        b,
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(
+        out.contains("truncated.csv") && out.contains("t_mm"),
+        "{out}"
+    );
+    assert!(!bad.exists(), "a failed fit wrote {}", bad.display());
 }

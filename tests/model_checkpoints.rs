@@ -170,3 +170,54 @@ fn converged_in_segments() {
     eprintln!("peaks for N = 32, 40, 64: {peaks:?}");
     assert!(peaks.iter().all(|p| (p - peaks[1]).abs() < 0.2));
 }
+
+/// The holding moment at 0 V: zero at every stable state the model finds
+/// (and at the upright saddle of the bi-stable design), equal to the slope
+/// of the held-angle energy (a finite difference of the constrained
+/// minimum), and the paper's order of stiffness for a mono-stable design.
+#[test]
+fn holding_moment_vanishes_at_the_stable_states_and_is_the_energys_slope() {
+    let p = calibrated();
+    let d = design(15.0, 18.0, 1.35);
+    let angles: Vec<f64> = (-600..=600).map(|k| k as f64 * 0.025).collect();
+    let curve = tracker::model::moment_curve(&p, &d, &angles).unwrap();
+    let zeros: Vec<f64> = curve
+        .windows(2)
+        .filter(|w| w[0].moment_nm.signum() != w[1].moment_nm.signum())
+        .map(|w| {
+            let f = w[0].moment_nm / (w[0].moment_nm - w[1].moment_nm);
+            w[0].alpha_deg + f * (w[1].alpha_deg - w[0].alpha_deg)
+        })
+        .collect();
+    let states = predict(&p, &d).unwrap().stable_unactuated_deg;
+    assert_eq!(states.len(), 2, "{states:?}");
+    assert_eq!(zeros.len(), 3, "{zeros:?}");
+    for s in &states {
+        assert!(
+            zeros.iter().any(|z| (z - s).abs() < 0.02),
+            "{s} not among {zeros:?}"
+        );
+    }
+    assert!(zeros.iter().any(|z| z.abs() < 0.02), "upright: {zeros:?}");
+    // The moment is dE/d(alpha) of the energy minimised with the angle held.
+    let energy = |alpha: f64| {
+        let sys = System::new(&p, d.a_mm, d.c_mm, d.t_mm, [0.0, 0.0]);
+        let mut phi = sys.start_shape(-alpha.to_radians());
+        phi = sys.minimise_held(phi).unwrap();
+        sys.energy(&phi)
+    };
+    let a = 5.0f64;
+    let h = 1e-3;
+    let slope = (energy(a + h) - energy(a - h)) / (2.0 * h.to_radians());
+    let m = tracker::model::moment_curve(&p, &d, &[a]).unwrap()[0].moment_nm;
+    assert!(
+        (slope - m).abs() < 1e-4 * m.abs().max(1e-6),
+        "dE/dalpha {slope} vs moment {m}"
+    );
+    // Mono-stable a18c18t140: 0.31e-3 N m/deg over +-10 degrees (the paper
+    // measures 0.33e-3).
+    let mono = design(18.0, 18.0, 1.40);
+    let c = tracker::model::moment_curve(&p, &mono, &[-10.0, 10.0]).unwrap();
+    let k = (c[1].moment_nm - c[0].moment_nm) / 20.0;
+    assert!((2.5e-4..3.8e-4).contains(&k), "{k}");
+}

@@ -323,87 +323,125 @@ fn bench_live(dir: &std::path::Path, video: &std::path::Path) -> Result<()> {
 }
 
 fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
-    use tracker::model;
-    let setup = match &a.action {
-        None => &a.setup,
-        Some(ModelAction::Grid { setup, .. })
-        | Some(ModelAction::Optimise { setup, .. })
-        | Some(ModelAction::Moment { setup, .. }) => setup,
+    match &a.action {
+        None => design_cmd(a, quiet),
+        Some(ModelAction::Grid { setup, c, a: av, t }) => grid_cmd(setup, av, c, t, quiet),
+        Some(action @ ModelAction::Optimise { setup, .. }) => {
+            let (p, _) = setup.common.params()?;
+            print!(
+                "{}",
+                tracker::model::optimise(&p, &action.search()?).describe()
+            );
+            Ok(())
+        }
+        Some(ModelAction::Moment {
+            setup,
+            params,
+            range,
+            step,
+        }) => moment_cmd(setup, params, range, *step, quiet),
         Some(ModelAction::Fit {
             campaign,
             free,
             common,
             out,
-        }) => return fit_cmd(campaign, free, common, out.as_deref(), quiet),
+        }) => fit_cmd(campaign, free, common, out.as_deref(), quiet),
+    }
+}
+
+/// `tracker model --params`: one design.
+fn design_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
+    let (p, preset) = a.setup.common.params()?;
+    let out = &a.setup.out;
+    let Some(name) = &a.params else {
+        bail!("tracker model needs --params (e.g. --params a15c18t135), or a subcommand: grid, optimise, moment, fit");
     };
+    let pr = tracker::model::predict(&p, &RunParams::parse(name)?)?;
+    print!("{}", pr.describe(&p, preset));
+    tracker::report::write_design(out, &pr)?;
+    log(
+        quiet,
+        &format!(
+            "wrote {0}/{1}_sweep.png, .svg and {0}/{1}.json",
+            out.display(),
+            pr.params.name()
+        ),
+    );
+    Ok(())
+}
+
+/// `tracker model grid`.
+fn grid_cmd(
+    setup: &model_args::ModelSetup,
+    av: &[f64],
+    c: &[f64],
+    t: &[f64],
+    quiet: bool,
+) -> Result<()> {
+    use tracker::model;
     let (p, preset) = setup.common.params()?;
     let out = &setup.out;
-    match &a.action {
-        None => {
-            let Some(name) = &a.params else {
-                anyhow::bail!("tracker model needs --params (e.g. --params a15c18t135), or a subcommand: grid, optimise");
-            };
-            let pr = model::predict(&p, &RunParams::parse(name)?)?;
-            print!("{}", pr.describe(&p, preset));
-            tracker::report::write_design(out, &pr)?;
-            log(
-                quiet,
-                &format!(
-                    "wrote {0}/{1}_sweep.png, .svg and {0}/{1}.json",
-                    out.display(),
-                    pr.params.name()
-                ),
-            );
-        }
-        Some(ModelAction::Grid { c, a: av, t, .. }) => {
-            for (name, v) in [("--c", c), ("--a", av), ("--t", t)] {
-                model_args::check_grid(name, v)?;
-            }
-            let designs = model::grid_designs(av, c, t);
-            let start = std::time::Instant::now();
-            let preds = model::predict_all(&p, &designs);
-            let secs = start.elapsed().as_secs_f64();
-            tracker::report::write_grid(out, &p, preset, &designs, &preds)?;
-            print!("{}", model::grid_text(&designs, &preds));
-            log(
-                quiet,
-                &format!(
-                    "{} designs in {secs:.2} s; wrote {}/predictions.{{parquet,csv,png,svg}}",
-                    designs.len(),
-                    out.display()
-                ),
-            );
-        }
-        Some(action @ ModelAction::Optimise { .. }) => {
-            print!("{}", model::optimise(&p, &action.search()?).describe());
-        }
-        Some(ModelAction::Moment {
-            params, range, step, ..
-        }) => {
-            let d = RunParams::parse(params)?;
-            if !(step.is_finite() && *step > 0.0) || !(range[0] < range[1]) {
-                bail!("--range FROM,TO with FROM < TO and a positive --step");
-            }
-            let n = ((range[1] - range[0]) / step).round() as usize;
-            if n > 100_000 {
-                bail!("--range and --step give {n} angles; at most 100000");
-            }
-            let angles: Vec<f64> = (0..=n).map(|k| range[0] + k as f64 * step).collect();
-            let curve = model::moment_curve(&p, &d, &angles)?;
-            std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-            let mut df = polars::prelude::df!(
-                "alpha_deg" => curve.iter().map(|m| m.alpha_deg).collect::<Vec<_>>(),
-                "moment_Nm" => curve.iter().map(|m| m.moment_nm).collect::<Vec<_>>(),
-            )?;
-            tracker::io::write_table(&mut df, out, &format!("{}_moment", d.name()))?;
-            let pts: Vec<(f64, f64)> = curve.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
-            let regions = tracker::compliance::regions(tracker::compliance::Branch::Loading, &pts);
-            println!("{}: the moment holding each angle at 0 V ({preset:?} preset)", d.name());
-            print!("{}", tracker::compliance::regions_text(&regions).replace("loading  ", "model    "));
-            log(quiet, &format!("wrote {}/{}_moment.{{parquet,csv}}", out.display(), d.name()));
-        }
-        Some(ModelAction::Fit { .. }) => unreachable!("handled above"),
+    for (name, v) in [("--c", c), ("--a", av), ("--t", t)] {
+        model_args::check_grid(name, v)?;
     }
+    let designs = model::grid_designs(av, c, t);
+    let start = std::time::Instant::now();
+    let preds = model::predict_all(&p, &designs);
+    let secs = start.elapsed().as_secs_f64();
+    tracker::report::write_grid(out, &p, preset, &designs, &preds)?;
+    print!("{}", model::grid_text(&designs, &preds));
+    log(
+        quiet,
+        &format!(
+            "{} designs in {secs:.2} s; wrote {}/predictions.{{parquet,csv,png,svg}}",
+            designs.len(),
+            out.display()
+        ),
+    );
+    Ok(())
+}
+
+/// `tracker model moment`: the holding moment over a range of angles,
+/// its table and its regions.
+fn moment_cmd(
+    setup: &model_args::ModelSetup,
+    params: &str,
+    range: &[f64],
+    step: f64,
+    quiet: bool,
+) -> Result<()> {
+    let (p, preset) = setup.common.params()?;
+    let out = &setup.out;
+    let d = RunParams::parse(params)?;
+    let ordered = range[0].partial_cmp(&range[1]) == Some(std::cmp::Ordering::Less);
+    if !(ordered && step.is_finite() && step > 0.0) {
+        bail!("--range FROM,TO needs FROM < TO, and --step a positive number of degrees");
+    }
+    let n = ((range[1] - range[0]) / step).round() as usize;
+    if n > 100_000 {
+        bail!("--range and --step give {n} angles; at most 100000");
+    }
+    let angles: Vec<f64> = (0..=n).map(|k| range[0] + k as f64 * step).collect();
+    let curve = tracker::model::moment_curve(&p, &d, &angles)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut df = polars::prelude::df!(
+        "alpha_deg" => curve.iter().map(|m| m.alpha_deg).collect::<Vec<_>>(),
+        "moment_Nm" => curve.iter().map(|m| m.moment_nm).collect::<Vec<_>>(),
+    )?;
+    let stem = format!("{}_moment", d.name());
+    tracker::io::write_table_as(&mut df, out, &stem, "<run>_moment")?;
+    let pts: Vec<(f64, f64)> = curve.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
+    let regions = tracker::compliance::regions(tracker::compliance::Branch::Loading, &pts);
+    println!(
+        "{}: the moment holding each angle at 0 V, {} preset (no hysteresis: loading and unloading are one curve)",
+        d.name(),
+        preset.as_str()
+    );
+    print!("{}", tracker::compliance::regions_text(&regions));
+    log(
+        quiet,
+        &format!("wrote {}/{stem}.{{parquet,csv}}", out.display()),
+    );
     Ok(())
 }
 

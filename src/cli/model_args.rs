@@ -85,7 +85,13 @@ pub(super) enum ModelAction {
         #[arg(long)]
         params: String,
         /// Angle range (degrees): FROM,TO.
-        #[arg(long, value_delimiter = ',', num_args = 2, allow_negative_numbers = true, default_value = "-25,25")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            num_args = 2,
+            allow_negative_numbers = true,
+            default_value = "-25,25"
+        )]
         range: Vec<f64>,
         /// Angle step (degrees).
         #[arg(long, default_value_t = 0.25)]

@@ -129,9 +129,10 @@ pub(super) fn onset(s: &Series, t0: f64, within: f64, sign: f64, thr: f64) -> Op
     // The quadratic start holds for the first part of the swing only.
     let swing = sign * (s.median(cross + 0.3, cross + 0.6) - before);
     let upto = (10.0 * thr).min(0.3 * swing);
-    // Timing the onset needs two samples on the quadratic start; a swing
-    // faster than the frame rate (a snap at 12 fps) has none to fit.
-    if win[i..].iter().take_while(|p| dep(p) < upto).count() < 2 {
+    // A swing more than half done one frame after it is first seen (a
+    // snap at 12 fps) has no quadratic start to fit: its onset is not
+    // timed.
+    if win.get(i + 1).is_some_and(|p| dep(p) > 0.5 * swing) {
         return None;
     }
     let mut pts: Vec<(f64, f64)> = s
