@@ -2,11 +2,8 @@
 //! from stdin (raw grey or YUV 4:2:0 at `--size` and `--fps`, so any camera
 //! works through ffmpeg) or a video file (as fast as it decodes, or at its
 //! own frame rate with `--realtime`). A reader thread hands frames over one
-//! slot: a frame that arrives while one already waits is dropped and
-//! counted, so nothing queues. Only while the tracker searches the whole
-//! frame (acquiring the markers, or a lost plate: 25 to 40 ms at 720p) may
-//! up to `SEARCH_QUEUE` frames wait, to be caught up once it has found
-//! them.
+//! slot: a frame that arrives while the previous one is still being
+//! processed replaces nothing and is dropped and counted, so nothing queues.
 //! One line per frame goes to stdout (and to `--udp`), and the end (EOF or
 //! Ctrl-C) prints the latency, drops, cycles and class of what was seen.
 
@@ -20,19 +17,6 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{sync_channel, RecvTimeoutError, TrySendError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// Frames that may wait while the tracker searches the whole frame: 67 ms
-/// at 120 frames/s, longer than a search takes.
-const SEARCH_QUEUE: usize = 8;
-
-/// What the reader and the tracker share: frames handed over and not yet
-/// taken, frames dropped, and whether the tracker is searching.
-#[derive(Default)]
-struct Handover {
-    queued: AtomicUsize,
-    dropped: AtomicUsize,
-    searching: AtomicBool,
-}
 
 /// A frame handed from the reader to the tracker.
 struct Arrival {
@@ -64,32 +48,19 @@ fn size(s: &str) -> Result<(u32, u32)> {
 /// Starts the reader thread; returns the frame size and the receiver.
 fn reader(
     a: &LiveArgs,
-    shared: Arc<Handover>,
+    dropped: Arc<AtomicUsize>,
 ) -> Result<((u32, u32), std::sync::mpsc::Receiver<Arrival>)> {
-    let (tx, rx) = sync_channel::<Arrival>(SEARCH_QUEUE);
-    // Hands a frame over, or drops it when one already waits (live
-    // sources; up to SEARCH_QUEUE while the tracker searches); a file read
-    // as fast as it decodes waits instead.
+    let (tx, rx) = sync_channel::<Arrival>(1);
+    // Hands a frame over, or drops it when the tracker is busy (live
+    // sources); a file read as fast as it decodes waits instead.
     let hand = move |f: Arrival, wait: bool| -> bool {
         if wait {
-            shared.queued.fetch_add(1, Ordering::SeqCst);
             return tx.send(f).is_ok();
         }
-        let limit = if shared.searching.load(Ordering::SeqCst) {
-            SEARCH_QUEUE
-        } else {
-            1
-        };
-        if shared.queued.load(Ordering::SeqCst) >= limit {
-            shared.dropped.fetch_add(1, Ordering::Relaxed);
-            return true;
-        }
-        shared.queued.fetch_add(1, Ordering::SeqCst);
         match tx.try_send(f) {
             Ok(()) => true,
             Err(TrySendError::Full(_)) => {
-                shared.queued.fetch_sub(1, Ordering::SeqCst);
-                shared.dropped.fetch_add(1, Ordering::Relaxed);
+                dropped.fetch_add(1, Ordering::Relaxed);
                 true
             }
             Err(TrySendError::Disconnected(_)) => false,
@@ -221,11 +192,8 @@ pub(super) fn run(a: &LiveArgs, out: &mut dyn Write) -> Result<Session> {
         }
         None => None,
     };
-    let shared = Arc::new(Handover {
-        searching: AtomicBool::new(true),
-        ..Default::default()
-    });
-    let (dims, rx) = reader(a, shared.clone())?;
+    let dropped = Arc::new(AtomicUsize::new(0));
+    let (dims, rx) = reader(a, dropped.clone())?;
     let geo =
         tracker::tracking::LiveGeometry::new(&cam, &a.calib, &rig, &a.rig, dims, a.max_residual)?;
     let mut live = tracker::tracking::Live::new(&geo);
@@ -247,18 +215,10 @@ pub(super) fn run(a: &LiveArgs, out: &mut dyn Write) -> Result<Session> {
             Err(RecvTimeoutError::Timeout) => continue,
             Err(RecvTimeoutError::Disconnected) => break,
         };
-        shared.queued.fetch_sub(1, Ordering::SeqCst);
         // A file read as fast as it decodes waits for the tracker: its
         // frames "arrive" when taken.
         let arrived = if paced { f.at } else { Instant::now() };
         let p = live.frame(&f.image, f.index)?;
-        // Frames that waited through a search are caught up before the
-        // one-slot rule returns.
-        let backlog = shared.queued.load(Ordering::SeqCst) > 0;
-        let was = shared.searching.load(Ordering::SeqCst);
-        shared
-            .searching
-            .store(live.searching() || (was && backlog), Ordering::SeqCst);
         let num = |x: f64| {
             if x.is_finite() {
                 format!("{x:.4}")
@@ -310,7 +270,7 @@ pub(super) fn run(a: &LiveArgs, out: &mut dyn Write) -> Result<Session> {
         t,
         alpha,
         latency,
-        dropped: shared.dropped.load(Ordering::Relaxed),
+        dropped: dropped.load(Ordering::Relaxed),
         rows,
     })
 }

@@ -78,15 +78,6 @@ impl<'a> Live<'a> {
 
     /// Tracks one grey frame (`index` counts frames seen, dropped ones
     /// included) and returns its pose.
-    /// Whether the next frame may need a whole-frame search (25 to 40 ms
-    /// at 720p): the markers are not acquired yet, or a plate is lost.
-    pub fn searching(&self) -> bool {
-        match &self.tracker.tracks {
-            None => true,
-            Some(tr) => tr.iter().any(|t| t.missing >= 3),
-        }
-    }
-
     pub fn frame(&mut self, frame: &opencv::core::Mat, index: usize) -> Result<LivePose> {
         let none = LivePose {
             alpha_deg: f64::NAN,
