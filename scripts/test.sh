@@ -7,3 +7,6 @@ scripts/setup.sh
 cargo test --release --locked "$@"
 # Older readers: every Parquet table read back with pyarrow 14.
 scripts/check-parquet.sh
+# The V4L2 camera source (cargo feature v4l) is not built by default; keep
+# it compiling (there is no camera here to run it on).
+cargo build --release --locked --features v4l

@@ -3,9 +3,15 @@
 //! seeking), or a folder of still frames read as grey, delivered in order
 //! on a decoding thread so that decoding and the work on the frames
 //! overlap. Frame buffers go back to the decoder when a frame is dropped,
-//! so a run allocates a handful of them, not one per frame.
+//! so a run allocates a handful of them, not one per frame. With the
+//! cargo feature `v4l`, `Camera` gives frames straight from a V4L2 camera.
 
+#[cfg(feature = "v4l")]
+mod camera;
 mod luma;
+
+#[cfg(feature = "v4l")]
+pub use camera::Camera;
 
 use crate::error::{Error, Result};
 use opencv::core::{Mat, CV_8UC1};

@@ -153,3 +153,31 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--size"), "{err}");
 }
+
+/// A camera without the `v4l` feature is refused with the two ways to
+/// read it (CI builds without the feature).
+#[test]
+fn a_camera_without_the_v4l_feature_is_refused_with_the_ways_to_read_it() {
+    let dir = common::scratch("live-camera");
+    let cam = dir.join("camera.yml");
+    common::truth_camera(false).write(&cam).unwrap();
+    let rig = dir.join("rig.toml");
+    std::fs::write(&rig, tracker::rig::Rig::default().to_toml()).unwrap();
+    let (code, _, err) = common::tracker(&[
+        "live",
+        "/dev/video0",
+        "--size",
+        "640x480",
+        "--calib",
+        cam.to_str().unwrap(),
+        "--rig",
+        rig.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("/dev/video0")
+            && err.contains("--features v4l")
+            && err.contains("ffmpeg -f v4l2"),
+        "{err}"
+    );
+}

@@ -177,8 +177,9 @@ pub(super) struct ComplianceArgs {
 
 #[derive(Parser)]
 pub(super) struct LiveArgs {
-    /// `-` for raw frames on stdin (`--size`, `--fps`, `--pix`), or a video
-    /// file.
+    /// `-` for raw frames on stdin (`--size`, `--fps`, `--pix`), a video
+    /// file, or a V4L2 camera `/dev/videoN` (built with `--features v4l`;
+    /// `--size`, `--fps`, `--exposure-us`, `--gain`).
     pub(super) source: PathBuf,
     /// Frame size of stdin's raw frames: WIDTHxHEIGHT (px).
     #[arg(long)]
@@ -190,6 +191,14 @@ pub(super) struct LiveArgs {
     /// (the luma plane is used).
     #[arg(long, default_value = "gray")]
     pub(super) pix: String,
+    /// A V4L2 camera (`/dev/videoN`, built with `--features v4l`): lock
+    /// its exposure at this many microseconds (automatic exposure moves
+    /// the markers' contrast).
+    #[arg(long)]
+    pub(super) exposure_us: Option<u32>,
+    /// A V4L2 camera: lock its gain at this value (automatic gain off).
+    #[arg(long)]
+    pub(super) gain: Option<i32>,
     /// Play a video file at its own frame rate (frames that arrive while
     /// one is processed are dropped, as from a camera).
     #[arg(long)]

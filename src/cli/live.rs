@@ -106,6 +106,9 @@ fn reader(
         });
         return Ok(((w, h), rx));
     }
+    if a.source.starts_with("/dev") {
+        return camera(a, hand, rx);
+    }
     let src = tracker::source::Source::open(&a.source, a.fps)?;
     let dims = (src.info.width, src.info.height);
     let realtime = a.realtime;
@@ -132,6 +135,55 @@ fn reader(
         }
     });
     Ok((dims, rx))
+}
+
+/// Starts the reader on a V4L2 camera: its frames' luma, timed by their
+/// arrival from the first.
+#[cfg(feature = "v4l")]
+fn camera(
+    a: &LiveArgs,
+    hand: impl Fn(Arrival, bool) -> bool + Send + 'static,
+    rx: std::sync::mpsc::Receiver<Arrival>,
+) -> Result<((u32, u32), std::sync::mpsc::Receiver<Arrival>)> {
+    let Some(sz) = &a.size else {
+        bail!("a camera needs --size WIDTHxHEIGHT (and --fps)");
+    };
+    let mut cam =
+        tracker::source::Camera::open(&a.source, size(sz)?, a.fps, a.exposure_us, a.gain)?;
+    let dims = cam.size();
+    std::thread::spawn(move || {
+        let start = Instant::now();
+        let mut index = 0;
+        while let Ok(Some(image)) = cam.grab() {
+            let at = Instant::now();
+            let f = Arrival {
+                index,
+                t_s: at.duration_since(start).as_secs_f64(),
+                at,
+                image,
+            };
+            if !hand(f, false) {
+                break;
+            }
+            index += 1;
+        }
+    });
+    Ok((dims, rx))
+}
+
+/// Without the `v4l` feature a camera is refused, with the two ways to
+/// get its frames.
+#[cfg(not(feature = "v4l"))]
+fn camera(
+    a: &LiveArgs,
+    _hand: impl Fn(Arrival, bool) -> bool,
+    _rx: std::sync::mpsc::Receiver<Arrival>,
+) -> Result<((u32, u32), std::sync::mpsc::Receiver<Arrival>)> {
+    bail!(
+        "{}: this tracker was built without V4L2 capture; build it with `cargo build --release --features v4l`, or pipe the camera in: ffmpeg -f v4l2 -i {} -f rawvideo -pix_fmt gray - | tracker live - --size WxH --fps F",
+        a.source.display(),
+        a.source.display()
+    )
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {

@@ -307,6 +307,8 @@ fn bench_live(dir: &std::path::Path, video: &std::path::Path) -> Result<()> {
             size: None,
             fps: 30.0,
             pix: "gray".into(),
+            exposure_us: None,
+            gain: None,
             realtime: true,
             speed,
             json: false,
