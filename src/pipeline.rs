@@ -167,12 +167,7 @@ pub fn process_run(
         &opts.tracking,
         progress,
     )?;
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.with_file_name(format!(".{name}.partial-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
+    let tmp = partial_dir(dir);
     let written = (|| {
         track.write(&tmp)?;
         Ok::<_, Error>(summarise(input, opts, &track, log.as_ref(), &tmp))
@@ -192,11 +187,28 @@ pub fn process_run(
             return Err(Error::BadValue(e.to_string()));
         }
     }
+    replace_dir(&tmp, dir)?;
+    Ok((track, summary))
+}
+
+/// The empty temporary folder beside `dir` that a run's outputs are
+/// written into before they replace `dir` whole (`replace_dir`).
+fn partial_dir(dir: &Path) -> PathBuf {
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    tmp
+}
+
+/// Replaces `dir` by the finished folder `tmp`.
+fn replace_dir(tmp: &Path, dir: &Path) -> Result<()> {
     if dir.exists() {
         std::fs::remove_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))?;
-    Ok((track, summary))
+    std::fs::rename(tmp, dir).map_err(|e| Error::io(dir, e))
 }
 
 fn summarise(
@@ -440,12 +452,7 @@ pub fn process_compliance(
             Some(input.cam.reference(input.cam_path)),
         ),
     };
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.with_file_name(format!(".{name}.partial-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
+    let tmp = partial_dir(dir);
     let written = (|| {
         std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
         crate::io::write_table(&mut compliance::table(&samples), &tmp, "compliance")?;
@@ -469,9 +476,6 @@ pub fn process_compliance(
         let _ = std::fs::remove_dir_all(&tmp);
         return Err(e);
     }
-    if dir.exists() {
-        std::fs::remove_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))?;
+    replace_dir(&tmp, dir)?;
     Ok(result)
 }
