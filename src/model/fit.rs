@@ -177,7 +177,12 @@ pub fn observations(path: &Path) -> Result<Vec<Observed>> {
     };
     (0..df.height())
         .map(|i| {
-            let class = Stability::parse(&class[i]).ok_or_else(|| {
+            // A measured run may be unclear (the model never is).
+            let measured = match class[i].as_str() {
+                "unclear" => Some(Stability::Unclear),
+                other => Stability::parse(other),
+            };
+            let class = measured.ok_or_else(|| {
                 Error::bad_file(path, format!("row {}: unknown class '{}'", i + 1, class[i]))
             })?;
             // Per side: spread and measurement sd combined, as the
@@ -648,5 +653,49 @@ impl Fit {
             &dir.join("fitted.toml"),
             self.fitted.to_toml(&header).as_bytes(),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{predict, Preset};
+
+    /// A campaign table made from the model itself, one run unclear and
+    /// no standard deviations: the unclear run is left out, the weights
+    /// are equal (and said so), and the start is already the optimum.
+    #[test]
+    fn unclear_runs_are_left_out_and_missing_sds_weigh_equally() {
+        let p = ModelParams::preset(Preset::Calibrated);
+        let dir = std::env::temp_dir().join(format!("tracker-fit-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("campaign.csv");
+        let mut text = String::from(
+            "run,a_mm,c_mm,t_mm,class,plateau_left_deg,plateau_right_deg,held_left_deg,held_right_deg\n",
+        );
+        for (k, c) in [18.0, 21.0, 24.0, 30.0].iter().enumerate() {
+            let d = RunParams {
+                a_mm: 15.0,
+                c_mm: *c,
+                t_mm: 1.35,
+            };
+            let q = predict(&p, &d).unwrap();
+            let class = if k == 3 { "unclear" } else { q.class.as_str() };
+            let (pk, h) = (q.peak_magnitude(), q.held_magnitude());
+            text += &format!("{},15,{c},1.35,{class},{},{pk},{},{h}\n", d.name(), -pk, -h);
+        }
+        std::fs::write(&path, text).unwrap();
+        let obs = observations(&path).unwrap();
+        assert_eq!(obs.len(), 4);
+        let free = parse_free("kappa", &p).unwrap();
+        let f = fit(&p, &free, &obs).unwrap();
+        assert_eq!(f.runs.len(), 3);
+        assert_eq!(
+            f.excluded,
+            vec![("a15c30t135".to_string(), "class unclear".to_string())]
+        );
+        assert!(!f.weighted && f.warnings.iter().any(|w| w.contains("equally")));
+        assert!((f.values[0] - p.kappa).abs() < 1e-6, "{}", f.values[0]);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
