@@ -456,68 +456,90 @@ pub struct Candidate {
 }
 
 /// Every dark blob in the whole frame (tiled local thresholds, so that
-/// lighting gradients do not matter), classified.
-pub fn candidates(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Candidate> {
+/// lighting gradients do not matter), classified. The rows of tiles are
+/// searched in parallel (a whole-frame search is tracking's one slow step:
+/// the first frame, a lost plate) and merged in row order, so the result
+/// is the same as one pass's.
+pub fn candidates(img: &Gray, e: &Expected) -> Vec<Candidate> {
+    use rayon::prelude::*;
     // Tiles a few marker sizes wide, overlapping by half, so that every
     // marker lies wholly inside at least one tile.
     let tile = (4.0 * e.line_length.max(4.0 * e.dot_radius)).ceil() as usize;
     let step = (tile / 2).max(8);
+    let rows: Vec<usize> = (0..img.h).step_by(step).collect();
+    let per_row: Vec<Vec<Candidate>> = rows
+        .par_iter()
+        .map_init(Scratch::default, |scratch, &y0| {
+            row_candidates(img, e, y0, tile, step, scratch)
+        })
+        .collect();
     let mut found: Vec<Candidate> = Vec::new();
-    let mut y0 = 0;
-    while y0 < img.h {
-        let mut x0 = 0;
-        while x0 < img.w {
-            let (x1, y1) = ((x0 + tile).min(img.w), (y0 + tile).min(img.h));
-            let (white, black) = levels(img, x0, y0, x1, y1, &mut scratch.hist);
-            if white - black >= 40.0 {
-                let thr = ((white + black) / 2.0).round() as u8;
-                let bright = white - 0.15 * (white - black);
-                let sigma = noise(img, x0, y0, x1, y1, bright, &mut scratch.hist);
-                for c in components(img, x0, y0, x1, y1, thr, &mut scratch.seen) {
-                    if c.touches_border || c.pixels.len() < 4 {
-                        continue;
-                    }
-                    let b = measure(
-                        img,
-                        &c,
-                        white,
-                        black,
-                        sigma,
-                        &mut scratch.mask,
-                        x0,
-                        y0,
-                        x1 - x0,
-                        y1 - y0,
-                    );
-                    let verdict = classify(&b, e);
-                    let blob = Blob {
-                        kind: *verdict.as_ref().unwrap_or(&Kind::Dot),
-                        ..b
-                    };
-                    // A blob seen from two overlapping tiles: a marker's
-                    // shape wins over a rejection.
-                    match found
-                        .iter_mut()
-                        .find(|f| (f.blob.x - b.x).hypot(f.blob.y - b.y) <= 2.0)
-                    {
-                        Some(f) if f.verdict.is_err() && verdict.is_ok() => {
-                            *f = Candidate { blob, verdict };
-                        }
-                        Some(_) => {}
-                        None => found.push(Candidate { blob, verdict }),
-                    }
-                }
-            }
-            x0 += step;
+    for c in per_row.into_iter().flatten() {
+        // A blob seen from two overlapping tiles: a marker's shape wins
+        // over a rejection.
+        match found
+            .iter_mut()
+            .find(|f| (f.blob.x - c.blob.x).hypot(f.blob.y - c.blob.y) <= 2.0)
+        {
+            Some(f) if f.verdict.is_err() && c.verdict.is_ok() => *f = c,
+            Some(_) => {}
+            None => found.push(c),
         }
-        y0 += step;
     }
     found
 }
 
+/// The blobs of one row of tiles (top edge `y0`), in tile order, each as
+/// often as a tile sees it.
+fn row_candidates(
+    img: &Gray,
+    e: &Expected,
+    y0: usize,
+    tile: usize,
+    step: usize,
+    scratch: &mut Scratch,
+) -> Vec<Candidate> {
+    let mut out = Vec::new();
+    let mut x0 = 0;
+    while x0 < img.w {
+        let (x1, y1) = ((x0 + tile).min(img.w), (y0 + tile).min(img.h));
+        let (white, black) = levels(img, x0, y0, x1, y1, &mut scratch.hist);
+        if white - black >= 40.0 {
+            let thr = ((white + black) / 2.0).round() as u8;
+            let bright = white - 0.15 * (white - black);
+            let sigma = noise(img, x0, y0, x1, y1, bright, &mut scratch.hist);
+            for c in components(img, x0, y0, x1, y1, thr, &mut scratch.seen) {
+                if c.touches_border || c.pixels.len() < 4 {
+                    continue;
+                }
+                let b = measure(
+                    img,
+                    &c,
+                    white,
+                    black,
+                    sigma,
+                    &mut scratch.mask,
+                    x0,
+                    y0,
+                    x1 - x0,
+                    y1 - y0,
+                );
+                let verdict = classify(&b, e);
+                let blob = Blob {
+                    kind: *verdict.as_ref().unwrap_or(&Kind::Dot),
+                    ..b
+                };
+                out.push(Candidate { blob, verdict });
+            }
+        }
+        x0 += step;
+    }
+    out
+}
+
 /// Every dot- or line-shaped blob in the whole frame.
-pub fn find_all(img: &Gray, e: &Expected, scratch: &mut Scratch) -> Vec<Blob> {
-    candidates(img, e, scratch)
+pub fn find_all(img: &Gray, e: &Expected) -> Vec<Blob> {
+    candidates(img, e)
         .into_iter()
         .filter(|c| c.verdict.is_ok())
         .map(|c| c.blob)

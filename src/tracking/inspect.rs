@@ -5,7 +5,7 @@
 //! blob there. The first thing to run on a new rig when "markers not found".
 
 use super::{find_plates, fit_layout, identify, PlaneMap, PlateFound};
-use crate::detection::{self, Blob, Candidate, Expected, Gray, Kind, Scratch};
+use crate::detection::{self, Blob, Candidate, Expected, Gray, Kind};
 use crate::kinematics;
 use crate::rig::{Markers, PlateMarkers};
 use nalgebra::Vector2;
@@ -100,8 +100,7 @@ fn partial_plate(
 
 /// Inspects one frame: see the module's doc.
 pub(super) fn inspect(img: &Gray, map: &PlaneMap, markers: &Markers, e: Expected) -> Inspection {
-    let mut scratch = Scratch::default();
-    let cands = detection::candidates(img, &e, &mut scratch);
+    let cands = detection::candidates(img, &e);
     let shaped: Vec<Blob> = cands
         .iter()
         .filter(|c| c.verdict.is_ok())

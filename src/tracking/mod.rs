@@ -434,7 +434,7 @@ impl<'a> Tracker<'a> {
     /// tracks, each marker with the sharp contrast of its own window.
     fn acquire(&mut self, img: &Gray) -> bool {
         let expected = self.expected;
-        let blobs = detection::find_all(img, &expected, &mut self.scratch);
+        let blobs = detection::find_all(img, &expected);
         let beam = self.markers.beam_length_mm;
         let Some((b, t)) = identify(&blobs, self.map, self.markers, beam) else {
             return false;
@@ -561,7 +561,7 @@ impl<'a> Tracker<'a> {
         if !lost || !(broken || index.is_multiple_of(5)) {
             return;
         }
-        let blobs = detection::find_all(img, &self.expected, &mut self.scratch);
+        let blobs = detection::find_all(img, &self.expected);
         let m = if plate == 0 {
             &self.markers.base
         } else {
