@@ -375,6 +375,17 @@ pub struct ComplianceInput<'a> {
     pub params: Option<crate::params::RunParams>,
 }
 
+impl ComplianceInput<'_> {
+    /// The run's name: its video's file stem (the folder its outputs go
+    /// into, under a results folder's `compliance/` in a batch).
+    pub fn run(&self) -> String {
+        self.video
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "compliance".into())
+    }
+}
+
 /// `tracker compliance` (and a batch's compliance runs): tracks the video,
 /// joins the log, and writes `compliance.{parquet,csv}`,
 /// `compliance_regions.{parquet,csv}`, `compliance.json` and
@@ -432,11 +443,7 @@ pub fn process_compliance(
             Err(e) => model_error = Some(e.to_string()),
         }
     }
-    let run = input
-        .video
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let run = input.run();
     let result = ComplianceRun {
         run: run.clone(),
         video: input.video.display().to_string(),

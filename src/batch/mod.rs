@@ -7,7 +7,7 @@
 mod campaign;
 
 pub use campaign::{
-    campaign_calibration, compliance_jobs, discover, layout, merge, run_campaign, shard_jobs,
-    table_lists, voltage_log_beside, CampaignOptions, CampaignOutcome, Job, Layout, Merged,
-    OutLock, Shard,
+    campaign_calibration, compliance_jobs, discover, layout, merge, run_campaign, run_compliance,
+    shard_jobs, table_lists, voltage_log_beside, CampaignOptions, CampaignOutcome, ComplianceSetup,
+    Job, Layout, Merged, OutLock, Shard,
 };

@@ -250,11 +250,7 @@ fn compliance_cmd(a: &args::ComplianceArgs, quiet: bool) -> Result<()> {
         cam_path: &a.calib,
         params,
     };
-    let run = a
-        .video
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "compliance".into());
+    let run = input.run();
     let dir = a.out.join(&run);
     let bar = progress(0, quiet, &run);
     let result =
@@ -635,46 +631,35 @@ fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
             outcome.frames as f64 / secs.max(1e-9)
         ),
     );
-    let mut compliance_failed = Vec::new();
     let compliance = batch::compliance_jobs(&a.campaign);
-    if shard.is_none() && !compliance.is_empty() {
+    let compliance_failed = if shard.is_none() && !compliance.is_empty() {
         let (mp, _) = a.run.model.params()?;
-        for (video, force) in &compliance {
-            let params = tracker::params::RunId::from_file_name(video).map(|id| id.params);
-            let input = tracker::pipeline::ComplianceInput {
-                video: video.clone(),
-                log: force.clone(),
-                columns: ["t_s".into(), "force_N".into()],
-                rig: &rig,
-                rig_path: &rig_path,
+        batch::run_compliance(
+            &compliance,
+            &batch::ComplianceSetup {
                 cam: &cam,
                 cam_path: &cam_path,
-                params,
-            };
-            let run = video
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let dir = a.out.join("compliance").join(&run);
-            match tracker::pipeline::process_compliance(
-                &input,
-                &opts.run.tracking,
-                Some(&mp),
-                &dir,
-                &|_, _| {},
-            ) {
-                Ok(r) => log(
+                rig: &rig,
+                rig_path: &rig_path,
+                tracking: &opts.run.tracking,
+                model: &mp,
+                out: &a.out,
+            },
+            &|r| {
+                log(
                     quiet,
                     &format!(
-                        "batch: compliance {run}: {} region(s)\n{}",
+                        "batch: compliance {}: {} region(s)\n{}",
+                        r.run,
                         r.regions.len(),
                         tracker::compliance::regions_text(&r.regions).trim_end()
                     ),
-                ),
-                Err(e) => compliance_failed.push((run, e.to_string())),
-            }
-        }
-    }
+                )
+            },
+        )
+    } else {
+        Vec::new()
+    };
     let names: Vec<String> = lay.jobs.iter().map(|j| j.run.name()).collect();
     // Compliance results are always re-merged into the report.
     let merged = compliance.is_empty()
