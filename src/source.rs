@@ -36,6 +36,19 @@ pub struct Frame {
     pool: Option<SyncSender<Mat>>,
 }
 
+impl Frame {
+    /// A frame from elsewhere (a pipe, a camera): its buffer is its own.
+    pub fn new(index: usize, t_s: f64, image: Mat) -> Frame {
+        Frame {
+            index,
+            file: None,
+            t_s,
+            image,
+            pool: None,
+        }
+    }
+}
+
 impl Drop for Frame {
     fn drop(&mut self) {
         if let Some(pool) = &self.pool {

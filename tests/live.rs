@@ -134,14 +134,14 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
             )
         })
         .collect();
-    // The first frame acquires the markers by a whole-frame search (25 to
-    // 70 ms, by machine), while the next frames arrive: one waits in the
-    // slot, a later one may be dropped. After that, no frame is dropped.
+    // No frame dropped: the first frame's whole-frame search (about 10 ms
+    // cold) is shorter than a frame's time, and a frame arriving during it
+    // waits in the slot.
     let last = got.keys().copied().max().unwrap();
     let missing: Vec<usize> = (0..=last).filter(|k| !got.contains_key(k)).collect();
     assert!(
-        missing.iter().all(|&k| k <= 3),
-        "frames dropped after the acquisition: {missing:?}; {err}"
+        missing.is_empty() && err.contains(" 0 dropped"),
+        "frames dropped: {missing:?}; {err}"
     );
     let (worst, n) = worst_diff(&truth, &got);
     eprintln!(

@@ -14,16 +14,16 @@ use opencv::core::{Mat, CV_8UC1};
 use opencv::prelude::*;
 use std::io::{Read, Write};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::{sync_channel, RecvTimeoutError, TrySendError};
+use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, TrySendError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use tracker::source::Frame;
 
-/// A frame handed from the reader to the tracker.
+/// A frame handed from the reader to the tracker (a decoded frame's
+/// buffer goes back to the decoder when it is dropped).
 struct Arrival {
-    index: usize,
-    t_s: f64,
     at: Instant,
-    image: Mat,
+    frame: Frame,
 }
 
 /// Parses `WxH`.
@@ -46,10 +46,12 @@ fn size(s: &str) -> Result<(u32, u32)> {
 }
 
 /// Starts the reader thread; returns the frame size and the receiver.
+/// `idle` says when the tracker is done with a frame.
 fn reader(
     a: &LiveArgs,
     dropped: Arc<AtomicUsize>,
-) -> Result<((u32, u32), std::sync::mpsc::Receiver<Arrival>)> {
+    idle: Receiver<()>,
+) -> Result<((u32, u32), Receiver<Arrival>)> {
     let (tx, rx) = sync_channel::<Arrival>(1);
     // Hands a frame over, or drops it when the tracker is busy (live
     // sources); a file read as fast as it decodes waits instead.
@@ -93,10 +95,8 @@ fn reader(
                     d.copy_from_slice(&buf[..luma]);
                 }
                 let f = Arrival {
-                    index,
-                    t_s: index as f64 / fps,
                     at,
-                    image: m,
+                    frame: Frame::new(index, index as f64 / fps, m),
                 };
                 if !hand(f, false) {
                     break;
@@ -113,21 +113,33 @@ fn reader(
     let dims = (src.info.width, src.info.height);
     let realtime = a.realtime;
     let speed = a.speed;
+    let period = Duration::from_secs_f64(1.0 / (src.info.fps * speed));
     let (frames, _decoder) = src.start();
     std::thread::spawn(move || {
-        let start = Instant::now();
-        for mut f in frames {
+        // Paced from the first frame's arrival: the decoder's start-up is
+        // not a camera's.
+        let (mut start, mut last_due): (Option<Instant>, Option<Instant>) = (None, None);
+        loop {
+            // In real time the next frame is taken from the decoder (which
+            // then decodes another) once the tracker is done with the last
+            // one, or when the next is due: the file's decoding stays out
+            // of the tracker's time, as a camera's capture does.
+            if let (true, Some(d)) = (realtime, last_due) {
+                let _ = idle.recv_timeout((d + period).saturating_duration_since(Instant::now()));
+            }
+            let Ok(f) = frames.recv() else { break };
             if realtime {
-                let due = start + Duration::from_secs_f64(f.t_s.max(0.0) / speed);
+                let t = Duration::from_secs_f64(f.t_s.max(0.0) / speed);
+                let due = *start.get_or_insert_with(|| Instant::now() - t) + t;
                 if let Some(wait) = due.checked_duration_since(Instant::now()) {
                     std::thread::sleep(wait);
                 }
+                last_due = Some(due);
+                while idle.try_recv().is_ok() {}
             }
             let a = Arrival {
-                index: f.index,
-                t_s: f.t_s,
                 at: Instant::now(),
-                image: std::mem::take(&mut f.image),
+                frame: f,
             };
             if !hand(a, !realtime) {
                 break;
@@ -143,8 +155,8 @@ fn reader(
 fn camera(
     a: &LiveArgs,
     hand: impl Fn(Arrival, bool) -> bool + Send + 'static,
-    rx: std::sync::mpsc::Receiver<Arrival>,
-) -> Result<((u32, u32), std::sync::mpsc::Receiver<Arrival>)> {
+    rx: Receiver<Arrival>,
+) -> Result<((u32, u32), Receiver<Arrival>)> {
     let Some(sz) = &a.size else {
         bail!("a camera needs --size WIDTHxHEIGHT (and --fps)");
     };
@@ -157,10 +169,8 @@ fn camera(
         while let Ok(Some(image)) = cam.grab() {
             let at = Instant::now();
             let f = Arrival {
-                index,
-                t_s: at.duration_since(start).as_secs_f64(),
                 at,
-                image,
+                frame: Frame::new(index, at.duration_since(start).as_secs_f64(), image),
             };
             if !hand(f, false) {
                 break;
@@ -177,8 +187,8 @@ fn camera(
 fn camera(
     a: &LiveArgs,
     _hand: impl Fn(Arrival, bool) -> bool,
-    _rx: std::sync::mpsc::Receiver<Arrival>,
-) -> Result<((u32, u32), std::sync::mpsc::Receiver<Arrival>)> {
+    _rx: Receiver<Arrival>,
+) -> Result<((u32, u32), Receiver<Arrival>)> {
     bail!(
         "{}: this tracker was built without V4L2 capture; build it with `cargo build --release --features v4l`, or pipe the camera in: ffmpeg -f v4l2 -i {} -f rawvideo -pix_fmt gray - | tracker live - --size WxH --fps F",
         a.source.display(),
@@ -245,7 +255,8 @@ pub(super) fn run(a: &LiveArgs, out: &mut dyn Write) -> Result<Session> {
         None => None,
     };
     let dropped = Arc::new(AtomicUsize::new(0));
-    let (dims, rx) = reader(a, dropped.clone())?;
+    let (idle_tx, idle_rx) = sync_channel::<()>(1);
+    let (dims, rx) = reader(a, dropped.clone(), idle_rx)?;
     let geo =
         tracker::tracking::LiveGeometry::new(&cam, &a.calib, &rig, &a.rig, dims, a.max_residual)?;
     let mut live = tracker::tracking::Live::new(&geo);
@@ -262,14 +273,14 @@ pub(super) fn run(a: &LiveArgs, out: &mut dyn Write) -> Result<Session> {
     let (mut t, mut alpha, mut latency) = (Vec::new(), Vec::new(), Vec::new());
     let mut rows: Vec<(usize, f64, tracker::tracking::LivePose)> = Vec::new();
     while !stop.load(Ordering::SeqCst) {
-        let f = match rx.recv_timeout(Duration::from_millis(100)) {
-            Ok(f) => f,
+        let Arrival { at, frame: f } = match rx.recv_timeout(Duration::from_millis(100)) {
+            Ok(a) => a,
             Err(RecvTimeoutError::Timeout) => continue,
             Err(RecvTimeoutError::Disconnected) => break,
         };
         // A file read as fast as it decodes waits for the tracker: its
         // frames "arrive" when taken.
-        let arrived = if paced { f.at } else { Instant::now() };
+        let arrived = if paced { at } else { Instant::now() };
         let p = live.frame(&f.image, f.index)?;
         let num = |x: f64| {
             if x.is_finite() {
@@ -313,6 +324,7 @@ pub(super) fn run(a: &LiveArgs, out: &mut dyn Write) -> Result<Session> {
             let _ = s.send(line.as_bytes());
         }
         latency.push(arrived.elapsed().as_secs_f64() * 1e3);
+        let _ = idle_tx.try_send(());
         t.push(f.t_s);
         alpha.push(p.alpha_deg);
         rows.push((f.index, f.t_s, p));

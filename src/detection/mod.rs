@@ -6,23 +6,34 @@
 //! predicted positions are examined; the whole frame is searched only to
 //! acquire or re-acquire markers.
 
-/// A borrowed 8-bit frame read as grey: one channel (`channel` of
-/// `channels` interleaved; the green of a BGR frame is its luminance for
-/// black markers on white plates, with no conversion pass).
+/// A borrowed 8-bit grey frame, row-major, one byte per pixel.
 #[derive(Clone, Copy)]
 pub struct Gray<'a> {
     pub w: usize,
     pub h: usize,
     pub px: &'a [u8],
-    pub channels: usize,
-    pub channel: usize,
 }
 
 impl Gray<'_> {
     #[inline]
     pub fn at(&self, x: usize, y: usize) -> u8 {
-        self.px[(y * self.w + x) * self.channels + self.channel]
+        self.px[y * self.w + x]
     }
+
+    /// Row `y`'s pixels from column `x0` to `x1` (exclusive).
+    #[inline]
+    fn row(&self, y: usize, x0: usize, x1: usize) -> &[u8] {
+        &self.px[y * self.w + x0..y * self.w + x1]
+    }
+}
+
+/// A window of a frame: columns `x0..x1`, rows `y0..y1`.
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    x0: usize,
+    y0: usize,
+    x1: usize,
+    y1: usize,
 }
 
 /// What kind of marker.
@@ -82,23 +93,16 @@ const QUANTISATION_SD: f64 = 0.288_675;
 /// face, off the markers' edges): the root mean square of the differences
 /// within four times their median absolute value (edges and specks left
 /// out), over the square root of two.
-#[allow(clippy::too_many_arguments)]
-fn noise(
-    img: &Gray,
-    x0: usize,
-    y0: usize,
-    x1: usize,
-    y1: usize,
-    bright: f64,
-    hist: &mut Vec<u32>,
-) -> f64 {
+fn noise(img: &Gray, win: Window, bright: f64, hist: &mut Vec<u32>) -> f64 {
     hist.clear();
     hist.resize(256, 0);
     let mut n = 0u32;
-    for y in y0..y1 {
-        for x in x0..x1.saturating_sub(1) {
-            let (a, b) = (img.at(x, y), img.at(x + 1, y));
-            if a as f64 >= bright && b as f64 >= bright {
+    // Both pixels at or above `bright` (a whole grey level).
+    let bright = bright.ceil().clamp(0.0, 256.0) as u16;
+    for y in win.y0..win.y1 {
+        for ab in img.row(y, win.x0, win.x1).windows(2) {
+            let (a, b) = (ab[0], ab[1]);
+            if (a as u16) >= bright && (b as u16) >= bright {
                 hist[a.abs_diff(b) as usize] += 1;
                 n += 1;
             }
@@ -124,9 +128,17 @@ fn noise(
     (ss / m.max(1.0) / 2.0).sqrt().max(QUANTISATION_SD)
 }
 
-/// A dark connected component in a window, with its pixel list.
+/// A dark connected component in a window: its runs of pixels (row,
+/// first column, one past the last; frame coordinates), its bounding box
+/// and pixel count.
 struct Component {
-    pixels: Vec<(usize, usize)>,
+    runs: Vec<(usize, usize, usize)>,
+    pixels: usize,
+    /// Bounding box, inclusive (frame coordinates).
+    x_min: usize,
+    x_max: usize,
+    y_min: usize,
+    y_max: usize,
     touches_border: bool,
 }
 
@@ -172,42 +184,46 @@ fn classify(b: &Blob, e: &Expected) -> std::result::Result<Kind, String> {
 /// moments over the component grown by two pixels, weights the darkness
 /// below the local white, clamped to the local contrast; and their
 /// uncertainty from pixel noise `sigma` (grey levels).
-#[allow(clippy::too_many_arguments)]
 fn measure(
     img: &Gray,
     comp: &Component,
-    white: f64,
-    black: f64,
+    (white, black): (f64, f64),
     sigma: f64,
     mask: &mut Vec<u8>,
-    x0: usize,
-    y0: usize,
-    ww: usize,
-    wh: usize,
+    win: Window,
 ) -> Blob {
+    // The component grown by `GROW` pixels, within its bounding box so
+    // grown (clipped to the window); the sums below run over it in
+    // row-major order.
+    const GROW: usize = 2;
+    let (bx0, by0) = (
+        comp.x_min.saturating_sub(GROW).max(win.x0),
+        comp.y_min.saturating_sub(GROW).max(win.y0),
+    );
+    let (bx1, by1) = (
+        (comp.x_max + GROW + 1).min(win.x1),
+        (comp.y_max + GROW + 1).min(win.y1),
+    );
+    let (bw, bh) = (bx1 - bx0, by1 - by0);
     mask.clear();
-    mask.resize(ww * wh, 0);
-    let grow = 2isize;
-    for &(x, y) in &comp.pixels {
-        let (lx, ly) = ((x - x0) as isize, (y - y0) as isize);
-        for dy in -grow..=grow {
-            for dx in -grow..=grow {
-                let (mx, my) = (lx + dx, ly + dy);
-                if mx >= 0 && my >= 0 && (mx as usize) < ww && (my as usize) < wh {
-                    mask[my as usize * ww + mx as usize] = 1;
-                }
-            }
+    mask.resize(bw * bh, 0);
+    for &(y, s, e) in &comp.runs {
+        let (c0, c1) = (
+            s.saturating_sub(GROW).max(bx0) - bx0,
+            (e + GROW).min(bx1) - bx0,
+        );
+        for my in y.saturating_sub(GROW).max(by0)..(y + GROW + 1).min(by1) {
+            mask[(my - by0) * bw + c0..(my - by0) * bw + c1].fill(1);
         }
     }
     let span = (white - black).max(1.0);
     let (mut s, mut sx, mut sy) = (0.0, 0.0, 0.0);
     let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
-    for ly in 0..wh {
-        for lx in 0..ww {
-            if mask[ly * ww + lx] == 0 {
+    for y in by0..by1 {
+        for x in bx0..bx1 {
+            if mask[(y - by0) * bw + x - bx0] == 0 {
                 continue;
             }
-            let (x, y) = (x0 + lx, y0 + ly);
             let v = img.at(x, y) as f64;
             let wgt = (white - v).clamp(0.0, span);
             let (fx, fy) = (x as f64, y as f64);
@@ -230,16 +246,16 @@ fn measure(
     // (along * across) / (s (l1 - l2)) per grey level.
     let (sa, ca) = angle.sin_cos();
     let (mut vxx, mut vxy, mut vyy, mut vang) = (0.0, 0.0, 0.0, 0.0);
-    for ly in 0..wh {
-        for lx in 0..ww {
-            if mask[ly * ww + lx] == 0 {
+    for y in by0..by1 {
+        for x in bx0..bx1 {
+            if mask[(y - by0) * bw + x - bx0] == 0 {
                 continue;
             }
-            let w = white - img.at(x0 + lx, y0 + ly) as f64;
+            let w = white - img.at(x, y) as f64;
             if w <= 0.0 || w >= span {
                 continue;
             }
-            let (dx, dy) = ((x0 + lx) as f64 - cx, (y0 + ly) as f64 - cy);
+            let (dx, dy) = (x as f64 - cx, y as f64 - cy);
             vxx += dx * dx;
             vxy += dx * dy;
             vyy += dy * dy;
@@ -263,55 +279,78 @@ fn measure(
     }
 }
 
-/// Dark components (below the mid level between `white` and `black`) in a
-/// window, by 8-connected flood fill.
-fn components(
-    img: &Gray,
-    x0: usize,
-    y0: usize,
-    x1: usize,
-    y1: usize,
-    thr: u8,
-    seen: &mut Vec<u8>,
-) -> Vec<Component> {
-    let (ww, wh) = (x1 - x0, y1 - y0);
-    seen.clear();
-    seen.resize(ww * wh, 0);
-    let mut out = Vec::new();
-    let mut stack = Vec::new();
-    for ly in 0..wh {
-        for lx in 0..ww {
-            if seen[ly * ww + lx] != 0 || img.at(x0 + lx, y0 + ly) >= thr {
-                continue;
-            }
-            let mut comp = Component {
-                pixels: Vec::new(),
-                touches_border: false,
-            };
-            seen[ly * ww + lx] = 1;
-            stack.push((lx, ly));
-            while let Some((cx, cy)) = stack.pop() {
-                comp.pixels.push((x0 + cx, y0 + cy));
-                if cx == 0 || cy == 0 || cx + 1 == ww || cy + 1 == wh {
-                    comp.touches_border = true;
-                }
-                for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let (nx, ny) = (cx as i64 + dx, cy as i64 + dy);
-                        if nx < 0 || ny < 0 || nx >= ww as i64 || ny >= wh as i64 {
-                            continue;
-                        }
-                        let (nx, ny) = (nx as usize, ny as usize);
-                        let i = ny * ww + nx;
-                        if seen[i] == 0 && img.at(x0 + nx, y0 + ny) < thr {
-                            seen[i] = 1;
-                            stack.push((nx, ny));
-                        }
-                    }
-                }
-            }
-            out.push(comp);
+/// Dark components (below `thr`) in a window, 8-connected: each row's
+/// runs of dark pixels, joined to the runs they touch in the row above
+/// (union-find over runs). In the order of their first pixel, row-major.
+fn components(img: &Gray, win: Window, thr: u8, scratch: &mut Scratch) -> Vec<Component> {
+    let Window { x0, y0, x1, y1 } = win;
+    let (runs, parent) = (&mut scratch.runs, &mut scratch.parent);
+    runs.clear();
+    parent.clear();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
         }
+        i
+    }
+    // Runs of the row above: indices into `runs`.
+    let mut above = 0..0;
+    for y in y0..y1 {
+        let first = runs.len();
+        let line = img.row(y, x0, x1);
+        let mut i = 0;
+        while let Some(p) = line[i..].iter().position(|&v| v < thr) {
+            let start = i + p;
+            i = line[start..]
+                .iter()
+                .position(|&v| v >= thr)
+                .map_or(line.len(), |q| start + q);
+            let (s, x) = (x0 + start, x0 + i);
+            let me = runs.len();
+            runs.push((y, s, x));
+            parent.push(me);
+            // Runs above within one column of this one (8-connected);
+            // those ending left of it cannot touch later runs either.
+            while above.start < above.end && runs[above.start].2 < s {
+                above.start += 1;
+            }
+            for k in above.clone() {
+                if runs[k].1 > x {
+                    break;
+                }
+                let (a, b) = (root(parent, k), root(parent, me));
+                // The older run stays the root: the component's first.
+                parent[a.max(b)] = a.min(b);
+            }
+        }
+        above = first..runs.len();
+    }
+    // Roots are each component's first run, so the components come out
+    // in the order of their first pixel.
+    let mut index = vec![usize::MAX; runs.len()];
+    let mut out: Vec<Component> = Vec::new();
+    for (k, &(y, s, e)) in runs.iter().enumerate() {
+        let r = root(parent, k);
+        if index[r] == usize::MAX {
+            index[r] = out.len();
+            out.push(Component {
+                runs: Vec::new(),
+                pixels: 0,
+                x_min: s,
+                x_max: e - 1,
+                y_min: y,
+                y_max: y,
+                touches_border: false,
+            });
+        }
+        let c = &mut out[index[r]];
+        c.runs.push((y, s, e));
+        c.pixels += e - s;
+        c.x_min = c.x_min.min(s);
+        c.x_max = c.x_max.max(e - 1);
+        c.y_max = y;
+        c.touches_border |= y == y0 || y + 1 == y1 || s == x0 || e == x1;
     }
     out
 }
@@ -319,27 +358,32 @@ fn components(
 /// Scratch buffers reused between calls.
 #[derive(Default)]
 pub struct Scratch {
-    seen: Vec<u8>,
+    runs: Vec<(usize, usize, usize)>,
+    parent: Vec<usize>,
     mask: Vec<u8>,
     hist: Vec<u32>,
 }
 
 /// Local white and black levels of a window: the 90th and 2nd percentiles.
-fn levels(
-    img: &Gray,
-    x0: usize,
-    y0: usize,
-    x1: usize,
-    y1: usize,
-    hist: &mut Vec<u32>,
-) -> (f64, f64) {
+fn levels(img: &Gray, win: Window, hist: &mut Vec<u32>) -> (f64, f64) {
     hist.clear();
     hist.resize(256, 0);
-    for y in y0..y1 {
-        for x in x0..x1 {
-            hist[img.at(x, y) as usize] += 1;
+    histogram(img, win, hist);
+    percentiles(hist)
+}
+
+/// Adds the window's grey levels to `hist` (256 bins).
+fn histogram(img: &Gray, win: Window, hist: &mut [u32]) {
+    for y in win.y0..win.y1 {
+        for &v in img.row(y, win.x0, win.x1) {
+            hist[v as usize] += 1;
         }
     }
+}
+
+/// The white and black levels of a histogram: its 90th and 2nd
+/// percentiles.
+fn percentiles(hist: &[u32]) -> (f64, f64) {
     let n: u32 = hist.iter().sum();
     let pct = |p: f64| {
         let target = (p * n as f64) as u32;
@@ -375,6 +419,40 @@ fn accepts(b: &Blob, e: &Expected, kind: Kind, blur: f64) -> bool {
     }
 }
 
+/// The measured dark blobs of a window whose local levels are `white`
+/// and `black`: components below the level midway, wholly inside the
+/// window and of four pixels or more, their weights clamped at `floor`
+/// (the black the darkness is measured to). In the order of their first
+/// pixel.
+fn blobs(
+    img: &Gray,
+    win: Window,
+    (white, black): (f64, f64),
+    floor: f64,
+    scratch: &mut Scratch,
+) -> Vec<Blob> {
+    let thr = ((white + black) / 2.0).round() as u8;
+    let bright = white - 0.15 * (white - black);
+    // The noise only for a window with a blob to measure.
+    let mut sigma = None;
+    let mut out = Vec::new();
+    for c in components(img, win, thr, scratch) {
+        if c.touches_border || c.pixels < 4 {
+            continue;
+        }
+        let sigma = *sigma.get_or_insert_with(|| noise(img, win, bright, &mut scratch.hist));
+        out.push(measure(
+            img,
+            &c,
+            (white, floor),
+            sigma,
+            &mut scratch.mask,
+            win,
+        ));
+    }
+    out
+}
+
 /// Looks for a marker of `kind` near (px, py) within a square window of
 /// half-size `half`: the dark component of the right shape closest to the
 /// prediction. `contrast` is the marker's sharp contrast (white minus black)
@@ -396,39 +474,22 @@ pub fn find_near(
     if !(px.is_finite() && py.is_finite()) {
         return None;
     }
-    let x0 = (px - half).floor().max(0.0) as usize;
-    let y0 = (py - half).floor().max(0.0) as usize;
-    let x1 = ((px + half).ceil().max(0.0) as usize + 1).min(img.w);
-    let y1 = ((py + half).ceil().max(0.0) as usize + 1).min(img.h);
-    if x1 <= x0 + 4 || y1 <= y0 + 4 {
+    let win = Window {
+        x0: (px - half).floor().max(0.0) as usize,
+        y0: (py - half).floor().max(0.0) as usize,
+        x1: ((px + half).ceil().max(0.0) as usize + 1).min(img.w),
+        y1: ((py + half).ceil().max(0.0) as usize + 1).min(img.h),
+    };
+    if win.x1 <= win.x0 + 4 || win.y1 <= win.y0 + 4 {
         return None;
     }
-    let (white, black) = levels(img, x0, y0, x1, y1, &mut scratch.hist);
+    let (white, black) = levels(img, win, &mut scratch.hist);
     let span = contrast.unwrap_or(white - black);
     if white - black < 40.0f64.min(0.25 * span) {
         return None;
     }
-    let thr = ((white + black) / 2.0).round() as u8;
-    let bright = white - 0.15 * (white - black);
-    let sigma = noise(img, x0, y0, x1, y1, bright, &mut scratch.hist);
-    let comps = components(img, x0, y0, x1, y1, thr, &mut scratch.seen);
     let mut best: Option<(f64, Blob)> = None;
-    for c in comps
-        .iter()
-        .filter(|c| !c.touches_border && c.pixels.len() >= 4)
-    {
-        let b = measure(
-            img,
-            c,
-            white,
-            white - span,
-            sigma,
-            &mut scratch.mask,
-            x0,
-            y0,
-            x1 - x0,
-            y1 - y0,
-        );
+    for b in blobs(img, win, (white, black), white - span, scratch) {
         if !accepts(&b, e, kind, blur) {
             continue;
         }
@@ -463,14 +524,32 @@ pub struct Candidate {
 pub fn candidates(img: &Gray, e: &Expected) -> Vec<Candidate> {
     use rayon::prelude::*;
     // Tiles a few marker sizes wide, overlapping by half, so that every
-    // marker lies wholly inside at least one tile.
-    let tile = (4.0 * e.line_length.max(4.0 * e.dot_radius)).ceil() as usize;
-    let step = (tile / 2).max(8);
-    let rows: Vec<usize> = (0..img.h).step_by(step).collect();
-    let per_row: Vec<Vec<Candidate>> = rows
-        .par_iter()
-        .map_init(Scratch::default, |scratch, &y0| {
-            row_candidates(img, e, y0, tile, step, scratch)
+    // marker lies wholly inside at least one tile. A tile is two by two
+    // blocks of `step`, whose histograms are taken once.
+    let step = ((2.0 * e.line_length.max(4.0 * e.dot_radius)).ceil() as usize).max(8);
+    let (bw, bh) = (img.w.div_ceil(step), img.h.div_ceil(step));
+    let blocks: Vec<Vec<[u32; 256]>> = (0..bh)
+        .into_par_iter()
+        .map(|by| {
+            (0..bw)
+                .map(|bx| {
+                    let mut hist = [0u32; 256];
+                    let win = Window {
+                        x0: bx * step,
+                        y0: by * step,
+                        x1: ((bx + 1) * step).min(img.w),
+                        y1: ((by + 1) * step).min(img.h),
+                    };
+                    histogram(img, win, &mut hist);
+                    hist
+                })
+                .collect()
+        })
+        .collect();
+    let per_row: Vec<Vec<Candidate>> = (0..bh)
+        .into_par_iter()
+        .map_init(Scratch::default, |scratch, by| {
+            row_candidates(img, e, &blocks, by, step, scratch)
         })
         .collect();
     let mut found: Vec<Candidate> = Vec::new();
@@ -489,50 +568,45 @@ pub fn candidates(img: &Gray, e: &Expected) -> Vec<Candidate> {
     found
 }
 
-/// The blobs of one row of tiles (top edge `y0`), in tile order, each as
-/// often as a tile sees it.
+/// The blobs of one row of tiles (the row of blocks `by` and the one
+/// below), in tile order, each as often as a tile sees it.
 fn row_candidates(
     img: &Gray,
     e: &Expected,
-    y0: usize,
-    tile: usize,
+    blocks: &[Vec<[u32; 256]>],
+    by: usize,
     step: usize,
     scratch: &mut Scratch,
 ) -> Vec<Candidate> {
     let mut out = Vec::new();
-    let mut x0 = 0;
-    while x0 < img.w {
-        let (x1, y1) = ((x0 + tile).min(img.w), (y0 + tile).min(img.h));
-        let (white, black) = levels(img, x0, y0, x1, y1, &mut scratch.hist);
-        if white - black >= 40.0 {
-            let thr = ((white + black) / 2.0).round() as u8;
-            let bright = white - 0.15 * (white - black);
-            let sigma = noise(img, x0, y0, x1, y1, bright, &mut scratch.hist);
-            for c in components(img, x0, y0, x1, y1, thr, &mut scratch.seen) {
-                if c.touches_border || c.pixels.len() < 4 {
-                    continue;
+    let bw = blocks[by].len();
+    for bx in 0..bw {
+        let win = Window {
+            x0: bx * step,
+            y0: by * step,
+            x1: ((bx + 2) * step).min(img.w),
+            y1: ((by + 2) * step).min(img.h),
+        };
+        let mut hist = [0u32; 256];
+        for row in &blocks[by..(by + 2).min(blocks.len())] {
+            for b in &row[bx..(bx + 2).min(bw)] {
+                for (h, v) in hist.iter_mut().zip(b) {
+                    *h += v;
                 }
-                let b = measure(
-                    img,
-                    &c,
-                    white,
-                    black,
-                    sigma,
-                    &mut scratch.mask,
-                    x0,
-                    y0,
-                    x1 - x0,
-                    y1 - y0,
-                );
-                let verdict = classify(&b, e);
-                let blob = Blob {
-                    kind: *verdict.as_ref().unwrap_or(&Kind::Dot),
-                    ..b
-                };
-                out.push(Candidate { blob, verdict });
             }
         }
-        x0 += step;
+        let (white, black) = percentiles(&hist);
+        if white - black < 40.0 {
+            continue;
+        }
+        for b in blobs(img, win, (white, black), black, scratch) {
+            let verdict = classify(&b, e);
+            let blob = Blob {
+                kind: *verdict.as_ref().unwrap_or(&Kind::Dot),
+                ..b
+            };
+            out.push(Candidate { blob, verdict });
+        }
     }
     out
 }

@@ -66,7 +66,10 @@ pub struct Live<'a> {
 }
 
 impl<'a> Live<'a> {
+    /// A tracker ready for its first frame: the worker threads of the
+    /// whole-frame search are started now, not on the first frame's time.
     pub fn new(geo: &'a LiveGeometry) -> Live<'a> {
+        rayon::broadcast(|_| ());
         Live {
             geo,
             tracker: Tracker::new(&geo.map, &geo.markers, geo.expected),

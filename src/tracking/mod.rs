@@ -867,16 +867,18 @@ pub fn analyse(
     })
 }
 
-/// A decoded frame read as grey in place: a grey frame as it is, a
-/// colour one through its green channel.
+/// A decoded grey frame read in place.
 fn gray(m: &opencv::core::Mat) -> Result<Gray<'_>> {
-    let channels = m.channels() as usize;
+    if m.typ() != opencv::core::CV_8UC1 {
+        return Err(Error::BadValue(format!(
+            "a frame of OpenCV type {} where a grey 8-bit one was expected",
+            m.typ()
+        )));
+    }
     Ok(Gray {
         w: m.cols() as usize,
         h: m.rows() as usize,
         px: m.data_bytes().map_err(Error::cv("reading a frame"))?,
-        channels,
-        channel: if channels >= 3 { 1 } else { 0 },
     })
 }
 
