@@ -18,6 +18,38 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
+/// Writes an 8-bit image of `w` x `h` pixels as PNG, atomically:
+/// `channels` 1 (grey) or 3 (blue, green, red: OpenCV's order).
+pub fn write_png(path: &Path, px: &[u8], (w, h): (usize, usize), channels: usize) -> Result<()> {
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    use image::{ColorType, ImageEncoder};
+    let rgb: Vec<u8>;
+    let (px, colour) = match channels {
+        1 => (px, ColorType::L8),
+        3 => {
+            rgb = px
+                .chunks_exact(3)
+                .flat_map(|p| [p[2], p[1], p[0]])
+                .collect();
+            (&rgb[..], ColorType::Rgb8)
+        }
+        n => {
+            return Err(Error::bad_file(
+                path,
+                format!("a PNG of {n} channels: expected 1 or 3"),
+            ))
+        }
+    };
+    write_atomic(path, |tmp| {
+        let file = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
+        let mut out = std::io::BufWriter::new(file);
+        PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive)
+            .write_image(px, w as u32, h as u32, colour)
+            .map_err(|e| Error::bad_file(path, format!("encoding PNG: {e}")))?;
+        std::io::Write::flush(&mut out).map_err(|e| Error::io(tmp, e))
+    })
+}
+
 /// A temporary path beside `path`, unique to this process.
 fn temp_path(path: &Path) -> PathBuf {
     let name = path

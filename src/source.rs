@@ -15,7 +15,6 @@ pub use camera::Camera;
 
 use crate::error::{Error, Result};
 use opencv::core::{Mat, CV_8UC1};
-use opencv::imgcodecs;
 use opencv::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
@@ -123,16 +122,31 @@ pub fn read_gray(path: &Path) -> Result<Mat> {
             "the image is truncated (its file ends before the image does)",
         ));
     }
-    let buf = opencv::core::Vector::<u8>::from_slice(&bytes);
-    let img = imgcodecs::imdecode(&buf, imgcodecs::IMREAD_GRAYSCALE)
-        .map_err(Error::cv(format!("reading {name}")))?;
-    if img.empty() {
-        return Err(Error::bad_file(
+    let img = image::load_from_memory(&bytes).map_err(|e| {
+        Error::bad_file(
             path,
-            "not a readable image (missing, truncated or not PNG/JPEG)",
-        ));
-    }
-    Ok(img)
+            format!("not a readable image (missing, truncated or not PNG/JPEG): {e}"),
+        )
+    })?;
+    let (w, h) = (img.width() as i32, img.height() as i32);
+    let grey = if img.color().has_color() {
+        // OpenCV's (and BT.601's) luma weights, in its fixed point.
+        img.to_rgb8()
+            .pixels()
+            .map(|p| {
+                let [r, g, b] = p.0.map(u32::from);
+                ((r * 4899 + g * 9617 + b * 1868 + (1 << 13)) >> 14) as u8
+            })
+            .collect()
+    } else {
+        img.to_luma8().into_raw()
+    };
+    let mut m = Mat::new_rows_cols_with_default(h, w, CV_8UC1, 0.into())
+        .map_err(Error::cv(format!("a frame buffer for {name}")))?;
+    m.data_bytes_mut()
+        .map_err(Error::cv(format!("a frame buffer for {name}")))?
+        .copy_from_slice(&grey);
+    Ok(m)
 }
 
 /// An opened source.

@@ -46,17 +46,13 @@ fn render_svg(sh: &Sheet) -> (usize, usize, Vec<u8>) {
 fn render_pdf(pdf: &std::path::Path, work: &std::path::Path) -> (usize, usize, Vec<u8>) {
     let stem = work.join("page");
     let status = std::process::Command::new("pdftoppm")
-        .args(["-r", "127", "-gray", "-singlefile"])
+        .args(["-r", "127", "-gray", "-png", "-singlefile"])
         .arg(pdf)
         .arg(&stem)
         .status()
         .expect("pdftoppm (poppler-utils) runs: scripts/setup.sh installs it");
     assert!(status.success(), "pdftoppm failed on {}", pdf.display());
-    let img = opencv::imgcodecs::imread(
-        stem.with_extension("pgm").to_str().unwrap(),
-        opencv::imgcodecs::IMREAD_GRAYSCALE,
-    )
-    .unwrap();
+    let img = tracker::source::read_gray(&stem.with_extension("png")).unwrap();
     let (w, h) = (img.cols() as usize, img.rows() as usize);
     (w, h, img.data_bytes().unwrap().to_vec())
 }

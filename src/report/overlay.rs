@@ -469,10 +469,7 @@ pub fn inspection_png(frame: &Mat, ins: &crate::tracking::Inspection, path: &Pat
         24,
         [255.0, 255.0, 255.0],
     )?;
-    crate::io::write_atomic(path, |tmp| {
-        let mut buf = opencv::core::Vector::<u8>::new();
-        opencv::imgcodecs::imencode(".png", &img, &mut buf, &opencv::core::Vector::new())
-            .map_err(cv)?;
-        std::fs::write(tmp, buf.as_slice()).map_err(|e| Error::io(path, e))
-    })
+    let size = (img.cols() as usize, img.rows() as usize);
+    let channels = img.channels() as usize;
+    crate::io::write_png(path, img.data_bytes().map_err(cv)?, size, channels)
 }

@@ -350,7 +350,7 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
     for i in 0..opts.stills {
         let img = render::finish(&sharp, w, h, &opts.effects, opts.seed ^ (0x5717 + i as u64));
         let path = out.join(format!("calibration/frames/still_{i:02}.png"));
-        write_png(&path, &img, w, h)?;
+        io::write_png(&path, &img, (w, h), 1)?;
         written.push(path);
     }
     written.extend(write_handheld(opts, &scene, &rig)?);
@@ -528,7 +528,7 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
             opts.seed ^ (0x4A4D0 + k as u64),
         );
         let path = dir.join(format!("hand_{k:02}.png"));
-        write_png(&path, &img, w, h)?;
+        io::write_png(&path, &img, (w, h), 1)?;
         written.push(path);
         poses.push((pose.rvec(), pose.t));
     }
@@ -739,17 +739,4 @@ impl Occluder {
             }
         }
     }
-}
-
-/// Writes an 8-bit grey PNG atomically.
-pub fn write_png(path: &Path, img: &[u8], w: usize, h: usize) -> Result<()> {
-    use opencv::core::{Mat, Vector};
-    let mat = Mat::new_rows_cols_with_data(h as i32, w as i32, img)
-        .map_err(Error::cv("wrapping a frame"))?;
-    io::write_atomic(path, |tmp| {
-        let mut buf = Vector::<u8>::new();
-        opencv::imgcodecs::imencode(".png", &mat, &mut buf, &Vector::new())
-            .map_err(Error::cv("encoding PNG"))?;
-        std::fs::write(tmp, buf.as_slice()).map_err(|e| Error::io(path, e))
-    })
 }
