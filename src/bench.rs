@@ -12,10 +12,11 @@ use crate::synth::{self, Scene};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// One video's three figures, frames per second of whole runs (opening
-/// the file included): FFmpeg's own command decoding to nothing (`ffmpeg
-/// -f null`, the decoder's limit), the project's decode-only loop, and
-/// analyse.
+/// One video's figures, frames per second of whole runs (opening the file
+/// included): FFmpeg's own command decoding to nothing (`ffmpeg -f null`,
+/// the decoder's limit), the project's decode-only loop, the tracking (in
+/// this process), and the `tracker analyse` command as a user runs it
+/// (process start-up, cycles, tables and figures included).
 pub struct VideoReport {
     pub video: PathBuf,
     pub what: String,
@@ -24,6 +25,7 @@ pub struct VideoReport {
     pub ffmpeg_fps: Option<f64>,
     pub decode_fps: f64,
     pub analyse_fps: f64,
+    pub command_fps: f64,
 }
 
 /// Tracking and model figures of one bench.
@@ -97,17 +99,58 @@ fn ffmpeg_null(video: &Path) -> Option<f64> {
     status.success().then(|| start.elapsed().as_secs_f64())
 }
 
-/// Times the three on each video, alternating for `rounds` rounds and
-/// keeping each one's best, then the model's 40-design grid.
-pub fn run(videos: &[(PathBuf, String)], rounds: usize) -> Result<Report> {
+/// `exe analyse VIDEO` as a whole process, its outputs into a scratch
+/// folder beside the video's; its seconds.
+fn analyse_command(exe: &Path, video: &Path, calib: &Path, rig: &Path) -> Result<f64> {
+    let out = video.with_file_name("bench-analyse");
+    let start = std::time::Instant::now();
+    let status = std::process::Command::new(exe)
+        .arg("analyse")
+        .arg(video)
+        .arg("--calib")
+        .arg(calib)
+        .arg("--rig")
+        .arg(rig)
+        .arg("--out")
+        .arg(&out)
+        .arg("-q")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .map_err(|e| Error::io(exe, e))?;
+    let secs = start.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&out);
+    // Exit 3 is a run whose class is unclear: analysed all the same.
+    if !matches!(status.code(), Some(0) | Some(3)) {
+        return Err(Error::BadValue(format!(
+            "{} analyse {}: {status}",
+            exe.display(),
+            video.display()
+        )));
+    }
+    Ok(secs)
+}
+
+/// Times the four on each video (`exe` is the tracker whose `analyse`
+/// command is run), alternating for `rounds` rounds and keeping each
+/// one's best, then the model's 40-design grid.
+pub fn run(videos: &[(PathBuf, String)], rounds: usize, exe: &Path) -> Result<Report> {
     let mut reports = Vec::new();
     for (video, what) in videos {
         let hd = what.starts_with("1920");
         let rig = Rig::default();
         let cam = synth::truth_camera(&Scene::default_rig(&rig, hd), &rig);
+        let dir = video
+            .parent()
+            .and_then(Path::parent)
+            .unwrap_or(Path::new("."));
+        let (calib, rig_path) = (dir.join("camera.yml"), dir.join("calibration/rig.toml"));
+        cam.write(&calib)?;
         let (mut ffmpeg, mut decode, mut analyse) = (None::<f64>, f64::MAX, f64::MAX);
+        let mut command = f64::MAX;
         let mut frames = 0;
         for _ in 0..rounds.max(1) {
+            command = command.min(analyse_command(exe, video, &calib, &rig_path)?);
             if let Some(t) = ffmpeg_null(video) {
                 ffmpeg = Some(ffmpeg.map_or(t, |b| b.min(t)));
             }
@@ -134,6 +177,7 @@ pub fn run(videos: &[(PathBuf, String)], rounds: usize) -> Result<Report> {
             ffmpeg_fps: ffmpeg.map(fps),
             decode_fps: fps(decode),
             analyse_fps: fps(analyse),
+            command_fps: fps(command),
         });
     }
     let model = crate::model::ModelParams::preset(crate::model::Preset::Calibrated);
@@ -170,13 +214,27 @@ impl fmt::Display for Report {
                 None => writeln!(f, "  ffmpeg -f null:     (no ffmpeg command installed)")?,
             }
             writeln!(f, "  decode only:    {:8.1} frames/s", v.decode_fps)?;
-            writeln!(f, "  analyse:        {:8.1} frames/s", v.analyse_fps)?;
+            writeln!(
+                f,
+                "  analyse:        {:8.1} frames/s (tracking, in this process)",
+                v.analyse_fps
+            )?;
+            writeln!(
+                f,
+                "  tracker analyse:{:8.1} frames/s (the whole command)",
+                v.command_fps
+            )?;
             if let Some(x) = v.ffmpeg_fps {
                 writeln!(
                     f,
                     "  ratios: analyse {:.3} and decode-only {:.3} of ffmpeg -f null",
                     v.analyse_fps / x,
                     v.decode_fps / x
+                )?;
+                writeln!(
+                    f,
+                    "          tracker analyse {:.3} of ffmpeg -f null",
+                    v.command_fps / x
                 )?;
             }
             writeln!(

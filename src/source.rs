@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use opencv::core::{Mat, CV_8UC1};
 use opencv::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::mpsc::{sync_channel, Receiver};
 use std::thread::JoinHandle;
 
 /// Frames in flight between the decoder and its consumer.
@@ -30,9 +30,11 @@ pub struct Frame {
     pub file: Option<PathBuf>,
     /// Timestamp from the container (s), or index / fps.
     pub t_s: f64,
-    pub image: Mat,
-    /// Where the buffer goes back to when the frame is dropped.
-    pool: Option<SyncSender<Mat>>,
+    /// The pixels, or a view of `picture`'s luma plane (declared first, so
+    /// dropped first).
+    image: Mat,
+    /// The decoded picture whose plane `image` views, if it does.
+    picture: Option<luma::Picture>,
 }
 
 impl Frame {
@@ -43,15 +45,72 @@ impl Frame {
             file: None,
             t_s,
             image,
-            pool: None,
+            picture: None,
         }
     }
-}
 
-impl Drop for Frame {
-    fn drop(&mut self) {
-        if let Some(pool) = &self.pool {
-            let _ = pool.try_send(std::mem::take(&mut self.image));
+    /// The decoded picture as a frame: a view of its luma plane when the
+    /// plane's rows are contiguous (widths the decoder does not pad), else
+    /// a copy.
+    fn decoded(
+        index: usize,
+        t_s: f64,
+        picture: luma::Picture,
+        (w, h): (i32, i32),
+    ) -> Result<Frame> {
+        let (plane, stride) = picture.luma();
+        let (wu, hu) = (w as usize, h as usize);
+        if plane.len() < (hu - 1) * stride + wu {
+            return Err(Error::BadValue(format!(
+                "a decoded {w}x{h} picture whose luma plane holds only {} bytes",
+                plane.len()
+            )));
+        }
+        if stride == wu {
+            // SAFETY: the Mat views `w * h` bytes of the picture's plane
+            // (checked above), which `picture` keeps alive and which
+            // nothing writes once decoded; the frame drops the Mat first,
+            // and no one moves it out (the field is private; `into_image`
+            // copies).
+            let image = unsafe {
+                Mat::new_rows_cols_with_data_unsafe(
+                    h,
+                    w,
+                    CV_8UC1,
+                    plane.as_ptr() as *mut std::ffi::c_void,
+                    stride,
+                )
+            }
+            .map_err(Error::cv("a frame's view"))?;
+            return Ok(Frame {
+                index,
+                file: None,
+                t_s,
+                image,
+                picture: Some(picture),
+            });
+        }
+        let mut image = Mat::new_rows_cols_with_default(h, w, CV_8UC1, 0.into())
+            .map_err(Error::cv("a frame buffer"))?;
+        let out = image
+            .data_bytes_mut()
+            .map_err(Error::cv("a frame buffer"))?;
+        for (y, row) in out.chunks_exact_mut(wu).enumerate() {
+            row.copy_from_slice(&plane[y * stride..y * stride + wu]);
+        }
+        Ok(Frame::new(index, t_s, image))
+    }
+
+    /// The frame's grey image.
+    pub fn image(&self) -> &Mat {
+        &self.image
+    }
+
+    /// The image, owned: a copy when it views a decoded picture.
+    pub fn into_image(mut self) -> Result<Mat> {
+        match self.picture {
+            Some(_) => self.image.try_clone().map_err(Error::cv("copying a frame")),
+            None => Ok(std::mem::take(&mut self.image)),
         }
     }
 }
@@ -241,13 +300,9 @@ impl Source {
             match self.kind {
                 Kind::Stills(files) => {
                     for (index, f) in files.iter().enumerate() {
-                        let image = read_gray(f)?;
                         let frame = Frame {
-                            index,
                             file: Some(f.clone()),
-                            t_s: index as f64 / fps,
-                            image,
-                            pool: None,
+                            ..Frame::new(index, index as f64 / fps, read_gray(f)?)
                         };
                         if tx.send(frame).is_err() {
                             break;
@@ -256,19 +311,12 @@ impl Source {
                     Ok(End::Complete)
                 }
                 Kind::Video(mut video) => {
-                    let (pool_tx, pool_rx) = sync_channel::<Mat>(IN_FLIGHT + 2);
-                    let (w, h) = (video.width as i32, video.height as i32);
+                    let size = (video.width as i32, video.height as i32);
                     let mut index = 0;
                     let mut last_t = f64::NEG_INFINITY;
                     loop {
-                        let mut m = match pool_rx.try_recv() {
-                            Ok(m) if m.rows() == h && m.cols() == w => m,
-                            _ => Mat::new_rows_cols_with_default(h, w, CV_8UC1, 0.into())
-                                .map_err(Error::cv("a frame buffer"))?,
-                        };
-                        let out = m.data_bytes_mut().map_err(Error::cv("a frame buffer"))?;
-                        let pts = match video.next(out) {
-                            Ok(Some(pts)) => pts,
+                        let picture = match video.next() {
+                            Ok(Some(p)) => p,
                             Ok(None) => break,
                             Err(e) => {
                                 return Ok(End::Truncated(format!(
@@ -276,18 +324,12 @@ impl Source {
                                 )))
                             }
                         };
-                        let t_s = match pts {
+                        let t_s = match picture.t_s {
                             Some(t) if t.is_finite() && t >= 0.0 && t > last_t => t,
                             _ => index as f64 / fps,
                         };
                         last_t = t_s;
-                        let frame = Frame {
-                            index,
-                            file: None,
-                            t_s,
-                            image: m,
-                            pool: Some(pool_tx.clone()),
-                        };
+                        let frame = Frame::decoded(index, t_s, picture, size)?;
                         if tx.send(frame).is_err() {
                             break;
                         }
@@ -307,15 +349,14 @@ impl Source {
     }
 }
 
-/// Decode-only throughput: the project's own decoding loop (the luma
-/// plane into one reused buffer) doing nothing else. Returns (frames,
+/// Decode-only throughput: the project's own decoding loop (each
+/// picture decoded and let go) doing nothing else. Returns (frames,
 /// seconds).
 pub fn decode_only(path: &Path) -> Result<(usize, f64)> {
     let start = std::time::Instant::now();
     let mut video = luma::Luma::open(path)?;
-    let mut buf = vec![0u8; video.width as usize * video.height as usize];
     let mut n = 0;
-    while let Ok(Some(_)) = video.next(&mut buf) {
+    while let Ok(Some(_)) = video.next() {
         n += 1;
     }
     Ok((n, start.elapsed().as_secs_f64()))

@@ -24,7 +24,6 @@ use crate::error::{Error, Result};
 use crate::rig::Rig;
 use crate::source::{End, Source};
 use opencv::core::{Mat, Size};
-use opencv::imgproc;
 use opencv::prelude::*;
 use std::path::Path;
 
@@ -98,9 +97,8 @@ pub fn detect(
     let video = src.is_video();
     let name = input.to_string_lossy().into_owned();
     let (frames_rx, decoder) = src.start();
-    let mut gray = Mat::default();
     let mut seen = 0u64;
-    for mut f in frames_rx {
+    for f in frames_rx {
         seen += 1;
         progress(seen, total.max(seen));
         if video && !(f.index as u64).is_multiple_of(every.max(1) as u64) {
@@ -110,14 +108,7 @@ pub fn detect(
             Some(p) => p.to_string_lossy().into_owned(),
             None => format!("{name}#{}", f.index),
         };
-        let img = if f.image.channels() == 1 {
-            std::mem::take(&mut f.image)
-        } else {
-            imgproc::cvt_color_def(&f.image, &mut gray, imgproc::COLOR_BGR2GRAY)
-                .map_err(Error::cv("converting to grey"))?;
-            gray.clone()
-        };
-        add(label, img)?;
+        add(label, f.into_image()?)?;
     }
     match decoder.join() {
         Ok(Ok(End::Complete)) => {}

@@ -281,7 +281,7 @@ pub(super) fn run(a: &LiveArgs, out: &mut dyn Write) -> Result<Session> {
         // A file read as fast as it decodes waits for the tracker: its
         // frames "arrive" when taken.
         let arrived = if paced { at } else { Instant::now() };
-        let p = live.frame(&f.image, f.index)?;
+        let p = live.frame(f.image(), f.index)?;
         let num = |x: f64| {
             if x.is_finite() {
                 format!("{x:.4}")

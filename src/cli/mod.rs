@@ -277,7 +277,8 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
         None => std::env::temp_dir().join(format!("tracker-bench-{}", std::process::id())),
     };
     let videos = tracker::bench::videos(&dir, a.duration, &|m| log(quiet, m))?;
-    print!("{}", tracker::bench::run(&videos, a.rounds)?);
+    let exe = std::env::current_exe().context("finding the tracker executable")?;
+    print!("{}", tracker::bench::run(&videos, a.rounds, &exe)?);
     if let Some(c) = &a.campaign {
         print!("{}", tracker::bench::batch(c)?);
     }
@@ -752,12 +753,12 @@ fn inspect_cmd(a: &InspectArgs) -> Result<()> {
     let rig = tracker::rig::Rig::load(&a.rig)?;
     let frame = tracker::source::Source::open(&a.video, a.fps)?.frame_at(&a.video, a.frame, a.t)?;
     let ins =
-        tracker::tracking::inspect_frame(&frame.image, &a.video, &cam, &a.calib, &rig, &a.rig)?;
+        tracker::tracking::inspect_frame(frame.image(), &a.video, &cam, &a.calib, &rig, &a.rig)?;
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| std::path::PathBuf::from(format!("inspect-{}.png", frame.index)));
-    tracker::report::inspection_png(&frame.image, &ins, &out)?;
+    tracker::report::inspection_png(frame.image(), &ins, &out)?;
     println!(
         "{} frame {} (t {:.3} s)",
         a.video.display(),

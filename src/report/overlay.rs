@@ -362,7 +362,7 @@ pub fn write_overlay(
     let total = scene.rows.len();
     let mut bgr = Mat::default();
     for frame in rx.iter() {
-        let img = &frame.image;
+        let img = frame.image();
         if img.channels() == 1 {
             imgproc::cvt_color_def(img, &mut bgr, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
         } else {

@@ -1,7 +1,8 @@
 //! A video decoded by FFmpeg's own libraries (Debian's libavcodec and
 //! libavformat, through `ffmpeg-next`) straight to its luma plane: no
-//! colour conversion, the decoder's frame threads on, the plane copied row
-//! by row into a buffer the caller reuses. The tracker needs only the
+//! colour conversion, the decoder's frame threads on, and each decoded
+//! picture handed out as it is (its buffer goes back to the decoder's pool
+//! when it is dropped), so nothing is copied. The tracker needs only the
 //! brightness of black markers on white plates, which the luma plane is.
 
 use crate::error::{Error, Result};
@@ -29,6 +30,25 @@ pub(super) struct Luma {
 // decoding thread owns the `Luma`); FFmpeg's contexts may move between
 // threads.
 unsafe impl Send for Luma {}
+
+/// A decoded picture: its luma plane, `stride` bytes a row, and its time
+/// from the first frame (s) when the container gives one.
+pub(super) struct Picture {
+    frame: ff::frame::Video,
+    pub(super) t_s: Option<f64>,
+}
+
+// SAFETY: a decoded picture is a reference-counted buffer that the decoder
+// no longer writes; it may be read and freed from any thread.
+unsafe impl Send for Picture {}
+
+impl Picture {
+    /// The luma plane (rows `stride` bytes apart, the last one `width`
+    /// long) and the stride.
+    pub(super) fn luma(&self) -> (&[u8], usize) {
+        (self.frame.data(0), self.frame.stride(0))
+    }
+}
 
 /// Pixel formats whose first plane is the luma at one byte per pixel.
 fn luma_first(f: ff::format::Pixel) -> bool {
@@ -106,17 +126,12 @@ impl Luma {
         })
     }
 
-    /// Decodes the next frame's luma into `out` (`width * height` bytes,
-    /// row by row) and returns its time from the first frame (s) when the
-    /// container gives one. `Ok(None)` at the end; `Err` with what went
-    /// wrong when the stream cannot be decoded further.
-    pub(super) fn next(
-        &mut self,
-        out: &mut [u8],
-    ) -> std::result::Result<Option<Option<f64>>, String> {
+    /// Decodes the next picture. `Ok(None)` at the end; `Err` with what
+    /// went wrong when the stream cannot be decoded further.
+    pub(super) fn next(&mut self) -> std::result::Result<Option<Picture>, String> {
         loop {
             match self.decoder.receive_frame(&mut self.frame) {
-                Ok(()) => return self.take(out).map(Some),
+                Ok(()) => return self.take().map(Some),
                 Err(ff::Error::Eof) => return Ok(None),
                 Err(ff::Error::Other { errno }) if errno == ff::util::error::EAGAIN => {}
                 Err(e) => return Err(format!("decoding: {e}")),
@@ -141,8 +156,9 @@ impl Luma {
         }
     }
 
-    /// Copies the decoded frame's luma plane into `out`.
-    fn take(&mut self, out: &mut [u8]) -> std::result::Result<Option<f64>, String> {
+    /// The decoded frame, checked, with its time; the next is decoded into
+    /// a new one.
+    fn take(&mut self) -> std::result::Result<Picture, String> {
         let f = &self.frame;
         if !luma_first(f.format()) {
             return Err(format!(
@@ -158,14 +174,13 @@ impl Luma {
                 f.height()
             ));
         }
-        let stride = f.stride(0);
-        let plane = f.data(0);
-        for (y, row) in out.chunks_exact_mut(w).take(h).enumerate() {
-            row.copy_from_slice(&plane[y * stride..y * stride + w]);
-        }
-        Ok(f.timestamp().map(|pts| {
+        let t_s = f.timestamp().map(|pts| {
             let first = *self.first_pts.get_or_insert(pts);
             (pts - first) as f64 * self.time_base
-        }))
+        });
+        Ok(Picture {
+            frame: std::mem::replace(&mut self.frame, ff::frame::Video::empty()),
+            t_s,
+        })
     }
 }

@@ -801,7 +801,7 @@ pub fn analyse(
         if tracker.tracks.is_none() && frame.index >= opts.search_frames {
             break;
         }
-        let img = gray(&frame.image)?;
+        let img = gray(frame.image())?;
         let blank = Row {
             frame: frame.index,
             t_s: frame.t_s,
