@@ -19,6 +19,9 @@ use std::path::{Path, PathBuf};
 /// (process start-up, cycles, tables and figures included).
 pub struct VideoReport {
     pub video: PathBuf,
+    /// The camera file written for it and the rig file beside it.
+    pub calib: PathBuf,
+    pub rig: PathBuf,
     pub what: String,
     pub frames: usize,
     /// None when the `ffmpeg` command is not installed.
@@ -172,6 +175,8 @@ pub fn run(videos: &[(PathBuf, String)], rounds: usize, exe: &Path) -> Result<Re
         let fps = |t: f64| frames as f64 / t;
         reports.push(VideoReport {
             video: video.clone(),
+            calib,
+            rig: rig_path,
             what: what.clone(),
             frames,
             ffmpeg_fps: ffmpeg.map(fps),

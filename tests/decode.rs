@@ -37,7 +37,11 @@ fn decoded_frames_are_the_luma_plane_at_padded_and_unpadded_widths() {
                 .args(["-v", "error", "-y", "-f", "lavfi", "-i"])
                 .arg(format!("testsrc2=size={w}x{h}:rate=10:duration=2"))
                 .args(["-c:v", codec, "-pix_fmt"])
-                .arg(if codec == "mjpeg" { "yuvj420p" } else { "yuv420p" })
+                .arg(if codec == "mjpeg" {
+                    "yuvj420p"
+                } else {
+                    "yuv420p"
+                })
                 .arg(&video)
                 .status()
                 .unwrap();

@@ -82,18 +82,22 @@ fn reader(
         };
         std::thread::spawn(move || {
             let mut stdin = std::io::stdin().lock();
-            let mut buf = vec![0u8; frame_bytes];
+            // The chroma planes, read past.
+            let mut chroma = vec![0u8; frame_bytes - luma];
             let mut index = 0;
-            while stdin.read_exact(&mut buf).is_ok() {
-                let at = Instant::now();
+            loop {
+                // The luma is read straight into the frame's buffer, made
+                // before the frame arrives.
                 let Ok(mut m) =
                     Mat::new_rows_cols_with_default(h as i32, w as i32, CV_8UC1, 0.into())
                 else {
                     break;
                 };
-                if let Ok(d) = m.data_bytes_mut() {
-                    d.copy_from_slice(&buf[..luma]);
+                let Ok(d) = m.data_bytes_mut() else { break };
+                if stdin.read_exact(d).is_err() || stdin.read_exact(&mut chroma).is_err() {
+                    break;
                 }
+                let at = Instant::now();
                 let f = Arrival {
                     at,
                     frame: Frame::new(index, index as f64 / fps, m),

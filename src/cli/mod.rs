@@ -278,29 +278,23 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
     };
     let videos = tracker::bench::videos(&dir, a.duration, &|m| log(quiet, m))?;
     let exe = std::env::current_exe().context("finding the tracker executable")?;
-    print!("{}", tracker::bench::run(&videos, a.rounds, &exe)?);
+    let report = tracker::bench::run(&videos, a.rounds, &exe)?;
+    print!("{report}");
     if let Some(c) = &a.campaign {
         print!("{}", tracker::bench::batch(c)?);
     }
     if a.live {
-        bench_live(&dir, &videos[0].0)?;
+        bench_live(&report.videos[0])?;
     }
     Ok(())
 }
 
 /// `tracker bench --live`: the live path on the 720p bench run played at
 /// its own 30 frames/s and four times faster, its lines to nowhere.
-fn bench_live(dir: &std::path::Path, video: &std::path::Path) -> Result<()> {
-    let rig = tracker::rig::Rig::default();
-    let cam = tracker::synth::truth_camera(&tracker::synth::Scene::default_rig(&rig, false), &rig);
-    let (calib, rig_path) = (
-        dir.join("720p/camera.yml"),
-        dir.join("720p/calibration/rig.toml"),
-    );
-    cam.write(&calib)?;
+fn bench_live(v: &tracker::bench::VideoReport) -> Result<()> {
     for speed in [1.0, 4.0] {
         let a = args::LiveArgs {
-            source: video.to_path_buf(),
+            source: v.video.clone(),
             size: None,
             fps: 30.0,
             pix: "gray".into(),
@@ -311,8 +305,8 @@ fn bench_live(dir: &std::path::Path, video: &std::path::Path) -> Result<()> {
             json: false,
             udp: None,
             out: None,
-            calib: calib.clone(),
-            rig: rig_path.clone(),
+            calib: v.calib.clone(),
+            rig: v.rig.clone(),
             max_residual: 0.3,
         };
         let s = live::run(&a, &mut std::io::sink())?;
