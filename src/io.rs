@@ -40,14 +40,11 @@ pub fn write_png(path: &Path, px: &[u8], (w, h): (usize, usize), channels: usize
             ))
         }
     };
-    write_atomic(path, |tmp| {
-        let file = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
-        let mut out = std::io::BufWriter::new(file);
-        PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive)
-            .write_image(px, w as u32, h as u32, colour)
-            .map_err(|e| Error::bad_file(path, format!("encoding PNG: {e}")))?;
-        std::io::Write::flush(&mut out).map_err(|e| Error::io(tmp, e))
-    })
+    let mut png = Vec::new();
+    PngEncoder::new_with_quality(&mut png, CompressionType::Fast, FilterType::Adaptive)
+        .write_image(px, w as u32, h as u32, colour)
+        .map_err(|e| Error::bad_file(path, format!("encoding PNG: {e}")))?;
+    write_bytes(path, &png)
 }
 
 /// A temporary path beside `path`, unique to this process.

@@ -362,12 +362,7 @@ pub fn write_overlay(
     let total = scene.rows.len();
     let mut bgr = Mat::default();
     for frame in rx.iter() {
-        let img = frame.image();
-        if img.channels() == 1 {
-            imgproc::cvt_color_def(img, &mut bgr, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
-        } else {
-            img.copy_to(&mut bgr).map_err(cv)?;
-        }
+        imgproc::cvt_color_def(frame.image(), &mut bgr, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
         scene.draw(&mut bgr, frame.index)?;
         sink.write(bgr.data_bytes().map_err(cv)?)?;
         progress(frame.index + 1, total);
@@ -389,11 +384,7 @@ pub fn write_overlay(
 pub fn inspection_png(frame: &Mat, ins: &crate::tracking::Inspection, path: &Path) -> Result<()> {
     use crate::tracking::{Label, MARKERS};
     let mut img = Mat::default();
-    if frame.channels() == 1 {
-        imgproc::cvt_color_def(frame, &mut img, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
-    } else {
-        frame.copy_to(&mut img).map_err(cv)?;
-    }
+    imgproc::cvt_color_def(frame, &mut img, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
     let e = &ins.expected;
     for (n, (c, label)) in ins.blobs.iter().enumerate() {
         let b = &c.blob;
@@ -470,6 +461,5 @@ pub fn inspection_png(frame: &Mat, ins: &crate::tracking::Inspection, path: &Pat
         [255.0, 255.0, 255.0],
     )?;
     let size = (img.cols() as usize, img.rows() as usize);
-    let channels = img.channels() as usize;
-    crate::io::write_png(path, img.data_bytes().map_err(cv)?, size, channels)
+    crate::io::write_png(path, img.data_bytes().map_err(cv)?, size, 3)
 }
