@@ -3,7 +3,7 @@
 # they are missing. Idempotent and quiet when everything is already there.
 set -euo pipefail
 
-packages=(libopencv-dev clang libclang-dev ffmpeg pkg-config fonts-dejavu-core poppler-utils
+packages=(libopencv-dev clang libclang-dev ffmpeg pkg-config fonts-dejavu-core poppler-utils librsvg2-bin
   libavcodec-dev libavformat-dev libavutil-dev)
 
 missing=()

@@ -283,15 +283,13 @@ pub fn batch(campaign: &Path) -> Result<BatchReport> {
     }
     let opts = crate::batch::CampaignOptions {
         out: tmp.join("out"),
-        jobs: std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(2),
+        jobs: None,
         force: true,
         shard: None,
         run: crate::pipeline::RunOptions {
             tracking: Default::default(),
             protocol: Default::default(),
-            protocol_source: "RIG.md's default".into(),
+            protocol_source: "the standard protocol".into(),
             thresholds: Default::default(),
             voltage_columns: ["t_s".into(), "v_left_V".into(), "v_right_V".into()],
             model: None,
@@ -336,4 +334,41 @@ impl fmt::Display for BatchReport {
             100.0 * self.ceiling_s / self.wall_s
         )
     }
+}
+
+/// `tracker bench --live`: the live path on a bench run played at its own
+/// 30 frames/s and four times faster, its lines to nowhere: a line per
+/// speed with the latency's p50, p99, max and the drops.
+pub fn live(v: &VideoReport) -> Result<String> {
+    use crate::live::{FrameSource, LineFormat, LiveOptions};
+    let cam = crate::calibration::CameraFile::load(&v.calib)?;
+    let rig = Rig::load(&v.rig)?;
+    let mut out = String::new();
+    for speed in [1.0, 4.0] {
+        let source = FrameSource::File {
+            path: v.video.clone(),
+            fps: 30.0,
+            realtime: Some(speed),
+        };
+        let opts = LiveOptions {
+            format: LineFormat::Csv,
+            udp: None,
+            max_residual_mm: 0.3,
+        };
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let s = crate::live::run(
+            &source,
+            (&cam, &v.calib),
+            (&rig, &v.rig),
+            &opts,
+            &mut std::io::sink(),
+            &stop,
+        )?;
+        out += &format!(
+            "live at {:.0} frames/s (720p): {}\n",
+            30.0 * speed,
+            s.line()
+        );
+    }
+    Ok(out)
 }

@@ -26,6 +26,9 @@ pub enum Error {
         #[source]
         source: opencv::Error,
     },
+    /// The model has no prediction for a design.
+    #[error(transparent)]
+    Model(#[from] ModelError),
     /// A table could not be built or written.
     #[error("{}: {source}", path.display())]
     Table {
@@ -33,6 +36,15 @@ pub enum Error {
         #[source]
         source: polars::error::PolarsError,
     },
+}
+
+/// Why a design has no prediction from the model.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    #[error("{0}: non-physical design: {1}")]
+    NonPhysical(String, String),
+    #[error("{0}: the solver did not converge at {1} V")]
+    NoConvergence(String, f64),
 }
 
 /// The library's result type.

@@ -336,6 +336,14 @@ pub fn nan() -> f64 {
     f64::NAN
 }
 
+/// The distinct finite values, sorted (values within 1e-9 are one).
+pub fn distinct(values: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    v
+}
+
 /// A file's content hash as manifests and provenance record it: XXH3-64
 /// of its bytes (read in 1 MiB pieces) and its length.
 pub fn hash_file(path: &Path) -> Result<String> {

@@ -125,6 +125,22 @@ impl fmt::Display for RunParams {
     }
 }
 
+impl std::str::FromStr for RunParams {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<RunParams> {
+        RunParams::parse(s)
+    }
+}
+
+impl std::str::FromStr for RunId {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<RunId> {
+        RunId::parse(s)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -87,6 +87,15 @@ pub struct ModelJoin {
 }
 
 impl RunSummary {
+    /// The run's design.
+    pub fn params(&self) -> crate::params::RunParams {
+        crate::params::RunParams {
+            a_mm: self.a_mm,
+            c_mm: self.c_mm,
+            t_mm: self.t_mm,
+        }
+    }
+
     /// A run's summary, read back from its `summary.json`.
     pub fn load(path: &std::path::Path) -> crate::error::Result<RunSummary> {
         use crate::error::Error;
@@ -415,14 +424,6 @@ pub fn campaign_text(rows: &[RunSummary]) -> String {
         s.push('\n');
     }
     s
-}
-
-/// The distinct finite values of a field over the runs, sorted.
-pub fn distinct(rows: &[RunSummary], f: impl Fn(&RunSummary) -> f64) -> Vec<f64> {
-    let mut v: Vec<f64> = rows.iter().map(f).filter(|x| x.is_finite()).collect();
-    v.sort_by(|a, b| a.total_cmp(b));
-    v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    v
 }
 
 /// Per design, over its trials: how many, their classes, and the mean and

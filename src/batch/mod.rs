@@ -3,11 +3,169 @@
 //! run, written last), shardable over machines, and merged into the
 //! campaign's table, figures and report. Batch only schedules, resumes and
 //! merges; the work of a run is `pipeline::process_run`.
+//!
+//! `layout` finds a campaign's files, `calibration` its camera, `schedule`
+//! runs its runs (`manifest` says which are up to date), `compliance` its
+//! compliance runs, `merge` builds its table and report, `lock` keeps a
+//! results folder to one batch at a time; `run` here does it all in order.
 
-mod campaign;
+mod calibration;
+mod compliance;
+mod layout;
+mod lock;
+mod manifest;
+mod merge;
+mod schedule;
 
-pub use campaign::{
-    campaign_calibration, compliance_jobs, discover, layout, merge, run_campaign, run_compliance,
-    shard_jobs, table_lists, voltage_log_beside, CampaignOptions, CampaignOutcome, ComplianceSetup,
-    Job, Layout, Merged, OutLock, Shard,
-};
+pub use calibration::campaign_calibration;
+pub use compliance::{run_compliance, ComplianceSetup};
+pub use layout::{compliance_jobs, discover, layout, voltage_log_beside, Job, Layout};
+pub use lock::OutLock;
+pub use merge::{merge, table_lists, Merged};
+pub use schedule::{run_campaign, shard_jobs, CampaignOptions, CampaignOutcome, Shard};
+
+use crate::calibration::CameraFile;
+use crate::compliance::ComplianceRun;
+use crate::error::Result;
+use crate::model::ModelParams;
+use crate::protocol::Stability;
+use crate::rig::Rig;
+use std::path::{Path, PathBuf};
+
+/// A whole batch: the campaign, the files that replace its own, the
+/// options of its runs, and the model its runs are joined with.
+#[derive(Debug, Clone)]
+pub struct BatchRequest {
+    /// A campaign folder or campaign file.
+    pub campaign: PathBuf,
+    /// The rig file (default: the layout's).
+    pub rig: Option<PathBuf>,
+    /// A camera file (default: the layout's, else calibrated now).
+    pub calib: Option<PathBuf>,
+    pub options: CampaignOptions,
+    pub model: ModelParams,
+}
+
+/// What a batch tells as it goes.
+pub enum BatchEvent<'a> {
+    /// A file of the campaign that is not used, and why.
+    Problem(&'a str),
+    /// A warning about an input (a camera file's twin left out).
+    Warning(&'a str),
+    /// The camera was calibrated now from these frames into this file.
+    Calibrated { frames: &'a Path, into: &'a Path },
+    /// How many runs this batch (or shard) has.
+    Planned(usize),
+    /// A run's progress (frame, frames), and (1, 1) when it ends.
+    Progress {
+        run: &'a str,
+        frame: usize,
+        frames: usize,
+    },
+    /// Every run analysed (or skipped, or failed).
+    Analysed(&'a CampaignOutcome),
+    /// A compliance run done.
+    Compliance(&'a ComplianceRun),
+}
+
+/// What a batch did: its runs, its compliance runs that failed, the merge
+/// (none for a shard, or when nothing changed), and the campaign's files
+/// that were not used.
+pub struct BatchReport {
+    pub outcome: CampaignOutcome,
+    pub compliance_failed: Vec<(String, String)>,
+    pub merged: Option<Merged>,
+    pub problems: Vec<String>,
+}
+
+impl BatchReport {
+    /// Whether a run, a compliance run or a file of the campaign failed.
+    pub fn failed(&self) -> bool {
+        !self.outcome.failed.is_empty()
+            || !self.compliance_failed.is_empty()
+            || !self.problems.is_empty()
+    }
+
+    /// The merged runs whose class is unclear.
+    pub fn unclear(&self) -> Vec<String> {
+        self.merged
+            .iter()
+            .flat_map(|m| &m.rows)
+            .filter(|r| r.class == Stability::Unclear)
+            .map(|r| r.run.clone())
+            .collect()
+    }
+}
+
+/// Runs a batch: the layout, the results folder's lock, the camera (found
+/// or calibrated), every run of the shard, the compliance runs and the
+/// merge (a whole batch only: a shard's runs are merged by `merge`).
+pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<BatchReport> {
+    let opts = &req.options;
+    let lay = layout(&req.campaign)?;
+    let _lock = OutLock::acquire(&opts.out)?;
+    let rig_path = req.rig.clone().unwrap_or_else(|| lay.rig.clone());
+    let rig = Rig::load(&rig_path)?;
+    for p in &lay.problems {
+        events(BatchEvent::Problem(p));
+    }
+    let (cam_path, calibrated) =
+        campaign_calibration(&lay, req.calib.as_deref(), &opts.out, &rig, &rig_path)?;
+    if calibrated {
+        events(BatchEvent::Calibrated {
+            frames: &lay.frames,
+            into: &cam_path,
+        });
+    }
+    let (cam, notes) = CameraFile::load_with_notes(&cam_path)?;
+    for n in &notes {
+        events(BatchEvent::Warning(n));
+    }
+    events(BatchEvent::Planned(shard_jobs(&lay.jobs, opts.shard).len()));
+    let outcome = run_campaign(
+        &lay.jobs,
+        &cam,
+        &cam_path,
+        &rig,
+        &rig_path,
+        opts,
+        &|run, frame, frames| events(BatchEvent::Progress { run, frame, frames }),
+    );
+    events(BatchEvent::Analysed(&outcome));
+    let compliance = compliance_jobs(&req.campaign);
+    let setup = ComplianceSetup {
+        cam: &cam,
+        cam_path: &cam_path,
+        rig: &rig,
+        rig_path: &rig_path,
+        tracking: &opts.run.tracking,
+        model: &req.model,
+        out: &opts.out,
+    };
+    let compliance_failed = match opts.shard {
+        None => run_compliance(&compliance, &setup, &|r| events(BatchEvent::Compliance(r))),
+        Some(_) => Vec::new(),
+    };
+    let names: Vec<String> = lay.jobs.iter().map(|j| j.run.name()).collect();
+    // Compliance results are always re-merged into the report; otherwise a
+    // batch that changed nothing keeps the merge it has.
+    let up_to_date = compliance.is_empty()
+        && opts.out.join("report.html").is_file()
+        && table_lists(&opts.out, &names);
+    let changed = !outcome.done.is_empty() || !outcome.failed.is_empty() || !up_to_date;
+    let merged = match opts.shard {
+        None if changed => Some(merge(
+            &opts.out,
+            &outcome.failed,
+            Some(&req.model),
+            Some(&names),
+        )?),
+        _ => None,
+    };
+    Ok(BatchReport {
+        outcome,
+        compliance_failed,
+        merged,
+        problems: lay.problems,
+    })
+}

@@ -38,8 +38,10 @@ pub enum LensModel {
     Rational,
 }
 
-impl LensModel {
-    pub fn parse(s: &str) -> Result<LensModel> {
+impl std::str::FromStr for LensModel {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<LensModel> {
         Ok(match s {
             "auto" => LensModel::Auto,
             "minimal" => LensModel::Minimal,
@@ -49,12 +51,14 @@ impl LensModel {
             "rational" => LensModel::Rational,
             _ => {
                 return Err(Error::BadValue(format!(
-                    "--model {s}: expected auto, minimal, reduced, no-k3, full or rational"
+                    "lens model '{s}': expected auto, minimal, reduced, no-k3, full or rational"
                 )))
             }
         })
     }
+}
 
+impl LensModel {
     pub fn as_str(&self) -> &'static str {
         match self {
             LensModel::Auto => "auto",

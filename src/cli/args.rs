@@ -1,13 +1,19 @@
 //! The arguments as given (clap's derive structs, the `LowArgs` of
-//! ripgrep's shape), and their validation into the library's options (the
-//! `HiArgs`): each `*Args` knows how to build what its command runs.
+//! ripgrep's shape): every value typed where it is parsed, so that the
+//! library never sees a flag's text. `hiargs` validates them into the
+//! library's options.
 
 pub(super) use super::model_args::*;
 pub(super) use super::synth_args::*;
-use anyhow::{bail, Context, Result};
-use clap::{Parser, Subcommand};
-use std::path::{Path, PathBuf};
-use tracker::protocol::Protocol;
+use super::values::{at_least_one, non_negative, peer, positive, two_names};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use tracker::batch::Shard;
+use tracker::calibration::LensModel;
+use tracker::live::FrameSize;
+use tracker::params::RunId;
+use tracker::report::boards::Paper;
 
 #[derive(Parser)]
 #[command(
@@ -65,6 +71,25 @@ pub(super) enum Command {
     },
 }
 
+/// The camera and rig files a video is measured with.
+#[derive(Args, Clone)]
+pub(super) struct Setup {
+    /// Camera file from `tracker calibrate`.
+    #[arg(long, default_value = "calibration/camera.yml")]
+    pub(super) calib: PathBuf,
+    /// Rig file with the plate markers (and, for compliance, the [rope] table).
+    #[arg(long, default_value = "calibration/rig.toml")]
+    pub(super) rig: PathBuf,
+}
+
+/// When a frame is flagged.
+#[derive(Args, Clone, Copy)]
+pub(super) struct Flagging {
+    /// Flag frames whose top-plate fit residual exceeds this (mm).
+    #[arg(long, default_value_t = 0.3, value_parser = positive)]
+    pub(super) max_residual: f64,
+}
+
 #[derive(Parser)]
 pub(super) struct BoardsArgs {
     /// Rig file whose boards to print.
@@ -76,7 +101,7 @@ pub(super) struct BoardsArgs {
     /// Paper: a4, a3 or letter (a board is turned to landscape if it fits
     /// only so).
     #[arg(long, default_value = "a4")]
-    pub(super) paper: String,
+    pub(super) paper: Paper,
 }
 
 #[derive(Parser)]
@@ -85,10 +110,10 @@ pub(super) struct BenchArgs {
     #[arg(long)]
     pub(super) dir: Option<PathBuf>,
     /// Length of the 720p bench run (s); the 1080p one is a third as long.
-    #[arg(long, default_value_t = 26.0)]
+    #[arg(long, default_value_t = 26.0, value_parser = positive)]
     pub(super) duration: f64,
     /// Alternating rounds of decode-only and analyse; the best of each counts.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = at_least_one)]
     pub(super) rounds: usize,
     /// Also time a batch over this campaign folder against the sum of its
     /// runs' decode-only times (the ceiling).
@@ -106,13 +131,9 @@ pub(super) struct AnalyseArgs {
     pub(super) video: PathBuf,
     /// Run parameters such as a15c18t135 (default: from the file name).
     #[arg(long)]
-    pub(super) params: Option<String>,
-    /// Camera file from `tracker calibrate`.
-    #[arg(long, default_value = "calibration/camera.yml")]
-    pub(super) calib: PathBuf,
-    /// Rig file with the plate markers.
-    #[arg(long, default_value = "calibration/rig.toml")]
-    pub(super) rig: PathBuf,
+    pub(super) params: Option<RunId>,
+    #[command(flatten)]
+    pub(super) setup: Setup,
     /// Results folder; the run's outputs go into <out>/<run>/.
     #[arg(long, default_value = "results")]
     pub(super) out: PathBuf,
@@ -145,34 +166,42 @@ pub(super) struct ComplianceArgs {
     #[arg(long)]
     pub(super) force: PathBuf,
     /// Column names of the log: time (s), force (N).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        num_args = 2,
-        default_value = "t_s,force_N"
-    )]
-    pub(super) force_columns: Vec<String>,
+    #[arg(long, default_value = "t_s,force_N", value_parser = two_names)]
+    pub(super) force_columns: (String, String),
     /// Run parameters such as a18c24t140 for the model's stiffness
     /// (default: from the file name; none if it does not name them).
     #[arg(long)]
-    pub(super) params: Option<String>,
-    /// Camera file from `tracker calibrate`.
-    #[arg(long, default_value = "calibration/camera.yml")]
-    pub(super) calib: PathBuf,
-    /// Rig file with the plate markers and the [rope] table.
-    #[arg(long, default_value = "calibration/rig.toml")]
-    pub(super) rig: PathBuf,
+    pub(super) params: Option<RunId>,
+    #[command(flatten)]
+    pub(super) setup: Setup,
     /// Results folder; the outputs go into <out>/<run>/.
     #[arg(long, default_value = "results/compliance")]
     pub(super) out: PathBuf,
-    /// Flag frames whose top-plate fit residual exceeds this (mm).
-    #[arg(long, default_value_t = 0.3)]
-    pub(super) max_residual: f64,
+    #[command(flatten)]
+    pub(super) flagging: Flagging,
     /// Leave the model out.
     #[arg(long)]
     pub(super) no_model: bool,
     #[command(flatten)]
     pub(super) model: ModelCommon,
+}
+
+/// The pixel layout of raw frames on stdin.
+#[derive(Clone, Copy, ValueEnum)]
+pub(super) enum Pix {
+    /// One byte a pixel.
+    Gray,
+    /// Planar YUV 4:2:0 (the luma plane is used).
+    Yuv420p,
+}
+
+impl From<Pix> for tracker::live::PixelFormat {
+    fn from(p: Pix) -> Self {
+        match p {
+            Pix::Gray => tracker::live::PixelFormat::Gray,
+            Pix::Yuv420p => tracker::live::PixelFormat::Yuv420p,
+        }
+    }
 }
 
 #[derive(Parser)]
@@ -183,14 +212,13 @@ pub(super) struct LiveArgs {
     pub(super) source: PathBuf,
     /// Frame size of stdin's raw frames: WIDTHxHEIGHT (px).
     #[arg(long)]
-    pub(super) size: Option<String>,
+    pub(super) size: Option<FrameSize>,
     /// Frame rate of stdin's frames (frames/s); their times are frame / fps.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = positive)]
     pub(super) fps: f64,
-    /// Pixel layout of stdin's frames: gray (one byte a pixel) or yuv420p
-    /// (the luma plane is used).
-    #[arg(long, default_value = "gray")]
-    pub(super) pix: String,
+    /// Pixel layout of stdin's frames.
+    #[arg(long, value_enum, default_value = "gray")]
+    pub(super) pix: Pix,
     /// A V4L2 camera (`/dev/videoN`, built with `--features v4l`): lock
     /// its exposure at this many microseconds (automatic exposure moves
     /// the markers' contrast).
@@ -206,26 +234,21 @@ pub(super) struct LiveArgs {
     /// With --realtime, play the file this many times faster than its own
     /// frame rate (4: a 30 frames/s file arrives at 120 frames/s); the
     /// lines keep the file's times.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = positive)]
     pub(super) speed: f64,
     /// JSON lines instead of CSV.
     #[arg(long)]
     pub(super) json: bool,
     /// Also send each line as a UDP datagram to HOST:PORT.
-    #[arg(long)]
-    pub(super) udp: Option<String>,
+    #[arg(long, value_parser = peer)]
+    pub(super) udp: Option<SocketAddr>,
     /// Folder to save the angle series in (angles.parquet, angles.csv).
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
-    /// Camera file from `tracker calibrate`.
-    #[arg(long, default_value = "calibration/camera.yml")]
-    pub(super) calib: PathBuf,
-    /// Rig file with the plate markers.
-    #[arg(long, default_value = "calibration/rig.toml")]
-    pub(super) rig: PathBuf,
-    /// Flag frames whose top-plate fit residual exceeds this (mm).
-    #[arg(long, default_value_t = 0.3)]
-    pub(super) max_residual: f64,
+    #[command(flatten)]
+    pub(super) setup: Setup,
+    #[command(flatten)]
+    pub(super) flagging: Flagging,
 }
 
 #[derive(Parser)]
@@ -236,19 +259,15 @@ pub(super) struct InspectArgs {
     #[arg(long, conflicts_with = "t", required_unless_present = "t")]
     pub(super) frame: Option<usize>,
     /// The first frame at or after this time (s).
-    #[arg(long)]
+    #[arg(long, value_parser = non_negative)]
     pub(super) t: Option<f64>,
-    /// Camera file from `tracker calibrate`.
-    #[arg(long, default_value = "calibration/camera.yml")]
-    pub(super) calib: PathBuf,
-    /// Rig file with the plate markers.
-    #[arg(long, default_value = "calibration/rig.toml")]
-    pub(super) rig: PathBuf,
-    /// The PNG to write (default: inspect-<frame>.png beside the current folder).
+    #[command(flatten)]
+    pub(super) setup: Setup,
+    /// The PNG to write (default: inspect-<frame>.png in the current folder).
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
     /// Frame rate of a folder of frames.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = positive)]
     pub(super) fps: f64,
 }
 
@@ -262,20 +281,18 @@ pub(super) struct OverlayArgs {
     /// Camera file (default: the one its track.json names).
     #[arg(long)]
     pub(super) calib: Option<PathBuf>,
-    /// The flagging threshold the run was analysed with (mm), for the
-    /// flags' reasons.
-    #[arg(long, default_value_t = 0.3)]
-    pub(super) max_residual: f64,
+    /// The flagging threshold the run was analysed with, for the flags' reasons.
+    #[command(flatten)]
+    pub(super) flagging: Flagging,
 }
 
 /// What every run's analysis takes besides its files.
 #[derive(Parser, Clone)]
 pub(super) struct RunArgs {
-    /// Flag frames whose top-plate fit residual exceeds this (mm).
-    #[arg(long, default_value_t = 0.3)]
-    pub(super) max_residual: f64,
+    #[command(flatten)]
+    pub(super) flagging: Flagging,
     /// Frame rate of a folder of frames.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = positive)]
     pub(super) fps: f64,
     /// Column names of the voltage log: time, left, right.
     #[arg(
@@ -286,12 +303,12 @@ pub(super) struct RunArgs {
     )]
     pub(super) voltage_columns: Vec<String>,
     /// Protocol: seconds on per activation (default: the protocol file's,
-    /// else RIG.md's 2 s).
-    #[arg(long)]
+    /// else the rig's standard 2 s).
+    #[arg(long, value_parser = positive)]
     pub(super) on: Option<f64>,
     /// Protocol: seconds off between activations (default: the protocol
-    /// file's, else RIG.md's 4 s).
-    #[arg(long)]
+    /// file's, else the rig's standard 4 s).
+    #[arg(long, value_parser = positive)]
     pub(super) off: Option<f64>,
     /// Protocol: the side of the first activation that starts in the video,
     /// when known (default: the protocol file's, else fitted).
@@ -325,14 +342,14 @@ pub(super) struct BatchArgs {
     #[arg(long, default_value = "results")]
     pub(super) out: PathBuf,
     /// Runs at a time (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     pub(super) jobs: Option<usize>,
     /// Redo runs whose outputs are up to date.
     #[arg(long)]
     pub(super) force: bool,
     /// Process every N-th run starting at I (0-based): I/N.
     #[arg(long)]
-    pub(super) shard: Option<String>,
+    pub(super) shard: Option<Shard>,
     /// Protocol file (default: <campaign>/calibration/protocol.toml, else
     /// <campaign>/runs/protocol.toml).
     #[arg(long)]
@@ -360,167 +377,24 @@ pub(super) struct CalibrateArgs {
     #[arg(long, default_value = "calibration/camera.yml")]
     pub(super) out: PathBuf,
     /// Use every N-th frame of a video.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = at_least_one)]
     pub(super) every: usize,
     /// Lens model: auto, minimal, reduced, no-k3, full, rational.
     #[arg(long, default_value = "auto")]
-    pub(super) model: String,
+    pub(super) model: LensModel,
     /// Hold these intrinsics fixed (a camera file from a hand-held session)
     /// and only fix the motion plane.
     #[arg(long)]
     pub(super) intrinsics: Option<PathBuf>,
-    /// Drop views whose RMS exceeds this multiple of the median.
+    /// Drop views whose RMS exceeds this multiple of the median (above 1).
     #[arg(long, default_value_t = 3.0)]
     pub(super) drop_ratio: f64,
-    /// Half window of the sub-pixel corner search (default: a third of the
-    /// corner spacing).
-    #[arg(long)]
+    /// Half window of the sub-pixel corner search (px; default: a third of
+    /// the corner spacing).
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..))]
     pub(super) subpix_window: Option<i32>,
     /// Keep cornerSubPix's corners as they are (OpenCV's own protocol),
     /// without the X-junction fit that follows it by default.
     #[arg(long)]
     pub(super) subpix_only: bool,
-}
-
-impl CalibrateArgs {
-    /// How to calibrate: the lens model, fixed intrinsics, corner
-    /// refinement, which frames of a video.
-    pub(super) fn job(&self) -> Result<tracker::pipeline::CalibrationJob> {
-        use tracker::calibration::{CameraFile, LensModel, Options, Refine};
-        if self.every == 0 {
-            bail!("--every must be at least 1");
-        }
-        if !(self.drop_ratio.is_finite() && self.drop_ratio > 1.0) {
-            bail!(
-                "--drop-ratio must be a number above 1 (a multiple of the median view RMS), not {}",
-                self.drop_ratio
-            );
-        }
-        let fixed = match &self.intrinsics {
-            Some(p) => Some(
-                CameraFile::load(p)
-                    .with_context(|| format!("loading intrinsics {}", p.display()))?
-                    .intrinsics,
-            ),
-            None => None,
-        };
-        Ok(tracker::pipeline::CalibrationJob {
-            options: Options {
-                model: LensModel::parse(&self.model)?,
-                fixed,
-                drop_ratio: self.drop_ratio,
-            },
-            refine: Refine {
-                half_window: self.subpix_window,
-                model_fit: !self.subpix_only,
-                ..Default::default()
-            },
-            every: self.every,
-            fixed_from: self.intrinsics.clone(),
-        })
-    }
-}
-
-impl RunArgs {
-    /// The per-run options of `analyse` (and `batch`). The protocol: the
-    /// flags over the protocol file (`file`, if any) over RIG.md's default.
-    pub(super) fn options(&self, file: Option<&Path>) -> Result<tracker::pipeline::RunOptions> {
-        let c = &self.voltage_columns;
-        if c.len() != 3 {
-            bail!("--voltage-columns: expected three names, TIME,LEFT,RIGHT");
-        }
-        let (base, from) = match file {
-            Some(f) => (Protocol::load(f)?, f.display().to_string()),
-            None => (Protocol::default(), "RIG.md's default".to_string()),
-        };
-        if self.first == Some(FirstSide::Random) {
-            bail!("--first: left or right (random is for synth)");
-        }
-        let protocol = Protocol {
-            on_s: self.on.unwrap_or(base.on_s),
-            off_s: self.off.unwrap_or(base.off_s),
-            first: self.first.map(|f| f.side()).unwrap_or(base.first),
-            ..base
-        };
-        protocol.validate("--on/--off")?;
-        let flags: Vec<&str> = [
-            (self.on.is_some(), "--on"),
-            (self.off.is_some(), "--off"),
-            (self.first.is_some(), "--first"),
-        ]
-        .iter()
-        .filter(|x| x.0)
-        .map(|x| x.1)
-        .collect();
-        let protocol_source = if flags.is_empty() {
-            from
-        } else {
-            format!("{} over {from}", flags.join(", "))
-        };
-        let thresholds = tracker::cycles::Thresholds {
-            returns_below: self.returns_below,
-            stays_above: self.stays_above,
-            ..Default::default()
-        };
-        thresholds.validate()?;
-        for (name, v) in [("--max-residual", self.max_residual), ("--fps", self.fps)] {
-            if !(v.is_finite() && v > 0.0) {
-                bail!("{name} must be a positive number, not {v}");
-            }
-        }
-        Ok(tracker::pipeline::RunOptions {
-            tracking: tracker::tracking::Options {
-                max_residual_mm: self.max_residual,
-                stills_fps: self.fps,
-                ..Default::default()
-            },
-            protocol,
-            protocol_source,
-            thresholds,
-            voltage_columns: [c[0].clone(), c[1].clone(), c[2].clone()],
-            model: Some(self.model.params()?),
-        })
-    }
-}
-
-impl AnalyseArgs {
-    /// The run parameters of `--params`, or of the file name.
-    pub(super) fn run_id(&self) -> Result<tracker::params::RunId> {
-        match &self.params {
-            Some(p) => Ok(tracker::params::RunId::parse(p)?),
-            None => tracker::params::RunId::from_file_name(&self.video).with_context(|| {
-                format!(
-                    "{}: the file name does not name the run's parameters; give --params (e.g. --params a15c18t135)",
-                    self.video.display()
-                )
-            }),
-        }
-    }
-
-    /// The voltage log: `--voltage`, none with `--no-voltage`, else the
-    /// campaign layout's (and whether it was found there).
-    pub(super) fn voltage_log(&self, run: &tracker::params::RunId) -> (Option<PathBuf>, bool) {
-        if self.no_voltage {
-            (None, false)
-        } else if let Some(v) = &self.voltage {
-            (Some(v.clone()), false)
-        } else {
-            let found = tracker::batch::voltage_log_beside(&self.video, run);
-            let beside = found.is_some();
-            (found, beside)
-        }
-    }
-}
-
-impl BatchArgs {
-    /// Runs at a time: `--jobs`, else the cores.
-    pub(super) fn jobs(&self) -> Result<usize> {
-        match self.jobs {
-            Some(0) => bail!("--jobs must be at least 1"),
-            Some(n) => Ok(n),
-            None => Ok(std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(2)),
-        }
-    }
 }

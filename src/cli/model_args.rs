@@ -1,8 +1,11 @@
-//! The arguments of `tracker model`, and their validation.
+//! The arguments of `tracker model`.
 
-use anyhow::{bail, Result};
+use super::values::{pair, positive, range};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
+use tracker::model::fit::FreeSpec;
+use tracker::model::{Assignment, ModelParams, Preset};
+use tracker::params::RunParams;
 
 #[derive(Parser)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -11,7 +14,7 @@ pub(super) struct ModelArgs {
     pub(super) action: Option<ModelAction>,
     /// The design, e.g. a15c18t135.
     #[arg(long)]
-    pub(super) params: Option<String>,
+    pub(super) params: Option<RunParams>,
     #[command(flatten)]
     pub(super) setup: ModelSetup,
 }
@@ -21,13 +24,20 @@ pub(super) struct ModelArgs {
 pub(super) struct ModelCommon {
     /// Model parameter preset: calibrated (kappa 1.1615) or literal (kappa 1).
     #[arg(long = "preset", default_value = "calibrated")]
-    pub(super) model_preset: String,
+    pub(super) preset: Preset,
     /// Override a model parameter: NAME=VALUE (SI units), repeatable.
     #[arg(long = "set")]
-    pub(super) sets: Vec<String>,
+    pub(super) sets: Vec<Assignment>,
     /// TOML file of NAME = VALUE model parameter overrides.
     #[arg(long)]
     pub(super) model_file: Option<PathBuf>,
+}
+
+impl ModelCommon {
+    /// The model's parameters: the preset, then the file, then `--set`.
+    pub(super) fn params(&self) -> tracker::Result<ModelParams> {
+        ModelParams::compose(self.preset, self.model_file.as_deref(), &self.sets)
+    }
 }
 
 /// The model's parameters and where its outputs go.
@@ -47,13 +57,13 @@ pub(super) enum ModelAction {
         #[command(flatten)]
         setup: ModelSetup,
         /// Top attachment distances c to predict (mm, comma-separated).
-        #[arg(long, value_delimiter = ',', default_value = "18,21,24,27,30")]
+        #[arg(long, value_delimiter = ',', default_value = "18,21,24,27,30", value_parser = positive)]
         c: Vec<f64>,
         /// Base attachment distances a (mm, comma-separated).
-        #[arg(long, value_delimiter = ',', default_value = "15,18")]
+        #[arg(long, value_delimiter = ',', default_value = "15,18", value_parser = positive)]
         a: Vec<f64>,
         /// Beam thicknesses t_B (mm, comma-separated).
-        #[arg(long, value_delimiter = ',', default_value = "1.35,1.40,1.45,1.50")]
+        #[arg(long, value_delimiter = ',', default_value = "1.35,1.40,1.45,1.50", value_parser = positive)]
         t: Vec<f64>,
     },
     /// Fit model parameters to a campaign's measured plateaus and held
@@ -66,8 +76,8 @@ pub(super) enum ModelAction {
         /// Parameters to fit, comma-separated: NAME, or NAME=LO:HI (SI
         /// units; default bounds a quarter to four times the start), e.g.
         /// kappa,E_B=1e9:3e9,l_cr.
-        #[arg(long)]
-        free: String,
+        #[arg(long, value_delimiter = ',', required = true)]
+        free: Vec<FreeSpec>,
         /// The starting model.
         #[command(flatten)]
         common: ModelCommon,
@@ -83,125 +93,64 @@ pub(super) enum ModelAction {
         setup: ModelSetup,
         /// The design, e.g. a18c24t140.
         #[arg(long)]
-        params: String,
+        params: RunParams,
         /// Angle range (degrees): FROM,TO.
-        #[arg(
-            long,
-            value_delimiter = ',',
-            num_args = 2,
-            allow_negative_numbers = true,
-            default_value = "-25,25"
-        )]
-        range: Vec<f64>,
+        #[arg(long, allow_hyphen_values = true, default_value = "-25,25", value_parser = pair)]
+        range: (f64, f64),
         /// Angle step (degrees).
-        #[arg(long, default_value_t = 0.25)]
+        #[arg(long, default_value_t = 0.25, value_parser = positive)]
         step: f64,
     },
     /// Search for the largest reversible peak within limits.
     Optimise {
         #[command(flatten)]
         setup: ModelSetup,
-        /// Range of a searched (mm): MIN,MAX.
-        #[arg(long, value_delimiter = ',', num_args = 1..=2, default_value = "12,20")]
-        a_range: Vec<f64>,
-        /// Range of c searched (mm): MIN,MAX.
-        #[arg(long, value_delimiter = ',', num_args = 1..=2, default_value = "15,32")]
-        c_range: Vec<f64>,
-        /// Range of t_B searched (mm): MIN,MAX.
-        #[arg(long, value_delimiter = ',', num_args = 1..=2, default_value = "1.25,1.60")]
-        t_range: Vec<f64>,
-        /// Grid step of a and c (mm).
-        #[arg(long, default_value_t = 1.0)]
-        step: f64,
-        /// Grid step of t_B (mm).
-        #[arg(long, default_value_t = 0.05)]
-        t_step: f64,
-        /// Largest roll strain allowed (stretch - 1).
-        #[arg(long, default_value_t = 0.5)]
-        max_strain: f64,
-        /// Largest electric field allowed (V/um).
-        #[arg(long, default_value_t = 80.0)]
-        max_field: f64,
-        /// Only designs that hold their angle without power.
-        #[arg(long)]
-        require_bistable: bool,
+        #[command(flatten)]
+        search: SearchArgs,
     },
 }
 
-impl ModelCommon {
-    /// The model's parameters: the preset, then the file, then `--set`.
-    pub(super) fn params(&self) -> Result<(tracker::model::ModelParams, tracker::model::Preset)> {
-        Ok(tracker::model::ModelParams::compose(
-            &self.model_preset,
-            self.model_file.as_deref(),
-            &self.sets,
-        )?)
-    }
+/// The search of `model optimise`.
+#[derive(Parser, Clone)]
+pub(super) struct SearchArgs {
+    /// Range of a searched (mm): MIN,MAX.
+    #[arg(long, default_value = "12,20", value_parser = range)]
+    a_range: (f64, f64),
+    /// Range of c searched (mm): MIN,MAX.
+    #[arg(long, default_value = "15,32", value_parser = range)]
+    c_range: (f64, f64),
+    /// Range of t_B searched (mm): MIN,MAX.
+    #[arg(long, default_value = "1.25,1.60", value_parser = range)]
+    t_range: (f64, f64),
+    /// Grid step of a and c (mm).
+    #[arg(long, default_value_t = 1.0, value_parser = positive)]
+    step: f64,
+    /// Grid step of t_B (mm).
+    #[arg(long, default_value_t = 0.05, value_parser = positive)]
+    t_step: f64,
+    /// Largest roll strain allowed (stretch - 1).
+    #[arg(long, default_value_t = 0.5, value_parser = positive)]
+    max_strain: f64,
+    /// Largest electric field allowed (V/um).
+    #[arg(long, default_value_t = 80.0, value_parser = positive)]
+    max_field: f64,
+    /// Only designs that hold their angle without power.
+    #[arg(long)]
+    require_bistable: bool,
 }
 
-/// Checks the values of a grid's axis: finite, positive millimetres.
-pub(super) fn check_grid(name: &str, v: &[f64]) -> Result<()> {
-    if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
-        bail!("{name}: {x} is not a positive number of millimetres");
-    }
-    Ok(())
-}
-
-impl ModelAction {
-    /// The search of `model optimise`, its ranges and steps checked.
-    pub(super) fn search(&self) -> Result<tracker::model::Search> {
-        let ModelAction::Optimise {
-            a_range,
-            c_range,
-            t_range,
-            step,
-            t_step,
-            max_strain,
-            max_field,
-            require_bistable,
-            ..
-        } = self
-        else {
-            bail!("not an optimise action");
-        };
-        for (name, v) in [("--step", *step), ("--t-step", *t_step)] {
-            if !(v.is_finite() && v > 0.0) {
-                bail!("{name} must be a positive number of millimetres, not {v}");
-            }
+impl SearchArgs {
+    /// The search; the library checks its ranges and size.
+    pub(super) fn search(&self) -> tracker::model::Search {
+        tracker::model::Search {
+            a_mm: self.a_range,
+            c_mm: self.c_range,
+            t_mm: self.t_range,
+            step_mm: self.step,
+            t_step_mm: self.t_step,
+            max_strain: self.max_strain,
+            max_field_v_per_um: self.max_field,
+            require_bistable: self.require_bistable,
         }
-        for (name, v) in [("--max-strain", *max_strain), ("--max-field", *max_field)] {
-            if !(v.is_finite() && v > 0.0) {
-                bail!("{name} must be a positive number, not {v}");
-            }
-        }
-        for (name, r) in [
-            ("--a-range", a_range),
-            ("--c-range", c_range),
-            ("--t-range", t_range),
-        ] {
-            if r.len() != 2 || !(r[0].is_finite() && r[1].is_finite() && r[0] > 0.0 && r[0] <= r[1])
-            {
-                bail!("{name}: expected MIN,MAX with 0 < MIN <= MAX");
-            }
-        }
-        let count = |(lo, hi): (f64, f64), st: f64| ((hi - lo) / st).round() + 1.0;
-        let designs = count((a_range[0], a_range[1]), *step)
-            * count((c_range[0], c_range[1]), *step)
-            * count((t_range[0], t_range[1]), *t_step);
-        // Each design is a full up/down sweep (a few ms): a million would
-        // take hours.
-        if designs > 100_000.0 {
-            bail!("the search would solve {designs:.0} designs; at most 100000 (larger --step or --t-step, or narrower ranges)");
-        }
-        Ok(tracker::model::Search {
-            a_mm: (a_range[0], a_range[1]),
-            c_mm: (c_range[0], c_range[1]),
-            t_mm: (t_range[0], t_range[1]),
-            step_mm: *step,
-            t_step_mm: *t_step,
-            max_strain: *max_strain,
-            max_field_v_per_um: *max_field,
-            require_bistable: *require_bistable,
-        })
     }
 }

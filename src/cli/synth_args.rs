@@ -1,9 +1,11 @@
 //! The arguments of `tracker synth`, and their validation into what to
 //! synthesise.
 
+use super::values::{at_least_one, non_negative, positive};
 use anyhow::{bail, Result};
 use clap::{Parser, ValueEnum};
 use std::path::PathBuf;
+use tracker::model::{Assignment, ModelParams};
 use tracker::params::RunParams;
 use tracker::protocol::{Protocol, Side};
 use tracker::synth::{self, Effects, VideoFormat};
@@ -20,7 +22,7 @@ pub(super) struct SynthArgs {
     pub(super) out: PathBuf,
     /// Runs to render, by name (comma-separated), e.g. a15c18t135,a18c30t150.
     #[arg(long, value_delimiter = ',', conflicts_with = "campaign")]
-    pub(super) runs: Vec<String>,
+    pub(super) runs: Vec<RunParams>,
     /// Render all 32 runs of a campaign.
     #[arg(long)]
     pub(super) campaign: bool,
@@ -28,14 +30,14 @@ pub(super) struct SynthArgs {
     #[arg(long, value_enum, default_value = "720p")]
     pub(super) preset: Preset,
     /// Frame rate of the run videos (frames per second).
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = positive)]
     pub(super) fps: f64,
     /// Length of each run (s).
-    #[arg(long, default_value_t = 26.0, conflicts_with = "periods")]
+    #[arg(long, default_value_t = 26.0, conflicts_with = "periods", value_parser = positive)]
     pub(super) duration: f64,
     /// Length of each run in whole periods (two activations each) after
     /// its lead-in, plus half a second.
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     pub(super) periods: Option<usize>,
     /// Idle lead-in before the first activation (s): one value, or MIN,MAX
     /// to draw one per run. Negative starts the video inside the protocol.
@@ -46,10 +48,10 @@ pub(super) struct SynthArgs {
     #[arg(long, value_enum, default_value = "random")]
     pub(super) first: FirstSide,
     /// Protocol: seconds on per activation.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = positive)]
     pub(super) on: f64,
     /// Protocol: seconds off between activations.
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = 4.0, value_parser = positive)]
     pub(super) off: f64,
     /// Where a run starts: natural (bi-stable designs held, others
     /// upright), rest, or held (bi-stable and latched designs held on the
@@ -57,16 +59,16 @@ pub(super) struct SynthArgs {
     #[arg(long, value_enum, default_value = "natural")]
     pub(super) start: StartArg,
     /// Sensor noise, standard deviation in grey levels.
-    #[arg(long, default_value_t = Effects::default().noise_sigma)]
+    #[arg(long, default_value_t = Effects::default().noise_sigma, value_parser = non_negative)]
     pub(super) noise: f64,
     /// Optical blur, Gaussian standard deviation in pixels.
-    #[arg(long, default_value_t = Effects::default().blur_sigma)]
+    #[arg(long, default_value_t = Effects::default().blur_sigma, value_parser = non_negative)]
     pub(super) blur: f64,
     /// Exposure time (s) over which motion blurs; 0 for none.
-    #[arg(long, default_value_t = Effects::default().exposure_s)]
+    #[arg(long, default_value_t = Effects::default().exposure_s, value_parser = non_negative)]
     pub(super) exposure: f64,
-    /// H.264 constant rate factor (MJPEG: quality crf/8).
-    #[arg(long, default_value_t = Effects::default().crf)]
+    /// H.264 constant rate factor, 0 to 51 (MJPEG: quality crf/8).
+    #[arg(long, default_value_t = Effects::default().crf, value_parser = clap::value_parser!(u32).range(0..=51))]
     pub(super) crf: u32,
     /// No noise, blur, motion blur, and near-lossless compression.
     #[arg(long)]
@@ -98,15 +100,15 @@ pub(super) struct SynthArgs {
     /// Also render compliance runs (compliance/: the rope pulling the top
     /// plate out and back at 0 V, and a load-cell log) of these designs.
     #[arg(long, value_delimiter = ',', num_args = 0.., default_missing_value = "a18c18t140,a15c18t135")]
-    pub(super) compliance: Option<Vec<String>>,
+    pub(super) compliance: Option<Vec<RunParams>>,
     /// --responses model: the model's preset, calibrated or literal
     /// (`--preset` here is the camera's).
     #[arg(long, default_value = "calibrated")]
-    pub(super) model_preset: String,
+    pub(super) model_preset: tracker::model::Preset,
     /// --responses model: override a model parameter, NAME=VALUE (SI
     /// units), repeatable; recorded in truth/model.toml.
     #[arg(long = "set")]
-    pub(super) sets: Vec<String>,
+    pub(super) sets: Vec<Assignment>,
     /// --responses model: TOML file of NAME = VALUE model parameters.
     #[arg(long)]
     pub(super) model_file: Option<PathBuf>,
@@ -139,22 +141,12 @@ impl SynthArgs {
         let params: Vec<RunParams> = if self.campaign {
             RunParams::campaign()
         } else if self.runs.is_empty() {
-            vec![
-                RunParams::parse("a15c18t135")?,
-                RunParams::parse("a18c30t150")?,
-            ]
+            vec!["a15c18t135".parse()?, "a18c30t150".parse()?]
         } else {
-            self.runs
-                .iter()
-                .map(|r| RunParams::parse(r))
-                .collect::<tracker::Result<_>>()?
+            self.runs.clone()
         };
-        let model = tracker::model::ModelParams::compose(
-            &self.model_preset,
-            self.model_file.as_deref(),
-            &self.sets,
-        )?
-        .0;
+        let model =
+            ModelParams::compose(self.model_preset, self.model_file.as_deref(), &self.sets)?;
         let model_given = !self.sets.is_empty() || self.model_file.is_some();
         if model_given && (self.responses == Responses::Table || self.table.is_some()) {
             bail!("--set and --model-file choose the model of --responses model; the responses here come from a table");
@@ -163,27 +155,11 @@ impl SynthArgs {
             (Responses::Model, None) => synth::Responses::Model(model),
             (_, table) => synth::Responses::Table(table.clone()),
         };
-        if !(self.fps.is_finite() && self.fps > 0.0) {
-            bail!("--fps must be a positive number");
-        }
-        if !(self.duration.is_finite() && self.duration > 0.0) {
-            bail!("--duration must be a positive number");
-        }
-        if self.periods == Some(0) {
-            bail!("--periods must be at least 1");
-        }
         let leadin = match self.leadin.as_slice() {
             [x] if x.is_finite() => (*x, *x),
             [lo, hi] if lo.is_finite() && hi.is_finite() && lo <= hi => (*lo, *hi),
             _ => bail!("--leadin: expected S or MIN,MAX with MIN <= MAX"),
         };
-        let protocol = Protocol {
-            on_s: self.on,
-            off_s: self.off,
-            first: self.first.side(),
-            ..Protocol::default()
-        };
-        protocol.validate("--on/--off")?;
         Ok(synth::Options {
             out: self.out.clone(),
             runs: synth::run_specs(&params, &from)?,
@@ -193,23 +169,19 @@ impl SynthArgs {
                 Some(n) => synth::Length::Periods(n),
                 None => synth::Length::Seconds(self.duration),
             },
-            protocol,
+            protocol: Protocol {
+                on_s: self.on,
+                off_s: self.off,
+                first: self.first.side(),
+                ..Protocol::default()
+            },
             leadin_s: leadin,
             start: match self.start {
                 StartArg::Natural => synth::StartRule::Natural,
                 StartArg::Rest => synth::StartRule::Rest,
                 StartArg::Held => synth::StartRule::Held,
             },
-            effects: if self.clean {
-                Effects::clean()
-            } else {
-                Effects {
-                    noise_sigma: self.noise,
-                    blur_sigma: self.blur,
-                    exposure_s: self.exposure,
-                    crf: self.crf,
-                }
-            },
+            effects: self.effects(),
             format: match self.format {
                 Format::Mp4 => VideoFormat::Mp4,
                 Format::Avi => VideoFormat::Avi,
@@ -223,13 +195,22 @@ impl SynthArgs {
                 _ => bail!("--occlude: expected FIRST,COUNT"),
             },
             model: matches!(from, synth::Responses::Model(_)).then_some(model),
-            compliance: self
-                .compliance
-                .iter()
-                .flatten()
-                .map(|r| RunParams::parse(r))
-                .collect::<tracker::Result<_>>()?,
+            compliance: self.compliance.clone().unwrap_or_default(),
         })
+    }
+
+    /// The camera's effects: `--clean`, else the flags.
+    fn effects(&self) -> Effects {
+        if self.clean {
+            Effects::clean()
+        } else {
+            Effects {
+                noise_sigma: self.noise,
+                blur_sigma: self.blur,
+                exposure_s: self.exposure,
+                crf: self.crf,
+            }
+        }
     }
 }
 

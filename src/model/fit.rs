@@ -11,7 +11,7 @@
 //! parameter space into pieces with edges where the Jacobian is undefined,
 //! and a single misjudged run would leave no feasible set at all.
 
-use super::{predict_all, ModelParams, Prediction};
+use super::{predict_all, Assignment, ModelParams, Param, Prediction};
 use crate::error::{Error, Result};
 use crate::params::RunParams;
 use crate::protocol::Stability;
@@ -33,12 +33,53 @@ pub struct Observed {
     pub sd_deg: f64,
 }
 
-/// A free parameter and its bounds (SI units, as MODEL.md names them).
+/// A free parameter and its bounds (SI units).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Free {
-    pub name: String,
+    pub param: Param,
     pub lo: f64,
     pub hi: f64,
+}
+
+/// A parameter to fit as asked for: `NAME`, or `NAME=LO:HI`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeSpec {
+    pub param: Param,
+    pub bounds: Option<(f64, f64)>,
+}
+
+impl std::str::FromStr for FreeSpec {
+    type Err = Error;
+
+    fn from_str(item: &str) -> Result<FreeSpec> {
+        let (name, bounds) = match item.split_once('=') {
+            Some((n, b)) => (n, Some(b)),
+            None => (item, None),
+        };
+        let param: Param = name.parse()?;
+        if param.is_count().is_some() {
+            return Err(Error::BadValue(format!(
+                "{}: a whole number, not fitted",
+                param.name()
+            )));
+        }
+        let bounds = match bounds {
+            None => None,
+            Some(b) => {
+                let parse = |s: &str| s.trim().parse::<f64>().ok().filter(|x| x.is_finite());
+                match b.split_once(':').map(|(l, h)| (parse(l), parse(h))) {
+                    Some((Some(l), Some(h))) if l < h => Some((l, h)),
+                    _ => {
+                        return Err(Error::BadValue(format!(
+                            "{}={b}: expected LO:HI with LO < HI",
+                            param.name()
+                        )))
+                    }
+                }
+            }
+        };
+        Ok(FreeSpec { param, bounds })
+    }
 }
 
 /// The smallest standard deviation a run is weighted by (degrees): below
@@ -77,66 +118,36 @@ pub struct Fit {
     pub warnings: Vec<String>,
 }
 
-/// Parses `--free`: `NAME` or `NAME=LO:HI`, comma-separated. Without
-/// bounds a parameter may move from a quarter to four times its start.
-pub fn parse_free(spec: &str, start: &ModelParams) -> Result<Vec<Free>> {
-    let values = serde_json::to_value(start).expect("serialises");
-    let map = values.as_object().expect("a struct");
+/// The free parameters with their bounds: those given, else a quarter to
+/// four times the start. A parameter named twice, one that starts at zero
+/// without bounds, or a start outside its bounds is refused.
+pub fn free_parameters(specs: &[FreeSpec], start: &ModelParams) -> Result<Vec<Free>> {
     let mut free: Vec<Free> = Vec::new();
-    for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let (name, bounds) = match item.split_once('=') {
-            Some((n, b)) => (n.trim(), Some(b)),
-            None => (item, None),
-        };
-        if matches!(name, "segments" | "n") {
-            return Err(Error::BadValue(format!(
-                "--free {name}: a whole number, not fitted"
-            )));
+    for spec in specs {
+        let (param, name) = (spec.param, spec.param.name());
+        let v = start.get(param);
+        if free.iter().any(|f| f.param == param) {
+            return Err(Error::BadValue(format!("{name}: given twice")));
         }
-        let Some(v) = map.get(name).and_then(|v| v.as_f64()) else {
-            return Err(Error::BadValue(format!(
-                "--free {name}: no such model parameter; the parameters are {}",
-                ModelParams::names().join(", ")
-            )));
-        };
-        if free.iter().any(|f| f.name == name) {
-            return Err(Error::BadValue(format!("--free {name}: given twice")));
-        }
-        let (lo, hi) = match bounds {
+        let (lo, hi) = match spec.bounds {
+            Some(b) => b,
             None if v > 0.0 => (v / 4.0, v * 4.0),
             None => {
                 return Err(Error::BadValue(format!(
-                    "--free {name}: it starts at {v}, so it needs bounds: {name}=LO:HI"
+                    "{name}: it starts at {v}, so it needs bounds: {name}=LO:HI"
                 )))
-            }
-            Some(b) => {
-                let parse = |s: &str| s.trim().parse::<f64>().ok().filter(|x| x.is_finite());
-                match b.split_once(':').map(|(l, h)| (parse(l), parse(h))) {
-                    Some((Some(l), Some(h))) if l < h => (l, h),
-                    _ => {
-                        return Err(Error::BadValue(format!(
-                            "--free {name}={b}: expected LO:HI with LO < HI, e.g. {name}={}:{}",
-                            v / 2.0,
-                            v * 2.0
-                        )))
-                    }
-                }
             }
         };
         if !(lo..=hi).contains(&v) {
             return Err(Error::BadValue(format!(
-                "--free {name}: its start {v} is outside its bounds {lo}:{hi}"
+                "{name}: its start {v} is outside its bounds {lo}:{hi}"
             )));
         }
-        free.push(Free {
-            name: name.to_string(),
-            lo,
-            hi,
-        });
+        free.push(Free { param, lo, hi });
     }
     if free.is_empty() {
         return Err(Error::BadValue(
-            "--free: name at least one model parameter, e.g. --free kappa,E_B".into(),
+            "name at least one model parameter to fit, e.g. kappa,E_B".into(),
         ));
     }
     Ok(free)
@@ -212,17 +223,18 @@ pub fn observations(path: &Path) -> Result<Vec<Observed>> {
 
 /// The free parameters' values in `p`.
 fn get(p: &ModelParams, free: &[Free]) -> Vec<f64> {
-    let v = serde_json::to_value(p).expect("serialises");
-    free.iter()
-        .map(|f| v[f.name.as_str()].as_f64().expect("a number"))
-        .collect()
+    free.iter().map(|f| p.get(f.param)).collect()
 }
 
 /// `p` with the free parameters set to `x`.
 fn with(p: &ModelParams, free: &[Free], x: &[f64]) -> Option<ModelParams> {
     let mut q = *p;
-    for (f, v) in free.iter().zip(x) {
-        q.set(&format!("{}={v:e}", f.name)).ok()?;
+    for (f, &value) in free.iter().zip(x) {
+        q.set(Assignment {
+            param: f.param,
+            value,
+        })
+        .ok()?;
     }
     Some(q)
 }
@@ -383,7 +395,7 @@ pub fn fit(start: &ModelParams, free: &[Free], observed: &[Observed]) -> Result<
             if c.is_nan() || c.abs() > CORRELATION_WARN {
                 warnings.push(format!(
                     "{} and {} are correlated {c:+.3}: the campaign does not tell them apart; fix one (or add designs that move them differently)",
-                    free[i].name, free[j].name
+                    free[i].param.name(), free[j].param.name()
                 ));
             }
         }
@@ -391,7 +403,7 @@ pub fn fit(start: &ModelParams, free: &[Free], observed: &[Observed]) -> Result<
         if at(lo[i]) || at(hi[i]) {
             warnings.push(format!(
                 "{} = {:e} is at its bound {}:{}: the optimum may lie beyond it, and its standard error does not hold there",
-                free[i].name, values[i], free[i].lo, free[i].hi
+                free[i].param.name(), values[i], free[i].lo, free[i].hi
             ));
         }
     }
@@ -514,13 +526,16 @@ impl Fit {
         for (k, f) in self.free.iter().enumerate() {
             s += &format!(
                 "{:<10} {:>14.6e} {:>14.6e} {:>14.3e}\n",
-                f.name, start[k], self.values[k], self.std_errors[k]
+                f.param.name(),
+                start[k],
+                self.values[k],
+                self.std_errors[k]
             );
         }
         if self.free.len() > 1 {
             s += "correlation\n";
             for (k, f) in self.free.iter().enumerate() {
-                s += &format!("{:<10}", f.name);
+                s += &format!("{:<10}", f.param.name());
                 for c in &self.correlation[k] {
                     s += &format!(" {c:+8.4}");
                 }
@@ -604,7 +619,7 @@ impl Fit {
                 .iter()
                 .enumerate()
                 .map(|(k, f)| FreeJson {
-                    name: &f.name,
+                    name: f.param.name(),
                     start: start[k],
                     fitted: self.values[k],
                     std_error: self.std_errors[k],
@@ -644,7 +659,10 @@ impl Fit {
         for (k, f) in self.free.iter().enumerate() {
             header += &format!(
                 "{} = {:e} +- {:e} (from {:e})\n",
-                f.name, self.values[k], self.std_errors[k], start[k]
+                f.param.name(),
+                self.values[k],
+                self.std_errors[k],
+                start[k]
             );
         }
         header +=
@@ -687,7 +705,7 @@ mod tests {
         std::fs::write(&path, text).unwrap();
         let obs = observations(&path).unwrap();
         assert_eq!(obs.len(), 4);
-        let free = parse_free("kappa", &p).unwrap();
+        let free = free_parameters(&["kappa".parse().unwrap()], &p).unwrap();
         let f = fit(&p, &free, &obs).unwrap();
         assert_eq!(f.runs.len(), 3);
         assert_eq!(

@@ -11,7 +11,8 @@ mod params;
 mod solver;
 mod text;
 
-pub use params::{ModelParams, Preset};
+pub use crate::error::ModelError;
+pub use params::{Assignment, ModelParams, Param, Preset};
 pub use solver::{Roll, System};
 pub use text::{grid_designs, grid_text};
 
@@ -61,15 +62,6 @@ pub struct Prediction {
     pub tension_initial_n: f64,
     pub up: Vec<PathPoint>,
     pub down: Vec<PathPoint>,
-}
-
-/// Why a design has no prediction.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ModelError {
-    #[error("{0}: non-physical design: {1}")]
-    NonPhysical(String, String),
-    #[error("{0}: the solver did not converge at {1} V")]
-    NoConvergence(String, f64),
 }
 
 const STARTS_DEG: [f64; 9] = [0.0, 4.0, -4.0, 12.0, -12.0, 25.0, -25.0, 40.0, -40.0];
@@ -255,6 +247,19 @@ pub fn plateau_curves(
     curves
 }
 
+/// The curves drawn beside a campaign's plateaus: one per (a, t_B) of its
+/// designs, over the c they span (24 steps).
+pub fn campaign_curves(p: &ModelParams, designs: &[RunParams]) -> Vec<ModelCurve> {
+    let axis = |f: fn(&RunParams) -> f64| crate::io::distinct(designs.iter().map(f));
+    let cs = axis(|d| d.c_mm);
+    match (cs.first(), cs.last()) {
+        (Some(&c0), Some(&c1)) => {
+            plateau_curves(p, &axis(|d| d.a_mm), &axis(|d| d.t_mm), (c0, c1), 24)
+        }
+        _ => Vec::new(),
+    }
+}
+
 impl Prediction {
     /// Peak angle magnitude on the pushed side (degrees).
     pub fn peak_magnitude(&self) -> f64 {
@@ -351,6 +356,35 @@ pub struct Search {
     pub require_bistable: bool,
 }
 
+/// The most designs a search solves: each is a full up/down sweep (a few
+/// ms), so a million would take hours.
+pub const SEARCH_DESIGNS_MAX: f64 = 100_000.0;
+
+impl Search {
+    /// Checks that each range is MIN <= MAX and that the search solves at
+    /// most `SEARCH_DESIGNS_MAX` designs.
+    pub fn validate(&self) -> crate::Result<()> {
+        use crate::error::Error;
+        for (name, (lo, hi)) in [("a", self.a_mm), ("c", self.c_mm), ("t_B", self.t_mm)] {
+            if !(lo > 0.0 && lo <= hi && hi.is_finite()) {
+                return Err(Error::BadValue(format!(
+                    "the range of {name}, {lo} to {hi}: expected 0 < MIN <= MAX"
+                )));
+            }
+        }
+        let count = |(lo, hi): (f64, f64), st: f64| ((hi - lo) / st).round() + 1.0;
+        let designs = count(self.a_mm, self.step_mm)
+            * count(self.c_mm, self.step_mm)
+            * count(self.t_mm, self.t_step_mm);
+        if designs > SEARCH_DESIGNS_MAX {
+            return Err(Error::BadValue(format!(
+                "the search would solve {designs:.0} designs; at most {SEARCH_DESIGNS_MAX} (larger steps or narrower ranges)"
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// The best design found and the constraint that binds.
 #[derive(Debug, Clone)]
 pub struct Optimum {
@@ -376,7 +410,8 @@ fn violation(p: &Prediction, s: &Search) -> Option<&'static str> {
 }
 
 /// Searches the ranges for the largest reversible peak within the limits.
-pub fn optimise(p: &ModelParams, s: &Search) -> Optimum {
+pub fn optimise(p: &ModelParams, s: &Search) -> crate::Result<Optimum> {
+    s.validate()?;
     let steps = |(lo, hi): (f64, f64), st: f64| -> Vec<f64> {
         let n = ((hi - lo) / st).round().max(0.0) as usize;
         (0..=n).map(|k| lo + k as f64 * st).collect()
@@ -417,11 +452,11 @@ pub fn optimise(p: &ModelParams, s: &Search) -> Optimum {
         Some((v, n)) => format!("{v} ({n} larger-peak designs excluded by it)"),
         None => "the search ranges (no larger peak was excluded by a constraint)".into(),
     };
-    Optimum {
+    Ok(Optimum {
         best,
         binding,
         designs: designs.len(),
-    }
+    })
 }
 
 /// One point of the moment-angle curve at 0 V.

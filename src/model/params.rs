@@ -4,6 +4,7 @@
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::str::FromStr;
 
 /// Every parameter of the quasi-static model, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -63,7 +64,18 @@ pub enum Preset {
 }
 
 impl Preset {
-    pub fn parse(s: &str) -> Result<Preset> {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Preset::Calibrated => "calibrated",
+            Preset::Literal => "literal",
+        }
+    }
+}
+
+impl FromStr for Preset {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Preset> {
         match s {
             "calibrated" => Ok(Preset::Calibrated),
             "literal" => Ok(Preset::Literal),
@@ -72,12 +84,113 @@ impl Preset {
             ))),
         }
     }
+}
 
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Preset::Calibrated => "calibrated",
-            Preset::Literal => "literal",
+/// Declares `Param`, one variant per field of `ModelParams`, with its name
+/// and the field's get and set: a declarative table, one row a parameter.
+macro_rules! params {
+    ($($variant:ident => $field:ident),* $(,)?) => {
+        /// A model parameter, by the name MODEL.md gives it.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Param {
+            $($variant),*
         }
+
+        impl Param {
+            /// Every parameter, in the order of `ModelParams`' fields.
+            pub const ALL: &'static [Param] = &[$(Param::$variant),*];
+
+            /// The parameter's name, as the model file and `fitted.toml` write it.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Param::$variant => stringify!($field)),*
+                }
+            }
+        }
+
+        impl ModelParams {
+            /// A parameter's value (a count as a number).
+            pub fn get(&self, p: Param) -> f64 {
+                match p {
+                    $(Param::$variant => self.$field as f64),*
+                }
+            }
+
+            fn put(&mut self, p: Param, v: f64) {
+                match p {
+                    $(Param::$variant => self.$field = v as _),*
+                }
+            }
+        }
+    };
+}
+
+params! {
+    MTp => m_TP, G => g, B => b, BTop => b_top, HCm => h_cm, LCr => l_cr,
+    LB => l_B, WB => w_B, EB => E_B, L1 => L1, L2 => L2, L3 => L3,
+    C10 => C10, C20 => C20, C30 => C30, AlphaE1 => alpha_e1, EtaB => eta_b,
+    EpsR => eps_r, Eps0 => eps0, N => n, Kappa => kappa, VMax => v_max,
+    VStep => v_step, Segments => segments,
+}
+
+impl Param {
+    /// Whether the parameter counts something (a whole number of at least 1).
+    pub fn is_count(self) -> Option<&'static str> {
+        match self {
+            Param::N => Some("dielectric layers"),
+            Param::Segments => Some("beam segments"),
+            _ => None,
+        }
+    }
+
+    /// Every parameter's name, comma-separated (for messages).
+    pub fn names() -> String {
+        Param::ALL
+            .iter()
+            .map(|p| p.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl FromStr for Param {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Param> {
+        let s = s.trim();
+        Param::ALL
+            .iter()
+            .copied()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| {
+                Error::BadValue(format!(
+                    "{s}: no such model parameter; the parameters are {}",
+                    Param::names()
+                ))
+            })
+    }
+}
+
+/// A parameter given a value: `NAME=VALUE`, e.g. `E_B=1.7e9`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Assignment {
+    pub param: Param,
+    pub value: f64,
+}
+
+impl FromStr for Assignment {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Assignment> {
+        let (name, value) = s.split_once('=').ok_or_else(|| {
+            Error::BadValue(format!("'{s}': expected NAME=VALUE, e.g. E_B=1.7e9"))
+        })?;
+        let param: Param = name.parse()?;
+        let value = value.trim();
+        let v: f64 = value
+            .parse()
+            .map_err(|_| Error::BadValue(format!("{}: '{value}' is not a number", param.name())))?;
+        Ok(Assignment { param, value: v })
     }
 }
 
@@ -115,57 +228,45 @@ impl ModelParams {
         }
     }
 
-    /// Names of every parameter, as `--set` and the model file take them.
-    pub fn names() -> Vec<String> {
-        let v = serde_json::to_value(ModelParams::preset(Preset::Calibrated)).expect("serialises");
-        v.as_object().expect("a struct").keys().cloned().collect()
-    }
-
-    /// Sets one parameter by name (`--set E_B=1.7e9`).
-    pub fn set(&mut self, assignment: &str) -> Result<()> {
-        let (name, value) = assignment.split_once('=').ok_or_else(|| {
-            Error::BadValue(format!(
-                "--set '{assignment}': expected NAME=VALUE, e.g. E_B=1.7e9"
-            ))
-        })?;
-        let (name, value) = (name.trim(), value.trim());
-        let v: f64 = value
-            .parse()
-            .map_err(|_| Error::BadValue(format!("--set {name}: '{value}' is not a number")))?;
+    /// Sets one parameter, then checks the whole set: a value that is not
+    /// finite, a count that is not whole, or a set that is not physical is
+    /// refused (and `self` left as it was).
+    pub fn set(&mut self, a: Assignment) -> Result<()> {
+        let (name, v) = (a.param.name(), a.value);
         if !v.is_finite() {
             return Err(Error::BadValue(format!(
-                "--set {name}: '{value}' is not a finite number"
+                "{name}: '{v}' is not a finite number"
             )));
         }
-        if matches!(name, "segments" | "n") && (v.fract() != 0.0 || v < 1.0) {
-            return Err(Error::BadValue(format!(
-                "--set {name}: '{value}' is not a whole number of at least 1 ({name} counts {})",
-                if name == "n" {
-                    "dielectric layers"
-                } else {
-                    "beam segments"
-                }
-            )));
+        if let Some(counts) = a.param.is_count() {
+            if v.fract() != 0.0 || v < 1.0 {
+                return Err(Error::BadValue(format!(
+                    "{name}: '{v}' is not a whole number of at least 1 ({name} counts {counts})"
+                )));
+            }
         }
-        let mut obj = serde_json::to_value(*self).expect("serialises");
-        let map = obj.as_object_mut().expect("a struct");
-        if !map.contains_key(name) {
-            return Err(Error::BadValue(format!(
-                "--set {name}: no such model parameter; the parameters are {}",
-                Self::names().join(", ")
-            )));
+        let mut q = *self;
+        q.put(a.param, v);
+        q.validate().map_err(Error::BadValue)?;
+        *self = q;
+        Ok(())
+    }
+
+    /// The parameters of a preset, then a TOML file's, then the
+    /// overrides, in that order.
+    pub fn compose(
+        preset: Preset,
+        file: Option<&Path>,
+        sets: &[Assignment],
+    ) -> Result<ModelParams> {
+        let mut p = ModelParams::preset(preset);
+        if let Some(f) = file {
+            p.apply_file(f)?;
         }
-        map.insert(
-            name.to_string(),
-            if name == "segments" {
-                serde_json::json!(v as usize)
-            } else {
-                serde_json::json!(v)
-            },
-        );
-        *self = serde_json::from_value(obj)
-            .map_err(|e| Error::BadValue(format!("--set {name}: {e}")))?;
-        self.validate().map_err(Error::BadValue)
+        for s in sets {
+            p.set(*s)?;
+        }
+        Ok(p)
     }
 
     /// Every parameter as `name = value` lines under a comment header: a
@@ -173,8 +274,8 @@ impl ModelParams {
     pub fn to_toml(&self, header: &str) -> String {
         let mut text: String = header.lines().map(|l| format!("# {l}\n")).collect();
         let values = serde_json::to_value(self).expect("serialises");
-        for (k, v) in values.as_object().expect("a struct") {
-            text += &format!("{k} = {v}\n");
+        for p in Param::ALL {
+            text += &format!("{} = {}\n", p.name(), values[p.name()]);
         }
         text
     }
@@ -195,7 +296,10 @@ impl ModelParams {
                     ))
                 }
             };
-            self.set(&format!("{k}={value}"))
+            let param: Param = k
+                .parse()
+                .map_err(|e: Error| Error::bad_file(path, e.to_string()))?;
+            self.set(Assignment { param, value })
                 .map_err(|e| Error::bad_file(path, e.to_string()))?;
         }
         Ok(())

@@ -114,23 +114,3 @@ impl Optimum {
         format!("{best}\nbinding constraint: {}\n", self.binding)
     }
 }
-
-impl ModelParams {
-    /// The parameters of a preset (by name), then a TOML file's, then the
-    /// `NAME=VALUE` overrides, in that order.
-    pub fn compose(
-        preset: &str,
-        file: Option<&std::path::Path>,
-        sets: &[String],
-    ) -> crate::Result<(ModelParams, Preset)> {
-        let preset = Preset::parse(preset)?;
-        let mut p = ModelParams::preset(preset);
-        if let Some(f) = file {
-            p.apply_file(f)?;
-        }
-        for s in sets {
-            p.set(s)?;
-        }
-        Ok((p, preset))
-    }
-}

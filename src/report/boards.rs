@@ -20,9 +20,11 @@ pub enum Paper {
     Letter,
 }
 
-impl Paper {
+impl std::str::FromStr for Paper {
+    type Err = Error;
+
     /// Parses `a4`, `a3` or `letter`.
-    pub fn parse(s: &str) -> Result<Paper> {
+    fn from_str(s: &str) -> Result<Paper> {
         match s.to_ascii_lowercase().as_str() {
             "a4" => Ok(Paper::A4),
             "a3" => Ok(Paper::A3),
@@ -32,7 +34,9 @@ impl Paper {
             ))),
         }
     }
+}
 
+impl Paper {
     /// Portrait width and height (mm).
     fn size_mm(self) -> (f64, f64) {
         match self {

@@ -6,7 +6,7 @@ use super::{
 };
 use crate::error::Result;
 use crate::model::ModelCurve;
-use crate::summary::{distinct, RunSummary, COLUMNS};
+use crate::summary::{RunSummary, COLUMNS};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -118,12 +118,7 @@ impl Figure for PeakVsC<'_> {
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> std::result::Result<(), String> {
-        let axis = |f: fn(&Plateau) -> f64| {
-            let mut v: Vec<f64> = self.points.iter().map(f).collect();
-            v.sort_by(f64::total_cmp);
-            v.dedup();
-            v
-        };
+        let axis = |f: fn(&Plateau) -> f64| crate::io::distinct(self.points.iter().map(f));
         let ts = axis(|p| p.t_mm);
         let as_ = axis(|p| p.a_mm);
         let cs = axis(|p| p.c_mm);
@@ -222,7 +217,7 @@ impl Figure for PeakVsT<'_> {
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> std::result::Result<(), String> {
         let rows = self.0;
-        let ts = distinct(rows, |r| r.t_mm);
+        let ts = crate::io::distinct(rows.iter().map(|r| r.t_mm));
         let (t0, t1) = (
             ts.first().copied().unwrap_or(1.35) - 0.03,
             ts.last().copied().unwrap_or(1.5) + 0.03,

@@ -14,7 +14,7 @@ pub use calibration::{residuals_figure, Residuals};
 pub use campaign::{campaign_figures, campaign_html, fit_figure, Plateau};
 pub use compliance::ComplianceFigure;
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
-pub use overlay::{inspection_png, write_overlay, CROSS_BGR};
+pub use overlay::{inspection_png, track_calibration, write_overlay, CROSS_BGR};
 pub use run::{AngleFigure, ModelLevels};
 
 use crate::error::{Error, Result};

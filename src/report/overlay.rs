@@ -73,6 +73,27 @@ impl TrackInfo {
     }
 }
 
+/// The camera file a finished run's `track.json` names (relative to where
+/// the run was analysed).
+pub fn track_calibration(dir: &Path) -> Result<PathBuf> {
+    let path = dir.join("track.json");
+    if !path.is_file() {
+        return Err(Error::bad_file(
+            dir,
+            "no track.json (is this a results folder of `tracker analyse`?)",
+        ));
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::bad_file(&path, format!("not a track file: {e}")))?;
+    v["calibration"].as_str().map(PathBuf::from).ok_or_else(|| {
+        Error::bad_file(
+            &path,
+            "names no camera file: give the one the run was analysed with",
+        )
+    })
+}
+
 /// One frame's measurements, from `angles.csv`.
 struct FrameRow {
     t_s: f64,

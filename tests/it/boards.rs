@@ -1,10 +1,10 @@
-//! `tracker boards`: each page, rendered from its SVG (resvg) and from its
+//! `tracker boards`: each page, rendered from its SVG (librsvg) and from its
 //! PDF (poppler's pdftoppm), holds a board our own detector finds, at the
 //! stated square size; the 50 mm scale bar is 50 mm; the boards committed
 //! under calibration/boards/ are what the command writes for
 //! calibration/rig.toml.
 
-mod common;
+use crate::support;
 
 use nalgebra::Vector2;
 use opencv::prelude::*;
@@ -23,23 +23,26 @@ fn rig() -> Rig {
     .unwrap()
 }
 
-/// The SVG page rendered at PX_PER_MM, as a grey image.
-fn render_svg(sh: &Sheet) -> (usize, usize, Vec<u8>) {
-    let tree = resvg::usvg::Tree::from_str(&to_svg(sh), &resvg::usvg::Options::default()).unwrap();
+/// The SVG page rendered at PX_PER_MM by librsvg's rsvg-convert (a
+/// renderer independent of ours), as a grey image.
+fn render_svg(sh: &Sheet, work: &std::path::Path) -> (usize, usize, Vec<u8>) {
+    let (svg, png) = (work.join("page.svg"), work.join("page-svg.png"));
+    std::fs::write(&svg, to_svg(sh)).unwrap();
     let (w, h) = (
         (sh.width_mm * PX_PER_MM).round() as u32,
         (sh.height_mm * PX_PER_MM).round() as u32,
     );
-    let mut pix = resvg::tiny_skia::Pixmap::new(w, h).unwrap();
-    // resvg sizes the page at 96 px per inch; scale that to ours.
-    let scale = w as f32 / tree.size().width();
-    resvg::render(
-        &tree,
-        resvg::tiny_skia::Transform::from_scale(scale, scale),
-        &mut pix.as_mut(),
-    );
-    let grey = pix.pixels().iter().map(|p| p.demultiply().red()).collect();
-    (w as usize, h as usize, grey)
+    let status = std::process::Command::new("rsvg-convert")
+        .args(["-w", &w.to_string(), "-h", &h.to_string()])
+        .args(["--background-color", "white", "-o"])
+        .arg(&png)
+        .arg(&svg)
+        .status()
+        .expect("rsvg-convert (librsvg2-bin) runs: scripts/setup.sh installs it");
+    assert!(status.success(), "rsvg-convert failed on {}", svg.display());
+    let img = tracker::source::read_gray(&png).unwrap();
+    assert_eq!((img.cols() as u32, img.rows() as u32), (w, h));
+    (w as usize, h as usize, img.data_bytes().unwrap().to_vec())
 }
 
 /// The PDF page rendered by pdftoppm at PX_PER_MM, as a grey image.
@@ -65,7 +68,7 @@ fn measure(rig: &Rig, i: usize, (w, h, px): &(usize, usize, Vec<u8>)) -> (f64, V
         markers: None,
         rope: None,
     };
-    let m = common::mat(px, *w, *h);
+    let m = support::mat(px, *w, *h);
     let views = find_boards(&m, &one, &Refine::default()).unwrap();
     assert_eq!(views.len(), 1, "board '{}' not found", rig.boards[i].name);
     let c = &views[0].corners;
@@ -102,13 +105,13 @@ fn bar_length(sh: &Sheet, (w, _, px): &(usize, usize, Vec<u8>)) -> f64 {
 #[test]
 fn printed_boards_are_found_at_their_stated_size() {
     let rig = rig();
-    let work = common::scratch("boards");
+    let work = support::scratch("boards");
     let written = write_boards(&rig, &work, Paper::A4).unwrap();
     assert_eq!(written.len(), 2 * rig.boards.len());
     for (i, b) in rig.boards.iter().enumerate() {
         let sh = sheet(b, Paper::A4).unwrap();
         let pdf = render_pdf(&work.join(format!("{}.pdf", b.name)), &work);
-        for (what, page) in [("svg", render_svg(&sh)), ("pdf", pdf)] {
+        for (what, page) in [("svg", render_svg(&sh, &work)), ("pdf", pdf)] {
             let (spacing, first) = measure(&rig, i, &page);
             let rel = (spacing - b.square_mm).abs() / b.square_mm;
             assert!(
@@ -140,7 +143,7 @@ fn printed_boards_are_found_at_their_stated_size() {
 #[test]
 fn committed_boards_are_what_the_command_writes() {
     let rig = rig();
-    let work = common::scratch("boards-committed");
+    let work = support::scratch("boards-committed");
     for f in write_boards(&rig, &work, Paper::A4).unwrap() {
         let name = f.file_name().unwrap();
         let committed = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -159,7 +162,7 @@ fn committed_boards_are_what_the_command_writes() {
 fn boards_that_do_not_fit_or_cannot_name_a_file_are_refused() {
     let mut rig = rig();
     rig.boards[1].square_mm = 25.0;
-    let e = write_boards(&rig, &common::scratch("big"), Paper::A4)
+    let e = write_boards(&rig, &support::scratch("big"), Paper::A4)
         .unwrap_err()
         .to_string();
     assert!(
@@ -171,7 +174,7 @@ fn boards_that_do_not_fit_or_cannot_name_a_file_are_refused() {
     assert!(sh.width_mm > sh.height_mm);
     let mut rig = self::rig();
     rig.boards[0].name = "../x".into();
-    let e = write_boards(&rig, &common::scratch("name"), Paper::A4)
+    let e = write_boards(&rig, &support::scratch("name"), Paper::A4)
         .unwrap_err()
         .to_string();
     assert!(e.contains("cannot name a file"), "{e}");

@@ -1,6 +1,6 @@
 //! `tracker analyse` against the synthetic truth.
 
-mod common;
+use crate::support;
 
 use std::path::Path;
 use tracker::rig::Rig;
@@ -16,7 +16,7 @@ struct Errors {
 }
 
 fn analyse(out: &Path, run: &str, hd: bool) -> Track {
-    let cam = common::truth_camera(hd);
+    let cam = support::truth_camera(hd);
     let rig = Rig::default();
     let video = out.join(format!("runs/{run}.mp4"));
     tracking::analyse(
@@ -32,7 +32,7 @@ fn analyse(out: &Path, run: &str, hd: bool) -> Track {
 }
 
 fn errors(out: &Path, run: &str, track: &Track) -> Errors {
-    let truth = common::truth(out, run);
+    let truth = support::truth(out, run);
     assert_eq!(truth.len(), track.rows.len(), "one row per frame");
     let (mut sa, mut sx, mut sy, mut max, mut n) = (0.0, 0.0, 0.0, 0.0f64, 0.0);
     let mut flagged = Vec::new();
@@ -69,8 +69,8 @@ fn errors(out: &Path, run: &str, track: &Track) -> Errors {
 
 #[test]
 fn noise_free_720p() {
-    let out = common::scratch("track-clean");
-    common::synth_runs(&out, &["a15c18t135"], 14.0, Effects::clean(), false, None);
+    let out = support::scratch("track-clean");
+    support::synth_runs(&out, &["a15c18t135"], 14.0, Effects::clean(), false, None);
     let e = errors(&out, "a15c18t135", &analyse(&out, "a15c18t135", false));
     assert!(e.flagged.is_empty());
     assert!(e.alpha_rms < 0.02 && e.x_rms < 0.02 && e.y_rms < 0.02);
@@ -78,8 +78,8 @@ fn noise_free_720p() {
 
 #[test]
 fn default_noise_blur_and_h264_two_periods() {
-    let out = common::scratch("track-default");
-    common::synth_runs(&out, &["a18c30t150"], 25.0, Effects::default(), false, None);
+    let out = support::scratch("track-default");
+    support::synth_runs(&out, &["a18c30t150"], 25.0, Effects::default(), false, None);
     let e = errors(&out, "a18c30t150", &analyse(&out, "a18c30t150", false));
     assert!(e.flagged.is_empty(), "no frame lost: {:?}", e.flagged);
     assert!(e.alpha_rms < 0.05 && e.alpha_max < 0.2);
@@ -87,12 +87,12 @@ fn default_noise_blur_and_h264_two_periods() {
 
 #[test]
 fn motion_blur_during_snaps() {
-    let out = common::scratch("track-blur");
+    let out = support::scratch("track-blur");
     let fx = Effects {
         exposure_s: 1.0 / 60.0,
         ..Effects::default()
     };
-    common::synth_runs(&out, &["a15c18t135"], 14.0, fx, false, None);
+    support::synth_runs(&out, &["a15c18t135"], 14.0, fx, false, None);
     let e = errors(&out, "a15c18t135", &analyse(&out, "a15c18t135", false));
     assert!(e.flagged.is_empty(), "{:?}", e.flagged);
     assert!(e.alpha_rms < 0.05 && e.alpha_max < 0.2);
@@ -100,8 +100,8 @@ fn motion_blur_during_snaps() {
 
 #[test]
 fn hd_preset() {
-    let out = common::scratch("track-hd");
-    common::synth_runs(&out, &["a15c21t140"], 8.0, Effects::default(), true, None);
+    let out = support::scratch("track-hd");
+    support::synth_runs(&out, &["a15c21t140"], 8.0, Effects::default(), true, None);
     let e = errors(&out, "a15c21t140", &analyse(&out, "a15c21t140", true));
     assert!(e.flagged.is_empty());
     assert!(e.alpha_rms < 0.05 && e.alpha_max < 0.2);
@@ -109,10 +109,10 @@ fn hd_preset() {
 
 #[test]
 fn occluded_marker_is_flagged_and_reacquired() {
-    let out = common::scratch("track-occl");
+    let out = support::scratch("track-occl");
     // The top plate's left dot is covered for frames 60..70 (at rest on a
     // held state, before the first activation ends).
-    common::synth_runs(
+    support::synth_runs(
         &out,
         &["a15c18t135"],
         8.0,
@@ -143,8 +143,8 @@ fn analyse_err(video: &Path, cam: &tracker::calibration::CameraFile, rig: &Rig) 
 
 #[test]
 fn bad_input_is_named() {
-    let dir = common::scratch("track-bad");
-    let cam = common::truth_camera(false);
+    let dir = support::scratch("track-bad");
+    let cam = support::truth_camera(false);
     let rig = Rig::default();
     let e = analyse_err(&dir.join("nope.mp4"), &cam, &rig);
     assert!(e.contains("nope.mp4") && e.contains("no such"), "{e}");
@@ -155,9 +155,9 @@ fn bad_input_is_named() {
     let e = analyse_err(&dir.join("text.mp4"), &cam, &rig);
     assert!(e.contains("text.mp4"), "{e}");
     // A video whose frame size is not the calibration's.
-    common::synth_runs(&dir, &["a18c30t150"], 2.0, Effects::default(), false, None);
+    support::synth_runs(&dir, &["a18c30t150"], 2.0, Effects::default(), false, None);
     let video = dir.join("runs/a18c30t150.mp4");
-    let e = analyse_err(&video, &common::truth_camera(true), &rig);
+    let e = analyse_err(&video, &support::truth_camera(true), &rig);
     assert!(e.contains("1280x720") && e.contains("1920x1080"), "{e}");
     // Markers that are not in the video (a rig file with other sizes).
     let mut other = rig.clone();
@@ -180,7 +180,7 @@ fn bad_input_is_named() {
 
 #[test]
 fn truncated_mjpeg_analyses_what_decodes() {
-    let dir = common::scratch("track-trunc");
+    let dir = support::scratch("track-trunc");
     let table = tracker::synth::ResponseTable::builtin();
     let params = tracker::params::RunParams::parse("a18c30t150").unwrap();
     let opts = tracker::synth::Options {
@@ -200,7 +200,7 @@ fn truncated_mjpeg_analyses_what_decodes() {
     let bytes = std::fs::read(&full).unwrap();
     let cut = dir.join("cut.avi");
     std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
-    let cam = common::truth_camera(false);
+    let cam = support::truth_camera(false);
     let track = tracking::analyse(
         &cut,
         &cam,
@@ -217,7 +217,7 @@ fn truncated_mjpeg_analyses_what_decodes() {
     );
     assert!(track.frames > 30 && track.frames < 120);
     assert!(track.stopped.is_some(), "says where it stopped");
-    let truth = common::truth(&dir, "a18c30t150");
+    let truth = support::truth(&dir, "a18c30t150");
     for r in track.rows.iter().filter(|r| r.ok) {
         assert!(
             (r.alpha_deg - truth[r.frame].0).abs() < 0.2,

@@ -1,7 +1,7 @@
 //! Calibration against the synthetic truth, against OpenCV's published
 //! result on its own sample photos, and on bad input.
 
-mod common;
+use crate::support;
 
 use nalgebra::Vector2;
 use std::path::{Path, PathBuf};
@@ -15,7 +15,7 @@ use tracker::synth::{self, Scene};
 fn set() -> &'static PathBuf {
     static SET: OnceLock<PathBuf> = OnceLock::new();
     SET.get_or_init(|| {
-        let out = common::scratch("calib-set");
+        let out = support::scratch("calib-set");
         let opts = synth::Options {
             out: out.clone(),
             stills: 8,
@@ -204,7 +204,7 @@ fn camera_yml_loads_in_opencv_filestorage() {
     use opencv::core::{FileStorage, FileStorage_Mode};
     use opencv::prelude::*;
     let cam = handheld();
-    let dir = common::scratch("yml");
+    let dir = support::scratch("yml");
     let path = dir.join("camera.yml");
     cam.write(&path).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
@@ -227,7 +227,7 @@ fn camera_yml_loads_in_opencv_filestorage() {
 #[test]
 fn reproduces_opencv_on_its_own_sample_photos() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6");
-    let dir = common::scratch("opencv-left");
+    let dir = support::scratch("opencv-left");
     for k in 1..=14 {
         if k != 10 {
             let name = format!("left{k:02}.jpg");
@@ -286,7 +286,7 @@ fn reproduces_opencv_on_its_own_sample_photos() {
 #[test]
 fn cli_refuses_too_few_views_and_writes_nothing() {
     let s = set();
-    let dir = common::scratch("calib-few");
+    let dir = support::scratch("calib-few");
     std::fs::copy(
         s.join("calibration/handheld/hand_00.png"),
         dir.join("hand_00.png"),
@@ -341,18 +341,18 @@ fn detect_error(dir: &Path, rig: &Rig) -> String {
 #[test]
 fn bad_input_is_named() {
     let rig = Rig::default();
-    let empty = common::scratch("empty");
+    let empty = support::scratch("empty");
     let e = detect_error(&empty, &rig);
     assert!(e.contains("no PNG or JPEG") && e.contains("empty"), "{e}");
     let s = set();
     // A truncated image.
-    let trunc = common::scratch("trunc");
+    let trunc = support::scratch("trunc");
     let bytes = std::fs::read(s.join("calibration/frames/still_00.png")).unwrap();
     std::fs::write(trunc.join("a.png"), &bytes[..bytes.len() / 3]).unwrap();
     let e = detect_error(&trunc, &rig);
     assert!(e.contains("a.png"), "{e}");
     // Frames of different sizes.
-    let mixed = common::scratch("mixed");
+    let mixed = support::scratch("mixed");
     std::fs::copy(
         s.join("calibration/frames/still_00.png"),
         mixed.join("a.png"),
@@ -375,7 +375,7 @@ fn bad_input_is_named() {
         det.left_out
     );
     // No board of the rig in any frame.
-    let other = common::scratch("other");
+    let other = support::scratch("other");
     std::fs::copy(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6/left01.jpg"),
         other.join("b.jpg"),
@@ -412,7 +412,7 @@ fn bad_input_is_named() {
 #[test]
 fn every_nth_frame_of_a_video() {
     let s = set();
-    let dir = common::scratch("calib-video");
+    let dir = support::scratch("calib-video");
     let video = dir.join("handheld.mp4");
     let status = std::process::Command::new("ffmpeg")
         .args(["-loglevel", "error", "-y", "-framerate", "5", "-i"])

@@ -1,5 +1,6 @@
-//! Helpers shared by the integration tests.
-#![allow(dead_code)]
+//! Helpers shared by the integration tests: scratch folders, the tracker
+//! binary run with a time limit, CSV and JSON read back, and synthetic runs
+//! rendered once per test run and shared by their parameters.
 
 use opencv::prelude::MatTraitConst;
 use std::path::PathBuf;
@@ -79,17 +80,57 @@ pub fn truth(out: &std::path::Path, run: &str) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-/// Runs the tracker binary: exit code, stdout, stderr.
-pub fn tracker(args: &[&str]) -> (Option<i32>, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
+/// Runs the tracker binary with a time limit: exit code (None if killed
+/// or ended by a signal), stdout, stderr. A hang fails the test.
+pub fn tracker_within(args: &[&str], limit_s: u64) -> (Option<i32>, String, String) {
+    use std::io::Read;
+    use std::time::{Duration, Instant};
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
         .args(args)
-        .output()
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
         .unwrap();
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    // Both pipes drained as the child runs (a full pipe would stall it).
+    let drain = |mut r: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut b = Vec::new();
+            let _ = r.read_to_end(&mut b);
+            String::from_utf8_lossy(&b).into_owned()
+        })
+    };
+    let out = drain(Box::new(child.stdout.take().unwrap()));
+    let err = drain(Box::new(child.stderr.take().unwrap()));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > Duration::from_secs(limit_s) {
+            let _ = child.kill();
+            panic!("tracker {args:?} still running after {limit_s} s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    (status.code(), out.join().unwrap(), err.join().unwrap())
+}
+
+/// Runs the tracker binary (ten minutes at most): exit code, stdout, stderr.
+pub fn tracker(args: &[&str]) -> (Option<i32>, String, String) {
+    tracker_within(args, 600)
+}
+
+/// Runs the tracker binary: exit code and everything it printed, stdout
+/// then stderr.
+pub fn tracker_joined(args: &[&str], limit_s: u64) -> (Option<i32>, String) {
+    let (code, out, err) = tracker_within(args, limit_s);
+    (code, out + &err)
+}
+
+/// A JSON file read back.
+pub fn json(path: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// A CSV file's rows as strings (for tables without quoted fields).

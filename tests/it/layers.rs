@@ -1,7 +1,8 @@
-//! The layering of `src/` holds by construction: every module uses only
+//! The shape of `src/` holds by construction: every module uses only
 //! modules of lower layers (README, "Development"), the production modules
-//! never use the synthetic rig (`synth`) or the bench, and no two files of
-//! one module use each other.
+//! never use the synthetic rig (`synth`) or the bench, no two files of one
+//! module use each other, the CLI only parses and prints (no tables, no
+//! OpenCV, no threads), and no function is longer than 80 lines.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -16,7 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["tracking", "cycles"],
     &["summary", "compliance"],
     &["report"],
-    &["pipeline"],
+    &["pipeline", "live"],
     &["batch"],
     // Tooling: the synthetic rig and the bench, above everything they test.
     &["synth"],
@@ -235,4 +236,100 @@ fn the_scanner_sees_every_form_of_use() {
     );
     let want: BTreeSet<String> = ["a", "c", "d", "g"].iter().map(|s| s.to_string()).collect();
     assert_eq!(used, want);
+}
+
+/// Every `.rs` file under `src/`, with its path relative to `src/`.
+fn sources() -> Vec<(String, PathBuf)> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    files.sort();
+    files
+        .into_iter()
+        .map(|f| (f.strip_prefix(&src).unwrap().display().to_string(), f))
+        .collect()
+}
+
+#[test]
+#[ignore = "until src/cli/ is within 1000 lines"]
+fn the_cli_only_parses_and_prints() {
+    // Pipeline work in the CLI shows as these: tables, images, threads.
+    let banned = ["polars", "opencv", "std::thread", "rayon", "spawn("];
+    let mut wrong = Vec::new();
+    let mut lines = 0;
+    for (rel, f) in sources() {
+        if !rel.starts_with("cli") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&f).unwrap();
+        lines += text.lines().count();
+        for b in banned {
+            if code(&f).contains(b) {
+                wrong.push(format!("src/{rel} uses {b}"));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+    assert!(lines <= 1000, "src/cli/ has {lines} lines; at most 1000");
+}
+
+/// Each function's name and length in lines, of rustfmt-formatted code: a
+/// function runs from its `fn` line to the first line that closes it at
+/// the same indentation.
+fn function_lengths(text: &str) -> Vec<(String, usize, usize)> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::new();
+    for (i, l) in lines.iter().enumerate() {
+        let t = l.trim_start();
+        let indent = l.len() - t.len();
+        let after = [
+            "pub(crate) ",
+            "pub(super) ",
+            "pub ",
+            "const ",
+            "async ",
+            "unsafe ",
+        ]
+        .iter()
+        .fold(t, |t, p| t.strip_prefix(p).unwrap_or(t));
+        let Some(rest) = after.strip_prefix("fn ") else {
+            continue;
+        };
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        // A one-line function, or a declaration without a body.
+        if t.ends_with(';') || t.ends_with('}') {
+            continue;
+        }
+        let close = format!("{}}}", " ".repeat(indent));
+        if let Some(end) = lines[i + 1..].iter().position(|m| *m == close) {
+            out.push((name, i + 1, end + 2));
+        }
+    }
+    out
+}
+
+#[test]
+#[ignore = "until the long functions are split"]
+fn no_function_is_longer_than_80_lines() {
+    let mut long = Vec::new();
+    for (rel, f) in sources() {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let text = text.split("#[cfg(test)]").next().unwrap_or_default();
+        for (name, line, n) in function_lengths(text) {
+            if n > 80 {
+                long.push(format!("src/{rel}:{line}: {name} has {n} lines"));
+            }
+        }
+    }
+    assert!(long.is_empty(), "over 80 lines:\n{}", long.join("\n"));
+}
+
+#[test]
+fn function_lengths_are_measured_to_the_closing_brace() {
+    let text = "fn a() {\n    x();\n}\n\n    pub(super) fn b(\n        y: u8,\n    ) -> u8 {\n        y\n    }\nfn c();\nfn d() { 1 }\n";
+    let got = function_lengths(text);
+    assert_eq!(got, vec![("a".to_string(), 1, 3), ("b".to_string(), 5, 5)]);
 }

@@ -6,7 +6,7 @@
 //! from the calibrated preset (within 2 %, the standard errors covering
 //! the truth, every class right afterwards).
 
-mod common;
+use crate::support;
 
 use std::path::{Path, PathBuf};
 
@@ -14,14 +14,13 @@ const RUNS: &str = "a15c18t135,a18c30t150,a15c24t140,a18c18t145,a15c30t150,a18c2
 
 /// The tracker binary: exit code and everything it printed.
 fn tracker(args: &[&str]) -> (Option<i32>, String) {
-    let (code, out, err) = common::tracker(args);
-    (code, out + &err)
+    support::tracker_joined(args, 600)
 }
 
 /// Synthesises a campaign (short runs at 15 fps, default effects) into a
 /// fresh folder; `runs` are the synth arguments choosing the runs.
 fn campaign(name: &str, runs: &[&str]) -> PathBuf {
-    let dir = common::scratch(name);
+    let dir = support::scratch(name);
     let d = dir.to_str().unwrap();
     let mut args = vec!["synth", d];
     args.extend_from_slice(runs);
@@ -62,13 +61,13 @@ fn check_against_truth(camp: &Path, res: &Path) -> f64 {
     worst
 }
 
-use common::rows;
+use support::{json, rows};
 
 #[test]
 fn campaign_end_to_end() {
     let camp = campaign("batch-campaign", &["--runs", RUNS]);
     let c = camp.to_str().unwrap();
-    let res = common::scratch("batch-out");
+    let res = support::scratch("batch-out");
     let r = res.to_str().unwrap();
     let (code, out) = tracker(&["batch", c, "--out", r, "--quiet"]);
     assert_eq!(code, Some(0), "{out}");
@@ -107,7 +106,7 @@ fn campaign_end_to_end() {
     );
 
     // Two shards, merged, give the same table.
-    let sh = common::scratch("batch-shards");
+    let sh = support::scratch("batch-shards");
     let s = sh.to_str().unwrap();
     for k in ["0/2", "1/2"] {
         let (code, out) = tracker(&["batch", c, "--out", s, "--shard", k, "--quiet"]);
@@ -129,7 +128,7 @@ fn campaign_end_to_end() {
          [[run]]\nvideo = \"runs/a18c30t150.mp4\"\nvoltage = \"voltage/a18c30t150.csv\"\n",
     )
     .unwrap();
-    let other = common::scratch("batch-file");
+    let other = support::scratch("batch-file");
     let (code, out) = tracker(&[
         "batch",
         camp.join("other.toml").to_str().unwrap(),
@@ -157,7 +156,7 @@ fn campaign_end_to_end() {
 
 #[test]
 fn bad_campaigns_are_named() {
-    let empty = common::scratch("batch-empty");
+    let empty = support::scratch("batch-empty");
     std::fs::create_dir_all(empty.join("runs")).unwrap();
     let (code, out) = tracker(&[
         "batch",
@@ -172,7 +171,7 @@ fn bad_campaigns_are_named() {
     );
     // Names that do not parse and duplicates are reported; a missing
     // calibration stops the batch with a message.
-    let d = common::scratch("batch-names");
+    let d = support::scratch("batch-names");
     std::fs::create_dir_all(d.join("runs")).unwrap();
     std::fs::create_dir_all(d.join("calibration")).unwrap();
     std::fs::write(
@@ -213,7 +212,7 @@ fn all_32_runs_of_a_campaign_and_the_model_fitted_to_them() {
         "batch-32",
         &["--campaign", "--set", "kappa=1.25", "--set", "E_B=1.7e9"],
     );
-    let res = common::scratch("batch-32-out");
+    let res = support::scratch("batch-32-out");
     let (code, out) = tracker(&[
         "batch",
         camp.to_str().unwrap(),
@@ -227,10 +226,6 @@ fn all_32_runs_of_a_campaign_and_the_model_fitted_to_them() {
     eprintln!("32 runs: worst peak error {worst:.4} deg");
     assert!(worst < 0.2);
     fit_recovers_the_model(&res);
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// `tracker model fit` on the campaign table `res/campaign.parquet`:

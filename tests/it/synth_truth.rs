@@ -1,7 +1,7 @@
 //! The synthetic rig against its own truth: a noise-free frame puts every
 //! chessboard corner and every marker centre where the geometry says.
 
-mod common;
+use crate::support;
 
 use nalgebra::Vector2;
 use tracker::calibration::{find_boards, Refine};
@@ -37,7 +37,7 @@ fn chessboard_corners_within_0_015_px_rms() {
     let rig = Rig::default();
     let scene = Scene::default_rig(&rig, false);
     let img = clean_frame(&scene, &rig, 0.0, Effects::default().blur_sigma);
-    let m = common::mat(
+    let m = support::mat(
         &img,
         scene.camera.width as usize,
         scene.camera.height as usize,

@@ -1,12 +1,12 @@
 //! `tracker model` on bad input: clear messages and exit code 2.
 
-mod common;
+use crate::support;
 
-use common::tracker as run;
+use support::tracker as run;
 
 #[test]
 fn bad_input_exits_2_with_a_message() {
-    let dir = common::scratch("model-cli");
+    let dir = support::scratch("model-cli");
     let o = dir.to_str().unwrap();
     for (args, needle) in [
         (
@@ -86,7 +86,7 @@ fn bad_input_exits_2_with_a_message() {
 
 #[test]
 fn one_design_and_grid_write_their_outputs() {
-    let dir = common::scratch("model-out");
+    let dir = support::scratch("model-out");
     let o = dir.to_str().unwrap();
     let (code, out, err) = run(&["model", "--params", "a15c18t135", "--out", o]);
     assert_eq!(code, Some(0), "{err}");

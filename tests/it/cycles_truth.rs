@@ -9,7 +9,7 @@
 //! The rendered videos in `videos_end_to_end` then take the same cases
 //! through the whole pipeline and the CLI.
 
-mod common;
+use crate::support;
 
 use std::path::Path;
 use tracker::cycles::{self, Cycles, Series, Thresholds, VoltageLog};
@@ -409,7 +409,7 @@ fn contradictory_thresholds_are_refused() {
 
 #[test]
 fn bad_voltage_logs_are_named() {
-    let dir = common::scratch("vlog");
+    let dir = support::scratch("vlog");
     let p = dir.join("log.csv");
     std::fs::write(&p, "t_s,v_left_V\n0,0\n1,0\n").unwrap();
     let e = VoltageLog::load(&p, ["t_s", "v_left_V", "v_right_V"])
@@ -423,7 +423,7 @@ fn bad_voltage_logs_are_named() {
     assert!(e.contains("log.csv") && e.contains("v_left_V"), "{e}");
 }
 
-use common::{rows, tracker};
+use support::{rows, tracker};
 
 /// `tracker analyse VIDEO` with the true camera and default rig in `dir`,
 /// into `out`, with `extra` arguments.
@@ -469,9 +469,9 @@ fn numbers(table: &[Vec<String>], name: &str) -> Vec<f64> {
 /// `--no-voltage`, against the truth's own cycles table.
 #[test]
 fn videos_end_to_end() {
-    let dir = common::scratch("cycles-videos");
+    let dir = support::scratch("cycles-videos");
     let cam = dir.join("camera.json");
-    tracker::io::write_json(&cam, &common::truth_camera(false)).unwrap();
+    tracker::io::write_json(&cam, &support::truth_camera(false)).unwrap();
     let rig = dir.join("rig.toml");
     std::fs::write(&rig, tracker::rig::Rig::default().to_toml()).unwrap();
     struct Case {

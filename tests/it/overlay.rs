@@ -2,7 +2,7 @@
 //! sit on the measured marker points; `tracker overlay` remakes it from the
 //! finished outputs alone; bad folders are named.
 
-mod common;
+use crate::support;
 
 use std::path::Path;
 use tracker::source::Source;
@@ -34,14 +34,14 @@ fn magenta_near(px: &[u8], p: (f64, f64), r: f64) -> Option<(f64, f64, usize)> {
 }
 
 fn rows(path: &Path) -> Vec<Vec<String>> {
-    common::rows(path).into_iter().skip(1).collect()
+    support::rows(path).into_iter().skip(1).collect()
 }
 
 #[test]
 fn overlay_has_every_frame_and_its_crosses_sit_on_the_markers() {
-    let out = common::scratch("overlay");
+    let out = support::scratch("overlay");
     // A dot occluded for a few frames: those frames are flagged in the overlay too.
-    common::synth_runs(
+    support::synth_runs(
         &out,
         &["a15c18t135"],
         8.0,
@@ -50,9 +50,9 @@ fn overlay_has_every_frame_and_its_crosses_sit_on_the_markers() {
         Some((60, 5)),
     );
     let cam = out.join("camera.yml");
-    common::truth_camera(false).write(&cam).unwrap();
+    support::truth_camera(false).write(&cam).unwrap();
     let res = out.join("results");
-    let (code, _, err) = common::tracker(&[
+    let (code, _, err) = support::tracker(&[
         "analyse",
         out.join("runs/a15c18t135.mp4").to_str().unwrap(),
         "--calib",
@@ -122,12 +122,12 @@ fn overlay_has_every_frame_and_its_crosses_sit_on_the_markers() {
     eprintln!("{checked} crosses, worst {worst:.2} px from the measured points");
     // Remade from the outputs alone, without tracking: the same frames.
     std::fs::remove_file(dir.join("overlay.mp4")).unwrap();
-    let (code, _, err) = common::tracker(&["overlay", dir.to_str().unwrap(), "--quiet"]);
+    let (code, _, err) = support::tracker(&["overlay", dir.to_str().unwrap(), "--quiet"]);
     assert_eq!(code, Some(0), "{err}");
     let again = Source::open(&dir.join("overlay.mp4"), 30.0).unwrap();
     assert!(again.info.frames == 0 || again.info.frames == angles.len());
     // A folder that is not a run's results is named, and nothing is written.
-    let (code, _, err) = common::tracker(&["overlay", out.to_str().unwrap()]);
+    let (code, _, err) = support::tracker(&["overlay", out.to_str().unwrap()]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("track.json"), "{err}");
     assert!(!out.join("overlay.mp4").exists());

@@ -4,7 +4,7 @@
 //! (near 95 % if the sd is honest; the README gives the figures). And the
 //! raw marker points against the truth's projected centres.
 
-mod common;
+use crate::support;
 
 use std::path::Path;
 use tracker::rig::Rig;
@@ -35,7 +35,7 @@ fn synth_run(out: &Path, run: &str, fx: Effects, format: VideoFormat, seed: u64)
 fn analyse(video: &Path) -> Track {
     tracking::analyse(
         video,
-        &common::truth_camera(false),
+        &support::truth_camera(false),
         Path::new("truth"),
         &Rig::default(),
         Path::new("rig.toml"),
@@ -49,7 +49,7 @@ fn analyse(video: &Path) -> Track {
 /// (systematic) error, lies within 2 sd; the median sd; and the shared
 /// error (the mean) against its stated sd.
 fn coverage(out: &Path, run: &str, track: &Track) -> (f64, f64, f64) {
-    let truth = common::truth(out, run);
+    let truth = support::truth(out, run);
     let errors: Vec<f64> = track
         .rows
         .iter()
@@ -115,7 +115,7 @@ fn two_sd_cover_about_95_percent_of_true_errors() {
     let mut plateaus = Vec::new();
     for (k, noise) in [1.0, 2.0, 4.0].into_iter().enumerate() {
         for (format, ext) in [(VideoFormat::Mp4, "mp4"), (VideoFormat::Avi, "avi")] {
-            let out = common::scratch(&format!("cover-{noise}-{ext}"));
+            let out = support::scratch(&format!("cover-{noise}-{ext}"));
             let run = ["a15c18t135", "a18c30t150", "a15c21t140"][k];
             let fx = Effects {
                 noise_sigma: noise,
@@ -159,16 +159,16 @@ fn two_sd_cover_about_95_percent_of_true_errors() {
 
 #[test]
 fn marker_points_sit_on_the_truth() {
-    let out = common::scratch("markers-truth");
+    let out = support::scratch("markers-truth");
     // Noise-free and lossless (x264 at crf 0), so that what is left is the
     // tracker's own error.
     let fx = Effects {
         crf: 0,
         ..Effects::clean()
     };
-    common::synth_runs(&out, &["a15c18t135"], 9.0, fx, false, None);
+    support::synth_runs(&out, &["a15c18t135"], 9.0, fx, false, None);
     let track = analyse(&out.join("runs/a15c18t135.mp4"));
-    let truth = common::true_points(&out, "a15c18t135");
+    let truth = support::true_points(&out, "a15c18t135");
     assert_eq!(track.markers.len(), 8 * truth.len(), "eight rows per frame");
     let mut worst = [0.0f64; 8];
     let mut sum = [0.0f64; 8];

@@ -3,41 +3,13 @@
 //! seeded fuzz harness over the rig, camera, voltage, protocol and model
 //! files, through the library's parsers and the CLI.
 
-mod common;
+use crate::support;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::sync::OnceLock;
-use std::time::{Duration, Instant};
 use tracker::synth::SplitMix;
 
-/// Runs the tracker with a time limit: exit code (None if killed or by a
-/// signal), stdout and stderr. A hang fails the test.
-fn run(args: &[&str], limit_s: u64) -> (Option<i32>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_tracker"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            let out = child.wait_with_output().unwrap();
-            let text = format!(
-                "{}{}",
-                String::from_utf8_lossy(&out.stdout),
-                String::from_utf8_lossy(&out.stderr)
-            );
-            return (status.code(), text);
-        }
-        if start.elapsed() > Duration::from_secs(limit_s) {
-            let _ = child.kill();
-            panic!("tracker {args:?} still running after {limit_s} s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
+use support::tracker_joined as run;
 
 /// Exit 2 with a message containing every one of `needles`.
 fn refused(args: &[&str], needles: &[&str]) {
@@ -59,7 +31,7 @@ impl Camp {
     fn get() -> &'static Camp {
         static C: OnceLock<Camp> = OnceLock::new();
         C.get_or_init(|| {
-            let dir = common::scratch("bad-input");
+            let dir = support::scratch("bad-input");
             let d = dir.to_str().unwrap();
             let (code, out) = run(
                 &[
@@ -82,7 +54,7 @@ impl Camp {
                 120,
             );
             assert_eq!(code, Some(0), "{out}");
-            common::truth_camera(false)
+            support::truth_camera(false)
                 .write(&dir.join("calibration/camera.yml"))
                 .unwrap();
             Camp { dir }
@@ -92,7 +64,7 @@ impl Camp {
     /// A new campaign folder `name` whose runs are the tiny run's video
     /// under each of `runs`' names, with its rig and camera files.
     fn copied_as(&self, name: &str, runs: &[&str]) -> PathBuf {
-        let camp = common::scratch(name);
+        let camp = support::scratch(name);
         for d in ["runs", "calibration"] {
             std::fs::create_dir_all(camp.join(d)).unwrap();
         }
@@ -147,7 +119,7 @@ impl Camp {
 
 #[test]
 fn case_1_2_3_the_model_is_bounded() {
-    let o = common::scratch("bad-model");
+    let o = support::scratch("bad-model");
     let out = o.to_str().unwrap();
     let one = ["model", "--params", "a15c18t135", "--out", out];
     refused(
@@ -182,7 +154,7 @@ fn case_4_5_9_every_number_is_checked() {
     let video = c.p("runs/a18c30t150.mp4");
     let rig = c.p("calibration/rig.toml");
     let cam = c.p("calibration/camera.yml");
-    let o = common::scratch("bad-numbers");
+    let o = support::scratch("bad-numbers");
     let out = o.to_str().unwrap();
     refused(
         &[
@@ -282,7 +254,7 @@ fn case_4_5_9_every_number_is_checked() {
 
 #[test]
 fn case_6_a_cut_image_is_named() {
-    let dir = common::scratch("bad-jpeg");
+    let dir = support::scratch("bad-jpeg");
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6");
     let rig = dir.join("rig.toml");
     std::fs::write(
@@ -352,7 +324,7 @@ fn case_7_rig_files() {
 fn case_8_10_11_13_camera_files() {
     use tracker::calibration::CameraFile;
     let c = Camp::get();
-    let dir = common::scratch("bad-camera");
+    let dir = support::scratch("bad-camera");
     let good = CameraFile::load(&c.dir.join("calibration/camera.yml")).unwrap();
     let yml = dir.join("camera.yml");
     // 8: a negative focal length (YAML and JSON), a height that disagrees,
@@ -450,7 +422,7 @@ fn case_8_10_11_13_camera_files() {
 
 #[test]
 fn case_12_messages_name_the_value() {
-    let o = common::scratch("bad-set");
+    let o = support::scratch("bad-set");
     let out = o.to_str().unwrap();
     let one = ["model", "--params", "a15c18t135", "--out", out];
     refused(
@@ -466,7 +438,7 @@ fn case_12_messages_name_the_value() {
 #[test]
 fn case_14_nothing_half_written() {
     let c = Camp::get();
-    let dir = common::scratch("bad-log");
+    let dir = support::scratch("bad-log");
     let log = dir.join("log.csv");
     std::fs::write(&log, "t_s,v_left_V\n0,0\n").unwrap();
     let out = dir.join("r");
@@ -502,7 +474,7 @@ fn case_15_16_stale_runs_and_one_batch_at_a_time() {
     let (code, out) = run(&["batch", c, "--out", r, "--quiet"], 120);
     assert!(code == Some(0) || code == Some(3), "{out}");
     assert!(!res.join(".tracker.lock").exists());
-    assert_eq!(common::rows(&res.join("campaign.csv")).len(), 3);
+    assert_eq!(support::rows(&res.join("campaign.csv")).len(), 3);
     // 15: a run removed from the campaign leaves the table, by batch and
     // by merge, and is named.
     std::fs::remove_file(camp.join("runs/a15c30t150.mp4")).unwrap();
@@ -512,11 +484,11 @@ fn case_15_16_stale_runs_and_one_batch_at_a_time() {
         out.contains("a15c30t150") && out.contains("no longer in the campaign"),
         "{out}"
     );
-    let rows = common::rows(&res.join("campaign.csv"));
+    let rows = support::rows(&res.join("campaign.csv"));
     assert_eq!(rows.len(), 2, "{rows:?}");
     let (code, out) = run(&["merge", r], 60);
     assert_eq!(code, Some(0), "{out}");
-    assert_eq!(common::rows(&res.join("campaign.csv")).len(), 2);
+    assert_eq!(support::rows(&res.join("campaign.csv")).len(), 2);
 }
 
 /// A mutation of a text file: flipped bytes, cut, lines dropped or
@@ -583,7 +555,7 @@ fn mutate(text: &str, rng: &mut SplitMix) -> Vec<u8> {
 fn fuzz_files_never_panic_hang_or_leave_output() {
     use tracker::calibration::CameraFile;
     let c = Camp::get();
-    let dir = common::scratch("fuzz");
+    let dir = support::scratch("fuzz");
     let rig = std::fs::read_to_string(c.dir.join("calibration/rig.toml")).unwrap();
     let yml = std::fs::read_to_string(c.dir.join("calibration/camera.yml")).unwrap();
     let json = std::fs::read_to_string(c.dir.join("calibration/camera.json")).unwrap();
@@ -681,7 +653,7 @@ fn fuzz_files_never_panic_hang_or_leave_output() {
 
 #[test]
 fn paired_flags_take_the_comma_form_and_refuse_one_value() {
-    let o = common::scratch("pairs");
+    let o = support::scratch("pairs");
     let out = o.to_str().unwrap();
     let (code, text) = run(
         &[
@@ -742,12 +714,12 @@ fn repeated_trials_are_all_kept() {
         120,
     );
     assert!(code == Some(0) || code == Some(3), "{out}");
-    let rows = common::rows(&res.join("campaign.csv"));
+    let rows = support::rows(&res.join("campaign.csv"));
     let runs: Vec<&str> = rows[1..].iter().map(|r| r[0].as_str()).collect();
     assert_eq!(runs, ["a18c30t150", "a18c30t150-r2", "a18c30t150-r3"]);
     let trial = rows[0].iter().position(|h| h == "trial").unwrap();
     assert_eq!(rows[2][trial], "2");
-    let designs = common::rows(&res.join("campaign_designs.csv"));
+    let designs = support::rows(&res.join("campaign_designs.csv"));
     assert_eq!(designs.len(), 2, "{designs:?}");
     let trials = designs[0].iter().position(|h| h == "trials").unwrap();
     assert_eq!(designs[1][trials], "3");
@@ -784,7 +756,7 @@ fn completions_and_missing_files_say_what_to_do() {
         );
     }
     let c = Camp::get();
-    let o = common::scratch("missing");
+    let o = support::scratch("missing");
     let nope = o.join("nope.yml");
     let (code, out) = c.analyse_with(Some(&nope), &o, &[]);
     assert_eq!(code, Some(2), "{out}");

@@ -3,15 +3,15 @@
 //! blob's reason; on a clear frame every marker is found where analyse
 //! finds it; a frame past the end is named.
 
-mod common;
+use crate::support;
 
 use tracker::synth::Effects;
 
 #[test]
 fn a_covered_dot_is_reported_missing_with_the_nearest_rejection() {
-    let out = common::scratch("inspect");
+    let out = support::scratch("inspect");
     // The top plate's left dot covered for frames 60 to 64.
-    common::synth_runs(
+    support::synth_runs(
         &out,
         &["a15c18t135"],
         4.0,
@@ -20,12 +20,12 @@ fn a_covered_dot_is_reported_missing_with_the_nearest_rejection() {
         Some((60, 5)),
     );
     let cam = out.join("camera.yml");
-    common::truth_camera(false).write(&cam).unwrap();
+    support::truth_camera(false).write(&cam).unwrap();
     let video = out.join("runs/a15c18t135.mp4");
     let rig = out.join("calibration/rig.toml");
-    let truth = common::true_points(&out, "a15c18t135");
+    let truth = support::true_points(&out, "a15c18t135");
     let inspect = |frame: &str, png: &str| {
-        common::tracker(&[
+        support::tracker(&[
             "inspect",
             video.to_str().unwrap(),
             "--frame",

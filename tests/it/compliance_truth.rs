@@ -6,17 +6,13 @@
 //! clock offset found; the report has the section; bad logs (a missing
 //! column, no overlap in time) are clear errors that write nothing.
 
-mod common;
+use crate::support;
 
-use common::tracker;
-
-fn json(path: &std::path::Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use support::{json, tracker};
 
 #[test]
 fn compliance_stiffness_per_region_matches_the_truth() {
-    let dir = common::scratch("compliance");
+    let dir = support::scratch("compliance");
     let d = dir.to_str().unwrap();
     // The model of the fit test's campaign: a15c18t135 is clearly
     // bi-stable there (rest states at ±31 degrees), a18c24t140 mono-stable.
@@ -78,7 +74,7 @@ fn compliance_stiffness_per_region_matches_the_truth() {
                 );
             }
         }
-        let table = common::rows(&out.join(format!("compliance/{run}/compliance.csv")));
+        let table = support::rows(&out.join(format!("compliance/{run}/compliance.csv")));
         assert_eq!(
             table[0],
             ["t_s", "alpha_deg", "force_N", "moment_Nm", "branch", "ok"]

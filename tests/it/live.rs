@@ -3,7 +3,7 @@
 //! degrees) with no drops; the UDP datagrams received on loopback are the
 //! lines on stdout; stdin without a frame size is refused.
 
-mod common;
+use crate::support;
 
 use std::collections::HashMap;
 use std::process::{Command, Stdio};
@@ -34,15 +34,15 @@ fn worst_diff(a: &HashMap<usize, Option<f64>>, b: &HashMap<usize, Option<f64>>) 
 
 #[test]
 fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
-    let out = common::scratch("live");
+    let out = support::scratch("live");
     // Noise-free and lossless: the frames live and analyse see are the same.
     let fx = Effects {
         crf: 0,
         ..Effects::clean()
     };
-    common::synth_runs(&out, &["a15c18t135"], 5.0, fx, false, None);
+    support::synth_runs(&out, &["a15c18t135"], 5.0, fx, false, None);
     let cam = out.join("camera.yml");
-    common::truth_camera(false).write(&cam).unwrap();
+    support::truth_camera(false).write(&cam).unwrap();
     let (video, rig) = (
         out.join("runs/a15c18t135.mp4"),
         out.join("calibration/rig.toml"),
@@ -53,7 +53,7 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
         rig.to_str().unwrap(),
     );
     let res = out.join("results");
-    let (code, _, err) = common::tracker(&[
+    let (code, _, err) = support::tracker(&[
         "analyse",
         v,
         "--calib",
@@ -69,7 +69,7 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
     let truth = angles(&analysed, 0, 2);
 
     // From the file, as fast as it decodes.
-    let (code, stdout, err) = common::tracker(&["live", v, "--calib", c, "--rig", r]);
+    let (code, stdout, err) = support::tracker(&["live", v, "--calib", c, "--rig", r]);
     assert_eq!(code, Some(0), "{err}");
     assert!(err.contains(" 0 dropped"), "{err}");
     let (worst, n) = worst_diff(&truth, &angles(&stdout, 1, 2));
@@ -157,7 +157,7 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
     assert_eq!(received, lines, "UDP datagrams are stdout's lines");
 
     // Stdin without a frame size: named, exit 2.
-    let (code, _, err) = common::tracker(&["live", "-", "--calib", c, "--rig", r]);
+    let (code, _, err) = support::tracker(&["live", "-", "--calib", c, "--rig", r]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--size"), "{err}");
 }
@@ -166,12 +166,12 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
 /// read it (CI builds without the feature).
 #[test]
 fn a_camera_without_the_v4l_feature_is_refused_with_the_ways_to_read_it() {
-    let dir = common::scratch("live-camera");
+    let dir = support::scratch("live-camera");
     let cam = dir.join("camera.yml");
-    common::truth_camera(false).write(&cam).unwrap();
+    support::truth_camera(false).write(&cam).unwrap();
     let rig = dir.join("rig.toml");
     std::fs::write(&rig, tracker::rig::Rig::default().to_toml()).unwrap();
-    let (code, _, err) = common::tracker(&[
+    let (code, _, err) = support::tracker(&[
         "live",
         "/dev/video0",
         "--size",

@@ -3,7 +3,7 @@
 //! at a width the decoder does not pad (the frame views the decoder's
 //! plane) and at one it does (the plane is copied row by row).
 
-mod common;
+use crate::support;
 
 use opencv::prelude::*;
 use std::path::Path;
@@ -29,7 +29,7 @@ fn ffmpeg_luma(video: &Path, (w, h): (usize, usize)) -> Vec<Vec<u8>> {
 
 #[test]
 fn decoded_frames_are_the_luma_plane_at_padded_and_unpadded_widths() {
-    let dir = common::scratch("decode");
+    let dir = support::scratch("decode");
     for (w, h) in [(128, 72), (100, 60)] {
         for (ext, codec) in [("mp4", "libx264"), ("avi", "mjpeg")] {
             let video = dir.join(format!("test_{w}x{h}.{ext}"));

@@ -1,0 +1,75 @@
+//! A campaign's camera: given, ready in the campaign, or calibrated once
+//! from its stills (and hand-held set) into the results folder and reused
+//! while its frames and rig are unchanged.
+
+use super::manifest::{content_manifest, manifest_matches};
+use super::Layout;
+use crate::error::{Error, Result};
+use crate::rig::Rig;
+use std::path::{Path, PathBuf};
+
+/// The campaign's camera file: `given`, the layout's ready camera file,
+/// or calibrated now from the layout's stills (with the lens from its
+/// hand-held set when there is one) into `<out>/calibration/camera.yml`
+/// with its residuals figure; calibrated again only when the frames or the
+/// rig change. Returns the file and whether it was calibrated now.
+pub fn campaign_calibration(
+    lay: &Layout,
+    given: Option<&Path>,
+    out: &Path,
+    rig: &Rig,
+    rig_path: &Path,
+) -> Result<(PathBuf, bool)> {
+    use crate::calibration::{Options, Refine};
+    use crate::pipeline::{self, CalibrationJob};
+    if let Some(c) = given.map(Path::to_path_buf).or(lay.calibration.clone()) {
+        return Ok((c, false));
+    }
+    let frames = &lay.frames;
+    if !frames.is_dir() {
+        return Err(Error::bad_file(
+            frames,
+            "no calibration: give --calib, or provide calibration/camera.yml or calibration frames here",
+        ));
+    }
+    let cam_path = out.join("calibration/camera.yml");
+    let hand = &lay.handheld;
+    let mut inputs = crate::source::image_files(frames)?;
+    if hand.is_dir() {
+        inputs.extend(crate::source::image_files(hand).unwrap_or_default());
+    }
+    inputs.push(rig_path.to_path_buf());
+    let m = content_manifest(&inputs)?;
+    let mpath = out.join("calibration/manifest.json");
+    if cam_path.is_file() && manifest_matches(&mpath, &m) {
+        return Ok((cam_path, false));
+    }
+    let _ = std::fs::remove_file(&mpath);
+    let fixed = if hand.is_dir() && hand.join("rig.toml").is_file() {
+        let hrig_path = hand.join("rig.toml");
+        let hrig = Rig::load(&hrig_path)?;
+        let lens = pipeline::calibrate(
+            hand,
+            &hrig,
+            &hrig_path,
+            &CalibrationJob::default(),
+            &out.join("calibration/lens.yml"),
+            &|_, _| {},
+        )?;
+        Some((lens.cam.intrinsics, out.join("calibration/lens.yml")))
+    } else {
+        None
+    };
+    let job = CalibrationJob {
+        options: Options {
+            fixed: fixed.as_ref().map(|f| f.0),
+            ..Default::default()
+        },
+        refine: Refine::default(),
+        every: 1,
+        fixed_from: fixed.map(|f| f.1),
+    };
+    pipeline::calibrate(frames, rig, rig_path, &job, &cam_path, &|_, _| {})?;
+    crate::io::write_json(&mpath, &m)?;
+    Ok((cam_path, true))
+}

@@ -1,0 +1,54 @@
+//! A campaign's compliance runs, each into `<out>/compliance/<run>/`.
+
+use crate::calibration::CameraFile;
+use crate::params::RunId;
+use crate::rig::Rig;
+use std::path::{Path, PathBuf};
+
+/// What a batch's compliance runs are measured with.
+pub struct ComplianceSetup<'a> {
+    pub cam: &'a CameraFile,
+    pub cam_path: &'a Path,
+    pub rig: &'a Rig,
+    pub rig_path: &'a Path,
+    pub tracking: &'a crate::tracking::Options,
+    pub model: &'a crate::model::ModelParams,
+    /// The results folder: each run goes into `<out>/compliance/<run>/`.
+    pub out: &'a Path,
+}
+
+/// Processes the compliance runs `jobs` (video, load-cell log), the
+/// design from each file name; `done` is told each result. Returns the
+/// runs that failed, with why.
+pub fn run_compliance(
+    jobs: &[(PathBuf, PathBuf)],
+    s: &ComplianceSetup,
+    done: &dyn Fn(&crate::compliance::ComplianceRun),
+) -> Vec<(String, String)> {
+    let mut failed = Vec::new();
+    for (video, log) in jobs {
+        let input = crate::pipeline::ComplianceInput {
+            video: video.clone(),
+            log: log.clone(),
+            columns: ["t_s".into(), "force_N".into()],
+            rig: s.rig,
+            rig_path: s.rig_path,
+            cam: s.cam,
+            cam_path: s.cam_path,
+            params: RunId::from_file_name(video).map(|id| id.params),
+        };
+        let run = input.run();
+        let dir = s.out.join("compliance").join(&run);
+        match crate::pipeline::process_compliance(
+            &input,
+            s.tracking,
+            Some(s.model),
+            &dir,
+            &|_, _| {},
+        ) {
+            Ok(r) => done(&r),
+            Err(e) => failed.push((run, e.to_string())),
+        }
+    }
+    failed
+}

@@ -1,0 +1,133 @@
+//! The runs of a campaign (or of one shard of it) analysed a few at a time
+//! on threads, each skipped while its manifest matches its inputs.
+
+use super::manifest::{manifest_matches, run_manifest};
+use super::Job;
+use crate::calibration::CameraFile;
+use crate::error::{Error, Result};
+use crate::pipeline::{process_run, RunInput, RunOptions};
+use crate::rig::Rig;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// One machine's share of a campaign: every `count`-th run from `index`
+/// (0-based).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = Error;
+
+    /// Parses `I/N` with 0 <= I < N.
+    fn from_str(s: &str) -> Result<Shard> {
+        let parsed = s
+            .split_once('/')
+            .and_then(|(i, n)| Some((i.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
+        match parsed {
+            Some((index, count)) if count > 0 && index < count => Ok(Shard { index, count }),
+            _ => Err(Error::BadValue(format!(
+                "shard '{s}': expected I/N with 0 <= I < N, e.g. 0/4"
+            ))),
+        }
+    }
+}
+
+/// The jobs a shard (or, without one, the whole batch) processes.
+pub fn shard_jobs(jobs: &[Job], shard: Option<Shard>) -> Vec<&Job> {
+    jobs.iter()
+        .enumerate()
+        .filter(|(i, _)| shard.map(|s| i % s.count == s.index).unwrap_or(true))
+        .map(|(_, j)| j)
+        .collect()
+}
+
+/// How to run a campaign.
+#[derive(Debug, Clone)]
+pub struct CampaignOptions {
+    pub out: PathBuf,
+    /// Runs at a time (default: one per core).
+    pub jobs: Option<usize>,
+    pub force: bool,
+    pub shard: Option<Shard>,
+    pub run: RunOptions,
+}
+
+/// What a batch did.
+#[derive(Debug, Default)]
+pub struct CampaignOutcome {
+    pub done: Vec<String>,
+    pub skipped: Vec<String>,
+    pub failed: Vec<(String, String)>,
+    pub frames: usize,
+}
+
+/// Runs every job (of this shard) up to `opts.jobs` at a time; a run whose
+/// manifest matches its inputs is skipped unless `force`. `progress` is told
+/// (run, frame, frames) as runs go, and (run, n, n) when one ends.
+#[allow(clippy::too_many_arguments)]
+pub fn run_campaign(
+    jobs: &[Job],
+    cam: &CameraFile,
+    cam_path: &Path,
+    rig: &Rig,
+    rig_path: &Path,
+    opts: &CampaignOptions,
+    progress: &(dyn Fn(&str, usize, usize) + Sync),
+) -> CampaignOutcome {
+    let mine = shard_jobs(jobs, opts.shard);
+    let next = AtomicUsize::new(0);
+    let outcome = Mutex::new(CampaignOutcome::default());
+    std::thread::scope(|s| {
+        let cores = || std::thread::available_parallelism().map_or(2, |n| n.get());
+        for _ in 0..opts.jobs.unwrap_or_else(cores).max(1) {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                let Some(job) = mine.get(i) else { break };
+                let name = job.run.name();
+                let dir = opts.out.join(&name);
+                let mpath = dir.join("manifest.json");
+                let result = (|| -> Result<Option<usize>> {
+                    let m = run_manifest(job, cam_path, rig_path, &opts.run)?;
+                    if !opts.force
+                        && dir.join("summary.json").is_file()
+                        && manifest_matches(&mpath, &m)
+                    {
+                        return Ok(None);
+                    }
+                    // An old manifest never vouches for new, half-written outputs.
+                    let _ = std::fs::remove_file(&mpath);
+                    let input = RunInput {
+                        run: job.run,
+                        video: job.video.clone(),
+                        voltage: job.voltage.clone(),
+                        cam,
+                        cam_path,
+                        rig,
+                        rig_path,
+                    };
+                    let done = process_run(&input, &opts.run, &dir, &|f, n| progress(&name, f, n))?;
+                    if let Some(why) = done.incomplete {
+                        return Err(Error::BadValue(why));
+                    }
+                    crate::io::write_json(&mpath, &m)?;
+                    Ok(Some(done.track.frames))
+                })();
+                progress(&name, 1, 1);
+                let mut o = outcome.lock().expect("not poisoned");
+                match result {
+                    Ok(None) => o.skipped.push(name),
+                    Ok(Some(frames)) => {
+                        o.frames += frames;
+                        o.done.push(name)
+                    }
+                    Err(e) => o.failed.push((name, e.to_string())),
+                }
+            });
+        }
+    });
+    outcome.into_inner().expect("not poisoned")
+}

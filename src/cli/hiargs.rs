@@ -1,0 +1,156 @@
+//! The arguments validated into the library's options (the `HiArgs` of
+//! ripgrep's shape): each `*Args` knows how to build what its command runs.
+
+use super::args::{AnalyseArgs, BatchArgs, CalibrateArgs, FirstSide, RunArgs};
+use anyhow::{bail, Context, Result};
+use std::path::{Path, PathBuf};
+use tracker::params::RunId;
+use tracker::protocol::Protocol;
+
+impl CalibrateArgs {
+    /// How to calibrate: the lens model, fixed intrinsics, corner
+    /// refinement, which frames of a video.
+    pub(super) fn job(&self) -> Result<tracker::pipeline::CalibrationJob> {
+        use tracker::calibration::{CameraFile, Options, Refine};
+        if !(self.drop_ratio.is_finite() && self.drop_ratio > 1.0) {
+            bail!(
+                "--drop-ratio must be a number above 1 (a multiple of the median view RMS), not {}",
+                self.drop_ratio
+            );
+        }
+        let fixed = match &self.intrinsics {
+            Some(p) => Some(
+                CameraFile::load(p)
+                    .with_context(|| format!("loading intrinsics {}", p.display()))?
+                    .intrinsics,
+            ),
+            None => None,
+        };
+        Ok(tracker::pipeline::CalibrationJob {
+            options: Options {
+                model: self.model,
+                fixed,
+                drop_ratio: self.drop_ratio,
+            },
+            refine: Refine {
+                half_window: self.subpix_window,
+                model_fit: !self.subpix_only,
+                ..Default::default()
+            },
+            every: self.every,
+            fixed_from: self.intrinsics.clone(),
+        })
+    }
+}
+
+impl RunArgs {
+    /// The per-run options of `analyse` (and `batch`). The protocol: the
+    /// flags over the protocol file (`file`, if any) over the rig's
+    /// standard protocol.
+    pub(super) fn options(&self, file: Option<&Path>) -> Result<tracker::pipeline::RunOptions> {
+        let c = &self.voltage_columns;
+        let [time, left, right] = c.as_slice() else {
+            bail!("--voltage-columns: expected three names, TIME,LEFT,RIGHT");
+        };
+        let (base, from) = match file {
+            Some(f) => (Protocol::load(f)?, f.display().to_string()),
+            None => (Protocol::default(), "the standard protocol".to_string()),
+        };
+        if self.first == Some(FirstSide::Random) {
+            bail!("--first: left or right (random is for synth)");
+        }
+        let protocol = Protocol {
+            on_s: self.on.unwrap_or(base.on_s),
+            off_s: self.off.unwrap_or(base.off_s),
+            first: self.first.map(|f| f.side()).unwrap_or(base.first),
+            ..base
+        };
+        let flags: Vec<&str> = [
+            (self.on.is_some(), "--on"),
+            (self.off.is_some(), "--off"),
+            (self.first.is_some(), "--first"),
+        ]
+        .iter()
+        .filter(|x| x.0)
+        .map(|x| x.1)
+        .collect();
+        let protocol_source = if flags.is_empty() {
+            from
+        } else {
+            format!("{} over {from}", flags.join(", "))
+        };
+        let thresholds = tracker::cycles::Thresholds {
+            returns_below: self.returns_below,
+            stays_above: self.stays_above,
+            ..Default::default()
+        };
+        thresholds
+            .validate()
+            .context("--returns-below and --stays-above")?;
+        Ok(tracker::pipeline::RunOptions {
+            tracking: tracker::tracking::Options {
+                max_residual_mm: self.flagging.max_residual,
+                stills_fps: self.fps,
+                ..Default::default()
+            },
+            protocol,
+            protocol_source,
+            thresholds,
+            voltage_columns: [time.clone(), left.clone(), right.clone()],
+            model: Some((self.model.params()?, self.model.preset)),
+        })
+    }
+}
+
+impl AnalyseArgs {
+    /// The run: `--params`, or the file name's.
+    pub(super) fn run_id(&self) -> Result<RunId> {
+        match self.params {
+            Some(id) => Ok(id),
+            None => RunId::from_file_name(&self.video).with_context(|| {
+                format!(
+                    "{}: the file name does not name the run's parameters; give --params (e.g. --params a15c18t135)",
+                    self.video.display()
+                )
+            }),
+        }
+    }
+
+    /// The voltage log: `--voltage`, none with `--no-voltage`, else the
+    /// campaign layout's (and whether it was found there).
+    pub(super) fn voltage_log(&self, run: &RunId) -> (Option<PathBuf>, bool) {
+        if self.no_voltage {
+            (None, false)
+        } else if let Some(v) = &self.voltage {
+            (Some(v.clone()), false)
+        } else {
+            let found = tracker::batch::voltage_log_beside(&self.video, run);
+            let beside = found.is_some();
+            (found, beside)
+        }
+    }
+}
+
+impl BatchArgs {
+    /// The whole batch: the campaign, its files, the runs' options (the
+    /// protocol from `--protocol`, else the campaign's protocol file).
+    pub(super) fn request(&self) -> Result<tracker::batch::BatchRequest> {
+        let protocol_file = self
+            .protocol
+            .clone()
+            .or_else(|| Protocol::file_for_campaign(&self.campaign));
+        Ok(tracker::batch::BatchRequest {
+            campaign: self.campaign.clone(),
+            rig: self.rig.clone(),
+            calib: self.calib.clone(),
+            options: tracker::batch::CampaignOptions {
+                out: self.out.clone(),
+                jobs: self.jobs,
+                force: self.force,
+                shard: self.shard,
+                run: self.run.options(protocol_file.as_deref())?,
+            },
+            model: self.run.model.params()?,
+        })
+    }
+}

@@ -1,0 +1,101 @@
+//! One frame's line: CSV (its header once) or JSON, the same fields.
+
+use crate::tracking::LivePose;
+use serde::Serialize;
+use std::time::Duration;
+
+/// How the lines are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineFormat {
+    Csv,
+    /// JSON lines, a missing number as `null`.
+    Json,
+}
+
+impl LineFormat {
+    /// The header line, for CSV.
+    pub fn header(self) -> Option<&'static str> {
+        match self {
+            LineFormat::Csv => Some("t_s,frame,alpha_deg,x_mm,y_mm,ok,latency_ms"),
+            LineFormat::Json => None,
+        }
+    }
+}
+
+/// A frame's time, pose and latency, rounded as printed (0.1 µm, 0.1
+/// millidegree, a microsecond); a pose not measured is `None`.
+#[derive(Debug, Clone, Serialize)]
+pub struct LiveLine {
+    pub t_s: f64,
+    pub frame: usize,
+    pub alpha_deg: Option<f64>,
+    pub x_mm: Option<f64>,
+    pub y_mm: Option<f64>,
+    pub ok: bool,
+    pub latency_ms: f64,
+}
+
+fn round(x: f64, places: i32) -> f64 {
+    let k = 10f64.powi(places);
+    (x * k).round() / k
+}
+
+impl LiveLine {
+    pub fn new(frame: usize, t_s: f64, pose: &LivePose, latency: Duration) -> LiveLine {
+        let num = |x: f64| x.is_finite().then(|| round(x, 4));
+        LiveLine {
+            t_s: round(t_s, 4),
+            frame,
+            alpha_deg: num(pose.alpha_deg),
+            x_mm: num(pose.x_mm),
+            y_mm: num(pose.y_mm),
+            ok: pose.ok,
+            latency_ms: round(latency.as_secs_f64() * 1e3, 3),
+        }
+    }
+
+    /// The line as text, without its newline.
+    pub fn format(&self, format: LineFormat) -> String {
+        match format {
+            LineFormat::Json => serde_json::to_string(self).unwrap_or_default(),
+            LineFormat::Csv => {
+                let num = |x: Option<f64>| x.map(|v| format!("{v:.4}")).unwrap_or_default();
+                format!(
+                    "{:.4},{},{},{},{},{},{:.3}",
+                    self.t_s,
+                    self.frame,
+                    num(self.alpha_deg),
+                    num(self.x_mm),
+                    num(self.y_mm),
+                    self.ok,
+                    self.latency_ms
+                )
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_and_json_carry_the_same_fields() {
+        let pose = LivePose {
+            alpha_deg: 12.345_67,
+            x_mm: f64::NAN,
+            y_mm: -0.5,
+            ok: false,
+        };
+        let l = LiveLine::new(7, 0.233_333, &pose, Duration::from_micros(1500));
+        assert_eq!(
+            l.format(LineFormat::Csv),
+            "0.2333,7,12.3457,,-0.5000,false,1.500"
+        );
+        let j: serde_json::Value = serde_json::from_str(&l.format(LineFormat::Json)).unwrap();
+        assert_eq!(j["alpha_deg"], 12.3457);
+        assert!(j["x_mm"].is_null());
+        assert_eq!(j["frame"], 7);
+        assert_eq!(j["latency_ms"], 1.5);
+    }
+}

@@ -1,0 +1,88 @@
+//! `tracker calibrate` (and a batch's calibration): the boards found, the
+//! camera calibrated, the camera file and its residuals figure written.
+
+use crate::calibration::{self, CameraFile};
+use crate::error::{Error, Result};
+use crate::rig::Rig;
+use std::path::{Path, PathBuf};
+
+/// How to calibrate: the fit's options, the corner refinement, which
+/// frames of a video (every `every`-th), and the file fixed intrinsics
+/// came from (for messages).
+#[derive(Debug, Clone, Default)]
+pub struct CalibrationJob {
+    pub options: calibration::Options,
+    pub refine: calibration::Refine,
+    pub every: usize,
+    pub fixed_from: Option<PathBuf>,
+}
+
+/// A finished calibration: the camera, the boards it came from, and the
+/// files written.
+pub struct Calibrated {
+    pub cam: CameraFile,
+    pub det: calibration::Detections,
+    pub written: Vec<PathBuf>,
+}
+
+/// `tracker calibrate` (and a batch's calibration): finds the boards of `rig` in `input`, calibrates,
+/// and writes the camera file `out` (YAML and its JSON twin) and
+/// `<out>_residuals.png` beside it. Fixed intrinsics must be for the
+/// frames' size.
+pub fn calibrate(
+    input: &Path,
+    rig: &Rig,
+    rig_path: &Path,
+    job: &CalibrationJob,
+    out: &Path,
+    progress: &dyn Fn(u64, u64),
+) -> Result<Calibrated> {
+    let det = calibration::detect(input, rig, job.every, &job.refine, progress)?;
+    if let Some(f) = &job.options.fixed {
+        if (f.width, f.height) != (det.width, det.height) {
+            let from = job
+                .fixed_from
+                .as_deref()
+                .unwrap_or(Path::new("the intrinsics"));
+            return Err(Error::bad_file(
+                from,
+                format!(
+                    "intrinsics are for {}x{} frames but {} has {}x{}",
+                    f.width,
+                    f.height,
+                    input.display(),
+                    det.width,
+                    det.height
+                ),
+            ));
+        }
+    }
+    let cam = calibration::calibrate(&det, rig, rig_path, &job.options)?;
+    let mut written = cam.write(out)?;
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let fig = out.with_file_name(format!("{stem}_residuals.png"));
+    let res = calibration::residuals(&cam, &det, rig)?;
+    let boards: Vec<String> = rig.boards.iter().map(|b| b.name.clone()).collect();
+    let mut views: Vec<&calibration::ViewRms> = cam.views.iter().filter(|v| v.used).collect();
+    views.sort_by(|a, b| b.rms_px.total_cmp(&a.rms_px));
+    let worst: Vec<String> = views
+        .iter()
+        .take(3)
+        .map(|v| format!("{} board '{}': {:.3} px", v.frame, v.board, v.rms_px))
+        .collect();
+    crate::report::residuals_figure(
+        &crate::report::Residuals {
+            corners: &res,
+            boards: &boards,
+            size: (cam.image_width, cam.image_height),
+            rms: cam.avg_reprojection_error,
+            worst: &worst,
+        },
+        &fig,
+    )?;
+    written.push(fig);
+    Ok(Calibrated { cam, det, written })
+}

@@ -1,0 +1,132 @@
+//! A compliance run, as `tracker compliance` and a batch run it: the video
+//! tracked, the load cell's log joined, the stiffness per region (and the
+//! model's), written all or nothing.
+
+use super::staged::Staged;
+use crate::calibration::CameraFile;
+use crate::error::{Error, Result};
+use crate::model::ModelParams;
+use crate::rig::Rig;
+use crate::tracking;
+use std::path::{Path, PathBuf};
+
+/// A compliance run's inputs: the video, the load cell's log and its
+/// column names, and the rig and camera it was filmed with.
+pub struct ComplianceInput<'a> {
+    pub video: PathBuf,
+    pub log: PathBuf,
+    /// The log's time and force columns.
+    pub columns: [String; 2],
+    pub rig: &'a Rig,
+    pub rig_path: &'a Path,
+    pub cam: &'a CameraFile,
+    pub cam_path: &'a Path,
+    /// The design, when known: the model's stiffness is joined to it.
+    pub params: Option<crate::params::RunParams>,
+}
+
+impl ComplianceInput<'_> {
+    /// The run's name: its video's file stem (the folder its outputs go
+    /// into, under a results folder's `compliance/` in a batch).
+    pub fn run(&self) -> String {
+        self.video
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "compliance".into())
+    }
+}
+
+/// `tracker compliance` (and a batch's compliance runs): tracks the video,
+/// joins the log, and writes `compliance.{parquet,csv}`,
+/// `compliance_regions.{parquet,csv}`, `compliance.json` and
+/// `compliance.png/.svg` into `dir`, all or nothing. Every input is read
+/// before any work.
+pub fn process_compliance(
+    input: &ComplianceInput,
+    tracking_opts: &tracking::Options,
+    model: Option<&ModelParams>,
+    dir: &Path,
+    progress: &dyn Fn(usize, usize),
+) -> Result<crate::compliance::ComplianceRun> {
+    use crate::compliance::{self, ComplianceRun, ForceLog};
+    let rope = input.rig.rope.ok_or_else(|| {
+        Error::bad_file(
+            input.rig_path,
+            "no [rope] table: tracker compliance needs where the rope is tied to the top plate, its pulley and the plate's centre of mass (README, \"Compliance\")",
+        )
+    })?;
+    let log = ForceLog::load(&input.log, &input.columns[0], &input.columns[1])?;
+    let track = tracking::analyse(
+        &input.video,
+        input.cam,
+        input.cam_path,
+        input.rig,
+        input.rig_path,
+        tracking_opts,
+        progress,
+    )?;
+    if track.rows.is_empty() {
+        return Err(Error::bad_file(&input.video, "no frames"));
+    }
+    let (samples, offset) = compliance::join(&track.rows, &log, &rope, &input.log)?;
+    let mut regions = compliance::run_regions(&samples);
+    let mut model_error = None;
+    let mut curve = Vec::new();
+    if let (Some(p), Some(d)) = (model, &input.params) {
+        let ok = samples.iter().filter(|s| s.ok);
+        let lo = ok
+            .clone()
+            .map(|s| s.alpha_deg)
+            .fold(f64::INFINITY, f64::min);
+        let hi = ok.map(|s| s.alpha_deg).fold(f64::NEG_INFINITY, f64::max);
+        let n = ((hi - lo) / 0.1).ceil().max(1.0) as usize;
+        let angles: Vec<f64> = (0..=n)
+            .map(|k| lo + (hi - lo) * k as f64 / n as f64)
+            .collect();
+        match crate::model::moment_curve(p, d, &angles) {
+            Ok(c) => {
+                curve = c.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
+                for r in &mut regions {
+                    r.predicted_nm_per_deg = compliance::slope_over(&curve, r.from_deg, r.to_deg);
+                }
+            }
+            Err(e) => model_error = Some(e.to_string()),
+        }
+    }
+    let run = input.run();
+    let result = ComplianceRun {
+        run: run.clone(),
+        video: input.video.display().to_string(),
+        log: input.log.display().to_string(),
+        log_offset_s: offset,
+        frames: track.frames,
+        frames_flagged: track.frames_flagged,
+        regions,
+        model: model.copied().filter(|_| input.params.is_some()),
+        model_error,
+        provenance: crate::io::Provenance::new(
+            &[&input.video, &input.log, input.rig_path],
+            Some(input.cam.reference(input.cam_path)),
+        ),
+    };
+    let staged = Staged::new(dir)?;
+    let tmp = staged.path();
+    crate::io::write_table(&mut compliance::table(&samples), tmp, "compliance")?;
+    crate::io::write_table(
+        &mut compliance::regions_table(&result.regions),
+        tmp,
+        "compliance_regions",
+    )?;
+    crate::io::write_json(&tmp.join("compliance.json"), &result)?;
+    crate::report::write_figure(
+        &tmp.join("compliance"),
+        &crate::report::ComplianceFigure {
+            run: &run,
+            samples: &samples,
+            regions: &result.regions,
+            model: &curve,
+        },
+    )?;
+    staged.commit()?;
+    Ok(result)
+}

@@ -1,0 +1,254 @@
+//! One run, as `analyse` runs it for a video and `batch` for each run of a
+//! campaign: track the markers, segment and classify the cycles, join the
+//! model's prediction, and write the run's tables, summary and figure.
+
+use super::staged::Staged;
+use crate::calibration::CameraFile;
+use crate::cycles::{self, Cycles, Series, Thresholds, VoltageLog};
+use crate::error::Result;
+use crate::model::{ModelParams, Preset};
+use crate::params::RunId;
+use crate::protocol::{Protocol, Side};
+use crate::report::{AngleFigure, ModelLevels};
+use crate::rig::Rig;
+use crate::summary::{ModelJoin, RunSummary};
+use crate::tracking::{self, Track};
+use std::path::{Path, PathBuf};
+
+/// Everything a run's analysis depends on besides its video and log.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    pub tracking: tracking::Options,
+    pub protocol: Protocol,
+    /// Where the protocol came from (recorded in the summary's notes).
+    pub protocol_source: String,
+    pub thresholds: Thresholds,
+    pub voltage_columns: [String; 3],
+    pub model: Option<(ModelParams, Preset)>,
+}
+
+impl RunOptions {
+    /// A text that changes whenever an option that changes the outputs does.
+    pub fn fingerprint(&self) -> String {
+        format!(
+            "{:?}|{:?}|{:?}|{:?}|{:?}|{}",
+            self.tracking,
+            self.protocol,
+            self.thresholds,
+            self.voltage_columns,
+            self.model.map(|m| (
+                serde_json::to_string(&m.0).unwrap_or_default(),
+                m.1.as_str()
+            )),
+            env!("CARGO_PKG_VERSION")
+        )
+    }
+}
+
+/// The inputs of one run.
+#[derive(Debug, Clone)]
+pub struct RunInput<'a> {
+    pub run: RunId,
+    pub video: PathBuf,
+    pub voltage: Option<PathBuf>,
+    pub cam: &'a CameraFile,
+    pub cam_path: &'a Path,
+    pub rig: &'a Rig,
+    pub rig_path: &'a Path,
+}
+
+/// A run analysed: its track, its summary, and, when no complete
+/// activation was found, why (the angle series and summary are written all
+/// the same).
+pub struct RunOutcome {
+    pub track: Track,
+    pub summary: RunSummary,
+    pub incomplete: Option<String>,
+}
+
+/// Analyses one run into `dir`: `angles.parquet/.csv`, `track.json`,
+/// `cycles.parquet/.csv`, `summary.json` and `angle.png/.svg`, written
+/// into a staged folder beside it that replaces `dir` whole at the end,
+/// so that a failure leaves no half-written run. Every input (the voltage
+/// log too) is read before any work.
+pub fn process_run(
+    input: &RunInput,
+    opts: &RunOptions,
+    dir: &Path,
+    progress: &dyn Fn(usize, usize),
+) -> Result<RunOutcome> {
+    let log = match &input.voltage {
+        Some(p) => {
+            let c = &opts.voltage_columns;
+            Some(VoltageLog::load(p, [&c[0], &c[1], &c[2]])?)
+        }
+        None => None,
+    };
+    let track = tracking::analyse(
+        &input.video,
+        input.cam,
+        input.cam_path,
+        input.rig,
+        input.rig_path,
+        &opts.tracking,
+        progress,
+    )?;
+    let staged = Staged::new(dir)?;
+    track.write(staged.path())?;
+    let (summary, cycles) = summarise(input, opts, &track, log.as_ref(), staged.path())?;
+    staged.commit()?;
+    let incomplete = cycles.activations.is_empty().then(|| {
+        format!(
+            "{}: no complete activation found ({}); the angle series is written",
+            input.run.name(),
+            cycles.reason
+        )
+    });
+    Ok(RunOutcome {
+        track,
+        summary,
+        incomplete,
+    })
+}
+
+fn summarise(
+    input: &RunInput,
+    opts: &RunOptions,
+    track: &Track,
+    log: Option<&VoltageLog>,
+    dir: &Path,
+) -> Result<(RunSummary, Cycles)> {
+    let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
+    let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
+    let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
+    let mut cyc = cycles::analyse(
+        &Series {
+            t: &t,
+            alpha: &alpha,
+        },
+        &opts.protocol,
+        log,
+        &opts.thresholds,
+        flagged,
+    );
+    let sd: Vec<f64> = track.rows.iter().map(|r| r.alpha_sd_deg).collect();
+    cyc.attach_sd(&t, &sd);
+    let p = &opts.protocol;
+    let mut notes = vec![format!(
+        "protocol: {} s on, {} s off{}, from {}",
+        p.on_s,
+        p.off_s,
+        p.first
+            .map(|s| format!(", {} roll first", s.as_str()))
+            .unwrap_or_default(),
+        opts.protocol_source
+    )];
+    if let Some(v) = &input.voltage {
+        notes.push(format!("voltage log: {}", v.display()));
+    }
+    notes.append(&mut cyc.segmentation.notes);
+    cyc.segmentation.notes = notes;
+    crate::io::write_table(&mut cyc.table(), dir, "cycles")?;
+    // The track's provenance already holds the video, rig and calibration
+    // with their hashes: add the voltage log rather than hash them again.
+    let mut provenance = track.provenance.clone();
+    provenance
+        .inputs
+        .extend(input.voltage.as_deref().map(crate::io::Input::of));
+    let summary = summary(
+        &input.run,
+        &cyc,
+        track.frames,
+        track.frames_flagged,
+        opts.model.as_ref().map(|m| (&m.0, m.1)),
+        provenance,
+    );
+    crate::io::write_json(&dir.join("summary.json"), &summary)?;
+    let title = format!(
+        "{}: {} (margin {:.2}), {} cycles",
+        input.run.name(),
+        cyc.class.as_str(),
+        cyc.margin,
+        cyc.activations.len()
+    );
+    crate::report::write_figure(
+        &dir.join("angle"),
+        &AngleFigure {
+            t: &t,
+            alpha: &alpha,
+            cycles: &cyc,
+            model: summary.model.as_ref().map(|m| ModelLevels {
+                plateau_deg: m.predicted_plateau_deg,
+                held_deg: m.predicted_held_deg,
+            }),
+            title,
+        },
+    )?;
+    Ok((summary, cyc))
+}
+
+/// The run's summary: its cycles per side, and the model's prediction for
+/// its parameters beside them (measured minus predicted on the plateau:
+/// the model is quasi-static).
+pub fn summary(
+    id: &RunId,
+    cycles: &Cycles,
+    frames: usize,
+    flagged: usize,
+    model: Option<(&ModelParams, Preset)>,
+    provenance: crate::io::Provenance,
+) -> RunSummary {
+    let l = cycles.side_stats(Side::Left);
+    let r = cycles.side_stats(Side::Right);
+    let measured_plateau = 0.5 * (l.plateau_deg.abs() + r.plateau_deg.abs());
+    let measured_held = 0.5 * (-l.held_deg + r.held_deg);
+    let params = &id.params;
+    let model = model.map(|(mp, preset)| match crate::model::predict(mp, params) {
+        Ok(p) => ModelJoin {
+            preset: preset.as_str().into(),
+            predicted_plateau_deg: p.peak_magnitude(),
+            predicted_held_deg: p.held_magnitude(),
+            predicted_class: p.class.as_str().into(),
+            plateau_diff_deg: measured_plateau - p.peak_magnitude(),
+            held_diff_deg: measured_held - p.held_magnitude(),
+            error: None,
+            parameters: *mp,
+        },
+        Err(e) => ModelJoin {
+            preset: preset.as_str().into(),
+            predicted_plateau_deg: f64::NAN,
+            predicted_held_deg: f64::NAN,
+            predicted_class: "none".into(),
+            plateau_diff_deg: f64::NAN,
+            held_diff_deg: f64::NAN,
+            error: Some(e.to_string()),
+            parameters: *mp,
+        },
+    });
+    RunSummary {
+        run: id.name(),
+        trial: id.trial,
+        a_mm: params.a_mm,
+        c_mm: params.c_mm,
+        t_mm: params.t_mm,
+        class: cycles.class,
+        margin: cycles.margin,
+        reason: cycles.reason.clone(),
+        cycles: cycles.activations.len(),
+        frames,
+        frames_flagged: flagged,
+        peak_left_deg: l.peak_deg,
+        plateau_left_deg: l.plateau_deg,
+        plateau_left_sd_deg: l.plateau_sd_deg,
+        plateau_left_meas_sd_deg: l.plateau_meas_sd_deg,
+        held_left_deg: l.held_deg,
+        peak_right_deg: r.peak_deg,
+        plateau_right_deg: r.plateau_deg,
+        plateau_right_sd_deg: r.plateau_sd_deg,
+        plateau_right_meas_sd_deg: r.plateau_meas_sd_deg,
+        held_right_deg: r.held_deg,
+        segmentation: cycles.segmentation.clone(),
+        model,
+        provenance,
+    }
+}

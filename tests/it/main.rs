@@ -1,0 +1,22 @@
+//! The integration tests, one binary (one link of polars and OpenCV): a
+//! module per area, and `support` for what they share.
+
+mod support;
+
+mod bad_input;
+mod batch_truth;
+mod boards;
+mod calibration_truth;
+mod compliance_truth;
+mod cycles_truth;
+mod decode;
+mod inspect;
+mod layers;
+mod live;
+mod model_checkpoints;
+mod model_cli;
+mod outputs_doc;
+mod overlay;
+mod synth_truth;
+mod tracking_truth;
+mod uncertainty_truth;
