@@ -125,11 +125,10 @@ fn analyse_command(exe: &Path, video: &Path, calib: &Path, rig: &Path) -> Result
     let _ = std::fs::remove_dir_all(&out);
     // Exit 3 is a run whose class is unclear: analysed all the same.
     if !matches!(status.code(), Some(0) | Some(3)) {
-        return Err(Error::BadValue(format!(
-            "{} analyse {}: {status}",
-            exe.display(),
-            video.display()
-        )));
+        return Err(Error::Command {
+            command: format!("{} analyse {}", exe.display(), video.display()),
+            status: status.to_string(),
+        });
     }
     Ok(secs)
 }

@@ -16,9 +16,27 @@ pub enum Error {
     /// A configuration or data file has a wrong, missing or impossible value.
     #[error("{}: {msg}", path.display())]
     BadFile { path: PathBuf, msg: String },
-    /// A value given on the command line (or in a name) does not parse.
-    #[error("{0}")]
-    BadValue(String),
+    /// A value (a setting, a name, a number) that does not parse or is out
+    /// of range: what it is, and why it is refused.
+    #[error("{what}: {why}")]
+    Invalid { what: String, why: String },
+    /// The model could not be fitted to a campaign.
+    #[error("model fit: {0}")]
+    Fit(String),
+    /// A run in which no complete activation was found; its angle series
+    /// and summary are written all the same.
+    #[error("{run}: no complete activation found ({reason}); the angle series is written")]
+    Incomplete { run: String, reason: String },
+    /// A figure could not be drawn.
+    #[error("drawing a figure: {0}")]
+    Draw(String),
+    /// A program the tracker ran failed.
+    #[error("{command}: {status}")]
+    Command { command: String, status: String },
+    /// Something that cannot happen did: a decoder's picture or frame not
+    /// as the tracker made it, a figure's font missing.
+    #[error("internal error: {0}")]
+    Internal(String),
     /// OpenCV reported an error.
     #[error("{context}: {source}")]
     OpenCv {
@@ -62,6 +80,13 @@ impl Error {
         Error::BadFile {
             path: path.into(),
             msg: msg.into(),
+        }
+    }
+
+    pub(crate) fn invalid(what: impl Into<String>, why: impl Into<String>) -> Self {
+        Error::Invalid {
+            what: what.into(),
+            why: why.into(),
         }
     }
 

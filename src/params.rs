@@ -20,7 +20,12 @@ const FORM: &str = "expected the form a<a_mm>c<c_mm>t<t_B in 1/100 mm>, e.g. a15
 impl RunParams {
     /// Parses a run name such as `a15c18t135`.
     pub fn parse(name: &str) -> Result<Self> {
-        let bad = || Error::BadValue(format!("run parameters '{name}' do not parse: {FORM}"));
+        let bad = || {
+            Error::invalid(
+                format!("run parameters '{name}'"),
+                format!("do not parse: {FORM}"),
+            )
+        };
         let rest = name.strip_prefix('a').ok_or_else(bad)?;
         let (a, rest) = rest.split_once('c').ok_or_else(bad)?;
         let (c, t) = rest.split_once('t').ok_or_else(bad)?;
@@ -32,9 +37,10 @@ impl RunParams {
         };
         let (a, c, t) = (num(a)?, num(c)?, num(t)?);
         if a == 0 || c == 0 || t == 0 {
-            return Err(Error::BadValue(format!(
-                "run parameters '{name}': a, c and t_B must be positive; {FORM}"
-            )));
+            return Err(Error::invalid(
+                format!("run parameters '{name}'"),
+                format!("a, c and t_B must be positive; {FORM}"),
+            ));
         }
         Ok(RunParams {
             a_mm: a as f64,
@@ -88,12 +94,16 @@ impl RunId {
         let (design, trial) = match name.rsplit_once('_').or_else(|| name.rsplit_once("-r")) {
             Some((d, k)) if !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()) => {
                 let trial: u32 = k.parse().map_err(|_| {
-                    Error::BadValue(format!("run '{name}': trial '{k}' is not a number"))
+                    Error::invalid(
+                        format!("run '{name}'"),
+                        format!("trial '{k}' is not a number"),
+                    )
                 })?;
                 if trial == 0 {
-                    return Err(Error::BadValue(format!(
-                        "run '{name}': trials are numbered from 1"
-                    )));
+                    return Err(Error::invalid(
+                        format!("run '{name}'"),
+                        "trials are numbered from 1",
+                    ));
                 }
                 (d, trial)
             }

@@ -126,16 +126,17 @@ impl Protocol {
     pub fn validate(&self, what: &str) -> Result<()> {
         for (name, v) in [("on_s", self.on_s), ("off_s", self.off_s)] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::BadValue(format!(
-                    "{what}: {name} must be a positive number of seconds, not {v}"
-                )));
+                return Err(Error::invalid(
+                    what,
+                    format!("{name} must be a positive number of seconds, not {v}"),
+                ));
             }
         }
         if !(self.volts.is_finite() && self.volts > 0.0) {
-            return Err(Error::BadValue(format!(
-                "{what}: the voltage must be positive, not {}",
-                self.volts
-            )));
+            return Err(Error::invalid(
+                what,
+                format!("the voltage must be positive, not {}", self.volts),
+            ));
         }
         Ok(())
     }
@@ -143,7 +144,7 @@ impl Protocol {
     /// Reads a protocol file: `on_s`, `off_s`, optional `first` ("left" or
     /// "right") and `voltage_v`.
     pub fn load(path: &Path) -> Result<Protocol> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_input_text(path)?;
         let f: ProtocolFile = toml::from_str(&text)
             .map_err(|e| Error::bad_file(path, format!("not a protocol file: {e}")))?;
         let first = match f.first.as_deref() {

@@ -180,7 +180,7 @@ impl Rig {
                 "no such rig file (README, \"The rig file\", says what it holds; `tracker synth` writes the synthetic rig's)",
             ));
         }
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_input_text(path)?;
         Self::parse(&text, path)
     }
 
@@ -257,38 +257,19 @@ impl Rig {
                 "key 'board.role': expected at most one board with role = \"reference\"".into(),
             );
         }
-        if let Some(m) = &self.markers {
-            if m.beam_length_mm.is_nan() || m.beam_length_mm <= 0.0 {
-                return Err("markers.beam_length_mm: expected a positive length in mm".into());
-            }
-            for (name, p) in [("base", &m.base), ("top", &m.top)] {
-                if p.dot_diameter_mm.is_nan() || p.dot_diameter_mm <= 0.0 {
-                    return Err(format!(
-                        "markers.{name}.dot_diameter_mm: expected a positive length in mm"
-                    ));
-                }
-                if p.line_width_mm.is_nan() || p.line_width_mm <= 0.0 {
-                    return Err(format!(
-                        "markers.{name}.line_width_mm: expected a positive length in mm"
-                    ));
-                }
-                let len = ((p.line[1][0] - p.line[0][0]).powi(2)
-                    + (p.line[1][1] - p.line[0][1]).powi(2))
-                .sqrt();
-                if len <= 2.0 * p.line_width_mm {
-                    return Err(format!(
-                        "markers.{name}.line: expected a line longer than twice its width (length {len:.2} mm)"
-                    ));
-                }
-                let sep = ((p.dots[1][0] - p.dots[0][0]).powi(2)
-                    + (p.dots[1][1] - p.dots[0][1]).powi(2))
-                .sqrt();
-                if sep <= p.dot_diameter_mm {
-                    return Err(format!("markers.{name}.dots: the two dots overlap"));
-                }
-            }
+        match &self.markers {
+            Some(m) => m.validate(),
+            None => Ok(()),
         }
-        Ok(())
+    }
+
+    /// A rig of these boards alone (no plate markers, no rope).
+    pub fn boards_only(boards: Vec<Board>) -> Rig {
+        Rig {
+            boards,
+            markers: None,
+            rope: None,
+        }
     }
 
     /// The reference board, if the rig has one.
@@ -304,6 +285,44 @@ impl Rig {
                 "this rig file has no [markers] tables; tracking needs them",
             )
         })
+    }
+}
+
+impl Markers {
+    /// Checks the markers' sizes: positive, lines longer than wide, dots
+    /// apart.
+    fn validate(&self) -> std::result::Result<(), String> {
+        let m = self;
+        if m.beam_length_mm.is_nan() || m.beam_length_mm <= 0.0 {
+            return Err("markers.beam_length_mm: expected a positive length in mm".into());
+        }
+        for (name, p) in [("base", &m.base), ("top", &m.top)] {
+            if p.dot_diameter_mm.is_nan() || p.dot_diameter_mm <= 0.0 {
+                return Err(format!(
+                    "markers.{name}.dot_diameter_mm: expected a positive length in mm"
+                ));
+            }
+            if p.line_width_mm.is_nan() || p.line_width_mm <= 0.0 {
+                return Err(format!(
+                    "markers.{name}.line_width_mm: expected a positive length in mm"
+                ));
+            }
+            let len = ((p.line[1][0] - p.line[0][0]).powi(2)
+                + (p.line[1][1] - p.line[0][1]).powi(2))
+            .sqrt();
+            if len <= 2.0 * p.line_width_mm {
+                return Err(format!(
+                    "markers.{name}.line: expected a line longer than twice its width (length {len:.2} mm)"
+                ));
+            }
+            let sep = ((p.dots[1][0] - p.dots[0][0]).powi(2)
+                + (p.dots[1][1] - p.dots[0][1]).powi(2))
+            .sqrt();
+            if sep <= p.dot_diameter_mm {
+                return Err(format!("markers.{name}.dots: the two dots overlap"));
+            }
+        }
+        Ok(())
     }
 }
 

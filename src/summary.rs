@@ -426,39 +426,43 @@ pub fn campaign_text(rows: &[RunSummary]) -> String {
     s
 }
 
-/// Per design, over its trials: how many, their classes, and the mean and
-/// standard deviation (null under two trials) of the plateaus and held
-/// angles per side (`campaign_designs.*`).
-pub fn designs_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
-    use polars::prelude::*;
+/// The runs grouped by design (their trials), in the order first seen.
+fn by_design(rows: &[RunSummary]) -> Vec<(String, Vec<&RunSummary>)> {
     let mut designs: Vec<(String, Vec<&RunSummary>)> = Vec::new();
     for r in rows {
-        let name = crate::params::RunParams {
-            a_mm: r.a_mm,
-            c_mm: r.c_mm,
-            t_mm: r.t_mm,
-        }
-        .name();
+        let name = r.params().name();
         match designs.iter_mut().find(|d| d.0 == name) {
             Some(d) => d.1.push(r),
             None => designs.push((name, vec![r])),
         }
     }
+    designs
+}
+
+/// The mean (or, with `sd`, the standard deviation) of a field over a
+/// design's trials, its NaNs left out: none without a value, and no sd
+/// under two.
+fn mean_or_sd(rs: &[&RunSummary], f: fn(&RunSummary) -> f64, sd: bool) -> Option<f64> {
+    let v: Vec<f64> = rs.iter().map(|r| f(r)).filter(|x| x.is_finite()).collect();
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    match (sd, v.len()) {
+        (_, 0) | (true, 1) => None,
+        (false, _) => Some(mean),
+        (true, _) => Some((v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()),
+    }
+}
+
+/// Per design, over its trials: how many, their classes, and the mean and
+/// standard deviation (null under two trials) of the plateaus and held
+/// angles per side (`campaign_designs.*`).
+pub fn designs_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
+    use polars::prelude::*;
+    let designs = by_design(rows);
     let stat = |f: fn(&RunSummary) -> f64, sd: bool| -> Vec<Option<f64>> {
         designs
             .iter()
-            .map(|(_, rs)| {
-                let v: Vec<f64> = rs.iter().map(|r| f(r)).filter(|x| x.is_finite()).collect();
-                let n = v.len() as f64;
-                let mean = v.iter().sum::<f64>() / n;
-                match (sd, v.len()) {
-                    (_, 0) | (true, 1) => None,
-                    (false, _) => Some(mean),
-                    (true, _) => {
-                        Some((v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
-                    }
-                }
-            })
+            .map(|(_, rs)| mean_or_sd(rs, f, sd))
             .collect()
     };
     let mut cols: Vec<Column> = vec![

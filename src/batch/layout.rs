@@ -119,7 +119,7 @@ struct RunEntry {
 /// relative to the file).
 pub fn layout(path: &Path) -> Result<Layout> {
     if path.is_file() {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_input_text(path)?;
         let f: CampaignFile = toml::from_str(&text)
             .map_err(|e| Error::bad_file(path, format!("not a campaign file: {e}")))?;
         let base = path.parent().unwrap_or(Path::new("."));

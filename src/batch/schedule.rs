@@ -29,9 +29,10 @@ impl std::str::FromStr for Shard {
             .and_then(|(i, n)| Some((i.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
         match parsed {
             Some((index, count)) if count > 0 && index < count => Ok(Shard { index, count }),
-            _ => Err(Error::BadValue(format!(
-                "shard '{s}': expected I/N with 0 <= I < N, e.g. 0/4"
-            ))),
+            _ => Err(Error::invalid(
+                format!("shard '{s}'"),
+                "expected I/N with 0 <= I < N, e.g. 0/4",
+            )),
         }
     }
 }
@@ -110,9 +111,7 @@ pub fn run_campaign(
                         rig_path,
                     };
                     let done = process_run(&input, &opts.run, &dir, &|f, n| progress(&name, f, n))?;
-                    if let Some(why) = done.incomplete {
-                        return Err(Error::BadValue(why));
-                    }
+                    done.complete()?;
                     crate::io::write_json(&mpath, &m)?;
                     Ok(Some(done.track.frames))
                 })();

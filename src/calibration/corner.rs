@@ -79,43 +79,7 @@ pub(crate) fn fit_corner(
     // The weights follow the estimate: three passes, each a damped
     // Gauss-Newton fit with the disc held where the last pass left it.
     for _ in 0..3 {
-        let centre = Vector2::new(q[0], q[1]);
-        let mut lambda = 1e-3;
-        let mut cost = cost_of(&pixels, &q, centre, radius);
-        for _ in 0..30 {
-            let (mut jtj, mut jtr) = (SMatrix::<f64, 7, 7>::zeros(), Params::zeros());
-            for (x, i) in &pixels {
-                let w = weight_at(x, centre, radius);
-                if w == 0.0 {
-                    continue;
-                }
-                let (m, j) = model(x, &q);
-                jtj += w * j * j.transpose();
-                jtr += w * (i - m) * j;
-            }
-            let mut damped = jtj;
-            for k in 0..7 {
-                damped[(k, k)] *= 1.0 + lambda;
-            }
-            let Some(step) = damped.cholesky().map(|c| c.solve(&jtr)) else {
-                return Err(FitFailure::NoCorner);
-            };
-            let trial = q + step;
-            let trial_cost = cost_of(&pixels, &trial, centre, radius);
-            if trial_cost < cost {
-                q = trial;
-                cost = trial_cost;
-                lambda = (lambda * 0.3).max(1e-9);
-                if step[0].hypot(step[1]) < 1e-6 {
-                    break;
-                }
-            } else {
-                lambda *= 10.0;
-                if lambda > 1e6 {
-                    break;
-                }
-            }
-        }
+        q = gauss_newton(&pixels, q, radius)?;
     }
     let p = Vector2::new(q[0], q[1]);
     let contrast = q[5].abs();
@@ -123,6 +87,53 @@ pub(crate) fn fit_corner(
         return Err(FitFailure::NoCorner);
     }
     Ok(p)
+}
+
+/// One pass of damped Gauss-Newton from `q`, the weights' disc held at
+/// its centre: at most 30 steps, each kept only when it lowers the cost.
+fn gauss_newton(
+    pixels: &[(Vector2<f64>, f64)],
+    mut q: Params,
+    radius: f64,
+) -> Result<Params, FitFailure> {
+    let centre = Vector2::new(q[0], q[1]);
+    let mut lambda = 1e-3;
+    let mut cost = cost_of(pixels, &q, centre, radius);
+    for _ in 0..30 {
+        let (mut jtj, mut jtr) = (SMatrix::<f64, 7, 7>::zeros(), Params::zeros());
+        for (x, i) in pixels {
+            let w = weight_at(x, centre, radius);
+            if w == 0.0 {
+                continue;
+            }
+            let (m, j) = model(x, &q);
+            jtj += w * j * j.transpose();
+            jtr += w * (i - m) * j;
+        }
+        let mut damped = jtj;
+        for k in 0..7 {
+            damped[(k, k)] *= 1.0 + lambda;
+        }
+        let Some(step) = damped.cholesky().map(|c| c.solve(&jtr)) else {
+            return Err(FitFailure::NoCorner);
+        };
+        let trial = q + step;
+        let trial_cost = cost_of(pixels, &trial, centre, radius);
+        if trial_cost < cost {
+            q = trial;
+            cost = trial_cost;
+            lambda = (lambda * 0.3).max(1e-9);
+            if step[0].hypot(step[1]) < 1e-6 {
+                break;
+            }
+        } else {
+            lambda *= 10.0;
+            if lambda > 1e6 {
+                break;
+            }
+        }
+    }
+    Ok(q)
 }
 
 /// A smooth disc: Gaussian weights cut at `radius`.

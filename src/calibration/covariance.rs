@@ -12,22 +12,11 @@ use opencv::calib3d;
 use opencv::core::{Mat, Vector};
 use opencv::prelude::*;
 
-/// The covariance of the fitted intrinsics, correlations included: the
-/// fit's Jacobian (OpenCV's projectPoints) with every view's pose
-/// eliminated (Schur complement), scaled by the residual variance. The
-/// standard deviations alone overstate what the intrinsics' uncertainty does
-/// at the robot several times over, because errors in fx, fy and k1, k2
-/// largely cancel. `None` when the information matrix is singular.
-pub(super) fn intrinsic_covariance(
-    sel: &[&View],
-    rvecs: &Vector<Mat>,
-    tvecs: &Vector<Mat>,
-    intr: &Intrinsics,
-    flags: i32,
-    rms: f64,
-) -> Result<Option<Slots>> {
+/// The fitted directions of the intrinsics in slot space (fx, fy, cx, cy,
+/// k1, k2, p1, p2, k3, k4, k5, k6), as the calibration's flags free them:
+/// one focal length when the aspect ratio is fixed.
+fn fitted_directions(intr: &Intrinsics, flags: i32) -> Vec<SVector<f64, 12>> {
     use calib3d::*;
-    // The fitted directions in slot space.
     let unit = |i: usize| SVector::<f64, 12>::from_fn(|r, _| f64::from(u8::from(r == i)));
     let free = |flag: i32| flags & flag == 0;
     let mut basis = Vec::new();
@@ -50,6 +39,61 @@ pub(super) fn intrinsic_covariance(
     if !free(CALIB_RATIONAL_MODEL) {
         basis.extend([unit(9), unit(10), unit(11)]);
     }
+    basis
+}
+
+/// One view's Jacobian of its projected corners: against the fitted
+/// intrinsic directions (`a`) and against its own pose (`b`, 6 columns).
+fn view_jacobian(
+    v: &View,
+    (rvec, tvec): (&Mat, &Mat),
+    (k, d): (&Mat, &Mat),
+    basis: &[SVector<f64, 12>],
+) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+    let n = basis.len();
+    let (mut img, mut jac) = (Mat::default(), Mat::default());
+    calib3d::project_points(&v.object, rvec, tvec, k, d, &mut img, &mut jac, 0.0)
+        .map_err(Error::cv("the calibration's Jacobian"))?;
+    let rows = jac.rows() as usize;
+    let at = |r: usize, c: usize| -> Result<f64> {
+        Ok(*jac
+            .at_2d::<f64>(r as i32, c as i32)
+            .map_err(Error::cv("the calibration's Jacobian"))?)
+    };
+    let (mut a, mut b) = (
+        DMatrix::<f64>::zeros(rows, n),
+        DMatrix::<f64>::zeros(rows, 6),
+    );
+    for r in 0..rows {
+        for c in 0..6 {
+            b[(r, c)] = at(r, c)?;
+        }
+        let mut slots = SVector::<f64, 12>::zeros();
+        for (s, o) in slots.iter_mut().enumerate().take(jac.cols() as usize - 6) {
+            *o = at(r, 6 + s)?;
+        }
+        for (j, e) in basis.iter().enumerate() {
+            a[(r, j)] = slots.dot(e);
+        }
+    }
+    Ok((a, b))
+}
+
+/// The covariance of the fitted intrinsics, correlations included: the
+/// fit's Jacobian (OpenCV's projectPoints) with every view's pose
+/// eliminated (Schur complement), scaled by the residual variance. The
+/// standard deviations alone overstate what the intrinsics' uncertainty does
+/// at the robot several times over, because errors in fx, fy and k1, k2
+/// largely cancel. `None` when the information matrix is singular.
+pub(super) fn intrinsic_covariance(
+    sel: &[&View],
+    rvecs: &Vector<Mat>,
+    tvecs: &Vector<Mat>,
+    intr: &Intrinsics,
+    flags: i32,
+    rms: f64,
+) -> Result<Option<Slots>> {
+    let basis = fitted_directions(intr, flags);
     let n = basis.len();
     let (k, d) = cv_intrinsics(intr)?;
     let mut info = DMatrix::<f64>::zeros(n, n);
@@ -59,31 +103,8 @@ pub(super) fn intrinsic_covariance(
             rvecs.get(i).map_err(Error::cv("a view's pose"))?,
             tvecs.get(i).map_err(Error::cv("a view's pose"))?,
         );
-        let (mut img, mut jac) = (Mat::default(), Mat::default());
-        project_points(&v.object, &rvec, &tvec, &k, &d, &mut img, &mut jac, 0.0)
-            .map_err(Error::cv("the calibration's Jacobian"))?;
-        let rows = jac.rows() as usize;
-        let at = |r: usize, c: usize| -> Result<f64> {
-            Ok(*jac
-                .at_2d::<f64>(r as i32, c as i32)
-                .map_err(Error::cv("the calibration's Jacobian"))?)
-        };
-        let (mut a, mut b) = (
-            DMatrix::<f64>::zeros(rows, n),
-            DMatrix::<f64>::zeros(rows, 6),
-        );
-        for r in 0..rows {
-            for c in 0..6 {
-                b[(r, c)] = at(r, c)?;
-            }
-            let mut slots = SVector::<f64, 12>::zeros();
-            for (s, o) in slots.iter_mut().enumerate().take(jac.cols() as usize - 6) {
-                *o = at(r, 6 + s)?;
-            }
-            for (j, e) in basis.iter().enumerate() {
-                a[(r, j)] = slots.dot(e);
-            }
-        }
+        let (a, b) = view_jacobian(v, (&rvec, &tvec), (&k, &d), &basis)?;
+        let rows = a.nrows();
         let Some(pose_inv) = (b.transpose() * &b).try_inverse() else {
             return Ok(None);
         };

@@ -223,7 +223,7 @@ impl CameraFile {
     }
 
     fn load_json(path: &Path) -> Result<CameraFile> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = io::read_input_text(path)?;
         serde_json::from_str(&text)
             .map_err(|e| Error::bad_file(path, format!("not a tracker camera file: {e}")))
     }
@@ -301,60 +301,12 @@ impl CameraFile {
     }
 
     fn load_yaml(path: &Path) -> Result<CameraFile> {
-        let name = path.to_string_lossy();
         let bad = |m: &str| Error::bad_file(path, m.to_string());
-        // FileStorage keeps one of a repeated key silently: refuse them.
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let mut keys = std::collections::BTreeSet::new();
-        for line in text.lines() {
-            let Some((key, _)) = line.split_once(':') else {
-                continue;
-            };
-            let top = !line.starts_with([' ', '\t', '-', '%', '#']);
-            if top && !key.is_empty() && !keys.insert(key.trim().to_string()) {
-                return Err(bad(&format!("key '{}' appears twice", key.trim())));
-            }
-        }
-        let fs = FileStorage::new_def(&*name, FileStorage_Mode::READ as i32)
-            .map_err(|_| bad("not an OpenCV FileStorage (YAML/XML) file"))?;
-        if !fs.is_opened().unwrap_or(false) {
-            return Err(bad("not an OpenCV FileStorage (YAML/XML) file"));
-        }
-        let mat = |key: &str| -> Result<Vec<f64>> {
-            let node = fs
-                .get(key)
-                .map_err(|_| bad(&format!("missing key '{key}'")))?;
-            if node.empty().unwrap_or(true) {
-                return Err(bad(&format!("missing key '{key}'")));
-            }
-            let m = node
-                .mat()
-                .map_err(|_| bad(&format!("key '{key}' is not a matrix")))?;
-            super::views::mat_to_vec(&m)
-        };
-        let int = |key: &str| -> Result<u32> {
-            let node = fs
-                .get(key)
-                .map_err(|_| bad(&format!("missing key '{key}'")))?;
-            if node.empty().unwrap_or(true) {
-                return Err(bad(&format!("missing key '{key}'")));
-            }
-            Ok(node
-                .to_i32()
-                .map_err(|_| bad(&format!("key '{key}' is not an integer")))? as u32)
-        };
-        let real = |key: &str| -> Option<f64> {
-            fs.get(key)
-                .ok()
-                .filter(|n| !n.empty().unwrap_or(true))
-                .and_then(|n| n.to_f64().ok())
-        };
-        let text = |key: &str| -> Option<String> {
-            fs.get(key)
-                .ok()
-                .filter(|n| !n.empty().unwrap_or(true))
-                .and_then(|n| n.to_string().ok())
-        };
+        let text = io::read_input_text(path)?;
+        refuse_repeated_keys(&text, path)?;
+        let st = Storage::parse(&text, path)?;
+        let (mat, int) = (|k: &str| st.mat(k), |k: &str| st.int(k));
+        let (real, text) = (|k: &str| st.real(k), |k: &str| st.text(k));
         let k = mat("camera_matrix")?;
         let d = mat("distortion_coefficients")?;
         if k.len() != 9 {
@@ -398,5 +350,78 @@ impl CameraFile {
             warnings: Vec::new(),
             distinct_poses: 0,
         })
+    }
+}
+
+/// FileStorage keeps one of a repeated key silently: refuse them.
+fn refuse_repeated_keys(text: &str, path: &Path) -> Result<()> {
+    let mut keys = std::collections::BTreeSet::new();
+    for line in text.lines() {
+        let Some((key, _)) = line.split_once(':') else {
+            continue;
+        };
+        let top = !line.starts_with([' ', '\t', '-', '%', '#']);
+        if top && !key.is_empty() && !keys.insert(key.trim().to_string()) {
+            return Err(Error::bad_file(
+                path,
+                format!("key '{}' appears twice", key.trim()),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// An OpenCV FileStorage open for reading, its values by key; a missing or
+/// mistyped key is named with the file.
+struct Storage<'a> {
+    fs: FileStorage,
+    path: &'a Path,
+}
+
+impl<'a> Storage<'a> {
+    /// The storage of `text`, the contents of `path` (read once, by the
+    /// caller).
+    fn parse(text: &str, path: &'a Path) -> Result<Storage<'a>> {
+        let not = || Error::bad_file(path, "not an OpenCV FileStorage (YAML/XML) file");
+        let mode = FileStorage_Mode::READ as i32 | FileStorage_Mode::MEMORY as i32;
+        let fs = FileStorage::new_def(text, mode).map_err(|_| not())?;
+        if !fs.is_opened().unwrap_or(false) {
+            return Err(not());
+        }
+        Ok(Storage { fs, path })
+    }
+
+    fn bad(&self, m: String) -> Error {
+        Error::bad_file(self.path, m)
+    }
+
+    fn node(&self, key: &str) -> Result<opencv::core::FileNode> {
+        match self.fs.get(key) {
+            Ok(n) if !n.empty().unwrap_or(true) => Ok(n),
+            _ => Err(self.bad(format!("missing key '{key}'"))),
+        }
+    }
+
+    fn mat(&self, key: &str) -> Result<Vec<f64>> {
+        let m = self
+            .node(key)?
+            .mat()
+            .map_err(|_| self.bad(format!("key '{key}' is not a matrix")))?;
+        super::views::mat_to_vec(&m)
+    }
+
+    fn int(&self, key: &str) -> Result<u32> {
+        Ok(self
+            .node(key)?
+            .to_i32()
+            .map_err(|_| self.bad(format!("key '{key}' is not an integer")))? as u32)
+    }
+
+    fn real(&self, key: &str) -> Option<f64> {
+        self.node(key).ok().and_then(|n| n.to_f64().ok())
+    }
+
+    fn text(&self, key: &str) -> Option<String> {
+        self.node(key).ok().and_then(|n| n.to_string().ok())
     }
 }

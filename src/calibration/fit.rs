@@ -50,9 +50,10 @@ impl std::str::FromStr for LensModel {
             "full" => LensModel::Full,
             "rational" => LensModel::Rational,
             _ => {
-                return Err(Error::BadValue(format!(
-                    "lens model '{s}': expected auto, minimal, reduced, no-k3, full or rational"
-                )))
+                return Err(Error::invalid(
+                    format!("lens model '{s}'"),
+                    "expected auto, minimal, reduced, no-k3, full or rational",
+                ))
             }
         })
     }
@@ -230,11 +231,13 @@ fn choose_model(opts: &Options, poses: usize, warnings: &mut Vec<String>) -> Res
         _ => 2,
     };
     if poses < need {
-        return Err(Error::BadValue(format!(
-            "too few views for the {} lens model: {poses} distinct board pose(s); need at least {need} \
-             (or use --model minimal)",
-            model.as_str()
-        )));
+        return Err(Error::invalid(
+            format!("the {} lens model", model.as_str()),
+            format!(
+                "too few views: {poses} distinct board pose(s); need at least {need} \
+                 (or the minimal lens model)"
+            ),
+        ));
     }
     Ok(model)
 }
@@ -427,6 +430,43 @@ fn intrinsics_from(k: &Mat, d: &Mat, size: Size) -> Result<Intrinsics> {
     })
 }
 
+/// The fit with the intrinsics held: each view's pose and RMS under them.
+fn fixed_fit(sel: &[&View], intr: &Intrinsics) -> Result<Fit> {
+    let mut per_view = Vec::new();
+    let (mut ss, mut n) = (0.0, 0usize);
+    for v in sel {
+        let (_, rms) = pose_and_rms(intr, &v.object, &v.image)?;
+        ss += rms * rms * v.image.len() as f64;
+        n += v.image.len();
+        per_view.push(rms);
+    }
+    Ok(Fit {
+        intr: *intr,
+        rms: (ss / n.max(1) as f64).sqrt(),
+        per_view,
+        std: None,
+        cov: None,
+    })
+}
+
+/// The intrinsics' standard deviations as OpenCV reports them (12), the
+/// two focal lengths' made one when a single focal length was fitted.
+fn intrinsic_sd(sd_in: &Mat, flags: i32, intr: &Intrinsics) -> Result<[f64; 12]> {
+    let sd = mat_to_vec(sd_in)?;
+    let mut std = [0.0; 12];
+    for (o, v) in std.iter_mut().zip(&sd) {
+        *o = *v;
+    }
+    if flags & calib3d::CALIB_FIX_ASPECT_RATIO != 0 {
+        // One focal length fitted: OpenCV reports its deviation on one of
+        // the two.
+        let f = std[0].max(std[1]);
+        std[0] = f;
+        std[1] = f * (intr.fy / intr.fx);
+    }
+    Ok(std)
+}
+
 fn run_fit(
     views: &[View],
     used: &[bool],
@@ -441,21 +481,7 @@ fn run_fit(
         .map(|(v, _)| v)
         .collect();
     if let Some(intr) = fixed {
-        let mut per_view = Vec::new();
-        let (mut ss, mut n) = (0.0, 0usize);
-        for v in &sel {
-            let (_, rms) = pose_and_rms(intr, &v.object, &v.image)?;
-            ss += rms * rms * v.image.len() as f64;
-            n += v.image.len();
-            per_view.push(rms);
-        }
-        return Ok(Fit {
-            intr: *intr,
-            rms: (ss / n.max(1) as f64).sqrt(),
-            per_view,
-            std: None,
-            cov: None,
-        });
+        return fixed_fit(&sel, intr);
     }
     let obj: Vector<Vector<Point3f>> = sel.iter().map(|v| v.object.clone()).collect();
     let img: Vector<Vector<Point2f>> = sel.iter().map(|v| v.image.clone()).collect();
@@ -494,19 +520,8 @@ fn run_fit(
         criteria,
     )
     .map_err(Error::cv("calibrating the camera"))?;
-    let sd = mat_to_vec(&sd_in)?;
-    let mut std = [0.0; 12];
-    for (o, v) in std.iter_mut().zip(&sd) {
-        *o = *v;
-    }
     let intr = intrinsics_from(&k, &d, size)?;
-    if flags & calib3d::CALIB_FIX_ASPECT_RATIO != 0 {
-        // One focal length fitted: OpenCV reports its deviation on one of
-        // the two.
-        let f = std[0].max(std[1]);
-        std[0] = f;
-        std[1] = f * (intr.fy / intr.fx);
-    }
+    let std = intrinsic_sd(&sd_in, flags, &intr)?;
     let cov = intrinsic_covariance(&sel, &rvecs, &tvecs, &intr, flags, rms)?;
     Ok(Fit {
         intr,

@@ -44,6 +44,43 @@ pub struct Detections {
     pub left_out: Vec<String>,
 }
 
+/// A square grid's corner order is ambiguous by 90 degrees. That does not
+/// matter to the lens fit (each view has its own pose), but the reference
+/// board fixes the motion plane's axes: a square reference grid is refused.
+fn refuse_square_reference(rig: &Rig) -> Result<()> {
+    if let Some(b) = rig.boards.iter().find(|b| {
+        b.inner_corners[0] == b.inner_corners[1] && b.role == crate::rig::BoardRole::Reference
+    }) {
+        return Err(Error::invalid(
+            format!("the reference board '{}'", b.name),
+            format!(
+                "it has a square grid ({} x {} inner corners): its corner order, and so the \
+                 motion plane's axes, is ambiguous by 90 degrees; use a reference board with different \
+                 numbers of columns and rows (square grids are fine for calibration boards)",
+                b.inner_corners[0], b.inner_corners[1]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// No board of the rig in any of the `n` frames of `input`: the error names
+/// the boards' grids.
+fn no_board(input: &Path, rig: &Rig, n: usize) -> Error {
+    let grids: Vec<String> = rig
+        .boards
+        .iter()
+        .map(|b| format!("{} ({}x{})", b.name, b.inner_corners[0], b.inner_corners[1]))
+        .collect();
+    Error::bad_file(
+        input,
+        format!(
+            "no board of the rig file ({}) was found in any of its {n} frames",
+            grids.join(", ")
+        ),
+    )
+}
+
 /// Finds the boards of `rig` in every frame of `input`: a folder of stills,
 /// or a video of which every `every`-th frame is used. `progress` is told
 /// each frame done.
@@ -54,19 +91,7 @@ pub fn detect(
     refine: &Refine,
     progress: &dyn Fn(u64, u64),
 ) -> Result<Detections> {
-    // A square grid's corner order is ambiguous by 90 degrees. That does
-    // not matter to the lens fit (each view has its own pose), but the
-    // reference board fixes the motion plane's axes.
-    if let Some(b) = rig.boards.iter().find(|b| {
-        b.inner_corners[0] == b.inner_corners[1] && b.role == crate::rig::BoardRole::Reference
-    }) {
-        return Err(Error::BadValue(format!(
-            "the reference board '{}' has a square grid ({} x {} inner corners): its corner order, and so the \
-             motion plane's axes, is ambiguous by 90 degrees; use a reference board with different numbers of \
-             columns and rows (square grids are fine for calibration boards)",
-            b.name, b.inner_corners[0], b.inner_corners[1]
-        )));
-    }
+    refuse_square_reference(rig)?;
     let mut size: Option<(Size, String)> = None;
     let mut frames = Vec::new();
     let mut left_out = Vec::new();
@@ -121,19 +146,7 @@ pub fn detect(
     }
     let (s, _) = size.expect("at least one frame");
     if frames.iter().all(|f| f.views.is_empty()) {
-        let grids: Vec<String> = rig
-            .boards
-            .iter()
-            .map(|b| format!("{} ({}x{})", b.name, b.inner_corners[0], b.inner_corners[1]))
-            .collect();
-        return Err(Error::bad_file(
-            input,
-            format!(
-                "no board of the rig file ({}) was found in any of its {} frames",
-                grids.join(", "),
-                frames.len()
-            ),
-        ));
+        return Err(no_board(input, rig, frames.len()));
     }
     Ok(Detections {
         width: s.width as u32,

@@ -6,13 +6,32 @@ use crate::rig::Rig;
 use nalgebra::Vector3;
 use std::path::Path;
 
-/// The human summary `tracker calibrate` prints.
+/// The human summary `tracker calibrate` prints: the frames and their
+/// boards, the lens with its uncertainty, the residuals, the motion plane,
+/// the warnings.
 pub fn summary(cam: &CameraFile, det: &Detections, rig: &Rig) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "frames: {} ({}x{})",
+    let mut s = frames(det, rig);
+    s += &lens(cam);
+    s += &residuals(cam);
+    s += &plane(cam, rig);
+    for w in &cam.warnings {
+        s += &format!("warning: {w}\n");
+    }
+    s
+}
+
+/// A path's file name, for the listing.
+fn file_name(path: &str) -> String {
+    Path::new(path)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.to_string())
+}
+
+/// The frames and the boards found in each.
+fn frames(det: &Detections, rig: &Rig) -> String {
+    let mut s = format!(
+        "frames: {} ({}x{})\n",
         det.frames.len(),
         det.width,
         det.height
@@ -23,12 +42,18 @@ pub fn summary(cam: &CameraFile, det: &Detections, rig: &Rig) -> String {
             .iter()
             .map(|v| rig.boards[v.board].name.as_str())
             .collect();
-        let name = Path::new(&f.source)
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| f.source.clone());
-        let _ = writeln!(s, "  {name}: {} board(s) {}", names.len(), names.join(", "));
+        s += &format!(
+            "  {}: {} board(s) {}\n",
+            file_name(&f.source),
+            names.len(),
+            names.join(", ")
+        );
     }
+    s
+}
+
+/// The lens model and its parameters, each with its standard deviation.
+fn lens(cam: &CameraFile) -> String {
     let i = &cam.intrinsics;
     let sd = cam.std_devs.clone().unwrap_or_default();
     // A standard deviation, to the precision its value is printed at; a
@@ -38,14 +63,12 @@ pub fn summary(cam: &CameraFile, det: &Detections, rig: &Rig) -> String {
         Some(_) => " (fixed)".to_string(),
         None => String::new(),
     };
-    let _ = writeln!(
-        s,
-        "lens model: {} ({} distinct board poses)",
+    let mut s = format!(
+        "lens model: {} ({} distinct board poses)\n",
         cam.model, cam.distinct_poses
     );
-    let _ = writeln!(
-        s,
-        "  fx {:.2}{}  fy {:.2}{}  cx {:.2}{}  cy {:.2}{} px",
+    s += &format!(
+        "  fx {:.2}{}  fy {:.2}{}  cx {:.2}{}  cy {:.2}{} px\n",
         i.fx,
         pm(0, 2),
         i.fy,
@@ -62,14 +85,17 @@ pub fn summary(cam: &CameraFile, det: &Detections, rig: &Rig) -> String {
         .filter(|(k, _)| *k < 5 || i.dist[*k] != 0.0)
         .map(|(k, n)| format!("{n} {:.5}{}", i.dist[k], pm(k + 4, 5)))
         .collect();
-    let _ = writeln!(s, "  {}", dist.join("  "));
-    let _ = writeln!(
-        s,
-        "RMS reprojection error: {:.3} px overall",
+    s + &format!("  {}\n", dist.join("  "))
+}
+
+/// The reprojection error overall, per board, and the worst three views.
+fn residuals(cam: &CameraFile) -> String {
+    let mut s = format!(
+        "RMS reprojection error: {:.3} px overall\n",
         cam.avg_reprojection_error
     );
     for (b, r) in &cam.board_rms {
-        let _ = writeln!(s, "  board {b}: {r:.3} px");
+        s += &format!("  board {b}: {r:.3} px\n");
     }
     let mut worst: Vec<&ViewRms> = cam.views.iter().collect();
     worst.sort_by(|a, b| b.rms_px.total_cmp(&a.rms_px));
@@ -78,47 +104,39 @@ pub fn summary(cam: &CameraFile, det: &Detections, rig: &Rig) -> String {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let _ = writeln!(
-            s,
-            "  worst: {name} {} {:.3} px{}",
+        s += &format!(
+            "  worst: {name} {} {:.3} px{}\n",
             v.board,
             v.rms_px,
             if v.used { "" } else { " (dropped)" }
         );
     }
+    s
+}
+
+/// The motion plane and its uncertainty, or why it is not fixed.
+fn plane(cam: &CameraFile, rig: &Rig) -> String {
     match (&cam.plane, &cam.uncertainty) {
         (Some(p), u) => {
-            let _ = writeln!(
-                s,
-                "motion plane: from board '{}' (offset {} mm), {:.0} mm from the camera, corner RMS {:.3} px",
+            let mut s = format!(
+                "motion plane: from board '{}' (offset {} mm), {:.0} mm from the camera, corner RMS {:.3} px\n",
                 p.board,
                 p.offset_mm,
                 Vector3::from(p.tvec).norm(),
                 p.rms_px
             );
             if let Some(u) = u {
-                let _ = writeln!(
-                    s,
-                    "  from the intrinsics' uncertainty: plane map +- {:.3} mm, bending angle +- {:.3} deg (1 sigma)",
+                s += &format!(
+                    "  from the intrinsics' uncertainty: plane map +- {:.3} mm, bending angle +- {:.3} deg (1 sigma)\n",
                     u.plane_mm, u.angle_deg
                 );
             }
+            s
         }
         (None, _) if rig.reference().is_none() => {
-            let _ = writeln!(
-                s,
-                "motion plane: not fixed (the rig file has no reference board: a lens-only set)"
-            );
+            "motion plane: not fixed (the rig file has no reference board: a lens-only set)\n"
+                .into()
         }
-        (None, _) => {
-            let _ = writeln!(
-                s,
-                "motion plane: not fixed (the reference board was not found)"
-            );
-        }
+        (None, _) => "motion plane: not fixed (the reference board was not found)\n".into(),
     }
-    for w in &cam.warnings {
-        let _ = writeln!(s, "warning: {w}");
-    }
-    s
 }

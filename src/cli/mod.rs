@@ -162,16 +162,12 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
     let done =
         tracker::pipeline::process_run(&input, &opts, &dir, &|i, n| bar.at(i as u64, n as u64))?;
     bar.finish();
-    if a.overlay {
-        write_overlay(
-            &dir,
-            Some(&a.video),
-            &cam,
-            a.run.flagging.max_residual,
-            quiet,
-        )?;
-    }
     let track = &done.track;
+    if a.overlay {
+        let run = (track, &done.summary);
+        let max = a.run.flagging.max_residual;
+        write_overlay(run, &dir, Some(&a.video), &cam, max, quiet)?;
+    }
     if !quiet {
         println!(
             "{}: {} frames, {} flagged, {:.0} frames/s; base plate at {:.3} deg (fit {:.3} mm)",
@@ -187,9 +183,7 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         }
         println!("wrote {}", dir.display());
     }
-    if let Some(why) = done.incomplete {
-        anyhow::bail!(why);
-    }
+    done.complete()?;
     let summary = &done.summary;
     print!("{}", summary.text());
     if summary.class == tracker::protocol::Stability::Unclear {
@@ -268,6 +262,7 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
 
 /// Draws a finished run's overlay video, with a progress bar.
 fn write_overlay(
+    run: (&tracker::tracking::Track, &tracker::summary::RunSummary),
     dir: &Path,
     video: Option<&Path>,
     cam: &tracker::calibration::CameraFile,
@@ -276,7 +271,7 @@ fn write_overlay(
 ) -> Result<()> {
     let bar = Bar::new(0, quiet, "overlay");
     let start = std::time::Instant::now();
-    let out = tracker::report::write_overlay(dir, video, cam, max_residual, &|i, n| {
+    let out = tracker::report::write_overlay(run, dir, video, cam, max_residual, &|i, n| {
         bar.at(i as u64, n as u64)
     })
     .with_context(|| format!("the overlay of {}", dir.display()))?;
@@ -316,18 +311,15 @@ fn inspect_cmd(a: &InspectArgs) -> Result<()> {
 }
 
 fn overlay_cmd(a: &OverlayArgs, quiet: bool) -> Result<()> {
-    let calib = match &a.calib {
-        Some(c) => c.clone(),
-        None => tracker::report::track_calibration(&a.dir).context("--calib not given")?,
-    };
+    let track = tracker::tracking::Track::load(&a.dir)?;
+    let summary = tracker::summary::RunSummary::load(&a.dir.join("summary.json"))?;
+    let calib = a
+        .calib
+        .clone()
+        .unwrap_or_else(|| track.calibration.clone().into());
     let cam = load_camera(&calib)?;
-    write_overlay(
-        &a.dir,
-        a.video.as_deref(),
-        &cam,
-        a.flagging.max_residual,
-        quiet,
-    )
+    let (video, max) = (a.video.as_deref(), a.flagging.max_residual);
+    write_overlay((&track, &summary), &a.dir, video, &cam, max, quiet)
 }
 
 fn boards_cmd(a: &BoardsArgs) -> Result<()> {

@@ -185,10 +185,10 @@ pub fn join(
     let t: Vec<f64> = good.iter().map(|r| r.t_s).collect();
     let a: Vec<f64> = good.iter().map(|r| r.alpha_deg).collect();
     let angle_onset = onset(&t, &a).ok_or_else(|| {
-        Error::BadValue(format!(
-            "the video's angle does not leave its starting level: no pull to time the load-cell log {} against",
-            log_path.display()
-        ))
+        Error::bad_file(
+            log_path,
+            "the video's angle does not leave its starting level: no pull to time this load-cell log against",
+        )
     })?;
     let force_onset = onset(&log.t, &log.force).ok_or_else(|| {
         Error::bad_file(
@@ -268,25 +268,13 @@ pub const BIN_DEG: f64 = 0.1;
 /// less is noise.
 pub const MIN_REGION_DEG: f64 = 1.0;
 
-/// The stiffness regions of one branch's (angle, moment) points, averaged
-/// in `BIN_DEG` bins: the slope is taken from a line over each bin's ±0.75
-/// degree neighbourhood,
-/// the curve split where it changes sign (at the zero of the slope,
-/// interpolated), regions narrower than `MIN_REGION_DEG` merged into their
-/// neighbour, and each region fitted with a line.
-pub fn regions(branch: Branch, points: &[(f64, f64)]) -> Vec<Region> {
-    let mut pts: Vec<(f64, f64)> = points
-        .iter()
-        .copied()
-        .filter(|p| p.0.is_finite() && p.1.is_finite())
-        .collect();
-    pts.sort_by(|p, q| p.0.total_cmp(&q.0));
-    let raw = pts.clone();
+/// The mean point per `BIN_DEG` bin of points sorted by angle.
+fn binned(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
     // Mean per 0.1 degree bin: frames the drive spends standing still
     // (before the pull, at the turn) would otherwise weigh their angle
     // over the rest of the curve's.
     let mut bins: Vec<(f64, f64, usize)> = Vec::new();
-    for p in &pts {
+    for p in pts {
         let key = (p.0 / BIN_DEG).floor();
         match bins.last_mut() {
             Some(b) if (b.0 / b.2 as f64 / BIN_DEG).floor() == key => {
@@ -297,13 +285,16 @@ pub fn regions(branch: Branch, points: &[(f64, f64)]) -> Vec<Region> {
             _ => bins.push((p.0, p.1, 1)),
         }
     }
-    let pts: Vec<(f64, f64)> = bins
-        .iter()
+    bins.iter()
         .map(|b| (b.0 / b.2 as f64, b.1 / b.2 as f64))
-        .collect();
-    if pts.len() < 5 {
-        return Vec::new();
-    }
+        .collect()
+}
+
+/// The regions' edges over binned points: the curve's ends and the angles
+/// where the local slope (a line over each point's ±0.75 degree
+/// neighbourhood) changes sign, less those that would leave a region
+/// narrower than `MIN_REGION_DEG`.
+fn region_edges(pts: &[(f64, f64)]) -> Vec<f64> {
     let half = 0.75;
     let slope: Vec<f64> = pts
         .iter()
@@ -347,6 +338,28 @@ pub fn regions(branch: Branch, points: &[(f64, f64)]) -> Vec<Region> {
         };
         edges.remove(remove);
     }
+    edges
+}
+
+/// The stiffness regions of one branch's (angle, moment) points, averaged
+/// in `BIN_DEG` bins: the slope is taken from a line over each bin's ±0.75
+/// degree neighbourhood,
+/// the curve split where it changes sign (at the zero of the slope,
+/// interpolated), regions narrower than `MIN_REGION_DEG` merged into their
+/// neighbour, and each region fitted with a line.
+pub fn regions(branch: Branch, points: &[(f64, f64)]) -> Vec<Region> {
+    let mut pts: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    pts.sort_by(|p, q| p.0.total_cmp(&q.0));
+    let raw = pts.clone();
+    let pts = binned(&pts);
+    if pts.len() < 5 {
+        return Vec::new();
+    }
+    let edges = region_edges(&pts);
     edges
         .windows(2)
         .filter_map(|e| {

@@ -54,22 +54,26 @@ impl Thresholds {
             if v.is_finite() && v > 0.0 && v < 1.0 {
                 Ok(())
             } else {
-                Err(Error::BadValue(format!(
-                    "{name} must be a number between 0 and 1 (exclusive), not {v}"
-                )))
+                Err(Error::invalid(
+                    name,
+                    format!("must be a number between 0 and 1 (exclusive), not {v}"),
+                ))
             }
         };
-        unit("--returns-below", self.returns_below)?;
-        unit("--stays-above", self.stays_above)?;
+        unit("returns_below", self.returns_below)?;
+        unit("stays_above", self.stays_above)?;
         unit("latched_below", self.latched_below)?;
         unit("max_flagged", self.max_flagged)?;
         unit("min_coherence", self.min_coherence)?;
         unit("min_contrast", self.min_contrast)?;
         if self.returns_below > self.stays_above {
-            return Err(Error::BadValue(format!(
-                "--returns-below ({}) is above --stays-above ({}): an activation could be both returned and stayed",
-                self.returns_below, self.stays_above
-            )));
+            return Err(Error::invalid(
+                "the thresholds",
+                format!(
+                    "returns_below ({}) is above stays_above ({}): an activation could be both returned and stayed",
+                    self.returns_below, self.stays_above
+                ),
+            ));
         }
         Ok(())
     }

@@ -210,6 +210,66 @@ pub(super) fn from_log(
     (phases, applied)
 }
 
+/// The on-edges' line `t_on = a + k h` from the motion's onsets `pts`
+/// (activation k, onset time): the phase from their median shift off the
+/// nominal edges (first at `t_on0`, every `half`), and the period from a
+/// line through the inliers only when it differs from the protocol's
+/// clearly and by at most 1 % (a camera clock a little off the
+/// amplifier's); what was found goes into `notes`.
+fn edge_line(
+    pts: &[(f64, f64)],
+    t_on0: f64,
+    half: f64,
+    dt: f64,
+    notes: &mut Vec<String>,
+) -> (f64, f64) {
+    let nominal = |k: f64| t_on0 + k * half;
+    let mut d: Vec<f64> = pts.iter().map(|(k, o)| o - nominal(*k)).collect();
+    let shift = crate::kinematics::median(&mut d);
+    let inliers: Vec<(f64, f64)> = pts
+        .iter()
+        .copied()
+        .filter(|(k, o)| (o - nominal(*k) - shift).abs() <= 3.0 * dt)
+        .collect();
+    let (a, h) = (t_on0 + shift, half);
+    if inliers.len() < 3 {
+        return (a, h);
+    }
+    let n = inliers.len() as f64;
+    let mk = inliers.iter().map(|x| x.0).sum::<f64>() / n;
+    let mo = inliers.iter().map(|x| x.1).sum::<f64>() / n;
+    let skk: f64 = inliers.iter().map(|x| (x.0 - mk).powi(2)).sum();
+    let sko: f64 = inliers.iter().map(|x| (x.0 - mk) * (x.1 - mo)).sum();
+    if skk <= 0.0 {
+        return (a, h);
+    }
+    let fitted = sko / skk;
+    let icpt = mo - fitted * mk;
+    let rss: f64 = inliers
+        .iter()
+        .map(|x| (x.1 - icpt - fitted * x.0).powi(2))
+        .sum();
+    let se = (rss / (n - 2.0).max(1.0) / skk).sqrt();
+    let ratio = fitted / half;
+    // Only a clock difference the onsets show clearly is applied.
+    if (fitted - half).abs() <= 3.0 * se.max(1e-6) {
+        return (a, h);
+    }
+    if (ratio - 1.0).abs() <= 0.01 {
+        notes.push(format!(
+            "the activations come every {fitted:.4} s, not {half:.4} s: the video's clock runs {:+.2} % against the protocol's; edges fitted to it",
+            100.0 * (1.0 / ratio - 1.0)
+        ));
+        (icpt, fitted)
+    } else {
+        notes.push(format!(
+            "the motion's onsets suggest a period {:+.3} s off the protocol's {half:.3} s; the protocol's kept",
+            fitted - half
+        ));
+        (a, h)
+    }
+}
+
 /// Fits the protocol's phase (and first side, unless the protocol gives
 /// it) to the angle's motion: every phase over a whole period, one sample
 /// apart, scored; then each on-edge refined on the motion's onset and the
@@ -254,48 +314,7 @@ pub(super) fn fit_protocol(
     if pts.is_empty() {
         return Some(ph);
     }
-    let nominal = |k: f64| ph[0].t_on + k * half;
-    let mut d: Vec<f64> = pts.iter().map(|(k, o)| o - nominal(*k)).collect();
-    let shift = crate::kinematics::median(&mut d);
-    let inliers: Vec<(f64, f64)> = pts
-        .iter()
-        .copied()
-        .filter(|(k, o)| (o - nominal(*k) - shift).abs() <= 3.0 * dt)
-        .collect();
-    let (mut a, mut h) = (ph[0].t_on + shift, half);
-    if inliers.len() >= 3 {
-        let n = inliers.len() as f64;
-        let mk = inliers.iter().map(|x| x.0).sum::<f64>() / n;
-        let mo = inliers.iter().map(|x| x.1).sum::<f64>() / n;
-        let skk: f64 = inliers.iter().map(|x| (x.0 - mk).powi(2)).sum();
-        let sko: f64 = inliers.iter().map(|x| (x.0 - mk) * (x.1 - mo)).sum();
-        if skk > 0.0 {
-            let fitted = sko / skk;
-            let icpt = mo - fitted * mk;
-            let rss: f64 = inliers
-                .iter()
-                .map(|x| (x.1 - icpt - fitted * x.0).powi(2))
-                .sum();
-            let se = (rss / (n - 2.0).max(1.0) / skk).sqrt();
-            let ratio = fitted / half;
-            // Only a clock difference the onsets show clearly is applied.
-            if (fitted - half).abs() > 3.0 * se.max(1e-6) {
-                if (ratio - 1.0).abs() <= 0.01 {
-                    h = fitted;
-                    a = icpt;
-                    notes.push(format!(
-                        "the activations come every {fitted:.4} s, not {half:.4} s: the video's clock runs {:+.2} % against the protocol's; edges fitted to it",
-                        100.0 * (1.0 / ratio - 1.0)
-                    ));
-                } else {
-                    notes.push(format!(
-                        "the motion's onsets suggest a period {:+.3} s off the protocol's {half:.3} s; the protocol's kept",
-                        fitted - half
-                    ));
-                }
-            }
-        }
-    }
+    let (a, h) = edge_line(&pts, ph[0].t_on, half, dt, notes);
     let on = p.on_s * h / half;
     let fitted: Vec<Phase> = ph
         .iter()

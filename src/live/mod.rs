@@ -38,7 +38,7 @@ impl std::str::FromStr for FrameSize {
 
     /// Parses `WIDTHxHEIGHT`, at least 16x16.
     fn from_str(s: &str) -> Result<FrameSize> {
-        let bad = |why: &str| Error::BadValue(format!("'{s}': {why}"));
+        let bad = |why: &str| Error::invalid(format!("'{s}'"), why);
         let (w, h) = s
             .split_once(['x', 'X'])
             .ok_or_else(|| bad("expected WIDTHxHEIGHT, e.g. 1280x720"))?;

@@ -58,10 +58,7 @@ impl std::str::FromStr for FreeSpec {
         };
         let param: Param = name.parse()?;
         if param.is_count().is_some() {
-            return Err(Error::BadValue(format!(
-                "{}: a whole number, not fitted",
-                param.name()
-            )));
+            return Err(Error::invalid(param.name(), "a whole number, not fitted"));
         }
         let bounds = match bounds {
             None => None,
@@ -70,10 +67,10 @@ impl std::str::FromStr for FreeSpec {
                 match b.split_once(':').map(|(l, h)| (parse(l), parse(h))) {
                     Some((Some(l), Some(h))) if l < h => Some((l, h)),
                     _ => {
-                        return Err(Error::BadValue(format!(
-                            "{}={b}: expected LO:HI with LO < HI",
-                            param.name()
-                        )))
+                        return Err(Error::invalid(
+                            format!("{}={b}", param.name()),
+                            "expected LO:HI with LO < HI",
+                        ))
                     }
                 }
             }
@@ -127,27 +124,30 @@ pub fn free_parameters(specs: &[FreeSpec], start: &ModelParams) -> Result<Vec<Fr
         let (param, name) = (spec.param, spec.param.name());
         let v = start.get(param);
         if free.iter().any(|f| f.param == param) {
-            return Err(Error::BadValue(format!("{name}: given twice")));
+            return Err(Error::invalid(name, "given twice"));
         }
         let (lo, hi) = match spec.bounds {
             Some(b) => b,
             None if v > 0.0 => (v / 4.0, v * 4.0),
             None => {
-                return Err(Error::BadValue(format!(
-                    "{name}: it starts at {v}, so it needs bounds: {name}=LO:HI"
-                )))
+                return Err(Error::invalid(
+                    name,
+                    format!("it starts at {v}, so it needs bounds: {name}=LO:HI"),
+                ))
             }
         };
         if !(lo..=hi).contains(&v) {
-            return Err(Error::BadValue(format!(
-                "{name}: its start {v} is outside its bounds {lo}:{hi}"
-            )));
+            return Err(Error::invalid(
+                name,
+                format!("its start {v} is outside its bounds {lo}:{hi}"),
+            ));
         }
         free.push(Free { param, lo, hi });
     }
     if free.is_empty() {
-        return Err(Error::BadValue(
-            "name at least one model parameter to fit, e.g. kappa,E_B".into(),
+        return Err(Error::invalid(
+            "the free parameters",
+            "name at least one model parameter to fit, e.g. kappa,E_B",
         ));
     }
     Ok(free)
@@ -265,10 +265,9 @@ fn residuals(
     Some((r, preds))
 }
 
-/// Fits the free parameters of `start` to the runs. Scaled so that each
-/// free parameter is 1 at its start value; central differences for the
-/// Jacobian.
-pub fn fit(start: &ModelParams, free: &[Free], observed: &[Observed]) -> Result<Fit> {
+/// The runs a fit can use, and those left out with why (unclear, or no
+/// plateau measured).
+fn usable(observed: &[Observed]) -> (Vec<Observed>, Vec<(String, String)>) {
     let mut runs = Vec::new();
     let mut excluded = Vec::new();
     for o in observed {
@@ -280,16 +279,203 @@ pub fn fit(start: &ModelParams, free: &[Free], observed: &[Observed]) -> Result<
             runs.push(o.clone());
         }
     }
+    (runs, excluded)
+}
+
+/// The least-squares problem: free parameters scaled so that each is 1 at
+/// its start, within their scaled bounds.
+struct Problem<'a> {
+    start: &'a ModelParams,
+    free: &'a [Free],
+    runs: &'a [Observed],
+    sd: Vec<f64>,
+    x0: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+/// Where Levenberg–Marquardt stopped: the scaled point, its residuals
+/// and Jacobian, the predictions at the start, and the work done.
+struct Minimum {
+    u: DVector<f64>,
+    r: DVector<f64>,
+    jac: DMatrix<f64>,
+    before: Vec<Prediction>,
+    iterations: usize,
+    evaluations: usize,
+}
+
+impl Problem<'_> {
+    fn unscale(&self, u: &DVector<f64>) -> Vec<f64> {
+        u.iter().zip(&self.x0).map(|(a, s)| a * s).collect()
+    }
+
+    /// The weighted residuals at scaled point `u`, counted in `evals`.
+    fn eval(&self, u: &DVector<f64>, evals: &mut usize) -> Option<(DVector<f64>, Vec<Prediction>)> {
+        *evals += 1;
+        with(self.start, self.free, &self.unscale(u))
+            .and_then(|p| residuals(&p, self.runs, &self.sd))
+    }
+
+    /// Central differences, one-sided at a bound.
+    fn jacobian(&self, u: &DVector<f64>, rows: usize, evals: &mut usize) -> Option<DMatrix<f64>> {
+        let m = u.len();
+        let mut j = DMatrix::zeros(rows, m);
+        for k in 0..m {
+            let h = 1e-4;
+            let (mut up, mut dn) = (u.clone(), u.clone());
+            up[k] = (u[k] + h).min(self.hi[k]);
+            dn[k] = (u[k] - h).max(self.lo[k]);
+            let (ru, _) = self.eval(&up, evals)?;
+            let (rd, _) = self.eval(&dn, evals)?;
+            j.set_column(k, &((ru - rd) / (up[k] - dn[k])));
+        }
+        Some(j)
+    }
+
+    /// Levenberg–Marquardt within the bounds, from every parameter at its
+    /// start.
+    fn minimise(&self) -> Result<Minimum> {
+        let m = self.free.len();
+        let mut evals = 0;
+        let mut u = DVector::from_element(m, 1.0);
+        let (mut r, before) = self.eval(&u, &mut evals).ok_or_else(|| {
+            Error::Fit(
+                "the starting parameters give no prediction for some run (see tracker model grid)"
+                    .into(),
+            )
+        })?;
+        let rows = r.len();
+        let mut lambda = 1e-3;
+        let mut iterations = 0;
+        let mut cost = r.norm_squared();
+        let mut jac = self
+            .jacobian(&u, rows, &mut evals)
+            .ok_or_else(|| Error::Fit("no prediction next to the starting parameters".into()))?;
+        for _ in 0..100 {
+            iterations += 1;
+            let Some((trial, rt)) = self.step(&u, &r, &jac, cost, &mut lambda, &mut evals) else {
+                break;
+            };
+            let moved = (&trial - &u).amax();
+            let new_cost = rt.norm_squared();
+            let gain = cost - new_cost;
+            (u, r, cost) = (trial, rt, new_cost);
+            if !(gain > 1e-12 * cost.max(1e-30) && moved > 1e-9) {
+                break;
+            }
+            jac = self
+                .jacobian(&u, rows, &mut evals)
+                .ok_or_else(|| Error::Fit("no prediction next to the fitted parameters".into()))?;
+        }
+        Ok(Minimum {
+            u,
+            r,
+            jac,
+            before,
+            iterations,
+            evaluations: evals,
+        })
+    }
+
+    /// One damped step from `u` that lowers the cost, raising the damping
+    /// until one does (None after 30 tries); lowers the damping after it.
+    fn step(
+        &self,
+        u: &DVector<f64>,
+        r: &DVector<f64>,
+        jac: &DMatrix<f64>,
+        cost: f64,
+        lambda: &mut f64,
+        evals: &mut usize,
+    ) -> Option<(DVector<f64>, DVector<f64>)> {
+        let m = u.len();
+        let jtj = jac.transpose() * jac;
+        let g = jac.transpose() * r;
+        for _ in 0..30 {
+            let mut a = jtj.clone();
+            for k in 0..m {
+                a[(k, k)] += *lambda * jtj[(k, k)].max(1e-12);
+            }
+            let Some(step) = a.cholesky().map(|c| -c.solve(&g)) else {
+                *lambda *= 10.0;
+                continue;
+            };
+            let trial = DVector::from_fn(m, |k, _| (u[k] + step[k]).clamp(self.lo[k], self.hi[k]));
+            match self.eval(&trial, evals) {
+                Some((rt, _)) if rt.norm_squared() < cost => {
+                    *lambda = (*lambda / 3.0).max(1e-9);
+                    return Some((trial, rt));
+                }
+                _ => *lambda *= 4.0,
+            }
+        }
+        None
+    }
+
+    /// The warnings of a fit: free parameters the campaign does not tell
+    /// apart, and parameters at a bound.
+    fn warnings(&self, u: &DVector<f64>, values: &[f64], correlation: &[Vec<f64>]) -> Vec<String> {
+        let (free, m) = (self.free, self.free.len());
+        let mut warnings = Vec::new();
+        for i in 0..m {
+            for j in i + 1..m {
+                let c = correlation[i][j];
+                if c.is_nan() || c.abs() > CORRELATION_WARN {
+                    warnings.push(format!(
+                        "{} and {} are correlated {c:+.3}: the campaign does not tell them apart; fix one (or add designs that move them differently)",
+                        free[i].param.name(), free[j].param.name()
+                    ));
+                }
+            }
+            let at = |b: f64| (u[i] - b).abs() <= 1e-6 * b.abs().max(1e-12);
+            if at(self.lo[i]) || at(self.hi[i]) {
+                warnings.push(format!(
+                    "{} = {:e} is at its bound {}:{}: the optimum may lie beyond it, and its standard error does not hold there",
+                    free[i].param.name(), values[i], free[i].lo, free[i].hi
+                ));
+            }
+        }
+        warnings
+    }
+}
+
+/// The covariance of the scaled parameters from the Jacobian at the
+/// optimum, scaled by the reduced chi-square: standard errors (unscaled)
+/// and the correlation matrix.
+fn uncertainty(jac: &DMatrix<f64>, reduced_chi2: f64, x0: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let m = x0.len();
+    let jtj = jac.transpose() * jac;
+    let cov = jtj
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(m, m, f64::NAN))
+        * reduced_chi2;
+    let std_errors: Vec<f64> = (0..m).map(|k| cov[(k, k)].sqrt() * x0[k]).collect();
+    let correlation: Vec<Vec<f64>> = (0..m)
+        .map(|i| {
+            (0..m)
+                .map(|j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
+                .collect()
+        })
+        .collect();
+    (std_errors, correlation)
+}
+
+/// Fits the free parameters of `start` to the runs. Scaled so that each
+/// free parameter is 1 at its start value; central differences for the
+/// Jacobian.
+pub fn fit(start: &ModelParams, free: &[Free], observed: &[Observed]) -> Result<Fit> {
+    let (runs, excluded) = usable(observed);
     let m = free.len();
     let n_res = runs.len() + runs.iter().filter(|r| r.held_deg.is_finite()).count();
     if n_res <= m {
-        return Err(Error::BadValue(format!(
-            "model fit: {} usable runs give {n_res} measurements for {m} free parameters; need more measurements than parameters",
+        return Err(Error::Fit(format!(
+            "{} usable runs give {n_res} measurements for {m} free parameters; need more measurements than parameters",
             runs.len()
         )));
     }
     let weighted = runs.iter().all(|r| r.sd_deg.is_finite());
-    let sd: Vec<f64> = runs
+    let sd = runs
         .iter()
         .map(|r| {
             if weighted {
@@ -300,113 +486,24 @@ pub fn fit(start: &ModelParams, free: &[Free], observed: &[Observed]) -> Result<
         })
         .collect();
     let x0 = get(start, free);
-    let lo: Vec<f64> = free.iter().zip(&x0).map(|(f, s)| f.lo / s).collect();
-    let hi: Vec<f64> = free.iter().zip(&x0).map(|(f, s)| f.hi / s).collect();
-    let unscale =
-        |u: &DVector<f64>| -> Vec<f64> { u.iter().zip(&x0).map(|(a, s)| a * s).collect() };
-    let eval = |u: &DVector<f64>, evals: &mut usize| {
-        *evals += 1;
-        with(start, free, &unscale(u)).and_then(|p| residuals(&p, &runs, &sd))
+    let problem = Problem {
+        start,
+        free,
+        runs: &runs,
+        sd,
+        lo: free.iter().zip(&x0).map(|(f, s)| f.lo / s).collect(),
+        hi: free.iter().zip(&x0).map(|(f, s)| f.hi / s).collect(),
+        x0,
     };
-    let mut evals = 0;
-    let mut u = DVector::from_element(m, 1.0);
-    let (mut r, before) = eval(&u, &mut evals).ok_or_else(|| {
-        Error::BadValue("model fit: the starting parameters give no prediction for some run (see tracker model grid)".into())
-    })?;
-    let rows = r.len();
-    let jacobian = |u: &DVector<f64>, evals: &mut usize| -> Option<DMatrix<f64>> {
-        let mut j = DMatrix::zeros(rows, m);
-        for k in 0..m {
-            let h = 1e-4;
-            let (mut up, mut dn) = (u.clone(), u.clone());
-            up[k] = (u[k] + h).min(hi[k]);
-            dn[k] = (u[k] - h).max(lo[k]);
-            let (ru, _) = eval(&up, evals)?;
-            let (rd, _) = eval(&dn, evals)?;
-            j.set_column(k, &((ru - rd) / (up[k] - dn[k])));
-        }
-        Some(j)
-    };
-    let mut lambda = 1e-3;
-    let mut iterations = 0;
-    let mut cost = r.norm_squared();
-    let mut jac = jacobian(&u, &mut evals).ok_or_else(|| {
-        Error::BadValue("model fit: no prediction next to the starting parameters".into())
-    })?;
-    for _ in 0..100 {
-        iterations += 1;
-        let jtj = jac.transpose() * &jac;
-        let g = jac.transpose() * &r;
-        let mut improved = false;
-        for _ in 0..30 {
-            let mut a = jtj.clone();
-            for k in 0..m {
-                a[(k, k)] += lambda * jtj[(k, k)].max(1e-12);
-            }
-            let Some(step) = a.cholesky().map(|c| -c.solve(&g)) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let trial = DVector::from_fn(m, |k, _| (u[k] + step[k]).clamp(lo[k], hi[k]));
-            match eval(&trial, &mut evals) {
-                Some((rt, _)) if rt.norm_squared() < cost => {
-                    let moved = (&trial - &u).amax();
-                    u = trial;
-                    r = rt;
-                    let new_cost = r.norm_squared();
-                    let gain = cost - new_cost;
-                    cost = new_cost;
-                    lambda = (lambda / 3.0).max(1e-9);
-                    improved = gain > 1e-12 * cost.max(1e-30) && moved > 1e-9;
-                    break;
-                }
-                _ => lambda *= 4.0,
-            }
-        }
-        if !improved {
-            break;
-        }
-        jac = jacobian(&u, &mut evals).ok_or_else(|| {
-            Error::BadValue("model fit: no prediction next to the fitted parameters".into())
-        })?;
-    }
-    let (_, after) = eval(&u, &mut evals).expect("the accepted point evaluates");
-    let dof = (r.len() - m) as f64;
-    let reduced_chi2 = cost / dof;
-    let jtj = jac.transpose() * &jac;
-    let cov = jtj
-        .clone()
-        .try_inverse()
-        .unwrap_or_else(|| DMatrix::from_element(m, m, f64::NAN))
-        * reduced_chi2;
-    let values = unscale(&u);
-    let std_errors: Vec<f64> = (0..m).map(|k| cov[(k, k)].sqrt() * x0[k]).collect();
-    let correlation: Vec<Vec<f64>> = (0..m)
-        .map(|i| {
-            (0..m)
-                .map(|j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
-                .collect()
-        })
-        .collect();
-    let mut warnings = Vec::new();
-    for i in 0..m {
-        for j in i + 1..m {
-            let c = correlation[i][j];
-            if c.is_nan() || c.abs() > CORRELATION_WARN {
-                warnings.push(format!(
-                    "{} and {} are correlated {c:+.3}: the campaign does not tell them apart; fix one (or add designs that move them differently)",
-                    free[i].param.name(), free[j].param.name()
-                ));
-            }
-        }
-        let at = |b: f64| (u[i] - b).abs() <= 1e-6 * b.abs().max(1e-12);
-        if at(lo[i]) || at(hi[i]) {
-            warnings.push(format!(
-                "{} = {:e} is at its bound {}:{}: the optimum may lie beyond it, and its standard error does not hold there",
-                free[i].param.name(), values[i], free[i].lo, free[i].hi
-            ));
-        }
-    }
+    let min = problem.minimise()?;
+    let mut evaluations = min.evaluations;
+    let (_, after) = problem
+        .eval(&min.u, &mut evaluations)
+        .expect("the accepted point evaluates");
+    let reduced_chi2 = min.r.norm_squared() / (min.r.len() - m) as f64;
+    let (std_errors, correlation) = uncertainty(&min.jac, reduced_chi2, &problem.x0);
+    let values = problem.unscale(&min.u);
+    let mut warnings = problem.warnings(&min.u, &values, &correlation);
     if !weighted {
         warnings.push(
             "the campaign table has no plateau standard deviations: every run weighted equally"
@@ -421,15 +518,15 @@ pub fn fit(start: &ModelParams, free: &[Free], observed: &[Observed]) -> Result<
         values,
         std_errors,
         correlation,
-        runs,
         excluded,
-        before,
+        before: min.before,
         after,
         weighted,
         reduced_chi2,
-        iterations,
-        evaluations: evals,
+        iterations: min.iterations,
+        evaluations,
         warnings,
+        runs,
     })
 }
 

@@ -91,27 +91,8 @@ fn alpha_deg(phi: &DVector<f64>) -> f64 {
 /// Predicts one design.
 pub fn predict(p: &ModelParams, d: &RunParams) -> Result<Prediction, ModelError> {
     let name = d.name();
-    let bad = |m: String| ModelError::NonPhysical(name.clone(), m);
-    if let Err(m) = p.validate() {
-        return Err(bad(m));
-    }
-    if !(d.a_mm > 0.0 && d.c_mm > 0.0 && d.t_mm > 0.0) {
-        return Err(bad("a, c and t_B must be positive".into()));
-    }
+    let upright = check_design(p, d)?;
     let sys0 = System::new(p, d.a_mm, d.c_mm, d.t_mm, [0.0, 0.0]);
-    let upright = sys0.rolls(&DVector::zeros(p.segments));
-    if upright.iter().any(|r| r.stretch <= 1.0) {
-        return Err(bad(format!(
-            "the rolls are slack at rest (stretch {:.3}): the pivots are too close for l_cr and L1",
-            upright[0].stretch
-        )));
-    }
-    if upright.iter().any(|r| r.stretch > 2.5) {
-        return Err(bad(format!(
-            "the rolls cannot reach: they would be stretched {:.2} times at rest (a = {} mm, c = {} mm)",
-            upright[0].stretch, d.a_mm, d.c_mm
-        )));
-    }
     let rest = stable_states(&sys0);
     if rest.is_empty() {
         return Err(ModelError::NoConvergence(name, 0.0));
@@ -124,51 +105,7 @@ pub fn predict(p: &ModelParams, d: &RunParams) -> Result<Prediction, ModelError>
         .find(|s| s[s.len() - 1] <= 1e-9)
         .cloned()
         .unwrap_or_else(|| rest[0].clone());
-    let steps = (p.v_max / p.v_step).round() as usize;
-    let volts: Vec<f64> = (0..=steps)
-        .map(|k| (k as f64 * p.v_step).min(p.v_max))
-        .collect();
-    let mut phi = start.clone();
-    let mut up = Vec::new();
-    let mut down = Vec::new();
-    let mut snap_v = None;
-    for (k, dir) in [
-        (0, &volts),
-        (1, &volts.iter().rev().cloned().collect::<Vec<_>>()),
-    ] {
-        for &v in dir.iter() {
-            let sys = System::new(p, d.a_mm, d.c_mm, d.t_mm, [v, 0.0]);
-            phi = sys
-                .minimise(phi.clone())
-                .ok_or_else(|| ModelError::NoConvergence(name.clone(), v))?;
-            let rolls = sys.rolls(&phi);
-            if let Some(r) = rolls.iter().find(|r| r.tension <= 0.0) {
-                return Err(bad(format!(
-                    "a roll goes slack at {v} V (stretch {:.3})",
-                    r.stretch
-                )));
-            }
-            let pt = PathPoint {
-                v,
-                alpha_deg: alpha_deg(&phi),
-                strain: rolls
-                    .iter()
-                    .map(|r| r.stretch - 1.0)
-                    .fold(f64::MIN, f64::max),
-                field_v_per_um: rolls.iter().map(|r| r.field * 1e-6).fold(0.0, f64::max),
-            };
-            let path = if k == 0 { &mut up } else { &mut down };
-            if k == 0 && snap_v.is_none() {
-                if let Some(prev) = path.last() {
-                    let prev: &PathPoint = prev;
-                    if (pt.alpha_deg - prev.alpha_deg).abs() > 2.0 {
-                        snap_v = Some(v);
-                    }
-                }
-            }
-            path.push(pt);
-        }
-    }
+    let (up, down, snap_v) = sweep(p, d, start)?;
     let peak = up.last().map(|p| p.alpha_deg).unwrap_or(0.0);
     let held = down.last().map(|p| p.alpha_deg).unwrap_or(0.0);
     let all = up.iter().chain(&down);
@@ -200,6 +137,86 @@ pub fn predict(p: &ModelParams, d: &RunParams) -> Result<Prediction, ModelError>
         up,
         down,
     })
+}
+
+/// Checks that the parameters and the design are physical and that the
+/// rolls are taut but within reach upright; returns the upright rolls.
+fn check_design(p: &ModelParams, d: &RunParams) -> Result<[Roll; 2], ModelError> {
+    let bad = |m: String| ModelError::NonPhysical(d.name(), m);
+    p.validate().map_err(bad)?;
+    if !(d.a_mm > 0.0 && d.c_mm > 0.0 && d.t_mm > 0.0) {
+        return Err(bad("a, c and t_B must be positive".into()));
+    }
+    let sys0 = System::new(p, d.a_mm, d.c_mm, d.t_mm, [0.0, 0.0]);
+    let upright = sys0.rolls(&DVector::zeros(p.segments));
+    if upright.iter().any(|r| r.stretch <= 1.0) {
+        return Err(bad(format!(
+            "the rolls are slack at rest (stretch {:.3}): the pivots are too close for l_cr and L1",
+            upright[0].stretch
+        )));
+    }
+    if upright.iter().any(|r| r.stretch > 2.5) {
+        return Err(bad(format!(
+            "the rolls cannot reach: they would be stretched {:.2} times at rest (a = {} mm, c = {} mm)",
+            upright[0].stretch, d.a_mm, d.c_mm
+        )));
+    }
+    Ok(upright)
+}
+
+/// A sweep's up and down paths, and the voltage of its first snap.
+type Sweep = (Vec<PathPoint>, Vec<PathPoint>, Option<f64>);
+
+/// The quasi-static sweep from `start`: the left roll's voltage up to
+/// `v_max` in `v_step`s and back to 0, each step's equilibrium from the
+/// last; the voltage of the first snap (a jump of over 2 degrees in one
+/// step) on the way up.
+fn sweep(p: &ModelParams, d: &RunParams, start: DVector<f64>) -> Result<Sweep, ModelError> {
+    let steps = (p.v_max / p.v_step).round() as usize;
+    let volts: Vec<f64> = (0..=steps)
+        .map(|k| (k as f64 * p.v_step).min(p.v_max))
+        .collect();
+    let mut phi = start;
+    let (mut up, mut down): (Vec<PathPoint>, Vec<PathPoint>) = (Vec::new(), Vec::new());
+    let mut snap_v = None;
+    let down_volts: Vec<f64> = volts.iter().rev().cloned().collect();
+    for (k, dir) in [(0, &volts), (1, &down_volts)] {
+        for &v in dir.iter() {
+            let sys = System::new(p, d.a_mm, d.c_mm, d.t_mm, [v, 0.0]);
+            phi = sys
+                .minimise(phi.clone())
+                .ok_or_else(|| ModelError::NoConvergence(d.name(), v))?;
+            let rolls = sys.rolls(&phi);
+            if let Some(r) = rolls.iter().find(|r| r.tension <= 0.0) {
+                return Err(ModelError::NonPhysical(
+                    d.name(),
+                    format!("a roll goes slack at {v} V (stretch {:.3})", r.stretch),
+                ));
+            }
+            let pt = PathPoint {
+                v,
+                alpha_deg: alpha_deg(&phi),
+                strain: rolls
+                    .iter()
+                    .map(|r| r.stretch - 1.0)
+                    .fold(f64::MIN, f64::max),
+                field_v_per_um: rolls.iter().map(|r| r.field * 1e-6).fold(0.0, f64::max),
+            };
+            if k == 0 && snap_v.is_none() {
+                if let Some(prev) = up.last() {
+                    if (pt.alpha_deg - prev.alpha_deg).abs() > 2.0 {
+                        snap_v = Some(v);
+                    }
+                }
+            }
+            if k == 0 {
+                up.push(pt)
+            } else {
+                down.push(pt)
+            }
+        }
+    }
+    Ok((up, down, snap_v))
 }
 
 /// Predicts many designs in parallel, in the order given.
@@ -367,9 +384,10 @@ impl Search {
         use crate::error::Error;
         for (name, (lo, hi)) in [("a", self.a_mm), ("c", self.c_mm), ("t_B", self.t_mm)] {
             if !(lo > 0.0 && lo <= hi && hi.is_finite()) {
-                return Err(Error::BadValue(format!(
-                    "the range of {name}, {lo} to {hi}: expected 0 < MIN <= MAX"
-                )));
+                return Err(Error::invalid(
+                    format!("the range of {name}, {lo} to {hi}"),
+                    "expected 0 < MIN <= MAX",
+                ));
             }
         }
         let count = |(lo, hi): (f64, f64), st: f64| ((hi - lo) / st).round() + 1.0;
@@ -377,9 +395,10 @@ impl Search {
             * count(self.c_mm, self.step_mm)
             * count(self.t_mm, self.t_step_mm);
         if designs > SEARCH_DESIGNS_MAX {
-            return Err(Error::BadValue(format!(
-                "the search would solve {designs:.0} designs; at most {SEARCH_DESIGNS_MAX} (larger steps or narrower ranges)"
-            )));
+            return Err(Error::invalid(
+                "the search",
+                format!("it would solve {designs:.0} designs; at most {SEARCH_DESIGNS_MAX} (larger steps or narrower ranges)"),
+            ));
         }
         Ok(())
     }

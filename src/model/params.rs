@@ -79,9 +79,10 @@ impl FromStr for Preset {
         match s {
             "calibrated" => Ok(Preset::Calibrated),
             "literal" => Ok(Preset::Literal),
-            _ => Err(Error::BadValue(format!(
-                "unknown model preset '{s}': expected calibrated or literal"
-            ))),
+            _ => Err(Error::invalid(
+                format!("model preset '{s}'"),
+                "expected calibrated or literal",
+            )),
         }
     }
 }
@@ -163,10 +164,13 @@ impl FromStr for Param {
             .copied()
             .find(|p| p.name() == s)
             .ok_or_else(|| {
-                Error::BadValue(format!(
-                    "{s}: no such model parameter; the parameters are {}",
-                    Param::names()
-                ))
+                Error::invalid(
+                    s,
+                    format!(
+                        "no such model parameter; the parameters are {}",
+                        Param::names()
+                    ),
+                )
             })
     }
 }
@@ -183,13 +187,13 @@ impl FromStr for Assignment {
 
     fn from_str(s: &str) -> Result<Assignment> {
         let (name, value) = s.split_once('=').ok_or_else(|| {
-            Error::BadValue(format!("'{s}': expected NAME=VALUE, e.g. E_B=1.7e9"))
+            Error::invalid(format!("'{s}'"), "expected NAME=VALUE, e.g. E_B=1.7e9")
         })?;
         let param: Param = name.parse()?;
         let value = value.trim();
         let v: f64 = value
             .parse()
-            .map_err(|_| Error::BadValue(format!("{}: '{value}' is not a number", param.name())))?;
+            .map_err(|_| Error::invalid(param.name(), format!("'{value}' is not a number")))?;
         Ok(Assignment { param, value: v })
     }
 }
@@ -234,20 +238,23 @@ impl ModelParams {
     pub fn set(&mut self, a: Assignment) -> Result<()> {
         let (name, v) = (a.param.name(), a.value);
         if !v.is_finite() {
-            return Err(Error::BadValue(format!(
-                "{name}: '{v}' is not a finite number"
-            )));
+            return Err(Error::invalid(
+                name,
+                format!("'{v}' is not a finite number"),
+            ));
         }
         if let Some(counts) = a.param.is_count() {
             if v.fract() != 0.0 || v < 1.0 {
-                return Err(Error::BadValue(format!(
-                    "{name}: '{v}' is not a whole number of at least 1 ({name} counts {counts})"
-                )));
+                return Err(Error::invalid(
+                    name,
+                    format!("'{v}' is not a whole number of at least 1 ({name} counts {counts})"),
+                ));
             }
         }
         let mut q = *self;
         q.put(a.param, v);
-        q.validate().map_err(Error::BadValue)?;
+        q.validate()
+            .map_err(|why| Error::invalid("the model's parameters", why))?;
         *self = q;
         Ok(())
     }
@@ -282,7 +289,7 @@ impl ModelParams {
 
     /// Overrides parameters from a TOML file of `name = value` lines.
     pub fn apply_file(&mut self, path: &Path) -> Result<()> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_input_text(path)?;
         let table: toml::Table = toml::from_str(&text)
             .map_err(|e| Error::bad_file(path, format!("not a TOML table of name = value: {e}")))?;
         for (k, v) in table {

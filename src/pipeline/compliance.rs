@@ -70,29 +70,10 @@ pub fn process_compliance(
     }
     let (samples, offset) = compliance::join(&track.rows, &log, &rope, &input.log)?;
     let mut regions = compliance::run_regions(&samples);
-    let mut model_error = None;
-    let mut curve = Vec::new();
-    if let (Some(p), Some(d)) = (model, &input.params) {
-        let ok = samples.iter().filter(|s| s.ok);
-        let lo = ok
-            .clone()
-            .map(|s| s.alpha_deg)
-            .fold(f64::INFINITY, f64::min);
-        let hi = ok.map(|s| s.alpha_deg).fold(f64::NEG_INFINITY, f64::max);
-        let n = ((hi - lo) / 0.1).ceil().max(1.0) as usize;
-        let angles: Vec<f64> = (0..=n)
-            .map(|k| lo + (hi - lo) * k as f64 / n as f64)
-            .collect();
-        match crate::model::moment_curve(p, d, &angles) {
-            Ok(c) => {
-                curve = c.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
-                for r in &mut regions {
-                    r.predicted_nm_per_deg = compliance::slope_over(&curve, r.from_deg, r.to_deg);
-                }
-            }
-            Err(e) => model_error = Some(e.to_string()),
-        }
-    }
+    let (curve, model_error) = match (model, &input.params) {
+        (Some(p), Some(d)) => model_moments(p, d, &samples, &mut regions),
+        _ => (Vec::new(), None),
+    };
     let run = input.run();
     let result = ComplianceRun {
         run: run.clone(),
@@ -129,4 +110,36 @@ pub fn process_compliance(
     )?;
     staged.commit()?;
     Ok(result)
+}
+
+/// The model's moment over the angles the samples span (every 0.1
+/// degree), and each region's predicted stiffness over its own range; or
+/// why the model has none.
+fn model_moments(
+    p: &ModelParams,
+    d: &crate::params::RunParams,
+    samples: &[crate::compliance::Sample],
+    regions: &mut [crate::compliance::Region],
+) -> (Vec<(f64, f64)>, Option<String>) {
+    let ok = samples.iter().filter(|s| s.ok);
+    let lo = ok
+        .clone()
+        .map(|s| s.alpha_deg)
+        .fold(f64::INFINITY, f64::min);
+    let hi = ok.map(|s| s.alpha_deg).fold(f64::NEG_INFINITY, f64::max);
+    let n = ((hi - lo) / 0.1).ceil().max(1.0) as usize;
+    let angles: Vec<f64> = (0..=n)
+        .map(|k| lo + (hi - lo) * k as f64 / n as f64)
+        .collect();
+    match crate::model::moment_curve(p, d, &angles) {
+        Ok(c) => {
+            let curve: Vec<(f64, f64)> = c.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
+            for r in regions.iter_mut() {
+                r.predicted_nm_per_deg =
+                    crate::compliance::slope_over(&curve, r.from_deg, r.to_deg);
+            }
+            (curve, None)
+        }
+        Err(e) => (Vec::new(), Some(e.to_string())),
+    }
 }

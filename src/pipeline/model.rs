@@ -31,15 +31,17 @@ pub fn moment(
     out: &Path,
 ) -> Result<Moment> {
     if !(from < to && step.is_finite() && step > 0.0) {
-        return Err(Error::BadValue(format!(
-            "angles {from} to {to} every {step}: needs FROM < TO and a positive step (degrees)"
-        )));
+        return Err(Error::invalid(
+            format!("angles {from} to {to} every {step}"),
+            "needs FROM < TO and a positive step (degrees)",
+        ));
     }
     let n = ((to - from) / step).round() as usize;
     if n > MOMENT_ANGLES_MAX {
-        return Err(Error::BadValue(format!(
-            "angles {from} to {to} every {step} are {n} angles; at most {MOMENT_ANGLES_MAX}"
-        )));
+        return Err(Error::invalid(
+            format!("angles {from} to {to} every {step}"),
+            format!("{n} angles; at most {MOMENT_ANGLES_MAX}"),
+        ));
     }
     let angles: Vec<f64> = (0..=n).map(|k| from + k as f64 * step).collect();
     let curve = crate::model::moment_curve(p, d, &angles)?;

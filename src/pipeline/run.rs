@@ -66,6 +66,20 @@ pub struct RunOutcome {
     pub incomplete: Option<String>,
 }
 
+impl RunOutcome {
+    /// The run, or `Error::Incomplete` when no complete activation was
+    /// found in it.
+    pub fn complete(&self) -> Result<()> {
+        match &self.incomplete {
+            Some(reason) => Err(crate::error::Error::Incomplete {
+                run: self.summary.run.clone(),
+                reason: reason.clone(),
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Analyses one run into `dir`: `angles.parquet/.csv`, `track.json`,
 /// `cycles.parquet/.csv`, `summary.json` and `angle.png/.svg`, written
 /// into a staged folder beside it that replaces `dir` whole at the end,
@@ -97,13 +111,7 @@ pub fn process_run(
     track.write(staged.path())?;
     let (summary, cycles) = summarise(input, opts, &track, log.as_ref(), staged.path())?;
     staged.commit()?;
-    let incomplete = cycles.activations.is_empty().then(|| {
-        format!(
-            "{}: no complete activation found ({}); the angle series is written",
-            input.run.name(),
-            cycles.reason
-        )
-    });
+    let incomplete = cycles.activations.is_empty().then(|| cycles.reason.clone());
     Ok(RunOutcome {
         track,
         summary,

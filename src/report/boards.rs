@@ -29,9 +29,10 @@ impl std::str::FromStr for Paper {
             "a4" => Ok(Paper::A4),
             "a3" => Ok(Paper::A3),
             "letter" => Ok(Paper::Letter),
-            _ => Err(Error::BadValue(format!(
-                "paper '{s}': expected a4, a3 or letter"
-            ))),
+            _ => Err(Error::invalid(
+                format!("paper '{s}'"),
+                "expected a4, a3 or letter",
+            )),
         }
     }
 }
@@ -94,12 +95,14 @@ pub fn sheet(board: &Board, paper: Paper) -> Result<Sheet> {
     } else if fits(ph, pw) {
         (ph, pw)
     } else {
-        return Err(Error::BadValue(format!(
-            "board '{}' is {bw:.0} x {bh:.0} mm with its white border: it does not fit on {} \
-             with {MARGIN_MM} mm margins; choose a larger --paper, or have it printed at that size",
-            board.name,
-            paper.name()
-        )));
+        return Err(Error::invalid(
+            format!("board '{}'", board.name),
+            format!(
+                "{bw:.0} x {bh:.0} mm with its white border: it does not fit on {} \
+                 with {MARGIN_MM} mm margins; choose a larger paper, or have it printed at that size",
+                paper.name()
+            ),
+        ));
     };
     // The board centred in the room between caption and footer, on whole
     // millimetres.
@@ -126,11 +129,26 @@ pub fn sheet(board: &Board, paper: Paper) -> Result<Sheet> {
     for k in 0..=5 {
         rects.push([MARGIN_MM + 10.0 * k as f64 - 0.2, bar_y - 3.0, 0.4, 3.0]);
     }
+    let texts = captions(board, paper, bar_y);
+    Ok(Sheet {
+        width_mm: w,
+        height_mm: h,
+        rects,
+        texts,
+        origin_mm: origin,
+        scale_bar,
+    })
+}
+
+/// The page's texts: the board's name and grid, how to print it, and what
+/// the scale bar (at `bar_y`) must measure.
+fn captions(board: &Board, paper: Paper, bar_y: f64) -> Vec<(f64, f64, f64, String)> {
+    let s = board.square_mm;
     let role = match board.role {
         crate::rig::BoardRole::Reference => "reference board (lies in the motion plane)",
         crate::rig::BoardRole::Calibration => "calibration board",
     };
-    let texts = vec![
+    vec![
         (
             MARGIN_MM,
             MARGIN_MM + 5.0,
@@ -155,15 +173,7 @@ pub fn sheet(board: &Board, paper: Paper) -> Result<Sheet> {
                 paper.name()
             ),
         ),
-    ];
-    Ok(Sheet {
-        width_mm: w,
-        height_mm: h,
-        rects,
-        texts,
-        origin_mm: origin,
-        scale_bar,
-    })
+    ]
 }
 
 fn num(x: f64) -> String {
@@ -287,10 +297,10 @@ pub fn write_boards(rig: &Rig, out: &Path, paper: Paper) -> Result<Vec<PathBuf>>
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
     }) {
-        return Err(Error::BadValue(format!(
-            "board name '{}' cannot name a file: use letters, digits, '-' and '_'",
-            b.name
-        )));
+        return Err(Error::invalid(
+            format!("board name '{}'", b.name),
+            "cannot name a file: use letters, digits, '-' and '_'",
+        ));
     }
     let sheets: Vec<(&Board, Sheet)> = rig
         .boards

@@ -2,8 +2,9 @@
 //! loading and unloading apart, each stiffness region's line, and the
 //! model's holding moment.
 
-use super::{chart, legend_band, s, series, Figure, Key, Mark, GREY};
+use super::{chart, drawn, legend_band, series, Figure, Key, Mark, GREY};
 use crate::compliance::{Branch, Region, Sample};
+use crate::error::Result;
 use plotters::prelude::*;
 
 /// A compliance run's moment-angle figure; `model` is the model's (angle,
@@ -23,7 +24,7 @@ impl Figure for ComplianceFigure<'_> {
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> std::result::Result<(), String> {
+    ) -> Result<()> {
         // Millinewton metres read better than 1e-3 N m.
         let ok: Vec<&Sample> = self.samples.iter().filter(|s| s.ok).collect();
         let xs = ok
@@ -70,7 +71,7 @@ impl Figure for ComplianceFigure<'_> {
                     .filter(|s| s.branch == b)
                     .map(|s| Circle::new((s.alpha_deg, 1e3 * s.moment_nm), 2, colour(b).filled())),
             )
-            .map_err(s)?;
+            .map_err(drawn)?;
         }
         if !self.model.is_empty() {
             c.draw_series(DashedLineSeries::new(
@@ -79,13 +80,13 @@ impl Figure for ComplianceFigure<'_> {
                 6,
                 GREY.stroke_width(2),
             ))
-            .map_err(s)?;
+            .map_err(drawn)?;
         }
         for r in self.regions {
             let line = [r.from_deg, r.to_deg]
                 .map(|a| (a, 1e3 * (r.intercept_nm + r.stiffness_nm_per_deg * a)));
             c.draw_series(LineSeries::new(line, BLACK.stroke_width(2)))
-                .map_err(s)?;
+                .map_err(drawn)?;
         }
         Ok(())
     }

@@ -6,15 +6,17 @@ pub mod boards;
 mod calibration;
 mod campaign;
 mod compliance;
+mod html;
 mod model;
 mod overlay;
 mod run;
 
 pub use calibration::{residuals_figure, Residuals};
-pub use campaign::{campaign_figures, campaign_html, fit_figure, Plateau};
+pub use campaign::{campaign_figures, fit_figure, Plateau};
 pub use compliance::ComplianceFigure;
+pub use html::campaign_html;
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
-pub use overlay::{inspection_png, track_calibration, write_overlay, CROSS_BGR};
+pub use overlay::{inspection_png, write_overlay, CROSS_BGR};
 pub use run::{AngleFigure, ModelLevels};
 
 use crate::error::{Error, Result};
@@ -49,11 +51,15 @@ fn font() -> Result<()> {
         .map_err(|_| "the figure font does not load".to_string())
     })
     .clone()
-    .map_err(Error::BadValue)
+    .map_err(Error::Internal)
 }
 
-fn plot_err(path: &Path) -> impl Fn(String) -> Error + '_ {
-    move |e| Error::bad_file(path, format!("drawing the figure: {e}"))
+/// A drawing error made one about the figure's file.
+fn plot_err(path: &Path) -> impl Fn(Error) -> Error + '_ {
+    move |e| match e {
+        Error::Draw(msg) => Error::bad_file(path, format!("drawing the figure: {msg}")),
+        other => other,
+    }
 }
 
 /// A figure that can be drawn on any plotters backend.
@@ -64,7 +70,7 @@ pub trait Figure {
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> std::result::Result<(), String>;
+    ) -> Result<()>;
 }
 
 /// Draws a figure twice, as `<stem>.png` and `<stem>.svg`, each written
@@ -77,10 +83,9 @@ pub fn write_figure(stem: &Path, fig: &impl Figure) -> Result<()> {
         let tmp_png = tmp.with_extension("png");
         {
             let root = BitMapBackend::new(&tmp_png, size).into_drawing_area();
-            root.fill(&WHITE)
-                .map_err(|e| plot_err(&png)(e.to_string()))?;
+            root.fill(&WHITE).map_err(|e| plot_err(&png)(drawn(e)))?;
             fig.draw(&root).map_err(plot_err(&png))?;
-            root.present().map_err(|e| plot_err(&png)(e.to_string()))?;
+            root.present().map_err(|e| plot_err(&png)(drawn(e)))?;
         }
         std::fs::rename(&tmp_png, tmp).map_err(|e| Error::io(&png, e))
     })?;
@@ -88,10 +93,9 @@ pub fn write_figure(stem: &Path, fig: &impl Figure) -> Result<()> {
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| plot_err(&svg)(e.to_string()))?;
+        root.fill(&WHITE).map_err(|e| plot_err(&svg)(drawn(e)))?;
         fig.draw(&root).map_err(plot_err(&svg))?;
-        root.present().map_err(|e| plot_err(&svg)(e.to_string()))?;
+        root.present().map_err(|e| plot_err(&svg)(drawn(e)))?;
     }
     crate::io::write_bytes(&svg, text.as_bytes())
 }
@@ -121,7 +125,7 @@ fn chart<'a, DB: DrawingBackend>(
     y: std::ops::Range<f64>,
     x_desc: &str,
     y_desc: &str,
-) -> std::result::Result<Chart<'a, DB>, String> {
+) -> Result<Chart<'a, DB>> {
     let panel = size < TITLE_PT;
     let (margin, xa, ya) = if panel { (8, 44, 56) } else { (14, 52, 66) };
     let (label, tick) = if panel {
@@ -138,7 +142,7 @@ fn chart<'a, DB: DrawingBackend>(
         .x_label_area_size(xa)
         .y_label_area_size(ya)
         .build_cartesian_2d(x, y)
-        .map_err(s)?;
+        .map_err(drawn)?;
     c.configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
@@ -149,7 +153,7 @@ fn chart<'a, DB: DrawingBackend>(
         .x_labels(8)
         .y_labels(7)
         .draw()
-        .map_err(s)?;
+        .map_err(drawn)?;
     Ok(c)
 }
 
@@ -181,6 +185,40 @@ impl Key {
     }
 }
 
+/// A legend key's mark, 24 px wide from `x`, centred on `y`.
+fn draw_mark<DB: DrawingBackend>(
+    top: &DrawingArea<DB, plotters::coord::Shift>,
+    k: &Key,
+    (x, y): (i32, i32),
+) -> Result<()> {
+    let c = k.colour;
+    match k.mark {
+        Mark::Dot => top.draw(&Circle::new((x + 12, y), 6, c.filled())),
+        Mark::Triangle => top.draw(&TriangleMarker::new((x + 12, y), 7, c.filled())),
+        Mark::Line => top.draw(&PathElement::new(
+            vec![(x, y), (x + 24, y)],
+            c.stroke_width(3),
+        )),
+        Mark::Dashed => top
+            .draw(&PathElement::new(
+                vec![(x, y), (x + 9, y)],
+                c.stroke_width(2),
+            ))
+            .and_then(|_| {
+                top.draw(&PathElement::new(
+                    vec![(x + 15, y), (x + 24, y)],
+                    c.stroke_width(2),
+                ))
+            }),
+        Mark::Band => top.draw(&Rectangle::new(
+            [(x, y - 8), (x + 24, y + 8)],
+            c.mix(0.3).filled(),
+        )),
+        Mark::Cross => top.draw(&Cross::new((x + 12, y), 6, c.stroke_width(2))),
+    }
+    .map_err(drawn)
+}
+
 /// Draws the figure's title and its legend in a band across the top of
 /// `root`, outside the data, and returns the area left for the chart(s).
 /// Entries wrap onto as many rows as they need.
@@ -188,7 +226,7 @@ fn legend_band<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     keys: &[Key],
-) -> std::result::Result<DrawingArea<DB, plotters::coord::Shift>, String> {
+) -> Result<DrawingArea<DB, plotters::coord::Shift>> {
     const ROW: i32 = 28;
     let title_h = if title.is_empty() {
         0
@@ -227,41 +265,16 @@ fn legend_band<DB: DrawingBackend>(
             (width / 2, 8 + TITLE_PT as i32 / 2),
             centred(TITLE_PT, HPos::Center),
         ))
-        .map_err(s)?;
+        .map_err(drawn)?;
     }
     let font = centred(TICK_PT, HPos::Left);
     for (r, row) in rows.iter().enumerate() {
         let y = title_h + 6 + ROW * r as i32 + ROW / 2;
         let mut x = 20;
         for k in row {
-            let c = k.colour;
-            match k.mark {
-                Mark::Dot => top.draw(&Circle::new((x + 12, y), 6, c.filled())),
-                Mark::Triangle => top.draw(&TriangleMarker::new((x + 12, y), 7, c.filled())),
-                Mark::Line => top.draw(&PathElement::new(
-                    vec![(x, y), (x + 24, y)],
-                    c.stroke_width(3),
-                )),
-                Mark::Dashed => top
-                    .draw(&PathElement::new(
-                        vec![(x, y), (x + 9, y)],
-                        c.stroke_width(2),
-                    ))
-                    .and_then(|_| {
-                        top.draw(&PathElement::new(
-                            vec![(x + 15, y), (x + 24, y)],
-                            c.stroke_width(2),
-                        ))
-                    }),
-                Mark::Band => top.draw(&Rectangle::new(
-                    [(x, y - 8), (x + 24, y + 8)],
-                    c.mix(0.3).filled(),
-                )),
-                Mark::Cross => top.draw(&Cross::new((x + 12, y), 6, c.stroke_width(2))),
-            }
-            .map_err(s)?;
+            draw_mark(&top, k, (x, y))?;
             top.draw(&Text::new(k.label.clone(), (x + 30, y), font.clone()))
-                .map_err(s)?;
+                .map_err(drawn)?;
             x += 30 + text_w(k) + 24;
         }
     }
@@ -274,7 +287,7 @@ fn dashed<DB: DrawingBackend>(
     (x0, x1): (f64, f64),
     y: f64,
     colour: RGBColor,
-) -> std::result::Result<(), String> {
+) -> Result<()> {
     chart
         .draw_series(DashedLineSeries::new(
             [(x0, y), (x1, y)],
@@ -282,7 +295,7 @@ fn dashed<DB: DrawingBackend>(
             6,
             colour.stroke_width(2),
         ))
-        .map_err(s)?;
+        .map_err(drawn)?;
     Ok(())
 }
 
@@ -316,6 +329,7 @@ fn class_colour(class: &str) -> RGBColor {
     }
 }
 
-fn s<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
+/// A plotters error as the library's.
+fn drawn<E: std::fmt::Display>(e: E) -> Error {
+    Error::Draw(e.to_string())
 }

@@ -1,6 +1,7 @@
 //! The physics model's figures: one design's sweep, and a grid's angles against c.
 
-use super::{chart, legend_band, s, series, Figure, Key, Mark, GREY, TITLE_PT};
+use super::{chart, drawn, legend_band, series, Figure, Key, Mark, GREY, TITLE_PT};
+use crate::error::Result;
 use plotters::prelude::*;
 
 /// The model's angle against voltage over the up and down sweep.
@@ -10,7 +11,7 @@ impl Figure for SweepFigure<'_> {
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> std::result::Result<(), String> {
+    ) -> Result<()> {
         let p = self.0;
         let all = p.up.iter().chain(&p.down);
         let (lo, hi) = all.clone().fold((0.0f64, 0.0f64), |(l, h), q| {
@@ -47,20 +48,20 @@ impl Figure for SweepFigure<'_> {
                 p.up.iter().map(|q| (q.v, q.alpha_deg)),
                 up.stroke_width(2),
             ))
-            .map_err(s)?;
+            .map_err(drawn)?;
         chart
             .draw_series(LineSeries::new(
                 p.down.iter().map(|q| (q.v, q.alpha_deg)),
                 down.stroke_width(2),
             ))
-            .map_err(s)?;
+            .map_err(drawn)?;
         if let Some(v) = p.snap_v {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(v, lo - 2.0), (v, hi + 2.0)],
                     GREY,
                 )))
-                .map_err(s)?;
+                .map_err(drawn)?;
         }
         Ok(())
     }
@@ -73,7 +74,7 @@ impl Figure for GridFigure<'_> {
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> std::result::Result<(), String> {
+    ) -> Result<()> {
         let preds = self.0;
         let (cmin, cmax) = if preds.is_empty() {
             // No design was solved: an empty chart over RIG.md's range.
@@ -132,7 +133,7 @@ impl Figure for GridFigure<'_> {
                 if ai % 2 == 0 {
                     chart
                         .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
-                        .map_err(s)?;
+                        .map_err(drawn)?;
                 } else {
                     chart
                         .draw_series(DashedLineSeries::new(
@@ -141,11 +142,11 @@ impl Figure for GridFigure<'_> {
                             6,
                             colour.stroke_width(2),
                         ))
-                        .map_err(s)?;
+                        .map_err(drawn)?;
                 }
                 chart
                     .draw_series(pts.iter().map(|&q| Circle::new(q, 4, colour.filled())))
-                    .map_err(s)?;
+                    .map_err(drawn)?;
             }
         }
         Ok(())

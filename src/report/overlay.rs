@@ -10,10 +10,11 @@
 
 use crate::calibration::CameraFile;
 use crate::error::{Error, Result};
-use crate::io::{f64_column_or_nan, read_csv, Pixels, VideoFormat, VideoSink};
+use crate::io::{Pixels, VideoFormat, VideoSink};
 use crate::protocol::{Phase, Side};
 use crate::source::Source;
 use crate::summary::RunSummary;
+use crate::tracking::{Row, Track};
 use nalgebra::Vector2;
 use opencv::core::{Mat, Point, Scalar};
 use opencv::imgproc;
@@ -32,134 +33,13 @@ const AXIS_MM: f64 = 10.0;
 /// Sub-pixel bits for OpenCV's drawing (coordinates times 16).
 const SHIFT: i32 = 4;
 
-/// What `track.json` says that the overlay needs.
-struct TrackInfo {
-    video: PathBuf,
-    fps: f64,
-    dot_radius_px: f64,
-    base_angle_deg: f64,
-    base_origin_mm: [f64; 2],
-}
-
-impl TrackInfo {
-    fn load(path: &Path) -> Result<TrackInfo> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let v: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| Error::bad_file(path, format!("not a track file: {e}")))?;
-        let num = |k: &str| {
-            v[k].as_f64().ok_or_else(|| {
-                Error::bad_file(
-                    path,
-                    format!("no '{k}': made by an older tracker; run `tracker analyse` again"),
-                )
-            })
-        };
-        let origin = v["base_origin_mm"]
-            .as_array()
-            .and_then(|a| Some([a.first()?.as_f64()?, a.get(1)?.as_f64()?]))
-            .ok_or_else(|| {
-                Error::bad_file(
-                    path,
-                    "no 'base_origin_mm': made by an older tracker; run `tracker analyse` again",
-                )
-            })?;
-        Ok(TrackInfo {
-            video: PathBuf::from(v["video"].as_str().unwrap_or_default()),
-            fps: num("fps")?,
-            dot_radius_px: 0.5 * num("expected_dot_diameter_px")?,
-            base_angle_deg: num("base_angle_deg")?,
-            base_origin_mm: origin,
-        })
-    }
-}
-
-/// The camera file a finished run's `track.json` names (relative to where
-/// the run was analysed).
-pub fn track_calibration(dir: &Path) -> Result<PathBuf> {
-    let path = dir.join("track.json");
-    if !path.is_file() {
-        return Err(Error::bad_file(
-            dir,
-            "no track.json (is this a results folder of `tracker analyse`?)",
-        ));
-    }
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::bad_file(&path, format!("not a track file: {e}")))?;
-    v["calibration"].as_str().map(PathBuf::from).ok_or_else(|| {
-        Error::bad_file(
-            &path,
-            "names no camera file: give the one the run was analysed with",
-        )
-    })
-}
-
-/// One frame's measurements, from `angles.csv`.
-struct FrameRow {
-    t_s: f64,
-    alpha_deg: f64,
-    alpha_sd_deg: f64,
-    x_mm: f64,
-    y_mm: f64,
-    residual_mm: f64,
-    markers_found: f64,
-    ok: bool,
-}
-
-fn frame_rows(path: &Path) -> Result<Vec<FrameRow>> {
-    let df = read_csv(path)?;
-    let col = |n: &str| f64_column_or_nan(&df, n, path);
-    let (t, a, sd, x, y, res, found, ok) = (
-        col("t_s")?,
-        col("alpha_deg")?,
-        col("alpha_sd_deg")?,
-        col("x_mm")?,
-        col("y_mm")?,
-        col("residual_mm")?,
-        col("markers_found")?,
-        col("ok")?,
-    );
-    Ok((0..t.len())
-        .map(|i| FrameRow {
-            t_s: t[i],
-            alpha_deg: a[i],
-            alpha_sd_deg: sd[i],
-            x_mm: x[i],
-            y_mm: y[i],
-            residual_mm: res[i],
-            markers_found: found[i],
-            ok: ok[i] > 0.5,
-        })
-        .collect())
-}
-
-/// Each frame's eight marker points (pixels; None where not found), from
-/// `markers.csv`.
-fn marker_points(path: &Path, frames: usize) -> Result<Vec<[Option<Vector2<f64>>; 8]>> {
-    let df = read_csv(path)?;
-    let (frame, u, v, found) = (
-        f64_column_or_nan(&df, "frame", path)?,
-        f64_column_or_nan(&df, "u_px", path)?,
-        f64_column_or_nan(&df, "v_px", path)?,
-        f64_column_or_nan(&df, "found", path)?,
-    );
-    if frame.len() != 8 * frames {
-        return Err(Error::bad_file(
-            path,
-            format!(
-                "{} rows for {frames} frames (eight per frame expected)",
-                frame.len()
-            ),
-        ));
-    }
-    Ok((0..frames)
-        .map(|f| {
-            std::array::from_fn(|k| {
-                let i = 8 * f + k;
-                (found[i] > 0.5).then(|| Vector2::new(u[i], v[i]))
-            })
-        })
-        .collect())
+/// Each frame's eight marker points (pixels; None where not found).
+fn marker_points(track: &Track) -> Vec<[Option<Vector2<f64>>; 8]> {
+    track
+        .markers
+        .chunks_exact(8)
+        .map(|m| std::array::from_fn(|k| m[k].found.then(|| Vector2::new(m[k].u_px, m[k].v_px))))
+        .collect()
 }
 
 fn colour(c: [f64; 3]) -> Scalar {
@@ -172,7 +52,10 @@ fn at(p: Vector2<f64>) -> Point {
 }
 
 fn cv(e: opencv::Error) -> Error {
-    Error::BadValue(format!("drawing the overlay: {e}"))
+    Error::OpenCv {
+        context: "drawing the overlay".into(),
+        source: e,
+    }
 }
 
 fn line(img: &mut Mat, a: Vector2<f64>, b: Vector2<f64>, c: [f64; 3], width: i32) -> Result<()> {
@@ -222,10 +105,9 @@ fn active(phases: &[Phase], t: f64) -> Option<Side> {
 
 /// Everything the overlay draws on the frames.
 struct Scene<'a> {
-    info: TrackInfo,
-    rows: Vec<FrameRow>,
+    track: &'a Track,
     points: Vec<[Option<Vector2<f64>>; 8]>,
-    summary: RunSummary,
+    summary: &'a RunSummary,
     cam: &'a CameraFile,
     max_residual_mm: f64,
 }
@@ -235,8 +117,8 @@ impl Scene<'_> {
     fn image_of(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
         crate::tracking::project_p(
             self.cam,
-            self.info.base_angle_deg,
-            self.info.base_origin_mm,
+            self.track.base_angle_deg,
+            self.track.base_origin_mm,
             p,
         )
     }
@@ -264,7 +146,8 @@ impl Scene<'_> {
                 line(img, a, b, c, 1)?;
             }
             for d in p[..2].iter().flatten() {
-                let r = (self.info.dot_radius_px * (1 << SHIFT) as f64).round() as i32;
+                let r = (0.5 * self.track.expected_dot_diameter_px * (1 << SHIFT) as f64).round()
+                    as i32;
                 imgproc::circle(img, at(*d), r, colour(c), 1, imgproc::LINE_AA, SHIFT)
                     .map_err(cv)?;
             }
@@ -273,7 +156,7 @@ impl Scene<'_> {
             }
         }
         self.axes(img, Vector2::zeros(), 0.0)?;
-        let Some(row) = self.rows.get(k) else {
+        let Some(row) = self.track.rows.get(k) else {
             return Ok(());
         };
         if row.ok {
@@ -283,34 +166,7 @@ impl Scene<'_> {
                 row.alpha_deg.to_radians(),
             )?;
         }
-        let roll = match active(&self.summary.segmentation.phases, row.t_s) {
-            Some(Side::Left) => "left roll on",
-            Some(Side::Right) => "right roll on",
-            None => "rolls off",
-        };
-        let status = if row.ok {
-            format!("ok, fit residual {:.3} mm", row.residual_mm)
-        } else if row.markers_found < 6.0 {
-            format!("FLAGGED: {} of 6 markers found", row.markers_found)
-        } else {
-            format!(
-                "FLAGGED: fit residual {:.3} mm > {} mm",
-                row.residual_mm, self.max_residual_mm
-            )
-        };
-        let lines = [
-            format!("{}  frame {k}  t {:.3} s", self.summary.run, row.t_s),
-            if row.ok {
-                format!(
-                    "alpha {:.3} deg (sd {:.3})  x {:.2} mm  y {:.2} mm",
-                    row.alpha_deg, row.alpha_sd_deg, row.x_mm, row.y_mm
-                )
-            } else {
-                "alpha -".to_string()
-            },
-            status,
-            format!("{roll}; run: {}", self.summary.class.as_str()),
-        ];
+        let lines = self.caption(k, row);
         imgproc::rectangle(
             img,
             opencv::core::Rect::new(0, 0, 640.min(w), 24 * lines.len() as i32 + 10),
@@ -341,38 +197,67 @@ impl Scene<'_> {
         }
         Ok(())
     }
+
+    /// The caption of frame `k`: run, frame and time; the pose; the fit or
+    /// why the frame is flagged; the rolls and the run's class.
+    fn caption(&self, k: usize, row: &Row) -> [String; 4] {
+        let roll = match active(&self.summary.segmentation.phases, row.t_s) {
+            Some(Side::Left) => "left roll on",
+            Some(Side::Right) => "right roll on",
+            None => "rolls off",
+        };
+        let status = if row.ok {
+            format!("ok, fit residual {:.3} mm", row.residual_mm)
+        } else if row.markers_found < 6 {
+            format!("FLAGGED: {} of 6 markers found", row.markers_found)
+        } else {
+            format!(
+                "FLAGGED: fit residual {:.3} mm > {} mm",
+                row.residual_mm, self.max_residual_mm
+            )
+        };
+        [
+            format!("{}  frame {k}  t {:.3} s", self.summary.run, row.t_s),
+            if row.ok {
+                format!(
+                    "alpha {:.3} deg (sd {:.3})  x {:.2} mm  y {:.2} mm",
+                    row.alpha_deg, row.alpha_sd_deg, row.x_mm, row.y_mm
+                )
+            } else {
+                "alpha -".to_string()
+            },
+            status,
+            format!("{roll}; run: {}", self.summary.class.as_str()),
+        ]
+    }
 }
 
 /// Writes `<dir>/overlay.mp4` (H.264, the run's size and frame rate) from a
-/// finished run's outputs in `dir` and its video (`video`, else the one
-/// `track.json` names), through the calibration `cam`. `max_residual_mm` is
+/// finished run's track and summary and its video (`video`, else the one
+/// the track names), through the calibration `cam`. `max_residual_mm` is
 /// the flagging threshold the run used (for the flag's reason). Returns the
 /// file written.
 pub fn write_overlay(
+    (track, summary): (&Track, &RunSummary),
     dir: &Path,
     video: Option<&Path>,
     cam: &CameraFile,
     max_residual_mm: f64,
     progress: &dyn Fn(usize, usize),
 ) -> Result<PathBuf> {
-    let info = TrackInfo::load(&dir.join("track.json"))?;
-    let rows = frame_rows(&dir.join("angles.csv"))?;
-    let points = marker_points(&dir.join("markers.csv"), rows.len())?;
-    let summary = RunSummary::load(&dir.join("summary.json"))?;
     let video = video
         .map(Path::to_path_buf)
-        .unwrap_or_else(|| info.video.clone());
-    let src = Source::open(&video, info.fps)?;
+        .unwrap_or_else(|| PathBuf::from(&track.video));
+    let src = Source::open(&video, track.fps)?;
     let (w, h) = (src.info.width as usize, src.info.height as usize);
     let fps = if src.info.fps > 0.0 {
         src.info.fps
     } else {
-        info.fps
+        track.fps
     };
     let scene = Scene {
-        info,
-        rows,
-        points,
+        track,
+        points: marker_points(track),
         summary,
         cam,
         max_residual_mm,
@@ -380,7 +265,7 @@ pub fn write_overlay(
     let out = dir.join("overlay.mp4");
     let mut sink = VideoSink::open(&out, w, h, fps, VideoFormat::Mp4, 20, Pixels::Bgr)?;
     let (rx, handle) = src.start();
-    let total = scene.rows.len();
+    let total = track.rows.len();
     let mut bgr = Mat::default();
     for frame in rx.iter() {
         imgproc::cvt_color_def(frame.image(), &mut bgr, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
@@ -396,6 +281,45 @@ pub fn write_overlay(
     Ok(out)
 }
 
+/// Blob `n` of an inspection, circled: a marker by name with its cross, a
+/// stray or a rejection by its number in the table (which gives the
+/// reason).
+fn draw_candidate(
+    img: &mut Mat,
+    n: usize,
+    b: &crate::detection::Blob,
+    label: &crate::tracking::Label,
+) -> Result<()> {
+    use crate::tracking::{Label, MARKERS};
+    let p = Vector2::new(b.x, b.y);
+    let r = ((0.5 * b.major + 3.0) * (1 << SHIFT) as f64).round() as i32;
+    // Markers by name; the others by their number in the table, which
+    // gives the reason.
+    let (col, name) = match label {
+        Label::Marker(k) => (CROSS_BGR, MARKERS[*k].to_string()),
+        Label::Stray => ([0.0, 220.0, 255.0], format!("{n} stray")),
+        Label::Rejected(_) => ([40.0, 40.0, 230.0], n.to_string()),
+    };
+    imgproc::circle(img, at(p), r, colour(col), 1, imgproc::LINE_AA, SHIFT).map_err(cv)?;
+    if matches!(label, Label::Marker(_)) {
+        cross(img, p)?;
+    }
+    let x = (b.x + 0.5 * b.major + 6.0) as i32;
+    imgproc::put_text(
+        img,
+        &name,
+        Point::new(x, b.y as i32 + 4),
+        imgproc::FONT_HERSHEY_SIMPLEX,
+        0.4,
+        colour(col),
+        1,
+        imgproc::LINE_AA,
+        false,
+    )
+    .map_err(cv)?;
+    Ok(())
+}
+
 /// The inspection of one frame as a PNG: every considered blob circled,
 /// markers with a magenta cross and their name, marker-shaped strays in
 /// yellow, rejected blobs in red with their number in the table (which
@@ -403,38 +327,12 @@ pub fn write_overlay(
 /// expected place as a red ring with its name; the expected sizes at the
 /// top.
 pub fn inspection_png(frame: &Mat, ins: &crate::tracking::Inspection, path: &Path) -> Result<()> {
-    use crate::tracking::{Label, MARKERS};
+    use crate::tracking::MARKERS;
     let mut img = Mat::default();
     imgproc::cvt_color_def(frame, &mut img, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
     let e = &ins.expected;
     for (n, (c, label)) in ins.blobs.iter().enumerate() {
-        let b = &c.blob;
-        let p = Vector2::new(b.x, b.y);
-        let r = ((0.5 * b.major + 3.0) * (1 << SHIFT) as f64).round() as i32;
-        // Markers by name; the others by their number in the table, which
-        // gives the reason.
-        let (col, name) = match label {
-            Label::Marker(k) => (CROSS_BGR, MARKERS[*k].to_string()),
-            Label::Stray => ([0.0, 220.0, 255.0], format!("{n} stray")),
-            Label::Rejected(_) => ([40.0, 40.0, 230.0], n.to_string()),
-        };
-        imgproc::circle(&mut img, at(p), r, colour(col), 1, imgproc::LINE_AA, SHIFT).map_err(cv)?;
-        if matches!(label, Label::Marker(_)) {
-            cross(&mut img, p)?;
-        }
-        let x = (b.x + 0.5 * b.major + 6.0) as i32;
-        imgproc::put_text(
-            &mut img,
-            &name,
-            Point::new(x, b.y as i32 + 4),
-            imgproc::FONT_HERSHEY_SIMPLEX,
-            0.4,
-            colour(col),
-            1,
-            imgproc::LINE_AA,
-            false,
-        )
-        .map_err(cv)?;
+        draw_candidate(&mut img, n, &c.blob, label)?;
     }
     for (k, f) in ins.markers.iter().enumerate() {
         if let (None, Some(p)) = (f.found, f.expected) {

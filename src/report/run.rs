@@ -1,6 +1,7 @@
 //! A run's figure: the angle over time with its cycles.
 
-use super::{chart, dashed, legend_band, s, series, Chart, Figure, Key, Mark, GREY, TITLE_PT};
+use super::{chart, dashed, drawn, legend_band, series, Chart, Figure, Key, Mark, GREY, TITLE_PT};
+use crate::error::Result;
 use crate::protocol::Side;
 use plotters::prelude::*;
 
@@ -55,11 +56,7 @@ impl AngleFigure<'_> {
         keys
     }
 
-    fn levels<DB: DrawingBackend>(
-        &self,
-        chart: &mut Chart<'_, DB>,
-        tmax: f64,
-    ) -> std::result::Result<(), String> {
+    fn levels<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>, tmax: f64) -> Result<()> {
         let seg = &self.cycles.segmentation;
         for a in &self.cycles.activations {
             let c = side_colour(a.side);
@@ -69,7 +66,7 @@ impl AngleFigure<'_> {
                     7,
                     c.filled(),
                 )))
-                .map_err(s)?;
+                .map_err(drawn)?;
             let mut level = |t0: f64, t1: f64, y: f64| {
                 chart
                     .draw_series(std::iter::once(PathElement::new(
@@ -77,7 +74,7 @@ impl AngleFigure<'_> {
                         c.stroke_width(4),
                     )))
                     .map(|_| ())
-                    .map_err(s)
+                    .map_err(drawn)
             };
             level(a.t_off_s - PLATEAU_WINDOW_S, a.t_off_s, a.plateau_deg)?;
             if a.held_deg.is_finite() {
@@ -115,7 +112,7 @@ impl Figure for AngleFigure<'_> {
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> std::result::Result<(), String> {
+    ) -> Result<()> {
         let flagged: Vec<f64> = self
             .t
             .iter()
@@ -152,7 +149,7 @@ impl Figure for AngleFigure<'_> {
                     [(a.t_on.max(0.0), y0), (a.t_off.min(tmax), y1)],
                     side_colour(a.side).mix(0.15).filled(),
                 )))
-                .map_err(s)?;
+                .map_err(drawn)?;
         }
         // The angle, broken where frames are flagged.
         let mut segs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
@@ -166,7 +163,7 @@ impl Figure for AngleFigure<'_> {
         for seg in segs {
             chart
                 .draw_series(LineSeries::new(seg, BLACK.stroke_width(1)))
-                .map_err(s)?;
+                .map_err(drawn)?;
         }
         let mark_y = y0 + 0.03 * (y1 - y0);
         chart
@@ -175,7 +172,7 @@ impl Figure for AngleFigure<'_> {
                     .iter()
                     .map(|&t| Cross::new((t, mark_y), 5, RED.stroke_width(2))),
             )
-            .map_err(s)?;
+            .map_err(drawn)?;
         self.levels(&mut chart, tmax)
     }
 }

@@ -6,7 +6,7 @@
 
 use super::{exposure_angles, render, tip_pose, Options, Renderer, Scene, SplitMix};
 use crate::compliance::{self, Branch};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::io::{self, Pixels, VideoSink};
 use crate::model::{self, ModelParams};
 use crate::params::RunParams;
@@ -74,7 +74,7 @@ pub struct ComplianceTruth {
 /// until the holding moment, past its peak, falls to a fifth of it (the
 /// rope would go slack where it changes sign).
 fn ramp_ends(p: &ModelParams, d: &RunParams) -> Result<(f64, f64, Vec<model::MomentPoint>)> {
-    let pr = model::predict(p, d).map_err(|e| Error::BadValue(e.to_string()))?;
+    let pr = model::predict(p, d)?;
     let from = pr
         .stable_unactuated_deg
         .iter()
@@ -82,7 +82,7 @@ fn ramp_ends(p: &ModelParams, d: &RunParams) -> Result<(f64, f64, Vec<model::Mom
         .fold(f64::INFINITY, f64::min)
         .min(0.0);
     let angles: Vec<f64> = (0..=800).map(|k| from + k as f64 * 0.05).collect();
-    let curve = model::moment_curve(p, d, &angles).map_err(|e| Error::BadValue(e.to_string()))?;
+    let curve = model::moment_curve(p, d, &angles)?;
     let to = if pr.bistable_unactuated {
         // The first peak: where the moment stops rising.
         let peak_i = (1..curve.len())
@@ -100,6 +100,20 @@ fn ramp_ends(p: &ModelParams, d: &RunParams) -> Result<(f64, f64, Vec<model::Mom
     Ok((from, to, curve))
 }
 
+impl Ramp {
+    /// A ramp from `from` to `to` (degrees) at a drawn speed (3 to 6
+    /// degrees/s) after a drawn lead-in (0.8 to 2 s), held half a second.
+    fn draw(from: f64, to: f64, rng: &mut SplitMix) -> Ramp {
+        Ramp {
+            from_deg: from,
+            to_deg: to,
+            speed_deg_per_s: 3.0 + 3.0 * rng.uniform(),
+            leadin_s: 0.8 + 1.2 * rng.uniform(),
+            hold_s: 0.5,
+        }
+    }
+}
+
 /// Renders one compliance run: `compliance/<run>.<ext>`, its load-cell
 /// log `compliance/<run>_force.csv`, and the truth.
 pub fn write_compliance_run(
@@ -115,22 +129,9 @@ pub fn write_compliance_run(
     let renderer = Renderer::new(scene, rig);
     let mut rng = SplitMix::new(opts.seed ^ io::fnv1a(name.as_bytes()) ^ 0xC0);
     let (from, to, curve) = ramp_ends(model, params)?;
-    let ramp = Ramp {
-        from_deg: from,
-        to_deg: to,
-        speed_deg_per_s: 3.0 + 3.0 * rng.uniform(),
-        leadin_s: 0.8 + 1.2 * rng.uniform(),
-        hold_s: 0.5,
-    };
+    let ramp = Ramp::draw(from, to, &mut rng);
     let offset = (0.2 + 1.3 * rng.uniform()) * if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
-    let moment_at = |a: f64| {
-        let i = curve
-            .partition_point(|m| m.alpha_deg < a)
-            .clamp(1, curve.len() - 1);
-        let (m0, m1) = (curve[i - 1], curve[i]);
-        let w = (a - m0.alpha_deg) / (m1.alpha_deg - m0.alpha_deg);
-        m0.moment_nm + w * (m1.moment_nm - m0.moment_nm)
-    };
+    let moment_at = |a: f64| interpolate(&curve, a);
     let l = scene.platform.beam_length_mm;
     let force_at = |t: f64| {
         let a = ramp.alpha(t);
@@ -172,29 +173,9 @@ pub fn write_compliance_run(
         progress(1);
     }
     sink.finish()?;
-    let col = |k: usize| rows.iter().map(|r| r[k]).collect::<Vec<f64>>();
-    let mut truth = df!(
-        "t_s" => col(0),
-        "alpha_deg" => col(1),
-        "x_mm" => col(2),
-        "y_mm" => col(3),
-        "moment_Nm" => col(4),
-        "force_N" => col(5),
-    )
-    .expect("columns of equal length");
-    let truth_csv = opts.out.join(format!("truth/compliance_{name}.csv"));
-    io::write_csv(&mut truth, &truth_csv)?;
-    // The load cell at 200 Hz, on its own clock, from before the video to
-    // after it.
-    let n = ((duration + 1.0) * 200.0).round() as usize;
-    let log_t: Vec<f64> = (0..n).map(|k| offset - 0.5 + k as f64 / 200.0).collect();
-    let log_f: Vec<f64> = log_t
-        .iter()
-        .map(|&tl| force_at(tl - offset) + FORCE_NOISE_N * rng.gaussian() as f64)
-        .collect();
-    let mut log = df!("t_s" => &log_t, "force_N" => &log_f).expect("columns of equal length");
+    let truth_csv = write_truth(opts, &name, &rows)?;
     let log_path = opts.out.join(format!("compliance/{name}_force.csv"));
-    io::write_csv(&mut log, &log_path)?;
+    write_force_log(&log_path, duration, offset, &force_at, &mut rng)?;
     let on_ramp: Vec<(f64, f64)> = curve
         .iter()
         .filter(|m| m.alpha_deg <= to + 1e-9)
@@ -210,4 +191,52 @@ pub fn write_compliance_run(
     let json_path = opts.out.join(format!("truth/compliance_{name}.json"));
     io::write_json(&json_path, &json)?;
     Ok(vec![video, log_path, truth_csv, json_path])
+}
+
+/// `truth/compliance_<run>.csv`: every frame's true angle, tip, moment
+/// and rope force.
+fn write_truth(opts: &Options, name: &str, rows: &[[f64; 6]]) -> Result<PathBuf> {
+    let col = |k: usize| rows.iter().map(|r| r[k]).collect::<Vec<f64>>();
+    let mut truth = df!(
+        "t_s" => col(0),
+        "alpha_deg" => col(1),
+        "x_mm" => col(2),
+        "y_mm" => col(3),
+        "moment_Nm" => col(4),
+        "force_N" => col(5),
+    )
+    .expect("columns of equal length");
+    let path = opts.out.join(format!("truth/compliance_{name}.csv"));
+    io::write_csv(&mut truth, &path)?;
+    Ok(path)
+}
+
+/// The moment at angle `a` (degrees), linear between the curve's points.
+fn interpolate(curve: &[model::MomentPoint], a: f64) -> f64 {
+    let i = curve
+        .partition_point(|m| m.alpha_deg < a)
+        .clamp(1, curve.len() - 1);
+    let (m0, m1) = (curve[i - 1], curve[i]);
+    let w = (a - m0.alpha_deg) / (m1.alpha_deg - m0.alpha_deg);
+    m0.moment_nm + w * (m1.moment_nm - m0.moment_nm)
+}
+
+/// The load cell's log at 200 Hz, on its own clock (`offset` s ahead of
+/// the video's), from half a second before the video to after it, with
+/// its noise.
+fn write_force_log(
+    path: &std::path::Path,
+    duration: f64,
+    offset: f64,
+    force_at: &dyn Fn(f64) -> f64,
+    rng: &mut SplitMix,
+) -> Result<()> {
+    let n = ((duration + 1.0) * 200.0).round() as usize;
+    let log_t: Vec<f64> = (0..n).map(|k| offset - 0.5 + k as f64 / 200.0).collect();
+    let log_f: Vec<f64> = log_t
+        .iter()
+        .map(|&tl| force_at(tl - offset) + FORCE_NOISE_N * rng.gaussian() as f64)
+        .collect();
+    let mut log = df!("t_s" => &log_t, "force_N" => &log_f).expect("columns of equal length");
+    io::write_csv(&mut log, path)
 }

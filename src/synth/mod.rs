@@ -47,7 +47,7 @@ pub struct ResponseTable {
 
 /// A run's response as the physics model predicts it for its parameters.
 pub fn model_response(p: &crate::model::ModelParams, params: &RunParams) -> Result<Response> {
-    let pr = crate::model::predict(p, params).map_err(|e| Error::BadValue(e.to_string()))?;
+    let pr = crate::model::predict(p, params)?;
     let held = match pr.class {
         Stability::Monostable => 0.0,
         _ => pr.held_magnitude().abs(),
@@ -92,7 +92,7 @@ pub fn run_specs(params: &[RunParams], from: &Responses) -> Result<Vec<RunSpec>>
                 .iter()
                 .map(|p| {
                     let response = table.response(p).ok_or_else(|| {
-                        Error::BadValue(format!("run {p}: the response table has no row for it"))
+                        Error::invalid(format!("run {p}"), "the response table has no row for it")
                     })?;
                     Ok(RunSpec {
                         params: *p,
@@ -321,6 +321,33 @@ pub fn truth_camera(scene: &Scene, rig: &Rig) -> crate::calibration::CameraFile 
     }
 }
 
+/// `truth/runs.csv`: each run's design, response and protocol as drawn.
+fn runs_table(runs: &[RunTruth]) -> DataFrame {
+    let col = |f: &dyn Fn(&RunTruth) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
+    let txt = |f: &dyn Fn(&RunTruth) -> String| runs.iter().map(f).collect::<Vec<String>>();
+    df!(
+        "run" => txt(&|r| r.spec.params.name()),
+        "a_mm" => col(&|r| r.spec.params.a_mm),
+        "c_mm" => col(&|r| r.spec.params.c_mm),
+        "t_mm" => col(&|r| r.spec.params.t_mm),
+        "class" => txt(&|r| r.spec.response.class.as_str().into()),
+        "peak_deg" => col(&|r| r.spec.response.peak_deg),
+        "held_deg" => col(&|r| r.spec.response.held_deg),
+        "natural_hz" => col(&|r| r.spec.response.natural_hz),
+        "damping" => col(&|r| r.spec.response.damping),
+        "leadin_s" => col(&|r| r.schedule.leadin_s),
+        "first" => txt(&|r| r.schedule.first.as_str().into()),
+        "on_s" => col(&|r| r.schedule.on_s),
+        "off_s" => col(&|r| r.schedule.off_s),
+        "start" => txt(&|r| match r.start {
+            Start::Rest => "rest".into(),
+            Start::Held(s) => format!("held_{}", s.as_str()),
+        }),
+        "duration_s" => col(&|r| r.duration_s),
+    )
+    .expect("columns of equal length")
+}
+
 /// Writes a whole campaign folder; `progress` is told each frame written.
 pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<PathBuf>> {
     let out = &opts.out;
@@ -369,29 +396,7 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
             opts, &scene, &rig, d, &model, progress,
         )?);
     }
-    let col = |f: &dyn Fn(&RunTruth) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
-    let txt = |f: &dyn Fn(&RunTruth) -> String| runs.iter().map(f).collect::<Vec<String>>();
-    let mut df = df!(
-        "run" => txt(&|r| r.spec.params.name()),
-        "a_mm" => col(&|r| r.spec.params.a_mm),
-        "c_mm" => col(&|r| r.spec.params.c_mm),
-        "t_mm" => col(&|r| r.spec.params.t_mm),
-        "class" => txt(&|r| r.spec.response.class.as_str().into()),
-        "peak_deg" => col(&|r| r.spec.response.peak_deg),
-        "held_deg" => col(&|r| r.spec.response.held_deg),
-        "natural_hz" => col(&|r| r.spec.response.natural_hz),
-        "damping" => col(&|r| r.spec.response.damping),
-        "leadin_s" => col(&|r| r.schedule.leadin_s),
-        "first" => txt(&|r| r.schedule.first.as_str().into()),
-        "on_s" => col(&|r| r.schedule.on_s),
-        "off_s" => col(&|r| r.schedule.off_s),
-        "start" => txt(&|r| match r.start {
-            Start::Rest => "rest".into(),
-            Start::Held(s) => format!("held_{}", s.as_str()),
-        }),
-        "duration_s" => col(&|r| r.duration_s),
-    )
-    .expect("columns of equal length");
+    let mut df = runs_table(&runs);
     let runs_csv = out.join("truth/runs.csv");
     io::write_csv(&mut df, &runs_csv)?;
     written.push(runs_csv);
@@ -432,6 +437,51 @@ fn write_camera_truth(out: &Path, scene: &Scene, rig: &Rig) -> Result<PathBuf> {
     Ok(path)
 }
 
+/// The `k`-th hand-held pose: the board's centre spread over the image on
+/// a 4 x 3 grid with jitter, 330 to 500 mm away, tilted up to 40 degrees
+/// both ways and turned up to 25.
+fn handheld_pose(k: usize, board: &crate::rig::Board, rng: &mut SplitMix) -> Pose {
+    let z = 330.0 + 170.0 * rng.uniform();
+    // Spread the board's centre over the image and tilt it both ways.
+    let jitter = 0.6 + 0.4 * rng.uniform();
+    let gx = ((k % 4) as f64 / 3.0 - 0.5) * jitter;
+    let gy = (((k / 4) % 3) as f64 / 2.0 - 0.5) * jitter;
+    let centre = Vector3::new(gx * 0.5 * z, gy * 0.3 * z, z);
+    let tilt = |r: &mut SplitMix, max: f64| (2.0 * r.uniform() - 1.0) * max;
+    let rot = Rotation3::from_euler_angles(
+        tilt(rng, 40f64.to_radians()),
+        tilt(rng, 40f64.to_radians()),
+        tilt(rng, 25f64.to_radians()),
+    );
+    let pose = board_pose(board, Vector3::zeros(), 0.0, 0.0);
+    let r = rot.matrix() * pose.r;
+    Pose {
+        r,
+        t: centre + r * (-pose.r.transpose() * pose.t),
+    }
+}
+
+/// Whether the view's only board and its quiet zone lie well inside the
+/// frame (8 px from each edge).
+fn inside_frame(view: &Scene, board: &crate::rig::Board, (w, h): (usize, usize)) -> bool {
+    let s = board.square_mm;
+    let (nc, nr) = (board.inner_corners[0] as f64, board.inner_corners[1] as f64);
+    [
+        (-2.2 * s, -2.2 * s),
+        ((nc + 1.2) * s, -2.2 * s),
+        ((nc + 1.2) * s, (nr + 1.2) * s),
+        (-2.2 * s, (nr + 1.2) * s),
+    ]
+    .iter()
+    .all(|&(x, y)| {
+        let p = view.camera.distort_pixel(crate::camera::apply_h(
+            &view.board_h(0),
+            nalgebra::Vector2::new(x, y),
+        ));
+        p.x > 8.0 && p.y > 8.0 && p.x < w as f64 - 8.0 && p.y < h as f64 - 8.0
+    })
+}
+
 /// The hand-held set: the rig's largest calibration board alone, moved
 /// through varied poses that keep it whole in view.
 fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBuf>> {
@@ -445,16 +495,8 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
         .max_by_key(|b| b.inner_corners[0] * b.inner_corners[1])
         .unwrap_or(&rig.boards[0])
         .clone();
-    let hand_rig = Rig {
-        boards: vec![board.clone()],
-        markers: None,
-        rope: None,
-    };
-    let empty = Rig {
-        boards: Vec::new(),
-        markers: None,
-        rope: None,
-    };
+    let hand_rig = Rig::boards_only(vec![board.clone()]);
+    let empty = Rig::boards_only(Vec::new());
     let bare = Scene {
         board_poses: Vec::new(),
         ..scene.clone()
@@ -469,29 +511,12 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
     while poses.len() < opts.handheld {
         attempts += 1;
         if attempts > 10_000 {
-            return Err(Error::BadValue(
+            return Err(Error::Internal(
                 "cannot place the hand-held board inside the frame".into(),
             ));
         }
         let k = poses.len();
-        let z = 330.0 + 170.0 * rng.uniform();
-        // Spread the board's centre over the image and tilt it both ways.
-        let jitter = 0.6 + 0.4 * rng.uniform();
-        let gx = ((k % 4) as f64 / 3.0 - 0.5) * jitter;
-        let gy = (((k / 4) % 3) as f64 / 2.0 - 0.5) * jitter;
-        let centre = Vector3::new(gx * 0.5 * z, gy * 0.3 * z, z);
-        let tilt = |r: &mut SplitMix, max: f64| (2.0 * r.uniform() - 1.0) * max;
-        let rot = Rotation3::from_euler_angles(
-            tilt(&mut rng, 40f64.to_radians()),
-            tilt(&mut rng, 40f64.to_radians()),
-            tilt(&mut rng, 25f64.to_radians()),
-        );
-        let pose = board_pose(&board, Vector3::zeros(), 0.0, 0.0);
-        let r = rot.matrix() * pose.r;
-        let pose = Pose {
-            r,
-            t: centre + r * (-pose.r.transpose() * pose.t),
-        };
+        let pose = handheld_pose(k, &board, &mut rng);
         let view = Scene {
             camera_pose: Pose {
                 r: nalgebra::Matrix3::identity(),
@@ -500,23 +525,7 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
             board_poses: vec![pose],
             ..scene.clone()
         };
-        // Keep the board and its quiet zone well inside the frame.
-        let s = board.square_mm;
-        let (nc, nr) = (board.inner_corners[0] as f64, board.inner_corners[1] as f64);
-        let inside = [
-            (-2.2 * s, -2.2 * s),
-            ((nc + 1.2) * s, -2.2 * s),
-            ((nc + 1.2) * s, (nr + 1.2) * s),
-            (-2.2 * s, (nr + 1.2) * s),
-        ]
-        .iter()
-        .all(|&(x, y)| {
-            let p = view.camera.distort_pixel(crate::camera::apply_h(
-                &view.board_h(0),
-                nalgebra::Vector2::new(x, y),
-            ));
-            p.x > 8.0 && p.y > 8.0 && p.x < w as f64 - 8.0 && p.y < h as f64 - 8.0
-        });
+        let inside = inside_frame(&view, &board, (w, h));
         if !inside {
             continue;
         }
@@ -611,14 +620,8 @@ fn write_run(
         Pixels::Gray,
     )?;
     let l = scene.platform.beam_length_mm;
-    let (mut t_s, mut alpha, mut xs, mut ys, mut vl, mut vr) = (
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-    );
+    // Per frame: t, alpha, x, y, left and right volts.
+    let mut rows: Vec<[f64; 6]> = Vec::with_capacity(frames);
     let mut occluder = None;
     for i in 0..frames {
         let t = i as f64 / opts.fps;
@@ -640,28 +643,42 @@ fn write_run(
         );
         sink.write(&img)?;
         let (x, y) = tip_pose(s.alpha_deg, l);
-        t_s.push(t);
-        alpha.push(s.alpha_deg);
-        xs.push(x);
-        ys.push(y);
-        vl.push(s.v_left);
-        vr.push(s.v_right);
+        rows.push([t, s.alpha_deg, x, y, s.v_left, s.v_right]);
         progress(1);
     }
     sink.finish()?;
+    let truth_path = write_truth(opts, &name, &rows)?;
+    let cycles_path = write_true_cycles(opts, &name, &traj, frames)?;
+    let log_path = write_voltage_log(opts, &name, run)?;
+    Ok(vec![video, truth_path, cycles_path, log_path])
+}
+
+/// `truth/<run>.csv`: every frame's true pose and voltages.
+fn write_truth(opts: &Options, name: &str, rows: &[[f64; 6]]) -> Result<PathBuf> {
+    let col = |k: usize| rows.iter().map(|r| r[k]).collect::<Vec<f64>>();
     let mut truth = df!(
-        "frame" => (0..frames as u32).collect::<Vec<_>>(),
-        "t_s" => t_s,
-        "alpha_deg" => alpha,
-        "x_mm" => xs,
-        "y_mm" => ys,
-        "v_left_V" => vl,
-        "v_right_V" => vr,
+        "frame" => (0..rows.len() as u32).collect::<Vec<_>>(),
+        "t_s" => col(0),
+        "alpha_deg" => col(1),
+        "x_mm" => col(2),
+        "y_mm" => col(3),
+        "v_left_V" => col(4),
+        "v_right_V" => col(5),
     )
     .expect("columns of equal length");
-    let truth_path = opts.out.join(format!("truth/{name}.csv"));
-    io::write_csv(&mut truth, &truth_path)?;
-    let acts = true_activations(&traj, opts.fps, frames);
+    let path = opts.out.join(format!("truth/{name}.csv"));
+    io::write_csv(&mut truth, &path)?;
+    Ok(path)
+}
+
+/// `truth/<run>_cycles.csv`: every activation's true times and levels.
+fn write_true_cycles(
+    opts: &Options,
+    name: &str,
+    traj: &Trajectory,
+    frames: usize,
+) -> Result<PathBuf> {
+    let acts = true_activations(traj, opts.fps, frames);
     let col = |f: &dyn Fn(&TrueActivation) -> f64| acts.iter().map(f).collect::<Vec<f64>>();
     let mut cycles = df!(
         "side" => acts.iter().map(|a| a.side.as_str()).collect::<Vec<_>>(),
@@ -673,9 +690,13 @@ fn write_run(
         "held_deg" => col(&|a| a.held_deg),
     )
     .expect("columns of equal length");
-    let cycles_path = opts.out.join(format!("truth/{name}_cycles.csv"));
-    io::write_csv(&mut cycles, &cycles_path)?;
-    // The amplifier's log, at 100 Hz over the video.
+    let path = opts.out.join(format!("truth/{name}_cycles.csv"));
+    io::write_csv(&mut cycles, &path)?;
+    Ok(path)
+}
+
+/// `voltage/<run>.csv`: the amplifier's log, at 100 Hz over the video.
+fn write_voltage_log(opts: &Options, name: &str, run: &RunTruth) -> Result<PathBuf> {
     let n = (run.duration_s * 100.0).round() as usize + 1;
     let times: Vec<f64> = (0..n).map(|k| k as f64 / 100.0).collect();
     let volts: Vec<(f64, f64)> = times.iter().map(|&t| run.schedule.voltage(t)).collect();
@@ -685,9 +706,9 @@ fn write_run(
         "v_right_V" => volts.iter().map(|v| v.1).collect::<Vec<_>>(),
     )
     .expect("columns of equal length");
-    let log_path = opts.out.join(format!("voltage/{name}.csv"));
-    io::write_csv(&mut log, &log_path)?;
-    Ok(vec![video, truth_path, cycles_path, log_path])
+    let path = opts.out.join(format!("voltage/{name}.csv"));
+    io::write_csv(&mut log, &path)?;
+    Ok(path)
 }
 
 /// The angles to average over one exposure: enough sub-frames that the

@@ -4,7 +4,8 @@
 //! marker not found where it should have been and the nearest rejected
 //! blob there. The first thing to run on a new rig when "markers not found".
 
-use super::{find_plates, fit_layout, identify, PlaneMap, PlateFound};
+use super::geometry::{line_ends, PlaneMap};
+use super::plates::{find_plates, fit_layout, identify, PlateFound};
 use crate::detection::{self, Blob, Candidate, Expected, Gray, Kind};
 use crate::kinematics;
 use crate::rig::{Markers, PlateMarkers};
@@ -76,7 +77,7 @@ fn partial_plate(
     for l in blobs.iter().filter(|b| b.kind == Kind::Line).filter(free) {
         // The line's ends, either way round (one frame gives no hint of the
         // plate's rotation).
-        let e = super::points::line_ends(l, map, m, &nalgebra::Matrix2::identity());
+        let e = line_ends(l, map, m, &nalgebra::Matrix2::identity());
         for d in blobs.iter().filter(|b| b.kind == Kind::Dot).filter(free) {
             for dot in 0..2 {
                 for ends in [e, [e[1], e[0]]] {
@@ -112,29 +113,8 @@ pub(super) fn inspect(img: &Gray, map: &PlaneMap, markers: &Markers, e: Expected
         expected: None,
         note: String::new(),
     });
+    let plates = whole_plates(&shaped, map, markers);
     let mut named: Vec<(Blob, usize)> = Vec::new();
-    let plates: [Option<PlateFound>; 2] =
-        match identify(&shaped, map, markers, markers.beam_length_mm) {
-            // The default layouts are congruent, and one frame shows no motion:
-            // the base is the plate lower in the image, as analyse decides a
-            // run without motion.
-            Some((b, t)) if mean_y(&b) >= mean_y(&t) => [Some(b), Some(t)],
-            Some((b, t)) => [Some(t), Some(b)],
-            None => {
-                // One plate whole at most: the base if its layout fits, else the top.
-                let b = find_plates(&shaped, map, &markers.base, mirror)
-                    .into_iter()
-                    .next();
-                let t = find_plates(&shaped, map, &markers.top, mirror)
-                    .into_iter()
-                    .find(|t| b.as_ref().is_none_or(|b| !shares(b, t)));
-                match (b, t) {
-                    (Some(b), Some(t)) if t.residual < b.residual => [None, Some(t)],
-                    (Some(b), _) => [Some(b), None],
-                    (None, t) => [None, t],
-                }
-            }
-        };
     for (p, plate) in plates.iter().enumerate() {
         if let Some(f) = plate {
             // In the order of its own layout (the dots' order follows the fit).
@@ -145,10 +125,7 @@ pub(super) fn inspect(img: &Gray, map: &PlaneMap, markers: &Markers, e: Expected
             }
         }
     }
-    for p in 0..2 {
-        if plates[p].is_some() {
-            continue;
-        }
+    for p in (0..2).filter(|&p| plates[p].is_none()) {
         let m = if p == 0 { &markers.base } else { &markers.top };
         let taken: Vec<Blob> = named.iter().map(|n| n.0).collect();
         match partial_plate(&shaped, map, m, mirror, &taken) {
@@ -186,33 +163,66 @@ pub(super) fn inspect(img: &Gray, map: &PlaneMap, markers: &Markers, e: Expected
         })
         .collect();
     for f in markers_found.iter_mut().filter(|f| f.found.is_none()) {
-        let Some(at) = f.expected else { continue };
-        let near = blobs
-            .iter()
-            .filter(|(_, l)| !matches!(l, Label::Marker(_)))
-            .map(|(c, l)| ((Vector2::new(c.blob.x, c.blob.y) - at).norm(), l))
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        let reach = 3.0 * e.dot_radius;
-        let what = |l: &Label| match l {
-            Label::Rejected(why) => format!("rejected: {why}"),
-            _ => "marker-shaped, but it did not fit the plate's layout".to_string(),
-        };
-        f.note = match near {
-            Some((d, l)) if d < reach => {
-                format!("the nearest dark blob, {d:.1} px away, {}", what(l))
-            }
-            Some((d, l)) => format!(
-                "no dark blob within {reach:.0} px (covered, out of view, or under 40 grey levels \
-                 of contrast); the nearest, {d:.0} px away, {}",
-                what(l)
-            ),
-            None => format!("no dark blob within {reach:.0} px, nor anywhere else"),
-        };
+        if let Some(at) = f.expected {
+            f.note = why_missing(at, &blobs, 3.0 * e.dot_radius);
+        }
     }
     Inspection {
         expected: e,
         blobs,
         markers: markers_found,
+    }
+}
+
+/// The whole plates among the marker-shaped blobs, base then top.
+fn whole_plates(shaped: &[Blob], map: &PlaneMap, markers: &Markers) -> [Option<PlateFound>; 2] {
+    let mirror = map.mirrored();
+    match identify(shaped, map, markers, markers.beam_length_mm) {
+        // The default layouts are congruent, and one frame shows no motion:
+        // the base is the plate lower in the image, as analyse decides a
+        // run without motion.
+        Some((b, t)) if mean_y(&b) >= mean_y(&t) => [Some(b), Some(t)],
+        Some((b, t)) => [Some(t), Some(b)],
+        None => {
+            // One plate whole at most: the base if its layout fits, else the top.
+            let b = find_plates(shaped, map, &markers.base, mirror)
+                .into_iter()
+                .next();
+            let t = find_plates(shaped, map, &markers.top, mirror)
+                .into_iter()
+                .find(|t| b.as_ref().is_none_or(|b| !shares(b, t)));
+            match (b, t) {
+                (Some(b), Some(t)) if t.residual < b.residual => [None, Some(t)],
+                (Some(b), _) => [Some(b), None],
+                (None, t) => [None, t],
+            }
+        }
+    }
+}
+
+/// Why a marker expected at `at` was not found: the nearest blob that is
+/// not a marker within `reach` px and what became of it, or that there is
+/// none.
+fn why_missing(at: Vector2<f64>, blobs: &[(Candidate, Label)], reach: f64) -> String {
+    let near = blobs
+        .iter()
+        .filter(|(_, l)| !matches!(l, Label::Marker(_)))
+        .map(|(c, l)| ((Vector2::new(c.blob.x, c.blob.y) - at).norm(), l))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let what = |l: &Label| match l {
+        Label::Rejected(why) => format!("rejected: {why}"),
+        _ => "marker-shaped, but it did not fit the plate's layout".to_string(),
+    };
+    match near {
+        Some((d, l)) if d < reach => {
+            format!("the nearest dark blob, {d:.1} px away, {}", what(l))
+        }
+        Some((d, l)) => format!(
+            "no dark blob within {reach:.0} px (covered, out of view, or under 40 grey levels \
+             of contrast); the nearest, {d:.0} px away, {}",
+            what(l)
+        ),
+        None => format!("no dark blob within {reach:.0} px, nor anywhere else"),
     }
 }
 

@@ -4,13 +4,15 @@
 //! image (no motion has been seen yet) and its pose the median of its
 //! first `BASE_FRAMES` fits, then fixed.
 
-use super::{fit_layout, geometry, gray, PlaneMap, Tracker};
+use super::base::median_pose;
+use super::geometry::{geometry, gray, PlaneMap};
+use super::plates::fit_layout;
+use super::tracker::Tracker;
 use crate::calibration::CameraFile;
 use crate::detection::Expected;
 use crate::error::Result;
-use crate::kinematics::{self, Rigid};
+use crate::kinematics::Rigid;
 use crate::rig::{Markers, Rig};
-use nalgebra::Vector2;
 use std::path::Path;
 
 /// Base fits whose median fixes the base pose.
@@ -93,9 +95,7 @@ impl<'a> Live<'a> {
             if !self.tracker.acquire(&img) {
                 return Ok(none);
             }
-            let tr = self.tracker.tracks.as_ref().expect("acquired");
-            let y = |p: usize| (0..3).map(|k| tr[3 * p + k].last.y).sum::<f64>();
-            self.base_plate = if y(0) >= y(1) { 0 } else { 1 };
+            self.base_plate = self.tracker.lower_plate();
         }
         let found = self.tracker.track(&img, index);
         let (map, m, mirror) = (&self.geo.map, &self.geo.markers, self.tracker.mirror);
@@ -106,14 +106,7 @@ impl<'a> Live<'a> {
             if let Some(b) = plate(self.base_plate) {
                 self.base_fits
                     .push(fit_layout(b, map, &m.base, mirror).pose);
-                let a: Vec<f64> = self.base_fits.iter().map(|r| r.angle()).collect();
-                let mut x: Vec<f64> = self.base_fits.iter().map(|r| r.t.x).collect();
-                let mut yv: Vec<f64> = self.base_fits.iter().map(|r| r.t.y).collect();
-                self.base = Some(Rigid::from_parts(
-                    super::median_angle(&a),
-                    mirror,
-                    Vector2::new(kinematics::median(&mut x), kinematics::median(&mut yv)),
-                ));
+                self.base = Some(median_pose(&self.base_fits, mirror));
             }
         }
         let (Some(base), Some(top)) = (self.base, plate(1 - self.base_plate)) else {

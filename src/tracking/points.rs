@@ -3,7 +3,8 @@
 //! users redo kinematics from) and the first-order propagation of each
 //! marker centre's noise through the top plate's rigid fit.
 
-use super::{PlaneMap, PlateFit};
+use super::geometry::{line_ends, PlaneMap};
+use super::plates::PlateFit;
 use crate::detection::Blob;
 use crate::kinematics::{self, Rigid};
 use crate::rig::PlateMarkers;
@@ -50,23 +51,6 @@ pub(super) fn none_found(frame: usize) -> [MarkerRow; 8] {
         y_mm: f64::NAN,
         found: false,
     })
-}
-
-/// A line blob's two ends in the board frame (mm): its measured centre and
-/// direction, the layout's length, the direction's sign chosen to match
-/// `line[0]` to `line[1]` under the rotation estimate `hint`.
-pub(super) fn line_ends(
-    line: &Blob,
-    map: &PlaneMap,
-    m: &PlateMarkers,
-    hint: &Matrix2<f64>,
-) -> [Vector2<f64>; 2] {
-    let c = Vector2::new(line.x, line.y);
-    let (s, co) = line.angle.sin_cos();
-    let half = 0.25 * line.major;
-    let a = map.to_plane(c - Vector2::new(co, s) * half);
-    let b = map.to_plane(c + Vector2::new(co, s) * half);
-    kinematics::line_ends(map.to_plane(c), (b - a).normalize(), m, hint)
 }
 
 /// One plate's four marker rows in a frame: from its fit when all three

@@ -339,3 +339,73 @@ fn fit_recovers_the_model(res: &Path) {
     );
     assert!(!bad.exists(), "a failed fit wrote {}", bad.display());
 }
+
+/// A batch reads each input once and hashes it once, however many
+/// manifests and provenance records name it: the rig, the camera file, each
+/// voltage log from the bytes parsed; each video once besides the decoder's
+/// own reading. Run in this process, where the library counts its reads.
+#[test]
+fn every_input_is_read_and_hashed_once() {
+    let dir = support::scratch("read-once");
+    let runs = ["a15c18t135", "a18c30t150"];
+    support::synth_runs(
+        &dir,
+        &runs,
+        5.0,
+        tracker::synth::Effects::default(),
+        false,
+        None,
+    );
+    let cam = dir.join("calibration/camera.yml");
+    support::truth_camera(false).write(&cam).unwrap();
+    let options = tracker::batch::CampaignOptions {
+        out: dir.join("results"),
+        jobs: Some(2),
+        force: false,
+        shard: None,
+        run: tracker::pipeline::RunOptions {
+            tracking: Default::default(),
+            protocol: Default::default(),
+            protocol_source: "the standard protocol".into(),
+            thresholds: Default::default(),
+            voltage_columns: ["t_s".into(), "v_left_V".into(), "v_right_V".into()],
+            model: None,
+        },
+    };
+    let model = tracker::model::ModelParams::preset(tracker::model::Preset::Calibrated);
+    let req = tracker::batch::BatchRequest {
+        campaign: dir.clone(),
+        rig: None,
+        calib: Some(cam.clone()),
+        options,
+        model,
+    };
+    let report = tracker::batch::run(&req, &|_| {}).unwrap();
+    assert_eq!(report.outcome.done.len(), 2, "{:?}", report.outcome.failed);
+    let mut inputs = vec![cam, dir.join("calibration/rig.toml")];
+    for r in runs {
+        inputs.push(dir.join(format!("runs/{r}.mp4")));
+        inputs.push(dir.join(format!("voltage/{r}.csv")));
+    }
+    for f in &inputs {
+        assert_eq!(tracker::io::hash_reads(f), 1, "{}", f.display());
+    }
+    // Each run's manifest and provenance carry the same hashes.
+    for r in runs {
+        let m = support::json(&dir.join(format!("results/{r}/manifest.json")));
+        let s = support::json(&dir.join(format!("results/{r}/summary.json")));
+        let hashes: Vec<&str> = s["provenance"]["inputs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|i| i["hash"].as_str())
+            .collect();
+        for k in ["video", "rig", "voltage"] {
+            let h = m[k].as_str().unwrap();
+            assert!(
+                hashes.contains(&h),
+                "{r}: manifest {k} {h} not in {hashes:?}"
+            );
+        }
+    }
+}

@@ -397,7 +397,7 @@ fn contradictory_thresholds_are_refused() {
         .validate()
         .unwrap_err()
         .to_string()
-        .contains("returns-below"));
+        .contains("returns_below"));
     for bad in [f64::NAN, 0.0, f64::INFINITY, -0.2] {
         let th = Thresholds {
             returns_below: bad,

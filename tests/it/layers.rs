@@ -312,7 +312,6 @@ fn function_lengths(text: &str) -> Vec<(String, usize, usize)> {
 }
 
 #[test]
-#[ignore = "until the long functions are split"]
 fn no_function_is_longer_than_80_lines() {
     let mut long = Vec::new();
     for (rel, f) in sources() {

@@ -112,3 +112,60 @@ fn one_design_and_grid_write_their_outputs() {
     assert!((peaks[0] - 24.0).abs() < 0.1 && peaks[1] < peaks[0]);
     assert!(dir.join("predictions.parquet").is_file() && dir.join("predictions.png").is_file());
 }
+
+/// `tracker model moment` in its documented form (a negative FROM in
+/// `--range FROM,TO`): the table holds the library's moment curve at
+/// every angle asked for, and the printed regions change sign where the
+/// model's stable states are (a bi-stable design: stiff, soft, stiff).
+#[test]
+fn moment_writes_the_models_curve_and_its_regions() {
+    let dir = support::scratch("model-moment");
+    let o = dir.to_str().unwrap();
+    let (code, out, err) = run(&[
+        "model",
+        "moment",
+        "--params",
+        "a15c18t135",
+        "--range",
+        "-20,20",
+        "--step",
+        "0.5",
+        "--out",
+        o,
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let path = dir.join("a15c18t135_moment.csv");
+    let df = tracker::io::read_csv(&path).unwrap();
+    let alpha = tracker::io::f64_column(&df, "alpha_deg", &path).unwrap();
+    let m = tracker::io::f64_column(&df, "moment_Nm", &path).unwrap();
+    assert_eq!(alpha.len(), 81);
+    assert_eq!((alpha[0], alpha[80]), (-20.0, 20.0));
+    let p = tracker::model::ModelParams::preset(tracker::model::Preset::Calibrated);
+    let d: tracker::params::RunParams = "a15c18t135".parse().unwrap();
+    let truth = tracker::model::moment_curve(&p, &d, &alpha).unwrap();
+    for (k, t) in truth.iter().enumerate() {
+        assert!((m[k] - t.moment_nm).abs() <= 1e-12 * t.moment_nm.abs().max(1e-6));
+    }
+    let regions: Vec<&str> = out.lines().filter(|l| l.starts_with("loading")).collect();
+    assert_eq!(regions.len(), 3, "{out}");
+    assert!(regions[1].contains("stiffness -"), "{out}");
+    assert!(dir.join("a15c18t135_moment.parquet").is_file());
+    // A range the wrong way round, or one value, is refused naming it.
+    for bad in ["20,-20", "5"] {
+        let (code, _, err) = run(&[
+            "model",
+            "moment",
+            "--params",
+            "a15c18t135",
+            "--range",
+            bad,
+            "--out",
+            o,
+        ]);
+        assert_eq!(code, Some(2), "{bad}: {err}");
+        assert!(
+            err.contains("FROM < TO") || err.contains("--range"),
+            "{bad}: {err}"
+        );
+    }
+}

@@ -61,7 +61,7 @@ impl Frame {
         let (plane, stride) = picture.luma();
         let (wu, hu) = (w as usize, h as usize);
         if plane.len() < (hu - 1) * stride + wu {
-            return Err(Error::BadValue(format!(
+            return Err(Error::Internal(format!(
                 "a decoded {w}x{h} picture whose luma plane holds only {} bytes",
                 plane.len()
             )));
@@ -174,7 +174,7 @@ fn complete(bytes: &[u8]) -> bool {
 /// Reads a frame as 8-bit grey, or says which file is unreadable or cut.
 pub fn read_gray(path: &Path) -> Result<Mat> {
     let name = path.to_string_lossy();
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::io::read_input(path)?;
     if !complete(&bytes) {
         return Err(Error::bad_file(
             path,

@@ -1,0 +1,171 @@
+//! Content hashes of input files (XXH3-64 and the length), computed once
+//! per file in a process: every manifest and provenance record that names
+//! a file shares the one hash, and an input read to be parsed is hashed
+//! from the same bytes (`read_input`). A small file's bytes are kept, so
+//! that one hashed first (a manifest's check) is parsed from them without
+//! a second read; a large one (a video) is hashed in pieces and read by
+//! its decoder.
+
+use crate::error::{Error, Result};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock};
+use std::time::SystemTime;
+
+/// Files up to this size keep their bytes in the cache (bytes).
+const KEEP_BYTES: u64 = 16 << 20;
+
+/// A file hashed in this process: what it was when hashed, its hash, its
+/// bytes when small, and how many times it was read.
+struct Hashed {
+    len: u64,
+    modified: Option<SystemTime>,
+    hash: String,
+    bytes: Option<std::sync::Arc<Vec<u8>>>,
+    reads: usize,
+}
+
+fn cache() -> &'static Mutex<HashMap<PathBuf, Hashed>> {
+    static CACHE: OnceLock<Mutex<HashMap<PathBuf, Hashed>>> = OnceLock::new();
+    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
+}
+
+/// The cache's key: the path made absolute (`a/b` and `./a/b` are one
+/// file), with its length and modification time now.
+fn key(path: &Path) -> Result<(PathBuf, u64, Option<SystemTime>)> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    Ok((abs, meta.len(), meta.modified().ok()))
+}
+
+fn hash_of(bytes: &[u8]) -> String {
+    format!("{:016x}-{}", xxhash_rust::xxh3::xxh3_64(bytes), bytes.len())
+}
+
+fn remember(
+    abs: PathBuf,
+    (len, modified): (u64, Option<SystemTime>),
+    hash: &str,
+    bytes: Option<std::sync::Arc<Vec<u8>>>,
+) {
+    let mut c = cache().lock().expect("not poisoned");
+    let reads = c.get(&abs).map_or(0, |h| h.reads) + 1;
+    c.insert(
+        abs,
+        Hashed {
+            len,
+            modified,
+            hash: hash.to_string(),
+            bytes,
+            reads,
+        },
+    );
+}
+
+/// What the cache holds for a file unchanged since it was hashed.
+fn cached<T>(
+    abs: &Path,
+    len: u64,
+    modified: Option<SystemTime>,
+    f: impl Fn(&Hashed) -> Option<T>,
+) -> Option<T> {
+    let c = cache().lock().expect("not poisoned");
+    c.get(abs)
+        .filter(|h| h.len == len && h.modified == modified)
+        .and_then(f)
+}
+
+/// A file's content hash as manifests and provenance record it: XXH3-64
+/// of its bytes and its length. Read once per process while the file's
+/// length and modification time stay the same.
+pub fn hash_file(path: &Path) -> Result<String> {
+    let (abs, len, modified) = key(path)?;
+    if let Some(h) = cached(&abs, len, modified, |h| Some(h.hash.clone())) {
+        return Ok(h);
+    }
+    if len <= KEEP_BYTES {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let hash = hash_of(&bytes);
+        remember(
+            abs,
+            (len, modified),
+            &hash,
+            Some(std::sync::Arc::new(bytes)),
+        );
+        return Ok(hash);
+    }
+    // In 1 MiB pieces: a video need not fit in memory.
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut h = xxhash_rust::xxh3::Xxh3::new();
+    let mut buf = vec![0u8; 1 << 20];
+    let mut n_read = 0u64;
+    loop {
+        let n = f.read(&mut buf).map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+        n_read += n as u64;
+    }
+    let hash = format!("{:016x}-{n_read}", h.digest());
+    remember(abs, (len, modified), &hash, None);
+    Ok(hash)
+}
+
+/// An input file's bytes, read once: its hash is taken from them (and
+/// remembered for `hash_file`); a small file already read is not read
+/// again.
+pub fn read_input(path: &Path) -> Result<Vec<u8>> {
+    let (abs, len, modified) = key(path)?;
+    if let Some(b) = cached(&abs, len, modified, |h| h.bytes.clone()) {
+        return Ok(b.as_ref().clone());
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let kept = (len <= KEEP_BYTES).then(|| std::sync::Arc::new(bytes.clone()));
+    remember(abs, (len, modified), &hash_of(&bytes), kept);
+    Ok(bytes)
+}
+
+/// An input text file, read once (as `read_input`).
+pub fn read_input_text(path: &Path) -> Result<String> {
+    String::from_utf8(read_input(path)?)
+        .map_err(|_| Error::bad_file(path, "not a text file (UTF-8)"))
+}
+
+/// How many times this process has read `path` to hash it.
+pub fn hash_reads(path: &Path) -> usize {
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    cache()
+        .lock()
+        .expect("not poisoned")
+        .get(&abs)
+        .map_or(0, |h| h.reads)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A large file hashed in pieces has the hash of its bytes at once (the
+    /// hash of a small one), and a file read to be parsed after it was
+    /// hashed is not read again.
+    #[test]
+    fn pieces_and_whole_agree_and_a_small_file_is_read_once() {
+        let dir = std::env::temp_dir().join(format!("tracker-hash-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let big = dir.join("big.bin");
+        let bytes: Vec<u8> = (0..(KEEP_BYTES as usize + 12_345))
+            .map(|i| (i * 7 % 251) as u8)
+            .collect();
+        std::fs::write(&big, &bytes).unwrap();
+        assert_eq!(hash_file(&big).unwrap(), hash_of(&bytes));
+        let small = dir.join("small.csv");
+        std::fs::write(&small, "t_s,v\n0,1\n").unwrap();
+        let h = hash_file(&small).unwrap();
+        assert_eq!(read_input(&small).unwrap(), b"t_s,v\n0,1\n");
+        assert_eq!(hash_file(&small).unwrap(), h);
+        assert_eq!(hash_reads(&small), 1);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

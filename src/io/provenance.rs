@@ -1,0 +1,88 @@
+//! Where an output came from: the tool, the command line, when, the input
+//! files with their content hashes, and the calibration.
+
+use super::hash::hash_file;
+use super::numbers::{nan, nan_if_null};
+use std::path::Path;
+
+/// Where an output came from: the tool, the command line, when, the input
+/// files (with content hashes) and the calibration with its stated
+/// uncertainty. Every summary, track and campaign file carries one.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+pub struct Provenance {
+    pub tool: String,
+    pub command: Vec<String>,
+    /// UTC, ISO 8601.
+    pub created: String,
+    pub inputs: Vec<Input>,
+    pub calibration: Option<CalibrationRef>,
+}
+
+/// An input file: its path and content hash (None when it is not a file).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Input {
+    pub path: String,
+    pub hash: Option<String>,
+}
+
+/// The calibration an output was measured with, and what it states of
+/// itself.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct CalibrationRef {
+    pub path: String,
+    pub hash: Option<String>,
+    pub model: String,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub rms_px: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub plane_uncertainty_mm: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
+    pub angle_uncertainty_deg: f64,
+}
+
+impl Input {
+    pub fn of(path: &Path) -> Input {
+        Input {
+            path: path.to_string_lossy().into_owned(),
+            hash: hash_file(path).ok(),
+        }
+    }
+}
+
+impl Provenance {
+    /// This process's provenance for outputs made from `inputs`.
+    pub fn new(inputs: &[&Path], calibration: Option<CalibrationRef>) -> Provenance {
+        Provenance {
+            tool: format!("tracker {}", env!("CARGO_PKG_VERSION")),
+            command: std::env::args().collect(),
+            created: utc_now(),
+            inputs: inputs.iter().map(|p| Input::of(p)).collect(),
+            calibration,
+        }
+    }
+}
+
+/// The current time in UTC, ISO 8601 to the second.
+fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
