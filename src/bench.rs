@@ -160,15 +160,14 @@ pub fn run(videos: &[(PathBuf, String)], rounds: usize, exe: &Path) -> Result<Re
             frames = n;
             decode = decode.min(t);
             let start = std::time::Instant::now();
-            crate::tracking::analyse(
-                video,
-                &cam,
-                Path::new("truth"),
-                &rig,
-                Path::new("rig.toml"),
-                &crate::tracking::Options::default(),
-                &|_, _| {},
-            )?;
+            let setup = crate::tracking::Setup {
+                cam: &cam,
+                cam_path: Path::new("truth"),
+                rig: &rig,
+                rig_path: Path::new("rig.toml"),
+            };
+            let opts = crate::tracking::Options::default();
+            crate::tracking::analyse(video, &setup, &opts, &|_, _| {})?;
             analyse = analyse.min(start.elapsed().as_secs_f64());
         }
         let fps = |t: f64| frames as f64 / t;
@@ -285,25 +284,16 @@ pub fn batch(campaign: &Path) -> Result<BatchReport> {
         jobs: None,
         force: true,
         shard: None,
-        run: crate::pipeline::RunOptions {
-            tracking: Default::default(),
-            protocol: Default::default(),
-            protocol_source: "the standard protocol".into(),
-            thresholds: Default::default(),
-            voltage_columns: ["t_s".into(), "v_left_V".into(), "v_right_V".into()],
-            model: None,
-        },
+        run: crate::pipeline::RunOptions::default(),
     };
     let start = std::time::Instant::now();
-    let o = crate::batch::run_campaign(
-        &jobs,
-        &cam,
-        &cam_path,
-        &rig,
-        &rig_path,
-        &opts,
-        &|_, _, _| {},
-    );
+    let setup = crate::tracking::Setup {
+        cam: &cam,
+        cam_path: &cam_path,
+        rig: &rig,
+        rig_path: &rig_path,
+    };
+    let o = crate::batch::run_campaign(&jobs, &setup, &opts, &|_, _, _| {});
     let wall_s = start.elapsed().as_secs_f64();
     std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
     Ok(BatchReport {
@@ -355,14 +345,13 @@ pub fn live(v: &VideoReport) -> Result<String> {
             max_residual_mm: 0.3,
         };
         let stop = std::sync::atomic::AtomicBool::new(false);
-        let s = crate::live::run(
-            &source,
-            (&cam, &v.calib),
-            (&rig, &v.rig),
-            &opts,
-            &mut std::io::sink(),
-            &stop,
-        )?;
+        let setup = crate::tracking::Setup {
+            cam: &cam,
+            cam_path: &v.calib,
+            rig: &rig,
+            rig_path: &v.rig,
+        };
+        let s = crate::live::run(&source, &setup, &opts, &mut std::io::sink(), &stop)?;
         out += &format!(
             "live at {:.0} frames/s (720p): {}\n",
             30.0 * speed,

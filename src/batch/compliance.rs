@@ -1,16 +1,12 @@
 //! A campaign's compliance runs, each into `<out>/compliance/<run>/`.
 
-use crate::calibration::CameraFile;
 use crate::params::RunId;
-use crate::rig::Rig;
+use crate::tracking::Setup;
 use std::path::{Path, PathBuf};
 
 /// What a batch's compliance runs are measured with.
 pub struct ComplianceSetup<'a> {
-    pub cam: &'a CameraFile,
-    pub cam_path: &'a Path,
-    pub rig: &'a Rig,
-    pub rig_path: &'a Path,
+    pub setup: Setup<'a>,
     pub tracking: &'a crate::tracking::Options,
     pub model: &'a crate::model::ModelParams,
     /// The results folder: each run goes into `<out>/compliance/<run>/`.
@@ -31,10 +27,7 @@ pub fn run_compliance(
             video: video.clone(),
             log: log.clone(),
             columns: ["t_s".into(), "force_N".into()],
-            rig: s.rig,
-            rig_path: s.rig_path,
-            cam: s.cam,
-            cam_path: s.cam_path,
+            setup: s.setup,
             params: RunId::from_file_name(video).map(|id| id.params),
         };
         let run = input.run();

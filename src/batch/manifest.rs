@@ -32,16 +32,15 @@ pub(super) fn manifest_matches(path: &Path, m: &serde_json::Value) -> bool {
 /// The manifest of a run's inputs: content hashes and options.
 pub(super) fn run_manifest(
     job: &super::Job,
-    cam_path: &Path,
-    rig_path: &Path,
+    setup: &crate::tracking::Setup,
     opts: &RunOptions,
 ) -> Result<serde_json::Value> {
     Ok(serde_json::json!({
         "video_path": job.video.to_string_lossy(),
         "video": hash_file(&job.video)?,
         "voltage": job.voltage.as_ref().map(|v| hash_file(v)).transpose()?,
-        "calibration": hash_file(cam_path)?,
-        "rig": hash_file(rig_path)?,
+        "calibration": hash_file(setup.cam_path)?,
+        "rig": hash_file(setup.rig_path)?,
         "options": opts.fingerprint(),
     }))
 }

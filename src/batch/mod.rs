@@ -30,6 +30,7 @@ use crate::error::Result;
 use crate::model::ModelParams;
 use crate::protocol::Stability;
 use crate::rig::Rig;
+use crate::tracking::Setup;
 use std::path::{Path, PathBuf};
 
 /// A whole batch: the campaign, the files that replace its own, the
@@ -122,22 +123,19 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
         events(BatchEvent::Warning(n));
     }
     events(BatchEvent::Planned(shard_jobs(&lay.jobs, opts.shard).len()));
-    let outcome = run_campaign(
-        &lay.jobs,
-        &cam,
-        &cam_path,
-        &rig,
-        &rig_path,
-        opts,
-        &|run, frame, frames| events(BatchEvent::Progress { run, frame, frames }),
-    );
-    events(BatchEvent::Analysed(&outcome));
-    let compliance = compliance_jobs(&req.campaign);
-    let setup = ComplianceSetup {
+    let setup = Setup {
         cam: &cam,
         cam_path: &cam_path,
         rig: &rig,
         rig_path: &rig_path,
+    };
+    let outcome = run_campaign(&lay.jobs, &setup, opts, &|run, frame, frames| {
+        events(BatchEvent::Progress { run, frame, frames })
+    });
+    events(BatchEvent::Analysed(&outcome));
+    let compliance = compliance_jobs(&req.campaign);
+    let setup = ComplianceSetup {
+        setup,
         tracking: &opts.run.tracking,
         model: &req.model,
         out: &opts.out,

@@ -3,11 +3,10 @@
 
 use super::manifest::{manifest_matches, run_manifest};
 use super::Job;
-use crate::calibration::CameraFile;
 use crate::error::{Error, Result};
 use crate::pipeline::{process_run, RunInput, RunOptions};
-use crate::rig::Rig;
-use std::path::{Path, PathBuf};
+use crate::tracking::Setup;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
@@ -69,13 +68,9 @@ pub struct CampaignOutcome {
 /// Runs every job (of this shard) up to `opts.jobs` at a time; a run whose
 /// manifest matches its inputs is skipped unless `force`. `progress` is told
 /// (run, frame, frames) as runs go, and (run, n, n) when one ends.
-#[allow(clippy::too_many_arguments)]
 pub fn run_campaign(
     jobs: &[Job],
-    cam: &CameraFile,
-    cam_path: &Path,
-    rig: &Rig,
-    rig_path: &Path,
+    setup: &Setup,
     opts: &CampaignOptions,
     progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> CampaignOutcome {
@@ -92,7 +87,7 @@ pub fn run_campaign(
                 let dir = opts.out.join(&name);
                 let mpath = dir.join("manifest.json");
                 let result = (|| -> Result<Option<usize>> {
-                    let m = run_manifest(job, cam_path, rig_path, &opts.run)?;
+                    let m = run_manifest(job, setup, &opts.run)?;
                     if !opts.force
                         && dir.join("summary.json").is_file()
                         && manifest_matches(&mpath, &m)
@@ -105,10 +100,7 @@ pub fn run_campaign(
                         run: job.run,
                         video: job.video.clone(),
                         voltage: job.voltage.clone(),
-                        cam,
-                        cam_path,
-                        rig,
-                        rig_path,
+                        setup: *setup,
                     };
                     let done = process_run(&input, &opts.run, &dir, &|f, n| progress(&name, f, n))?;
                     done.complete()?;

@@ -82,6 +82,22 @@ pub(super) struct Setup {
     pub(super) rig: PathBuf,
 }
 
+impl Setup {
+    /// The camera and rig loaded from these files.
+    pub(super) fn of<'a>(
+        &'a self,
+        cam: &'a tracker::calibration::CameraFile,
+        rig: &'a tracker::rig::Rig,
+    ) -> tracker::tracking::Setup<'a> {
+        tracker::tracking::Setup {
+            cam,
+            cam_path: &self.calib,
+            rig,
+            rig_path: &self.rig,
+        }
+    }
+}
+
 /// When a frame is flagged.
 #[derive(Args, Clone, Copy)]
 pub(super) struct Flagging {

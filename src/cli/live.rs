@@ -71,14 +71,8 @@ pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
         // A second handler (a second live in one process) is not needed.
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     }
-    let s = tracker::live::run(
-        &source,
-        (&cam, &a.setup.calib),
-        (&rig, &a.setup.rig),
-        &opts,
-        &mut std::io::stdout().lock(),
-        &stop,
-    )?;
+    let setup = a.setup.of(&cam, &rig);
+    let s = tracker::live::run(&source, &setup, &opts, &mut std::io::stdout().lock(), &stop)?;
     eprintln!("live: {}", s.line());
     let end = s.end(a.out.as_deref())?;
     let c = &end.cycles;

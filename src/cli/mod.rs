@@ -153,10 +153,7 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         run: id,
         video: a.video.clone(),
         voltage,
-        cam: &cam,
-        cam_path: &a.setup.calib,
-        rig: &rig,
-        rig_path: &a.setup.rig,
+        setup: a.setup.of(&cam, &rig),
     };
     let dir = a.out.join(id.name());
     let done =
@@ -216,10 +213,7 @@ fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
         video: a.video.clone(),
         log: a.force.clone(),
         columns: [a.force_columns.0.clone(), a.force_columns.1.clone()],
-        rig: &rig,
-        rig_path: &a.setup.rig,
-        cam: &cam,
-        cam_path: &a.setup.calib,
+        setup: a.setup.of(&cam, &rig),
         params,
     };
     let run = input.run();
@@ -288,12 +282,10 @@ fn write_overlay(
 }
 
 fn inspect_cmd(a: &InspectArgs) -> Result<()> {
-    let (calib, rig_path) = (&a.setup.calib, &a.setup.rig);
-    let cam = load_camera(calib)?;
-    let rig = tracker::rig::Rig::load(rig_path)?;
+    let cam = load_camera(&a.setup.calib)?;
+    let rig = tracker::rig::Rig::load(&a.setup.rig)?;
     let frame = tracker::source::Source::open(&a.video, a.fps)?.frame_at(&a.video, a.frame, a.t)?;
-    let ins =
-        tracker::tracking::inspect_frame(frame.image(), &a.video, &cam, calib, &rig, rig_path)?;
+    let ins = tracker::tracking::inspect_frame(frame.image(), &a.video, &a.setup.of(&cam, &rig))?;
     let out = a
         .out
         .clone()

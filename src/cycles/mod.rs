@@ -293,6 +293,19 @@ impl Series<'_> {
     }
 }
 
+/// The cycles of an angle series under the standard protocol and
+/// thresholds, without a voltage log (`flagged`: the fraction of frames
+/// flagged).
+pub fn analyse_standard(t: &[f64], alpha: &[f64], flagged: f64) -> Cycles {
+    analyse(
+        &Series { t, alpha },
+        &Protocol::default(),
+        None,
+        &Thresholds::default(),
+        flagged,
+    )
+}
+
 /// Segments the run, checks the segmentation against the motion, measures
 /// each activation and classifies the run. `flagged` is the fraction of
 /// flagged frames.

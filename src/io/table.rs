@@ -189,15 +189,25 @@ pub fn read_table(path: &Path) -> Result<DataFrame> {
     read_csv(path)
 }
 
+/// A column cast to `dtype`, or an error naming the file and the column
+/// (missing, or not `what`).
+fn cast_column(
+    df: &DataFrame,
+    name: &str,
+    path: &Path,
+    dtype: DataType,
+    what: &str,
+) -> Result<Column> {
+    df.column(name)
+        .map_err(|_| Error::bad_file(path, format!("missing column '{name}'")))?
+        .cast(&dtype)
+        .map_err(|_| Error::bad_file(path, format!("column '{name}' is not {what}")))
+}
+
 /// A column's values as floats (None where missing), or an error naming
 /// the file and the column.
 fn float_values(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<Option<f64>>> {
-    let col = df
-        .column(name)
-        .map_err(|_| Error::bad_file(path, format!("missing column '{name}'")))?;
-    let col = col
-        .cast(&DataType::Float64)
-        .map_err(|_| Error::bad_file(path, format!("column '{name}' is not numeric")))?;
+    let col = cast_column(df, name, path, DataType::Float64, "numeric")?;
     let ca = col
         .f64()
         .map_err(|_| Error::bad_file(path, format!("column '{name}' is not numeric")))?;
@@ -232,12 +242,7 @@ pub fn f64_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>> {
 
 /// A string column of a table, or an error naming the file and the column.
 pub fn str_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>> {
-    let col = df
-        .column(name)
-        .map_err(|_| Error::bad_file(path, format!("missing column '{name}'")))?;
-    let col = col
-        .cast(&DataType::String)
-        .map_err(|_| Error::bad_file(path, format!("column '{name}' is not text")))?;
+    let col = cast_column(df, name, path, DataType::String, "text")?;
     let ca = col
         .str()
         .map_err(|_| Error::bad_file(path, format!("column '{name}' is not text")))?;

@@ -15,13 +15,11 @@ mod session;
 pub use line::{LineFormat, LiveLine};
 pub use session::{Ending, Session};
 
-use crate::calibration::CameraFile;
 use crate::error::{Error, Result};
-use crate::rig::Rig;
-use crate::tracking::{Live, LiveGeometry};
+use crate::tracking::{Live, LiveGeometry, Setup};
 use std::io::Write;
 use std::net::{SocketAddr, UdpSocket};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, RecvTimeoutError};
 use std::time::{Duration, Instant};
@@ -114,8 +112,7 @@ pub struct LiveOptions {
 /// until the source ends or `stop` is set.
 pub fn run(
     source: &FrameSource,
-    (cam, cam_path): (&CameraFile, &Path),
-    (rig, rig_path): (&Rig, &Path),
+    setup: &Setup,
     opts: &LiveOptions,
     out: &mut dyn Write,
     stop: &AtomicBool,
@@ -131,14 +128,7 @@ pub fn run(
     };
     let (idle_tx, idle_rx) = sync_channel::<()>(1);
     let started = reader::start(source, idle_rx)?;
-    let geo = LiveGeometry::new(
-        cam,
-        cam_path,
-        rig,
-        rig_path,
-        started.size,
-        opts.max_residual_mm,
-    )?;
+    let geo = LiveGeometry::new(setup, started.size, opts.max_residual_mm)?;
     let mut live = Live::new(&geo);
     let stdout = |e| Error::io("the output", e);
     if let Some(h) = opts.format.header() {

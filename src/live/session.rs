@@ -2,9 +2,8 @@
 //! frame's arrival to its line, the frames dropped; at its end the cycles
 //! and class of the angle series, and the series saved as a table.
 
-use crate::cycles::{self, Cycles, Series, Thresholds};
+use crate::cycles::{self, Cycles};
 use crate::error::{Error, Result};
-use crate::protocol::Protocol;
 use crate::tracking::LivePose;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -63,16 +62,8 @@ impl Session {
         let t: Vec<f64> = self.rows.iter().map(|r| r.1).collect();
         let alpha: Vec<f64> = self.rows.iter().map(|r| r.2.alpha_deg).collect();
         let flagged = self.rows.iter().filter(|r| !r.2.ok).count();
-        let cycles = cycles::analyse(
-            &Series {
-                t: &t,
-                alpha: &alpha,
-            },
-            &Protocol::default(),
-            None,
-            &Thresholds::default(),
-            flagged as f64 / self.rows.len().max(1) as f64,
-        );
+        let flagged = flagged as f64 / self.rows.len().max(1) as f64;
+        let cycles = cycles::analyse_standard(&t, &alpha, flagged);
         let written = match dir {
             Some(dir) => {
                 self.write_angles(dir)?;

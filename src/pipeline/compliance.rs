@@ -3,11 +3,9 @@
 //! model's), written all or nothing.
 
 use super::staged::Staged;
-use crate::calibration::CameraFile;
 use crate::error::{Error, Result};
 use crate::model::ModelParams;
-use crate::rig::Rig;
-use crate::tracking;
+use crate::tracking::{self, Setup};
 use std::path::{Path, PathBuf};
 
 /// A compliance run's inputs: the video, the load cell's log and its
@@ -17,10 +15,7 @@ pub struct ComplianceInput<'a> {
     pub log: PathBuf,
     /// The log's time and force columns.
     pub columns: [String; 2],
-    pub rig: &'a Rig,
-    pub rig_path: &'a Path,
-    pub cam: &'a CameraFile,
-    pub cam_path: &'a Path,
+    pub setup: Setup<'a>,
     /// The design, when known: the model's stiffness is joined to it.
     pub params: Option<crate::params::RunParams>,
 }
@@ -49,22 +44,14 @@ pub fn process_compliance(
     progress: &dyn Fn(usize, usize),
 ) -> Result<crate::compliance::ComplianceRun> {
     use crate::compliance::{self, ComplianceRun, ForceLog};
-    let rope = input.rig.rope.ok_or_else(|| {
+    let rope = input.setup.rig.rope.ok_or_else(|| {
         Error::bad_file(
-            input.rig_path,
+            input.setup.rig_path,
             "no [rope] table: tracker compliance needs where the rope is tied to the top plate, its pulley and the plate's centre of mass (README, \"Compliance\")",
         )
     })?;
     let log = ForceLog::load(&input.log, &input.columns[0], &input.columns[1])?;
-    let track = tracking::analyse(
-        &input.video,
-        input.cam,
-        input.cam_path,
-        input.rig,
-        input.rig_path,
-        tracking_opts,
-        progress,
-    )?;
+    let track = tracking::analyse(&input.video, &input.setup, tracking_opts, progress)?;
     if track.rows.is_empty() {
         return Err(Error::bad_file(&input.video, "no frames"));
     }
@@ -86,8 +73,8 @@ pub fn process_compliance(
         model: model.copied().filter(|_| input.params.is_some()),
         model_error,
         provenance: crate::io::Provenance::new(
-            &[&input.video, &input.log, input.rig_path],
-            Some(input.cam.reference(input.cam_path)),
+            &[&input.video, &input.log, input.setup.rig_path],
+            Some(input.setup.cam.reference(input.setup.cam_path)),
         ),
     };
     let staged = Staged::new(dir)?;

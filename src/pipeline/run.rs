@@ -3,16 +3,14 @@
 //! model's prediction, and write the run's tables, summary and figure.
 
 use super::staged::Staged;
-use crate::calibration::CameraFile;
 use crate::cycles::{self, Cycles, Series, Thresholds, VoltageLog};
 use crate::error::Result;
 use crate::model::{ModelParams, Preset};
 use crate::params::RunId;
 use crate::protocol::{Protocol, Side};
 use crate::report::{AngleFigure, ModelLevels};
-use crate::rig::Rig;
 use crate::summary::{ModelJoin, RunSummary};
-use crate::tracking::{self, Track};
+use crate::tracking::{self, Setup, Track};
 use std::path::{Path, PathBuf};
 
 /// Everything a run's analysis depends on besides its video and log.
@@ -45,16 +43,28 @@ impl RunOptions {
     }
 }
 
+impl Default for RunOptions {
+    /// The standard options: the rig's standard protocol, the default
+    /// tracking and thresholds, the voltage log's standard columns, no model.
+    fn default() -> RunOptions {
+        RunOptions {
+            tracking: Default::default(),
+            protocol: Default::default(),
+            protocol_source: "the standard protocol".into(),
+            thresholds: Default::default(),
+            voltage_columns: ["t_s".into(), "v_left_V".into(), "v_right_V".into()],
+            model: None,
+        }
+    }
+}
+
 /// The inputs of one run.
 #[derive(Debug, Clone)]
 pub struct RunInput<'a> {
     pub run: RunId,
     pub video: PathBuf,
     pub voltage: Option<PathBuf>,
-    pub cam: &'a CameraFile,
-    pub cam_path: &'a Path,
-    pub rig: &'a Rig,
-    pub rig_path: &'a Path,
+    pub setup: Setup<'a>,
 }
 
 /// A run analysed: its track, its summary, and, when no complete
@@ -98,15 +108,7 @@ pub fn process_run(
         }
         None => None,
     };
-    let track = tracking::analyse(
-        &input.video,
-        input.cam,
-        input.cam_path,
-        input.rig,
-        input.rig_path,
-        &opts.tracking,
-        progress,
-    )?;
+    let track = tracking::analyse(&input.video, &input.setup, &opts.tracking, progress)?;
     let staged = Staged::new(dir)?;
     track.write(staged.path())?;
     let (summary, cycles) = summarise(input, opts, &track, log.as_ref(), staged.path())?;

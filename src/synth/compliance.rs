@@ -7,7 +7,7 @@
 use super::{exposure_angles, render, tip_pose, Options, Renderer, Scene, SplitMix};
 use crate::compliance::{self, Branch};
 use crate::error::Result;
-use crate::io::{self, Pixels, VideoSink};
+use crate::io;
 use crate::model::{self, ModelParams};
 use crate::params::RunParams;
 use polars::prelude::*;
@@ -142,18 +142,7 @@ pub fn write_compliance_run(
     let frames = (duration * opts.fps).round() as usize;
     let region = renderer.moving_region(params, from.abs().max(to.abs()) + 2.0);
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let video = opts
-        .out
-        .join(format!("compliance/{name}.{}", opts.format.extension()));
-    let mut sink = VideoSink::open(
-        &video,
-        w,
-        h,
-        opts.fps,
-        opts.format,
-        opts.effects.crf,
-        Pixels::Gray,
-    )?;
+    let (video, mut sink) = super::open_video(opts, scene, &format!("compliance/{name}"))?;
     let mut rows: Vec<[f64; 6]> = Vec::with_capacity(frames);
     for i in 0..frames {
         let t = i as f64 / opts.fps;

@@ -607,18 +607,7 @@ fn write_run(
     let max = spec.response.peak_deg.max(spec.response.held_deg) * 1.25 + 1.0;
     let region = renderer.moving_region(&spec.params, max);
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let video = opts
-        .out
-        .join(format!("runs/{name}.{}", opts.format.extension()));
-    let mut sink = VideoSink::open(
-        &video,
-        w,
-        h,
-        opts.fps,
-        opts.format,
-        opts.effects.crf,
-        Pixels::Gray,
-    )?;
+    let (video, mut sink) = open_video(opts, scene, &format!("runs/{name}"))?;
     let l = scene.platform.beam_length_mm;
     // Per frame: t, alpha, x, y, left and right volts.
     let mut rows: Vec<[f64; 6]> = Vec::with_capacity(frames);
@@ -651,6 +640,23 @@ fn write_run(
     let cycles_path = write_true_cycles(opts, &name, &traj, frames)?;
     let log_path = write_voltage_log(opts, &name, run)?;
     Ok(vec![video, truth_path, cycles_path, log_path])
+}
+
+/// A grey video of the scene's frame size at `<out>/<stem>.<ext>`, in the
+/// campaign's format, rate and quality.
+fn open_video(opts: &Options, scene: &Scene, stem: &str) -> Result<(PathBuf, VideoSink)> {
+    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    let video = opts.out.join(format!("{stem}.{}", opts.format.extension()));
+    let sink = VideoSink::open(
+        &video,
+        w,
+        h,
+        opts.fps,
+        opts.format,
+        opts.effects.crf,
+        Pixels::Gray,
+    )?;
+    Ok((video, sink))
 }
 
 /// `truth/<run>.csv`: every frame's true pose and voltages.

@@ -8,11 +8,10 @@ use super::base::median_pose;
 use super::geometry::{geometry, gray, PlaneMap};
 use super::plates::fit_layout;
 use super::tracker::Tracker;
-use crate::calibration::CameraFile;
 use crate::detection::Expected;
 use crate::error::Result;
 use crate::kinematics::Rigid;
-use crate::rig::{Markers, Rig};
+use crate::rig::Markers;
 use std::path::Path;
 
 /// Base fits whose median fixes the base pose.
@@ -31,14 +30,12 @@ impl LiveGeometry {
     /// frame whose top-plate fit residual exceeds `max_residual_mm` is
     /// flagged.
     pub fn new(
-        cam: &CameraFile,
-        cam_path: &Path,
-        rig: &Rig,
-        rig_path: &Path,
+        setup: &super::Setup,
         (width, height): (u32, u32),
         max_residual_mm: f64,
     ) -> Result<LiveGeometry> {
-        let markers = rig.markers(rig_path)?.clone();
+        let markers = setup.markers()?.clone();
+        let (cam, cam_path) = (setup.cam, setup.cam_path);
         let (map, expected) = geometry(cam, cam_path, Path::new("-"), (width, height), &markers)?;
         Ok(LiveGeometry {
             map,

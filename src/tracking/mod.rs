@@ -139,17 +139,32 @@ pub struct Track {
     pub markers: Vec<MarkerRow>,
 }
 
+/// The camera and the rig a video is measured with, each with the file it
+/// was loaded from (named in messages and provenance).
+#[derive(Debug, Clone, Copy)]
+pub struct Setup<'a> {
+    pub cam: &'a CameraFile,
+    pub cam_path: &'a Path,
+    pub rig: &'a Rig,
+    pub rig_path: &'a Path,
+}
+
+impl Setup<'_> {
+    /// The rig's plate markers, or an error saying that tracking needs them.
+    fn markers(&self) -> Result<&crate::rig::Markers> {
+        self.rig.markers(self.rig_path)
+    }
+}
+
 /// Analyses one video or folder of frames.
 pub fn analyse(
     video: &Path,
-    cam: &CameraFile,
-    cam_path: &Path,
-    rig: &Rig,
-    rig_path: &Path,
+    setup: &Setup,
     opts: &Options,
     progress: &dyn Fn(usize, usize),
 ) -> Result<Track> {
-    let markers = rig.markers(rig_path)?;
+    let (cam, cam_path) = (setup.cam, setup.cam_path);
+    let markers = setup.markers()?;
     let src = Source::open(video, opts.stills_fps)?;
     let info = src.info.clone();
     let (map, expected) = geometry(cam, cam_path, video, (info.width, info.height), markers)?;
@@ -201,7 +216,10 @@ pub fn analyse(
             source::End::Complete => None,
             source::End::Truncated(why) => Some(why),
         },
-        provenance: crate::io::Provenance::new(&[video, rig_path], Some(cam.reference(cam_path))),
+        provenance: crate::io::Provenance::new(
+            &[video, setup.rig_path],
+            Some(cam.reference(cam_path)),
+        ),
         base_alpha_sd_deg: p.base_alpha_sd_deg,
         calibration_alpha_sd_deg: cam
             .uncertainty
@@ -216,16 +234,9 @@ pub fn analyse(
 /// Inspects one frame of `video` (`tracker inspect`): every dark blob the
 /// whole-frame search considered and what became of it, and every marker
 /// found or why not (see `inspect`'s module doc).
-pub fn inspect_frame(
-    frame: &opencv::core::Mat,
-    video: &Path,
-    cam: &CameraFile,
-    cam_path: &Path,
-    rig: &Rig,
-    rig_path: &Path,
-) -> Result<Inspection> {
-    let markers = rig.markers(rig_path)?;
+pub fn inspect_frame(frame: &opencv::core::Mat, video: &Path, setup: &Setup) -> Result<Inspection> {
+    let markers = setup.markers()?;
     let size = (frame.cols() as u32, frame.rows() as u32);
-    let (map, expected) = geometry(cam, cam_path, video, size, markers)?;
+    let (map, expected) = geometry(setup.cam, setup.cam_path, video, size, markers)?;
     Ok(inspect::inspect(&gray(frame)?, &map, markers, expected))
 }

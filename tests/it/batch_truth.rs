@@ -363,14 +363,7 @@ fn every_input_is_read_and_hashed_once() {
         jobs: Some(2),
         force: false,
         shard: None,
-        run: tracker::pipeline::RunOptions {
-            tracking: Default::default(),
-            protocol: Default::default(),
-            protocol_source: "the standard protocol".into(),
-            thresholds: Default::default(),
-            voltage_columns: ["t_s".into(), "v_left_V".into(), "v_right_V".into()],
-            model: None,
-        },
+        run: tracker::pipeline::RunOptions::default(),
     };
     let model = tracker::model::ModelParams::preset(tracker::model::Preset::Calibrated);
     let req = tracker::batch::BatchRequest {

@@ -372,16 +372,7 @@ fn no_motion_is_unclear() {
     let t: Vec<f64> = (0..900).map(|i| i as f64 / 30.0).collect();
     let mut rng = SplitMix::new(1);
     let alpha: Vec<f64> = t.iter().map(|_| 0.02 * normal(&mut rng)).collect();
-    let c = cycles::analyse(
-        &Series {
-            t: &t,
-            alpha: &alpha,
-        },
-        &Protocol::default(),
-        None,
-        &Thresholds::default(),
-        0.0,
-    );
+    let c = cycles::analyse_standard(&t, &alpha, 0.0);
     assert_eq!(c.class, Stability::Unclear);
     assert!(c.margin.is_nan());
 }

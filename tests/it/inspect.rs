@@ -5,25 +5,15 @@
 
 use crate::support;
 
-use tracker::synth::Effects;
-
 #[test]
 fn a_covered_dot_is_reported_missing_with_the_nearest_rejection() {
     let out = support::scratch("inspect");
     // The top plate's left dot covered for frames 60 to 64.
-    support::synth_runs(
-        &out,
-        &["a15c18t135"],
-        4.0,
-        Effects::default(),
-        false,
-        Some((60, 5)),
-    );
-    let cam = out.join("camera.yml");
-    support::truth_camera(false).write(&cam).unwrap();
-    let video = out.join("runs/a15c18t135.mp4");
-    let rig = out.join("calibration/rig.toml");
-    let truth = support::true_points(&out, "a15c18t135");
+    let run = support::shared_run("a15c18t135", 8.0, Some((60, 5)));
+    let cam = run.join("camera.yml");
+    let video = run.join("runs/a15c18t135.mp4");
+    let rig = run.join("calibration/rig.toml");
+    let truth = support::true_points(&run, "a15c18t135");
     let inspect = |frame: &str, png: &str| {
         support::tracker(&[
             "inspect",

@@ -1,8 +1,7 @@
 //! docs/outputs.md documents every column and field the tool writes: the
 //! campaign table's columns, the cycles table's, and the summary's fields.
 
-use tracker::cycles::{self, Series, Thresholds};
-use tracker::protocol::Protocol;
+use tracker::cycles;
 
 fn doc() -> String {
     std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/outputs.md")).unwrap()
@@ -28,16 +27,7 @@ fn every_column_and_field_is_documented() {
     }
     let t: Vec<f64> = (0..300).map(|i| i as f64 / 30.0).collect();
     let alpha = vec![0.0; 300];
-    let c = cycles::analyse(
-        &Series {
-            t: &t,
-            alpha: &alpha,
-        },
-        &Protocol::default(),
-        None,
-        &Thresholds::default(),
-        0.0,
-    );
+    let c = cycles::analyse_standard(&t, &alpha, 0.0);
     for name in c.table().get_column_names() {
         if !named(&doc, name.as_str()) {
             missing.push(format!("cycles column {name}"));

@@ -6,7 +6,6 @@ use crate::support;
 
 use std::path::Path;
 use tracker::source::Source;
-use tracker::synth::Effects;
 
 const W: usize = 1280;
 const H: usize = 720;
@@ -41,24 +40,16 @@ fn rows(path: &Path) -> Vec<Vec<String>> {
 fn overlay_has_every_frame_and_its_crosses_sit_on_the_markers() {
     let out = support::scratch("overlay");
     // A dot occluded for a few frames: those frames are flagged in the overlay too.
-    support::synth_runs(
-        &out,
-        &["a15c18t135"],
-        8.0,
-        Effects::default(),
-        false,
-        Some((60, 5)),
-    );
-    let cam = out.join("camera.yml");
-    support::truth_camera(false).write(&cam).unwrap();
+    let run = support::shared_run("a15c18t135", 8.0, Some((60, 5)));
+    let cam = run.join("camera.yml");
     let res = out.join("results");
     let (code, _, err) = support::tracker(&[
         "analyse",
-        out.join("runs/a15c18t135.mp4").to_str().unwrap(),
+        run.join("runs/a15c18t135.mp4").to_str().unwrap(),
         "--calib",
         cam.to_str().unwrap(),
         "--rig",
-        out.join("calibration/rig.toml").to_str().unwrap(),
+        run.join("calibration/rig.toml").to_str().unwrap(),
         "--out",
         res.to_str().unwrap(),
         "--overlay",

@@ -66,6 +66,35 @@ pub fn synth_runs(
     synth::write_campaign(&opts, &|_| {}).unwrap();
 }
 
+/// A synthetic run rendered once per test run and shared by every test
+/// that asks for the same one (default effects, 720p, lead-in 1 s): its
+/// folder, with the true camera as `camera.yml`. Tests read it and write
+/// their outputs elsewhere.
+pub fn shared_run(run: &str, duration_s: f64, occlude: Option<(usize, usize)>) -> PathBuf {
+    use std::collections::HashMap;
+    use std::sync::{Arc, Mutex, OnceLock};
+    type Slot = Arc<OnceLock<PathBuf>>;
+    static RUNS: OnceLock<Mutex<HashMap<String, Slot>>> = OnceLock::new();
+    let key = format!("{run}-{duration_s}-{occlude:?}");
+    let slot = RUNS
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap()
+        .entry(key.clone())
+        .or_default()
+        .clone();
+    slot.get_or_init(|| {
+        let dir = scratch(&format!(
+            "shared-{}",
+            key.replace(['(', ')', ',', ' '], "_")
+        ));
+        synth_runs(&dir, &[run], duration_s, Effects::default(), false, occlude);
+        truth_camera(false).write(&dir.join("camera.yml")).unwrap();
+        dir
+    })
+    .clone()
+}
+
 /// The truth table of a run: (alpha_deg, x_mm, y_mm) per frame.
 pub fn truth(out: &std::path::Path, run: &str) -> Vec<(f64, f64, f64)> {
     let path = out.join(format!("truth/{run}.csv"));

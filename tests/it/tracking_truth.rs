@@ -21,10 +21,12 @@ fn analyse(out: &Path, run: &str, hd: bool) -> Track {
     let video = out.join(format!("runs/{run}.mp4"));
     tracking::analyse(
         &video,
-        &cam,
-        Path::new("truth"),
-        &rig,
-        Path::new("rig.toml"),
+        &tracking::Setup {
+            cam: &cam,
+            cam_path: Path::new("truth"),
+            rig: &rig,
+            rig_path: Path::new("rig.toml"),
+        },
         &Options::default(),
         &|_, _| {},
     )
@@ -130,10 +132,12 @@ fn occluded_marker_is_flagged_and_reacquired() {
 fn analyse_err(video: &Path, cam: &tracker::calibration::CameraFile, rig: &Rig) -> String {
     tracking::analyse(
         video,
-        cam,
-        Path::new("cam.yml"),
-        rig,
-        Path::new("rig.toml"),
+        &tracking::Setup {
+            cam,
+            cam_path: Path::new("cam.yml"),
+            rig,
+            rig_path: Path::new("rig.toml"),
+        },
         &Options::default(),
         &|_, _| {},
     )
@@ -203,10 +207,12 @@ fn truncated_mjpeg_analyses_what_decodes() {
     let cam = support::truth_camera(false);
     let track = tracking::analyse(
         &cut,
-        &cam,
-        Path::new("cam.yml"),
-        &Rig::default(),
-        Path::new("rig.toml"),
+        &tracking::Setup {
+            cam: &cam,
+            cam_path: Path::new("cam.yml"),
+            rig: &Rig::default(),
+            rig_path: Path::new("rig.toml"),
+        },
         &Options::default(),
         &|_, _| {},
     )

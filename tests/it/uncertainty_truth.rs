@@ -35,10 +35,12 @@ fn synth_run(out: &Path, run: &str, fx: Effects, format: VideoFormat, seed: u64)
 fn analyse(video: &Path) -> Track {
     tracking::analyse(
         video,
-        &support::truth_camera(false),
-        Path::new("truth"),
-        &Rig::default(),
-        Path::new("rig.toml"),
+        &tracking::Setup {
+            cam: &support::truth_camera(false),
+            cam_path: Path::new("truth"),
+            rig: &Rig::default(),
+            rig_path: Path::new("rig.toml"),
+        },
         &Options::default(),
         &|_, _| {},
     )
