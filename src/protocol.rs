@@ -69,13 +69,22 @@ impl Stability {
             Stability::Unclear => "unclear",
         }
     }
+}
 
-    pub fn parse(s: &str) -> Option<Stability> {
+impl std::str::FromStr for Stability {
+    type Err = Error;
+
+    /// A class by its name, `unclear` included.
+    fn from_str(s: &str) -> Result<Stability> {
         match s {
-            "monostable" => Some(Stability::Monostable),
-            "bistable" => Some(Stability::Bistable),
-            "latched" => Some(Stability::Latched),
-            _ => None,
+            "monostable" => Ok(Stability::Monostable),
+            "bistable" => Ok(Stability::Bistable),
+            "latched" => Ok(Stability::Latched),
+            "unclear" => Ok(Stability::Unclear),
+            _ => Err(Error::invalid(
+                format!("class '{s}'"),
+                "expected monostable, bistable, latched or unclear",
+            )),
         }
     }
 }

@@ -67,14 +67,16 @@ pub struct RunSummary {
 /// predicted.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ModelJoin {
-    pub preset: String,
+    pub preset: crate::model::Preset,
     /// The model's quasi-static angle at full voltage (its `peak_deg`),
     /// which is what the measured plateau settles to.
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub predicted_plateau_deg: f64,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub predicted_held_deg: f64,
-    pub predicted_class: String,
+    /// None when the model has no prediction (written "none").
+    #[serde(with = "class_or_none")]
+    pub predicted_class: Option<Stability>,
     /// Mean over both sides of the plateau's magnitude, minus the
     /// predicted plateau.
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
@@ -84,6 +86,31 @@ pub struct ModelJoin {
     pub held_diff_deg: f64,
     pub error: Option<String>,
     pub parameters: ModelParams,
+}
+
+impl ModelJoin {
+    /// The predicted class's name, "none" without a prediction.
+    pub fn class_name(&self) -> &'static str {
+        self.predicted_class.map_or("none", |c| c.as_str())
+    }
+}
+
+/// A class, or "none", as `summary.json` writes the model's prediction.
+mod class_or_none {
+    use crate::protocol::Stability;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(c: &Option<Stability>, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(c.map_or("none", |c| c.as_str()))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Stability>, D::Error> {
+        let text = String::deserialize(d)?;
+        match text.as_str() {
+            "none" => Ok(None),
+            other => other.parse().map(Some).map_err(serde::de::Error::custom),
+        }
+    }
 }
 
 impl RunSummary {
@@ -186,7 +213,7 @@ impl RunSummary {
         if let Some(m) = &self.model {
             s += &format!(
                 "  model ({}, quasi-static): plateau {:.2}, held {:.2}, {}; measured - predicted: plateau {:+.2}, held {:+.2}\n",
-                m.preset, m.predicted_plateau_deg, m.predicted_held_deg, m.predicted_class, m.plateau_diff_deg, m.held_diff_deg
+                m.preset.as_str(), m.predicted_plateau_deg, m.predicted_held_deg, m.class_name(), m.plateau_diff_deg, m.held_diff_deg
             );
         }
         for n in &self.segmentation.notes {
@@ -340,7 +367,7 @@ pub const COLUMNS: &[CampaignColumn] = &[
             Cell::Text(
                 r.model
                     .as_ref()
-                    .map(|m| m.predicted_class.clone())
+                    .map(|m| m.class_name().to_string())
                     .unwrap_or_default(),
             )
         },

@@ -29,18 +29,40 @@ pub(super) fn manifest_matches(path: &Path, m: &serde_json::Value) -> bool {
         == Some(m)
 }
 
-/// The manifest of a run's inputs: content hashes and options.
-pub(super) fn run_manifest(
-    job: &super::Job,
-    setup: &crate::tracking::Setup,
-    opts: &RunOptions,
-) -> Result<serde_json::Value> {
-    Ok(serde_json::json!({
-        "video_path": job.video.to_string_lossy(),
-        "video": hash_file(&job.video)?,
-        "voltage": job.voltage.as_ref().map(|v| hash_file(v)).transpose()?,
-        "calibration": hash_file(setup.cam_path)?,
-        "rig": hash_file(setup.rig_path)?,
-        "options": opts.fingerprint(),
-    }))
+/// A run's manifest (`<run>/manifest.json`, written last): the content
+/// hashes of its inputs and the options it was analysed with. Fields in
+/// the order the file has always had them (alphabetical).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunManifest {
+    pub calibration: String,
+    pub options: String,
+    pub rig: String,
+    pub video: String,
+    /// The video's path as the batch was given it.
+    pub video_path: String,
+    pub voltage: Option<String>,
+}
+
+impl RunManifest {
+    /// The manifest a run of `job` would have now.
+    pub(super) fn of(
+        job: &super::Job,
+        setup: &crate::tracking::Setup,
+        opts: &RunOptions,
+    ) -> Result<RunManifest> {
+        Ok(RunManifest {
+            calibration: hash_file(setup.cam_path)?,
+            options: opts.fingerprint(),
+            rig: hash_file(setup.rig_path)?,
+            video: hash_file(&job.video)?,
+            video_path: job.video.to_string_lossy().into_owned(),
+            voltage: job.voltage.as_ref().map(|v| hash_file(v)).transpose()?,
+        })
+    }
+
+    /// A run folder's manifest, if it has a readable one.
+    pub fn load(path: &Path) -> Option<RunManifest> {
+        let text = std::fs::read_to_string(path).ok()?;
+        serde_json::from_str(&text).ok()
+    }
 }

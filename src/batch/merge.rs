@@ -1,6 +1,7 @@
 //! The merge: the per-run outputs of a results folder made into the
 //! campaign's table, figures and report.
 
+use super::manifest::RunManifest;
 use crate::error::{Error, Result};
 use crate::params::RunId;
 use crate::summary::RunSummary;
@@ -75,15 +76,8 @@ fn finished_runs(out: &Path, present: Option<&[String]>) -> Result<(Vec<PathBuf>
             .unwrap_or_default();
         let keep = match present {
             Some(p) => p.contains(&name),
-            None => std::fs::read_to_string(d.join("manifest.json"))
-                .ok()
-                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-                .and_then(|m| {
-                    m.get("video_path")
-                        .and_then(|v| v.as_str())
-                        .map(String::from)
-                })
-                .map(|v| Path::new(&v).is_file())
+            None => RunManifest::load(&d.join("manifest.json"))
+                .map(|m| Path::new(&m.video_path).is_file())
                 .unwrap_or(true),
         };
         if !keep {

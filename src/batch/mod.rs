@@ -21,6 +21,7 @@ pub use calibration::campaign_calibration;
 pub use compliance::{run_compliance, ComplianceSetup};
 pub use layout::{compliance_jobs, discover, layout, voltage_log_beside, Job, Layout};
 pub use lock::OutLock;
+pub use manifest::RunManifest;
 pub use merge::{merge, table_lists, Merged};
 pub use schedule::{run_campaign, shard_jobs, CampaignOptions, CampaignOutcome, Shard};
 

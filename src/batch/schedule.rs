@@ -1,7 +1,7 @@
 //! The runs of a campaign (or of one shard of it) analysed a few at a time
 //! on threads, each skipped while its manifest matches its inputs.
 
-use super::manifest::{manifest_matches, run_manifest};
+use super::manifest::RunManifest;
 use super::Job;
 use crate::error::{Error, Result};
 use crate::pipeline::{process_run, RunInput, RunOptions};
@@ -87,10 +87,10 @@ pub fn run_campaign(
                 let dir = opts.out.join(&name);
                 let mpath = dir.join("manifest.json");
                 let result = (|| -> Result<Option<usize>> {
-                    let m = run_manifest(job, setup, &opts.run)?;
+                    let m = RunManifest::of(job, setup, &opts.run)?;
                     if !opts.force
                         && dir.join("summary.json").is_file()
-                        && manifest_matches(&mpath, &m)
+                        && RunManifest::load(&mpath).as_ref() == Some(&m)
                     {
                         return Ok(None);
                     }

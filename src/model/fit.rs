@@ -189,11 +189,7 @@ pub fn observations(path: &Path) -> Result<Vec<Observed>> {
     (0..df.height())
         .map(|i| {
             // A measured run may be unclear (the model never is).
-            let measured = match class[i].as_str() {
-                "unclear" => Some(Stability::Unclear),
-                other => Stability::parse(other),
-            };
-            let class = measured.ok_or_else(|| {
+            let class: Stability = class[i].parse().map_err(|_| {
                 Error::bad_file(path, format!("row {}: unknown class '{}'", i + 1, class[i]))
             })?;
             // Per side: spread and measurement sd combined, as the

@@ -215,20 +215,20 @@ pub fn summary(
     let params = &id.params;
     let model = model.map(|(mp, preset)| match crate::model::predict(mp, params) {
         Ok(p) => ModelJoin {
-            preset: preset.as_str().into(),
+            preset,
             predicted_plateau_deg: p.peak_magnitude(),
             predicted_held_deg: p.held_magnitude(),
-            predicted_class: p.class.as_str().into(),
+            predicted_class: Some(p.class),
             plateau_diff_deg: measured_plateau - p.peak_magnitude(),
             held_diff_deg: measured_held - p.held_magnitude(),
             error: None,
             parameters: *mp,
         },
         Err(e) => ModelJoin {
-            preset: preset.as_str().into(),
+            preset,
             predicted_plateau_deg: f64::NAN,
             predicted_held_deg: f64::NAN,
-            predicted_class: "none".into(),
+            predicted_class: None,
             plateau_diff_deg: f64::NAN,
             held_diff_deg: f64::NAN,
             error: Some(e.to_string()),

@@ -136,7 +136,9 @@ impl ResponseTable {
             if f.len() != 4 {
                 return Err(bad("expected 4 fields"));
             }
-            let class = Stability::parse(f[1])
+            let class = f[1]
+                .parse::<Stability>()
+                .ok()
                 .filter(|c| *c != Stability::Unclear)
                 .ok_or_else(|| bad("class must be monostable, bistable or latched"))?;
             let num = |s: &str| s.parse::<f64>().ok().filter(|v| v.is_finite() && *v >= 0.0);
