@@ -30,7 +30,13 @@ pub fn run_compliance(
             setup: s.setup,
             params: RunId::from_file_name(video).map(|id| id.params),
         };
-        let run = input.run();
+        let run = match input.run() {
+            Ok(r) => r,
+            Err(e) => {
+                failed.push((video.display().to_string(), e.to_string()));
+                continue;
+            }
+        };
         let dir = s.out.join("compliance").join(&run);
         match crate::pipeline::process_compliance(
             &input,

@@ -216,7 +216,7 @@ fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
         setup: a.setup.of(&cam, &rig),
         params,
     };
-    let run = input.run();
+    let run = input.run()?;
     let dir = a.out.join(&run);
     let bar = Bar::new(0, quiet, &run);
     let result =

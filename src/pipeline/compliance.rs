@@ -22,12 +22,22 @@ pub struct ComplianceInput<'a> {
 
 impl ComplianceInput<'_> {
     /// The run's name: its video's file stem (the folder its outputs go
-    /// into, under a results folder's `compliance/` in a batch).
-    pub fn run(&self) -> String {
-        self.video
+    /// into, under a results folder's `compliance/` in a batch). A stem
+    /// that cannot name a folder of its own (empty, `.`, `..`, hidden) is
+    /// refused: the run's folder replaces whatever has that name.
+    pub fn run(&self) -> Result<String> {
+        let stem = self
+            .video
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "compliance".into())
+            .unwrap_or_default();
+        if stem.is_empty() || stem.starts_with('.') || stem.contains(['/', '\\']) {
+            return Err(Error::bad_file(
+                &self.video,
+                format!("the name '{stem}' cannot name the run's results folder: rename the video"),
+            ));
+        }
+        Ok(stem)
     }
 }
 
@@ -61,7 +71,7 @@ pub fn process_compliance(
         (Some(p), Some(d)) => model_moments(p, d, &samples, &mut regions),
         _ => (Vec::new(), None),
     };
-    let run = input.run();
+    let run = input.run()?;
     let result = ComplianceRun {
         run: run.clone(),
         video: input.video.display().to_string(),

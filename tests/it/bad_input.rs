@@ -782,3 +782,43 @@ fn completions_and_missing_files_say_what_to_do() {
         &["no.toml", "no such rig file"],
     );
 }
+
+/// A compliance video whose name cannot name a results folder of its own
+/// (`..mp4`, `...mp4`, a hidden name) is refused, naming the file, before
+/// anything is written: the results folder and what lies beside it are
+/// untouched.
+#[test]
+fn a_compliance_video_named_with_dots_is_refused_and_touches_nothing() {
+    let c = Camp::get();
+    let dir = support::scratch("dot-names");
+    let keep = dir.join("R/keep.txt");
+    std::fs::create_dir_all(keep.parent().unwrap()).unwrap();
+    std::fs::write(&keep, "an earlier result").unwrap();
+    let log = dir.join("force.csv");
+    std::fs::write(&log, "t_s,force_N\n0,0\n1,0\n").unwrap();
+    let (cam, rig) = (
+        c.dir.join("calibration/camera.yml"),
+        c.dir.join("calibration/rig.toml"),
+    );
+    for name in ["..mp4", "...mp4", ".hidden.mp4"] {
+        let video = dir.join(name);
+        std::fs::copy(c.dir.join("runs/a18c30t150.mp4"), &video).unwrap();
+        refused(
+            &[
+                "compliance",
+                video.to_str().unwrap(),
+                "--force",
+                log.to_str().unwrap(),
+                "--calib",
+                cam.to_str().unwrap(),
+                "--rig",
+                rig.to_str().unwrap(),
+                "--out",
+                dir.join("R/sub").to_str().unwrap(),
+            ],
+            &[name, "cannot name"],
+        );
+        assert_eq!(std::fs::read_to_string(&keep).unwrap(), "an earlier result");
+        assert!(!dir.join("R/sub").exists(), "{name}");
+    }
+}
