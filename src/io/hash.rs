@@ -1,10 +1,10 @@
 //! Content hashes of input files (XXH3-64 and the length), computed once
 //! per file in a process: every manifest and provenance record that names
 //! a file shares the one hash, and an input read to be parsed is hashed
-//! from the same bytes (`read_input`). A small file's bytes are kept, so
-//! that one hashed first (a manifest's check) is parsed from them without
-//! a second read; a large one (a video) is hashed in pieces and read by
-//! its decoder.
+//! from the same bytes (`read_input`). A small file hashed before it is
+//! parsed (a batch manifest's check comes first) keeps its bytes until
+//! `read_input` takes them, so it is not read twice; a video is hashed in
+//! pieces and read by its decoder.
 
 use crate::error::{Error, Result};
 use std::collections::HashMap;
@@ -12,22 +12,36 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 use std::time::SystemTime;
 
-/// Files up to this size keep their bytes in the cache (bytes).
+/// Files up to this size keep their bytes after `hash_file` (bytes).
 const KEEP_BYTES: u64 = 16 << 20;
 
+/// At most this many bytes are kept at once; past it a file is read again
+/// when it is parsed.
+const KEPT_MAX: u64 = 256 << 20;
+
 /// A file hashed in this process: what it was when hashed, its hash, its
-/// bytes when small, and how many times it was read.
+/// bytes until they are parsed, and how many times it was read.
 struct Hashed {
     len: u64,
     modified: Option<SystemTime>,
     hash: String,
-    bytes: Option<std::sync::Arc<Vec<u8>>>,
+    bytes: Option<Vec<u8>>,
     reads: usize,
 }
 
-fn cache() -> &'static Mutex<HashMap<PathBuf, Hashed>> {
-    static CACHE: OnceLock<Mutex<HashMap<PathBuf, Hashed>>> = OnceLock::new();
-    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
+/// The files hashed, and how many bytes they keep in all.
+#[derive(Default)]
+struct Cache {
+    files: HashMap<PathBuf, Hashed>,
+    kept: u64,
+}
+
+fn cache() -> std::sync::MutexGuard<'static, Cache> {
+    static CACHE: OnceLock<Mutex<Cache>> = OnceLock::new();
+    CACHE
+        .get_or_init(Default::default)
+        .lock()
+        .expect("not poisoned")
 }
 
 /// The cache's key: the path made absolute (`a/b` and `./a/b` are one
@@ -42,37 +56,47 @@ fn hash_of(bytes: &[u8]) -> String {
     format!("{:016x}-{}", xxhash_rust::xxh3::xxh3_64(bytes), bytes.len())
 }
 
-fn remember(
-    abs: PathBuf,
-    (len, modified): (u64, Option<SystemTime>),
-    hash: &str,
-    bytes: Option<std::sync::Arc<Vec<u8>>>,
-) {
-    let mut c = cache().lock().expect("not poisoned");
-    let reads = c.get(&abs).map_or(0, |h| h.reads) + 1;
-    c.insert(
-        abs,
-        Hashed {
-            len,
-            modified,
-            hash: hash.to_string(),
-            bytes,
-            reads,
-        },
-    );
+/// A video, which its decoder reads: its bytes are never kept.
+fn is_video(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+        matches!(
+            e.to_ascii_lowercase().as_str(),
+            "mp4" | "avi" | "mov" | "mkv" | "m4v" | "webm"
+        )
+    })
 }
 
-/// What the cache holds for a file unchanged since it was hashed.
-fn cached<T>(
-    abs: &Path,
-    len: u64,
-    modified: Option<SystemTime>,
-    f: impl Fn(&Hashed) -> Option<T>,
-) -> Option<T> {
-    let c = cache().lock().expect("not poisoned");
-    c.get(abs)
-        .filter(|h| h.len == len && h.modified == modified)
-        .and_then(f)
+impl Cache {
+    /// Records a read of `abs` and its hash (and its bytes, to keep).
+    fn remember(
+        &mut self,
+        abs: PathBuf,
+        (len, modified): (u64, Option<SystemTime>),
+        hash: String,
+        bytes: Option<Vec<u8>>,
+    ) {
+        let old = self.files.remove(&abs);
+        let reads = old.as_ref().map_or(0, |h| h.reads) + 1;
+        if let Some(b) = old.and_then(|h| h.bytes) {
+            self.kept -= b.len() as u64;
+        }
+        self.kept += bytes.as_ref().map_or(0, |b| b.len() as u64);
+        let entry = Hashed {
+            len,
+            modified,
+            hash,
+            bytes,
+            reads,
+        };
+        self.files.insert(abs, entry);
+    }
+
+    /// The entry of a file unchanged since it was hashed.
+    fn fresh(&mut self, abs: &Path, len: u64, modified: Option<SystemTime>) -> Option<&mut Hashed> {
+        self.files
+            .get_mut(abs)
+            .filter(|h| h.len == len && h.modified == modified)
+    }
 }
 
 /// A file's content hash as manifests and provenance record it: XXH3-64
@@ -80,18 +104,14 @@ fn cached<T>(
 /// length and modification time stay the same.
 pub fn hash_file(path: &Path) -> Result<String> {
     let (abs, len, modified) = key(path)?;
-    if let Some(h) = cached(&abs, len, modified, |h| Some(h.hash.clone())) {
-        return Ok(h);
+    if let Some(h) = cache().fresh(&abs, len, modified) {
+        return Ok(h.hash.clone());
     }
-    if len <= KEEP_BYTES {
+    let keep = len <= KEEP_BYTES && !is_video(path) && cache().kept + len <= KEPT_MAX;
+    if keep {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         let hash = hash_of(&bytes);
-        remember(
-            abs,
-            (len, modified),
-            &hash,
-            Some(std::sync::Arc::new(bytes)),
-        );
+        cache().remember(abs, (len, modified), hash.clone(), Some(bytes));
         return Ok(hash);
     }
     // In 1 MiB pieces: a video need not fit in memory.
@@ -109,21 +129,25 @@ pub fn hash_file(path: &Path) -> Result<String> {
         n_read += n as u64;
     }
     let hash = format!("{:016x}-{n_read}", h.digest());
-    remember(abs, (len, modified), &hash, None);
+    cache().remember(abs, (len, modified), hash.clone(), None);
     Ok(hash)
 }
 
 /// An input file's bytes, read once: its hash is taken from them (and
-/// remembered for `hash_file`); a small file already read is not read
-/// again.
+/// remembered for `hash_file`); a file whose bytes were kept when it was
+/// hashed is not read again.
 pub fn read_input(path: &Path) -> Result<Vec<u8>> {
     let (abs, len, modified) = key(path)?;
-    if let Some(b) = cached(&abs, len, modified, |h| h.bytes.clone()) {
-        return Ok(b.as_ref().clone());
+    {
+        let mut c = cache();
+        let kept = c.fresh(&abs, len, modified).and_then(|h| h.bytes.take());
+        if let Some(b) = kept {
+            c.kept -= b.len() as u64;
+            return Ok(b);
+        }
     }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let kept = (len <= KEEP_BYTES).then(|| std::sync::Arc::new(bytes.clone()));
-    remember(abs, (len, modified), &hash_of(&bytes), kept);
+    cache().remember(abs, (len, modified), hash_of(&bytes), None);
     Ok(bytes)
 }
 
@@ -136,11 +160,7 @@ pub fn read_input_text(path: &Path) -> Result<String> {
 /// How many times this process has read `path` to hash it.
 pub fn hash_reads(path: &Path) -> usize {
     let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
-    cache()
-        .lock()
-        .expect("not poisoned")
-        .get(&abs)
-        .map_or(0, |h| h.reads)
+    cache().files.get(&abs).map_or(0, |h| h.reads)
 }
 
 #[cfg(test)]
