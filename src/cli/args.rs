@@ -5,7 +5,9 @@
 
 pub(super) use super::model_args::*;
 pub(super) use super::synth_args::*;
-use super::values::{at_least_one, non_negative, peer, positive, two_names};
+use super::values::{
+    above_one, at_least_one, non_negative, peer, positive, three_names, two_names,
+};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -311,13 +313,8 @@ pub(super) struct RunArgs {
     #[arg(long, default_value_t = 30.0, value_parser = positive)]
     pub(super) fps: f64,
     /// Column names of the voltage log: time, left, right.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        num_args = 1..=3,
-        default_value = "t_s,v_left_V,v_right_V"
-    )]
-    pub(super) voltage_columns: Vec<String>,
+    #[arg(long, default_value = "t_s,v_left_V,v_right_V", value_parser = three_names)]
+    pub(super) voltage_columns: [String; 3],
     /// Protocol: seconds on per activation (default: the protocol file's,
     /// else the rig's standard 2 s).
     #[arg(long, value_parser = positive)]
@@ -403,7 +400,7 @@ pub(super) struct CalibrateArgs {
     #[arg(long)]
     pub(super) intrinsics: Option<PathBuf>,
     /// Drop views whose RMS exceeds this multiple of the median (above 1).
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, value_parser = above_one)]
     pub(super) drop_ratio: f64,
     /// Half window of the sub-pixel corner search (px; default: a third of
     /// the corner spacing).

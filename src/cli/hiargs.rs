@@ -12,12 +12,6 @@ impl CalibrateArgs {
     /// refinement, which frames of a video.
     pub(super) fn job(&self) -> Result<tracker::pipeline::CalibrationJob> {
         use tracker::calibration::{CameraFile, Options, Refine};
-        if !(self.drop_ratio.is_finite() && self.drop_ratio > 1.0) {
-            bail!(
-                "--drop-ratio must be a number above 1 (a multiple of the median view RMS), not {}",
-                self.drop_ratio
-            );
-        }
         let fixed = match &self.intrinsics {
             Some(p) => Some(
                 CameraFile::load(p)
@@ -48,10 +42,6 @@ impl RunArgs {
     /// flags over the protocol file (`file`, if any) over the rig's
     /// standard protocol.
     pub(super) fn options(&self, file: Option<&Path>) -> Result<tracker::pipeline::RunOptions> {
-        let c = &self.voltage_columns;
-        let [time, left, right] = c.as_slice() else {
-            bail!("--voltage-columns: expected three names, TIME,LEFT,RIGHT");
-        };
         let (base, from) = match file {
             Some(f) => (Protocol::load(f)?, f.display().to_string()),
             None => (Protocol::default(), "the standard protocol".to_string()),
@@ -96,7 +86,7 @@ impl RunArgs {
             protocol,
             protocol_source,
             thresholds,
-            voltage_columns: [time.clone(), left.clone(), right.clone()],
+            voltage_columns: self.voltage_columns.clone(),
             model: Some((self.model.params()?, self.model.preset)),
         })
     }

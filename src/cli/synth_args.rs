@@ -1,7 +1,7 @@
 //! The arguments of `tracker synth`, and their validation into what to
 //! synthesise.
 
-use super::values::{at_least_one, non_negative, positive};
+use super::values::{at_least_one, non_negative, one_or_range, positive, two_counts};
 use anyhow::{bail, Result};
 use clap::{Parser, ValueEnum};
 use std::path::PathBuf;
@@ -41,8 +41,8 @@ pub(super) struct SynthArgs {
     pub(super) periods: Option<usize>,
     /// Idle lead-in before the first activation (s): one value, or MIN,MAX
     /// to draw one per run. Negative starts the video inside the protocol.
-    #[arg(long, value_delimiter = ',', num_args = 1..=2, allow_negative_numbers = true, default_value = "1,3")]
-    pub(super) leadin: Vec<f64>,
+    #[arg(long, allow_hyphen_values = true, default_value = "1,3", value_parser = one_or_range)]
+    pub(super) leadin: (f64, f64),
     /// Which roll fires first: left, right, or random per run (recorded
     /// in truth/runs.csv).
     #[arg(long, value_enum, default_value = "random")]
@@ -92,8 +92,8 @@ pub(super) struct SynthArgs {
     #[arg(long)]
     pub(super) table: Option<PathBuf>,
     /// Cover the top plate's left dot for COUNT frames from FIRST: FIRST,COUNT.
-    #[arg(long, value_delimiter = ',', num_args = 1..=2)]
-    pub(super) occlude: Vec<usize>,
+    #[arg(long, value_parser = two_counts)]
+    pub(super) occlude: Option<(usize, usize)>,
     /// Seed of every random draw (lead-ins, sides, noise, poses).
     #[arg(long, default_value_t = 1)]
     pub(super) seed: u64,
@@ -155,11 +155,6 @@ impl SynthArgs {
             (Responses::Model, None) => synth::Responses::Model(model),
             (_, table) => synth::Responses::Table(table.clone()),
         };
-        let leadin = match self.leadin.as_slice() {
-            [x] if x.is_finite() => (*x, *x),
-            [lo, hi] if lo.is_finite() && hi.is_finite() && lo <= hi => (*lo, *hi),
-            _ => bail!("--leadin: expected S or MIN,MAX with MIN <= MAX"),
-        };
         Ok(synth::Options {
             out: self.out.clone(),
             runs: synth::run_specs(&params, &from)?,
@@ -175,7 +170,7 @@ impl SynthArgs {
                 first: self.first.side(),
                 ..Protocol::default()
             },
-            leadin_s: leadin,
+            leadin_s: self.leadin,
             start: match self.start {
                 StartArg::Natural => synth::StartRule::Natural,
                 StartArg::Rest => synth::StartRule::Rest,
@@ -189,11 +184,7 @@ impl SynthArgs {
             stills: self.stills,
             handheld: self.handheld,
             seed: self.seed,
-            occlude: match self.occlude.as_slice() {
-                [] => None,
-                [f, n] => Some((*f, *n)),
-                _ => bail!("--occlude: expected FIRST,COUNT"),
-            },
+            occlude: self.occlude,
             model: matches!(from, synth::Responses::Model(_)).then_some(model),
             compliance: self.compliance.clone().unwrap_or_default(),
         })

@@ -53,6 +53,42 @@ pub(super) fn range(s: &str) -> Result<(f64, f64), String> {
     }
 }
 
+/// A number above one.
+pub(super) fn above_one(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 1.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a number above 1")),
+    }
+}
+
+/// One number `S` (as `S,S`) or `MIN,MAX` with MIN <= MAX.
+pub(super) fn one_or_range(s: &str) -> Result<(f64, f64), String> {
+    let one = s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    match (one, pair(s)) {
+        (Some(v), _) => Ok((v, v)),
+        (None, Ok((lo, hi))) if lo <= hi => Ok((lo, hi)),
+        _ => Err(format!("'{s}': expected S or MIN,MAX with MIN <= MAX")),
+    }
+}
+
+/// Two whole numbers, `A,B`.
+pub(super) fn two_counts(s: &str) -> Result<(usize, usize), String> {
+    let n = |x: &str| x.trim().parse::<usize>().ok();
+    match s.split_once(',').map(|(a, b)| (n(a), n(b))) {
+        Some((Some(a), Some(b))) => Ok((a, b)),
+        _ => Err(format!("'{s}': expected two whole numbers, A,B")),
+    }
+}
+
+/// Three names, `A,B,C`.
+pub(super) fn three_names(s: &str) -> Result<[String; 3], String> {
+    let v: Vec<String> = s.split(',').map(|x| x.trim().to_string()).collect();
+    match <[String; 3]>::try_from(v) {
+        Ok(n) if n.iter().all(|x| !x.is_empty()) => Ok(n),
+        _ => Err(format!("'{s}': expected three names, TIME,LEFT,RIGHT")),
+    }
+}
+
 /// Two names, `A,B`.
 pub(super) fn two_names(s: &str) -> Result<(String, String), String> {
     match s.split_once(',') {
