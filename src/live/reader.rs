@@ -36,7 +36,6 @@ impl Started {
 }
 
 /// The sending side of the slot.
-#[derive(Clone)]
 struct Hand {
     tx: SyncSender<Arrival>,
     dropped: Arc<AtomicUsize>,

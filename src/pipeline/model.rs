@@ -46,12 +46,14 @@ pub fn moment(
     let angles: Vec<f64> = (0..=n).map(|k| from + k as f64 * step).collect();
     let curve = crate::model::moment_curve(p, d, &angles)?;
     let stem = format!("{}_moment", d.name());
-    let table = |path: PathBuf| move |source| Error::Table { path, source };
     let mut df = polars::prelude::df!(
         "alpha_deg" => curve.iter().map(|m| m.alpha_deg).collect::<Vec<_>>(),
         "moment_Nm" => curve.iter().map(|m| m.moment_nm).collect::<Vec<_>>(),
     )
-    .map_err(table(out.join(&stem)))?;
+    .map_err(|source| Error::Table {
+        path: out.join(&stem),
+        source,
+    })?;
     crate::io::write_table_as(&mut df, out, &stem, "<run>_moment")?;
     let pts: Vec<(f64, f64)> = curve.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
     Ok(Moment {

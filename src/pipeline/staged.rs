@@ -14,10 +14,11 @@ pub(super) struct Staged {
 
 impl Staged {
     pub(super) fn new(dir: &Path) -> Result<Staged> {
+        // A folder named `..` would replace the one above it.
         let name = dir
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
+            .ok_or_else(|| Error::bad_file(dir, "not a folder's own name"))?;
         let tmp = dir.with_file_name(format!(".{name}.partial-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&tmp);
         std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;

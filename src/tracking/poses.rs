@@ -77,9 +77,8 @@ pub(super) fn poses(t: Tracker, video: &Path, max_residual: f64) -> Result<Poses
     let mut rows: Vec<Row> = t.pending;
     let mut top_hint = base.r;
     for (k, m) in t.measured.iter().enumerate() {
-        let (row, markers) = frames.row(k, m, (&top_fits[k], &base_fits[k]), &mut top_hint);
-        marker_rows.extend(markers);
-        rows.push(row);
+        let fits = (&top_fits[k], &base_fits[k]);
+        rows.push(frames.row(k, m, fits, &mut top_hint, &mut marker_rows));
     }
     let (mut dot_sizes, mut line_sizes) = (t.dot_sizes, t.line_sizes);
     Ok(Poses {
@@ -109,20 +108,21 @@ struct Frames<'a> {
 }
 
 impl Frames<'_> {
-    /// Frame `k`'s row and its eight marker rows; `top_hint` carries the
-    /// top plate's last rotation (the sign of a line alone).
+    /// Frame `k`'s row, its eight marker rows added to `markers`;
+    /// `top_hint` carries the top plate's last rotation (the sign of a line
+    /// alone).
     fn row(
         &self,
         k: usize,
         m: &Measured,
         (top, basef): (&Option<PlateFit>, &Option<PlateFit>),
         top_hint: &mut nalgebra::Matrix2<f64>,
-    ) -> (Row, Vec<MarkerRow>) {
+        markers: &mut Vec<MarkerRow>,
+    ) -> Row {
         let (map, mk, to_p) = (self.map, self.markers, &self.to_p);
         let mut row = m.row;
         let plate = |p: usize| &m.blobs[p * 3..p * 3 + 3];
         let b = self.base_plate;
-        let mut markers = Vec::with_capacity(8);
         let base_rows = points::plate_rows(
             row.frame,
             0,
@@ -166,6 +166,6 @@ impl Frames<'_> {
                 row.y_sd_mm = ct[(1, 1)].sqrt();
             }
         }
-        (row, markers)
+        row
     }
 }

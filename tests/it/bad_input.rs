@@ -255,7 +255,7 @@ fn case_4_5_9_every_number_is_checked() {
 #[test]
 fn case_6_a_cut_image_is_named() {
     let dir = support::scratch("bad-jpeg");
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6");
+    let data = support::opencv_samples();
     let rig = dir.join("rig.toml");
     std::fs::write(
         &rig,

@@ -226,7 +226,7 @@ fn camera_yml_loads_in_opencv_filestorage() {
 
 #[test]
 fn reproduces_opencv_on_its_own_sample_photos() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6");
+    let src = support::opencv_samples();
     let dir = support::scratch("opencv-left");
     for k in 1..=14 {
         if k != 10 {
@@ -359,7 +359,7 @@ fn bad_input_is_named() {
     )
     .unwrap();
     std::fs::copy(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6/left01.jpg"),
+        support::opencv_samples().join("left01.jpg"),
         mixed.join("b.jpg"),
     )
     .unwrap();
@@ -377,7 +377,7 @@ fn bad_input_is_named() {
     // No board of the rig in any frame.
     let other = support::scratch("other");
     std::fs::copy(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6/left01.jpg"),
+        support::opencv_samples().join("left01.jpg"),
         other.join("b.jpg"),
     )
     .unwrap();

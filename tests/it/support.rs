@@ -5,6 +5,12 @@
 use opencv::prelude::MatTraitConst;
 use std::path::PathBuf;
 
+/// OpenCV's own left-camera chessboard photos (9 x 6 inner corners) with
+/// its published calibration, beside the repository in CI.
+pub fn opencv_samples() -> PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6")
+}
+
 /// A fresh, empty folder for one test.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("tracker-test-{}-{name}", std::process::id()));
