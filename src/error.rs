@@ -23,10 +23,6 @@ pub enum Error {
     /// The model could not be fitted to a campaign.
     #[error("model fit: {0}")]
     Fit(String),
-    /// A run in which no complete activation was found; its angle series
-    /// and summary are written all the same.
-    #[error("{run}: no complete activation found ({reason}); the angle series is written")]
-    Incomplete { run: String, reason: String },
     /// A figure could not be drawn.
     #[error("drawing a figure: {0}")]
     Draw(String),

@@ -125,6 +125,10 @@ struct ProtocolFile {
     voltage_v: Option<f64>,
 }
 
+/// The range of an on- or off-phase (seconds): from a few frames to an
+/// hour.
+pub const PHASE_S: (f64, f64) = (0.05, 3600.0);
+
 impl Protocol {
     /// Time from one activation's start to the next one's (either side).
     pub fn half_period(&self) -> f64 {
@@ -133,18 +137,22 @@ impl Protocol {
 
     /// Checks that the durations are finite and positive.
     pub fn validate(&self, what: &str) -> Result<()> {
+        let (lo, hi) = PHASE_S;
         for (name, v) in [("on_s", self.on_s), ("off_s", self.off_s)] {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
                 return Err(Error::invalid(
                     what,
-                    format!("{name} must be a positive number of seconds, not {v}"),
+                    format!("{name} must be {lo} to {hi} seconds, not {v}"),
                 ));
             }
         }
-        if !(self.volts.is_finite() && self.volts > 0.0) {
+        if !(self.volts.is_finite() && self.volts > 0.0 && self.volts <= 100_000.0) {
             return Err(Error::invalid(
                 what,
-                format!("the voltage must be positive, not {}", self.volts),
+                format!(
+                    "the voltage must be above 0 and at most 100000 V, not {}",
+                    self.volts
+                ),
             ));
         }
         Ok(())

@@ -224,15 +224,12 @@ impl Rig {
                     b.inner_corners
                 ));
             }
-            if !(b.square_mm > 0.0 && b.square_mm.is_finite()) {
+            length(&format!("{at}.square_mm"), b.square_mm, true)?;
+            length(&format!("{at}.plane_offset_mm"), b.plane_offset_mm, false)?;
+            if b.inner_corners[0] > 200 || b.inner_corners[1] > 200 {
                 return Err(format!(
-                    "{at}.square_mm = {}: expected a positive length in mm",
-                    b.square_mm
-                ));
-            }
-            if !b.plane_offset_mm.is_finite() {
-                return Err(format!(
-                    "{at}.plane_offset_mm: expected a finite length in mm"
+                    "{at}.inner_corners = {:?}: expected at most 200 x 200 inner corners",
+                    b.inner_corners
                 ));
             }
             for (j, o) in self.boards.iter().enumerate().take(i) {
@@ -256,6 +253,9 @@ impl Rig {
             return Err(
                 "key 'board.role': expected at most one board with role = \"reference\"".into(),
             );
+        }
+        if let Some(r) = &self.rope {
+            r.validate()?;
         }
         match &self.markers {
             Some(m) => m.validate(),
@@ -293,19 +293,23 @@ impl Markers {
     /// apart.
     fn validate(&self) -> std::result::Result<(), String> {
         let m = self;
-        if m.beam_length_mm.is_nan() || m.beam_length_mm <= 0.0 {
-            return Err("markers.beam_length_mm: expected a positive length in mm".into());
-        }
+        length("markers.beam_length_mm", m.beam_length_mm, true)?;
         for (name, p) in [("base", &m.base), ("top", &m.top)] {
-            if p.dot_diameter_mm.is_nan() || p.dot_diameter_mm <= 0.0 {
-                return Err(format!(
-                    "markers.{name}.dot_diameter_mm: expected a positive length in mm"
-                ));
-            }
-            if p.line_width_mm.is_nan() || p.line_width_mm <= 0.0 {
-                return Err(format!(
-                    "markers.{name}.line_width_mm: expected a positive length in mm"
-                ));
+            length(
+                &format!("markers.{name}.dot_diameter_mm"),
+                p.dot_diameter_mm,
+                true,
+            )?;
+            length(
+                &format!("markers.{name}.line_width_mm"),
+                p.line_width_mm,
+                true,
+            )?;
+            for (i, xy) in p.dots.iter().chain(&p.line).enumerate() {
+                let what = if i < 2 { "dots" } else { "line" };
+                for v in xy {
+                    length(&format!("markers.{name}.{what}"), *v, false)?;
+                }
             }
             let len = ((p.line[1][0] - p.line[0][0]).powi(2)
                 + (p.line[1][1] - p.line[0][1]).powi(2))
@@ -324,6 +328,41 @@ impl Markers {
         }
         Ok(())
     }
+}
+
+impl Rope {
+    fn validate(&self) -> std::result::Result<(), String> {
+        for (name, xy) in [
+            ("rope.attach_mm", self.attach_mm),
+            ("rope.pulley_mm", self.pulley_mm),
+            ("rope.centre_of_mass_mm", self.centre_of_mass_mm),
+        ] {
+            for v in xy {
+                length(name, v, false)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The largest length or coordinate a rig file may give (mm): 10 m.
+pub const RIG_MAX_MM: f64 = 10_000.0;
+
+/// A length or coordinate of the rig file: finite, at most `RIG_MAX_MM`
+/// across, and above zero when `positive`.
+fn length(name: &str, v: f64, positive: bool) -> std::result::Result<(), String> {
+    let ok = v.is_finite() && v.abs() <= RIG_MAX_MM && (!positive || v > 0.0);
+    if ok {
+        return Ok(());
+    }
+    let what = if positive {
+        "a positive length"
+    } else {
+        "a coordinate"
+    };
+    Err(format!(
+        "{name} = {v}: expected {what} in mm, at most {RIG_MAX_MM} across"
+    ))
 }
 
 #[cfg(test)]

@@ -126,7 +126,7 @@ impl RunSummary {
     /// A run's summary, read back from its `summary.json`.
     pub fn load(path: &std::path::Path) -> crate::error::Result<RunSummary> {
         use crate::error::Error;
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_input_text(path)?;
         serde_json::from_str(&text)
             .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))
     }

@@ -15,15 +15,19 @@ pub struct Job {
 }
 
 /// The voltage log of a run video in the campaign layout:
-/// `<video's folder>/../voltage/<run>.csv`, when it is there.
+/// `<video's folder>/../voltage/<stem>.csv` (else `<run>.csv`, the run's
+/// name), when it is there.
 pub fn voltage_log_beside(video: &Path, run: &RunId) -> Option<PathBuf> {
     let runs = video.parent().unwrap_or(Path::new("."));
     let campaign = match runs.parent() {
         Some(c) if !runs.as_os_str().is_empty() => c.to_path_buf(),
         _ => PathBuf::from(".."),
     };
-    let p = campaign.join("voltage").join(format!("{}.csv", run.name()));
-    p.is_file().then_some(p)
+    let stem = video.file_stem().map(|s| s.to_string_lossy().into_owned());
+    stem.into_iter()
+        .chain([run.name()])
+        .map(|n| campaign.join("voltage").join(format!("{n}.csv")))
+        .find(|p| p.is_file())
 }
 
 /// The runs of a campaign folder (`runs/<name>.mp4|avi`, optional

@@ -1,57 +1,33 @@
 //! One batch or merge at a time in a results folder.
 
 use crate::error::{Error, Result};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// A results folder held by one batch or merge at a time: `.tracker.lock`
-/// (holding the process id) while it lives, removed when dropped. A lock
-/// left by a process that no longer runs is taken over.
+/// A results folder held by one batch or merge at a time: an exclusive
+/// lock of the operating system on `.tracker.lock`, held while this lives
+/// and released by the system when its holder ends, however it ends (so a
+/// killed batch never leaves the folder locked).
 pub struct OutLock {
-    path: PathBuf,
+    _file: std::fs::File,
 }
 
 impl OutLock {
     pub fn acquire(out: &Path) -> Result<OutLock> {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
         let path = out.join(".tracker.lock");
-        for _ in 0..2 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    use std::io::Write;
-                    let _ = write!(f, "{}", std::process::id());
-                    return Ok(OutLock { path });
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let pid = std::fs::read_to_string(&path).unwrap_or_default();
-                    let pid = pid.trim();
-                    let alive = !pid.is_empty() && Path::new("/proc").join(pid).exists();
-                    if alive {
-                        return Err(Error::bad_file(
-                            out,
-                            format!(
-                                "another batch or merge (process {pid}) is writing into this folder; wait for it, or use another --out"
-                            ),
-                        ));
-                    }
-                    // Left by a process that died: take it over.
-                    let _ = std::fs::remove_file(&path);
-                }
-                Err(e) => return Err(Error::io(&path, e)),
-            }
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(|e| Error::io(&path, e))?;
+        match file.try_lock() {
+            Ok(()) => Ok(OutLock { _file: file }),
+            Err(std::fs::TryLockError::WouldBlock) => Err(Error::bad_file(
+                out,
+                "another batch or merge is writing into this folder; wait for it, or use another --out",
+            )),
+            Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path, e)),
         }
-        Err(Error::bad_file(
-            &path,
-            "cannot take the results folder's lock",
-        ))
-    }
-}
-
-impl Drop for OutLock {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
     }
 }

@@ -55,7 +55,7 @@ impl RunManifest {
             options: opts.fingerprint(),
             rig: hash_file(setup.rig_path)?,
             video: hash_file(&job.video)?,
-            video_path: job.video.to_string_lossy().into_owned(),
+            video_path: crate::io::stored_path(&job.video),
             voltage: job.voltage.as_ref().map(|v| hash_file(v)).transpose()?,
         })
     }

@@ -7,25 +7,15 @@ use crate::params::RunId;
 use crate::summary::RunSummary;
 use std::path::{Path, PathBuf};
 
-/// Whether `out`'s campaign table lists exactly the runs named (false when
-/// there is no table): a batch with nothing to analyse still merges when a
-/// run was added or removed.
-pub fn table_lists(out: &Path, runs: &[String]) -> bool {
-    let path = out.join("campaign.csv");
-    let Ok(df) = crate::io::read_csv(&path) else {
-        return false;
-    };
-    let Ok(col) = df.column("run") else {
-        return false;
-    };
-    let Ok(names) = col.str() else {
-        return false;
-    };
-    let mut have: Vec<String> = names.iter().flatten().map(String::from).collect();
-    let mut want = runs.to_vec();
-    have.sort();
-    want.sort();
-    have == want
+/// `tracker merge`: the results folder `out` (of a batch, or of its
+/// shards) merged under its lock; its runs are those with a manifest,
+/// less those whose video is gone.
+pub fn merge_folder(out: &Path, model: &crate::model::ModelParams) -> Result<Merged> {
+    if !out.is_dir() {
+        return Err(Error::bad_file(out, "no such results folder"));
+    }
+    let _lock = super::OutLock::acquire(out)?;
+    merge(out, &[], Some(model), None)
 }
 
 /// What a merge put in the campaign table, and the run folders it left
@@ -35,11 +25,10 @@ pub struct Merged {
     pub stale: Vec<String>,
 }
 
-/// The compliance results under `<out>/compliance/`, by run name.
-fn compliance_results(out: &Path) -> Result<Vec<crate::compliance::ComplianceRun>> {
-    let dir = out.join("compliance");
-    let Ok(entries) = std::fs::read_dir(&dir) else {
-        return Ok(Vec::new());
+/// The compliance results' files under `<out>/compliance/`, by run name.
+fn compliance_files(out: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(out.join("compliance")) else {
+        return Vec::new();
     };
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path().join("compliance.json")))
@@ -47,6 +36,11 @@ fn compliance_results(out: &Path) -> Result<Vec<crate::compliance::ComplianceRun
         .collect();
     files.sort();
     files
+}
+
+/// The compliance results under `<out>/compliance/`, by run name.
+fn compliance_results(out: &Path) -> Result<Vec<crate::compliance::ComplianceRun>> {
+    compliance_files(out)
         .iter()
         .map(|p| crate::compliance::ComplianceRun::load(p))
         .collect()
@@ -88,8 +82,73 @@ fn finished_runs(out: &Path, present: Option<&[String]>) -> Result<(Vec<PathBuf>
     Ok((dirs, stale))
 }
 
+/// What a merge is made from: the finished run folders, the stale ones,
+/// the compliance results, and the manifest of it all (the content hash
+/// of every summary and compliance result, the failed and stale runs, the
+/// model, the tool), which the merge writes last as `manifest.json`.
+struct MergeInputs {
+    dirs: Vec<PathBuf>,
+    stale: Vec<String>,
+    manifest: serde_json::Value,
+}
+
+impl MergeInputs {
+    fn gather(
+        out: &Path,
+        failed: &[(String, String)],
+        model: Option<&crate::model::ModelParams>,
+        present: Option<&[String]>,
+    ) -> Result<MergeInputs> {
+        let (dirs, stale) = finished_runs(out, present)?;
+        let hash = |p: &Path| -> Result<(String, serde_json::Value)> {
+            let name = p
+                .parent()
+                .and_then(|d| d.file_name())
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let bytes = std::fs::read(p).map_err(|e| Error::io(p, e))?;
+            Ok((name, crate::io::hash_of(&bytes).into()))
+        };
+        let runs = dirs
+            .iter()
+            .map(|d| hash(&d.join("summary.json")))
+            .collect::<Result<serde_json::Map<_, _>>>()?;
+        let compliance = compliance_files(out)
+            .iter()
+            .map(|p| hash(p))
+            .collect::<Result<serde_json::Map<_, _>>>()?;
+        let manifest = serde_json::json!({
+            "runs": runs,
+            "compliance": compliance,
+            "failed": failed,
+            "stale": stale,
+            "model": model,
+            "tool": env!("CARGO_PKG_VERSION"),
+        });
+        Ok(MergeInputs {
+            dirs,
+            stale,
+            manifest,
+        })
+    }
+}
+
+/// Whether `out`'s merge is up to date: its manifest is the one a merge
+/// now would write (false when there is none, as after a killed merge).
+pub fn merged_up_to_date(
+    out: &Path,
+    failed: &[(String, String)],
+    model: Option<&crate::model::ModelParams>,
+    present: Option<&[String]>,
+) -> bool {
+    MergeInputs::gather(out, failed, model, present)
+        .is_ok_and(|m| super::manifest::manifest_matches(&out.join("manifest.json"), &m.manifest))
+}
+
 /// Builds the campaign table (`campaign.parquet/.csv`), the figures and
-/// `report.html` from the per-run outputs in `out`. `failed` lists runs to
+/// `report.html` from the per-run outputs in `out`, and its manifest
+/// (`manifest.json`) last: removed first, so that a merge cut short is
+/// redone by the next batch, and the same inputs give the same outputs. `failed` lists runs to
 /// report as failed. `present` names the campaign's runs (a batch knows
 /// them): other run folders are stale. Without it (`tracker merge`), a run
 /// whose video named in its manifest is gone is stale. Stale runs are left
@@ -100,7 +159,11 @@ pub fn merge(
     model: Option<&crate::model::ModelParams>,
     present: Option<&[String]>,
 ) -> Result<Merged> {
-    let (dirs, stale) = finished_runs(out, present)?;
+    let MergeInputs {
+        dirs,
+        stale,
+        manifest,
+    } = MergeInputs::gather(out, failed, model, present)?;
     let rows = dirs
         .iter()
         .map(|d| RunSummary::load(&d.join("summary.json")))
@@ -111,11 +174,13 @@ pub fn merge(
             "no finished runs (run folders with a manifest.json) to merge",
         ));
     }
+    let staged = crate::io::StagedFiles::new(out, "merge")?;
+    let dir = staged.path();
     let mut df = crate::summary::campaign_table(&rows);
-    crate::io::write_table(&mut df, out, "campaign")?;
+    crate::io::write_table(&mut df, dir, "campaign")?;
     crate::io::write_table(
         &mut crate::summary::designs_table(&rows),
-        out,
+        dir,
         "campaign_designs",
     )?;
     // Where the table came from: each run's summary, and the calibration
@@ -125,7 +190,7 @@ pub fn merge(
     let calibration = rows.iter().find_map(|r| r.provenance.calibration.clone());
     let provenance = crate::io::Provenance::new(&paths, calibration);
     crate::io::write_json(
-        &out.join("campaign.json"),
+        &dir.join("campaign.json"),
         &serde_json::json!({
             "provenance": provenance,
             "runs": rows.iter().map(|r| r.run.clone()).collect::<Vec<_>>(),
@@ -137,8 +202,17 @@ pub fn merge(
     let curves = model
         .map(|m| crate::model::campaign_curves(m, &designs))
         .unwrap_or_default();
-    crate::report::campaign_figures(out, &rows, &curves)?;
+    crate::report::campaign_figures(dir, &rows, &curves)?;
     let compliance = compliance_results(out)?;
-    crate::report::campaign_html(out, &rows, failed, &stale, &compliance, &provenance)?;
+    crate::report::campaign_html(out, dir, &rows, failed, &stale, &compliance, &provenance)?;
+    // The old manifest goes before the new outputs come in, the new one
+    // after: a merge cut short between has none, and is redone.
+    let mpath = out.join("manifest.json");
+    match std::fs::remove_file(&mpath) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(Error::io(&mpath, e)),
+        _ => {}
+    }
+    staged.commit()?;
+    crate::io::write_json(&mpath, &manifest)?;
     Ok(Merged { rows, stale })
 }

@@ -20,9 +20,9 @@ mod schedule;
 pub use calibration::campaign_calibration;
 pub use compliance::{run_compliance, ComplianceSetup};
 pub use layout::{compliance_jobs, discover, layout, voltage_log_beside, Job, Layout};
-pub use lock::OutLock;
+use lock::OutLock;
 pub use manifest::RunManifest;
-pub use merge::{merge, table_lists, Merged};
+pub use merge::{merge, merge_folder, merged_up_to_date, Merged};
 pub use schedule::{run_campaign, shard_jobs, CampaignOptions, CampaignOutcome, Shard};
 
 use crate::calibration::CameraFile;
@@ -106,6 +106,7 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
     let opts = &req.options;
     let lay = layout(&req.campaign)?;
     let _lock = OutLock::acquire(&opts.out)?;
+    crate::io::remove_orphans(&opts.out);
     let rig_path = req.rig.clone().unwrap_or_else(|| lay.rig.clone());
     let rig = Rig::load(&rig_path)?;
     for p in &lay.problems {
@@ -146,11 +147,9 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
         Some(_) => Vec::new(),
     };
     let names: Vec<String> = lay.jobs.iter().map(|j| j.run.name()).collect();
-    // Compliance results are always re-merged into the report; otherwise a
-    // batch that changed nothing keeps the merge it has.
-    let up_to_date = compliance.is_empty()
-        && opts.out.join("report.html").is_file()
-        && table_lists(&opts.out, &names);
+    // A merge whose manifest matches what it would be made from now is
+    // kept; one cut short has none and is redone.
+    let up_to_date = merged_up_to_date(&opts.out, &outcome.failed, Some(&req.model), Some(&names));
     let changed = !outcome.done.is_empty() || !outcome.failed.is_empty() || !up_to_date;
     let merged = match opts.shard {
         None if changed => Some(merge(

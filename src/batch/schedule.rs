@@ -94,17 +94,26 @@ pub fn run_campaign(
                     {
                         return Ok(None);
                     }
-                    // An old manifest never vouches for new, half-written outputs.
-                    let _ = std::fs::remove_file(&mpath);
+                    // The manifest is written last into the staged folder:
+                    // the old run, manifest and all, stays until the new
+                    // one is whole.
                     let input = RunInput {
+                        name: name.clone(),
                         run: job.run,
                         video: job.video.clone(),
                         voltage: job.voltage.clone(),
                         setup: *setup,
+                        replace_other: opts.force,
                     };
-                    let done = process_run(&input, &opts.run, &dir, &|f, n| progress(&name, f, n))?;
-                    done.complete()?;
-                    crate::io::write_json(&mpath, &m)?;
+                    let manifest = serde_json::to_value(&m)
+                        .map_err(|e| Error::Internal(format!("a manifest as JSON: {e}")))?;
+                    let done = process_run(
+                        &input,
+                        &opts.run,
+                        &dir,
+                        Some(("manifest.json", &manifest)),
+                        &|f, n| progress(&name, f, n),
+                    )?;
                     Ok(Some(done.track.frames))
                 })();
                 progress(&name, 1, 1);

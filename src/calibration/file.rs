@@ -96,7 +96,7 @@ impl CameraFile {
     pub fn reference(&self, path: &Path) -> io::CalibrationRef {
         let u = self.uncertainty.as_ref();
         io::CalibrationRef {
-            path: path.to_string_lossy().into_owned(),
+            path: io::stored_path(path),
             hash: io::hash_file(path).ok(),
             model: self.model.clone(),
             rms_px: self.avg_reprojection_error,
@@ -312,6 +312,12 @@ impl CameraFile {
         if k.len() != 9 {
             return Err(bad("camera_matrix: expected a 3x3 matrix"));
         }
+        // The intrinsics this tool uses: fx, fy, cx, cy, no skew, [0 0 1].
+        if k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0 {
+            return Err(bad(
+                "camera_matrix: expected [fx 0 cx; 0 fy cy; 0 0 1] (no skew, last row 0 0 1)",
+            ));
+        }
         let mut dist = [0.0; 8];
         for (o, v) in dist.iter_mut().zip(&d) {
             *o = *v;
@@ -410,11 +416,20 @@ impl<'a> Storage<'a> {
         super::views::mat_to_vec(&m)
     }
 
+    /// A whole number of pixels, 1 to 100000: FileStorage reads a word as
+    /// the largest integer and keeps a negative one.
     fn int(&self, key: &str) -> Result<u32> {
-        Ok(self
-            .node(key)?
-            .to_i32()
-            .map_err(|_| self.bad(format!("key '{key}' is not an integer")))? as u32)
+        let n = self.node(key)?;
+        let v = match n.is_int() {
+            Ok(true) => n.to_i32().ok(),
+            _ => None,
+        };
+        match v {
+            Some(v) if (1..=100_000).contains(&v) => Ok(v as u32),
+            _ => Err(self.bad(format!(
+                "key '{key}': expected a whole number of pixels from 1 to 100000"
+            ))),
+        }
     }
 
     fn real(&self, key: &str) -> Option<f64> {

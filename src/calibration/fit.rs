@@ -178,7 +178,7 @@ pub fn calibrate(
         board_rms,
         plane,
         uncertainty,
-        rig_file: rig_path.to_string_lossy().into_owned(),
+        rig_file: crate::io::stored_path(rig_path),
         warnings,
         distinct_poses: poses,
     })

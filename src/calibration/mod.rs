@@ -120,7 +120,7 @@ pub fn detect(
     let src = Source::open(input, 1.0)?;
     let total = src.info.frames as u64;
     let video = src.is_video();
-    let name = input.to_string_lossy().into_owned();
+    let name = crate::io::stored_path(input);
     let (frames_rx, decoder) = src.start();
     let mut seen = 0u64;
     for f in frames_rx {
@@ -130,7 +130,7 @@ pub fn detect(
             continue;
         }
         let label = match &f.file {
-            Some(p) => p.to_string_lossy().into_owned(),
+            Some(p) => crate::io::stored_path(p),
             None => format!("{name}#{}", f.index),
         };
         add(label, f.into_image()?)?;

@@ -5,9 +5,7 @@
 
 pub(super) use super::model_args::*;
 pub(super) use super::synth_args::*;
-use super::values::{
-    above_one, at_least_one, non_negative, peer, positive, three_names, two_names,
-};
+use super::values::{count, peer, three_names, two_names, within};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -104,7 +102,7 @@ impl Setup {
 #[derive(Args, Clone, Copy)]
 pub(super) struct Flagging {
     /// Flag frames whose top-plate fit residual exceeds this (mm).
-    #[arg(long, default_value_t = 0.3, value_parser = positive)]
+    #[arg(long, default_value_t = 0.3, value_parser = within(0.001, 100.0, " mm"))]
     pub(super) max_residual: f64,
 }
 
@@ -128,10 +126,10 @@ pub(super) struct BenchArgs {
     #[arg(long)]
     pub(super) dir: Option<PathBuf>,
     /// Length of the 720p bench run (s); the 1080p one is a third as long.
-    #[arg(long, default_value_t = 26.0, value_parser = positive)]
+    #[arg(long, default_value_t = 26.0, value_parser = within(1.0, 3600.0, " s"))]
     pub(super) duration: f64,
     /// Alternating rounds of decode-only and analyse; the best of each counts.
-    #[arg(long, default_value_t = 3, value_parser = at_least_one)]
+    #[arg(long, default_value_t = 3, value_parser = count(1, 100))]
     pub(super) rounds: usize,
     /// Also time a batch over this campaign folder against the sum of its
     /// runs' decode-only times (the ceiling).
@@ -152,10 +150,13 @@ pub(super) struct AnalyseArgs {
     pub(super) params: Option<RunId>,
     #[command(flatten)]
     pub(super) setup: Setup,
-    /// Results folder; the run's outputs go into <out>/<run>/.
+    /// Results folder; the run's outputs go into <out>/<video's stem>/.
     #[arg(long, default_value = "results")]
     pub(super) out: PathBuf,
-    /// The amplifier's voltage log (CSV). Default: ../voltage/<run>.csv
+    /// Replace a results folder made from another video (by content).
+    #[arg(long)]
+    pub(super) force: bool,
+    /// The amplifier's voltage log (CSV). Default: ../voltage/<stem>.csv
     /// beside the video's folder (the campaign layout) when it is there;
     /// without a log the on-phases are found from the angle's motion and
     /// the protocol.
@@ -232,7 +233,7 @@ pub(super) struct LiveArgs {
     #[arg(long)]
     pub(super) size: Option<FrameSize>,
     /// Frame rate of stdin's frames (frames/s); their times are frame / fps.
-    #[arg(long, default_value_t = 30.0, value_parser = positive)]
+    #[arg(long, default_value_t = 30.0, value_parser = within(0.1, 1000.0, " frames/s"))]
     pub(super) fps: f64,
     /// Pixel layout of stdin's frames.
     #[arg(long, value_enum, default_value = "gray")]
@@ -240,10 +241,10 @@ pub(super) struct LiveArgs {
     /// A V4L2 camera (`/dev/videoN`, built with `--features v4l`): lock
     /// its exposure at this many microseconds (automatic exposure moves
     /// the markers' contrast).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
     pub(super) exposure_us: Option<u32>,
     /// A V4L2 camera: lock its gain at this value (automatic gain off).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(i32).range(-1_000_000..=1_000_000))]
     pub(super) gain: Option<i32>,
     /// Play a video file at its own frame rate (frames that arrive while
     /// one is processed are dropped, as from a camera).
@@ -252,7 +253,7 @@ pub(super) struct LiveArgs {
     /// With --realtime, play the file this many times faster than its own
     /// frame rate (4: a 30 frames/s file arrives at 120 frames/s); the
     /// lines keep the file's times.
-    #[arg(long, default_value_t = 1.0, value_parser = positive)]
+    #[arg(long, default_value_t = 1.0, value_parser = within(0.01, 100.0, ""))]
     pub(super) speed: f64,
     /// JSON lines instead of CSV.
     #[arg(long)]
@@ -274,10 +275,10 @@ pub(super) struct InspectArgs {
     /// Run video or folder of frames.
     pub(super) video: PathBuf,
     /// The frame's index (from 0, in decoding order, as in angles.csv).
-    #[arg(long, conflicts_with = "t", required_unless_present = "t")]
+    #[arg(long, value_parser = count(0, 100_000_000), conflicts_with = "t", required_unless_present = "t")]
     pub(super) frame: Option<usize>,
     /// The first frame at or after this time (s).
-    #[arg(long, value_parser = non_negative)]
+    #[arg(long, value_parser = within(0.0, 86_400.0, " s"))]
     pub(super) t: Option<f64>,
     #[command(flatten)]
     pub(super) setup: Setup,
@@ -285,7 +286,7 @@ pub(super) struct InspectArgs {
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
     /// Frame rate of a folder of frames.
-    #[arg(long, default_value_t = 30.0, value_parser = positive)]
+    #[arg(long, default_value_t = 30.0, value_parser = within(0.1, 1000.0, " frames/s"))]
     pub(super) fps: f64,
 }
 
@@ -310,28 +311,28 @@ pub(super) struct RunArgs {
     #[command(flatten)]
     pub(super) flagging: Flagging,
     /// Frame rate of a folder of frames.
-    #[arg(long, default_value_t = 30.0, value_parser = positive)]
+    #[arg(long, default_value_t = 30.0, value_parser = within(0.1, 1000.0, " frames/s"))]
     pub(super) fps: f64,
     /// Column names of the voltage log: time, left, right.
     #[arg(long, default_value = "t_s,v_left_V,v_right_V", value_parser = three_names)]
     pub(super) voltage_columns: [String; 3],
     /// Protocol: seconds on per activation (default: the protocol file's,
     /// else the rig's standard 2 s).
-    #[arg(long, value_parser = positive)]
+    #[arg(long, value_parser = within(0.05, 3600.0, " s"))]
     pub(super) on: Option<f64>,
     /// Protocol: seconds off between activations (default: the protocol
     /// file's, else the rig's standard 4 s).
-    #[arg(long, value_parser = positive)]
+    #[arg(long, value_parser = within(0.05, 3600.0, " s"))]
     pub(super) off: Option<f64>,
     /// Protocol: the side of the first activation that starts in the video,
     /// when known (default: the protocol file's, else fitted).
     #[arg(long, value_enum)]
     pub(super) first: Option<FirstSide>,
     /// Classification: retained fraction below which an activation returns to rest.
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = 0.2, value_parser = within(0.0, 1.0, ""))]
     pub(super) returns_below: f64,
     /// Classification: retained fraction above which an activation stays.
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = 0.2, value_parser = within(0.0, 1.0, ""))]
     pub(super) stays_above: f64,
     /// Model parameters joined with the measurement.
     #[command(flatten)]
@@ -355,7 +356,7 @@ pub(super) struct BatchArgs {
     #[arg(long, default_value = "results")]
     pub(super) out: PathBuf,
     /// Runs at a time (default: the number of cores).
-    #[arg(long, value_parser = at_least_one)]
+    #[arg(long, value_parser = count(1, 1024))]
     pub(super) jobs: Option<usize>,
     /// Redo runs whose outputs are up to date.
     #[arg(long)]
@@ -390,7 +391,7 @@ pub(super) struct CalibrateArgs {
     #[arg(long, default_value = "calibration/camera.yml")]
     pub(super) out: PathBuf,
     /// Use every N-th frame of a video.
-    #[arg(long, default_value_t = 10, value_parser = at_least_one)]
+    #[arg(long, default_value_t = 10, value_parser = count(1, 100_000))]
     pub(super) every: usize,
     /// Lens model: auto, minimal, reduced, no-k3, full, rational.
     #[arg(long, default_value = "auto")]
@@ -400,11 +401,11 @@ pub(super) struct CalibrateArgs {
     #[arg(long)]
     pub(super) intrinsics: Option<PathBuf>,
     /// Drop views whose RMS exceeds this multiple of the median (above 1).
-    #[arg(long, default_value_t = 3.0, value_parser = above_one)]
+    #[arg(long, default_value_t = 3.0, value_parser = within(1.01, 100.0, ""))]
     pub(super) drop_ratio: f64,
     /// Half window of the sub-pixel corner search (px; default: a third of
     /// the corner spacing).
-    #[arg(long, value_parser = clap::value_parser!(i32).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=100))]
     pub(super) subpix_window: Option<i32>,
     /// Keep cornerSubPix's corners as they are (OpenCV's own protocol),
     /// without the X-junction fit that follows it by default.

@@ -161,9 +161,9 @@ fn print_campaign(m: &Merged, out: &std::path::Path, quiet: bool) {
             m.stale.join(", ")
         );
     }
-    print!("{}", tracker::summary::campaign_text(&m.rows));
+    out!("{}", tracker::summary::campaign_text(&m.rows));
     if !quiet {
-        println!(
+        outln!(
             "wrote {}/campaign.{{parquet,csv}}, figures and report.html",
             out.display()
         );
@@ -172,8 +172,7 @@ fn print_campaign(m: &Merged, out: &std::path::Path, quiet: bool) {
 
 pub(super) fn merge_cmd(a: &MergeArgs, quiet: bool) -> Result<()> {
     let mp = a.model.params()?;
-    let _lock = tracker::batch::OutLock::acquire(&a.out)?;
-    let merged = tracker::batch::merge(&a.out, &[], Some(&mp), None)?;
+    let merged = tracker::batch::merge_folder(&a.out, &mp)?;
     print_campaign(&merged, &a.out, quiet);
     Ok(())
 }

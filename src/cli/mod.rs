@@ -3,6 +3,18 @@
 //! prints the results, and turns errors into messages and exit codes
 //! (README, "Exit codes"). No pipeline work happens here.
 
+/// `print!` to stdout; when its reader has gone (`tracker ... | head`),
+/// the command ends quietly (as ripgrep does), its outputs already written.
+macro_rules! out {
+    ($($t:tt)*) => { $crate::cli::progress::stdout(format_args!($($t)*)) };
+}
+
+/// `println!` to stdout, as `out!`.
+macro_rules! outln {
+    () => { out!("\n") };
+    ($($t:tt)*) => { out!("{}\n", format_args!($($t)*)) };
+}
+
 mod args;
 mod batch;
 mod hiargs;
@@ -49,7 +61,9 @@ pub fn run() -> i32 {
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut cmd = Cli::command();
-            clap_complete::generate(*shell, &mut cmd, "tracker", &mut std::io::stdout());
+            let mut script = Vec::new();
+            clap_complete::generate(*shell, &mut cmd, "tracker", &mut script);
+            out!("{}", String::from_utf8_lossy(&script));
             Ok(Exit::Done)
         }
     };
@@ -102,7 +116,7 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
     bar.finish();
     // The summary is the result: printed with --quiet too (its warnings
     // are in it); --quiet drops the progress and the "wrote" lines.
-    print!(
+    out!(
         "{}",
         tracker::calibration::summary(&done.cam, &done.det, &rig)
     );
@@ -112,7 +126,7 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
         }
     } else {
         for p in &done.written {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     Ok(())
@@ -130,6 +144,7 @@ fn load_camera(path: &Path) -> Result<tracker::calibration::CameraFile> {
 }
 
 fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
+    let name = tracker::params::run_name(&a.video)?;
     let id = a.run_id()?;
     let cam = load_camera(&a.setup.calib)?;
     let rig = tracker::rig::Rig::load(&a.setup.rig)?;
@@ -148,16 +163,19 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
             ),
         );
     }
-    let bar = Bar::new(0, quiet, id.name().as_str());
+    let bar = Bar::new(0, quiet, &name);
     let input = tracker::pipeline::RunInput {
+        name: name.clone(),
         run: id,
         video: a.video.clone(),
         voltage,
         setup: a.setup.of(&cam, &rig),
+        replace_other: a.force,
     };
-    let dir = a.out.join(id.name());
-    let done =
-        tracker::pipeline::process_run(&input, &opts, &dir, &|i, n| bar.at(i as u64, n as u64))?;
+    let dir = a.out.join(&name);
+    let done = tracker::pipeline::process_run(&input, &opts, &dir, None, &|i, n| {
+        bar.at(i as u64, n as u64)
+    })?;
     bar.finish();
     let track = &done.track;
     if a.overlay {
@@ -166,9 +184,9 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         write_overlay(run, &dir, Some(&a.video), &cam, max, quiet)?;
     }
     if !quiet {
-        println!(
+        outln!(
             "{}: {} frames, {} flagged, {:.0} frames/s; base plate at {:.3} deg (fit {:.3} mm)",
-            id.name(),
+            name,
             track.frames,
             track.frames_flagged,
             track.frames_per_second,
@@ -176,13 +194,12 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
             track.base_residual_mm
         );
         if let Some(why) = &track.stopped {
-            println!("warning: {why}");
+            outln!("warning: {why}");
         }
-        println!("wrote {}", dir.display());
+        outln!("wrote {}", dir.display());
     }
-    done.complete()?;
     let summary = &done.summary;
-    print!("{}", summary.text());
+    out!("{}", summary.text());
     if summary.class == tracker::protocol::Stability::Unclear {
         eprintln!(
             "warning: {}: class unclear: {}",
@@ -224,11 +241,13 @@ fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
             bar.at(i as u64, n as u64)
         })?;
     bar.finish();
-    println!(
+    outln!(
         "{run}: {} frames, {} flagged; load-cell clock offset {:+.3} s",
-        result.frames, result.frames_flagged, result.log_offset_s
+        result.frames,
+        result.frames_flagged,
+        result.log_offset_s
     );
-    print!("{}", tracker::compliance::regions_text(&result.regions));
+    out!("{}", tracker::compliance::regions_text(&result.regions));
     if let Some(e) = &result.model_error {
         eprintln!("warning: the model has no moment curve: {e}");
     }
@@ -244,12 +263,12 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
     let videos = tracker::bench::videos(&dir, a.duration, &|m| log(quiet, m))?;
     let exe = std::env::current_exe().context("finding the tracker executable")?;
     let report = tracker::bench::run(&videos, a.rounds, &exe)?;
-    print!("{report}");
+    out!("{report}");
     if let Some(c) = &a.campaign {
-        print!("{}", tracker::bench::batch(c)?);
+        out!("{}", tracker::bench::batch(c)?);
     }
     if a.live {
-        print!("{}", tracker::bench::live(&report.videos[0])?);
+        out!("{}", tracker::bench::live(&report.videos[0])?);
     }
     Ok(())
 }
@@ -291,14 +310,14 @@ fn inspect_cmd(a: &InspectArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| format!("inspect-{}.png", frame.index).into());
     tracker::report::inspection_png(frame.image(), &ins, &out)?;
-    println!(
+    outln!(
         "{} frame {} (t {:.3} s)",
         a.video.display(),
         frame.index,
         frame.t_s
     );
-    print!("{}", tracker::tracking::inspection_table(&ins));
-    println!("wrote {}", out.display());
+    out!("{}", tracker::tracking::inspection_table(&ins));
+    outln!("wrote {}", out.display());
     Ok(())
 }
 
@@ -320,9 +339,9 @@ fn boards_cmd(a: &BoardsArgs) -> Result<()> {
     let written = boards::write_boards(&rig, &a.out, a.paper)
         .with_context(|| format!("boards of {}", a.rig.display()))?;
     for f in written {
-        println!("wrote {}", f.display());
+        outln!("wrote {}", f.display());
     }
-    println!(
+    outln!(
         "print at 100 % scale, then check the {} mm scale bar with a ruler",
         boards::SCALE_BAR_MM
     );

@@ -11,7 +11,7 @@ pub(super) fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
         Some(ModelAction::Grid { setup, c, a: av, t }) => grid_cmd(setup, av, c, t, quiet),
         Some(ModelAction::Optimise { setup, search }) => {
             let p = setup.common.params()?;
-            print!(
+            out!(
                 "{}",
                 tracker::model::optimise(&p, &search.search())?.describe()
             );
@@ -25,12 +25,12 @@ pub(super) fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
         }) => {
             let p = setup.common.params()?;
             let m = tracker::pipeline::moment(&p, params, *range, *step, &setup.out)?;
-            println!(
+            outln!(
                 "{}: the moment holding each angle at 0 V, {} preset (no hysteresis: loading and unloading are one curve)",
                 params.name(),
                 setup.common.preset.as_str()
             );
-            print!("{}", tracker::compliance::regions_text(&m.regions));
+            out!("{}", tracker::compliance::regions_text(&m.regions));
             log(
                 quiet,
                 &format!("wrote {}.{{parquet,csv}}", m.table.display()),
@@ -52,8 +52,8 @@ pub(super) fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
                 model_file,
                 out.as_deref(),
             )?;
-            print!("{}", done.fit.describe());
-            println!("fit: {:.1} s", done.seconds);
+            out!("{}", done.fit.describe());
+            outln!("fit: {:.1} s", done.seconds);
             log(
                 quiet,
                 &format!(
@@ -74,7 +74,7 @@ fn design_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
         bail!("tracker model needs --params (e.g. --params a15c18t135), or a subcommand: grid, optimise, moment, fit");
     };
     let pr = tracker::model::predict(&p, design)?;
-    print!("{}", pr.describe(&p, a.setup.common.preset));
+    out!("{}", pr.describe(&p, a.setup.common.preset));
     tracker::report::write_design(out, &pr)?;
     log(
         quiet,
@@ -97,7 +97,7 @@ fn grid_cmd(setup: &ModelSetup, av: &[f64], c: &[f64], t: &[f64], quiet: bool) -
     let preds = model::predict_all(&p, &designs);
     let secs = start.elapsed().as_secs_f64();
     tracker::report::write_grid(out, &p, setup.common.preset, &designs, &preds)?;
-    print!("{}", model::grid_text(&designs, &preds));
+    out!("{}", model::grid_text(&designs, &preds));
     log(
         quiet,
         &format!(

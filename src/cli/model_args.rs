@@ -1,6 +1,6 @@
 //! The arguments of `tracker model`.
 
-use super::values::{pair, positive, range};
+use super::values::{range_within, within};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use tracker::model::fit::FreeSpec;
@@ -57,13 +57,13 @@ pub(super) enum ModelAction {
         #[command(flatten)]
         setup: ModelSetup,
         /// Top attachment distances c to predict (mm, comma-separated).
-        #[arg(long, value_delimiter = ',', default_value = "18,21,24,27,30", value_parser = positive)]
+        #[arg(long, value_delimiter = ',', default_value = "18,21,24,27,30", value_parser = within(1.0, 1000.0, " mm"))]
         c: Vec<f64>,
         /// Base attachment distances a (mm, comma-separated).
-        #[arg(long, value_delimiter = ',', default_value = "15,18", value_parser = positive)]
+        #[arg(long, value_delimiter = ',', default_value = "15,18", value_parser = within(1.0, 1000.0, " mm"))]
         a: Vec<f64>,
         /// Beam thicknesses t_B (mm, comma-separated).
-        #[arg(long, value_delimiter = ',', default_value = "1.35,1.40,1.45,1.50", value_parser = positive)]
+        #[arg(long, value_delimiter = ',', default_value = "1.35,1.40,1.45,1.50", value_parser = within(0.05, 20.0, " mm"))]
         t: Vec<f64>,
     },
     /// Fit model parameters to a campaign's measured plateaus and held
@@ -95,10 +95,10 @@ pub(super) enum ModelAction {
         #[arg(long)]
         params: RunParams,
         /// Angle range (degrees): FROM,TO.
-        #[arg(long, allow_hyphen_values = true, default_value = "-25,25", value_parser = pair)]
+        #[arg(long, allow_hyphen_values = true, default_value = "-25,25", value_parser = range_within(-90.0, 90.0, " deg"))]
         range: (f64, f64),
         /// Angle step (degrees).
-        #[arg(long, default_value_t = 0.25, value_parser = positive)]
+        #[arg(long, default_value_t = 0.25, value_parser = within(0.001, 10.0, " deg"))]
         step: f64,
     },
     /// Search for the largest reversible peak within limits.
@@ -114,25 +114,25 @@ pub(super) enum ModelAction {
 #[derive(Parser, Clone)]
 pub(super) struct SearchArgs {
     /// Range of a searched (mm): MIN,MAX.
-    #[arg(long, default_value = "12,20", value_parser = range)]
+    #[arg(long, default_value = "12,20", value_parser = range_within(1.0, 1000.0, " mm"))]
     a_range: (f64, f64),
     /// Range of c searched (mm): MIN,MAX.
-    #[arg(long, default_value = "15,32", value_parser = range)]
+    #[arg(long, default_value = "15,32", value_parser = range_within(1.0, 1000.0, " mm"))]
     c_range: (f64, f64),
     /// Range of t_B searched (mm): MIN,MAX.
-    #[arg(long, default_value = "1.25,1.60", value_parser = range)]
+    #[arg(long, default_value = "1.25,1.60", value_parser = range_within(0.05, 20.0, " mm"))]
     t_range: (f64, f64),
     /// Grid step of a and c (mm).
-    #[arg(long, default_value_t = 1.0, value_parser = positive)]
+    #[arg(long, default_value_t = 1.0, value_parser = within(0.01, 100.0, " mm"))]
     step: f64,
     /// Grid step of t_B (mm).
-    #[arg(long, default_value_t = 0.05, value_parser = positive)]
+    #[arg(long, default_value_t = 0.05, value_parser = within(0.001, 10.0, " mm"))]
     t_step: f64,
     /// Largest roll strain allowed (stretch - 1).
-    #[arg(long, default_value_t = 0.5, value_parser = positive)]
+    #[arg(long, default_value_t = 0.5, value_parser = within(0.001, 10.0, ""))]
     max_strain: f64,
     /// Largest electric field allowed (V/um).
-    #[arg(long, default_value_t = 80.0, value_parser = positive)]
+    #[arg(long, default_value_t = 80.0, value_parser = within(0.1, 1000.0, " V/um"))]
     max_field: f64,
     /// Only designs that hold their angle without power.
     #[arg(long)]

@@ -52,3 +52,15 @@ pub(super) fn log(quiet: bool, msg: &str) {
         eprintln!("{msg}");
     }
 }
+
+/// Writes to stdout (`out!`); a closed pipe ends the process with exit
+/// code 0, any other error is ignored as `print!` would not be.
+pub(super) fn stdout(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    if let Err(e) = o.write_fmt(args).and_then(|()| o.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! The arguments of `tracker synth`, and their validation into what to
 //! synthesise.
 
-use super::values::{at_least_one, non_negative, one_or_range, positive, two_counts};
+use super::values::{count, one_or_range_within, two_counts, within};
 use anyhow::{bail, Result};
 use clap::{Parser, ValueEnum};
 use std::path::PathBuf;
@@ -30,28 +30,28 @@ pub(super) struct SynthArgs {
     #[arg(long, value_enum, default_value = "720p")]
     pub(super) preset: Preset,
     /// Frame rate of the run videos (frames per second).
-    #[arg(long, default_value_t = 30.0, value_parser = positive)]
+    #[arg(long, default_value_t = 30.0, value_parser = within(1.0, 1000.0, " frames/s"))]
     pub(super) fps: f64,
     /// Length of each run (s).
-    #[arg(long, default_value_t = 26.0, conflicts_with = "periods", value_parser = positive)]
+    #[arg(long, default_value_t = 26.0, conflicts_with = "periods", value_parser = within(0.1, 3600.0, " s"))]
     pub(super) duration: f64,
     /// Length of each run in whole periods (two activations each) after
     /// its lead-in, plus half a second.
-    #[arg(long, value_parser = at_least_one)]
+    #[arg(long, value_parser = count(1, 1000))]
     pub(super) periods: Option<usize>,
     /// Idle lead-in before the first activation (s): one value, or MIN,MAX
     /// to draw one per run. Negative starts the video inside the protocol.
-    #[arg(long, allow_hyphen_values = true, default_value = "1,3", value_parser = one_or_range)]
+    #[arg(long, allow_hyphen_values = true, default_value = "1,3", value_parser = one_or_range_within(-3600.0, 3600.0, " s"))]
     pub(super) leadin: (f64, f64),
     /// Which roll fires first: left, right, or random per run (recorded
     /// in truth/runs.csv).
     #[arg(long, value_enum, default_value = "random")]
     pub(super) first: FirstSide,
     /// Protocol: seconds on per activation.
-    #[arg(long, default_value_t = 2.0, value_parser = positive)]
+    #[arg(long, default_value_t = 2.0, value_parser = within(0.05, 3600.0, " s"))]
     pub(super) on: f64,
     /// Protocol: seconds off between activations.
-    #[arg(long, default_value_t = 4.0, value_parser = positive)]
+    #[arg(long, default_value_t = 4.0, value_parser = within(0.05, 3600.0, " s"))]
     pub(super) off: f64,
     /// Where a run starts: natural (bi-stable designs held, others
     /// upright), rest, or held (bi-stable and latched designs held on the
@@ -59,13 +59,13 @@ pub(super) struct SynthArgs {
     #[arg(long, value_enum, default_value = "natural")]
     pub(super) start: StartArg,
     /// Sensor noise, standard deviation in grey levels.
-    #[arg(long, default_value_t = Effects::default().noise_sigma, value_parser = non_negative)]
+    #[arg(long, default_value_t = Effects::default().noise_sigma, value_parser = within(0.0, 100.0, " grey levels"))]
     pub(super) noise: f64,
     /// Optical blur, Gaussian standard deviation in pixels.
-    #[arg(long, default_value_t = Effects::default().blur_sigma, value_parser = non_negative)]
+    #[arg(long, default_value_t = Effects::default().blur_sigma, value_parser = within(0.0, 20.0, " px"))]
     pub(super) blur: f64,
     /// Exposure time (s) over which motion blurs; 0 for none.
-    #[arg(long, default_value_t = Effects::default().exposure_s, value_parser = non_negative)]
+    #[arg(long, default_value_t = Effects::default().exposure_s, value_parser = within(0.0, 1.0, " s"))]
     pub(super) exposure: f64,
     /// H.264 constant rate factor, 0 to 51 (MJPEG: quality crf/8).
     #[arg(long, default_value_t = Effects::default().crf, value_parser = clap::value_parser!(u32).range(0..=51))]
@@ -77,10 +77,10 @@ pub(super) struct SynthArgs {
     #[arg(long, value_enum, default_value = "mp4")]
     pub(super) format: Format,
     /// Calibration stills of the static rig.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, value_parser = count(0, 1000), default_value_t = 4)]
     pub(super) stills: usize,
     /// Frames of a single hand-held board.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, value_parser = count(0, 1000), default_value_t = 20)]
     pub(super) handheld: usize,
     /// Where each run's class, peak and held angle come from: the physics
     /// model (its parameters from --preset, --model-file and --set) or a
@@ -92,7 +92,7 @@ pub(super) struct SynthArgs {
     #[arg(long)]
     pub(super) table: Option<PathBuf>,
     /// Cover the top plate's left dot for COUNT frames from FIRST: FIRST,COUNT.
-    #[arg(long, value_parser = two_counts)]
+    #[arg(long, value_parser = two_counts(10_000_000))]
     pub(super) occlude: Option<(usize, usize)>,
     /// Seed of every random draw (lead-ins, sides, noise, poses).
     #[arg(long, default_value_t = 1)]

@@ -4,27 +4,27 @@
 
 use std::net::{SocketAddr, ToSocketAddrs};
 
-/// A positive, finite number.
-pub(super) fn positive(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("'{s}' is not a positive number")),
+/// A number from `lo` to `hi` (`unit`): every number a flag takes has a
+/// finite range, checked here, where it is parsed (README, "Bad input").
+pub(super) fn within(
+    lo: f64,
+    hi: f64,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
+    move |s: &str| match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}' is not a number from {lo} to {hi}{unit}")),
     }
 }
 
-/// A finite number of zero or more.
-pub(super) fn non_negative(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("'{s}' is not a number of zero or more")),
-    }
-}
-
-/// A whole number of at least 1.
-pub(super) fn at_least_one(s: &str) -> Result<usize, String> {
-    match s.trim().parse::<usize>() {
-        Ok(v) if v >= 1 => Ok(v),
-        _ => Err(format!("'{s}' is not a whole number of at least 1")),
+/// A whole number from `lo` to `hi`.
+pub(super) fn count(
+    lo: usize,
+    hi: usize,
+) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync + 'static {
+    move |s: &str| match s.trim().parse::<usize>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}' is not a whole number from {lo} to {hi}")),
     }
 }
 
@@ -45,38 +45,45 @@ pub(super) fn pair(s: &str) -> Result<(f64, f64), String> {
     }
 }
 
-/// Two positive numbers `MIN,MAX` with MIN <= MAX.
-pub(super) fn range(s: &str) -> Result<(f64, f64), String> {
-    match pair(s)? {
-        (lo, hi) if lo > 0.0 && lo <= hi => Ok((lo, hi)),
-        _ => Err(format!("'{s}': expected MIN,MAX with 0 < MIN <= MAX")),
+/// Two numbers `MIN,MAX` from `lo` to `hi` (`unit`) with MIN <= MAX.
+pub(super) fn range_within(
+    lo: f64,
+    hi: f64,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<(f64, f64), String> + Clone + Send + Sync + 'static {
+    move |s: &str| match pair(s)? {
+        (a, b) if lo <= a && a <= b && b <= hi => Ok((a, b)),
+        _ => Err(format!(
+            "'{s}': expected MIN,MAX with {lo} <= MIN <= MAX <= {hi}{unit}"
+        )),
     }
 }
 
-/// A number above one.
-pub(super) fn above_one(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 1.0 => Ok(v),
-        _ => Err(format!("'{s}' is not a number above 1")),
+/// One number `S` (as `S,S`) or `MIN,MAX`, from `lo` to `hi` (`unit`).
+pub(super) fn one_or_range_within(
+    lo: f64,
+    hi: f64,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<(f64, f64), String> + Clone + Send + Sync + 'static {
+    let range = range_within(lo, hi, unit);
+    move |s: &str| match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (lo..=hi).contains(&v) => Ok((v, v)),
+        _ => range(s).map_err(|_| format!("'{s}': expected S or MIN,MAX, from {lo} to {hi}{unit}")),
     }
 }
 
-/// One number `S` (as `S,S`) or `MIN,MAX` with MIN <= MAX.
-pub(super) fn one_or_range(s: &str) -> Result<(f64, f64), String> {
-    let one = s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
-    match (one, pair(s)) {
-        (Some(v), _) => Ok((v, v)),
-        (None, Ok((lo, hi))) if lo <= hi => Ok((lo, hi)),
-        _ => Err(format!("'{s}': expected S or MIN,MAX with MIN <= MAX")),
-    }
-}
-
-/// Two whole numbers, `A,B`.
-pub(super) fn two_counts(s: &str) -> Result<(usize, usize), String> {
-    let n = |x: &str| x.trim().parse::<usize>().ok();
-    match s.split_once(',').map(|(a, b)| (n(a), n(b))) {
-        Some((Some(a), Some(b))) => Ok((a, b)),
-        _ => Err(format!("'{s}': expected two whole numbers, A,B")),
+/// Two whole numbers `A,B`, each at most `hi`.
+pub(super) fn two_counts(
+    hi: usize,
+) -> impl Fn(&str) -> Result<(usize, usize), String> + Clone + Send + Sync + 'static {
+    move |s: &str| {
+        let n = |x: &str| x.trim().parse::<usize>().ok().filter(|v| *v <= hi);
+        match s.split_once(',').map(|(a, b)| (n(a), n(b))) {
+            Some((Some(a), Some(b))) => Ok((a, b)),
+            _ => Err(format!(
+                "'{s}': expected two whole numbers A,B of at most {hi}"
+            )),
+        }
     }
 }
 

@@ -428,7 +428,7 @@ pub struct ComplianceRun {
 impl ComplianceRun {
     /// A compliance run's result, read back from its `compliance.json`.
     pub fn load(path: &Path) -> Result<ComplianceRun> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_input_text(path)?;
         serde_json::from_str(&text)
             .map_err(|e| Error::bad_file(path, format!("not a compliance result: {e}")))
     }

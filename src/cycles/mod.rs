@@ -184,13 +184,61 @@ impl VoltageLog {
                 "the voltage log has fewer than two rows",
             ));
         }
+        for (name, v) in columns.iter().zip([&t, &left, &right]) {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(Error::bad_file(
+                    path,
+                    format!(
+                        "column '{name}', row {}: {} is not a finite number",
+                        i + 1,
+                        v[i]
+                    ),
+                ));
+            }
+        }
         if t.windows(2).any(|w| w[1] <= w[0]) {
             return Err(Error::bad_file(
                 path,
                 format!("column '{}' is not increasing", columns[0]),
             ));
         }
+        if left.iter().chain(&right).all(|v| *v == 0.0) {
+            return Err(Error::bad_file(
+                path,
+                format!(
+                    "columns '{}' and '{}' are zero throughout: the log records no activation",
+                    columns[1], columns[2]
+                ),
+            ));
+        }
         Ok(VoltageLog { t, left, right })
+    }
+
+    /// Checks the log against the video it is joined with (`video_s`: the
+    /// video's first and last frame times): a log that spans twenty times
+    /// the video, or that ends before the video starts or starts after it
+    /// ends, is not this video's (or its times are not in seconds).
+    pub fn check_against(&self, (from, to): (f64, f64), path: &Path) -> Result<()> {
+        let (t0, t1) = (self.t[0], self.t[self.t.len() - 1]);
+        let span = (to - from).max(1e-9);
+        if t1 - t0 > 20.0 * span {
+            return Err(Error::bad_file(
+                path,
+                format!(
+                    "the log spans {:.1} s, the video {span:.1} s: its time column is not in seconds (milliseconds?), or it is another run's log",
+                    t1 - t0
+                ),
+            ));
+        }
+        if t1 < from || t0 > to {
+            return Err(Error::bad_file(
+                path,
+                format!(
+                    "the log's times ({t0:.1} to {t1:.1} s) and the video's ({from:.1} to {to:.1} s) do not overlap"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// On-phases (start, end, side), with edges where the voltage crosses

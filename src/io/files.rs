@@ -33,6 +33,16 @@ pub fn write_png(path: &Path, px: &[u8], (w, h): (usize, usize), channels: usize
     write_bytes(path, &png)
 }
 
+/// A path as an output stores it: absolute (from the current folder when
+/// it is relative), so that every command reads it back the same from any
+/// working folder. Not resolved through links: the name the user gave.
+pub fn stored_path(path: &Path) -> String {
+    std::path::absolute(path)
+        .unwrap_or_else(|_| path.to_path_buf())
+        .to_string_lossy()
+        .into_owned()
+}
+
 /// A temporary path beside `path`, unique to this process.
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
@@ -40,6 +50,38 @@ fn temp_path(path: &Path) -> PathBuf {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Removes what a process killed while writing into `dir` left there:
+/// temporary files (`.<name>.<pid>.tmp`) and staged folders
+/// (`.<name>.partial-<pid>`, `.old` twins) whose process no longer runs.
+pub fn remove_orphans(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.starts_with('.') {
+            continue;
+        }
+        let (pid, folder) = if let Some((_, rest)) = name.rsplit_once(".partial-") {
+            (rest.trim_end_matches(".old"), true)
+        } else if let Some(n) = name.strip_suffix(".tmp") {
+            (n.rsplit_once('.').map_or("", |x| x.1), false)
+        } else {
+            continue;
+        };
+        let numeric = !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit());
+        let ours = pid == std::process::id().to_string();
+        if !numeric || ours || Path::new("/proc").join(pid).exists() {
+            continue;
+        }
+        let _ = if folder {
+            std::fs::remove_dir_all(e.path())
+        } else {
+            std::fs::remove_file(e.path())
+        };
+    }
 }
 
 /// Writes a file by calling `write` on a temporary file beside it, then

@@ -19,6 +19,10 @@ const KEEP_BYTES: u64 = 16 << 20;
 /// when it is parsed.
 const KEPT_MAX: u64 = 256 << 20;
 
+/// An input read whole to be parsed (a table, a text file, an image) is at
+/// most this long (bytes): larger is not one of this tool's inputs.
+pub const INPUT_MAX: u64 = 256 << 20;
+
 /// A file hashed in this process: what it was when hashed, its hash, its
 /// bytes until they are parsed, and how many times it was read.
 struct Hashed {
@@ -45,14 +49,27 @@ fn cache() -> std::sync::MutexGuard<'static, Cache> {
 }
 
 /// The cache's key: the path made absolute (`a/b` and `./a/b` are one
-/// file), with its length and modification time now.
+/// file), with its length and modification time now. Only a regular file
+/// has one: a device, a pipe or a folder would be read without end.
 fn key(path: &Path) -> Result<(PathBuf, u64, Option<SystemTime>)> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a folder"
+        } else {
+            "a device or a pipe"
+        };
+        return Err(Error::bad_file(
+            path,
+            format!("is {what}, not a regular file"),
+        ));
+    }
     let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     Ok((abs, meta.len(), meta.modified().ok()))
 }
 
-fn hash_of(bytes: &[u8]) -> String {
+/// The content hash of bytes, as `hash_file` gives it for a file.
+pub fn hash_of(bytes: &[u8]) -> String {
     format!("{:016x}-{}", xxhash_rust::xxh3::xxh3_64(bytes), bytes.len())
 }
 
@@ -138,6 +155,16 @@ pub fn hash_file(path: &Path) -> Result<String> {
 /// hashed is not read again.
 pub fn read_input(path: &Path) -> Result<Vec<u8>> {
     let (abs, len, modified) = key(path)?;
+    if len > INPUT_MAX {
+        return Err(Error::bad_file(
+            path,
+            format!(
+                "is {} MiB: an input read whole is at most {} MiB",
+                len >> 20,
+                INPUT_MAX >> 20
+            ),
+        ));
+    }
     {
         let mut c = cache();
         let kept = c.fresh(&abs, len, modified).and_then(|h| h.bytes.take());

@@ -1,4 +1,5 @@
-//! Files in and out: output files written atomically (`files`), tables as
+//! Files in and out: output files written atomically (`files`), sets of
+//! them staged and put in place whole (`staged`), tables as
 //! Parquet and CSV twins (`table`), input files' content hashes taken once
 //! (`hash`), provenance (`provenance`), video output (`video`), small
 //! numeric helpers (`numbers`).
@@ -7,13 +8,15 @@ mod files;
 mod hash;
 mod numbers;
 mod provenance;
+mod staged;
 mod table;
 mod video;
 
-pub use files::{write_atomic, write_bytes, write_json, write_png};
-pub use hash::{hash_file, hash_reads, read_input, read_input_text};
+pub use files::{remove_orphans, stored_path, write_atomic, write_bytes, write_json, write_png};
+pub use hash::{hash_file, hash_of, hash_reads, read_input, read_input_text, INPUT_MAX};
 pub use numbers::{distinct, fnv1a, nan, nan_if_null};
 pub use provenance::{CalibrationRef, Input, Provenance};
+pub use staged::{StagedDir, StagedFiles};
 pub use table::{
     column_doc, f64_column, f64_column_or_nan, read_csv, read_table, str_column, write_csv,
     write_table, write_table_as, ColumnDoc,

@@ -43,7 +43,7 @@ pub struct CalibrationRef {
 impl Input {
     pub fn of(path: &Path) -> Input {
         Input {
-            path: path.to_string_lossy().into_owned(),
+            path: super::stored_path(path),
             hash: hash_file(path).ok(),
         }
     }

@@ -141,17 +141,50 @@ pub fn write_table_as(df: &mut DataFrame, dir: &Path, stem: &str, doc_stem: &str
     write_csv(df, &dir.join(format!("{stem}.csv")))
 }
 
-/// Writes `df` as one CSV file, atomically.
+/// Writes `df` as one CSV file, atomically. A text cell that a
+/// spreadsheet would run as a formula (starting with `=`, `+`, `-`, `@`, a
+/// tab or a carriage return: a name taken from a file) is written with a
+/// leading `'`, as spreadsheets mark text; the Parquet twin keeps it as is.
 pub fn write_csv(df: &mut DataFrame, path: &Path) -> Result<()> {
+    let mut df = formulas_guarded(df);
     write_atomic(path, |tmp| {
         let mut file = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
         CsvWriter::new(&mut file)
-            .finish(df)
+            .finish(&mut df)
             .map_err(|source| Error::Table {
                 path: path.to_path_buf(),
                 source,
             })
     })
+}
+
+/// `df` with every text cell a spreadsheet would read as a formula
+/// prefixed with `'`.
+fn formulas_guarded(df: &DataFrame) -> DataFrame {
+    let risky = |v: &str| v.starts_with(['=', '+', '-', '@', '\t', '\r']);
+    let columns = df
+        .columns()
+        .iter()
+        .map(|c| match c.str() {
+            Ok(s) if s.iter().any(|v| v.is_some_and(risky)) => {
+                let guarded: StringChunked = s
+                    .iter()
+                    .map(|v| {
+                        v.map(|x| {
+                            if risky(x) {
+                                format!("'{x}")
+                            } else {
+                                x.to_string()
+                            }
+                        })
+                    })
+                    .collect();
+                guarded.with_name(c.name().clone()).into_column()
+            }
+            _ => c.clone(),
+        })
+        .collect();
+    DataFrame::new(df.height(), columns).unwrap_or_else(|_| df.clone())
 }
 
 /// Reads a CSV file with a header into a table (the file read once, its

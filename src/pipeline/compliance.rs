@@ -2,8 +2,8 @@
 //! tracked, the load cell's log joined, the stiffness per region (and the
 //! model's), written all or nothing.
 
-use super::staged::Staged;
 use crate::error::{Error, Result};
+use crate::io::StagedDir;
 use crate::model::ModelParams;
 use crate::tracking::{self, Setup};
 use std::path::{Path, PathBuf};
@@ -26,18 +26,7 @@ impl ComplianceInput<'_> {
     /// that cannot name a folder of its own (empty, `.`, `..`, hidden) is
     /// refused: the run's folder replaces whatever has that name.
     pub fn run(&self) -> Result<String> {
-        let stem = self
-            .video
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        if stem.is_empty() || stem.starts_with('.') || stem.contains(['/', '\\']) {
-            return Err(Error::bad_file(
-                &self.video,
-                format!("the name '{stem}' cannot name the run's results folder: rename the video"),
-            ));
-        }
-        Ok(stem)
+        crate::params::run_name(&self.video)
     }
 }
 
@@ -74,8 +63,8 @@ pub fn process_compliance(
     let run = input.run()?;
     let result = ComplianceRun {
         run: run.clone(),
-        video: input.video.display().to_string(),
-        log: input.log.display().to_string(),
+        video: crate::io::stored_path(&input.video),
+        log: crate::io::stored_path(&input.log),
         log_offset_s: offset,
         frames: track.frames,
         frames_flagged: track.frames_flagged,
@@ -87,7 +76,7 @@ pub fn process_compliance(
             Some(input.setup.cam.reference(input.setup.cam_path)),
         ),
     };
-    let staged = Staged::new(dir)?;
+    let staged = StagedDir::new(dir)?;
     let tmp = staged.path();
     crate::io::write_table(&mut compliance::table(&samples), tmp, "compliance")?;
     crate::io::write_table(

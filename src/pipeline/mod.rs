@@ -1,14 +1,15 @@
 //! The jobs the commands run, end to end with their outputs: the camera's
 //! calibration (`calibrate`), one run (`run`: track, cycles, model join,
 //! outputs), a compliance run (`compliance`), and the model's moment curve
-//! and campaign fit (`model`). Each writes its run's folder staged beside
-//! it (`staged`), all or nothing.
+//! and campaign fit (`model`). Each writes its outputs staged
+//! (`io::StagedDir`, `io::StagedFiles`), all or nothing, and a run replaces
+//! only a results folder made from the same video (`replace`).
 
 mod calibrate;
 mod compliance;
 mod model;
+mod replace;
 mod run;
-mod staged;
 
 pub use calibrate::{calibrate, Calibrated, CalibrationJob};
 pub use compliance::{process_compliance, ComplianceInput};

@@ -54,7 +54,9 @@ pub fn moment(
         path: out.join(&stem),
         source,
     })?;
-    crate::io::write_table_as(&mut df, out, &stem, "<run>_moment")?;
+    let staged = crate::io::StagedFiles::new(out, &stem)?;
+    crate::io::write_table_as(&mut df, staged.path(), &stem, "<run>_moment")?;
+    staged.commit()?;
     let pts: Vec<(f64, f64)> = curve.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
     Ok(Moment {
         regions: compliance::regions(Branch::Loading, &pts),
@@ -91,9 +93,13 @@ pub fn fit_campaign(
     let clock = std::time::Instant::now();
     let result = fit::fit(start, &free, &observed)?;
     let seconds = clock.elapsed().as_secs_f64();
-    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+    let staged = crate::io::StagedFiles::new(&out, "fit")?;
     let inputs: Vec<&Path> = std::iter::once(table).chain(model_file).collect();
-    result.write(&out, seconds, &crate::io::Provenance::new(&inputs, None))?;
+    result.write(
+        staged.path(),
+        seconds,
+        &crate::io::Provenance::new(&inputs, None),
+    )?;
     let designs: Vec<RunParams> = result.runs.iter().map(|o| o.params).collect();
     let points: Vec<crate::report::Plateau> = result
         .runs
@@ -107,11 +113,12 @@ pub fn fit_campaign(
         })
         .collect();
     crate::report::fit_figure(
-        &out.join("fit_peak_vs_c"),
+        &staged.path().join("fit_peak_vs_c"),
         &points,
         &crate::model::campaign_curves(&result.start, &designs),
         &crate::model::campaign_curves(&result.fitted, &designs),
     )?;
+    staged.commit()?;
     Ok(FitOutput {
         fit: result,
         seconds,

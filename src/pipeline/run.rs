@@ -2,7 +2,6 @@
 //! campaign: track the markers, segment and classify the cycles, join the
 //! model's prediction, and write the run's tables, summary and figure.
 
-use super::staged::Staged;
 use crate::cycles::{self, Cycles, Series, Thresholds, VoltageLog};
 use crate::error::Result;
 use crate::model::{ModelParams, Preset};
@@ -61,44 +60,38 @@ impl Default for RunOptions {
 /// The inputs of one run.
 #[derive(Debug, Clone)]
 pub struct RunInput<'a> {
+    /// The run's name: its results folder's and its summary's (`analyse`:
+    /// the video's stem; `batch`: the campaign's name for the run).
+    pub name: String,
+    /// The design and trial (from the name when it parses, else given).
     pub run: RunId,
     pub video: PathBuf,
     pub voltage: Option<PathBuf>,
     pub setup: Setup<'a>,
+    /// Whether a results folder made from another video may be replaced
+    /// (`--force`); without it, such a folder is an error that names both.
+    pub replace_other: bool,
 }
 
-/// A run analysed: its track, its summary, and, when no complete
-/// activation was found, why (the angle series and summary are written all
-/// the same).
+/// A run analysed: its track and its summary (a run with no complete
+/// activation is a result: its class is `unclear`, with the reason).
 pub struct RunOutcome {
     pub track: Track,
     pub summary: RunSummary,
-    pub incomplete: Option<String>,
-}
-
-impl RunOutcome {
-    /// The run, or `Error::Incomplete` when no complete activation was
-    /// found in it.
-    pub fn complete(&self) -> Result<()> {
-        match &self.incomplete {
-            Some(reason) => Err(crate::error::Error::Incomplete {
-                run: self.summary.run.clone(),
-                reason: reason.clone(),
-            }),
-            None => Ok(()),
-        }
-    }
 }
 
 /// Analyses one run into `dir`: `angles.parquet/.csv`, `track.json`,
-/// `cycles.parquet/.csv`, `summary.json` and `angle.png/.svg`, written
-/// into a staged folder beside it that replaces `dir` whole at the end,
-/// so that a failure leaves no half-written run. Every input (the voltage
-/// log too) is read before any work.
+/// `cycles.parquet/.csv`, `summary.json` and `angle.png/.svg`, and `last`
+/// (a file name and its JSON: batch's manifest) after them, written into a
+/// staged folder beside it that replaces `dir` whole at the end, so that a
+/// failure leaves no half-written run and the old one untouched. Every
+/// input (the voltage log too) is read, and `dir` checked to be this
+/// video's results folder or none, before any work.
 pub fn process_run(
     input: &RunInput,
     opts: &RunOptions,
     dir: &Path,
+    last: Option<(&str, &serde_json::Value)>,
     progress: &dyn Fn(usize, usize),
 ) -> Result<RunOutcome> {
     let log = match &input.voltage {
@@ -108,17 +101,21 @@ pub fn process_run(
         }
         None => None,
     };
+    super::replace::check(dir, &input.video, input.replace_other)?;
     let track = tracking::analyse(&input.video, &input.setup, &opts.tracking, progress)?;
-    let staged = Staged::new(dir)?;
+    if let (Some(log), Some(path), Some(first), Some(last)) =
+        (&log, &input.voltage, track.rows.first(), track.rows.last())
+    {
+        log.check_against((first.t_s, last.t_s), path)?;
+    }
+    let staged = crate::io::StagedDir::new(dir)?;
     track.write(staged.path())?;
-    let (summary, cycles) = summarise(input, opts, &track, log.as_ref(), staged.path())?;
+    let summary = summarise(input, opts, &track, log.as_ref(), staged.path())?;
+    if let Some((name, value)) = last {
+        crate::io::write_json(&staged.path().join(name), value)?;
+    }
     staged.commit()?;
-    let incomplete = cycles.activations.is_empty().then(|| cycles.reason.clone());
-    Ok(RunOutcome {
-        track,
-        summary,
-        incomplete,
-    })
+    Ok(RunOutcome { track, summary })
 }
 
 fn summarise(
@@ -127,7 +124,7 @@ fn summarise(
     track: &Track,
     log: Option<&VoltageLog>,
     dir: &Path,
-) -> Result<(RunSummary, Cycles)> {
+) -> Result<RunSummary> {
     let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
     let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
     let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
@@ -166,6 +163,7 @@ fn summarise(
         .inputs
         .extend(input.voltage.as_deref().map(crate::io::Input::of));
     let summary = summary(
+        &input.name,
         &input.run,
         &cyc,
         track.frames,
@@ -176,7 +174,7 @@ fn summarise(
     crate::io::write_json(&dir.join("summary.json"), &summary)?;
     let title = format!(
         "{}: {} (margin {:.2}), {} cycles",
-        input.run.name(),
+        input.name,
         cyc.class.as_str(),
         cyc.margin,
         cyc.activations.len()
@@ -194,13 +192,14 @@ fn summarise(
             title,
         },
     )?;
-    Ok((summary, cyc))
+    Ok(summary)
 }
 
 /// The run's summary: its cycles per side, and the model's prediction for
 /// its parameters beside them (measured minus predicted on the plateau:
 /// the model is quasi-static).
 pub fn summary(
+    name: &str,
     id: &RunId,
     cycles: &Cycles,
     frames: usize,
@@ -236,7 +235,7 @@ pub fn summary(
         },
     });
     RunSummary {
-        run: id.name(),
+        run: name.to_string(),
         trial: id.trial,
         a_mm: params.a_mm,
         c_mm: params.c_mm,

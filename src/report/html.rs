@@ -15,9 +15,11 @@ const HEAD: &str = "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>tr
      td.text{text-align:left;white-space:normal;min-width:28em}th{background:#f2f2f2}\
      img{max-width:100%}figure{margin:1.5em 0}figcaption{max-width:60em}</style></head><body><h1>Campaign report</h1>";
 
-/// Writes `<out>/report.html` from the merged runs and the figures in `out`.
+/// Writes `<dir>/report.html` from the merged runs, the campaign figures
+/// in `dir` and the runs' figures in their folders in `out`.
 pub fn campaign_html(
     out: &Path,
+    dir: &Path,
     rows: &[RunSummary],
     failed: &[(String, String)],
     stale: &[String],
@@ -33,13 +35,13 @@ pub fn campaign_html(
     );
     h += &runs_table(rows);
     h += &problems(rows, failed, stale);
-    h += &figures(out, rows);
+    h += &figures(out, dir, rows);
     if !compliance.is_empty() {
         h += &compliance_section(out, compliance);
     }
     h += &provenance_html(provenance);
     h += "</body></html>\n";
-    crate::io::write_bytes(&out.join("report.html"), h.as_bytes())
+    crate::io::write_bytes(&dir.join("report.html"), h.as_bytes())
 }
 
 /// A PNG inlined, or a note naming the missing file.
@@ -133,8 +135,8 @@ fn problems(rows: &[RunSummary], failed: &[(String, String)], stale: &[String]) 
     h
 }
 
-/// The campaign's figures, then each run's angle figure.
-fn figures(out: &Path, rows: &[RunSummary]) -> String {
+/// The campaign's figures (in `dir`), then each run's angle figure.
+fn figures(out: &Path, dir: &Path, rows: &[RunSummary]) -> String {
     let mut h = String::from("<h2>Figures</h2>");
     for (f, caption) in [
         ("peak_vs_c", "Plateau angle against c, a panel per t_B and a series per a: measured points (bars: ± the standard deviation of one activation's plateau, when a side repeats), the model's quasi-static curve."),
@@ -143,7 +145,7 @@ fn figures(out: &Path, rows: &[RunSummary]) -> String {
     ] {
         h += &format!(
             "<figure>{}<figcaption>{}</figcaption></figure>",
-            img(&out.join(format!("{f}.png"))),
+            img(&dir.join(format!("{f}.png"))),
             esc(caption)
         );
     }

@@ -153,15 +153,19 @@ impl Figure for GridFigure<'_> {
     }
 }
 
-/// One design's outputs in `out`: `<run>_sweep.png/.svg` and `<run>.json`.
+/// One design's outputs in `out`: `<run>_sweep.png/.svg` and `<run>.json`,
+/// all or none.
 pub fn write_design(out: &std::path::Path, pr: &crate::model::Prediction) -> crate::Result<()> {
     let name = pr.params.name();
-    super::write_figure(&out.join(format!("{name}_sweep")), &SweepFigure(pr))?;
-    crate::io::write_json(&out.join(format!("{name}.json")), pr)
+    let staged = crate::io::StagedFiles::new(out, &name)?;
+    let dir = staged.path();
+    super::write_figure(&dir.join(format!("{name}_sweep")), &SweepFigure(pr))?;
+    crate::io::write_json(&dir.join(format!("{name}.json")), pr)?;
+    staged.commit()
 }
 
 /// A grid's outputs in `out`: `predictions.parquet/.csv` and
-/// `predictions.png/.svg`.
+/// `predictions.png/.svg`, all or none.
 pub fn write_grid(
     out: &std::path::Path,
     p: &crate::model::ModelParams,
@@ -169,11 +173,13 @@ pub fn write_grid(
     designs: &[crate::params::RunParams],
     preds: &[Result<crate::model::Prediction, crate::model::ModelError>],
 ) -> crate::Result<()> {
+    let staged = crate::io::StagedFiles::new(out, "predictions")?;
     let mut df = crate::model::predictions_table(p, preset, designs, preds);
-    crate::io::write_table(&mut df, out, "predictions")?;
+    crate::io::write_table(&mut df, staged.path(), "predictions")?;
     let ok: Vec<crate::model::Prediction> = preds
         .iter()
         .filter_map(|r| r.as_ref().ok().cloned())
         .collect();
-    super::write_figure(&out.join("predictions"), &GridFigure(&ok))
+    super::write_figure(&staged.path().join("predictions"), &GridFigure(&ok))?;
+    staged.commit()
 }

@@ -73,7 +73,10 @@ pub struct ComplianceTruth {
 /// positive angles, 12 degrees for a mono-stable design; a bi-stable one
 /// until the holding moment, past its peak, falls to a fifth of it (the
 /// rope would go slack where it changes sign).
-fn ramp_ends(p: &ModelParams, d: &RunParams) -> Result<(f64, f64, Vec<model::MomentPoint>)> {
+pub(super) fn ramp_ends(
+    p: &ModelParams,
+    d: &RunParams,
+) -> Result<(f64, f64, Vec<model::MomentPoint>)> {
     let pr = model::predict(p, d)?;
     let from = pr
         .stable_unactuated_deg

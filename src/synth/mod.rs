@@ -116,7 +116,7 @@ impl ResponseTable {
 
     /// Reads a table with columns run, class, peak_deg, held_deg.
     pub fn load(path: &Path) -> Result<ResponseTable> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_input_text(path)?;
         Self::parse(&text, path)
     }
 
@@ -350,8 +350,15 @@ fn runs_table(runs: &[RunTruth]) -> DataFrame {
     .expect("columns of equal length")
 }
 
+/// The longest synthetic run (frames): an hour at 1000 frames/s.
+pub const MAX_RUN_FRAMES: u64 = 3_600_000;
+
 /// Writes a whole campaign folder; `progress` is told each frame written.
 pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<PathBuf>> {
+    let model = opts
+        .model
+        .unwrap_or_else(|| crate::model::ModelParams::preset(crate::model::Preset::Calibrated));
+    opts.check(&model)?;
     let out = &opts.out;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let plain = Rig::default();
@@ -390,9 +397,6 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
         written.extend(write_run(opts, &renderer, &scene, &run, progress)?);
         runs.push(run);
     }
-    let model = opts
-        .model
-        .unwrap_or_else(|| crate::model::ModelParams::preset(crate::model::Preset::Calibrated));
     for d in &opts.compliance {
         written.extend(compliance::write_compliance_run(
             opts, &scene, &rig, d, &model, progress,
@@ -586,6 +590,27 @@ fn plan_run<'a>(opts: &Options, spec: &'a RunSpec) -> RunTruth<'a> {
 
 impl Options {
     /// The number of frames the runs will have in all (for progress).
+    /// Checks, before anything is written, that every run is at most
+    /// `MAX_RUN_FRAMES` long and that the model can draw every compliance
+    /// design's ramp.
+    fn check(&self, model: &crate::model::ModelParams) -> Result<()> {
+        for spec in &self.runs {
+            let frames = plan_run(self, spec).duration_s * self.fps;
+            if !(frames <= MAX_RUN_FRAMES as f64) {
+                return Err(Error::invalid(
+                    format!("run {}", spec.params.name()),
+                    format!("{frames:.0} frames; a synthetic run is at most {MAX_RUN_FRAMES}"),
+                ));
+            }
+        }
+        for d in &self.compliance {
+            compliance::ramp_ends(model, d).map_err(|e| {
+                Error::invalid(format!("compliance design {}", d.name()), e.to_string())
+            })?;
+        }
+        Ok(())
+    }
+
     pub fn total_frames(&self) -> u64 {
         self.runs
             .iter()

@@ -197,7 +197,7 @@ pub fn analyse(
     let p = poses::poses(tracker, video, opts.max_residual_mm)?;
     let elapsed = start.elapsed().as_secs_f64();
     Ok(Track {
-        video: video.to_string_lossy().into_owned(),
+        video: crate::io::stored_path(video),
         frames: p.rows.len(),
         fps: info.fps,
         frames_flagged: p.rows.iter().filter(|r| !r.ok).count(),
@@ -205,7 +205,7 @@ pub fn analyse(
         expected_line_length_px: expected.line_length,
         seen_dot_diameter_px: p.seen_dot_px,
         seen_line_length_px: p.seen_line_px,
-        calibration: cam_path.to_string_lossy().into_owned(),
+        calibration: crate::io::stored_path(cam_path),
         base_angle_deg: p.base.angle().to_degrees(),
         base_origin_mm: [p.base.t.x, p.base.t.y],
         base_residual_mm: p.base_residual,

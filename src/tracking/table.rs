@@ -64,7 +64,7 @@ impl Track {
                 "no track.json (is this a results folder of `tracker analyse`?)",
             ));
         }
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let text = crate::io::read_input_text(&path)?;
         let mut track: Track = serde_json::from_str(&text).map_err(|e| {
             Error::bad_file(
                 &path,

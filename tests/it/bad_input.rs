@@ -5,8 +5,8 @@
 
 use crate::support;
 
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::path::Path;
+use support::Camp;
 use tracker::synth::SplitMix;
 
 use support::tracker_joined as run;
@@ -19,102 +19,6 @@ fn refused(args: &[&str], needles: &[&str]) {
         assert!(out.contains(n), "{args:?}: '{n}' not in: {out}");
     }
     assert!(!out.contains("panicked"), "{args:?}: {out}");
-}
-
-/// A tiny campaign (one mono-stable run, 14 s at 15 fps), its rig and the
-/// true camera as camera.yml with its JSON twin.
-struct Camp {
-    dir: PathBuf,
-}
-
-impl Camp {
-    fn get() -> &'static Camp {
-        static C: OnceLock<Camp> = OnceLock::new();
-        C.get_or_init(|| {
-            let dir = support::scratch("bad-input");
-            let d = dir.to_str().unwrap();
-            let (code, out) = run(
-                &[
-                    "synth",
-                    d,
-                    "--runs",
-                    "a18c30t150",
-                    "--duration",
-                    "14",
-                    "--fps",
-                    "15",
-                    "--leadin",
-                    "1",
-                    "--stills",
-                    "1",
-                    "--handheld",
-                    "0",
-                    "--quiet",
-                ],
-                120,
-            );
-            assert_eq!(code, Some(0), "{out}");
-            support::truth_camera(false)
-                .write(&dir.join("calibration/camera.yml"))
-                .unwrap();
-            Camp { dir }
-        })
-    }
-
-    /// A new campaign folder `name` whose runs are the tiny run's video
-    /// under each of `runs`' names, with its rig and camera files.
-    fn copied_as(&self, name: &str, runs: &[&str]) -> PathBuf {
-        let camp = support::scratch(name);
-        for d in ["runs", "calibration"] {
-            std::fs::create_dir_all(camp.join(d)).unwrap();
-        }
-        for run in runs {
-            let to = camp.join(format!("runs/{run}.mp4"));
-            std::fs::copy(self.dir.join("runs/a18c30t150.mp4"), to).unwrap();
-        }
-        for f in ["rig.toml", "camera.yml", "camera.json"] {
-            let to = camp.join("calibration").join(f);
-            std::fs::copy(self.dir.join("calibration").join(f), to).unwrap();
-        }
-        camp
-    }
-
-    fn p(&self, rel: &str) -> String {
-        self.dir.join(rel).to_string_lossy().into_owned()
-    }
-
-    /// `analyse` of the campaign's run with the true camera (or `calib`),
-    /// into `out`.
-    fn analyse(&self, out: &Path, extra: &[&str]) -> (Option<i32>, String) {
-        self.analyse_with(None, out, extra)
-    }
-
-    fn analyse_with(
-        &self,
-        calib: Option<&Path>,
-        out: &Path,
-        extra: &[&str],
-    ) -> (Option<i32>, String) {
-        let video = self.p("runs/a18c30t150.mp4");
-        let cam = match calib {
-            Some(c) => c.to_string_lossy().into_owned(),
-            None => self.p("calibration/camera.yml"),
-        };
-        let rig = self.p("calibration/rig.toml");
-        let mut a = vec![
-            "analyse",
-            &video,
-            "--calib",
-            &cam,
-            "--rig",
-            &rig,
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        a.extend_from_slice(extra);
-        let a: Vec<&str> = a.to_vec();
-        run(&a, 60)
-    }
 }
 
 #[test]
@@ -446,11 +350,12 @@ fn case_14_nothing_half_written() {
     assert_eq!(code, Some(2), "{text}");
     assert!(text.contains("log.csv"), "{text}");
     assert!(!out.join("a18c30t150").exists(), "a run folder was left");
-    // An old run folder is replaced whole, whatever was in it.
+    // A folder of that name that holds no run is never replaced.
     std::fs::create_dir_all(out.join("a18c30t150/summary.json")).unwrap();
     let (code, text) = c.analyse(&out, &["--no-voltage"]);
-    assert_eq!(code, Some(0), "{text}");
-    assert!(out.join("a18c30t150/summary.json").is_file());
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("holds no run's results"), "{text}");
+    assert!(out.join("a18c30t150/summary.json").is_dir());
     let leftovers: Vec<_> = std::fs::read_dir(&out)
         .unwrap()
         .filter_map(|e| e.ok())
@@ -460,20 +365,15 @@ fn case_14_nothing_half_written() {
 }
 
 #[test]
-fn case_15_16_stale_runs_and_one_batch_at_a_time() {
+fn case_15_stale_runs_leave_the_table() {
     // A campaign of two runs: the tiny run twice under two names.
     let camp = Camp::get().copied_as("bad-batch", &["a18c30t150", "a15c30t150"]);
     let c = camp.to_str().unwrap();
     let res = camp.join("results");
     let r = res.to_str().unwrap();
-    // 16: a live lock refuses; a dead one is taken over.
-    std::fs::create_dir_all(&res).unwrap();
-    std::fs::write(res.join(".tracker.lock"), std::process::id().to_string()).unwrap();
-    refused(&["batch", c, "--out", r], &["another batch"]);
-    std::fs::write(res.join(".tracker.lock"), "999999999").unwrap();
+    // 16 (one batch at a time): data_safety's lock test.
     let (code, out) = run(&["batch", c, "--out", r, "--quiet"], 120);
     assert!(code == Some(0) || code == Some(3), "{out}");
-    assert!(!res.join(".tracker.lock").exists());
     assert_eq!(support::rows(&res.join("campaign.csv")).len(), 3);
     // 15: a run removed from the campaign leaves the table, by batch and
     // by merge, and is named.

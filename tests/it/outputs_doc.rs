@@ -34,7 +34,7 @@ fn every_column_and_field_is_documented() {
         }
     }
     let p = tracker::params::RunId::parse("a15c18t135").unwrap();
-    let s = tracker::pipeline::summary(&p, &c, 300, 0, None, Default::default());
+    let s = tracker::pipeline::summary(&p.name(), &p, &c, 300, 0, None, Default::default());
     let v = serde_json::to_value(&s).unwrap();
     for key in v.as_object().unwrap().keys() {
         if !named(&doc, key) && !doc.contains(&format!("`{key}.")) {

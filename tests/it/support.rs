@@ -3,7 +3,8 @@
 //! rendered once per test run and shared by their parameters.
 
 use opencv::prelude::MatTraitConst;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 /// OpenCV's own left-camera chessboard photos (9 x 6 inner corners) with
 /// its published calibration, beside the repository in CI.
@@ -118,9 +119,24 @@ pub fn truth(out: &std::path::Path, run: &str) -> Vec<(f64, f64, f64)> {
 /// Runs the tracker binary with a time limit: exit code (None if killed
 /// or ended by a signal), stdout, stderr. A hang fails the test.
 pub fn tracker_within(args: &[&str], limit_s: u64) -> (Option<i32>, String, String) {
+    tracker_at(None, args, limit_s)
+}
+
+/// Runs the tracker binary in the working folder `cwd`: exit code and
+/// everything it printed, stdout then stderr.
+pub fn tracker_in(cwd: &Path, args: &[&str], limit_s: u64) -> (Option<i32>, String) {
+    let (code, out, err) = tracker_at(Some(cwd), args, limit_s);
+    (code, out + &err)
+}
+
+fn tracker_at(cwd: Option<&Path>, args: &[&str], limit_s: u64) -> (Option<i32>, String, String) {
     use std::io::Read;
     use std::time::{Duration, Instant};
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"));
+    if let Some(d) = cwd {
+        cmd.current_dir(d);
+    }
+    let mut child = cmd
         .args(args)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -202,4 +218,165 @@ pub fn true_points(out: &std::path::Path, run: &str) -> Vec<[(f64, f64); 8]> {
             pts
         })
         .collect()
+}
+
+/// A tiny campaign (one mono-stable run, 14 s at 15 fps), its rig and the
+/// true camera as camera.yml with its JSON twin.
+pub struct Camp {
+    pub dir: PathBuf,
+}
+
+impl Camp {
+    pub fn get() -> &'static Camp {
+        static C: OnceLock<Camp> = OnceLock::new();
+        C.get_or_init(|| {
+            let dir = scratch("bad-input");
+            let d = dir.to_str().unwrap();
+            let (code, out) = tracker_joined(
+                &[
+                    "synth",
+                    d,
+                    "--runs",
+                    "a18c30t150",
+                    "--duration",
+                    "14",
+                    "--fps",
+                    "15",
+                    "--leadin",
+                    "1",
+                    "--stills",
+                    "1",
+                    "--handheld",
+                    "0",
+                    "--quiet",
+                ],
+                120,
+            );
+            assert_eq!(code, Some(0), "{out}");
+            truth_camera(false)
+                .write(&dir.join("calibration/camera.yml"))
+                .unwrap();
+            Camp { dir }
+        })
+    }
+
+    /// A new campaign folder `name` whose runs are the tiny run's video
+    /// under each of `runs`' names, with its rig and camera files.
+    pub fn copied_as(&self, name: &str, runs: &[&str]) -> PathBuf {
+        let camp = scratch(name);
+        for d in ["runs", "calibration"] {
+            std::fs::create_dir_all(camp.join(d)).unwrap();
+        }
+        for run in runs {
+            let to = camp.join(format!("runs/{run}.mp4"));
+            std::fs::copy(self.dir.join("runs/a18c30t150.mp4"), to).unwrap();
+        }
+        for f in ["rig.toml", "camera.yml", "camera.json"] {
+            let to = camp.join("calibration").join(f);
+            std::fs::copy(self.dir.join("calibration").join(f), to).unwrap();
+        }
+        camp
+    }
+
+    pub fn p(&self, rel: &str) -> String {
+        self.dir.join(rel).to_string_lossy().into_owned()
+    }
+
+    /// `analyse` of the campaign's run with the true camera (or `calib`),
+    /// into `out`.
+    pub fn analyse(&self, out: &Path, extra: &[&str]) -> (Option<i32>, String) {
+        self.analyse_with(None, out, extra)
+    }
+
+    pub fn analyse_with(
+        &self,
+        calib: Option<&Path>,
+        out: &Path,
+        extra: &[&str],
+    ) -> (Option<i32>, String) {
+        let video = self.p("runs/a18c30t150.mp4");
+        let cam = match calib {
+            Some(c) => c.to_string_lossy().into_owned(),
+            None => self.p("calibration/camera.yml"),
+        };
+        let rig = self.p("calibration/rig.toml");
+        let mut a = vec![
+            "analyse",
+            &video,
+            "--calib",
+            &cam,
+            "--rig",
+            &rig,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        let a: Vec<&str> = a.to_vec();
+        tracker_joined(&a, 60)
+    }
+}
+
+/// Every file under `dir` (relative path, bytes) whose name ends with one
+/// of `ends`, sorted: what a rerun must reproduce byte for byte.
+pub fn files_ending(dir: &Path, ends: &[&str]) -> Vec<(String, Vec<u8>)> {
+    let mut v = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if ends.iter().any(|x| p.to_string_lossy().ends_with(x)) {
+                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+                v.push((rel, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// What a write cut short could leave under `dir`: staged folders
+/// (`.partial-`) and temporary files (`.tmp`).
+pub fn leftovers(dir: &Path) -> Vec<String> {
+    let mut v = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.contains(".partial-") || name.ends_with(".tmp") {
+                v.push(e.path().to_string_lossy().into_owned());
+            } else if e.path().is_dir() {
+                stack.push(e.path());
+            }
+        }
+    }
+    v
+}
+
+/// Every file under `dir` with its bytes: a folder's whole state, to
+/// compare before and after a command that must touch nothing.
+pub fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    files_ending(dir, &[""])
+}
+
+/// The first `seconds` of a video, stream-copied by ffmpeg into `to`:
+/// another video (other content) of the same run.
+pub fn cut_video(from: &Path, seconds: f64, to: &Path) {
+    std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+    let ok = std::process::Command::new("ffmpeg")
+        .args(["-v", "error", "-y", "-i"])
+        .arg(from)
+        .args(["-t", &seconds.to_string(), "-c", "copy"])
+        .arg(to)
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "ffmpeg cut {}", from.display());
 }

@@ -1,0 +1,489 @@
+//! The command-line fuzz harness: every command and every flag its
+//! `--help` lists, each given odd values (NaN, infinities, 1e300, 1e-300,
+//! zero, negatives, a number past 64 bits, text, a spreadsheet formula),
+//! every file input given every odd kind of file (missing, empty, a folder,
+//! `/dev/zero`, a FIFO, garbage, a sparse file past the size cap), and every
+//! results folder as a file. Each case is bounded in time and in memory
+//! (4 GiB of address space) and must end with exit code 0, 2 or 3, no panic,
+//! no abort; a refusal names its flag or file; and a case that exits 2
+//! leaves the results folder exactly as it was, with nothing half-written.
+
+use crate::support::{self, leftovers, snapshot, Camp};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// Values every flag that takes one is tried with.
+const ODD: [&str; 15] = [
+    "nan",
+    "inf",
+    "-inf",
+    "1e300",
+    "-1e300",
+    "1e-300",
+    "0",
+    "-1",
+    "18446744073709551616",
+    "",
+    "x",
+    "1,2",
+    "=cmd|' /C calc'!A0",
+    "1e6",
+    "2",
+];
+
+/// Flags whose value is an input file.
+const FILE_FLAGS: [&str; 9] = [
+    "--calib",
+    "--rig",
+    "--voltage",
+    "--protocol",
+    "--model-file",
+    "--table",
+    "--force",
+    "--intrinsics",
+    "--compliance-log",
+];
+
+/// Each command's flags as its `--help` lists them: (flag, takes a value).
+fn flags(cmd: &[&str]) -> Vec<(String, bool)> {
+    let args: Vec<&str> = cmd.iter().copied().chain(["--help"]).collect();
+    let (code, text, _) = support::tracker_within(&args, 30);
+    assert_eq!(code, Some(0), "{args:?}");
+    let mut v = Vec::new();
+    for line in text.lines() {
+        let t = line.trim_start();
+        let t = t.strip_prefix("-q, ").unwrap_or(t);
+        let Some(rest) = t.strip_prefix("--") else {
+            continue;
+        };
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '-')
+            .collect();
+        if name == "help" || name == "version" || name == "quiet" {
+            continue;
+        }
+        let takes = rest[name.len()..].trim_start().starts_with('<');
+        v.push((format!("--{name}"), takes));
+    }
+    v
+}
+
+/// One case: the arguments, and what a refusal must name.
+struct Case {
+    args: Vec<String>,
+    names: Vec<String>,
+}
+
+/// The inputs the cases share: a one-second run (no complete
+/// activation: a quick, `unclear` result), its campaign, a finished
+/// results folder and campaign table, and the odd files.
+struct Inputs {
+    dir: PathBuf,
+    video: String,
+    cam: String,
+    rig: String,
+    camp: String,
+    results: String,
+    table: String,
+    frames: String,
+    odd_files: Vec<String>,
+}
+
+impl Inputs {
+    fn make() -> Inputs {
+        let c = Camp::get();
+        let dir = support::scratch("fuzz-cli");
+        let camp = c.copied_as("fuzz-cli-camp", &[]);
+        let video = camp.join("runs/a18c30t150.mp4");
+        support::cut_video(&c.dir.join("runs/a18c30t150.mp4"), 1.0, &video);
+        let results = dir.join("finished");
+        let (code, text) = support::tracker_joined(
+            &[
+                "batch",
+                camp.to_str().unwrap(),
+                "--out",
+                results.to_str().unwrap(),
+                "--quiet",
+            ],
+            120,
+        );
+        assert!(matches!(code, Some(0) | Some(3)), "{text}");
+        let odd = dir.join("odd");
+        std::fs::create_dir_all(odd.join("a-folder")).unwrap();
+        std::fs::write(odd.join("empty.csv"), "").unwrap();
+        std::fs::write(odd.join("garbage.bin"), [0xff, 0x00, 0xfe, 0x13, 0x37]).unwrap();
+        let sparse = std::fs::File::create(odd.join("sparse.csv")).unwrap();
+        sparse.set_len(300 << 20).unwrap();
+        let fifo = odd.join("fifo");
+        let ok = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "mkfifo");
+        let odd_files = [
+            odd.join("missing.csv"),
+            odd.join("empty.csv"),
+            odd.join("a-folder"),
+            PathBuf::from("/dev/zero"),
+            fifo,
+            odd.join("garbage.bin"),
+            odd.join("sparse.csv"),
+        ]
+        .iter()
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect();
+        let s = |p: PathBuf| p.to_string_lossy().into_owned();
+        Inputs {
+            video: s(video),
+            cam: s(camp.join("calibration/camera.yml")),
+            rig: s(camp.join("calibration/rig.toml")),
+            table: s(results.join("campaign.csv")),
+            results: s(results),
+            frames: s(c.dir.join("calibration/frames")),
+            camp: s(camp),
+            odd_files,
+            dir,
+        }
+    }
+
+    /// A command's arguments that run it quickly when nothing is odd;
+    /// `OUT` stands for the case's results folder.
+    fn base(&self, cmd: &str) -> Vec<String> {
+        let (v, cam, rig) = (&self.video, &self.cam, &self.rig);
+        let out = "OUT".to_string();
+        let a: Vec<&str> = match cmd {
+            "synth" => vec![
+                "synth",
+                "OUT",
+                "--runs",
+                "a15c18t135",
+                "--duration",
+                "0.3",
+                "--stills",
+                "0",
+                "--handheld",
+                "0",
+                "--quiet",
+            ],
+            "calibrate" => vec![
+                "calibrate",
+                &self.frames,
+                "--rig",
+                rig,
+                "--out",
+                "OUT/camera.yml",
+            ],
+            "analyse" => vec!["analyse", v, "--calib", cam, "--rig", rig, "--out", "OUT"],
+            "bench" => vec!["bench", "--duration", "1", "--rounds", "1", "--out", "OUT"],
+            "model" => vec!["model", "--params", "a15c18t135", "--out", "OUT"],
+            "model grid" => vec![
+                "model", "grid", "--c", "18", "--a", "15", "--t", "1.35", "--out", "OUT",
+            ],
+            "model fit" => vec![
+                "model",
+                "fit",
+                &self.table,
+                "--free",
+                "kappa",
+                "--out",
+                "OUT",
+            ],
+            "model moment" => vec![
+                "model",
+                "moment",
+                "--params",
+                "a15c18t135",
+                "--range",
+                "-5,5",
+                "--step",
+                "1",
+                "--out",
+                "OUT",
+            ],
+            "model optimise" => vec![
+                "model",
+                "optimise",
+                "--a-range",
+                "15,15",
+                "--c-range",
+                "18,19",
+                "--t-range",
+                "1.35,1.35",
+                "--out",
+                "OUT",
+            ],
+            "batch" => vec!["batch", &self.camp, "--calib", cam, "--out", "OUT"],
+            "merge" => vec!["merge", "OUT"],
+            "live" => vec![
+                "live",
+                v,
+                "--calib",
+                cam,
+                "--rig",
+                rig,
+                "--out",
+                "OUT/live.csv",
+            ],
+            "compliance" => vec![
+                "compliance",
+                v,
+                "--force",
+                &self.table,
+                "--calib",
+                cam,
+                "--rig",
+                rig,
+                "--out",
+                "OUT",
+            ],
+            "inspect" => vec!["inspect", v, "--calib", cam, "--rig", rig, "--out", "OUT"],
+            "overlay" => vec!["overlay", "OUT/a18c30t150"],
+            "boards" => vec!["boards", rig, "--out", "OUT"],
+            _ => vec!["completions", "bash"],
+        };
+        let _ = out;
+        a.iter().map(|s| s.to_string()).collect()
+    }
+}
+
+/// Every case: each flag with each odd value (or alone), each file
+/// input and positional path with each odd file, each `--out` as a file.
+fn cases(inp: &Inputs) -> Vec<(String, Case)> {
+    let commands = [
+        "synth",
+        "calibrate",
+        "analyse",
+        "bench",
+        "model",
+        "model grid",
+        "model fit",
+        "model moment",
+        "model optimise",
+        "batch",
+        "merge",
+        "live",
+        "compliance",
+        "inspect",
+        "overlay",
+        "boards",
+        "completions",
+    ];
+    let mut all = Vec::new();
+    for cmd in commands {
+        let words: Vec<&str> = cmd.split(' ').collect();
+        let base = inp.base(cmd);
+        let with = |extra: &[String], names: &[String]| Case {
+            args: base.iter().cloned().chain(extra.iter().cloned()).collect(),
+            names: names.to_vec(),
+        };
+        for (flag, takes) in flags(&words) {
+            if !takes {
+                all.push((cmd.to_string(), with(&[flag.clone()], &[flag.clone()])));
+                continue;
+            }
+            let values: Vec<String> = if FILE_FLAGS.contains(&flag.as_str()) {
+                inp.odd_files.clone()
+            } else {
+                ODD.iter().map(|s| s.to_string()).collect()
+            };
+            for v in values {
+                let names = [flag.clone(), file_name(&v)];
+                let mut args = base.clone();
+                // A flag already in the base takes the odd value in place.
+                match args.iter().position(|a| *a == flag) {
+                    Some(i) if i + 1 < args.len() => args[i + 1] = v.clone(),
+                    _ => args.extend([flag.clone(), v.clone()]),
+                }
+                all.push((
+                    cmd.to_string(),
+                    Case {
+                        args,
+                        names: names.to_vec(),
+                    },
+                ));
+            }
+        }
+        // The first positional path (the video, frames, campaign, table,
+        // run or rig), as each odd file.
+        let pos = words.len();
+        if base.len() > pos && cmd != "completions" && cmd != "model" {
+            for f in &inp.odd_files {
+                let mut args = base.clone();
+                args[pos] = f.clone();
+                all.push((
+                    cmd.to_string(),
+                    Case {
+                        args,
+                        names: vec![file_name(f)],
+                    },
+                ));
+            }
+        }
+    }
+    all
+}
+
+/// What a refusal of a file must name: its file name.
+fn file_name(v: &str) -> String {
+    Path::new(v)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| v.to_string())
+}
+
+/// Runs one case in its own results folder (a sentinel file in it);
+/// returns a failure description, or None.
+fn run_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> {
+    let out = inp.dir.join(format!("case{k}"));
+    std::fs::create_dir_all(&out).unwrap();
+    // A finished run in `merge` and `overlay`'s folder, else a sentinel.
+    if cmd == "merge" || cmd == "overlay" {
+        copy_dir(Path::new(&inp.results), &out);
+    }
+    std::fs::write(out.join("keep.txt"), "an earlier result").unwrap();
+    let o = out.to_string_lossy().into_owned();
+    let args: Vec<String> = case.args.iter().map(|a| a.replace("OUT", &o)).collect();
+    let before = snapshot(&out);
+    let (code, text, secs) = bounded(&args, 90);
+    let shown = format!("case {k} `tracker {}` ({secs:.1} s)", args.join(" "));
+    let why = match code {
+        None => Some("did not end in time, or ended by a signal".to_string()),
+        Some(0) | Some(2) | Some(3) if text.contains("panicked") => Some("panicked".into()),
+        Some(0) | Some(2) | Some(3) if text.contains("memory allocation") => {
+            Some("ran out of memory".into())
+        }
+        Some(0) | Some(2) | Some(3) => None,
+        Some(c) => Some(format!("exit code {c}")),
+    };
+    if let Some(w) = why {
+        return Some(format!("{shown}: {w}: {text}"));
+    }
+    if !leftovers(&out).is_empty() {
+        return Some(format!("{shown}: left {:?}", leftovers(&out)));
+    }
+    if std::fs::read_to_string(out.join("keep.txt"))
+        .ok()
+        .as_deref()
+        != Some("an earlier result")
+    {
+        return Some(format!("{shown}: the earlier result was removed"));
+    }
+    if code == Some(2) {
+        if !case
+            .names
+            .iter()
+            .any(|n| !n.is_empty() && text.contains(n.as_str()))
+        {
+            return Some(format!(
+                "{shown}: the refusal names none of {:?}: {text}",
+                case.names
+            ));
+        }
+        let unlocked = |v: Vec<(String, Vec<u8>)>| -> Vec<(String, Vec<u8>)> {
+            v.into_iter().filter(|f| f.0 != ".tracker.lock").collect()
+        };
+        if unlocked(snapshot(&out)) != unlocked(before) {
+            return Some(format!(
+                "{shown}: exit 2 changed the results folder: {text}"
+            ));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    None
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    for (rel, bytes) in snapshot(from) {
+        let p = to.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    }
+}
+
+/// Runs the tracker with at most 4 GiB of address space and `limit_s`
+/// seconds: exit code (None if killed), stdout and stderr, seconds taken.
+fn bounded(args: &[String], limit_s: u64) -> (Option<i32>, String, f64) {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"));
+    cmd.args(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    // SAFETY: setrlimit is async-signal-safe; nothing else runs between
+    // fork and exec.
+    unsafe {
+        cmd.pre_exec(|| {
+            let lim = libc::rlimit {
+                rlim_cur: 4 << 30,
+                rlim_max: 4 << 30,
+            };
+            libc::setrlimit(libc::RLIMIT_AS, &lim);
+            Ok(())
+        });
+    }
+    let start = Instant::now();
+    let mut child = cmd.spawn().unwrap();
+    let drain = |r: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut r = r;
+            let mut b = Vec::new();
+            let _ = r.read_to_end(&mut b);
+            String::from_utf8_lossy(&b).into_owned()
+        })
+    };
+    let out = drain(Box::new(child.stdout.take().unwrap()));
+    let err = drain(Box::new(child.stderr.take().unwrap()));
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if start.elapsed() > Duration::from_secs(limit_s) {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let text = out.join().unwrap() + &err.join().unwrap();
+    let secs = start.elapsed().as_secs_f64();
+    (status.and_then(|s| s.code()), text, secs)
+}
+
+#[test]
+fn every_command_and_flag_survives_odd_values_and_odd_files() {
+    let inp = Inputs::make();
+    let all = cases(&inp);
+    let next = AtomicUsize::new(0);
+    let failures = Mutex::new(Vec::new());
+    let per_command = Mutex::new(std::collections::BTreeMap::<String, usize>::new());
+    std::thread::scope(|s| {
+        for _ in 0..3 {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                let Some((cmd, case)) = all.get(k) else { break };
+                *per_command.lock().unwrap().entry(cmd.clone()).or_default() += 1;
+                if let Some(f) = run_case(k, cmd, case, &inp) {
+                    failures.lock().unwrap().push(f);
+                }
+            });
+        }
+    });
+    let failures = failures.into_inner().unwrap();
+    eprintln!(
+        "{} cases: {:?}",
+        all.len(),
+        per_command.into_inner().unwrap()
+    );
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failures.len(),
+        all.len(),
+        failures.join("\n")
+    );
+    assert!(all.len() >= 1000, "only {} cases", all.len());
+}
