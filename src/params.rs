@@ -151,6 +151,24 @@ impl std::str::FromStr for RunId {
     }
 }
 
+/// A run's name from its video's (or frame folder's) stem: the folder its
+/// results go into. A stem that cannot name a folder of its own (empty,
+/// `.`, `..`, hidden) is refused: the run's folder would replace whatever
+/// has that name.
+pub fn run_name(video: &std::path::Path) -> Result<String> {
+    let stem = video
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if stem.is_empty() || stem.starts_with('.') || stem.contains(['/', '\\']) {
+        return Err(Error::bad_file(
+            video,
+            format!("the name '{stem}' cannot name the run's results folder: rename the video"),
+        ));
+    }
+    Ok(stem)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,22 +219,4 @@ mod tests {
         names.dedup();
         assert_eq!(names.len(), 32);
     }
-}
-
-/// A run's name from its video's (or frame folder's) stem: the folder its
-/// results go into. A stem that cannot name a folder of its own (empty,
-/// `.`, `..`, hidden) is refused: the run's folder would replace whatever
-/// has that name.
-pub fn run_name(video: &std::path::Path) -> Result<String> {
-    let stem = video
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    if stem.is_empty() || stem.starts_with('.') || stem.contains(['/', '\\']) {
-        return Err(Error::bad_file(
-            video,
-            format!("the name '{stem}' cannot name the run's results folder: rename the video"),
-        ));
-    }
-    Ok(stem)
 }

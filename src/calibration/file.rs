@@ -54,6 +54,28 @@ impl PlaneFix {
     }
 }
 
+/// The largest stated uncertainty a calibration may have to be measured
+/// with: the bending angle to one degree, the plane map to 5 mm (one
+/// standard deviation). Past it, `calibrate` refuses to write the file and
+/// `analyse` refuses to use one.
+pub const MAX_ANGLE_SD_DEG: f64 = 1.0;
+pub const MAX_PLANE_SD_MM: f64 = 5.0;
+
+impl Uncertainty {
+    /// Why a calibration of this uncertainty cannot be measured with, if
+    /// it cannot (a NaN counts as too large).
+    pub fn too_large(&self) -> Option<String> {
+        let ok = self.angle_deg <= MAX_ANGLE_SD_DEG && self.plane_mm <= MAX_PLANE_SD_MM;
+        (!ok).then(|| {
+            format!(
+                "its stated uncertainty at the robot, bending angle +-{:.3} deg and plane map +-{:.3} mm, \
+                 is past what can be measured with (+-{MAX_ANGLE_SD_DEG} deg, +-{MAX_PLANE_SD_MM} mm)",
+                self.angle_deg, self.plane_mm
+            )
+        })
+    }
+}
+
 /// What the intrinsics' uncertainty means in the motion plane.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Uncertainty {

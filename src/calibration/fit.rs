@@ -162,6 +162,14 @@ pub fn calibrate(
         (Some(p), Some(c)) => Some(plane_uncertainty(&fit.intr, c, &views, &used, rig, p)?),
         _ => None,
     };
+    if let Some(why) = uncertainty.as_ref().and_then(|u| u.too_large()) {
+        return Err(Error::invalid(
+            format!("the calibration ({} model, {poses} distinct poses)", model.as_str()),
+            format!(
+                "{why}: add frames with the boards at other poses (tilted), fix the lens from a hand-held set (--intrinsics), or use a simpler --model"
+            ),
+        ));
+    }
     let board_rms = per_board_rms(&views, &view_rms, rig, &mut warnings);
     Ok(CameraFile {
         image_width: det.width,

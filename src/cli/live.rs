@@ -28,7 +28,10 @@ impl LiveArgs {
         }
         if self.source.starts_with("/dev") {
             let Some(size) = self.size else {
-                bail!("a camera needs --size WIDTHxHEIGHT (and --fps)");
+                bail!(
+                    "{}: a camera needs --size WIDTHxHEIGHT (and --fps)",
+                    self.source.display()
+                );
             };
             return Ok(FrameSource::Camera {
                 device: self.source.clone(),
@@ -54,6 +57,9 @@ impl LiveArgs {
 
 pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
     let source = a.frame_source()?;
+    if let Some(out) = &a.out {
+        tracker::io::check_output_folder(out)?;
+    }
     let cam = load_camera(&a.setup.calib)?;
     let rig = tracker::rig::Rig::load(&a.setup.rig)?;
     let opts = LiveOptions {

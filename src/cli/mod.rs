@@ -260,6 +260,10 @@ fn bench_cmd(a: &BenchArgs, quiet: bool) -> Result<()> {
         Some(d) => d.clone(),
         None => std::env::temp_dir().join(format!("tracker-bench-{}", std::process::id())),
     };
+    // The campaign is checked before anything is rendered.
+    if let Some(c) = &a.campaign {
+        tracker::batch::discover(c)?;
+    }
     let videos = tracker::bench::videos(&dir, a.duration, &|m| log(quiet, m))?;
     let exe = std::env::current_exe().context("finding the tracker executable")?;
     let report = tracker::bench::run(&videos, a.rounds, &exe)?;

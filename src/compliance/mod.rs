@@ -198,16 +198,7 @@ pub fn join(
     })?;
     let offset = force_onset - angle_onset;
     let (v0, v1) = (rows[0].t_s, rows[rows.len() - 1].t_s);
-    let (l0, l1) = (log.t[0] - offset, log.t[log.t.len() - 1] - offset);
-    if l1 <= v0 || l0 >= v1 || (l1.min(v1) - l0.max(v0)) < 0.5 * (v1 - v0) {
-        return Err(Error::bad_file(
-            log_path,
-            format!(
-                "covers {:.2} to {:.2} s of the video's clock (offset {offset:+.3} s) but the video runs {v0:.2} to {v1:.2} s: they overlap by less than half the video",
-                l0, l1
-            ),
-        ));
-    }
+    check_clocks(offset, (v0, v1), log, log_path)?;
     // The furthest angle from the start ends the loading branch.
     let start = a.iter().take(5).sum::<f64>() / a.len().min(5) as f64;
     let turn = good
@@ -219,7 +210,7 @@ pub fn join(
         })
         .map(|r| r.t_s)
         .unwrap_or(v1);
-    let samples = rows
+    let samples: Vec<Sample> = rows
         .iter()
         .map(|r| {
             let force = log.at(r.t_s + offset).unwrap_or(f64::NAN);
@@ -238,7 +229,55 @@ pub fn join(
             }
         })
         .collect();
+    one_way(&a, start, log_path)?;
     Ok((samples, offset))
+}
+
+/// Checks the log's clock `offset` against the video's (`v0` to `v1`):
+/// within `MAX_CLOCK_OFFSET_S`, and the two overlapping by half the video.
+fn check_clocks(offset: f64, (v0, v1): (f64, f64), log: &ForceLog, log_path: &Path) -> Result<()> {
+    if offset.abs() > MAX_CLOCK_OFFSET_S {
+        return Err(Error::bad_file(
+            log_path,
+            format!(
+                "the pull starts {offset:+.1} s later in the log than in the video: more than the {MAX_CLOCK_OFFSET_S} s two clocks of one run can differ by (another run's log, or a log of another clock?)"
+            ),
+        ));
+    }
+    let (l0, l1) = (log.t[0] - offset, log.t[log.t.len() - 1] - offset);
+    if l1 <= v0 || l0 >= v1 || (l1.min(v1) - l0.max(v0)) < 0.5 * (v1 - v0) {
+        return Err(Error::bad_file(
+            log_path,
+            format!(
+                "covers {:.2} to {:.2} s of the video's clock (offset {offset:+.3} s) but the video runs {v0:.2} to {v1:.2} s: they overlap by less than half the video",
+                l0, l1
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The most the load cell's clock and the camera's may differ by (s).
+pub const MAX_CLOCK_OFFSET_S: f64 = 10.0;
+
+/// How far the angle may go the other way from its start, as a fraction
+/// of its furthest excursion, in a compliance run (a rope pulls one way).
+pub const MAX_BACKWARDS: f64 = 0.25;
+
+/// Checks that the angle moves one way from its start, as a rope pulls
+/// it: an actuation video (both rolls, both ways) is not a compliance run.
+fn one_way(alpha: &[f64], start: f64, log_path: &Path) -> Result<()> {
+    let up = alpha.iter().fold(0.0f64, |m, a| m.max(a - start));
+    let down = alpha.iter().fold(0.0f64, |m, a| m.max(start - a));
+    if up.min(down) > MAX_BACKWARDS * up.max(down) && up.max(down) > 1.0 {
+        return Err(Error::bad_file(
+            log_path,
+            format!(
+                "the video's angle moves both ways from its start (+{up:.1} and -{down:.1} deg) but a rope pulls one way: is the video a compliance run, and this its log?"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A stretch of a moment-angle curve of one sign of stiffness, and its

@@ -202,16 +202,12 @@ impl VoltageLog {
                 format!("column '{}' is not increasing", columns[0]),
             ));
         }
-        if left.iter().chain(&right).all(|v| *v == 0.0) {
-            return Err(Error::bad_file(
-                path,
-                format!(
-                    "columns '{}' and '{}' are zero throughout: the log records no activation",
-                    columns[1], columns[2]
-                ),
-            ));
-        }
         Ok(VoltageLog { t, left, right })
+    }
+
+    /// Whether both voltages are zero throughout (no activation logged).
+    pub fn is_silent(&self) -> bool {
+        self.left.iter().chain(&self.right).all(|v| *v == 0.0)
     }
 
     /// Checks the log against the video it is joined with (`video_s`: the
@@ -371,10 +367,11 @@ pub fn analyse(
     let tol = (6.0 * noise).max(0.1);
     let onset_thr = (5.0 * noise).max(0.15);
     let mut notes = Vec::new();
+    let mut suspect = None;
     let (source, phases, log_offset_s) = if s.t.len() < 2 {
         ("none", Vec::new(), None)
     } else if let Some(log) = log {
-        let (ph, off) = segment::from_log(s, log, onset_thr, &mut notes);
+        let (ph, off) = segment::from_log(s, log, onset_thr, &mut notes, &mut suspect);
         ("voltage log", ph, off)
     } else {
         match segment::fit_protocol(s, p, onset_thr, &mut notes) {
@@ -399,7 +396,7 @@ pub fn analyse(
     let contrast = segment::contrast(s, &phases, w, coherence);
     let acts = measure(s, &phases, p);
     let inconsistent = check(&acts, coherence, contrast, tol, th);
-    let (class, margin, reason) = match inconsistent {
+    let (class, margin, reason) = match suspect.or(inconsistent) {
         Some(why) if !acts.is_empty() => (Stability::Unclear, f64::NAN, why),
         _ => classify(&acts, th, flagged),
     };

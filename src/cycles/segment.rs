@@ -167,13 +167,21 @@ pub(super) fn onset(s: &Series, t0: f64, within: f64, sign: f64, thr: f64) -> Op
         .min_by(|a, b| sse(*a).total_cmp(&sse(*b)))
 }
 
+/// The most a voltage log's clock may be off the video's and still be
+/// taken as this run's log (s): the amplifier and the camera start within
+/// a fraction of a second of each other.
+pub const MAX_LOG_OFFSET_S: f64 = 0.5;
+
 /// The on-phases from the voltage log, with its clock offset against the
-/// video's motion measured and, when every edge agrees, applied.
+/// video's motion measured and, when every edge agrees, applied; an offset
+/// past `MAX_LOG_OFFSET_S` is not applied and makes `suspect` say why the
+/// run is unclear.
 pub(super) fn from_log(
     s: &Series,
     log: &VoltageLog,
     thr: f64,
     notes: &mut Vec<String>,
+    suspect: &mut Option<String>,
 ) -> (Vec<Phase>, Option<f64>) {
     let (t0, t1) = (log.t[0], *log.t.last().expect("two rows"));
     if t0 > s.t[0] + 0.5 || t1 < s.end() - 0.5 {
@@ -191,7 +199,11 @@ pub(super) fn from_log(
     let offset = crate::kinematics::median(&mut d);
     let spread = d.iter().map(|x| (x - offset).abs()).fold(0.0, f64::max);
     let mut applied = None;
-    if d.len() >= 2 && offset.abs() > 2.0 * s.dt() {
+    if d.len() >= 2 && offset.abs() > MAX_LOG_OFFSET_S && spread < 2.0 * s.dt() {
+        *suspect = Some(format!(
+            "the voltage log's edges lead the motion by {offset:+.3} s, more than the {MAX_LOG_OFFSET_S} s a log recorded with this video can be off (another run's log?)"
+        ));
+    } else if d.len() >= 2 && offset.abs() > 2.0 * s.dt() {
         if spread < 2.0 * s.dt() {
             notes.push(format!(
                 "the voltage log's clock is offset by {offset:+.3} s from the video's motion; applied"

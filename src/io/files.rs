@@ -43,6 +43,20 @@ pub fn stored_path(path: &Path) -> String {
         .into_owned()
 }
 
+/// Checks, before any work, that `dir` can be an output folder: it is a
+/// folder, or the nearest of its ancestors that exists is one.
+pub fn check_output_folder(dir: &Path) -> Result<()> {
+    let abs = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
+    match abs.ancestors().find(|a| a.exists()) {
+        Some(a) if a.is_dir() => Ok(()),
+        Some(a) => Err(Error::bad_file(
+            dir,
+            format!("cannot be an output folder: {} is a file", a.display()),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// A temporary path beside `path`, unique to this process.
 fn temp_path(path: &Path) -> PathBuf {
     let name = path

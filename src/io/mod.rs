@@ -12,7 +12,10 @@ mod staged;
 mod table;
 mod video;
 
-pub use files::{remove_orphans, stored_path, write_atomic, write_bytes, write_json, write_png};
+pub use files::{
+    check_output_folder, remove_orphans, stored_path, write_atomic, write_bytes, write_json,
+    write_png,
+};
 pub use hash::{hash_file, hash_of, hash_reads, read_input, read_input_text, INPUT_MAX};
 pub use numbers::{distinct, fnv1a, nan, nan_if_null};
 pub use provenance::{CalibrationRef, Input, Provenance};

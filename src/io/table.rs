@@ -232,8 +232,14 @@ fn cast_column(
     what: &str,
 ) -> Result<Column> {
     df.column(name)
-        .map_err(|_| Error::bad_file(path, format!("missing column '{name}'")))?
-        .cast(&dtype)
+        .map_err(|_| {
+            let have: Vec<&str> = df.get_column_names().iter().map(|c| c.as_str()).collect();
+            Error::bad_file(
+                path,
+                format!("missing column '{name}' (its columns: {})", have.join(", ")),
+            )
+        })?
+        .strict_cast(&dtype)
         .map_err(|_| Error::bad_file(path, format!("column '{name}' is not {what}")))
 }
 

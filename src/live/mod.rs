@@ -64,6 +64,16 @@ pub enum PixelFormat {
     Yuv420p,
 }
 
+impl PixelFormat {
+    /// The name `--pix` takes.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            PixelFormat::Gray => "gray",
+            PixelFormat::Yuv420p => "yuv420p",
+        }
+    }
+}
+
 /// Where the frames come from.
 #[derive(Debug, Clone)]
 pub enum FrameSource {
@@ -160,5 +170,8 @@ pub fn run(
         let _ = idle_tx.try_send(());
     }
     session.finish(started.dropped());
+    if let Some(why) = started.broken() {
+        return Err(Error::invalid("stdin", why));
+    }
     Ok(session)
 }

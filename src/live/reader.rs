@@ -11,7 +11,7 @@ use opencv::prelude::*;
 use std::io::Read;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// A frame handed from the reader to the tracker (a decoded frame's
@@ -21,17 +21,24 @@ pub(super) struct Arrival {
     pub(super) frame: Frame,
 }
 
-/// A running reader: the frames' size, the slot, and the drop count.
+/// A running reader: the frames' size, the slot, the drop count, and why
+/// the source ended wrongly (stdin cut inside a frame), once it has.
 pub(super) struct Started {
     pub(super) size: (u32, u32),
     pub(super) frames: Receiver<Arrival>,
     dropped: Arc<AtomicUsize>,
+    broken: Arc<Mutex<Option<String>>>,
 }
 
 impl Started {
     /// Frames dropped so far.
     pub(super) fn dropped(&self) -> usize {
         self.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Why the source ended inside a frame, if it did.
+    pub(super) fn broken(&self) -> Option<String> {
+        self.broken.lock().ok().and_then(|b| b.clone())
     }
 }
 
@@ -68,8 +75,9 @@ pub(super) fn start(source: &FrameSource, idle: Receiver<()>) -> Result<Started>
         tx,
         dropped: dropped.clone(),
     };
+    let broken = Arc::new(Mutex::new(None));
     let size = match source {
-        FrameSource::Stdin { size, fps, pix } => stdin(*size, *fps, *pix, hand),
+        FrameSource::Stdin { size, fps, pix } => stdin(*size, *fps, *pix, hand, broken.clone()),
         FrameSource::File {
             path,
             fps,
@@ -87,12 +95,35 @@ pub(super) fn start(source: &FrameSource, idle: Receiver<()>) -> Result<Started>
         size,
         frames,
         dropped,
+        broken,
     })
 }
 
+/// Reads into `buf` until it is full or the input ends: the bytes read.
+fn fill(r: &mut impl Read, buf: &mut [u8]) -> usize {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) => break,
+        }
+    }
+    n
+}
+
 /// Raw frames on stdin: the luma read straight into the frame's buffer,
-/// made before the frame arrives; the chroma planes read past.
-fn stdin(size: FrameSize, fps: f64, pix: PixelFormat, hand: Hand) -> (u32, u32) {
+/// made before the frame arrives; the chroma planes read past. Input that
+/// ends inside a frame is not a frame: `broken` says so (a `--size` or
+/// `--pix` that is not the frames').
+fn stdin(
+    size: FrameSize,
+    fps: f64,
+    pix: PixelFormat,
+    hand: Hand,
+    broken: Arc<Mutex<Option<String>>>,
+) -> (u32, u32) {
     let (w, h) = (size.width, size.height);
     let chroma = match pix {
         PixelFormat::Gray => 0,
@@ -108,7 +139,19 @@ fn stdin(size: FrameSize, fps: f64, pix: PixelFormat, hand: Hand) -> (u32, u32) 
                 break;
             };
             let Ok(d) = m.data_bytes_mut() else { break };
-            if stdin.read_exact(d).is_err() || stdin.read_exact(&mut chroma).is_err() {
+            let luma = d.len();
+            let got = fill(&mut stdin, d) + fill(&mut stdin, &mut chroma);
+            if got < luma + chroma.len() {
+                if got > 0 {
+                    let why = format!(
+                        "stdin ended {got} bytes into frame {index}, whose {w}x{h} {} frames are {} bytes each: --size or --pix is not the frames'",
+                        pix.as_str(),
+                        luma + chroma.len()
+                    );
+                    if let Ok(mut b) = broken.lock() {
+                        *b = Some(why);
+                    }
+                }
                 break;
             }
             let f = Arrival {

@@ -186,7 +186,7 @@ pub fn observations(path: &Path) -> Result<Vec<Observed>> {
             f.iter().sum::<f64>() / f.len() as f64
         }
     };
-    (0..df.height())
+    let rows = (0..df.height())
         .map(|i| {
             // A measured run may be unclear (the model never is).
             let class: Stability = class[i].parse().map_err(|_| {
@@ -214,7 +214,56 @@ pub fn observations(path: &Path) -> Result<Vec<Observed>> {
                 sd_deg: sd2.sqrt(),
             })
         })
-        .collect()
+        .collect::<Result<Vec<Observed>>>()?;
+    check_observations(&rows, path)?;
+    Ok(rows)
+}
+
+/// A campaign table's rows as a fit can use them: each run once, its
+/// design in range, its angles finite and within a half turn, and a
+/// classified run with a plateau.
+fn check_observations(rows: &[Observed], path: &Path) -> Result<()> {
+    let bad = |i: usize, o: &Observed, why: String| {
+        Error::bad_file(path, format!("row {} (run {}): {why}", i + 1, o.run))
+    };
+    for (i, o) in rows.iter().enumerate() {
+        if let Some(j) = rows[..i].iter().position(|p| p.run == o.run) {
+            return Err(bad(i, o, format!("the run of row {} again", j + 1)));
+        }
+        let p = &o.params;
+        let design = [p.a_mm, p.c_mm].iter().all(|v| (1.0..=1000.0).contains(v))
+            && (0.05..=20.0).contains(&p.t_mm);
+        if !design {
+            return Err(bad(
+                i,
+                o,
+                format!(
+                    "a = {} mm, c = {} mm, t = {} mm: expected a and c from 1 to 1000 mm, t from 0.05 to 20 mm",
+                    p.a_mm, p.c_mm, p.t_mm
+                ),
+            ));
+        }
+        for (name, v) in [
+            ("plateau", o.plateau_deg),
+            ("held angle", o.held_deg),
+            ("plateau sd", o.sd_deg),
+        ] {
+            if v.is_infinite() || v.abs() > 180.0 {
+                return Err(bad(i, o, format!("{name} {v} deg: expected at most 180")));
+            }
+        }
+        if o.class != Stability::Unclear && o.plateau_deg.is_nan() {
+            return Err(bad(
+                i,
+                o,
+                format!(
+                    "class {} but no plateau angle on either side",
+                    o.class.as_str()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The free parameters' values in `p`.

@@ -138,6 +138,9 @@ fn summarise(
         &opts.thresholds,
         flagged,
     );
+    if let (Some(l), Some(p)) = (log, &input.voltage) {
+        silent_log(&mut cyc, l, p);
+    }
     let sd: Vec<f64> = track.rows.iter().map(|r| r.alpha_sd_deg).collect();
     cyc.attach_sd(&t, &sd);
     let p = &opts.protocol;
@@ -193,6 +196,16 @@ fn summarise(
         },
     )?;
     Ok(summary)
+}
+
+/// An unclear run whose voltage log records no activation says so.
+fn silent_log(cyc: &mut Cycles, log: &VoltageLog, path: &Path) {
+    if log.is_silent() && cyc.class == crate::protocol::Stability::Unclear {
+        cyc.reason = format!(
+            "the voltage log {} records no activation (both voltages zero throughout)",
+            path.display()
+        );
+    }
 }
 
 /// The run's summary: its cycles per side, and the model's prediction for

@@ -596,7 +596,7 @@ impl Options {
     fn check(&self, model: &crate::model::ModelParams) -> Result<()> {
         for spec in &self.runs {
             let frames = plan_run(self, spec).duration_s * self.fps;
-            if !(frames <= MAX_RUN_FRAMES as f64) {
+            if frames.is_nan() || frames > MAX_RUN_FRAMES as f64 {
                 return Err(Error::invalid(
                     format!("run {}", spec.params.name()),
                     format!("{frames:.0} frames; a synthetic run is at most {MAX_RUN_FRAMES}"),

@@ -78,6 +78,12 @@ pub(super) fn geometry(
             "this calibration has no motion plane (no reference board was found when calibrating)",
         )
     })?;
+    if let Some(why) = cam.uncertainty.as_ref().and_then(|u| u.too_large()) {
+        return Err(Error::bad_file(
+            cam_path,
+            format!("{why}; calibrate again from more poses"),
+        ));
+    }
     if (width, height) != (cam.image_width, cam.image_height) {
         return Err(Error::bad_file(
             video,

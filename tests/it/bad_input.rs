@@ -40,7 +40,7 @@ fn case_1_2_3_the_model_is_bounded() {
         &["--t-step"],
     );
     refused(
-        &["model", "optimise", "--step", "1e-4", "--out", out],
+        &["model", "optimise", "--step", "0.01", "--out", out],
         &["at most 100000"],
     );
     for (flag, v) in [("--c", "0"), ("--c", "inf"), ("--c", "NaN"), ("--t", "0")] {

@@ -106,7 +106,10 @@ fn compliance_stiffness_per_region_matches_the_truth() {
         })
         .collect();
     std::fs::write(&late, format!("t_s,force_N\n{rows}")).unwrap();
-    for (log, says) in [(&no_force, "missing column 'force_N'"), (&late, "overlap")] {
+    for (log, says) in [
+        (&no_force, "missing column 'force_N'"),
+        (&late, "more than the 10 s"),
+    ] {
         let (code, _, err) = tracker(&[
             "compliance",
             video.to_str().unwrap(),

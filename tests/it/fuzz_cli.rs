@@ -85,8 +85,14 @@ struct Inputs {
     video: String,
     cam: String,
     rig: String,
+    /// A compliance run: its video, force log and rig (with the rope).
+    comp_video: String,
+    rope_rig: String,
+    force: String,
     camp: String,
     results: String,
+    /// A campaign table of eight classified designs (the model's own
+    /// angles), for `model fit`.
     table: String,
     frames: String,
     odd_files: Vec<String>,
@@ -136,12 +142,41 @@ impl Inputs {
         .iter()
         .map(|p| p.to_string_lossy().into_owned())
         .collect();
+        let rig = camp.join("calibration/rig.toml");
+        // A compliance run (its rig has the rope), rendered small.
+        let comp = dir.join("comp");
+        let (code, text) = support::tracker_joined(
+            &[
+                "synth",
+                comp.to_str().unwrap(),
+                "--runs",
+                "a18c30t150",
+                "--duration",
+                "0.3",
+                "--fps",
+                "15",
+                "--stills",
+                "0",
+                "--handheld",
+                "0",
+                "--compliance",
+                "a18c24t140",
+                "--quiet",
+            ],
+            120,
+        );
+        assert_eq!(code, Some(0), "{text}");
+        let rope_rig = comp.join("calibration/rig.toml");
+        let force = comp.join("compliance/a18c24t140_force.csv");
         let s = |p: PathBuf| p.to_string_lossy().into_owned();
         Inputs {
             video: s(video),
             cam: s(camp.join("calibration/camera.yml")),
-            rig: s(camp.join("calibration/rig.toml")),
-            table: s(results.join("campaign.csv")),
+            rig: s(rig),
+            comp_video: s(comp.join("compliance/a18c24t140.mp4")),
+            rope_rig: s(rope_rig),
+            force: s(force),
+            table: s(fit_table(&dir)),
             results: s(results),
             frames: s(c.dir.join("calibration/frames")),
             camp: s(camp),
@@ -151,102 +186,44 @@ impl Inputs {
     }
 
     /// A command's arguments that run it quickly when nothing is odd;
-    /// `OUT` stands for the case's results folder.
+    /// `OUT` stands for the case's results folder (no path has a space).
     fn base(&self, cmd: &str) -> Vec<String> {
         let (v, cam, rig) = (&self.video, &self.cam, &self.rig);
-        let out = "OUT".to_string();
-        let a: Vec<&str> = match cmd {
-            "synth" => vec![
-                "synth",
-                "OUT",
-                "--runs",
-                "a15c18t135",
-                "--duration",
-                "0.3",
-                "--stills",
-                "0",
-                "--handheld",
-                "0",
-                "--quiet",
-            ],
-            "calibrate" => vec![
-                "calibrate",
-                &self.frames,
-                "--rig",
-                rig,
-                "--out",
-                "OUT/camera.yml",
-            ],
-            "analyse" => vec!["analyse", v, "--calib", cam, "--rig", rig, "--out", "OUT"],
-            "bench" => vec!["bench", "--duration", "1", "--rounds", "1", "--out", "OUT"],
-            "model" => vec!["model", "--params", "a15c18t135", "--out", "OUT"],
-            "model grid" => vec![
-                "model", "grid", "--c", "18", "--a", "15", "--t", "1.35", "--out", "OUT",
-            ],
-            "model fit" => vec![
-                "model",
-                "fit",
-                &self.table,
-                "--free",
-                "kappa",
-                "--out",
-                "OUT",
-            ],
-            "model moment" => vec![
-                "model",
-                "moment",
-                "--params",
-                "a15c18t135",
-                "--range",
-                "-5,5",
-                "--step",
-                "1",
-                "--out",
-                "OUT",
-            ],
-            "model optimise" => vec![
-                "model",
-                "optimise",
-                "--a-range",
-                "15,15",
-                "--c-range",
-                "18,19",
-                "--t-range",
-                "1.35,1.35",
-                "--out",
-                "OUT",
-            ],
-            "batch" => vec!["batch", &self.camp, "--calib", cam, "--out", "OUT"],
-            "merge" => vec!["merge", "OUT"],
-            "live" => vec![
-                "live",
-                v,
-                "--calib",
-                cam,
-                "--rig",
-                rig,
-                "--out",
-                "OUT/live.csv",
-            ],
-            "compliance" => vec![
-                "compliance",
-                v,
-                "--force",
-                &self.table,
-                "--calib",
-                cam,
-                "--rig",
-                rig,
-                "--out",
-                "OUT",
-            ],
-            "inspect" => vec!["inspect", v, "--calib", cam, "--rig", rig, "--out", "OUT"],
-            "overlay" => vec!["overlay", "OUT/a18c30t150"],
-            "boards" => vec!["boards", rig, "--out", "OUT"],
-            _ => vec!["completions", "bash"],
+        let line = match cmd {
+            "synth" => {
+                "synth OUT --runs a15c18t135 --duration 0.3 --stills 0 --handheld 0 --quiet".into()
+            }
+            "calibrate" => format!(
+                "calibrate {} --rig {rig} --intrinsics {cam} --out OUT/camera.yml",
+                self.frames
+            ),
+            "analyse" => format!("analyse {v} --calib {cam} --rig {rig} --out OUT"),
+            "bench" => "bench --dir OUT --duration 5 --rounds 1".into(),
+            "model" => "model --params a15c18t135 --out OUT".into(),
+            "model grid" => "model grid --c 18 --a 15 --t 1.35 --out OUT".into(),
+            "model fit" => format!("model fit {} --free kappa --out OUT", self.table),
+            "model moment" => {
+                "model moment --params a15c18t135 --range=-5,5 --step 1 --out OUT".into()
+            }
+            "model optimise" => {
+                "model optimise --a-range 15,15 --c-range 18,19 --t-range 1.35,1.35 --out OUT"
+                    .into()
+            }
+            "batch" => format!("batch {} --calib {cam} --out OUT", self.camp),
+            "merge" => "merge OUT".into(),
+            "live" => format!("live {v} --calib {cam} --rig {rig} --out OUT/live"),
+            "compliance" => format!(
+                "compliance {} --force {} --calib {cam} --rig {} --out OUT",
+                self.comp_video, self.force, self.rope_rig
+            ),
+            "inspect" => {
+                format!("inspect {v} --frame 0 --calib {cam} --rig {rig} --out OUT/inspect.png")
+            }
+            "overlay" => "overlay OUT/a18c30t150".into(),
+            "boards" => format!("boards --rig {rig} --out OUT"),
+            _ => "completions bash".into(),
         };
-        let _ = out;
-        a.iter().map(|s| s.to_string()).collect()
+        line.split_whitespace().map(String::from).collect()
     }
 }
 
@@ -282,7 +259,10 @@ fn cases(inp: &Inputs) -> Vec<(String, Case)> {
         };
         for (flag, takes) in flags(&words) {
             if !takes {
-                all.push((cmd.to_string(), with(&[flag.clone()], &[flag.clone()])));
+                all.push((
+                    cmd.to_string(),
+                    with(std::slice::from_ref(&flag), std::slice::from_ref(&flag)),
+                ));
                 continue;
             }
             let values: Vec<String> = if FILE_FLAGS.contains(&flag.as_str()) {
@@ -291,12 +271,18 @@ fn cases(inp: &Inputs) -> Vec<(String, Case)> {
                 ODD.iter().map(|s| s.to_string()).collect()
             };
             for v in values {
-                let names = [flag.clone(), file_name(&v)];
+                // A value that names columns is named back by its parts.
+                let mut names = vec![flag.clone(), file_name(&v)];
+                names.extend(v.split(',').map(|p| format!("'{p}'")));
+                // As FLAG=VALUE, so that a value such as -inf reaches the
+                // flag's parser; a flag already in the base takes it there.
                 let mut args = base.clone();
-                // A flag already in the base takes the odd value in place.
+                let given = format!("{flag}={v}");
                 match args.iter().position(|a| *a == flag) {
-                    Some(i) if i + 1 < args.len() => args[i + 1] = v.clone(),
-                    _ => args.extend([flag.clone(), v.clone()]),
+                    Some(i) if i + 1 < args.len() => {
+                        args.splice(i..i + 2, [given]);
+                    }
+                    _ => args.push(given),
                 }
                 all.push((
                     cmd.to_string(),
@@ -325,6 +311,38 @@ fn cases(inp: &Inputs) -> Vec<(String, Case)> {
         }
     }
     all
+}
+
+/// A campaign table of eight designs whose measured angles are the
+/// model's own (from `model grid`), as batch writes one.
+fn fit_table(dir: &Path) -> PathBuf {
+    let grid = dir.join("grid");
+    let g = grid.to_str().unwrap();
+    let args = [
+        "model",
+        "grid",
+        "--a",
+        "15,18",
+        "--c",
+        "18,24",
+        "--t",
+        "1.35,1.50",
+    ];
+    let (code, text) = support::tracker_joined(&[&args[..], &["--out", g]].concat(), 60);
+    assert_eq!(code, Some(0), "{text}");
+    let rows = support::rows(&grid.join("predictions.csv"));
+    let col = |n: &str| rows[0].iter().position(|h| h == n).unwrap();
+    let mut csv = String::from(
+        "run,a_mm,c_mm,t_mm,class,plateau_left_deg,plateau_right_deg,held_left_deg,held_right_deg\n",
+    );
+    for r in &rows[1..] {
+        let (peak, held) = (&r[col("peak_deg")], &r[col("held_deg")]);
+        let design = ["run", "a_mm", "c_mm", "t_mm", "class"].map(|n| r[col(n)].as_str());
+        csv += &format!("{},-{peak},{peak},-{held},{held}\n", design.join(","));
+    }
+    let path = dir.join("campaign.csv");
+    std::fs::write(&path, csv).unwrap();
+    path
 }
 
 /// What a refusal of a file must name: its file name.
@@ -457,6 +475,24 @@ fn bounded(args: &[String], limit_s: u64) -> (Option<i32>, String, f64) {
 fn every_command_and_flag_survives_odd_values_and_odd_files() {
     let inp = Inputs::make();
     let all = cases(&inp);
+    // Each command's base runs (else its cases would all be refused for
+    // the base's own sake).
+    let mut commands: Vec<&str> = all.iter().map(|c| c.0.as_str()).collect();
+    commands.dedup();
+    for cmd in commands {
+        let out = inp.dir.join(format!("base-{}", cmd.replace(' ', "-")));
+        std::fs::create_dir_all(&out).unwrap();
+        if cmd == "merge" || cmd == "overlay" {
+            copy_dir(Path::new(&inp.results), &out);
+        }
+        let o = out.to_string_lossy().into_owned();
+        let args: Vec<String> = inp.base(cmd).iter().map(|a| a.replace("OUT", &o)).collect();
+        let (code, text, _) = bounded(&args, 120);
+        assert!(
+            matches!(code, Some(0) | Some(3)),
+            "the base {args:?}: {text}"
+        );
+    }
     let next = AtomicUsize::new(0);
     let failures = Mutex::new(Vec::new());
     let per_command = Mutex::new(std::collections::BTreeMap::<String, usize>::new());

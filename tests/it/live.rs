@@ -189,3 +189,41 @@ fn a_camera_without_the_v4l_feature_is_refused_with_the_ways_to_read_it() {
         "{err}"
     );
 }
+
+/// Frames on stdin that are not of the size `--size` says: input that ends
+/// inside a frame is refused (exit 2), naming the flags, the series not
+/// written.
+#[test]
+fn stdin_that_ends_inside_a_frame_is_refused() {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let dir = support::scratch("live-partial");
+    let cam = dir.join("camera.yml");
+    support::truth_camera(false).write(&cam).unwrap();
+    let rig = dir.join("rig.toml");
+    std::fs::write(&rig, tracker::rig::Rig::default().to_toml()).unwrap();
+    let out = dir.join("series");
+    let mut live = Command::new(env!("CARGO_BIN_EXE_tracker"))
+        .args(["live", "-", "--size", "1280x720", "--fps", "30", "--calib"])
+        .arg(&cam)
+        .arg("--rig")
+        .arg(&rig)
+        .arg("--out")
+        .arg(&out)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Two and a half grey 1280x720 frames.
+    let bytes = vec![200u8; 1280 * 720 * 5 / 2];
+    live.stdin.take().unwrap().write_all(&bytes).unwrap();
+    let done = live.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("stdin ended") && err.contains("--size"),
+        "{err}"
+    );
+    assert!(!out.with_extension("csv").exists() && !out.join("angles.csv").exists());
+}

@@ -8,6 +8,7 @@ mod batch_truth;
 mod boards;
 mod calibration_truth;
 mod compliance_truth;
+mod confident;
 mod cycles_truth;
 mod data_safety;
 mod decode;
