@@ -579,6 +579,9 @@ fn check(
             "the angle does not follow the protocol: no activation moved it more than {largest:.2} deg (noise level {tol:.2} deg)"
         ));
     }
+    if let Some(why) = backwards(acts) {
+        return Some(why);
+    }
     if coherence.is_nan() || coherence < th.min_coherence {
         return Some(format!(
             "inconsistent segmentation: the on- and off-phases explain only part of the motion the way they should (coherence {coherence:.2}, {:.2} needed)",
@@ -592,6 +595,28 @@ fn check(
         ));
     }
     None
+}
+
+/// Time's arrow: an actuator rings after its on-edge and settles; played
+/// backwards, the ringing builds up to the off-edge. When every activation
+/// that overshoots (by 5 % of its swing or more, at least two of them) has
+/// its peak in the last quarter of its on-phase and never settles before
+/// the end of it, the run runs backwards (or its phases are misplaced).
+fn backwards(acts: &[Activation]) -> Option<String> {
+    let ringing: Vec<&Activation> = acts.iter().filter(|a| a.overshoot >= 0.05).collect();
+    let late = |a: &&Activation| {
+        let on = a.t_off_s - a.t_on_s;
+        a.t_peak_s - a.t_on_s > 0.75 * on && a.settling_s >= 0.9 * on
+    };
+    (ringing.len() >= 2 && ringing.iter().all(late)).then(|| {
+        let a = ringing[0];
+        format!(
+            "the motion rings up to the off-edges instead of settling after the on-edges (activation {}: peak {:.2} s into its {:.2} s on-phase): the video runs backwards, or the on-phases are misplaced",
+            a.index,
+            a.t_peak_s - a.t_on_s,
+            a.t_off_s - a.t_on_s
+        )
+    })
 }
 
 /// The rule (README, "Classification"). The margin is how far the deciding

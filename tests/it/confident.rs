@@ -209,3 +209,67 @@ fn names_from_files_are_escaped_in_html_and_guarded_in_csv() {
     let names = tracker::io::str_column(&back, "run", &dir.join("t.parquet")).unwrap();
     assert_eq!(names[0], "=cmd|' /C calc'!A0", "Parquet keeps the name");
 }
+
+/// A bi-stable run played backwards, from its motion alone: `unclear`,
+/// because its ringing comes before the edges (it was `latched` with a
+/// margin of 0.21); played forwards it is bi-stable.
+#[test]
+fn a_run_played_backwards_is_unclear() {
+    let dir = support::scratch("backwards");
+    let d = dir.to_str().unwrap();
+    let args = [
+        "synth",
+        d,
+        "--runs",
+        "a15c18t135",
+        "--duration",
+        "14",
+        "--fps",
+        "30",
+        "--leadin",
+        "1",
+        "--stills",
+        "0",
+        "--handheld",
+        "0",
+        "--quiet",
+    ];
+    let (code, text) = run(&args, 120);
+    assert_eq!(code, Some(0), "{text}");
+    let cam = dir.join("camera.yml");
+    support::truth_camera(false).write(&cam).unwrap();
+    let video = dir.join("runs/a15c18t135.mp4");
+    let reversed = dir.join("reversed/a15c18t135.mp4");
+    std::fs::create_dir_all(reversed.parent().unwrap()).unwrap();
+    let ok = std::process::Command::new("ffmpeg")
+        .args(["-v", "error", "-y", "-i"])
+        .arg(&video)
+        .args(["-vf", "reverse", "-c:v", "libx264", "-crf", "18"])
+        .arg(&reversed)
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok);
+    for (v, class) in [(&video, "bistable"), (&reversed, "unclear")] {
+        let out = dir.join(format!("out-{class}"));
+        let (_, text) = run(
+            &[
+                "analyse",
+                v.to_str().unwrap(),
+                "--calib",
+                cam.to_str().unwrap(),
+                "--rig",
+                dir.join("calibration/rig.toml").to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--no-voltage",
+            ],
+            120,
+        );
+        let s = support::json(&out.join("a15c18t135/summary.json"));
+        assert_eq!(s["class"], class, "{text}");
+        if class == "unclear" {
+            assert!(s["reason"].as_str().unwrap().contains("backwards"), "{s}");
+        }
+    }
+}

@@ -176,7 +176,7 @@ impl Inputs {
             comp_video: s(comp.join("compliance/a18c24t140.mp4")),
             rope_rig: s(rope_rig),
             force: s(force),
-            table: s(fit_table(&dir)),
+            table: s(support::model_campaign_table(&dir)),
             results: s(results),
             frames: s(c.dir.join("calibration/frames")),
             camp: s(camp),
@@ -311,38 +311,6 @@ fn cases(inp: &Inputs) -> Vec<(String, Case)> {
         }
     }
     all
-}
-
-/// A campaign table of eight designs whose measured angles are the
-/// model's own (from `model grid`), as batch writes one.
-fn fit_table(dir: &Path) -> PathBuf {
-    let grid = dir.join("grid");
-    let g = grid.to_str().unwrap();
-    let args = [
-        "model",
-        "grid",
-        "--a",
-        "15,18",
-        "--c",
-        "18,24",
-        "--t",
-        "1.35,1.50",
-    ];
-    let (code, text) = support::tracker_joined(&[&args[..], &["--out", g]].concat(), 60);
-    assert_eq!(code, Some(0), "{text}");
-    let rows = support::rows(&grid.join("predictions.csv"));
-    let col = |n: &str| rows[0].iter().position(|h| h == n).unwrap();
-    let mut csv = String::from(
-        "run,a_mm,c_mm,t_mm,class,plateau_left_deg,plateau_right_deg,held_left_deg,held_right_deg\n",
-    );
-    for r in &rows[1..] {
-        let (peak, held) = (&r[col("peak_deg")], &r[col("held_deg")]);
-        let design = ["run", "a_mm", "c_mm", "t_mm", "class"].map(|n| r[col(n)].as_str());
-        csv += &format!("{},-{peak},{peak},-{held},{held}\n", design.join(","));
-    }
-    let path = dir.join("campaign.csv");
-    std::fs::write(&path, csv).unwrap();
-    path
 }
 
 /// What a refusal of a file must name: its file name.

@@ -169,3 +169,64 @@ fn moment_writes_the_models_curve_and_its_regions() {
         );
     }
 }
+
+/// `model fit` on a table of the model's own angles finds the model's own
+/// kappa; a table with a measured angle that is no number, text, 1e300, or
+/// a run twice is refused, naming the file and the row.
+#[test]
+fn fit_recovers_its_own_model_and_refuses_a_bad_table() {
+    let dir = support::scratch("fit-table");
+    let table = support::model_campaign_table(&dir);
+    let t = table.to_str().unwrap();
+    let out = dir.join("fit");
+    let (code, _, err) = support::tracker(&[
+        "model",
+        "fit",
+        t,
+        "--free",
+        "kappa",
+        "--set",
+        "kappa=1.4",
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let fit = support::json(&out.join("fit.json"));
+    let kappa = fit["free"][0]["fitted"].as_f64().unwrap_or(f64::NAN);
+    assert!((kappa - 1.1615).abs() < 2e-3, "kappa {kappa}: {fit}");
+    let text = std::fs::read_to_string(&table).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // Row 2's plateau columns (the 6th and 7th) replaced.
+    let with_plateau = |v: &str| {
+        let mut cells: Vec<String> = lines[2].split(',').map(String::from).collect();
+        cells[5] = v.to_string();
+        cells[6] = v.to_string();
+        let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        l[2] = cells.join(",");
+        l.join("\n") + "\n"
+    };
+    let twice = format!("{text}{}\n", lines[1]);
+    for (name, body, says) in [
+        ("nan.csv", with_plateau(""), "no plateau angle"),
+        ("text.csv", with_plateau("abc"), "not numeric"),
+        ("huge.csv", with_plateau("1e300"), "at most 180"),
+        ("twice.csv", twice, "again"),
+    ] {
+        let p = dir.join(name);
+        std::fs::write(&p, body).unwrap();
+        let o = dir.join(format!("out-{name}"));
+        let (code, _, err) = support::tracker(&[
+            "model",
+            "fit",
+            p.to_str().unwrap(),
+            "--free",
+            "kappa",
+            "--out",
+            o.to_str().unwrap(),
+        ]);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert!(err.contains(name) && err.contains(says), "{name}: {err}");
+        assert!(!o.exists(), "{name}: an output was written");
+    }
+}

@@ -380,3 +380,35 @@ pub fn cut_video(from: &Path, seconds: f64, to: &Path) {
         .success();
     assert!(ok, "ffmpeg cut {}", from.display());
 }
+
+/// A campaign table of eight designs whose measured angles are the
+/// model's own (from `model grid`), as batch writes one.
+pub fn model_campaign_table(dir: &Path) -> PathBuf {
+    let grid = dir.join("grid");
+    let g = grid.to_str().unwrap();
+    let args = [
+        "model",
+        "grid",
+        "--a",
+        "15,18",
+        "--c",
+        "18,24",
+        "--t",
+        "1.35,1.50",
+    ];
+    let (code, text) = tracker_joined(&[&args[..], &["--out", g]].concat(), 60);
+    assert_eq!(code, Some(0), "{text}");
+    let rows = rows(&grid.join("predictions.csv"));
+    let col = |n: &str| rows[0].iter().position(|h| h == n).unwrap();
+    let mut csv = String::from(
+        "run,a_mm,c_mm,t_mm,class,plateau_left_deg,plateau_right_deg,held_left_deg,held_right_deg\n",
+    );
+    for r in &rows[1..] {
+        let (peak, held) = (&r[col("peak_deg")], &r[col("held_deg")]);
+        let design = ["run", "a_mm", "c_mm", "t_mm", "class"].map(|n| r[col(n)].as_str());
+        csv += &format!("{},-{peak},{peak},-{held},{held}\n", design.join(","));
+    }
+    let path = dir.join("campaign.csv");
+    std::fs::write(&path, csv).unwrap();
+    path
+}
