@@ -50,6 +50,9 @@ pub fn process_compliance(
         )
     })?;
     let log = ForceLog::load(&input.log, &input.columns[0], &input.columns[1])?;
+    // A compliance result of another video is replaced (rerun with a new
+    // recording); a folder that holds no compliance result never.
+    super::replace::check(dir, "compliance.json", &input.video, true)?;
     let track = tracking::analyse(&input.video, &input.setup, tracking_opts, progress)?;
     if track.rows.is_empty() {
         return Err(Error::bad_file(&input.video, "no frames"));

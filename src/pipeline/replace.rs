@@ -1,13 +1,15 @@
 //! Which results folder a run may replace: none, an empty one, or one made
 //! from the same video (by content hash; a folder of frames by its path).
 //! One made from another video only when asked (`--force`); a folder that
-//! holds no run's results never.
+//! holds no run's results (its `record`: `track.json`, or a compliance
+//! run's `compliance.json`) never.
 
 use crate::error::{Error, Result};
 use std::path::Path;
 
-/// Checks that the run of `video` may be written into `dir`.
-pub(super) fn check(dir: &Path, video: &Path, replace_other: bool) -> Result<()> {
+/// Checks that the run of `video` may be written into `dir`, a results
+/// folder whose `record` names the video it was made from.
+pub(super) fn check(dir: &Path, record: &str, video: &Path, replace_other: bool) -> Result<()> {
     if !dir.exists() {
         return Ok(());
     }
@@ -24,10 +26,10 @@ pub(super) fn check(dir: &Path, video: &Path, replace_other: bool) -> Result<()>
     if empty {
         return Ok(());
     }
-    let Some(old) = made_from(dir) else {
+    let Some(old) = made_from(&dir.join(record)) else {
         return Err(Error::bad_file(
             dir,
-            "holds no run's results (no readable track.json); it is never replaced (choose another --out)",
+            format!("holds no run's results (no readable {record}); it is never replaced (choose another --out)"),
         ));
     };
     let ours = (
@@ -52,9 +54,9 @@ pub(super) fn check(dir: &Path, video: &Path, replace_other: bool) -> Result<()>
 }
 
 /// The video a run folder was made from: its path and content hash as its
-/// `track.json` records them.
-fn made_from(dir: &Path) -> Option<(String, Option<String>)> {
-    let text = std::fs::read_to_string(dir.join("track.json")).ok()?;
+/// record (`track.json`, `compliance.json`) states them.
+fn made_from(record: &Path) -> Option<(String, Option<String>)> {
+    let text = std::fs::read_to_string(record).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     let video = v.get("video")?.as_str()?.to_string();
     let hash = v["provenance"]["inputs"]

@@ -101,7 +101,7 @@ pub fn process_run(
         }
         None => None,
     };
-    super::replace::check(dir, &input.video, input.replace_other)?;
+    super::replace::check(dir, "track.json", &input.video, input.replace_other)?;
     let track = tracking::analyse(&input.video, &input.setup, &opts.tracking, progress)?;
     if let (Some(log), Some(path), Some(first), Some(last)) =
         (&log, &input.voltage, track.rows.first(), track.rows.last())

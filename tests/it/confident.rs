@@ -97,6 +97,15 @@ fn a_force_log_of_another_clock_or_an_actuation_video_is_no_compliance_run() {
     };
     let (code, text) = comp(&video, &log, "good");
     assert_eq!(code, Some(0), "{text}");
+    // A folder of the run's name that holds no compliance result is never
+    // replaced.
+    let notes = dir.join("keep/a18c24t140/notes.txt");
+    std::fs::create_dir_all(notes.parent().unwrap()).unwrap();
+    std::fs::write(&notes, "mine").unwrap();
+    let (code, text) = comp(&video, &log, "keep");
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("holds no run's results"), "{text}");
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "mine");
     // The log's clock an hour off.
     let text = std::fs::read_to_string(&log).unwrap();
     let mut lines = text.lines();
