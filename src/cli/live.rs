@@ -94,5 +94,10 @@ pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
             &format!("live: wrote {}.{{parquet,csv}}", w.display()),
         );
     }
+    // As analyse: a series whose class is unclear exits 3 (frames of
+    // another layout than --pix say so here: most of them flagged).
+    if c.class == tracker::protocol::Stability::Unclear {
+        return Ok(Exit::Unclear);
+    }
     Ok(Exit::Done)
 }

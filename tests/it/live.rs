@@ -69,8 +69,11 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
     let truth = angles(&analysed, 0, 2);
 
     // From the file, as fast as it decodes.
+    // The 5 s run has one activation: its class is unclear (exit 3), as
+    // analyse says.
     let (code, stdout, err) = support::tracker(&["live", v, "--calib", c, "--rig", r]);
-    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(code, Some(3), "{err}");
+    assert!(err.contains("unclear"), "{err}");
     assert!(err.contains(" 0 dropped"), "{err}");
     let (worst, n) = worst_diff(&truth, &angles(&stdout, 1, 2));
     eprintln!(
@@ -121,7 +124,7 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
         .unwrap();
     assert!(ff.wait().unwrap().success());
     let err = String::from_utf8_lossy(&live.stderr);
-    assert_eq!(live.status.code(), Some(0), "{err}");
+    assert_eq!(live.status.code(), Some(3), "{err}");
     let stdout = String::from_utf8_lossy(&live.stdout);
     let lines: Vec<&str> = stdout.lines().collect();
     let got: HashMap<usize, Option<f64>> = lines
@@ -226,4 +229,43 @@ fn stdin_that_ends_inside_a_frame_is_refused() {
         "{err}"
     );
     assert!(!out.with_extension("csv").exists() && !out.join("angles.csv").exists());
+}
+
+/// YUV frames read as grey (`--pix gray` for yuv420p frames): two frames
+/// in three carry chroma where the image should be, most frames are
+/// flagged and the class is `unclear`, exit 3, never a clean exit; read as
+/// what they are, the same frames give the run's class, exit 0.
+#[test]
+fn yuv_frames_read_as_grey_are_unclear() {
+    use std::process::{Command, Stdio};
+    let out = support::scratch("live-yuv-as-grey");
+    support::synth_runs(&out, &["a18c30t150"], 14.0, Effects::default(), false, None);
+    let cam = out.join("camera.yml");
+    support::truth_camera(false).write(&cam).unwrap();
+    let video = out.join("runs/a18c30t150.mp4");
+    for (pix, want) in [("yuv420p", 0), ("gray", 3)] {
+        let mut ff = Command::new("ffmpeg")
+            .args(["-v", "error", "-i"])
+            .arg(&video)
+            .args(["-f", "rawvideo", "-pix_fmt", "yuv420p", "-"])
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let live = Command::new(env!("CARGO_BIN_EXE_tracker"))
+            .args([
+                "live", "-", "--size", "1280x720", "--fps", "30", "--pix", pix,
+            ])
+            .arg("--calib")
+            .arg(&cam)
+            .arg("--rig")
+            .arg(out.join("calibration/rig.toml"))
+            .stdin(ff.stdout.take().unwrap())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        let _ = ff.wait();
+        let err = String::from_utf8_lossy(&live.stderr);
+        assert_eq!(live.status.code(), Some(want), "--pix {pix}: {err}");
+    }
 }
