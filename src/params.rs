@@ -59,7 +59,7 @@ impl RunParams {
         )
     }
 
-    /// The 32 designs of a campaign (RIG.md): c in {18, 21, 24, 30},
+    /// The 32 designs of a campaign (docs/rig.md): c in {18, 21, 24, 30},
     /// a in {15, 18}, t_B in {1.35, 1.40, 1.45, 1.50}.
     pub fn campaign() -> Vec<RunParams> {
         let mut v = Vec::new();

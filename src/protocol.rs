@@ -1,4 +1,4 @@
-//! The actuation protocol of RIG.md and the words both sides of the pipeline
+//! The actuation protocol of docs/rig.md and the words both sides of the pipeline
 //! share about it: which roll is on when (`Side`, `Protocol`, `Schedule`,
 //! `Phase`), how a design behaves (`Stability`), and the protocol file a
 //! campaign keeps (`protocol.toml`). The synthetic rig drives its robot
@@ -17,7 +17,7 @@ pub enum Side {
 }
 
 impl Side {
-    /// The sign of the angle this side pushes towards (RIG.md: the left roll
+    /// The sign of the angle this side pushes towards (docs/rig.md: the left roll
     /// bends to negative alpha).
     pub fn sign(&self) -> f64 {
         match self {
@@ -49,7 +49,7 @@ impl Side {
     }
 }
 
-/// How a design behaves (RIG.md), or, for a measured run, `Unclear` when
+/// How a design behaves (docs/rig.md), or, for a measured run, `Unclear` when
 /// the data cannot support a class (the model never predicts it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -102,7 +102,7 @@ pub struct Protocol {
 }
 
 impl Default for Protocol {
-    /// RIG.md's protocol: 3000 V, 2 s on, 4 s off, first side unknown.
+    /// the default protocol: 3000 V, 2 s on, 4 s off, first side unknown.
     fn default() -> Self {
         Protocol {
             on_s: 2.0,

@@ -1,5 +1,5 @@
 //! The rig file (`calibration/rig.toml`): the chessboard plates and the
-//! plate markers that the camera sees, as RIG.md describes them. Every stage
+//! plate markers that the camera sees, as docs/rig.md describes them. Every stage
 //! reads the rig from here; nothing assumes the defaults.
 
 use crate::error::{Error, Result};
@@ -73,7 +73,7 @@ pub struct Rope {
 impl Default for Rope {
     /// The synthetic rig's rope: tied at the top plate's left edge at the
     /// upper pivots' height, running down beside the left roll; the centre
-    /// of mass half a plate height above the beam's tip (MODEL.md).
+    /// of mass half a plate height above the beam's tip (docs/model.md).
     fn default() -> Rope {
         Rope {
             attach_mm: [-28.0, 15.0],
@@ -97,7 +97,7 @@ pub struct Rig {
 }
 
 impl Default for Rig {
-    /// The synthetic rig's defaults (RIG.md).
+    /// The synthetic rig's defaults (docs/rig.md).
     fn default() -> Self {
         let plate = |sign: f64| PlateMarkers {
             dots: [[-15.0, sign * 8.0], [15.0, sign * 8.0]],

@@ -31,7 +31,7 @@ pub struct RunSummary {
     pub cycles: usize,
     pub frames: usize,
     pub frames_flagged: usize,
-    /// Per side (RIG.md's sign): the extreme angle on the pushed side
+    /// Per side (the rig's sign): the extreme angle on the pushed side
     /// while on (the maximum bending angle), the mean and standard
     /// deviation of the plateaus (the settled on-level), the mean held
     /// angle (degrees).

@@ -92,7 +92,7 @@ impl LensModel {
 #[derive(Debug, Clone)]
 pub struct Options {
     pub model: LensModel,
-    /// Intrinsics to hold fixed (from a hand-held session): then only the
+    /// Intrinsics to hold fixed (from a hand-held set): then only the
     /// views' poses and the plane are fitted.
     pub fixed: Option<Intrinsics>,
     /// Views whose RMS exceeds this multiple of the median are dropped.

@@ -396,7 +396,7 @@ pub(super) struct CalibrateArgs {
     /// Lens model: auto, minimal, reduced, no-k3, full, rational.
     #[arg(long, default_value = "auto")]
     pub(super) model: LensModel,
-    /// Hold these intrinsics fixed (a camera file from a hand-held session)
+    /// Hold these intrinsics fixed (a camera file from a hand-held set)
     /// and only fix the motion plane.
     #[arg(long)]
     pub(super) intrinsics: Option<PathBuf>,

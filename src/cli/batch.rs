@@ -86,7 +86,8 @@ impl BatchProgress {
 
     fn event(&self, e: BatchEvent) {
         match e {
-            BatchEvent::Problem(p) => self.line(&format!("batch: {p}")),
+            // A file left out is a warning: printed with --quiet too.
+            BatchEvent::Problem(p) => eprintln!("warning: batch: {p}"),
             BatchEvent::Warning(w) => eprintln!("warning: {w}"),
             BatchEvent::Calibrated { frames, into } => self.line(&format!(
                 "batch: calibrated from {} into {}",

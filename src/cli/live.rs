@@ -1,4 +1,4 @@
-//! `tracker live`: its arguments made into a frame source, the session run
+//! `tracker live`: its arguments made into a frame source, the capture run
 //! by the library (`tracker::live`) with its lines on stdout, and its end
 //! printed.
 

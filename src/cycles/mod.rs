@@ -763,7 +763,7 @@ impl Cycles {
     }
 }
 
-/// One side's figures over its activations (degrees, RIG.md's sign).
+/// One side's figures over its activations (degrees, the rig's sign).
 #[derive(Debug, Clone, Copy)]
 pub struct SideStats {
     /// The extreme angle on the pushed side while on, over all of them.

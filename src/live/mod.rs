@@ -6,14 +6,14 @@
 //! previous one is still being processed is dropped and counted, so nothing
 //! queues. One line per frame (`line`) goes to the caller's writer and to a
 //! UDP peer; the end (the source's end, or a stop asked for) gives the
-//! latency, drops, cycles and class of what was seen (`session`).
+//! latency, drops, cycles and class of what was seen (`capture`).
 
+mod capture;
 mod line;
 mod reader;
-mod session;
 
+pub use capture::{Capture, Ending};
 pub use line::{LineFormat, LiveLine};
-pub use session::{Ending, Session};
 
 use crate::error::{Error, Result};
 use crate::tracking::{Live, LiveGeometry, Setup};
@@ -108,7 +108,7 @@ impl FrameSource {
     }
 }
 
-/// What a live session is given besides its frames.
+/// What a live capture is given besides its frames.
 #[derive(Debug, Clone)]
 pub struct LiveOptions {
     pub format: LineFormat,
@@ -118,7 +118,7 @@ pub struct LiveOptions {
     pub max_residual_mm: f64,
 }
 
-/// Runs a live session on `source`, writing a line per frame to `out`,
+/// Runs a live capture on `source`, writing a line per frame to `out`,
 /// until the source ends or `stop` is set.
 pub fn run(
     source: &FrameSource,
@@ -126,7 +126,7 @@ pub fn run(
     opts: &LiveOptions,
     out: &mut dyn Write,
     stop: &AtomicBool,
-) -> Result<Session> {
+) -> Result<Capture> {
     let udp = match opts.udp {
         Some(addr) => {
             let s = UdpSocket::bind("0.0.0.0:0").map_err(|e| Error::io("a UDP socket", e))?;
@@ -144,7 +144,7 @@ pub fn run(
     if let Some(h) = opts.format.header() {
         writeln!(out, "{h}").map_err(stdout)?;
     }
-    let mut session = Session::default();
+    let mut capture = Capture::default();
     while !stop.load(Ordering::SeqCst) {
         let arrival = match started.frames.recv_timeout(Duration::from_millis(100)) {
             Ok(a) => a,
@@ -166,12 +166,12 @@ pub fn run(
         if let Some(s) = &udp {
             let _ = s.send(line.as_bytes());
         }
-        session.push(f.index, f.t_s, pose, arrived.elapsed());
+        capture.push(f.index, f.t_s, pose, arrived.elapsed());
         let _ = idle_tx.try_send(());
     }
-    session.finish(started.dropped());
+    capture.finish(started.dropped());
     if let Some(why) = started.broken() {
         return Err(Error::invalid("stdin", why));
     }
-    Ok(session)
+    Ok(capture)
 }

@@ -1,9 +1,9 @@
-//! `tracker model`: the T-platform's quasi-static physics model (MODEL.md):
+//! `tracker model`: the T-platform's quasi-static physics model (docs/model.md):
 //! an elastica beam, the top plate's weight and two rolled DEAs, whose
 //! energy minima give the bending angle and stability of any design.
 //!
 //! Inside, SI units and the model's angle theta (positive leaning to +X);
-//! at the interface millimetres, volts and RIG.md's bending angle
+//! at the interface millimetres, volts and docs/rig.md's bending angle
 //! alpha = -theta in degrees.
 
 pub mod fit;
@@ -27,7 +27,7 @@ use serde::Serialize;
 pub struct PathPoint {
     /// Voltage on the left roll (V).
     pub v: f64,
-    /// Bending angle alpha (degrees, RIG.md's sign), actuating the left roll.
+    /// Bending angle alpha (degrees, the rig's sign), actuating the left roll.
     pub alpha_deg: f64,
     /// Largest roll stretch minus one.
     pub strain: f64,
@@ -36,7 +36,7 @@ pub struct PathPoint {
 }
 
 /// What the model predicts for one design. Angles are for actuating the
-/// left roll (RIG.md's sign: negative); the right roll mirrors them.
+/// left roll (the rig's sign: negative); the right roll mirrors them.
 #[derive(Debug, Clone, Serialize)]
 pub struct Prediction {
     pub params: RunParams,
@@ -481,7 +481,7 @@ pub fn optimise(p: &ModelParams, s: &Search) -> crate::Result<Optimum> {
 /// One point of the moment-angle curve at 0 V.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct MomentPoint {
-    /// Bending angle held (degrees, RIG.md's sign).
+    /// Bending angle held (degrees, the rig's sign).
     pub alpha_deg: f64,
     /// Moment on the top plate that holds it there (N m, counter-clockwise
     /// positive like alpha): the energy's slope in the angle, with the
@@ -509,7 +509,7 @@ pub fn moment_curve(
     for &alpha in alphas {
         let theta = -alpha.to_radians();
         // From the previous shape, the tip turned to the new angle with the
-        // rest of the shape shifted in proportion; the first from MODEL.md's
+        // rest of the shape shifted in proportion; the first from docs/model.md's
         // starting shape.
         let start = match &phi {
             Some(prev) => {

@@ -1,4 +1,4 @@
-//! The model's parameters (MODEL.md's appendix), presets, and overrides by
+//! The model's parameters (docs/model.md, "Parameters"), presets, and overrides by
 //! name or from a TOML file.
 
 use crate::error::{Error, Result};
@@ -19,7 +19,7 @@ pub struct ModelParams {
     pub b: f64,
     /// Upper pivots above the tip, h_U = b_top (m).
     pub b_top: f64,
-    /// Top plate's centre of mass above the tip (m); MODEL.md: b_top / 2.
+    /// Top plate's centre of mass above the tip (m); docs/model.md: b_top / 2.
     pub h_cm: f64,
     /// Passive length between the pivots (m).
     pub l_cr: f64,
@@ -53,7 +53,7 @@ pub struct ModelParams {
     pub segments: usize,
 }
 
-/// The named parameter sets of MODEL.md.
+/// The named parameter sets of docs/model.md.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
@@ -91,7 +91,7 @@ impl FromStr for Preset {
 /// and the field's get and set: a declarative table, one row a parameter.
 macro_rules! params {
     ($($variant:ident => $field:ident),* $(,)?) => {
-        /// A model parameter, by the name MODEL.md gives it.
+        /// A model parameter, by the name docs/model.md gives it.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
         pub enum Param {
             $($variant),*

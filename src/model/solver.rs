@@ -1,4 +1,4 @@
-//! The discretised energy of MODEL.md, its closed-form gradient and Hessian,
+//! The discretised energy of docs/model.md, its closed-form gradient and Hessian,
 //! and a Newton descent that leaves saddles.
 
 use super::params::ModelParams;
@@ -245,7 +245,7 @@ impl<'a> System<'a> {
         }
     }
 
-    /// The initial shape of MODEL.md for a plate angle theta0 (radians).
+    /// The initial shape of docs/model.md for a plate angle theta0 (radians).
     pub fn start_shape(&self, theta0: f64) -> DVector<f64> {
         let n = self.n();
         DVector::from_fn(n, |k, _| {

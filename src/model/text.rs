@@ -23,7 +23,7 @@ impl Prediction {
                 .join(", ")
         };
         let mut s = format!(
-            "{} ({} preset), angles in RIG.md's sign (alpha = -theta):\n",
+            "{} ({} preset), angles in the rig's sign (docs/rig.md; alpha = -theta):\n",
             self.params.name(),
             preset.as_str()
         );

@@ -77,7 +77,7 @@ impl Figure for GridFigure<'_> {
     ) -> Result<()> {
         let preds = self.0;
         let (cmin, cmax) = if preds.is_empty() {
-            // No design was solved: an empty chart over RIG.md's range.
+            // No design was solved: an empty chart over the rig's range.
             (18.0, 30.0)
         } else {
             preds.iter().fold((f64::MAX, f64::MIN), |(l, h), p| {

@@ -1,6 +1,6 @@
 //! `tracker synth`: a synthetic rig with exact ground truth.
 //!
-//! Renders RIG.md's rig (plates, markers, beam, rolls, cables, chessboard
+//! Renders the default rig (plates, markers, beam, rolls, cables, chessboard
 //! plates) through a camera with lens distortion, and writes a campaign
 //! folder: calibration stills, hand-held board frames, run videos, the truth
 //! of every frame, voltage logs and the rig file. Every later stage is
@@ -200,7 +200,7 @@ pub struct Options {
 }
 
 impl Default for Options {
-    /// RIG.md's protocol with the lead-in drawn
+    /// the default protocol with the lead-in drawn
     /// in 1 to 3 s and the first side drawn per run, 26 s runs at 30 fps,
     /// a lab camera's effects, H.264, no calibration frames.
     fn default() -> Self {

@@ -81,7 +81,7 @@ pub fn board_pose(board: &Board, centre: Vector3<f64>, deg_y: f64, deg_x: f64) -
 }
 
 impl Scene {
-    /// The default rig of RIG.md at 1280 x 720 (`hd = false`) or 1920 x 1080.
+    /// The default rig of docs/rig.md at 1280 x 720 (`hd = false`) or 1920 x 1080.
     pub fn default_rig(rig: &Rig, hd: bool) -> Scene {
         let scale = if hd { 1.5 } else { 1.0 };
         let camera = Intrinsics {

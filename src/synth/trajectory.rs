@@ -4,7 +4,7 @@
 use crate::protocol::{Schedule, Side, Stability};
 use serde::{Deserialize, Serialize};
 
-/// What one run does: its class and angles (degrees, RIG.md's sign).
+/// What one run does: its class and angles (degrees, the rig's sign).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Response {
     pub class: Stability,
@@ -34,7 +34,7 @@ pub struct Sample {
 /// reached so far (`side`: -1 after a left activation, +1 after a right one,
 /// 0 never actuated; `latched_side` once a latched design has snapped).
 fn target(r: &Response, v: (f64, f64), side: i8, latched_side: i8) -> f64 {
-    // Left RDEA on bends to negative alpha, right to positive (RIG.md).
+    // Left RDEA on bends to negative alpha, right to positive (docs/rig.md).
     let on = if v.0 > 0.0 {
         -1
     } else if v.1 > 0.0 {

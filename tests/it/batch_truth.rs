@@ -203,7 +203,7 @@ fn bad_campaigns_are_named() {
     assert!(out.contains("no calibration"), "{out}");
 }
 
-/// All 32 runs of RIG.md's campaign (short runs at 15 fps, default noise and
+/// All 32 runs of the default campaign (short runs at 15 fps, default noise and
 /// H.264), their class and angles from the model: every class right, every
 /// peak within 0.2 degrees of the truth.
 #[test]

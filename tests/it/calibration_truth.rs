@@ -407,7 +407,7 @@ fn bad_input_is_named() {
     assert!(e.contains("square grid"), "{e}");
 }
 
-/// A hand-held session filmed rather than photographed: every 2nd frame of
+/// A hand-held set filmed rather than photographed: every 2nd frame of
 /// a video (near-lossless H.264) gives the same camera as the stills.
 #[test]
 fn every_nth_frame_of_a_video() {

@@ -1,4 +1,4 @@
-//! MODEL.md's checkpoints.
+//! docs/model.md's checkpoints.
 
 use nalgebra::DVector;
 use tracker::model::{predict, ModelParams, Preset, System};

@@ -1,4 +1,4 @@
-//! What a live session saw: every frame's pose, the latency from each
+//! What a live capture saw: every frame's pose, the latency from each
 //! frame's arrival to its line, the frames dropped; at its end the cycles
 //! and class of the angle series, and the series saved as a table.
 
@@ -8,17 +8,17 @@ use crate::tracking::LivePose;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-/// The frames of a live session.
+/// The frames of a live capture.
 #[derive(Debug, Default)]
-pub struct Session {
+pub struct Capture {
     rows: Vec<(usize, f64, LivePose)>,
     /// Milliseconds from each frame's arrival to its line written, sorted
-    /// once the session has ended.
+    /// once the capture has ended.
     latency_ms: Vec<f64>,
     dropped: usize,
 }
 
-/// The end of a session: its cycles and class, and the table written.
+/// The end of a capture: its cycles and class, and the table written.
 pub struct Ending {
     pub cycles: Cycles,
     pub written: Option<PathBuf>,
@@ -31,7 +31,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((p * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1)]
 }
 
-impl Session {
+impl Capture {
     pub(super) fn push(&mut self, frame: usize, t_s: f64, pose: LivePose, latency: Duration) {
         self.rows.push((frame, t_s, pose));
         self.latency_ms.push(latency.as_secs_f64() * 1e3);
