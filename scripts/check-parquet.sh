@@ -28,5 +28,8 @@ for f in files:
     # Every column carries its description from docs/outputs.md.
     bare = [fl.name for fl in t.schema if b"description" not in (fl.metadata or {})]
     assert not bare, f"{f}: columns without a description: {bare}"
-print(f"pyarrow {pyarrow.__version__} read {len(files)} Parquet tables, every column described")
+    # Counts and indices are signed: a difference never wraps.
+    unsigned = [fl.name for fl in t.schema if pyarrow.types.is_unsigned_integer(fl.type)]
+    assert not unsigned, f"{f}: unsigned columns: {unsigned}"
+print(f"pyarrow {pyarrow.__version__} read {len(files)} Parquet tables, every column described, no unsigned one")
 PY

@@ -10,6 +10,7 @@ use std::path::Path;
 /// uncertainty. Every summary, track and campaign file carries one.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Provenance {
+    /// `tracker`, its version and the commit it was built from.
     pub tool: String,
     pub command: Vec<String>,
     /// UTC, ISO 8601.
@@ -53,7 +54,7 @@ impl Provenance {
     /// This process's provenance for outputs made from `inputs`.
     pub fn new(inputs: &[&Path], calibration: Option<CalibrationRef>) -> Provenance {
         Provenance {
-            tool: format!("tracker {}", env!("CARGO_PKG_VERSION")),
+            tool: crate::VERSION.to_string(),
             command: std::env::args().collect(),
             created: utc_now(),
             inputs: inputs.iter().map(|p| Input::of(p)).collect(),

@@ -21,6 +21,11 @@ fn nan_to_null(df: &DataFrame) -> DataFrame {
                 let out: Float64Chunked = ca.iter().map(|v| v.filter(|x| !x.is_nan())).collect();
                 out.with_name(c.name().clone()).into_column()
             }
+            // Counts and indices as signed 64-bit integers, as a CSV reader
+            // infers them: `frames_flagged - 1` never wraps in pandas.
+            Err(_) if c.dtype().is_unsigned_integer() => {
+                c.cast(&DataType::Int64).unwrap_or_else(|_| c.clone())
+            }
             Err(_) => c.clone(),
         })
         .collect();
@@ -110,7 +115,7 @@ fn documented_schema(df: &DataFrame, stem: &str) -> ArrowSchema {
 }
 
 /// Writes `df` as `<stem>.parquet` and `<stem>.csv` in `dir`, each
-/// atomically, missing values (NaN) as nulls, each Parquet column
+/// atomically, missing values (NaN) as nulls, counts as signed 64-bit, each Parquet column
 /// described (`documented_schema`).
 pub fn write_table(df: &mut DataFrame, dir: &Path, stem: &str) -> Result<()> {
     write_table_as(df, dir, stem, stem)

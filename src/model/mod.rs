@@ -345,17 +345,24 @@ pub fn predictions_table(
             "error".into(),
             preds
                 .iter()
-                .map(|r| r.as_ref().err().map(|e| e.to_string()).unwrap_or_default())
-                .collect::<Vec<_>>(),
+                .map(|r| r.as_ref().err().map(|e| e.to_string()))
+                .collect::<Vec<Option<String>>>(),
         ),
         Column::new("preset".into(), vec![preset.as_str(); designs.len()]),
     ];
     let values = serde_json::to_value(p).expect("serialises");
     for (k, v) in values.as_object().expect("a struct") {
-        cols.push(Column::new(
-            k.as_str().into(),
-            vec![v.as_f64().unwrap_or(f64::NAN); designs.len()],
-        ));
+        // The whole-number parameters as integers.
+        cols.push(match k.as_str() {
+            "segments" | "n" => Column::new(
+                k.as_str().into(),
+                vec![v.as_f64().map(|x| x.round() as i64); designs.len()],
+            ),
+            _ => Column::new(
+                k.as_str().into(),
+                vec![v.as_f64().unwrap_or(f64::NAN); designs.len()],
+            ),
+        });
     }
     DataFrame::new(designs.len(), cols).expect("columns of equal length")
 }
