@@ -64,13 +64,3 @@ pub mod synth;
 pub mod bench;
 
 pub use error::{Error, Result};
-
-/// The tool, its version and the commit it was built from, as every
-/// output's provenance records it (`tracker 0.2.0 (1c95792a0b3d)`).
-pub const VERSION: &str = concat!(
-    "tracker ",
-    env!("CARGO_PKG_VERSION"),
-    " (",
-    env!("TRACKER_COMMIT"),
-    ")"
-);

@@ -18,7 +18,7 @@ use tracker::report::boards::Paper;
 #[derive(Parser)]
 #[command(
     name = "tracker",
-    version = tracker::VERSION.trim_start_matches("tracker "),
+    version = tracker::io::VERSION.trim_start_matches("tracker "),
     about = "Calibrated bending angles of soft-robot T-platforms from video"
 )]
 pub(super) struct Cli {

@@ -289,13 +289,17 @@ pub struct Region {
     pub from_deg: f64,
     pub to_deg: f64,
     /// Slope of the moment against the angle (N m per degree).
+    #[serde(rename = "stiffness_Nm_per_deg")]
     pub stiffness_nm_per_deg: f64,
     /// Its standard error from the fit's residuals.
+    #[serde(rename = "stiffness_se_Nm_per_deg")]
     pub stiffness_se_nm_per_deg: f64,
     /// The fitted line's moment at 0 degrees (N m).
+    #[serde(rename = "intercept_Nm")]
     pub intercept_nm: f64,
     pub samples: usize,
     /// The model's slope over the same range, if the model was given.
+    #[serde(rename = "predicted_Nm_per_deg")]
     pub predicted_nm_per_deg: Option<f64>,
 }
 

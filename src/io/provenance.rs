@@ -5,6 +5,16 @@ use super::hash::hash_file;
 use super::numbers::{nan, nan_if_null};
 use std::path::Path;
 
+/// The tool, its version and the commit it was built from, as every
+/// output's provenance records it (`tracker 0.2.0 (1c95792a0b3d)`).
+pub const VERSION: &str = concat!(
+    "tracker ",
+    env!("CARGO_PKG_VERSION"),
+    " (",
+    env!("TRACKER_COMMIT"),
+    ")"
+);
+
 /// Where an output came from: the tool, the command line, when, the input
 /// files (with content hashes) and the calibration with its stated
 /// uncertainty. Every summary, track and campaign file carries one.
@@ -54,7 +64,7 @@ impl Provenance {
     /// This process's provenance for outputs made from `inputs`.
     pub fn new(inputs: &[&Path], calibration: Option<CalibrationRef>) -> Provenance {
         Provenance {
-            tool: crate::VERSION.to_string(),
+            tool: VERSION.to_string(),
             command: std::env::args().collect(),
             created: utc_now(),
             inputs: inputs.iter().map(|p| Input::of(p)).collect(),

@@ -16,7 +16,7 @@ impl LineFormat {
     /// The header line, for CSV.
     pub fn header(self) -> Option<&'static str> {
         match self {
-            LineFormat::Csv => Some("t_s,frame,alpha_deg,x_mm,y_mm,ok,latency_ms"),
+            LineFormat::Csv => Some("frame,t_s,alpha_deg,x_mm,y_mm,ok,latency_ms"),
             LineFormat::Json => None,
         }
     }
@@ -26,8 +26,8 @@ impl LineFormat {
 /// millidegree, a microsecond); a pose not measured is `None`.
 #[derive(Debug, Clone, Serialize)]
 pub struct LiveLine {
-    pub t_s: f64,
     pub frame: usize,
+    pub t_s: f64,
     pub alpha_deg: Option<f64>,
     pub x_mm: Option<f64>,
     pub y_mm: Option<f64>,
@@ -44,8 +44,8 @@ impl LiveLine {
     pub fn new(frame: usize, t_s: f64, pose: &LivePose, latency: Duration) -> LiveLine {
         let num = |x: f64| x.is_finite().then(|| round(x, 4));
         LiveLine {
-            t_s: round(t_s, 4),
             frame,
+            t_s: round(t_s, 4),
             alpha_deg: num(pose.alpha_deg),
             x_mm: num(pose.x_mm),
             y_mm: num(pose.y_mm),
@@ -61,9 +61,9 @@ impl LiveLine {
             LineFormat::Csv => {
                 let num = |x: Option<f64>| x.map(|v| format!("{v:.4}")).unwrap_or_default();
                 format!(
-                    "{:.4},{},{},{},{},{},{:.3}",
-                    self.t_s,
+                    "{},{:.4},{},{},{},{},{:.3}",
                     self.frame,
+                    self.t_s,
                     num(self.alpha_deg),
                     num(self.x_mm),
                     num(self.y_mm),
@@ -90,7 +90,7 @@ mod tests {
         let l = LiveLine::new(7, 0.233_333, &pose, Duration::from_micros(1500));
         assert_eq!(
             l.format(LineFormat::Csv),
-            "0.2333,7,12.3457,,-0.5000,false,1.500"
+            "7,0.2333,12.3457,,-0.5000,false,1.500"
         );
         let j: serde_json::Value = serde_json::from_str(&l.format(LineFormat::Json)).unwrap();
         assert_eq!(j["alpha_deg"], 12.3457);

@@ -56,8 +56,8 @@ fn compliance_stiffness_per_region_matches_the_truth() {
                 g.iter().filter(|r| r["branch"] == branch).collect();
             assert_eq!(mine.len(), regions, "{run} {branch}: {g:?}");
             for (m, t) in mine.iter().zip(t) {
-                let k = m["stiffness_nm_per_deg"].as_f64().unwrap();
-                let kt = t["stiffness_nm_per_deg"].as_f64().unwrap();
+                let k = m["stiffness_Nm_per_deg"].as_f64().unwrap();
+                let kt = t["stiffness_Nm_per_deg"].as_f64().unwrap();
                 let rel = (k - kt) / kt;
                 let f = |v: &serde_json::Value, key: &str| v[key].as_f64().unwrap();
                 println!(
@@ -69,7 +69,7 @@ fn compliance_stiffness_per_region_matches_the_truth() {
                     assert!((f(m, key) - f(t, key)).abs() < 0.5, "{run} {branch}: {key}");
                 }
                 assert!(
-                    m["predicted_nm_per_deg"].as_f64().is_some(),
+                    m["predicted_Nm_per_deg"].as_f64().is_some(),
                     "the model joined"
                 );
             }

@@ -75,7 +75,7 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
     assert_eq!(code, Some(3), "{err}");
     assert!(err.contains("unclear"), "{err}");
     assert!(err.contains(" 0 dropped"), "{err}");
-    let (worst, n) = worst_diff(&truth, &angles(&stdout, 1, 2));
+    let (worst, n) = worst_diff(&truth, &angles(&stdout, 0, 2));
     eprintln!(
         "file: {n} frames, worst {worst:.6} deg from analyse; {}",
         err.lines().next().unwrap()
