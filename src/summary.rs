@@ -172,12 +172,18 @@ impl RunSummary {
     }
 
     /// The short table printed on the terminal.
+    /// No NaN is printed: a missing value is "-" (with the reason beside
+    /// it where there is one).
     pub fn text(&self) -> String {
+        let margin = if self.margin.is_finite() {
+            format!("margin {:.2}; ", self.margin)
+        } else {
+            String::new()
+        };
         let mut s = format!(
-            "{}: {} (margin {:.2}; {}), {} cycles, {} of {} frames flagged\n",
+            "{}: {} ({margin}{}), {} cycles, {} of {} frames flagged\n",
             self.run,
             self.class.as_str(),
-            self.margin,
             self.reason,
             self.cycles,
             self.frames_flagged,
@@ -204,17 +210,42 @@ impl RunSummary {
             ),
         ] {
             let sd = if sd.is_finite() {
-                format!("{sd:<4.2}")
+                format!("+- {sd:<4.2}")
             } else {
-                "-   ".to_string()
+                "       ".to_string()
             };
-            s += &format!("  {side:<6} {p:>9.2} {m:>10.2} +- {sd} {h:>9.2}   (degrees)\n");
+            let (p, m, h) = (dash(p, 9), dash(m, 10), dash(h, 9));
+            s += &format!("  {side:<6} {p} {m} {sd} {h}   (degrees)\n");
         }
-        if let Some(m) = &self.model {
-            s += &format!(
-                "  model ({}, quasi-static): plateau {:.2}, held {:.2}, {}; measured - predicted: plateau {:+.2}, held {:+.2}\n",
-                m.preset.as_str(), m.predicted_plateau_deg, m.predicted_held_deg, m.class_name(), m.plateau_diff_deg, m.held_diff_deg
-            );
+        if [self.plateau_left_sd_deg, self.plateau_right_sd_deg]
+            .iter()
+            .any(|v| !v.is_finite())
+        {
+            s += "  (a plateau's +- sd needs two activations on its side)\n";
+        }
+        match &self.model {
+            Some(m) if m.error.is_some() => {
+                s += &format!(
+                    "  model ({}): no prediction: {}\n",
+                    m.preset.as_str(),
+                    m.error.as_deref().unwrap_or_default()
+                );
+            }
+            Some(m) => {
+                let signed = |v: f64| {
+                    if v.is_finite() {
+                        format!("{v:+.2}")
+                    } else {
+                        "-".into()
+                    }
+                };
+                s += &format!(
+                    "  model ({}, quasi-static): plateau {:.2}, held {:.2}, {}; measured - predicted: plateau {}, held {}\n",
+                    m.preset.as_str(), m.predicted_plateau_deg, m.predicted_held_deg, m.class_name(),
+                    signed(m.plateau_diff_deg), signed(m.held_diff_deg)
+                );
+            }
+            None => {}
         }
         for n in &self.segmentation.notes {
             s += &format!("  note: {n}\n");
@@ -545,4 +576,14 @@ pub fn designs_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
         stat(|r| r.model_plateau(), false),
     ));
     DataFrame::new(designs.len(), cols).expect("columns of equal length")
+}
+
+/// A number right-aligned in `width` with two decimals, or "-" when it
+/// is missing.
+fn dash(v: f64, width: usize) -> String {
+    if v.is_finite() {
+        format!("{v:>width$.2}")
+    } else {
+        format!("{:>width$}", "-")
+    }
 }

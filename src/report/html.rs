@@ -151,8 +151,13 @@ fn figures(out: &Path, dir: &Path, rows: &[RunSummary]) -> String {
     }
     h += "<h2>Each run</h2>";
     for r in rows {
+        let margin = if r.margin.is_finite() {
+            format!("margin {:.2}; ", r.margin)
+        } else {
+            String::new()
+        };
         h += &format!(
-            "<h3>{}</h3><figure>{}<figcaption>{}: {} (margin {:.2}; {}); {} of {} frames flagged. \
+            "<h3>{}</h3><figure>{}<figcaption>{}: {} ({margin}{}); {} of {} frames flagged. \
              On-phases shaded by side; peaks as triangles; plateaus and held levels as bars over \
              the windows they are measured in; flagged frames as red crosses along the bottom; \
              the model's plateau and held angle dashed.</figcaption></figure>",
@@ -160,7 +165,6 @@ fn figures(out: &Path, dir: &Path, rows: &[RunSummary]) -> String {
             img(&out.join(&r.run).join("angle.png")),
             esc(&r.run),
             esc(r.class.as_str()),
-            r.margin,
             esc(&r.reason),
             r.frames_flagged,
             r.frames
