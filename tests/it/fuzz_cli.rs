@@ -334,7 +334,9 @@ fn run_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> {
     let o = out.to_string_lossy().into_owned();
     let args: Vec<String> = case.args.iter().map(|a| a.replace("OUT", &o)).collect();
     let before = snapshot(&out);
-    let (code, text, secs) = bounded(&args, 90);
+    // In the case's own folder: an output named by a relative odd value
+    // (`--out=-1`) lands there, not in the repository.
+    let (code, text, secs) = bounded(&args, &out, 90);
     let shown = format!("case {k} `tracker {}` ({secs:.1} s)", args.join(" "));
     let why = match code {
         None => Some("did not end in time, or ended by a signal".to_string()),
@@ -390,12 +392,13 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
-/// Runs the tracker with at most 4 GiB of address space and `limit_s`
-/// seconds: exit code (None if killed), stdout and stderr, seconds taken.
-fn bounded(args: &[String], limit_s: u64) -> (Option<i32>, String, f64) {
+/// Runs the tracker in `cwd` with at most 4 GiB of address space and
+/// `limit_s` seconds: exit code (None if killed), stdout and stderr, seconds taken.
+fn bounded(args: &[String], cwd: &Path, limit_s: u64) -> (Option<i32>, String, f64) {
     use std::os::unix::process::CommandExt;
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"));
     cmd.args(args)
+        .current_dir(cwd)
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped());
@@ -441,6 +444,17 @@ fn bounded(args: &[String], limit_s: u64) -> (Option<i32>, String, f64) {
 
 #[test]
 fn every_command_and_flag_survives_odd_values_and_odd_files() {
+    // Nothing a case writes may land in the repository.
+    let repo = || -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(env!("CARGO_MANIFEST_DIR"))
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let repo_before = repo();
     let inp = Inputs::make();
     let all = cases(&inp);
     // Each command's base runs (else its cases would all be refused for
@@ -455,7 +469,7 @@ fn every_command_and_flag_survives_odd_values_and_odd_files() {
         }
         let o = out.to_string_lossy().into_owned();
         let args: Vec<String> = inp.base(cmd).iter().map(|a| a.replace("OUT", &o)).collect();
-        let (code, text, _) = bounded(&args, 120);
+        let (code, text, _) = bounded(&args, &out, 120);
         assert!(
             matches!(code, Some(0) | Some(3)),
             "the base {args:?}: {text}"
@@ -490,4 +504,5 @@ fn every_command_and_flag_survives_odd_values_and_odd_files() {
         failures.join("\n")
     );
     assert!(all.len() >= 1000, "only {} cases", all.len());
+    assert_eq!(repo(), repo_before, "a case wrote into the repository");
 }
