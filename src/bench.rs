@@ -106,16 +106,18 @@ fn ffmpeg_null(video: &Path) -> Option<f64> {
 /// folder beside the video's; its seconds.
 fn analyse_command(exe: &Path, video: &Path, calib: &Path, rig: &Path) -> Result<f64> {
     let out = video.with_file_name("bench-analyse");
+    // Absolute paths: one that starts with '-' is never read as a flag.
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     let start = std::time::Instant::now();
     let status = std::process::Command::new(exe)
         .arg("analyse")
-        .arg(video)
+        .arg(abs(video))
         .arg("--calib")
-        .arg(calib)
+        .arg(abs(calib))
         .arg("--rig")
-        .arg(rig)
+        .arg(abs(rig))
         .arg("--out")
-        .arg(&out)
+        .arg(abs(&out))
         .arg("-q")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())

@@ -107,7 +107,9 @@ impl VideoSink {
                 .args(["-c:v", "mjpeg", "-q:v", &(crf / 8).max(1).to_string()])
                 .args(["-pix_fmt", "yuvj420p", "-f", "avi"]),
         };
-        cmd.arg(&tmp)
+        // Absolute, so that a path starting with '-' is never read as an
+        // option.
+        cmd.arg(std::path::absolute(&tmp).unwrap_or_else(|_| tmp.clone()))
             .stdin(Stdio::piped())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
