@@ -3,7 +3,7 @@
 //! them.
 //!
 //! The modules by layer, lowest first: each uses only the layers above it
-//! in this list (`tests/it/layers.rs` checks it; README, "Development",
+//! in this list (`tests/it/layers.rs` checks it; docs/development.md,
 //! draws them). A blank line ends a layer.
 
 /// The library's error type.

@@ -78,6 +78,34 @@ impl RunParams {
     }
 }
 
+/// The designs the model's calibrated preset was fitted over, a little
+/// widened (docs/model.md): a from 12 to 20 mm, c from 15 to 32 mm, t_B
+/// from 1.25 to 1.60 mm. Outside it the model extrapolates.
+pub const MODEL_RANGE: [(&str, f64, f64); 3] =
+    [("a", 12.0, 20.0), ("c", 15.0, 32.0), ("t_B", 1.25, 1.60)];
+
+impl RunParams {
+    /// A warning when the design lies outside `MODEL_RANGE`, naming the
+    /// value and the range (a name such as `a15c18t1375` reads t_B as
+    /// 13.75 mm).
+    pub fn range_warning(&self) -> Option<String> {
+        let values = [self.a_mm, self.c_mm, self.t_mm];
+        let out: Vec<String> = MODEL_RANGE
+            .iter()
+            .zip(values)
+            .filter(|((_, lo, hi), v)| !(*lo..=*hi).contains(v))
+            .map(|((name, lo, hi), v)| format!("{name} = {v} mm is outside {lo} to {hi} mm"))
+            .collect();
+        (!out.is_empty()).then(|| {
+            format!(
+                "design {}: {}, the range the model was calibrated over; its prediction is an extrapolation (the name gives t_B in hundredths of a millimetre: t135 is 1.35 mm)",
+                self.name(),
+                out.join(", ")
+            )
+        })
+    }
+}
+
 /// One run of a campaign: its design and which trial of it (1 for the
 /// first). Files name repeated trials `a15c18t135_2` or `a15c18t135-r2`;
 /// the run's name is `a15c18t135` for the first trial and `a15c18t135-r2`
@@ -194,6 +222,22 @@ mod tests {
         }
         assert!(RunId::parse("a15c18t135_0").is_err());
         assert!(RunId::parse("a15c18t135_x").is_err());
+    }
+
+    #[test]
+    fn a_design_outside_the_model_range_is_named() {
+        assert!(RunParams::parse("a15c18t135")
+            .unwrap()
+            .range_warning()
+            .is_none());
+        let w = RunParams::parse("a15c18t1375")
+            .unwrap()
+            .range_warning()
+            .unwrap();
+        assert!(
+            w.contains("t_B = 13.75 mm") && w.contains("1.25 to 1.6"),
+            "{w}"
+        );
     }
 
     #[test]

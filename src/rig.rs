@@ -55,7 +55,7 @@ fn default_beam() -> f64 {
     110.0
 }
 
-/// The compliance experiment's rope (README, "Compliance"): it pulls
+/// The compliance experiment's rope (docs/guide/compliance.md): it pulls
 /// the top plate from a point on it towards a fixed pulley, and a load
 /// cell measures its force.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -177,7 +177,7 @@ impl Rig {
         if !path.is_file() {
             return Err(Error::bad_file(
                 path,
-                "no such rig file (README, \"The rig file\", says what it holds; `tracker synth` writes the synthetic rig's)",
+                "no such rig file (docs/rig-file.md says what it holds; `tracker synth` writes the synthetic rig's)",
             ));
         }
         let text = crate::io::read_input_text(path)?;
@@ -199,7 +199,7 @@ impl Rig {
     /// The rig file's text.
     pub fn to_toml(&self) -> String {
         let mut s = String::from(
-            "# tracker rig file: chessboard plates and plate markers (see README, \"The rig file\").\n\
+            "# tracker rig file: chessboard plates and plate markers (docs/rig-file.md says what it holds).\n\
              # Lengths in mm. Base markers in the motion-plane frame P, top markers in the\n\
              # top plate's frame T.\n\n",
         );

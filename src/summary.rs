@@ -21,9 +21,16 @@ pub struct RunSummary {
     /// Which trial of the design (1 for the first).
     #[serde(default = "first_trial")]
     pub trial: u32,
+    /// The design; null (NaN) when it is not known.
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub a_mm: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub c_mm: f64,
+    #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub t_mm: f64,
+    /// Free metadata from the campaign file (date, operator, ...).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub meta: std::collections::BTreeMap<String, String>,
     pub class: Stability,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub margin: f64,
@@ -114,13 +121,13 @@ mod class_or_none {
 }
 
 impl RunSummary {
-    /// The run's design.
-    pub fn params(&self) -> crate::params::RunParams {
-        crate::params::RunParams {
+    /// The run's design, when it is known.
+    pub fn params(&self) -> Option<crate::params::RunParams> {
+        self.a_mm.is_finite().then_some(crate::params::RunParams {
             a_mm: self.a_mm,
             c_mm: self.c_mm,
             t_mm: self.t_mm,
-        }
+        })
     }
 
     /// A run's summary, read back from its `summary.json`.
@@ -455,8 +462,20 @@ pub fn campaign_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
             };
             series.into()
         })
+        .chain(meta_keys(rows).into_iter().map(|k| {
+            let cells: Vec<Option<String>> = rows.iter().map(|r| r.meta.get(&k).cloned()).collect();
+            Series::new(k.into(), cells).into()
+        }))
         .collect();
     DataFrame::new(rows.len(), columns).expect("columns of equal length")
+}
+
+/// The metadata keys of the runs (the campaign file's), sorted: each a
+/// text column after `COLUMNS` in the campaign table and the report.
+pub fn meta_keys(rows: &[RunSummary]) -> Vec<String> {
+    let keys: std::collections::BTreeSet<&String> =
+        rows.iter().flat_map(|r| r.meta.keys()).collect();
+    keys.into_iter().cloned().collect()
 }
 
 /// The campaign as the terminal shows it: the columns with a short name.
@@ -484,11 +503,13 @@ pub fn campaign_text(rows: &[RunSummary]) -> String {
     s
 }
 
-/// The runs grouped by design (their trials), in the order first seen.
+/// The runs grouped by design (their trials), in the order first seen;
+/// runs of unknown design are in no group.
 fn by_design(rows: &[RunSummary]) -> Vec<(String, Vec<&RunSummary>)> {
     let mut designs: Vec<(String, Vec<&RunSummary>)> = Vec::new();
     for r in rows {
-        let name = r.params().name();
+        let Some(design) = r.params() else { continue };
+        let name = design.name();
         match designs.iter_mut().find(|d| d.0 == name) {
             Some(d) => d.1.push(r),
             None => designs.push((name, vec![r])),

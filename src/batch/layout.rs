@@ -1,15 +1,27 @@
-//! Where a campaign's files are: the default folder layout (what `tracker
-//! synth` writes) or a campaign file (TOML) for any other, its runs, their
-//! voltage logs and its compliance runs.
+//! Where a campaign's files are: a folder in the default layout (what
+//! `tracker synth` writes: `calibration/`, `runs/`, `voltage/`), a plain
+//! folder of videos with its rig file and stills, or a campaign file
+//! (TOML) for any other, with each run's design, trial and free metadata
+//! (docs/guide/batch.md).
 
 use crate::error::{Error, Result};
-use crate::params::RunId;
+use crate::params::{RunId, RunParams};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// One run of a campaign.
 #[derive(Debug, Clone)]
 pub struct Job {
-    pub run: RunId,
+    /// The run's name: its results folder and its row of the campaign
+    /// table (a design's name with `-r<trial>`, else the video's stem, or
+    /// the campaign file's `name`).
+    pub name: String,
+    /// The design, when the name or the campaign file says it.
+    pub design: Option<RunParams>,
+    /// Which trial of its design (1 for the first).
+    pub trial: u32,
+    /// Free metadata from the campaign file.
+    pub meta: BTreeMap<String, String>,
     pub video: PathBuf,
     pub voltage: Option<PathBuf>,
 }
@@ -17,7 +29,7 @@ pub struct Job {
 /// The voltage log of a run video in the campaign layout:
 /// `<video's folder>/../voltage/<stem>.csv` (else `<run>.csv`, the run's
 /// name), when it is there.
-pub fn voltage_log_beside(video: &Path, run: &RunId) -> Option<PathBuf> {
+pub fn voltage_log_beside(video: &Path, run: Option<&RunId>) -> Option<PathBuf> {
     let runs = video.parent().unwrap_or(Path::new("."));
     let campaign = match runs.parent() {
         Some(c) if !runs.as_os_str().is_empty() => c.to_path_buf(),
@@ -25,68 +37,102 @@ pub fn voltage_log_beside(video: &Path, run: &RunId) -> Option<PathBuf> {
     };
     let stem = video.file_stem().map(|s| s.to_string_lossy().into_owned());
     stem.into_iter()
-        .chain([run.name()])
+        .chain(run.map(|r| r.name()))
         .map(|n| campaign.join("voltage").join(format!("{n}.csv")))
         .find(|p| p.is_file())
 }
 
-/// The runs of a campaign folder (`runs/<name>.mp4|avi`, optional
-/// `voltage/<name>.csv`), and the problems that keep files out: names that
-/// do not parse, and duplicates.
-pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
-    let runs = dir.join("runs");
-    let entries = std::fs::read_dir(&runs).map_err(|e| Error::io(&runs, e))?;
+/// The video files a folder holds, sorted.
+fn videos_in(dir: &Path) -> Result<Vec<PathBuf>> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .map(|e| matches!(e.to_ascii_lowercase().as_str(), "mp4" | "avi"))
-                .unwrap_or(false)
-        })
+        .filter(|p| p.is_file() && is_video(p))
         .collect();
     files.sort();
+    Ok(files)
+}
+
+fn is_video(p: &Path) -> bool {
+    p.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| VIDEO_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
+}
+
+const VIDEO_EXTENSIONS: [&str; 4] = ["mp4", "avi", "mov", "mkv"];
+
+/// What a campaign may look like, for an error that finds none.
+const EXPECTED: &str = "expected one of:\n  \
+    a folder of videos with its rig file and stills: trial3.mp4, trial4.mp4, rig.toml, stills/*.png (voltage/<video's stem>.csv optional);\n  \
+    the default layout: calibration/rig.toml, calibration/frames/, runs/<run>.mp4, voltage/<run>.csv;\n  \
+    a campaign file (campaign.toml in the folder, or its path) listing [[run]] video = \"...\" params = \"a15c18t135\".\n\
+    `tracker init DIR` writes the rig file and a campaign.toml of the videos found (docs/guide/batch.md)";
+
+/// The runs of a folder of videos (`runs/` in the default layout, else the
+/// folder itself), their voltage logs, and the problems that keep files
+/// out (two files of one run). A video whose name names a design
+/// (`a15c18t135.mp4`, `a15c18t135_2.mp4`) is that design's trial; any
+/// other is a run of unknown design, named by its stem.
+pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
+    let runs = dir.join("runs");
+    let folder = if runs.is_dir() {
+        runs
+    } else {
+        dir.to_path_buf()
+    };
+    let mut jobs = Vec::new();
     let mut problems = Vec::new();
-    let mut jobs: Vec<Job> = Vec::new();
-    for f in files {
-        let Some(run) = RunId::from_file_name(&f) else {
-            problems.push(format!(
-                "{}: the name does not parse as a run (e.g. a15c18t135.mp4); skipped",
-                f.display()
-            ));
-            continue;
+    for f in videos_in(&folder)? {
+        let id = RunId::from_file_name(&f);
+        let name = match id {
+            Some(id) => id.name(),
+            None => match crate::params::run_name(&f) {
+                Ok(n) => n,
+                Err(e) => {
+                    problems.push(format!("{e}; skipped"));
+                    continue;
+                }
+            },
         };
         jobs.push(Job {
-            run,
-            voltage: voltage_log_beside(&f, &run),
+            name,
+            design: id.map(|i| i.params),
+            trial: id.map_or(1, |i| i.trial),
+            meta: BTreeMap::new(),
+            voltage: voltage_log_beside(&f, id.as_ref()),
             video: f,
         });
     }
-    let mut names: Vec<String> = jobs.iter().map(|j| j.run.name()).collect();
-    names.sort();
-    let dups: Vec<String> = names
-        .windows(2)
-        .filter(|w| w[0] == w[1])
-        .map(|w| w[0].clone())
-        .collect();
-    for d in &dups {
-        problems.push(format!(
-            "run {d} appears more than once in {}; none of its files is used",
-            runs.display()
-        ));
-    }
-    jobs.retain(|j| !dups.contains(&j.run.name()));
+    drop_duplicates(&mut jobs, &mut problems, &folder.display().to_string());
     if jobs.is_empty() {
         return Err(Error::bad_file(
-            &runs,
-            "no run videos (runs/<name>.mp4 or .avi) to process",
+            &folder,
+            format!("no run videos (.mp4, .avi, .mov, .mkv); {EXPECTED}"),
         ));
     }
     Ok((jobs, problems))
 }
 
-/// Where a campaign's files are: the default layout of a folder (what
-/// `tracker synth` writes), or a campaign file (TOML) for any other.
+/// Two jobs of one name (or one design's trial twice) are reported and
+/// neither is used.
+pub(super) fn drop_duplicates(jobs: &mut Vec<Job>, problems: &mut Vec<String>, place: &str) {
+    let mut names: Vec<String> = jobs.iter().map(|j| j.name.clone()).collect();
+    names.sort();
+    let mut dups: Vec<String> = names
+        .windows(2)
+        .filter(|w| w[0] == w[1])
+        .map(|w| w[0].clone())
+        .collect();
+    dups.dedup();
+    for d in &dups {
+        problems.push(format!(
+            "run {d} appears more than once in {place}; none of its files is used"
+        ));
+    }
+    jobs.retain(|j| !dups.contains(&j.name));
+}
+
+/// Where a campaign's files are.
 #[derive(Debug, Clone)]
 pub struct Layout {
     pub jobs: Vec<Job>,
@@ -100,97 +146,42 @@ pub struct Layout {
     pub handheld: PathBuf,
 }
 
-#[derive(serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CampaignFile {
-    rig: Option<PathBuf>,
-    calibration: Option<PathBuf>,
-    frames: Option<PathBuf>,
-    handheld: Option<PathBuf>,
-    #[serde(rename = "run", default)]
-    runs: Vec<RunEntry>,
-}
-
-#[derive(serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RunEntry {
-    params: Option<String>,
-    video: PathBuf,
-    voltage: Option<PathBuf>,
-}
-
-/// The layout of a campaign folder, or of a campaign file (`*.toml`, paths
-/// relative to the file).
+/// The layout of a campaign folder (a `campaign.toml` in it is read as
+/// the campaign file), or of a campaign file (paths relative to the file).
 pub fn layout(path: &Path) -> Result<Layout> {
     if path.is_file() {
-        let text = crate::io::read_input_text(path)?;
-        let f: CampaignFile = toml::from_str(&text)
-            .map_err(|e| Error::bad_file(path, format!("not a campaign file: {e}")))?;
-        let base = path.parent().unwrap_or(Path::new("."));
-        let at = |p: &Path| base.join(p);
-        let mut jobs = Vec::new();
-        let mut problems = Vec::new();
-        for (i, r) in f.runs.iter().enumerate() {
-            let video = at(&r.video);
-            let run = match &r.params {
-                Some(p) => RunId::parse(p).map_err(|e| Error::bad_file(path, format!("run[{i}].params: {e}")))?,
-                None => RunId::from_file_name(&video).ok_or_else(|| {
-                    Error::bad_file(path, format!("run[{i}]: give params (e.g. params = \"a15c18t135\"); the video's name does not say them"))
-                })?,
-            };
-            if jobs.iter().any(|j: &Job| j.run == run) {
-                problems.push(format!(
-                    "{}: run {} is listed more than once; only the first is used",
-                    run.name(),
-                    path.display()
-                ));
-                continue;
-            }
-            jobs.push(Job {
-                run,
-                video,
-                voltage: r.voltage.as_ref().map(|v| at(v)),
-            });
-        }
-        if jobs.is_empty() {
-            return Err(Error::bad_file(
-                path,
-                "no [[run]] tables: nothing to process",
-            ));
-        }
-        return Ok(Layout {
-            jobs,
-            problems,
-            rig: at(f
-                .rig
-                .as_deref()
-                .unwrap_or(Path::new("calibration/rig.toml"))),
-            calibration: f.calibration.map(|c| at(&c)),
-            frames: at(f
-                .frames
-                .as_deref()
-                .unwrap_or(Path::new("calibration/frames"))),
-            handheld: at(f
-                .handheld
-                .as_deref()
-                .unwrap_or(Path::new("calibration/handheld"))),
-        });
+        return super::campaign_file::read(path);
     }
     if !path.is_dir() {
         return Err(Error::bad_file(
             path,
-            "no such campaign folder or campaign file",
+            format!("no such campaign folder or campaign file; {EXPECTED}"),
         ));
     }
+    let file = path.join("campaign.toml");
+    if file.is_file() {
+        return super::campaign_file::read(&file);
+    }
     let (jobs, problems) = discover(path)?;
-    let ready = path.join("calibration/camera.yml");
+    let default = path.join("runs").is_dir();
+    // The default layout keeps the rig's files in calibration/; a plain
+    // folder beside its videos (calibration/ is looked in too).
+    let first = |plain: &str, default_path: &str| {
+        let p = path.join(plain);
+        if !default && p.exists() {
+            p
+        } else {
+            path.join(default_path)
+        }
+    };
+    let ready = first("camera.yml", "calibration/camera.yml");
     Ok(Layout {
         jobs,
         problems,
-        rig: path.join("calibration/rig.toml"),
+        rig: first("rig.toml", "calibration/rig.toml"),
         calibration: ready.is_file().then_some(ready),
-        frames: path.join("calibration/frames"),
-        handheld: path.join("calibration/handheld"),
+        frames: first("stills", "calibration/frames"),
+        handheld: first("handheld", "calibration/handheld"),
     })
 }
 
@@ -198,12 +189,12 @@ pub fn layout(path: &Path) -> Result<Layout> {
 /// (or .avi) with its load-cell log `compliance/<run>_force.csv`.
 pub fn compliance_jobs(campaign: &Path) -> Vec<(PathBuf, PathBuf)> {
     let dir = campaign.join("compliance");
-    let Ok(entries) = std::fs::read_dir(&dir) else {
+    let Ok(mut videos) = videos_in(&dir) else {
         return Vec::new();
     };
-    let mut jobs: Vec<(PathBuf, PathBuf)> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "mp4" || e == "avi"))
+    videos.sort();
+    videos
+        .into_iter()
         .map(|v| {
             let stem = v
                 .file_stem()
@@ -212,7 +203,5 @@ pub fn compliance_jobs(campaign: &Path) -> Vec<(PathBuf, PathBuf)> {
             let log = dir.join(format!("{stem}_force.csv"));
             (v, log)
         })
-        .collect();
-    jobs.sort();
-    jobs
+        .collect()
 }

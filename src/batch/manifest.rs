@@ -37,6 +37,9 @@ pub struct RunManifest {
     pub calibration: String,
     pub options: String,
     pub rig: String,
+    /// The run's design, trial and metadata as the campaign gives them
+    /// (a change redoes the run: its summary carries them).
+    pub run: String,
     pub video: String,
     /// The video's path as the batch was given it.
     pub video_path: String,
@@ -54,6 +57,12 @@ impl RunManifest {
             calibration: hash_file(setup.cam_path)?,
             options: opts.fingerprint(),
             rig: hash_file(setup.rig_path)?,
+            run: format!(
+                "{}|{}|{:?}",
+                job.design.map(|d| d.name()).unwrap_or_default(),
+                job.trial,
+                job.meta
+            ),
             video: hash_file(&job.video)?,
             video_path: crate::io::stored_path(&job.video),
             voltage: job.voltage.as_ref().map(|v| hash_file(v)).transpose()?,

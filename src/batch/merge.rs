@@ -3,7 +3,6 @@
 
 use super::manifest::RunManifest;
 use crate::error::{Error, Result};
-use crate::params::RunId;
 use crate::summary::RunSummary;
 use std::path::{Path, PathBuf};
 
@@ -54,11 +53,11 @@ fn finished_runs(out: &Path, present: Option<&[String]>) -> Result<(Vec<PathBuf>
     let mut dirs: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
-            let named = p
+            let hidden = p
                 .file_name()
                 .and_then(|n| n.to_str())
-                .map(|n| RunId::parse(n).is_ok());
-            p.join("manifest.json").is_file() && named.unwrap_or(false)
+                .is_none_or(|n| n.starts_with('.'));
+            !hidden && p.join("manifest.json").is_file() && p.join("summary.json").is_file()
         })
         .collect();
     dirs.sort();
@@ -198,11 +197,19 @@ pub fn merge(
             "failed": failed,
         }),
     )?;
-    let designs: Vec<crate::params::RunParams> = rows.iter().map(RunSummary::params).collect();
+    // The figures plot against the design: a run of unknown design is in
+    // the tables and the report, not in them.
+    let known: Vec<RunSummary> = rows
+        .iter()
+        .filter(|r| r.params().is_some())
+        .cloned()
+        .collect();
+    let designs: Vec<crate::params::RunParams> =
+        known.iter().filter_map(RunSummary::params).collect();
     let curves = model
         .map(|m| crate::model::campaign_curves(m, &designs))
         .unwrap_or_default();
-    crate::report::campaign_figures(dir, &rows, &curves)?;
+    crate::report::campaign_figures(dir, &known, &curves)?;
     let compliance = compliance_results(out)?;
     crate::report::campaign_html(out, dir, &rows, failed, &stale, &compliance, &provenance)?;
     // The old manifest goes before the new outputs come in, the new one

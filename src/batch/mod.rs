@@ -4,12 +4,14 @@
 //! campaign's table, figures and report. Batch only schedules, resumes and
 //! merges; the work of a run is `pipeline::process_run`.
 //!
-//! `layout` finds a campaign's files, `calibration` its camera, `schedule`
+//! `layout` finds a campaign's files (`campaign_file` reads a campaign
+//! file), `calibration` its camera, `schedule`
 //! runs its runs (`manifest` says which are up to date), `compliance` its
 //! compliance runs, `merge` builds its table and report, `lock` keeps a
 //! results folder to one batch at a time; `run` here does it all in order.
 
 mod calibration;
+mod campaign_file;
 mod compliance;
 mod layout;
 mod lock;
@@ -134,6 +136,9 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
     let outcome = run_campaign(&lay.jobs, &setup, opts, &|run, frame, frames| {
         events(BatchEvent::Progress { run, frame, frames })
     });
+    for w in &outcome.warnings {
+        events(BatchEvent::Warning(w));
+    }
     events(BatchEvent::Analysed(&outcome));
     let compliance = compliance_jobs(&req.campaign);
     let setup = ComplianceSetup {
@@ -146,7 +151,7 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
         None => run_compliance(&compliance, &setup, &|r| events(BatchEvent::Compliance(r))),
         Some(_) => Vec::new(),
     };
-    let names: Vec<String> = lay.jobs.iter().map(|j| j.run.name()).collect();
+    let names: Vec<String> = lay.jobs.iter().map(|j| j.name.clone()).collect();
     // A merge whose manifest matches what it would be made from now is
     // kept; one cut short has none and is redone.
     let up_to_date = merged_up_to_date(&opts.out, &outcome.failed, Some(&req.model), Some(&names));

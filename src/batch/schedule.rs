@@ -62,6 +62,9 @@ pub struct CampaignOutcome {
     pub done: Vec<String>,
     pub skipped: Vec<String>,
     pub failed: Vec<(String, String)>,
+    /// What the runs analysed want said (an unknown design, one outside
+    /// the model's range).
+    pub warnings: Vec<String>,
     pub frames: usize,
 }
 
@@ -83,10 +86,10 @@ pub fn run_campaign(
             s.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(job) = mine.get(i) else { break };
-                let name = job.run.name();
+                let name = job.name.clone();
                 let dir = opts.out.join(&name);
                 let mpath = dir.join("manifest.json");
-                let result = (|| -> Result<Option<usize>> {
+                let result = (|| -> Result<Option<(usize, Vec<String>)>> {
                     let m = RunManifest::of(job, setup, &opts.run)?;
                     if !opts.force
                         && dir.join("summary.json").is_file()
@@ -99,7 +102,9 @@ pub fn run_campaign(
                     // one is whole.
                     let input = RunInput {
                         name: name.clone(),
-                        run: job.run,
+                        design: job.design,
+                        trial: job.trial,
+                        meta: job.meta.clone(),
                         video: job.video.clone(),
                         voltage: job.voltage.clone(),
                         setup: *setup,
@@ -114,14 +119,15 @@ pub fn run_campaign(
                         Some(("manifest.json", &manifest)),
                         &|f, n| progress(&name, f, n),
                     )?;
-                    Ok(Some(done.track.frames))
+                    Ok(Some((done.track.frames, done.warnings)))
                 })();
                 progress(&name, 1, 1);
                 let mut o = outcome.lock().expect("not poisoned");
                 match result {
                     Ok(None) => o.skipped.push(name),
-                    Ok(Some(frames)) => {
+                    Ok(Some((frames, mut warnings))) => {
                         o.frames += frames;
+                        o.warnings.append(&mut warnings);
                         o.done.push(name)
                     }
                     Err(e) => o.failed.push((name, e.to_string())),

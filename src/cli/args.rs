@@ -145,7 +145,9 @@ pub(super) struct BenchArgs {
 pub(super) struct AnalyseArgs {
     /// Run video (MP4/H.264, AVI/MJPEG) or folder of frames.
     pub(super) video: PathBuf,
-    /// Run parameters such as a15c18t135 (default: from the file name).
+    /// Run parameters such as a15c18t135 (default: from the file name;
+    /// without either, the run is measured and classified without the
+    /// model join).
     #[arg(long)]
     pub(super) params: Option<RunId>,
     #[command(flatten)]

@@ -93,22 +93,15 @@ impl RunArgs {
 }
 
 impl AnalyseArgs {
-    /// The run: `--params`, or the file name's.
-    pub(super) fn run_id(&self) -> Result<RunId> {
-        match self.params {
-            Some(id) => Ok(id),
-            None => RunId::from_file_name(&self.video).with_context(|| {
-                format!(
-                    "{}: the file name does not name the run's parameters; give --params (e.g. --params a15c18t135)",
-                    self.video.display()
-                )
-            }),
-        }
+    /// The run's design and trial: `--params`, or the file name's; none
+    /// when neither says (the run is analysed without the model join).
+    pub(super) fn run_id(&self) -> Option<RunId> {
+        self.params.or_else(|| RunId::from_file_name(&self.video))
     }
 
     /// The voltage log: `--voltage`, none with `--no-voltage`, else the
     /// campaign layout's (and whether it was found there).
-    pub(super) fn voltage_log(&self, run: &RunId) -> (Option<PathBuf>, bool) {
+    pub(super) fn voltage_log(&self, run: Option<&RunId>) -> (Option<PathBuf>, bool) {
         if self.no_voltage {
             (None, false)
         } else if let Some(v) = &self.voltage {

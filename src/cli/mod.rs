@@ -1,7 +1,7 @@
 //! Command-line interface: parses the arguments (`args`, validated in
 //! `hiargs`), runs the library's job for the command, shows progress and
 //! prints the results, and turns errors into messages and exit codes
-//! (README, "Exit codes"). No pipeline work happens here.
+//! (docs/cycles.md, "Exit codes"). No pipeline work happens here.
 
 /// `print!` to stdout; when its reader has gone (`tracker ... | head`),
 /// the command ends quietly (as ripgrep does), its outputs already written.
@@ -78,7 +78,7 @@ pub fn run() -> i32 {
 }
 
 /// How a command that ran to the end went: 0, or 3 when the outputs are
-/// written but a run's class is `unclear` (README, "Exit codes").
+/// written but a run's class is `unclear` (docs/cycles.md, "Exit codes").
 enum Exit {
     Done,
     Unclear,
@@ -145,7 +145,7 @@ fn load_camera(path: &Path) -> Result<tracker::calibration::CameraFile> {
 
 fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
     let name = tracker::params::run_name(&a.video)?;
-    let id = a.run_id()?;
+    let id = a.run_id();
     let cam = load_camera(&a.setup.calib)?;
     let rig = tracker::rig::Rig::load(&a.setup.rig)?;
     let protocol_file = a
@@ -153,7 +153,7 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         .clone()
         .or_else(|| tracker::protocol::Protocol::file_for_video(&a.video));
     let opts = a.run.options(protocol_file.as_deref())?;
-    let (voltage, beside) = a.voltage_log(&id);
+    let (voltage, beside) = a.voltage_log(id.as_ref());
     if let (Some(v), true) = (&voltage, beside) {
         log(
             quiet,
@@ -166,7 +166,9 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
     let bar = Bar::new(0, quiet, &name);
     let input = tracker::pipeline::RunInput {
         name: name.clone(),
-        run: id,
+        design: id.map(|i| i.params),
+        trial: id.map_or(1, |i| i.trial),
+        meta: Default::default(),
         video: a.video.clone(),
         voltage,
         setup: a.setup.of(&cam, &rig),
@@ -177,6 +179,9 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         bar.at(i as u64, n as u64)
     })?;
     bar.finish();
+    for w in &done.warnings {
+        eprintln!("warning: {w}");
+    }
     let track = &done.track;
     if a.overlay {
         let run = (track, &done.summary);

@@ -5,7 +5,7 @@
 use std::net::{SocketAddr, ToSocketAddrs};
 
 /// A number from `lo` to `hi` (`unit`): every number a flag takes has a
-/// finite range, checked here, where it is parsed (README, "Bad input").
+/// finite range, checked here, where it is parsed (docs/safety.md).
 pub(super) fn within(
     lo: f64,
     hi: f64,

@@ -137,14 +137,14 @@ pub struct Segmentation {
     pub noise_deg: f64,
     /// How much of the motion the phases explain the way they say, from -1
     /// to 1: (motion the right way - motion the wrong way or late) / all
-    /// motion, segment by segment (README, "Classification").
+    /// motion, segment by segment (docs/cycles.md, "Classification").
     #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub coherence: f64,
     /// How much better the phases explain the motion than the phases
     /// shifted onto the off-edges with the sides swapped, from -1 to 1: 1
     /// when every on- and off-phase moves the angle the way it should and
     /// the shifted phases explain none of it, 0 when no better than them
-    /// (README, "Classification").
+    /// (docs/cycles.md, "Classification").
     #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub contrast: f64,
     pub notes: Vec<String>,
@@ -157,7 +157,7 @@ pub struct Cycles {
     pub activations: Vec<Activation>,
     pub class: Stability,
     /// How far the deciding activation is from its threshold, as a
-    /// fraction of the way to the ideal case, 0 to 1 (README); NaN when
+    /// fraction of the way to the ideal case, 0 to 1 (docs/cycles.md); NaN when
     /// unclear.
     pub margin: f64,
     pub reason: String,
@@ -502,7 +502,7 @@ fn measure(s: &Series, phases: &[Phase], p: &Protocol) -> Vec<Activation> {
 /// vertex of the parabola through it and its two neighbours when that lies
 /// between them. Smoothing first keeps the noisiest sample from being
 /// picked as the peak; over 0.07 s a damped peak is a parabola closely
-/// enough that the smoothing does not flatten it (README, "Cycles").
+/// enough that the smoothing does not flatten it (docs/cycles.md).
 fn extreme(on: &[(f64, f64)], sign: f64, dt: f64) -> Option<(f64, f64)> {
     let n = ((0.07 / dt).round() as usize).max(1);
     let smooth: Vec<f64> = (0..on.len())
@@ -546,8 +546,8 @@ fn quadratic(pts: &[(f64, f64)], at: f64) -> Option<nalgebra::Vector3<f64>> {
     m.lu().solve(&v)
 }
 
-/// The checks a segmentation must pass before any class is given (README,
-/// "Classification"): no activation moves the angle away from its pushed
+/// The checks a segmentation must pass before any class is given (docs/cycles.md,
+/// "Consistency before any class"): no activation moves the angle away from its pushed
 /// side by more than `tol`, the angle follows the protocol at all, the
 /// phases explain most of the motion the way they say, and clearly better
 /// than their shifted twin.
@@ -619,7 +619,7 @@ fn backwards(acts: &[Activation]) -> Option<String> {
     })
 }
 
-/// The rule (README, "Classification"). The margin is how far the deciding
+/// The rule (docs/cycles.md, "Classification"). The margin is how far the deciding
 /// retained fraction lies past its threshold, as a fraction of the way
 /// from the threshold to the ideal case (0 back at rest, 1 held whole, -1
 /// held whole on the other side), clamped to [0, 1].

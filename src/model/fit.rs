@@ -156,12 +156,13 @@ pub fn free_parameters(specs: &[FreeSpec], start: &ModelParams) -> Result<Vec<Fr
 /// The runs of a campaign table (`campaign.parquet` or `.csv`, as batch
 /// writes it).
 pub fn observations(path: &Path) -> Result<Vec<Observed>> {
-    use crate::io::{f64_column, f64_column_or_nan, read_table, str_column};
+    use crate::io::{f64_column_or_nan, read_table, str_column};
     let df = read_table(path)?;
     let runs = str_column(&df, "run", path)?;
-    let a = f64_column(&df, "a_mm", path)?;
-    let c = f64_column(&df, "c_mm", path)?;
-    let t = f64_column(&df, "t_mm", path)?;
+    // A run of unknown design has no a, c, t_B (null): left out.
+    let a = f64_column_or_nan(&df, "a_mm", path)?;
+    let c = f64_column_or_nan(&df, "c_mm", path)?;
+    let t = f64_column_or_nan(&df, "t_mm", path)?;
     let class = str_column(&df, "class", path)?;
     let col = |n: &str| f64_column_or_nan(&df, n, path);
     let (pl, pr) = (col("plateau_left_deg")?, col("plateau_right_deg")?);
@@ -231,8 +232,10 @@ fn check_observations(rows: &[Observed], path: &Path) -> Result<()> {
             return Err(bad(i, o, format!("the run of row {} again", j + 1)));
         }
         let p = &o.params;
-        let design = [p.a_mm, p.c_mm].iter().all(|v| (1.0..=1000.0).contains(v))
-            && (0.05..=20.0).contains(&p.t_mm);
+        let unknown = [p.a_mm, p.c_mm, p.t_mm].iter().all(|v| v.is_nan());
+        let design = unknown
+            || [p.a_mm, p.c_mm].iter().all(|v| (1.0..=1000.0).contains(v))
+                && (0.05..=20.0).contains(&p.t_mm);
         if !design {
             return Err(bad(
                 i,
@@ -310,13 +313,15 @@ fn residuals(
     Some((r, preds))
 }
 
-/// The runs a fit can use, and those left out with why (unclear, or no
-/// plateau measured).
+/// The runs a fit can use, and those left out with why (unclear, no
+/// plateau measured, or the design not known).
 fn usable(observed: &[Observed]) -> (Vec<Observed>, Vec<(String, String)>) {
     let mut runs = Vec::new();
     let mut excluded = Vec::new();
     for o in observed {
-        if o.class == Stability::Unclear {
+        if o.params.a_mm.is_nan() {
+            excluded.push((o.run.clone(), "design not known".to_string()));
+        } else if o.class == Stability::Unclear {
             excluded.push((o.run.clone(), "class unclear".to_string()));
         } else if !o.plateau_deg.is_finite() {
             excluded.push((o.run.clone(), "no plateau measured".to_string()));

@@ -46,7 +46,7 @@ pub fn process_compliance(
     let rope = input.setup.rig.rope.ok_or_else(|| {
         Error::bad_file(
             input.setup.rig_path,
-            "no [rope] table: tracker compliance needs where the rope is tied to the top plate, its pulley and the plate's centre of mass (README, \"Compliance\")",
+            "no [rope] table: tracker compliance needs where the rope is tied to the top plate, its pulley and the plate's centre of mass (docs/guide/compliance.md)",
         )
     })?;
     let log = ForceLog::load(&input.log, &input.columns[0], &input.columns[1])?;

@@ -5,11 +5,12 @@
 use crate::cycles::{self, Cycles, Series, Thresholds, VoltageLog};
 use crate::error::Result;
 use crate::model::{ModelParams, Preset};
-use crate::params::RunId;
+use crate::params::RunParams;
 use crate::protocol::{Protocol, Side};
 use crate::report::{AngleFigure, ModelLevels};
 use crate::summary::{ModelJoin, RunSummary};
 use crate::tracking::{self, Setup, Track};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Everything a run's analysis depends on besides its video and log.
@@ -63,8 +64,14 @@ pub struct RunInput<'a> {
     /// The run's name: its results folder's and its summary's (`analyse`:
     /// the video's stem; `batch`: the campaign's name for the run).
     pub name: String,
-    /// The design and trial (from the name when it parses, else given).
-    pub run: RunId,
+    /// The design (from the name when it parses, else given); none when
+    /// unknown: the run is measured and classified, with no model join.
+    pub design: Option<RunParams>,
+    /// Which trial of its design (1 for the first).
+    pub trial: u32,
+    /// Free metadata of the run (a campaign file's keys: date, operator,
+    /// ...), carried into its summary and the campaign table.
+    pub meta: BTreeMap<String, String>,
     pub video: PathBuf,
     pub voltage: Option<PathBuf>,
     pub setup: Setup<'a>,
@@ -78,6 +85,9 @@ pub struct RunInput<'a> {
 pub struct RunOutcome {
     pub track: Track,
     pub summary: RunSummary,
+    /// What the user should know (an unknown design, one outside the
+    /// model's range), said once.
+    pub warnings: Vec<String>,
 }
 
 /// Analyses one run into `dir`: `angles.parquet/.csv`, `track.json`,
@@ -115,7 +125,11 @@ pub fn process_run(
         crate::io::write_json(&staged.path().join(name), value)?;
     }
     staged.commit()?;
-    Ok(RunOutcome { track, summary })
+    Ok(RunOutcome {
+        track,
+        summary,
+        warnings: design_warnings(input, opts),
+    })
 }
 
 fn summarise(
@@ -167,7 +181,7 @@ fn summarise(
         .extend(input.voltage.as_deref().map(crate::io::Input::of));
     let summary = summary(
         &input.name,
-        &input.run,
+        (input.design.as_ref(), input.trial, &input.meta),
         &cyc,
         track.frames,
         track.frames_flagged,
@@ -198,6 +212,21 @@ fn summarise(
     Ok(summary)
 }
 
+/// What a run's design means for the model join: none when unknown, an
+/// extrapolation outside the model's range.
+fn design_warnings(input: &RunInput, opts: &RunOptions) -> Vec<String> {
+    if opts.model.is_none() {
+        return Vec::new();
+    }
+    match &input.design {
+        None => vec![format!(
+            "{}: the design (a, c, t_B) is not known (give --params, or params in the campaign file): measured and classified, without the model's prediction",
+            input.name
+        )],
+        Some(d) => d.range_warning().into_iter().collect(),
+    }
+}
+
 /// An unclear run whose voltage log records no activation says so.
 fn silent_log(cyc: &mut Cycles, log: &VoltageLog, path: &Path) {
     if log.is_silent() && cyc.class == crate::protocol::Stability::Unclear {
@@ -213,7 +242,7 @@ fn silent_log(cyc: &mut Cycles, log: &VoltageLog, path: &Path) {
 /// the model is quasi-static).
 pub fn summary(
     name: &str,
-    id: &RunId,
+    (design, trial, meta): (Option<&RunParams>, u32, &BTreeMap<String, String>),
     cycles: &Cycles,
     frames: usize,
     flagged: usize,
@@ -224,35 +253,38 @@ pub fn summary(
     let r = cycles.side_stats(Side::Right);
     let measured_plateau = 0.5 * (l.plateau_deg.abs() + r.plateau_deg.abs());
     let measured_held = 0.5 * (-l.held_deg + r.held_deg);
-    let params = &id.params;
-    let model = model.map(|(mp, preset)| match crate::model::predict(mp, params) {
-        Ok(p) => ModelJoin {
-            preset,
-            predicted_plateau_deg: p.peak_magnitude(),
-            predicted_held_deg: p.held_magnitude(),
-            predicted_class: Some(p.class),
-            plateau_diff_deg: measured_plateau - p.peak_magnitude(),
-            held_diff_deg: measured_held - p.held_magnitude(),
-            error: None,
-            parameters: *mp,
-        },
-        Err(e) => ModelJoin {
-            preset,
-            predicted_plateau_deg: f64::NAN,
-            predicted_held_deg: f64::NAN,
-            predicted_class: None,
-            plateau_diff_deg: f64::NAN,
-            held_diff_deg: f64::NAN,
-            error: Some(e.to_string()),
-            parameters: *mp,
-        },
-    });
+    let model =
+        model.zip(design).map(
+            |((mp, preset), params)| match crate::model::predict(mp, params) {
+                Ok(p) => ModelJoin {
+                    preset,
+                    predicted_plateau_deg: p.peak_magnitude(),
+                    predicted_held_deg: p.held_magnitude(),
+                    predicted_class: Some(p.class),
+                    plateau_diff_deg: measured_plateau - p.peak_magnitude(),
+                    held_diff_deg: measured_held - p.held_magnitude(),
+                    error: None,
+                    parameters: *mp,
+                },
+                Err(e) => ModelJoin {
+                    preset,
+                    predicted_plateau_deg: f64::NAN,
+                    predicted_held_deg: f64::NAN,
+                    predicted_class: None,
+                    plateau_diff_deg: f64::NAN,
+                    held_diff_deg: f64::NAN,
+                    error: Some(e.to_string()),
+                    parameters: *mp,
+                },
+            },
+        );
     RunSummary {
         run: name.to_string(),
-        trial: id.trial,
-        a_mm: params.a_mm,
-        c_mm: params.c_mm,
-        t_mm: params.t_mm,
+        trial,
+        a_mm: design.map_or(f64::NAN, |d| d.a_mm),
+        c_mm: design.map_or(f64::NAN, |d| d.c_mm),
+        t_mm: design.map_or(f64::NAN, |d| d.t_mm),
+        meta: meta.clone(),
         class: cycles.class,
         margin: cycles.margin,
         reason: cycles.reason.clone(),

@@ -86,6 +86,10 @@ fn runs_table(rows: &[RunSummary]) -> String {
             .unwrap_or_default();
         h += &format!("<th title=\"{}\">{}</th>", esc(&title), esc(c.name));
     }
+    let keys = crate::summary::meta_keys(rows);
+    for k in &keys {
+        h += &format!("<th title=\"from the campaign file\">{}</th>", esc(k));
+    }
     h += "</tr>";
     for r in rows {
         h += "<tr>";
@@ -97,6 +101,10 @@ fn runs_table(rows: &[RunSummary]) -> String {
                 ""
             };
             h += &format!("<td{class}>{}</td>", esc(&cell.show()));
+        }
+        for k in &keys {
+            let v = r.meta.get(k).map_or("-", String::as_str);
+            h += &format!("<td class=\"text\">{}</td>", esc(v));
         }
         h += "</tr>";
     }

@@ -171,7 +171,7 @@ impl Trajectory {
 }
 
 /// One activation as the truth has it, by the definitions the cycles stage
-/// measures with (README, "Cycles and stability").
+/// measures with (docs/cycles.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrueActivation {
     pub side: Side,

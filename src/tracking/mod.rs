@@ -61,7 +61,7 @@ pub struct Row {
     pub x_mm: f64,
     pub y_mm: f64,
     /// One standard deviation of the pose from this frame's own pixel
-    /// noise (README, "Uncertainty"); NaN where the pose is.
+    /// noise (docs/guide/analyse.md, "Uncertainty"); NaN where the pose is.
     pub alpha_sd_deg: f64,
     pub x_sd_mm: f64,
     pub y_sd_mm: f64,

@@ -169,8 +169,9 @@ fn bad_campaigns_are_named() {
         out.contains("rig.toml") || out.contains("no run videos"),
         "{out}"
     );
-    // Names that do not parse and duplicates are reported; a missing
-    // calibration stops the batch with a message.
+    // A name that names no design is a run of unknown design; two files
+    // of one run are reported; a missing calibration stops the batch with
+    // a message.
     let d = support::scratch("batch-names");
     std::fs::create_dir_all(d.join("runs")).unwrap();
     std::fs::create_dir_all(d.join("calibration")).unwrap();
@@ -188,8 +189,9 @@ fn bad_campaigns_are_named() {
         std::fs::write(d.join("runs").join(f), b"x").unwrap();
     }
     let (jobs, problems) = tracker::batch::discover(&d).unwrap();
-    assert_eq!(jobs.len(), 1);
-    assert!(problems.iter().any(|p| p.contains("test_run.mp4")));
+    let names: Vec<&str> = jobs.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(names, ["a18c30t150", "test_run"]);
+    assert!(jobs[1].design.is_none());
     assert!(problems
         .iter()
         .any(|p| p.contains("a15c18t135") && p.contains("more than once")));

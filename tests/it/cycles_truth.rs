@@ -615,7 +615,7 @@ fn videos_end_to_end() {
             }
             // Plateaus and held angles are medians of many frames: 0.05
             // deg. A peak is a few frames, so one frame's tracking error
-            // (up to 0.13 deg on H.264 at the default noise, README's
+            // (up to 0.13 deg on H.264 at the default noise, docs/validation.md's
             // tracking table) goes into it: 0.1 deg.
             let before = numbers(&got, "angle_before_deg");
             for (name, tol) in [("plateau_deg", 0.05), ("held_deg", 0.05), ("peak_deg", 0.1)] {

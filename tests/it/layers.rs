@@ -1,5 +1,5 @@
 //! The shape of `src/` holds by construction: every module uses only
-//! modules of lower layers (README, "Development"), the production modules
+//! modules of lower layers (docs/development.md), the production modules
 //! never use the synthetic rig (`synth`) or the bench, no two files of one
 //! module use each other, the CLI only parses and prints (no tables, no
 //! OpenCV, no threads), and no function is longer than 80 lines.

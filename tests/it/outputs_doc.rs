@@ -33,8 +33,17 @@ fn every_column_and_field_is_documented() {
             missing.push(format!("cycles column {name}"));
         }
     }
-    let p = tracker::params::RunId::parse("a15c18t135").unwrap();
-    let s = tracker::pipeline::summary(&p.name(), &p, &c, 300, 0, None, Default::default());
+    let p = tracker::params::RunParams::parse("a15c18t135").unwrap();
+    let meta = [("operator".to_string(), "jk".to_string())].into();
+    let s = tracker::pipeline::summary(
+        &p.name(),
+        (Some(&p), 1, &meta),
+        &c,
+        300,
+        0,
+        None,
+        Default::default(),
+    );
     let v = serde_json::to_value(&s).unwrap();
     for key in v.as_object().unwrap().keys() {
         if !named(&doc, key) && !doc.contains(&format!("`{key}.")) {

@@ -1,7 +1,7 @@
 //! The per-frame uncertainty against the synthetic truth: over pixel noise
 //! of 1, 2 and 4 grey levels and H.264 and MJPEG, the share of frames whose
 //! true angle error lies within two of the reported standard deviations
-//! (near 95 % if the sd is honest; the README gives the figures). And the
+//! (near 95 % if the sd is honest; docs/validation.md gives the figures). And the
 //! raw marker points against the truth's projected centres.
 
 use crate::support;
