@@ -60,8 +60,8 @@ pub(super) enum Command {
     Inspect(InspectArgs),
     /// Draw a finished run's measurements on its video: <dir>/overlay.mp4.
     Overlay(OverlayArgs),
-    /// Write each board of a rig file as a printable page at true scale
-    /// (SVG and PDF, with a 50 mm scale bar to check the printer).
+    /// Write each board of a rig file, and its plate markers, as printable
+    /// pages at true scale (SVG and PDF, with a 50 mm scale bar).
     Boards(BoardsArgs),
     /// Print a shell completion script: `tracker completions bash >
     /// ~/.local/share/bash-completion/completions/tracker`.

@@ -351,8 +351,9 @@ fn boards_cmd(a: &BoardsArgs) -> Result<()> {
         outln!("wrote {}", f.display());
     }
     outln!(
-        "print at 100 % scale, then check the {} mm scale bar with a ruler",
-        boards::SCALE_BAR_MM
+        "print at 100 % scale (no \"fit to page\"), then measure with a ruler: the {} mm scale bar, one square of each board, and the dots' distance on {}.pdf; each must be what its page says",
+        boards::SCALE_BAR_MM,
+        boards::MARKER_PAGE
     );
     Ok(())
 }
