@@ -196,10 +196,16 @@ impl Protocol {
         .find(|p| p.is_file())
     }
 
-    /// The protocol file of a campaign folder: `calibration/protocol.toml`,
-    /// else `runs/protocol.toml`.
-    pub fn file_for_campaign(dir: &Path) -> Option<PathBuf> {
+    /// The protocol file of a campaign folder (or of the folder a campaign
+    /// file is in): `protocol.toml`, else `calibration/protocol.toml`, else
+    /// `runs/protocol.toml`.
+    pub fn file_for_campaign(campaign: &Path) -> Option<PathBuf> {
+        let dir = match campaign.is_file() {
+            true => campaign.parent().unwrap_or(Path::new(".")),
+            false => campaign,
+        };
         [
+            dir.join("protocol.toml"),
             dir.join("calibration/protocol.toml"),
             dir.join("runs/protocol.toml"),
         ]

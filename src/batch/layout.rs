@@ -42,8 +42,8 @@ pub fn voltage_log_beside(video: &Path, run: Option<&RunId>) -> Option<PathBuf> 
         .find(|p| p.is_file())
 }
 
-/// The video files a folder holds, sorted.
-fn videos_in(dir: &Path) -> Result<Vec<PathBuf>> {
+/// The video files a folder holds (.mp4, .avi, .mov, .mkv), sorted.
+pub fn videos_in(dir: &Path) -> Result<Vec<PathBuf>> {
     let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))

@@ -4,7 +4,7 @@
 //! campaign's table, figures and report. Batch only schedules, resumes and
 //! merges; the work of a run is `pipeline::process_run`.
 //!
-//! `layout` finds a campaign's files (`campaign_file` reads a campaign
+//! `init` makes a lab's folder ready to fill, `layout` finds a campaign's files (`campaign_file` reads a campaign
 //! file), `calibration` its camera, `schedule`
 //! runs its runs (`manifest` says which are up to date), `compliance` its
 //! compliance runs, `merge` builds its table and report, `lock` keeps a
@@ -13,6 +13,7 @@
 mod calibration;
 mod campaign_file;
 mod compliance;
+mod init;
 mod layout;
 mod lock;
 mod manifest;
@@ -21,7 +22,8 @@ mod schedule;
 
 pub use calibration::campaign_calibration;
 pub use compliance::{run_compliance, ComplianceSetup};
-pub use layout::{compliance_jobs, discover, layout, voltage_log_beside, Job, Layout};
+pub use init::{init, Initialised, PROTOCOL_TEMPLATE, RIG_TEMPLATE};
+pub use layout::{compliance_jobs, discover, layout, videos_in, voltage_log_beside, Job, Layout};
 use lock::OutLock;
 pub use manifest::RunManifest;
 pub use merge::{merge, merge_folder, merged_up_to_date, Merged};

@@ -32,6 +32,9 @@ pub(super) struct Cli {
 
 #[derive(Subcommand)]
 pub(super) enum Command {
+    /// Make a lab folder ready to fill: a commented rig file, protocol.toml,
+    /// a campaign.toml of the videos there, stills/ and the pages to print.
+    Init(InitArgs),
     /// Render a synthetic rig with exact ground truth into a campaign folder.
     Synth(SynthArgs),
     /// Calibrate the camera from chessboard frames and fix the motion plane.
@@ -116,6 +119,15 @@ pub(super) struct BoardsArgs {
     pub(super) out: PathBuf,
     /// Paper: a4, a3 or letter (a board is turned to landscape if it fits
     /// only so).
+    #[arg(long, default_value = "a4")]
+    pub(super) paper: Paper,
+}
+
+#[derive(Parser)]
+pub(super) struct InitArgs {
+    /// The lab's folder (created if missing; a file there is kept).
+    pub(super) dir: PathBuf,
+    /// Paper of the printable pages: a4, a3 or letter.
     #[arg(long, default_value = "a4")]
     pub(super) paper: Paper,
 }

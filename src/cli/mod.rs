@@ -27,8 +27,8 @@ mod values;
 
 use anyhow::{Context, Result};
 use args::{
-    AnalyseArgs, BenchArgs, BoardsArgs, CalibrateArgs, Cli, Command, ComplianceArgs, InspectArgs,
-    OverlayArgs, SynthArgs,
+    AnalyseArgs, BenchArgs, BoardsArgs, CalibrateArgs, Cli, Command, ComplianceArgs, InitArgs,
+    InspectArgs, OverlayArgs, SynthArgs,
 };
 use clap::Parser;
 use progress::{log, Bar};
@@ -46,6 +46,7 @@ pub fn run() -> i32 {
     let q = cli.quiet;
     let done = |r: Result<()>| r.map(|()| Exit::Done);
     let result = match &cli.command {
+        Command::Init(a) => done(init_cmd(a)),
         Command::Synth(a) => done(synth_cmd(a, q)),
         Command::Calibrate(a) => done(calibrate_cmd(a, q)),
         Command::Analyse(a) => analyse_cmd(a, q),
@@ -340,6 +341,26 @@ fn overlay_cmd(a: &OverlayArgs, quiet: bool) -> Result<()> {
     let cam = load_camera(&calib)?;
     let (video, max) = (a.video.as_deref(), a.flagging.max_residual);
     write_overlay((&track, &summary), &a.dir, video, &cam, max, quiet)
+}
+
+fn init_cmd(a: &InitArgs) -> Result<()> {
+    let d = tracker::batch::init(&a.dir, a.paper)?;
+    for p in &d.written {
+        outln!("wrote {}", p.display());
+    }
+    for p in &d.kept {
+        outln!("kept {} (already there)", p.display());
+    }
+    outln!(
+        "campaign.toml lists {} video(s), {} with their design from the name; fill in the others' params",
+        d.videos,
+        d.named
+    );
+    outln!(
+        "next: print boards/*.pdf at 100 %, measure them, edit rig.toml to your rig, put the calibration stills in stills/, then `tracker batch {}`",
+        a.dir.display()
+    );
+    Ok(())
 }
 
 fn boards_cmd(a: &BoardsArgs) -> Result<()> {

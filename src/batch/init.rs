@@ -1,0 +1,180 @@
+//! `tracker init`: a lab's folder made ready to fill: a commented rig file
+//! (the default rig, to edit into the lab's own), a protocol file, a
+//! campaign file listing the videos already there, a `stills/` folder for
+//! the calibration stills, and the printable pages (boards and plate
+//! markers). A file that is there is kept, never overwritten.
+
+use crate::error::{Error, Result};
+use crate::params::RunId;
+use crate::report::boards::{write_boards, Paper};
+use crate::rig::Rig;
+use std::path::{Path, PathBuf};
+
+/// The default rig, every key explained: what a lab edits into its own.
+pub const RIG_TEMPLATE: &str = r#"# tracker rig file: the chessboard plates and the plate markers of your rig.
+# Every length in millimetres. Measure your printed pages and plates and
+# write what you measured (docs/rig-file.md; the frames: docs/rig.md).
+
+# One [[board]] per chessboard plate. Boards are told apart by their grids:
+# each needs its own inner-corner count.
+[[board]]
+name = "reference"          # any name: used in messages and file names
+inner_corners = [8, 5]      # inner corners: columns, rows (at least 3 x 3)
+square_mm = 10.0            # one square's side, as printed
+role = "reference"          # lies in the motion plane: fixes the metric frame (one board)
+plane_offset_mm = 0.0       # the markers' plane lies this far in front of the board
+
+[[board]]
+name = "left"
+inner_corners = [9, 6]
+square_mm = 12.0
+role = "calibration"        # helps calibrate the lens only
+plane_offset_mm = 0.0
+
+[[board]]
+name = "right"
+inner_corners = [7, 5]
+square_mm = 12.0
+role = "calibration"
+plane_offset_mm = 0.0
+
+[markers]
+beam_length_mm = 110.0      # the beam's free length l_B: at rest the top frame T is at (0, l_B) in P
+
+# The base plate's markers, in the motion-plane frame P (x right, y up,
+# origin at the beam's clamp): two round dots and one line.
+[markers.base]
+dots = [[-15.0, -8.0], [15.0, -8.0]]    # dot centres
+dot_diameter_mm = 4.0
+line = [[0.0, -26.0], [0.0, -14.0]]     # the line's two ends
+line_width_mm = 1.5
+
+# The top plate's markers, in the top plate's frame T.
+[markers.top]
+dots = [[-15.0, 8.0], [15.0, 8.0]]
+dot_diameter_mm = 4.0
+line = [[0.0, 14.0], [0.0, 26.0]]
+line_width_mm = 1.5
+
+# For `tracker compliance` only: where the rope is tied to the top plate
+# (in T), the pulley it runs over (fixed, in P), and the top plate's centre
+# of mass (in T), about which the moment is taken.
+# [rope]
+# attach_mm = [-28.0, 15.0]
+# pulley_mm = [-52.0, -60.0]
+# centre_of_mass_mm = [0.0, 7.5]
+"#;
+
+/// The standard protocol, every key explained.
+pub const PROTOCOL_TEMPLATE: &str = r#"# tracker protocol file: the actuation protocol's timing (docs/cycles.md).
+on_s = 2.0          # seconds each roll is on per activation
+off_s = 4.0         # seconds both rolls are off between activations
+# first = "right"   # the side of the first activation in the videos, when always the same
+voltage_v = 3000    # for the record
+"#;
+
+/// What `init` did: the files and folders it wrote and those it kept.
+#[derive(Debug, Default)]
+pub struct Initialised {
+    pub written: Vec<PathBuf>,
+    pub kept: Vec<PathBuf>,
+    /// The videos listed in the campaign file, and how many of them
+    /// name their design.
+    pub videos: usize,
+    pub named: usize,
+}
+
+/// Makes `dir` (created if missing) ready to fill.
+pub fn init(dir: &Path, paper: Paper) -> Result<Initialised> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut done = Initialised::default();
+    let mut file = |name: &str, text: &str| -> Result<()> {
+        let path = dir.join(name);
+        if path.exists() {
+            done.kept.push(path);
+        } else {
+            crate::io::write_bytes(&path, text.as_bytes())?;
+            done.written.push(path);
+        }
+        Ok(())
+    };
+    file("rig.toml", RIG_TEMPLATE)?;
+    file("protocol.toml", PROTOCOL_TEMPLATE)?;
+    let (campaign, videos, named) = campaign_text(dir)?;
+    file("campaign.toml", &campaign)?;
+    done.videos = videos;
+    done.named = named;
+    for sub in ["stills", "boards"] {
+        let path = dir.join(sub);
+        if path.exists() {
+            done.kept.push(path);
+            continue;
+        }
+        if sub == "boards" {
+            let rig = Rig::parse(RIG_TEMPLATE, Path::new("rig.toml"))?;
+            let staged = crate::io::StagedDir::new(&path)?;
+            write_boards(&rig, staged.path(), paper)?;
+            staged.commit()?;
+        } else {
+            std::fs::create_dir_all(&path).map_err(|e| Error::io(&path, e))?;
+        }
+        done.written.push(path);
+    }
+    Ok(done)
+}
+
+/// The campaign file for the videos in `dir`: one `[[run]]` each, its
+/// design from its name when the name says it, else left to fill in.
+fn campaign_text(dir: &Path) -> Result<(String, usize, usize)> {
+    let mut videos = super::videos_in(dir)?;
+    videos.sort();
+    let mut s = String::from(
+        "# tracker campaign file: the runs of this folder (docs/guide/batch.md).\n\
+         # Paths are relative to this file. Each [[run]]: its video, its design\n\
+         # (params = \"a<a mm>c<c mm>t<t_B in 1/100 mm>\", e.g. a15c18t135 for a = 15 mm,\n\
+         # c = 18 mm, t_B = 1.35 mm; empty: not known, no model join), optionally\n\
+         # voltage = \"voltage/<name>.csv\", trial = N (else counted per design), name =\n\
+         # \"...\" (else the video's stem); any other key (date, operator, prototype,\n\
+         # temperature_C, notes) is metadata, carried into every campaign table.\n\n\
+         rig = \"rig.toml\"\nstills = \"stills\"\n",
+    );
+    let mut named = 0;
+    for v in &videos {
+        let file = v
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let params = match RunId::from_file_name(v) {
+            Some(id) => {
+                named += 1;
+                id.params.name()
+            }
+            None => String::new(),
+        };
+        s +=
+            &format!("\n[[run]]\nvideo = \"{file}\"\nparams = \"{params}\"\n# date = 2026-01-31\n");
+    }
+    if videos.is_empty() {
+        s += "\n# No videos here yet. For each run, a table like:\n# [[run]]\n# video = \"trial1.mp4\"\n# params = \"a15c18t135\"\n# date = 2026-01-31\n";
+    }
+    Ok((s, videos.len(), named))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_templates_are_the_default_rig_and_protocol() {
+        let rig = Rig::parse(RIG_TEMPLATE, Path::new("rig.toml")).unwrap();
+        assert_eq!(rig, Rig::default());
+        let p: crate::protocol::Protocol = {
+            let dir = std::env::temp_dir().join(format!("init-protocol-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).unwrap();
+            let f = dir.join("protocol.toml");
+            std::fs::write(&f, PROTOCOL_TEMPLATE).unwrap();
+            crate::protocol::Protocol::load(&f).unwrap()
+        };
+        assert_eq!(p, crate::protocol::Protocol::default());
+    }
+}
