@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 /// OpenCV's own left-camera chessboard photos (9 x 6 inner corners) with
-/// its published calibration, beside the repository in CI.
+/// its published calibration (datasets/opencv-left-9x6/SOURCE.md).
 pub fn opencv_samples() -> PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/opencv-left-9x6")
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/opencv-left-9x6")
 }
 
 /// A fresh, empty folder for one test.
