@@ -3,7 +3,7 @@
 //! (date, operator, prototype, ...), which every table of the campaign
 //! carries. Paths are relative to the file (docs/guide/batch.md).
 
-use super::layout::{Job, Layout};
+use super::job::{drop_duplicates, Job, Layout};
 use crate::error::{Error, Result};
 use crate::params::{RunId, RunParams};
 use std::collections::BTreeMap;
@@ -48,7 +48,7 @@ pub(super) fn read(path: &Path) -> Result<Layout> {
         jobs.push(run_entry(r, base, &jobs).map_err(|e| bad(format!("run[{i}]: {e}")))?);
     }
     let place = format!("{} (give each run a name = \"...\")", path.display());
-    super::layout::drop_duplicates(&mut jobs, &mut problems, &place);
+    drop_duplicates(&mut jobs, &mut problems, &place);
     if runs.is_empty() {
         return Err(bad(
             "no [[run]] tables: nothing to process (each needs video = \"...\", and params = \"a15c18t135\" unless the video's name says it)".into(),

@@ -4,27 +4,11 @@
 //! (TOML) for any other, with each run's design, trial and free metadata
 //! (docs/guide/batch.md).
 
+use super::job::{drop_duplicates, Job, Layout};
 use crate::error::{Error, Result};
-use crate::params::{RunId, RunParams};
+use crate::params::RunId;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// One run of a campaign.
-#[derive(Debug, Clone)]
-pub struct Job {
-    /// The run's name: its results folder and its row of the campaign
-    /// table (a design's name with `-r<trial>`, else the video's stem, or
-    /// the campaign file's `name`).
-    pub name: String,
-    /// The design, when the name or the campaign file says it.
-    pub design: Option<RunParams>,
-    /// Which trial of its design (1 for the first).
-    pub trial: u32,
-    /// Free metadata from the campaign file.
-    pub meta: BTreeMap<String, String>,
-    pub video: PathBuf,
-    pub voltage: Option<PathBuf>,
-}
 
 /// The voltage log of a run video in the campaign layout:
 /// `<video's folder>/../voltage/<stem>.csv` (else `<run>.csv`, the run's
@@ -111,39 +95,6 @@ pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
         ));
     }
     Ok((jobs, problems))
-}
-
-/// Two jobs of one name (or one design's trial twice) are reported and
-/// neither is used.
-pub(super) fn drop_duplicates(jobs: &mut Vec<Job>, problems: &mut Vec<String>, place: &str) {
-    let mut names: Vec<String> = jobs.iter().map(|j| j.name.clone()).collect();
-    names.sort();
-    let mut dups: Vec<String> = names
-        .windows(2)
-        .filter(|w| w[0] == w[1])
-        .map(|w| w[0].clone())
-        .collect();
-    dups.dedup();
-    for d in &dups {
-        problems.push(format!(
-            "run {d} appears more than once in {place}; none of its files is used"
-        ));
-    }
-    jobs.retain(|j| !dups.contains(&j.name));
-}
-
-/// Where a campaign's files are.
-#[derive(Debug, Clone)]
-pub struct Layout {
-    pub jobs: Vec<Job>,
-    /// Files left out, and why.
-    pub problems: Vec<String>,
-    pub rig: PathBuf,
-    /// A ready camera file, when there is one.
-    pub calibration: Option<PathBuf>,
-    /// Stills of the rig to calibrate from, and an optional hand-held set.
-    pub frames: PathBuf,
-    pub handheld: PathBuf,
 }
 
 /// The layout of a campaign folder (a `campaign.toml` in it is read as

@@ -156,6 +156,17 @@ impl CameraFile {
         };
         use opencv::core::{write_f64, write_i32, write_mat, write_str};
         let w = |r: opencv::Result<()>| r.map_err(cv("writing FileStorage"));
+        // OpenCV's calibration sample's keys first: when, how many views,
+        // which calibrateCamera flags (the lens model's; a fixed lens:
+        // CALIB_FIX_INTRINSIC).
+        w(write_str(&mut fs, "calibration_time", &io::utc_now()))?;
+        let used = self.views.iter().filter(|v| v.used).count();
+        w(write_i32(&mut fs, "nr_of_frames", used as i32))?;
+        let flags = match self.model.parse::<super::LensModel>() {
+            Ok(m) => m.flags(),
+            Err(_) => opencv::calib3d::CALIB_FIX_INTRINSIC,
+        };
+        w(write_i32(&mut fs, "flags", flags))?;
         w(write_i32(&mut fs, "image_width", self.image_width as i32))?;
         w(write_i32(&mut fs, "image_height", self.image_height as i32))?;
         w(write_mat(&mut fs, "camera_matrix", &k))?;
@@ -171,7 +182,11 @@ impl CameraFile {
         }
         let rms: Vec<f64> = self.views.iter().map(|v| v.rms_px).collect();
         if !rms.is_empty() {
-            w(write_mat(&mut fs, "per_view_errors", &col(&rms)?))?;
+            w(write_mat(
+                &mut fs,
+                "per_view_reprojection_errors",
+                &col(&rms)?,
+            ))?;
         }
         if let Some(p) = &self.plane {
             w(write_str(&mut fs, "reference_board", &p.board))?;

@@ -71,7 +71,8 @@ impl LensModel {
         }
     }
 
-    fn flags(&self) -> i32 {
+    /// OpenCV's calibrateCamera flags for this model.
+    pub(super) fn flags(&self) -> i32 {
         match self {
             LensModel::Auto | LensModel::Full => 0,
             LensModel::Minimal => {

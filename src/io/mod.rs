@@ -18,7 +18,7 @@ pub use files::{
 };
 pub use hash::{hash_file, hash_of, hash_reads, read_input, read_input_text, INPUT_MAX};
 pub use numbers::{distinct, fnv1a, nan, nan_if_null};
-pub use provenance::{CalibrationRef, Input, Provenance, VERSION};
+pub use provenance::{utc_now, CalibrationRef, Input, Provenance, VERSION};
 pub use staged::{StagedDir, StagedFiles};
 pub use table::{
     column_doc, f64_column, f64_column_or_nan, read_csv, read_table, str_column, write_csv,

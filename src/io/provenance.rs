@@ -74,7 +74,7 @@ impl Provenance {
 }
 
 /// The current time in UTC, ISO 8601 to the second.
-fn utc_now() -> String {
+pub fn utc_now() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs() as i64)

@@ -415,22 +415,9 @@ pub fn to_svg(sh: &Sheet) -> String {
     o
 }
 
-/// The page as a one-page PDF (1.4, Helvetica, uncompressed): points are
-/// 1/72 inch, y upwards.
-pub fn to_pdf(sh: &Sheet) -> Vec<u8> {
-    let k = 72.0 / 25.4;
-    let hp = sh.height_mm * k;
-    let mut content = String::from("0 g\n");
-    for r in &sh.rects {
-        let _ = writeln!(
-            content,
-            "{} {} {} {} re f",
-            num(r[0] * k),
-            num(hp - (r[1] + r[3]) * k),
-            num(r[2] * k),
-            num(r[3] * k)
-        );
-    }
+/// The page's discs, polygons and grey guides as PDF path operators
+/// (`k` points per mm, `hp` the page height in points).
+fn pdf_shapes(content: &mut String, sh: &Sheet, k: f64, hp: f64) {
     // A disc as four Bezier quarter circles (the control distance
     // 0.5523 r: within 0.03 % of the circle).
     let c = 0.552_284_75;
@@ -438,7 +425,7 @@ pub fn to_pdf(sh: &Sheet) -> Vec<u8> {
         let (x, y, r) = (x * k, hp - y * k, r * k);
         let p = |a: f64, b: f64| format!("{} {}", num(x + a * r), num(y + b * r));
         let _ = writeln!(
-            content,
+            *content,
             "{} m {} {} {} c {} {} {} c {} {} {} c {} {} {} c f",
             p(1.0, 0.0),
             p(1.0, c),
@@ -464,12 +451,31 @@ pub fn to_pdf(sh: &Sheet) -> Vec<u8> {
             let _ = writeln!(content, "h f");
         }
     };
-    polygons(&mut content, &sh.polygons);
+    polygons(content, &sh.polygons);
     if !sh.guides.is_empty() {
         content.push_str("0.7 g\n");
-        polygons(&mut content, &sh.guides);
+        polygons(content, &sh.guides);
         content.push_str("0 g\n");
     }
+}
+
+/// The page as a one-page PDF (1.4, Helvetica, uncompressed): points are
+/// 1/72 inch, y upwards.
+pub fn to_pdf(sh: &Sheet) -> Vec<u8> {
+    let k = 72.0 / 25.4;
+    let hp = sh.height_mm * k;
+    let mut content = String::from("0 g\n");
+    for r in &sh.rects {
+        let _ = writeln!(
+            content,
+            "{} {} {} {} re f",
+            num(r[0] * k),
+            num(hp - (r[1] + r[3]) * k),
+            num(r[2] * k),
+            num(r[3] * k)
+        );
+    }
+    pdf_shapes(&mut content, sh, k, hp);
     for (x, y, pt, text) in &sh.texts {
         let esc = text
             .replace('\\', "\\\\")

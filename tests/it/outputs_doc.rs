@@ -91,7 +91,13 @@ fn every_table_column_has_a_stored_description() {
     assert_eq!(column_doc("cycles", "peak_deg").unwrap().unit, "deg");
     // The grouped names expand; an unknown table or column is None.
     assert!(column_doc("campaign", "held_right_deg").is_some());
-    assert!(column_doc("campaign", "no_such_column").is_none());
+    assert!(column_doc("cycles", "no_such_column").is_none());
+    // The campaign's metadata columns (any name) have the section's
+    // fallback.
+    assert!(column_doc("campaign", "operator")
+        .unwrap()
+        .meaning
+        .contains("metadata"));
     assert!(column_doc("no_such_table", "run").is_none());
     // The predictions' model parameters fall back to the section's
     // "(every other column)" row.

@@ -1,0 +1,57 @@
+//! What a campaign is once its files are found: its runs (each a `Job`:
+//! name, design, trial, metadata, video, log) and where its rig, camera
+//! and stills are (`Layout`), whichever shape it came in.
+
+use crate::params::RunParams;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// One run of a campaign.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// The run's name: its results folder and its row of the campaign
+    /// table (a design's name with `-r<trial>`, else the video's stem, or
+    /// the campaign file's `name`).
+    pub name: String,
+    /// The design, when the name or the campaign file says it.
+    pub design: Option<RunParams>,
+    /// Which trial of its design (1 for the first).
+    pub trial: u32,
+    /// Free metadata from the campaign file.
+    pub meta: BTreeMap<String, String>,
+    pub video: PathBuf,
+    pub voltage: Option<PathBuf>,
+}
+
+/// Where a campaign's files are.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    pub jobs: Vec<Job>,
+    /// Files left out, and why.
+    pub problems: Vec<String>,
+    pub rig: PathBuf,
+    /// A ready camera file, when there is one.
+    pub calibration: Option<PathBuf>,
+    /// Stills of the rig to calibrate from, and an optional hand-held set.
+    pub frames: PathBuf,
+    pub handheld: PathBuf,
+}
+
+/// Two jobs of one name (or one design's trial twice) are reported and
+/// neither is used.
+pub(super) fn drop_duplicates(jobs: &mut Vec<Job>, problems: &mut Vec<String>, place: &str) {
+    let mut names: Vec<String> = jobs.iter().map(|j| j.name.clone()).collect();
+    names.sort();
+    let mut dups: Vec<String> = names
+        .windows(2)
+        .filter(|w| w[0] == w[1])
+        .map(|w| w[0].clone())
+        .collect();
+    dups.dedup();
+    for d in &dups {
+        problems.push(format!(
+            "run {d} appears more than once in {place}; none of its files is used"
+        ));
+    }
+    jobs.retain(|j| !dups.contains(&j.name));
+}
