@@ -179,6 +179,12 @@ impl std::str::FromStr for RunId {
     }
 }
 
+/// Whether `name` can name a run's results folder of its own: not empty,
+/// not hidden (nor `.` or `..`), no path separator.
+pub fn names_a_folder(name: &str) -> bool {
+    !(name.is_empty() || name.starts_with('.') || name.contains(['/', '\\']))
+}
+
 /// A run's name from its video's (or frame folder's) stem: the folder its
 /// results go into. A stem that cannot name a folder of its own (empty,
 /// `.`, `..`, hidden) is refused: the run's folder would replace whatever
@@ -188,7 +194,7 @@ pub fn run_name(video: &std::path::Path) -> Result<String> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    if stem.is_empty() || stem.starts_with('.') || stem.contains(['/', '\\']) {
+    if !names_a_folder(&stem) {
         return Err(Error::bad_file(
             video,
             format!("the name '{stem}' cannot name the run's results folder: rename the video"),

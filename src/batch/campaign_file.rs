@@ -3,9 +3,10 @@
 //! (date, operator, prototype, ...), which every table of the campaign
 //! carries. Paths are relative to the file (docs/guide/batch.md).
 
-use super::job::{drop_duplicates, Job, Layout};
+use super::campaign::{drop_duplicates, Layout};
 use crate::error::{Error, Result};
 use crate::params::{RunId, RunParams};
+use crate::pipeline::RunSpec;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -39,7 +40,7 @@ pub(super) fn read(path: &Path) -> Result<Layout> {
         None => &[],
         Some(_) => return Err(bad("run: expected [[run]] tables".into())),
     };
-    let mut jobs: Vec<Job> = Vec::new();
+    let mut jobs: Vec<RunSpec> = Vec::new();
     let mut problems = Vec::new();
     for (i, r) in runs.iter().enumerate() {
         let toml::Value::Table(r) = r else {
@@ -73,7 +74,7 @@ pub(super) fn read(path: &Path) -> Result<Layout> {
 /// One `[[run]]` table: its video, design, trial, name and metadata. A
 /// trial not given is counted per design in the order listed (or read
 /// from a video name such as `a15c18t135_2.mp4`).
-fn run_entry(r: &toml::Table, base: &Path, earlier: &[Job]) -> Result<Job> {
+fn run_entry(r: &toml::Table, base: &Path, earlier: &[RunSpec]) -> Result<RunSpec> {
     let text = |key: &str| -> Result<Option<String>> {
         match r.get(key) {
             None => Ok(None),
@@ -109,14 +110,13 @@ fn run_entry(r: &toml::Table, base: &Path, earlier: &[Job]) -> Result<Job> {
             _ => crate::params::run_name(&video)?,
         },
     };
-    let check = PathBuf::from(format!("{name}.mp4"));
-    if crate::params::run_name(&check)? != name || name.contains('.') {
+    if !crate::params::names_a_folder(&name) {
         return Err(Error::invalid(
             "name",
             format!("'{name}' cannot name a results folder"),
         ));
     }
-    Ok(Job {
+    Ok(RunSpec {
         name,
         design,
         trial,

@@ -126,8 +126,7 @@ pub fn init(dir: &Path, paper: Paper) -> Result<Initialised> {
 /// The campaign file for the videos in `dir`: one `[[run]]` each, its
 /// design from its name when the name says it, else left to fill in.
 fn campaign_text(dir: &Path) -> Result<(String, usize, usize)> {
-    let mut videos = super::videos_in(dir)?;
-    videos.sort();
+    let videos = super::videos_in(dir)?;
     let mut s = String::from(
         "# tracker campaign file: the runs of this folder (docs/guide/batch.md).\n\
          # Paths are relative to this file. Each [[run]]: its video, its design\n\

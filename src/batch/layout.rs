@@ -4,9 +4,10 @@
 //! (TOML) for any other, with each run's design, trial and free metadata
 //! (docs/guide/batch.md).
 
-use super::job::{drop_duplicates, Job, Layout};
+use super::campaign::{drop_duplicates, Layout};
 use crate::error::{Error, Result};
 use crate::params::RunId;
+use crate::pipeline::RunSpec;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -57,7 +58,7 @@ const EXPECTED: &str = "expected one of:\n  \
 /// out (two files of one run). A video whose name names a design
 /// (`a15c18t135.mp4`, `a15c18t135_2.mp4`) is that design's trial; any
 /// other is a run of unknown design, named by its stem.
-pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
+pub fn discover(dir: &Path) -> Result<(Vec<RunSpec>, Vec<String>)> {
     let runs = dir.join("runs");
     let folder = if runs.is_dir() {
         runs
@@ -78,7 +79,7 @@ pub fn discover(dir: &Path) -> Result<(Vec<Job>, Vec<String>)> {
                 }
             },
         };
-        jobs.push(Job {
+        jobs.push(RunSpec {
             name,
             design: id.map(|i| i.params),
             trial: id.map_or(1, |i| i.trial),
@@ -140,10 +141,9 @@ pub fn layout(path: &Path) -> Result<Layout> {
 /// (or .avi) with its load-cell log `compliance/<run>_force.csv`.
 pub fn compliance_jobs(campaign: &Path) -> Vec<(PathBuf, PathBuf)> {
     let dir = campaign.join("compliance");
-    let Ok(mut videos) = videos_in(&dir) else {
+    let Ok(videos) = videos_in(&dir) else {
         return Vec::new();
     };
-    videos.sort();
     videos
         .into_iter()
         .map(|v| {

@@ -4,7 +4,7 @@
 
 use crate::error::Result;
 use crate::io::hash_file;
-use crate::pipeline::RunOptions;
+use crate::pipeline::{RunOptions, RunSpec};
 use std::path::{Path, PathBuf};
 
 /// Content hashes of files, by path: what a step's outputs were made from.
@@ -49,7 +49,7 @@ pub struct RunManifest {
 impl RunManifest {
     /// The manifest a run of `job` would have now.
     pub(super) fn of(
-        job: &super::Job,
+        job: &RunSpec,
         setup: &crate::tracking::Setup,
         opts: &RunOptions,
     ) -> Result<RunManifest> {

@@ -4,17 +4,18 @@
 //! campaign's table, figures and report. Batch only schedules, resumes and
 //! merges; the work of a run is `pipeline::process_run`.
 //!
-//! `init` makes a lab's folder ready to fill, `layout` finds a campaign's files (`campaign_file` reads a campaign
-//! file), `calibration` its camera, `schedule`
+//! `init` makes a lab's folder ready to fill; `layout` finds a campaign's
+//! files (`campaign_file` reads a campaign file) into a `campaign::Layout`;
+//! `calibration` its camera, `schedule`
 //! runs its runs (`manifest` says which are up to date), `compliance` its
 //! compliance runs, `merge` builds its table and report, `lock` keeps a
 //! results folder to one batch at a time; `run` here does it all in order.
 
 mod calibration;
+mod campaign;
 mod campaign_file;
 mod compliance;
 mod init;
-mod job;
 mod layout;
 mod lock;
 mod manifest;
@@ -22,9 +23,9 @@ mod merge;
 mod schedule;
 
 pub use calibration::campaign_calibration;
+pub use campaign::Layout;
 pub use compliance::{run_compliance, ComplianceSetup};
 pub use init::{init, Initialised, PROTOCOL_TEMPLATE, RIG_TEMPLATE};
-pub use job::{Job, Layout};
 pub use layout::{compliance_jobs, discover, layout, videos_in, voltage_log_beside};
 use lock::OutLock;
 pub use manifest::RunManifest;

@@ -2,9 +2,8 @@
 //! on threads, each skipped while its manifest matches its inputs.
 
 use super::manifest::RunManifest;
-use super::Job;
 use crate::error::{Error, Result};
-use crate::pipeline::{process_run, RunInput, RunOptions};
+use crate::pipeline::{process_run, RunInput, RunOptions, RunSpec};
 use crate::tracking::Setup;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -37,7 +36,7 @@ impl std::str::FromStr for Shard {
 }
 
 /// The jobs a shard (or, without one, the whole batch) processes.
-pub fn shard_jobs(jobs: &[Job], shard: Option<Shard>) -> Vec<&Job> {
+pub fn shard_jobs(jobs: &[RunSpec], shard: Option<Shard>) -> Vec<&RunSpec> {
     jobs.iter()
         .enumerate()
         .filter(|(i, _)| shard.map(|s| i % s.count == s.index).unwrap_or(true))
@@ -72,7 +71,7 @@ pub struct CampaignOutcome {
 /// manifest matches its inputs is skipped unless `force`. `progress` is told
 /// (run, frame, frames) as runs go, and (run, n, n) when one ends.
 pub fn run_campaign(
-    jobs: &[Job],
+    jobs: &[RunSpec],
     setup: &Setup,
     opts: &CampaignOptions,
     progress: &(dyn Fn(&str, usize, usize) + Sync),
@@ -101,12 +100,7 @@ pub fn run_campaign(
                     // the old run, manifest and all, stays until the new
                     // one is whole.
                     let input = RunInput {
-                        name: name.clone(),
-                        design: job.design,
-                        trial: job.trial,
-                        meta: job.meta.clone(),
-                        video: job.video.clone(),
-                        voltage: job.voltage.clone(),
+                        spec: job,
                         setup: *setup,
                         replace_other: opts.force,
                     };

@@ -165,13 +165,16 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         );
     }
     let bar = Bar::new(0, quiet, &name);
-    let input = tracker::pipeline::RunInput {
+    let spec = tracker::pipeline::RunSpec {
         name: name.clone(),
         design: id.map(|i| i.params),
         trial: id.map_or(1, |i| i.trial),
         meta: Default::default(),
         video: a.video.clone(),
         voltage,
+    };
+    let input = tracker::pipeline::RunInput {
+        spec: &spec,
         setup: a.setup.of(&cam, &rig),
         replace_other: a.force,
     };

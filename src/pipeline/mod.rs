@@ -14,4 +14,4 @@ mod run;
 pub use calibrate::{calibrate, Calibrated, CalibrationJob};
 pub use compliance::{process_compliance, ComplianceInput};
 pub use model::{fit_campaign, moment, FitOutput, Moment};
-pub use run::{process_run, summary, RunInput, RunOptions, RunOutcome};
+pub use run::{process_run, summary, RunInput, RunOptions, RunOutcome, RunSpec};

@@ -58,11 +58,13 @@ impl Default for RunOptions {
     }
 }
 
-/// The inputs of one run.
+/// One run as a campaign (or `analyse`) names it: its name, design,
+/// trial and metadata, and its files.
 #[derive(Debug, Clone)]
-pub struct RunInput<'a> {
+pub struct RunSpec {
     /// The run's name: its results folder's and its summary's (`analyse`:
-    /// the video's stem; `batch`: the campaign's name for the run).
+    /// the video's stem; `batch`: a design's name with `-r<trial>`, else
+    /// the video's stem, or the campaign file's `name`).
     pub name: String,
     /// The design (from the name when it parses, else given); none when
     /// unknown: the run is measured and classified, with no model join.
@@ -74,6 +76,12 @@ pub struct RunInput<'a> {
     pub meta: BTreeMap<String, String>,
     pub video: PathBuf,
     pub voltage: Option<PathBuf>,
+}
+
+/// The inputs of one run.
+#[derive(Debug, Clone)]
+pub struct RunInput<'a> {
+    pub spec: &'a RunSpec,
     pub setup: Setup<'a>,
     /// Whether a results folder made from another video may be replaced
     /// (`--force`); without it, such a folder is an error that names both.
@@ -104,18 +112,21 @@ pub fn process_run(
     last: Option<(&str, &serde_json::Value)>,
     progress: &dyn Fn(usize, usize),
 ) -> Result<RunOutcome> {
-    let log = match &input.voltage {
+    let log = match &input.spec.voltage {
         Some(p) => {
             let c = &opts.voltage_columns;
             Some(VoltageLog::load(p, [&c[0], &c[1], &c[2]])?)
         }
         None => None,
     };
-    super::replace::check(dir, "track.json", &input.video, input.replace_other)?;
-    let track = tracking::analyse(&input.video, &input.setup, &opts.tracking, progress)?;
-    if let (Some(log), Some(path), Some(first), Some(last)) =
-        (&log, &input.voltage, track.rows.first(), track.rows.last())
-    {
+    super::replace::check(dir, "track.json", &input.spec.video, input.replace_other)?;
+    let track = tracking::analyse(&input.spec.video, &input.setup, &opts.tracking, progress)?;
+    if let (Some(log), Some(path), Some(first), Some(last)) = (
+        &log,
+        &input.spec.voltage,
+        track.rows.first(),
+        track.rows.last(),
+    ) {
         log.check_against((first.t_s, last.t_s), path)?;
     }
     let staged = crate::io::StagedDir::new(dir)?;
@@ -152,7 +163,7 @@ fn summarise(
         &opts.thresholds,
         flagged,
     );
-    if let (Some(l), Some(p)) = (log, &input.voltage) {
+    if let (Some(l), Some(p)) = (log, &input.spec.voltage) {
         silent_log(&mut cyc, l, p);
     }
     let sd: Vec<f64> = track.rows.iter().map(|r| r.alpha_sd_deg).collect();
@@ -167,7 +178,7 @@ fn summarise(
             .unwrap_or_default(),
         opts.protocol_source
     )];
-    if let Some(v) = &input.voltage {
+    if let Some(v) = &input.spec.voltage {
         notes.push(format!("voltage log: {}", v.display()));
     }
     notes.append(&mut cyc.segmentation.notes);
@@ -178,10 +189,9 @@ fn summarise(
     let mut provenance = track.provenance.clone();
     provenance
         .inputs
-        .extend(input.voltage.as_deref().map(crate::io::Input::of));
+        .extend(input.spec.voltage.as_deref().map(crate::io::Input::of));
     let summary = summary(
-        &input.name,
-        (input.design.as_ref(), input.trial, &input.meta),
+        input.spec,
         &cyc,
         track.frames,
         track.frames_flagged,
@@ -191,7 +201,7 @@ fn summarise(
     crate::io::write_json(&dir.join("summary.json"), &summary)?;
     let title = format!(
         "{}: {} (margin {:.2}), {} cycles",
-        input.name,
+        input.spec.name,
         cyc.class.as_str(),
         cyc.margin,
         cyc.activations.len()
@@ -218,10 +228,10 @@ fn design_warnings(input: &RunInput, opts: &RunOptions) -> Vec<String> {
     if opts.model.is_none() {
         return Vec::new();
     }
-    match &input.design {
+    match &input.spec.design {
         None => vec![format!(
             "{}: the design (a, c, t_B) is not known (give --params, or params in the campaign file): measured and classified, without the model's prediction",
-            input.name
+            input.spec.name
         )],
         Some(d) => d.range_warning().into_iter().collect(),
     }
@@ -241,8 +251,7 @@ fn silent_log(cyc: &mut Cycles, log: &VoltageLog, path: &Path) {
 /// its parameters beside them (measured minus predicted on the plateau:
 /// the model is quasi-static).
 pub fn summary(
-    name: &str,
-    (design, trial, meta): (Option<&RunParams>, u32, &BTreeMap<String, String>),
+    run: &RunSpec,
     cycles: &Cycles,
     frames: usize,
     flagged: usize,
@@ -253,6 +262,7 @@ pub fn summary(
     let r = cycles.side_stats(Side::Right);
     let measured_plateau = 0.5 * (l.plateau_deg.abs() + r.plateau_deg.abs());
     let measured_held = 0.5 * (-l.held_deg + r.held_deg);
+    let design = run.design.as_ref();
     let model =
         model.zip(design).map(
             |((mp, preset), params)| match crate::model::predict(mp, params) {
@@ -279,12 +289,12 @@ pub fn summary(
             },
         );
     RunSummary {
-        run: name.to_string(),
-        trial,
+        run: run.name.clone(),
+        trial: run.trial,
         a_mm: design.map_or(f64::NAN, |d| d.a_mm),
         c_mm: design.map_or(f64::NAN, |d| d.c_mm),
         t_mm: design.map_or(f64::NAN, |d| d.t_mm),
-        meta: meta.clone(),
+        meta: run.meta.clone(),
         class: cycles.class,
         margin: cycles.margin,
         reason: cycles.reason.clone(),

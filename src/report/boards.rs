@@ -133,8 +133,9 @@ pub fn sheet(board: &Board, paper: Paper) -> Result<Sheet> {
         }
     }
     let bar_y = h - MARGIN_MM - 8.0;
-    let scale_bar = [MARGIN_MM, bar_y, SCALE_BAR_MM, 2.0];
-    rects.extend(scale_bar_rects(bar_y));
+    let bar = scale_bar_rects(bar_y);
+    let scale_bar = bar[0];
+    rects.extend(bar);
     let texts = captions(board, paper, bar_y);
     Ok(Sheet {
         width_mm: w,
@@ -211,7 +212,7 @@ pub fn marker_sheet(m: &crate::rig::Markers, paper: Paper) -> Result<Sheet> {
             ),
         ],
         origin_mm: [0.0, 0.0],
-        scale_bar: [MARGIN_MM, bar_y, SCALE_BAR_MM, 2.0],
+        scale_bar: scale_bar_rects(bar_y)[0],
     };
     sh.texts.push((
         MARGIN_MM + SCALE_BAR_MM + 4.0,
@@ -382,23 +383,20 @@ pub fn to_svg(sh: &Sheet) -> String {
             num(*r)
         );
     }
-    for p in &sh.polygons {
-        let pts: Vec<String> = p
-            .iter()
-            .map(|q| format!("{},{}", num(q[0]), num(q[1])))
-            .collect();
-        let _ = writeln!(o, r#"<polygon points="{}"/>"#, pts.join(" "));
-    }
-    let _ = writeln!(o, "</g>");
-    if !sh.guides.is_empty() {
-        let _ = writeln!(o, r##"<g fill="#b3b3b3">"##);
-        for p in &sh.guides {
+    let polygons = |o: &mut String, polys: &[Vec<[f64; 2]>]| {
+        for p in polys {
             let pts: Vec<String> = p
                 .iter()
                 .map(|q| format!("{},{}", num(q[0]), num(q[1])))
                 .collect();
             let _ = writeln!(o, r#"<polygon points="{}"/>"#, pts.join(" "));
         }
+    };
+    polygons(&mut o, &sh.polygons);
+    let _ = writeln!(o, "</g>");
+    if !sh.guides.is_empty() {
+        let _ = writeln!(o, r##"<g fill="#b3b3b3">"##);
+        polygons(&mut o, &sh.guides);
         let _ = writeln!(o, "</g>");
     }
     for (x, y, pt, text) in &sh.texts {

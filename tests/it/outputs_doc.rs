@@ -34,16 +34,15 @@ fn every_column_and_field_is_documented() {
         }
     }
     let p = tracker::params::RunParams::parse("a15c18t135").unwrap();
-    let meta = [("operator".to_string(), "jk".to_string())].into();
-    let s = tracker::pipeline::summary(
-        &p.name(),
-        (Some(&p), 1, &meta),
-        &c,
-        300,
-        0,
-        None,
-        Default::default(),
-    );
+    let run = tracker::pipeline::RunSpec {
+        name: p.name(),
+        design: Some(p),
+        trial: 1,
+        meta: [("operator".to_string(), "jk".to_string())].into(),
+        video: "a15c18t135.mp4".into(),
+        voltage: None,
+    };
+    let s = tracker::pipeline::summary(&run, &c, 300, 0, None, Default::default());
     let v = serde_json::to_value(&s).unwrap();
     for key in v.as_object().unwrap().keys() {
         if !named(&doc, key) && !doc.contains(&format!("`{key}.")) {
