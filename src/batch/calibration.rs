@@ -56,13 +56,13 @@ pub fn campaign_calibration(
             &out.join("calibration/lens.yml"),
             &|_, _| {},
         )?;
-        Some((lens.cam.intrinsics, out.join("calibration/lens.yml")))
+        Some((lens.cam.lens(), out.join("calibration/lens.yml")))
     } else {
         None
     };
     let job = CalibrationJob {
         options: Options {
-            fixed: fixed.as_ref().map(|f| f.0),
+            fixed: fixed.as_ref().map(|f| f.0.clone()),
             ..Default::default()
         },
         refine: Refine::default(),

@@ -86,6 +86,15 @@ pub struct Uncertainty {
     pub angle_deg: f64,
 }
 
+/// A lens held fixed (`calibrate --intrinsics`): its intrinsics and,
+/// when its calibration stated one, their covariance (as
+/// `CameraFile::covariance`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedLens {
+    pub intrinsics: Intrinsics,
+    pub covariance: Option<Vec<f64>>,
+}
+
 /// A calibration: what `tracker calibrate` writes and the later stages read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CameraFile {
@@ -97,6 +106,11 @@ pub struct CameraFile {
     pub model: String,
     /// Standard deviations of fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6.
     pub std_devs: Option<Vec<f64>>,
+    /// Their covariance, correlations included: 12 x 12, row by row, in
+    /// the same order (what a calibration that holds this lens fixed
+    /// carries to the plane and the angle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<Vec<f64>>,
     pub views: Vec<ViewRms>,
     pub board_rms: Vec<(String, f64)>,
     pub plane: Option<PlaneFix>,
@@ -104,6 +118,13 @@ pub struct CameraFile {
     pub rig_file: String,
     pub warnings: Vec<String>,
     pub distinct_poses: usize,
+    /// The share of the image's cells (calibration::COVERAGE_GRID squared)
+    /// that hold a corner of a used view; NaN when not known.
+    #[serde(
+        deserialize_with = "crate::io::nan_if_null",
+        default = "crate::io::nan"
+    )]
+    pub coverage: f64,
 }
 
 fn cv(ctx: &str) -> impl FnOnce(opencv::Error) -> Error + '_ {
@@ -114,6 +135,14 @@ fn cv(ctx: &str) -> impl FnOnce(opencv::Error) -> Error + '_ {
 }
 
 impl CameraFile {
+    /// This file's lens, to hold fixed in another calibration.
+    pub fn lens(&self) -> FixedLens {
+        FixedLens {
+            intrinsics: self.intrinsics,
+            covariance: self.covariance.clone(),
+        }
+    }
+
     /// What an output measured with this camera file records of it.
     pub fn reference(&self, path: &Path) -> io::CalibrationRef {
         let u = self.uncertainty.as_ref();
@@ -180,6 +209,14 @@ impl CameraFile {
         if let Some(s) = &self.std_devs {
             w(write_mat(&mut fs, "std_deviations_intrinsics", &col(s)?))?;
         }
+        if let Some(c) = &self.covariance {
+            let rows: Vec<[f64; 12]> = c
+                .chunks(12)
+                .map(|r| std::array::from_fn(|j| r[j]))
+                .collect();
+            let m = Mat::from_slice_2d(&rows).map_err(cv("matrix"))?;
+            w(write_mat(&mut fs, "covariance_intrinsics", &m))?;
+        }
         let rms: Vec<f64> = self.views.iter().map(|v| v.rms_px).collect();
         if !rms.is_empty() {
             w(write_mat(
@@ -197,6 +234,9 @@ impl CameraFile {
         if let Some(u) = &self.uncertainty {
             w(write_f64(&mut fs, "plane_uncertainty_mm", u.plane_mm))?;
             w(write_f64(&mut fs, "angle_uncertainty_deg", u.angle_deg))?;
+        }
+        if self.coverage.is_finite() {
+            w(write_f64(&mut fs, "coverage", self.coverage))?;
         }
         w(write_str(&mut fs, "rig_file", &self.rig_file))?;
         fs.release_and_get_string()
@@ -385,6 +425,7 @@ impl CameraFile {
             avg_reprojection_error: real("avg_reprojection_error").unwrap_or(f64::NAN),
             model: text("model").unwrap_or_else(|| "unknown".into()),
             std_devs: mat("std_deviations_intrinsics").ok(),
+            covariance: mat("covariance_intrinsics").ok().filter(|c| c.len() == 144),
             views: Vec::new(),
             board_rms: Vec::new(),
             plane,
@@ -392,6 +433,7 @@ impl CameraFile {
             rig_file: text("rig_file").unwrap_or_default(),
             warnings: Vec::new(),
             distinct_poses: 0,
+            coverage: real("coverage").unwrap_or(f64::NAN),
         })
     }
 }

@@ -3,7 +3,8 @@
 //! the intrinsics' uncertainty means at the robot.
 
 use super::covariance::{intrinsic_covariance, plane_uncertainty};
-use super::file::{CameraFile, PlaneFix, ViewRms};
+use super::coverage::{coverage, coverage_warning};
+use super::file::{CameraFile, FixedLens, PlaneFix, ViewRms};
 use super::views::{mat_to_vec, pose_and_rms, reference_points, view_points, Slots, View};
 use super::Detections;
 use crate::camera::{Intrinsics, Pose};
@@ -93,9 +94,10 @@ impl LensModel {
 #[derive(Debug, Clone)]
 pub struct Options {
     pub model: LensModel,
-    /// Intrinsics to hold fixed (from a hand-held set): then only the
-    /// views' poses and the plane are fitted.
-    pub fixed: Option<Intrinsics>,
+    /// A lens to hold fixed (from a hand-held set): then only the views'
+    /// poses and the plane are fitted, and the lens's covariance is what
+    /// the plane's and the angle's uncertainty come from.
+    pub fixed: Option<FixedLens>,
     /// Views whose RMS exceeds this multiple of the median are dropped.
     pub drop_ratio: f64,
 }
@@ -158,6 +160,10 @@ pub fn calibrate(
     let (fit, used) = fit_dropping_outliers(&views, size, model, opts, det, rig, &mut warnings)?;
     let view_rms = every_view_rms(&views, &used, &fit, det, rig)?;
     precision_warnings(&fit, &mut warnings);
+    let covered = coverage(&views, &used, det.width, det.height);
+    if opts.fixed.is_none() {
+        warnings.extend(coverage_warning(covered));
+    }
     let plane = fix_plane(&views, &used, &fit.intr, rig, &mut warnings)?;
     let uncertainty = match (&plane, &fit.cov) {
         (Some(p), Some(c)) => Some(plane_uncertainty(&fit.intr, c, &views, &used, rig, p)?),
@@ -183,6 +189,7 @@ pub fn calibrate(
             model.as_str().into()
         },
         std_devs: fit.std.map(|s| s.to_vec()),
+        covariance: fit.cov.map(|c| c.transpose().as_slice().to_vec()),
         views: view_rms,
         board_rms,
         plane,
@@ -190,6 +197,7 @@ pub fn calibrate(
         rig_file: crate::io::stored_path(rig_path),
         warnings,
         distinct_poses: poses,
+        coverage: covered,
     })
 }
 
@@ -439,8 +447,10 @@ fn intrinsics_from(k: &Mat, d: &Mat, size: Size) -> Result<Intrinsics> {
     })
 }
 
-/// The fit with the intrinsics held: each view's pose and RMS under them.
-fn fixed_fit(sel: &[&View], intr: &Intrinsics) -> Result<Fit> {
+/// The fit with the lens held: each view's pose and RMS under it; its
+/// covariance (and standard deviations) are the lens's own.
+fn fixed_fit(sel: &[&View], lens: &FixedLens) -> Result<Fit> {
+    let intr = &lens.intrinsics;
     let mut per_view = Vec::new();
     let (mut ss, mut n) = (0.0, 0usize);
     for v in sel {
@@ -449,12 +459,17 @@ fn fixed_fit(sel: &[&View], intr: &Intrinsics) -> Result<Fit> {
         n += v.image.len();
         per_view.push(rms);
     }
+    let cov = lens
+        .covariance
+        .as_deref()
+        .filter(|c| c.len() == 144)
+        .map(Slots::from_row_slice);
     Ok(Fit {
         intr: *intr,
         rms: (ss / n.max(1) as f64).sqrt(),
         per_view,
-        std: None,
-        cov: None,
+        std: cov.map(|c| std::array::from_fn(|i| c[(i, i)].max(0.0).sqrt())),
+        cov,
     })
 }
 
@@ -481,7 +496,7 @@ fn run_fit(
     used: &[bool],
     size: Size,
     model: LensModel,
-    fixed: Option<&Intrinsics>,
+    fixed: Option<&FixedLens>,
 ) -> Result<Fit> {
     let sel: Vec<&View> = views
         .iter()
@@ -489,8 +504,8 @@ fn run_fit(
         .filter(|(_, u)| **u)
         .map(|(v, _)| v)
         .collect();
-    if let Some(intr) = fixed {
-        return fixed_fit(&sel, intr);
+    if let Some(lens) = fixed {
+        return fixed_fit(&sel, lens);
     }
     let obj: Vector<Vector<Point3f>> = sel.iter().map(|v| v.object.clone()).collect();
     let img: Vector<Vector<Point2f>> = sel.iter().map(|v| v.image.clone()).collect();

@@ -9,14 +9,16 @@
 
 mod corner;
 mod covariance;
+mod coverage;
 mod detect;
 mod file;
 mod fit;
 mod summary;
 mod views;
 
+pub use coverage::{COVERAGE_GRID, COVERAGE_WARNING};
 pub use detect::{find_boards, BoardView, Refine};
-pub use file::{CameraFile, PlaneFix, Uncertainty, ViewRms};
+pub use file::{CameraFile, FixedLens, PlaneFix, Uncertainty, ViewRms};
 pub use fit::{calibrate, residuals, LensModel, Options};
 pub use summary::summary;
 

@@ -97,6 +97,13 @@ fn residuals(cam: &CameraFile) -> String {
     for (b, r) in &cam.board_rms {
         s += &format!("  board {b}: {r:.3} px\n");
     }
+    if cam.coverage.is_finite() {
+        let n = super::COVERAGE_GRID;
+        s += &format!(
+            "  the corners cover {:.0} % of the image ({n}x{n} cells with a corner)\n",
+            100.0 * cam.coverage
+        );
+    }
     let mut worst: Vec<&ViewRms> = cam.views.iter().collect();
     worst.sort_by(|a, b| b.rms_px.total_cmp(&a.rms_px));
     for v in worst.iter().take(3) {
@@ -125,11 +132,12 @@ fn plane(cam: &CameraFile, rig: &Rig) -> String {
                 Vector3::from(p.tvec).norm(),
                 p.rms_px
             );
-            if let Some(u) = u {
-                s += &format!(
+            match u {
+                Some(u) => s += &format!(
                     "  from the intrinsics' uncertainty: plane map +- {:.3} mm, bending angle +- {:.3} deg (1 sigma)\n",
                     u.plane_mm, u.angle_deg
-                );
+                ),
+                None => s += "  uncertainty: - (the intrinsics have no covariance: a lens file without covariance_intrinsics, or a fit that could not state one)\n",
             }
             s
         }

@@ -16,7 +16,7 @@ impl CalibrateArgs {
             Some(p) => Some(
                 CameraFile::load(p)
                     .with_context(|| format!("loading intrinsics {}", p.display()))?
-                    .intrinsics,
+                    .lens(),
             ),
             None => None,
         };

@@ -38,7 +38,7 @@ pub fn calibrate(
     progress: &dyn Fn(u64, u64),
 ) -> Result<Calibrated> {
     let det = calibration::detect(input, rig, job.every, &job.refine, progress)?;
-    if let Some(f) = &job.options.fixed {
+    if let Some(f) = job.options.fixed.as_ref().map(|l| &l.intrinsics) {
         if (f.width, f.height) != (det.width, det.height) {
             let from = job
                 .fixed_from

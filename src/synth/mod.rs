@@ -313,6 +313,7 @@ pub fn truth_camera(scene: &Scene, rig: &Rig) -> crate::calibration::CameraFile 
         avg_reprojection_error: 0.0,
         model: "truth".into(),
         std_devs: None,
+        covariance: None,
         views: Vec::new(),
         board_rms: Vec::new(),
         plane,
@@ -320,6 +321,7 @@ pub fn truth_camera(scene: &Scene, rig: &Rig) -> crate::calibration::CameraFile 
         rig_file: String::new(),
         warnings: Vec::new(),
         distinct_poses: 0,
+        coverage: f64::NAN,
     }
 }
 

@@ -61,6 +61,14 @@ fn handheld_recovers_intrinsics() {
     assert!((i.fy / truth.fy - 1.0).abs() < 0.003);
     assert!((i.cx - truth.cx).abs() < 2.0 && (i.cy - truth.cy).abs() < 2.0);
     assert!(cam.avg_reprojection_error < 0.3);
+    // The coverage is stated, and warned about when below the threshold.
+    eprintln!("hand-held coverage {:.3}", cam.coverage);
+    assert!(cam.coverage > 0.0 && cam.coverage <= 1.0);
+    let warned = cam.warnings.iter().any(|w| w.contains("of the image"));
+    assert_eq!(
+        warned,
+        cam.coverage < tracker::calibration::COVERAGE_WARNING
+    );
 }
 
 /// Largest error (mm) of the camera file's image-to-plane map over the
@@ -186,7 +194,7 @@ fn stills_alone_fix_the_plane() {
 fn handheld_intrinsics_plus_stills_fix_the_plane() {
     let s = set();
     let opts = Options {
-        fixed: Some(handheld().intrinsics),
+        fixed: Some(handheld().lens()),
         ..Options::default()
     };
     let cam = run(
@@ -197,6 +205,34 @@ fn handheld_intrinsics_plus_stills_fix_the_plane() {
     let (mm, deg) = plane_errors(&cam);
     eprintln!("hand-held + stills: plane map {mm:.4} mm, angle bias {deg:.4} deg");
     assert!(mm < 0.05 && deg < 0.02);
+    // The hand-held lens's covariance carries to the plane and the angle:
+    // the true error within three stated standard deviations, the
+    // statement smaller than the stills alone give.
+    let u = cam.uncertainty.expect("the lens's uncertainty carried");
+    eprintln!(
+        "hand-held + stills, stated: plane {:.4} mm, angle {:.4} deg",
+        u.plane_mm, u.angle_deg
+    );
+    assert!(mm < 3.0 * u.plane_mm && deg < 3.0 * u.angle_deg);
+    assert!(u.plane_mm < 0.05 && u.angle_deg < 0.02);
+    assert_eq!(cam.std_devs.as_ref().map(Vec::len), Some(12));
+    // And through the camera file: the covariance is in the YAML.
+    let dir = support::scratch("lens-cov");
+    let lens = dir.join("lens.yml");
+    handheld().write(&lens).unwrap();
+    std::fs::remove_file(lens.with_extension("json")).unwrap();
+    let (back, want) = (
+        CameraFile::load(&lens).unwrap().covariance,
+        handheld().covariance,
+    );
+    let (back, want) = (
+        back.expect("covariance_intrinsics read back"),
+        want.unwrap(),
+    );
+    assert!(back
+        .iter()
+        .zip(&want)
+        .all(|(a, b)| (a - b).abs() <= 1e-9 * b.abs().max(1e-30)));
 }
 
 #[test]
