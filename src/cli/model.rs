@@ -33,7 +33,7 @@ pub(super) fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
             out!("{}", tracker::compliance::regions_text(&m.regions));
             log(
                 quiet,
-                &format!("wrote {}.{{parquet,csv}}", m.table.display()),
+                &format!("wrote {}.{{parquet,csv,png,svg}}", m.table.display()),
             );
             Ok(())
         }

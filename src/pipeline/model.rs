@@ -54,12 +54,20 @@ pub fn moment(
         path: out.join(&stem),
         source,
     })?;
+    let pts: Vec<(f64, f64)> = curve.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
+    let regions = compliance::regions(Branch::Loading, &pts);
     let staged = crate::io::StagedFiles::new(out, &stem)?;
     crate::io::write_table_as(&mut df, staged.path(), &stem, "<run>_moment")?;
+    let figure = crate::report::ComplianceFigure {
+        run: &d.name(),
+        samples: &[],
+        regions: &regions,
+        model: &pts,
+    };
+    crate::report::write_figure(&staged.path().join(&stem), &figure)?;
     staged.commit()?;
-    let pts: Vec<(f64, f64)> = curve.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
     Ok(Moment {
-        regions: compliance::regions(Branch::Loading, &pts),
+        regions,
         curve,
         table: out.join(stem),
     })

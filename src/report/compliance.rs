@@ -8,7 +8,8 @@ use crate::error::Result;
 use plotters::prelude::*;
 
 /// A compliance run's moment-angle figure; `model` is the model's (angle,
-/// moment) curve, empty without the model.
+/// moment) curve, empty without the model. Without samples it is the
+/// model's figure alone (`tracker model moment`).
 pub struct ComplianceFigure<'a> {
     pub run: &'a str,
     pub samples: &'a [Sample],
@@ -47,11 +48,13 @@ impl Figure for ComplianceFigure<'_> {
             Branch::Loading => series(0),
             Branch::Unloading => series(1),
         };
-        let mut keys = vec![
-            Key::new("loading", colour(Branch::Loading), Mark::Dot),
-            Key::new("unloading", colour(Branch::Unloading), Mark::Dot),
-            Key::new("stiffness region (linear fit)", BLACK, Mark::Line),
-        ];
+        // The model's curve alone (`model moment`) has no branches.
+        let mut keys = Vec::new();
+        if !ok.is_empty() {
+            keys.push(Key::new("loading", colour(Branch::Loading), Mark::Dot));
+            keys.push(Key::new("unloading", colour(Branch::Unloading), Mark::Dot));
+        }
+        keys.push(Key::new("stiffness region (linear fit)", BLACK, Mark::Line));
         if !self.model.is_empty() {
             keys.push(Key::new("model, 0 V (quasi-static)", GREY, Mark::Dashed));
         }

@@ -150,6 +150,13 @@ fn moment_writes_the_models_curve_and_its_regions() {
     assert_eq!(regions.len(), 3, "{out}");
     assert!(regions[1].contains("stiffness -"), "{out}");
     assert!(dir.join("a15c18t135_moment.parquet").is_file());
+    // And its figure: the model's curve with its regions' lines.
+    for ext in ["png", "svg"] {
+        assert!(
+            dir.join(format!("a15c18t135_moment.{ext}")).is_file(),
+            "{ext}"
+        );
+    }
     // A range the wrong way round, or one value, is refused naming it.
     for bad in ["20,-20", "5"] {
         let (code, _, err) = run(&[
