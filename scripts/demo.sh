@@ -66,6 +66,6 @@ time $bin batch "$demo" --out "$demo/batch" --quiet
 
 echo
 echo "outputs: $demo/batch/report.html (one self-contained page), campaign.{parquet,csv}, figures;"
-echo "  $demo/calibration/camera.yml (+ .json, residuals PNG);"
-echo "  $demo/results/<run>/: angles.{parquet,csv}, markers.{parquet,csv}, cycles.{parquet,csv}, summary.json, track.json, angle.{png,svg} (and overlay.mp4 for a15c18t135);"
-echo "  $demo/results/model/: predictions.{parquet,csv,png,svg}"
+echo "  $demo/calibration/camera.yml (+ .json, residuals and coverage figure);"
+echo "  $demo/results/<run>/: angles.{parquet,csv}, markers.{parquet,csv}, cycles.{parquet,csv}, summary.json, track.json, angle.{png,svg,pdf} (and overlay.mp4 for a15c18t135);"
+echo "  $demo/results/model/: predictions.{parquet,csv,png,svg,pdf}"

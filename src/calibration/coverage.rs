@@ -15,18 +15,32 @@ pub const COVERAGE_WARNING: f64 = 0.5;
 /// The share (0 to 1) of the image's `COVERAGE_GRID` x `COVERAGE_GRID`
 /// cells that hold a corner of a used view.
 pub(super) fn coverage(views: &[View], used: &[bool], width: u32, height: u32) -> f64 {
+    let corners = views
+        .iter()
+        .zip(used)
+        .filter(|(_, u)| **u)
+        .flat_map(|(v, _)| v.image.iter().map(|p| (p.x as f64, p.y as f64)));
+    let cell = covered_cells(corners, width, height);
+    cell.iter().filter(|c| **c).count() as f64 / cell.len() as f64
+}
+
+/// Which of the image's cells (row by row from the top left) hold one of
+/// `corners` (image pixels).
+pub fn covered_cells(
+    corners: impl Iterator<Item = (f64, f64)>,
+    width: u32,
+    height: u32,
+) -> Vec<bool> {
     let n = COVERAGE_GRID;
     let mut cell = vec![false; n * n];
-    for v in views.iter().zip(used).filter(|(_, u)| **u).map(|(v, _)| v) {
-        for p in v.image.iter() {
-            let i = ((p.x as f64 / width as f64) * n as f64).floor();
-            let j = ((p.y as f64 / height as f64) * n as f64).floor();
-            if (0.0..n as f64).contains(&i) && (0.0..n as f64).contains(&j) {
-                cell[j as usize * n + i as usize] = true;
-            }
+    for (x, y) in corners {
+        let i = (x / width as f64 * n as f64).floor();
+        let j = (y / height as f64 * n as f64).floor();
+        if (0.0..n as f64).contains(&i) && (0.0..n as f64).contains(&j) {
+            cell[j as usize * n + i as usize] = true;
         }
     }
-    cell.iter().filter(|c| **c).count() as f64 / (n * n) as f64
+    cell
 }
 
 /// The warning for a lens fitted from corners that cover too little of

@@ -16,7 +16,7 @@ mod fit;
 mod summary;
 mod views;
 
-pub use coverage::{COVERAGE_GRID, COVERAGE_WARNING};
+pub use coverage::{covered_cells, COVERAGE_GRID, COVERAGE_WARNING};
 pub use detect::{find_boards, BoardView, Refine};
 pub use file::{CameraFile, FixedLens, PlaneFix, Uncertainty, ViewRms};
 pub use fit::{calibrate, residuals, LensModel, Options};

@@ -33,7 +33,7 @@ pub(super) fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
             out!("{}", tracker::compliance::regions_text(&m.regions));
             log(
                 quiet,
-                &format!("wrote {}.{{parquet,csv,png,svg}}", m.table.display()),
+                &format!("wrote {}.{{parquet,csv,png,svg,pdf}}", m.table.display()),
             );
             Ok(())
         }
@@ -57,7 +57,7 @@ pub(super) fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
             log(
                 quiet,
                 &format!(
-                    "wrote {0}/fit.json, {0}/fit_runs.{{parquet,csv}}, {0}/fitted.toml, {0}/fit_peak_vs_c.{{png,svg}}",
+                    "wrote {0}/fit.json, {0}/fit_runs.{{parquet,csv}}, {0}/fitted.toml, {0}/fit_plateau_vs_c.{{png,svg,pdf}}",
                     done.out.display()
                 ),
             );
@@ -79,7 +79,7 @@ fn design_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
     log(
         quiet,
         &format!(
-            "wrote {0}/{1}_sweep.png, .svg and {0}/{1}.json",
+            "wrote {0}/{1}_sweep.{{png,svg,pdf}} and {0}/{1}.json",
             out.display(),
             pr.params.name()
         ),
@@ -101,7 +101,7 @@ fn grid_cmd(setup: &ModelSetup, av: &[f64], c: &[f64], t: &[f64], quiet: bool) -
     log(
         quiet,
         &format!(
-            "{} designs in {secs:.2} s; wrote {}/predictions.{{parquet,csv,png,svg}}",
+            "{} designs in {secs:.2} s; wrote {}/predictions.{{parquet,csv,png,svg,pdf}}",
             designs.len(),
             out.display()
         ),

@@ -63,7 +63,7 @@ pub fn calibrate(
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let fig = out.with_file_name(format!("{stem}_residuals.png"));
+    let fig = out.with_file_name(format!("{stem}_residuals"));
     let res = calibration::residuals(&cam, &det, rig)?;
     let boards: Vec<String> = rig.boards.iter().map(|b| b.name.clone()).collect();
     let mut views: Vec<&calibration::ViewRms> = cam.views.iter().filter(|v| v.used).collect();
@@ -71,18 +71,31 @@ pub fn calibrate(
     let worst: Vec<String> = views
         .iter()
         .take(3)
-        .map(|v| format!("{} board '{}': {:.3} px", v.frame, v.board, v.rms_px))
+        .map(|v| {
+            // The file's name: the figure is the width of a page.
+            let file = Path::new(&v.frame)
+                .file_name()
+                .map_or(v.frame.clone(), |n| n.to_string_lossy().into_owned());
+            format!("{file} board '{}': {:.3} px", v.board, v.rms_px)
+        })
         .collect();
-    crate::report::residuals_figure(
+    let cells = calibration::covered_cells(
+        res.iter().map(|r| (r.1.x, r.1.y)),
+        cam.image_width,
+        cam.image_height,
+    );
+    crate::report::write_figure(
+        &fig,
         &crate::report::Residuals {
             corners: &res,
             boards: &boards,
             size: (cam.image_width, cam.image_height),
             rms: cam.avg_reprojection_error,
+            cells: &cells,
+            coverage: cam.coverage,
             worst: &worst,
         },
-        &fig,
     )?;
-    written.push(fig);
+    written.extend(["png", "svg", "pdf"].map(|e| fig.with_extension(e)));
     Ok(Calibrated { cam, det, written })
 }

@@ -33,7 +33,7 @@ impl ComplianceInput<'_> {
 /// `tracker compliance` (and a batch's compliance runs): tracks the video,
 /// joins the log, and writes `compliance.{parquet,csv}`,
 /// `compliance_regions.{parquet,csv}`, `compliance.json` and
-/// `compliance.png/.svg` into `dir`, all or nothing. Every input is read
+/// `compliance.{png,svg,pdf}` into `dir`, all or nothing. Every input is read
 /// before any work.
 pub fn process_compliance(
     input: &ComplianceInput,

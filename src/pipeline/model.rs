@@ -82,7 +82,7 @@ pub struct FitOutput {
 
 /// Fits the `free` parameters of `start` to the campaign table `table`
 /// (`campaign.parquet` or `.csv`), and writes `fit.json`,
-/// `fit_runs.{parquet,csv}`, `fitted.toml` and `fit_peak_vs_c.{png,svg}`
+/// `fit_runs.{parquet,csv}`, `fitted.toml` and `fit_plateau_vs_c.{png,svg,pdf}`
 /// into `out` (default: `fit/` beside the table). `model_file` is the
 /// starting model's file, for the provenance.
 pub fn fit_campaign(
@@ -121,7 +121,7 @@ pub fn fit_campaign(
         })
         .collect();
     crate::report::fit_figure(
-        &staged.path().join("fit_peak_vs_c"),
+        &staged.path().join("fit_plateau_vs_c"),
         &points,
         &crate::model::campaign_curves(&result.start, &designs),
         &crate::model::campaign_curves(&result.fitted, &designs),

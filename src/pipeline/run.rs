@@ -99,7 +99,7 @@ pub struct RunOutcome {
 }
 
 /// Analyses one run into `dir`: `angles.parquet/.csv`, `track.json`,
-/// `cycles.parquet/.csv`, `summary.json` and `angle.png/.svg`, and `last`
+/// `cycles.parquet/.csv`, `summary.json` and `angle.{png,svg,pdf}`, and `last`
 /// (a file name and its JSON: batch's manifest) after them, written into a
 /// staged folder beside it that replaces `dir` whole at the end, so that a
 /// failure leaves no half-written run and the old one untouched. Every

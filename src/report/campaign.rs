@@ -1,8 +1,9 @@
 //! The campaign's figures and its one-page HTML report.
 
+use super::print::px;
 use super::{
-    chart, class_colour, drawn, legend_band, series, write_figure, Chart, Figure, Key, Mark, GREY,
-    TICK_PT, TITLE_PT,
+    captioned, chart, class_colour, drawn, legend_band, radius, series, stroke, text, write_figure,
+    Chart, Figure, Key, Mark, Print, Width, DOT_PT, GREY, LEGEND_PT, LINE_PT,
 };
 use crate::error::Result;
 use crate::model::ModelCurve;
@@ -10,10 +11,10 @@ use crate::summary::RunSummary;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// The campaign's three figures: plateau against c (a panel per t_B, a
-/// series per a, the model's `curves` beside the points), plateau against
-/// t_B by class with the threshold angle per t_B, and measured against
-/// predicted.
+/// The campaign's three figures: plateau against c (`plateau_vs_c`, a
+/// panel per t_B, a series per a, the model's `curves` beside the points),
+/// plateau against t_B by class with the threshold angle per t_B
+/// (`plateau_vs_t`), and measured against predicted.
 pub fn campaign_figures(out: &Path, rows: &[RunSummary], curves: &[ModelCurve]) -> Result<()> {
     let points: Vec<Plateau> = rows
         .iter()
@@ -26,14 +27,14 @@ pub fn campaign_figures(out: &Path, rows: &[RunSummary], curves: &[ModelCurve]) 
         })
         .collect();
     write_figure(
-        &out.join("peak_vs_c"),
-        &PeakVsC {
-            title: "plateau angle against c: measured and model",
+        &out.join("plateau_vs_c"),
+        &PlateauVsC {
+            title: "plateau angle against c, measured and modelled",
             points: &points,
             curves: &[("model (quasi-static)", curves, false)],
         },
     )?;
-    write_figure(&out.join("peak_vs_t"), &PeakVsT(rows))?;
+    write_figure(&out.join("plateau_vs_t"), &PlateauVsT(rows))?;
     write_figure(
         &out.join("measured_vs_predicted"),
         &MeasuredVsPredicted(rows),
@@ -62,8 +63,8 @@ pub fn fit_figure(
 ) -> Result<()> {
     write_figure(
         stem,
-        &PeakVsC {
-            title: "plateau angle against c: measured, model before and after the fit",
+        &PlateauVsC {
+            title: "plateau angle against c, measured, and modelled before and after the fit",
             points,
             curves: &[
                 ("model before the fit", start, true),
@@ -74,7 +75,7 @@ pub fn fit_figure(
 }
 
 /// Plateau against c; each curve set is (legend label, curves, dashed).
-struct PeakVsC<'a> {
+struct PlateauVsC<'a> {
     title: &'a str,
     points: &'a [Plateau],
     curves: &'a [(&'a str, &'a [ModelCurve], bool)],
@@ -98,20 +99,54 @@ fn point_with_bar<DB: DrawingBackend>(
                 y - sd,
                 y,
                 y + sd,
-                colour.stroke_width(2),
-                8,
+                colour.stroke_width(stroke(0.6)),
+                radius(2.0) as u32,
             )))
             .map_err(drawn)?;
     }
     chart
-        .draw_series(std::iter::once(Circle::new((x, y), 6, colour.filled())))
+        .draw_series(std::iter::once(Circle::new(
+            (x, y),
+            radius(DOT_PT),
+            colour.filled(),
+        )))
         .map_err(drawn)?;
     Ok(())
 }
 
-impl Figure for PeakVsC<'_> {
-    fn size(&self) -> (u32, u32) {
-        (1200, 860)
+impl PlateauVsC<'_> {
+    /// The legend: a colour per a, the measured points, each curve set.
+    fn keys(&self, as_: &[f64]) -> Vec<Key> {
+        let mut keys: Vec<Key> = as_
+            .iter()
+            .enumerate()
+            .map(|(k, a)| Key::new(format!("a = {} mm", text::number(*a)), series(k), Mark::Dot))
+            .collect();
+        keys.push(Key::new(
+            "measured plateau ± activation sd",
+            BLACK,
+            Mark::Dot,
+        ));
+        for (label, _, dash) in self.curves {
+            let mark = if *dash { Mark::Dashed } else { Mark::Line };
+            keys.push(Key::new(*label, GREY, mark));
+        }
+        keys
+    }
+    /// The panels' rows and columns: two columns when there are several.
+    fn grid(&self) -> (usize, usize) {
+        let n = crate::io::distinct(self.points.iter().map(|p| p.t_mm)).len();
+        let cols = if n > 1 { 2 } else { 1 };
+        (n.div_ceil(cols).max(1), cols)
+    }
+}
+
+impl Figure for PlateauVsC<'_> {
+    fn print(&self) -> Print {
+        match self.grid() {
+            (rows, 2) => Print::new(Width::Page, 22.0 + 58.0 * rows as f64),
+            _ => Print::new(Width::Column, 85.0),
+        }
     }
 
     fn draw<DB: DrawingBackend>(
@@ -135,33 +170,17 @@ impl Figure for PeakVsC<'_> {
             .filter(|x| x.is_finite())
             .fold(1.0, f64::max)
             * 1.1;
-        let mut keys: Vec<Key> = as_
-            .iter()
-            .enumerate()
-            .map(|(k, a)| Key::new(format!("a = {a} mm"), series(k), Mark::Dot))
-            .collect();
-        keys.push(Key::new(
-            "measured plateau ± activation sd",
-            BLACK,
-            Mark::Dot,
-        ));
-        for (label, _, dash) in self.curves {
-            let mark = if *dash { Mark::Dashed } else { Mark::Line };
-            keys.push(Key::new(*label, GREY, mark));
-        }
-        let area = legend_band(root, self.title, &keys)?;
-        let cols = if ts.len() > 1 { 2usize } else { 1 };
-        let panels = area.split_evenly((ts.len().div_ceil(cols).max(1), cols));
+        let area = legend_band(root, self.title, &self.keys(&as_))?;
+        let panels = area.split_evenly(self.grid());
         let same = |x: f64, y: f64| (x - y).abs() < 1e-9;
         for (panel, t) in panels.iter().zip(&ts) {
+            let panel = captioned(panel, &format!("t_{{B}} = {t:.2} mm"))?;
             let mut chart = chart(
-                panel,
-                format!("t_B = {t:.2} mm"),
-                18,
+                &panel,
                 cmin..cmax,
                 0.0..ymax,
                 "c (mm)",
-                "plateau angle (deg)",
+                "plateau angle α (°)",
             )?;
             for (k, a) in as_.iter().enumerate() {
                 let colour = series(k);
@@ -170,11 +189,16 @@ impl Figure for PeakVsC<'_> {
                         .iter()
                         .filter(|m| same(m.a_mm, *a) && same(m.t_mm, *t))
                     {
-                        let style = colour.mix(0.6).stroke_width(2);
+                        let style = colour.mix(0.6).stroke_width(stroke(LINE_PT));
                         let pts = curve.points.iter().copied();
                         if *dash {
                             chart
-                                .draw_series(DashedLineSeries::new(pts, 10, 6, style))
+                                .draw_series(DashedLineSeries::new(
+                                    pts,
+                                    px(4.0) as u32,
+                                    px(2.5) as u32,
+                                    style,
+                                ))
                                 .map_err(drawn)?;
                         } else {
                             chart
@@ -196,7 +220,7 @@ impl Figure for PeakVsC<'_> {
     }
 }
 
-struct PeakVsT<'a>(&'a [RunSummary]);
+struct PlateauVsT<'a>(&'a [RunSummary]);
 
 /// The threshold angle at one t_B, where the runs bracket it: midway
 /// between the largest mono-stable plateau and the smallest bi-stable one,
@@ -213,7 +237,11 @@ fn threshold(rows: &[RunSummary], t: f64) -> Option<f64> {
     (mono < bi).then_some(0.5 * (mono + bi))
 }
 
-impl Figure for PeakVsT<'_> {
+impl Figure for PlateauVsT<'_> {
+    fn print(&self) -> Print {
+        Print::new(Width::Column, 80.0)
+    }
+
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
@@ -240,27 +268,16 @@ impl Figure for PeakVsT<'_> {
             .map(|c| Key::new(*c, class_colour(c), Mark::Dot))
             .collect();
         if !thresholds.is_empty() {
-            keys.push(Key::new(
-                "threshold (between the classes)",
-                BLACK,
-                Mark::Line,
-            ));
+            // Drawn only at a t_B where both classes were measured.
+            keys.push(Key::new("threshold between the classes", BLACK, Mark::Line));
         }
-        let caption = if thresholds.len() == ts.len() {
-            "plateau angle against t_B, by class".to_string()
-        } else {
-            // Say where no threshold could be drawn, and why.
-            "plateau angle against t_B (no threshold where one class only)".to_string()
-        };
-        let area = legend_band(root, &caption, &keys)?;
+        let area = legend_band(root, "plateau angle against t_{B}, by class", &keys)?;
         let mut chart = chart(
             &area,
-            "",
-            TITLE_PT,
             t0..t1,
             0.0..ymax,
-            "t_B (mm)",
-            "plateau angle (deg)",
+            "t_{B} (mm)",
+            "plateau angle α (°)",
         )?;
         for class in CLASSES {
             for r in rows
@@ -279,14 +296,14 @@ impl Figure for PeakVsT<'_> {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(t - 0.015, th), (t + 0.015, th)],
-                    BLACK.stroke_width(3),
+                    BLACK.stroke_width(stroke(1.2)),
                 )))
                 .map_err(drawn)?;
             chart
                 .draw_series(std::iter::once(Text::new(
                     format!("{th:.1}°"),
                     (t + 0.017, th),
-                    ("sans-serif", TICK_PT),
+                    text::style(LEGEND_PT),
                 )))
                 .map_err(drawn)?;
         }
@@ -297,8 +314,8 @@ impl Figure for PeakVsT<'_> {
 struct MeasuredVsPredicted<'a>(&'a [RunSummary]);
 
 impl Figure for MeasuredVsPredicted<'_> {
-    fn size(&self) -> (u32, u32) {
-        (700, 720)
+    fn print(&self) -> Print {
+        Print::new(Width::Column, 90.0)
     }
 
     fn draw<DB: DrawingBackend>(
@@ -322,20 +339,18 @@ impl Figure for MeasuredVsPredicted<'_> {
             .map(|c| Key::new(format!("measured {c}"), class_colour(c), Mark::Dot))
             .collect();
         keys.push(Key::new("measured = predicted", GREY, Mark::Line));
-        let area = legend_band(root, "plateau: measured against the model", &keys)?;
+        let area = legend_band(root, "measured plateau against the model's", &keys)?;
         let mut chart = chart(
             &area,
-            "",
-            TITLE_PT,
             0.0..m,
             0.0..m,
-            "predicted quasi-static angle (deg)",
-            "measured plateau (deg)",
+            "predicted quasi-static angle (°)",
+            "measured plateau α (°)",
         )?;
         chart
             .draw_series(std::iter::once(PathElement::new(
                 vec![(0.0, 0.0), (m, m)],
-                BLACK.mix(0.5),
+                BLACK.mix(0.5).stroke_width(stroke(0.5)),
             )))
             .map_err(drawn)?;
         for class in CLASSES {

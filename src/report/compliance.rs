@@ -2,10 +2,15 @@
 //! loading and unloading apart, each stiffness region's line, and the
 //! model's holding moment.
 
-use super::{chart, drawn, legend_band, series, Figure, Key, Mark, GREY};
+use super::print::px;
+use super::{
+    chart, drawn, legend_band, radius, series, stroke, text, Figure, Key, Mark, Print, Width, GREY,
+    LEGEND_PT, LINE_PT,
+};
 use crate::compliance::{Branch, Region, Sample};
 use crate::error::Result;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// A compliance run's moment-angle figure; `model` is the model's (angle,
 /// moment) curve, empty without the model. Without samples it is the
@@ -17,9 +22,55 @@ pub struct ComplianceFigure<'a> {
     pub model: &'a [(f64, f64)],
 }
 
+/// A branch's colour.
+fn colour(b: Branch) -> RGBColor {
+    match b {
+        Branch::Loading => series(0),
+        Branch::Unloading => series(1),
+    }
+}
+
+impl ComplianceFigure<'_> {
+    /// Each stiffness region's line, labelled with its stiffness.
+    fn regions<DB: DrawingBackend>(
+        &self,
+        c: &mut super::Chart<'_, DB>,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+        branches: bool,
+    ) -> Result<()> {
+        for r in self.regions {
+            // In the branch's colour when there are branches; the loading
+            // branch's stiffness above its line, the unloading one's below.
+            let ink = if branches { colour(r.branch) } else { BLACK };
+            let line = [r.from_deg, r.to_deg]
+                .map(|a| (a, 1e3 * (r.intercept_nm + r.stiffness_nm_per_deg * a)));
+            c.draw_series(LineSeries::new(line, ink.stroke_width(stroke(LINE_PT))))
+                .map_err(drawn)?;
+            let mid = 0.5 * (r.from_deg + r.to_deg);
+            let label = format!("k = {}", text::scientific(r.stiffness_nm_per_deg));
+            // Clear of a sloping line: an em above or below its middle.
+            let em = px(LEGEND_PT) as i32;
+            let (v, dy) = match r.branch {
+                Branch::Loading => (VPos::Bottom, -em),
+                Branch::Unloading => (VPos::Top, em),
+            };
+            let style = text::style(LEGEND_PT)
+                .into_text_style(root)
+                .color(&ink)
+                .pos(Pos::new(HPos::Center, v));
+            let at = (mid, 1e3 * (r.intercept_nm + r.stiffness_nm_per_deg * mid));
+            c.draw_series(std::iter::once(
+                EmptyElement::at(at) + Text::new(label, (0, dy), style),
+            ))
+            .map_err(drawn)?;
+        }
+        Ok(())
+    }
+}
+
 impl Figure for ComplianceFigure<'_> {
-    fn size(&self) -> (u32, u32) {
-        (1000, 700)
+    fn print(&self) -> Print {
+        Print::new(Width::Page, 100.0)
     }
 
     fn draw<DB: DrawingBackend>(
@@ -44,53 +95,49 @@ impl Figure for ComplianceFigure<'_> {
             (-1.0, 1.0)
         };
         let pad = 0.08 * (y1 - y0).max(1e-3);
-        let colour = |b: Branch| match b {
-            Branch::Loading => series(0),
-            Branch::Unloading => series(1),
-        };
         // The model's curve alone (`model moment`) has no branches.
         let mut keys = Vec::new();
         if !ok.is_empty() {
             keys.push(Key::new("loading", colour(Branch::Loading), Mark::Dot));
             keys.push(Key::new("unloading", colour(Branch::Unloading), Mark::Dot));
         }
-        keys.push(Key::new("stiffness region (linear fit)", BLACK, Mark::Line));
+        if !self.regions.is_empty() {
+            keys.push(Key::new(
+                "stiffness region, linear fit (k in N m/°)",
+                BLACK,
+                Mark::Line,
+            ));
+        }
         if !self.model.is_empty() {
             keys.push(Key::new("model, 0 V (quasi-static)", GREY, Mark::Dashed));
         }
         let area = legend_band(root, &format!("{}: moment against angle", self.run), &keys)?;
         let mut c = chart(
             &area,
-            "",
-            super::TITLE_PT,
             x0..x1,
             (y0 - pad)..(y1 + pad),
-            "bending angle (deg)",
-            "moment about the top plate's centre of mass (mN m)",
+            "bending angle α (°)",
+            "moment about the plate's centre of mass (mN m)",
         )?;
         for b in [Branch::Loading, Branch::Unloading] {
-            c.draw_series(
-                ok.iter()
-                    .filter(|s| s.branch == b)
-                    .map(|s| Circle::new((s.alpha_deg, 1e3 * s.moment_nm), 2, colour(b).filled())),
-            )
+            c.draw_series(ok.iter().filter(|s| s.branch == b).map(|s| {
+                Circle::new(
+                    (s.alpha_deg, 1e3 * s.moment_nm),
+                    radius(0.6),
+                    colour(b).filled(),
+                )
+            }))
             .map_err(drawn)?;
         }
         if !self.model.is_empty() {
             c.draw_series(DashedLineSeries::new(
                 self.model.iter().map(|m| (m.0, 1e3 * m.1)),
-                10,
-                6,
-                GREY.stroke_width(2),
+                px(4.0) as u32,
+                px(2.5) as u32,
+                GREY.stroke_width(stroke(LINE_PT)),
             ))
             .map_err(drawn)?;
         }
-        for r in self.regions {
-            let line = [r.from_deg, r.to_deg]
-                .map(|a| (a, 1e3 * (r.intercept_nm + r.stiffness_nm_per_deg * a)));
-            c.draw_series(LineSeries::new(line, BLACK.stroke_width(2)))
-                .map_err(drawn)?;
-        }
-        Ok(())
+        self.regions(&mut c, root, !ok.is_empty())
     }
 }

@@ -44,13 +44,19 @@ pub fn campaign_html(
     crate::io::write_bytes(&dir.join("report.html"), h.as_bytes())
 }
 
-/// A PNG inlined, or a note naming the missing file.
+/// A PNG inlined, or a note naming the missing file. A figure drawn at
+/// 300 dpi is shown at half its pixels (150 dpi on the screen).
 fn img(p: &Path) -> String {
     use base64::Engine;
     std::fs::read(p)
         .map(|b| {
+            // The PNG header's width: bytes 16 to 19, big-endian.
+            let width = b
+                .get(16..20)
+                .map_or(0, |w| u32::from_be_bytes([w[0], w[1], w[2], w[3]]));
             format!(
-                "<img src=\"data:image/png;base64,{}\">",
+                "<img width=\"{}\" src=\"data:image/png;base64,{}\">",
+                width / 2,
                 base64::engine::general_purpose::STANDARD.encode(b)
             )
         })
@@ -147,8 +153,8 @@ fn problems(rows: &[RunSummary], failed: &[(String, String)], stale: &[String]) 
 fn figures(out: &Path, dir: &Path, rows: &[RunSummary]) -> String {
     let mut h = String::from("<h2>Figures</h2>");
     for (f, caption) in [
-        ("peak_vs_c", "Plateau angle against c, a panel per t_B and a series per a: measured points (bars: ± the standard deviation of one activation's plateau, when a side repeats), the model's quasi-static curve."),
-        ("peak_vs_t", "Plateau angle against t_B by measured class, with the threshold angle per t_B (midway between the largest mono-stable and the smallest bi-stable plateau) where the runs bracket it; bars as above."),
+        ("plateau_vs_c", "Plateau angle against c, a panel per t_B and a series per a: measured points (bars: ± the standard deviation of one activation's plateau, when a side repeats), the model's quasi-static curve."),
+        ("plateau_vs_t", "Plateau angle against t_B by measured class, with the threshold angle per t_B (midway between the largest mono-stable and the smallest bi-stable plateau) where the runs bracket it; bars as above."),
         ("measured_vs_predicted", "Measured plateau against the model's quasi-static angle, coloured by measured class, bars as above; the line is equality."),
     ] {
         h += &format!(

@@ -1,6 +1,7 @@
-//! Figures (PNG and SVG, plotters) and reports: they draw what they are
-//! given and compute nothing. Text is drawn with the DejaVu Sans font that
-//! `scripts/setup.sh` installs.
+//! Figures (plotters; PNG, SVG and PDF at a journal's column or page
+//! width) and reports: they draw what they are given and compute nothing.
+//! Text is drawn with the DejaVu Sans font that `scripts/setup.sh`
+//! installs.
 
 pub mod boards;
 mod calibration;
@@ -9,102 +10,45 @@ mod compliance;
 mod html;
 mod model;
 mod overlay;
+mod print;
 mod run;
+mod text;
 
-pub use calibration::{residuals_figure, Residuals};
+pub use calibration::Residuals;
 pub use campaign::{campaign_figures, fit_figure, Plateau};
 pub use compliance::ComplianceFigure;
 pub use html::campaign_html;
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
 pub use overlay::{inspection_png, write_overlay, CROSS_BGR};
+pub use print::{write_figure, Figure, Print, Width};
 pub use run::{AngleFigure, ModelLevels};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
+use plotters::coord::ranged1d::Ranged;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
-use std::path::Path;
-use std::sync::OnceLock;
+use plotters::style::text_anchor::HPos;
+use print::{drawn, px};
+use text::{LABEL_PT, LEGEND_PT, TICK_PT, TITLE_PT};
 
-const FONT_PATHS: [&str; 2] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-];
-
-/// Registers the figure font once; an error says how to install it.
-fn font() -> Result<()> {
-    static FONT: OnceLock<std::result::Result<(), String>> = OnceLock::new();
-    FONT.get_or_init(|| {
-        let bytes = FONT_PATHS
-            .iter()
-            .find_map(|p| std::fs::read(p).ok())
-            .ok_or_else(|| {
-                format!(
-                    "no figure font at {}: run scripts/setup.sh (fonts-dejavu-core)",
-                    FONT_PATHS[0]
-                )
-            })?;
-        plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            Box::leak(bytes.into_boxed_slice()),
-        )
-        .map_err(|_| "the figure font does not load".to_string())
-    })
-    .clone()
-    .map_err(Error::Internal)
+/// A stroke `pt` points wide, in whole pixels.
+fn stroke(pt: f64) -> u32 {
+    px(pt).round().max(1.0) as u32
 }
 
-/// A drawing error made one about the figure's file.
-fn plot_err(path: &Path) -> impl Fn(Error) -> Error + '_ {
-    move |e| match e {
-        Error::Draw(msg) => Error::bad_file(path, format!("drawing the figure: {msg}")),
-        other => other,
-    }
+/// A marker's radius of `pt` points, in pixels.
+fn radius(pt: f64) -> i32 {
+    px(pt).round().max(1.0) as i32
 }
 
-/// A figure that can be drawn on any plotters backend.
-pub trait Figure {
-    fn size(&self) -> (u32, u32) {
-        (900, 560)
-    }
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<()>;
-}
-
-/// Draws a figure twice, as `<stem>.png` and `<stem>.svg`, each written
-/// atomically.
-pub fn write_figure(stem: &Path, fig: &impl Figure) -> Result<()> {
-    font()?;
-    let size = fig.size();
-    let png = stem.with_extension("png");
-    crate::io::write_atomic(&png, |tmp| {
-        let tmp_png = tmp.with_extension("png");
-        {
-            let root = BitMapBackend::new(&tmp_png, size).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| plot_err(&png)(drawn(e)))?;
-            fig.draw(&root).map_err(plot_err(&png))?;
-            root.present().map_err(|e| plot_err(&png)(drawn(e)))?;
-        }
-        std::fs::rename(&tmp_png, tmp).map_err(|e| Error::io(&png, e))
-    })?;
-    let svg = stem.with_extension("svg");
-    let mut text = String::new();
-    {
-        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_err(&svg)(drawn(e)))?;
-        fig.draw(&root).map_err(plot_err(&svg))?;
-        root.present().map_err(|e| plot_err(&svg)(drawn(e)))?;
-    }
-    crate::io::write_bytes(&svg, text.as_bytes())
-}
-
-/// Text sizes that survive a figure scaled into one column of a
-/// two-column paper (a 900 px figure printed 85 mm wide).
-const TITLE_PT: u32 = 22;
-const LABEL_PT: u32 = 18;
-const TICK_PT: u32 = 16;
+/// A data point's radius (pt).
+const DOT_PT: f64 = 1.6;
+/// A data line's width (pt).
+const LINE_PT: f64 = 0.8;
+/// About how many ticks the y axis gets; the x axis gets one per
+/// [`X_TICK_PT`] of its width.
+const Y_TICKS: usize = 6;
+const X_TICK_PT: f64 = 36.0;
 
 /// The chart type every figure draws on.
 type Chart<'a, DB> = ChartContext<
@@ -113,47 +57,78 @@ type Chart<'a, DB> = ChartContext<
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
 >;
 
-/// A chart with its caption and labelled axes: the set-up every figure
-/// shares (a light grid of major lines only; smaller margins and text
-/// under a small caption, for panels).
-#[allow(clippy::too_many_arguments)]
+/// `area` with `caption` drawn across its top: the area left below.
+fn captioned<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+) -> Result<DrawingArea<DB, plotters::coord::Shift>> {
+    let h = px(1.8 * LABEL_PT) as i32;
+    let (top, rest) = area.split_vertically(h);
+    let w = top.dim_in_pixel().0 as i32;
+    text::draw(&top, caption, LABEL_PT, (w / 2, h / 2), HPos::Center)?;
+    Ok(rest)
+}
+
+/// The ticks' labels on one axis and the widest of them (px).
+fn ticks<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    range: std::ops::Range<f64>,
+    n: usize,
+) -> (usize, i32) {
+    let d = text::decimals(range.clone(), n);
+    let widest = RangedCoordf64::from(range)
+        .key_points(n)
+        .iter()
+        .map(|v| text::width(area, &text::tick(*v, d), TICK_PT))
+        .max()
+        .unwrap_or(0);
+    (d, widest)
+}
+
+/// A chart with labelled axes filling `area`: the set-up every figure
+/// shares (a light grid of major lines only, ticks with the decimals
+/// they need, room for every label). `x_desc` may hold subscripts
+/// (`t_{B}`).
 fn chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, plotters::coord::Shift>,
-    caption: impl AsRef<str>,
-    size: u32,
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
     x_desc: &str,
     y_desc: &str,
 ) -> Result<Chart<'a, DB>> {
-    let panel = size < TITLE_PT;
-    let (margin, xa, ya) = if panel { (8, 44, 56) } else { (14, 52, 66) };
-    let (label, tick) = if panel {
-        (LABEL_PT - 2, TICK_PT - 2)
-    } else {
-        (LABEL_PT, TICK_PT)
-    };
-    let mut b = ChartBuilder::on(area);
-    if !caption.as_ref().is_empty() {
-        b.caption(caption.as_ref(), ("sans-serif", size));
-    }
-    let mut c = b
-        .margin(margin)
-        .x_label_area_size(xa)
-        .y_label_area_size(ya)
+    let x_ticks = ((area.dim_in_pixel().0 as f64 / px(X_TICK_PT)) as usize).clamp(4, 12);
+    let (xd, x_widest) = ticks(area, x.clone(), x_ticks);
+    let (yd, y_widest) = ticks(area, y.clone(), Y_TICKS);
+    let tick_h = px(TICK_PT);
+    let label_h = px(LABEL_PT);
+    let mut c = ChartBuilder::on(area)
+        .margin_top(px(3.0) as i32)
+        .margin_left(px(2.0) as i32)
+        .margin_right((x_widest / 2 + px(3.0) as i32).max(px(6.0) as i32))
+        .margin_bottom(px(2.0) as i32)
+        .x_label_area_size((tick_h * 1.6 + label_h * 1.5) as i32)
+        .y_label_area_size(y_widest + (px(4.0) + label_h * 1.6) as i32)
         .build_cartesian_2d(x, y)
         .map_err(drawn)?;
     c.configure_mesh()
-        .x_desc(x_desc)
         .y_desc(y_desc)
-        .axis_desc_style(("sans-serif", label))
-        .label_style(("sans-serif", tick))
+        .axis_desc_style(text::style(LABEL_PT))
+        .label_style(text::style(TICK_PT))
+        .x_label_formatter(&|v| text::tick(*v, xd))
+        .y_label_formatter(&|v| text::tick(*v, yd))
         .bold_line_style(BLACK.mix(0.12))
         .light_line_style(TRANSPARENT)
-        .x_labels(8)
-        .y_labels(7)
+        .x_labels(x_ticks)
+        .y_labels(Y_TICKS)
         .draw()
         .map_err(drawn)?;
+    let (xr, yr) = c.plotting_area().get_pixel_range();
+    let base = area.get_base_pixel();
+    let at = (
+        (xr.start + xr.end) / 2 - base.0,
+        yr.end - base.1 + (tick_h * 1.5 + label_h * 0.8) as i32,
+    );
+    text::draw(area, x_desc, LABEL_PT, at, HPos::Center)?;
     Ok(c)
 }
 
@@ -164,11 +139,13 @@ enum Mark {
     Triangle,
     Line,
     Dashed,
+    /// A thick dotted bar.
+    Dotted,
     Band,
     Cross,
 }
 
-/// One legend entry.
+/// One legend entry; its label may hold subscripts (`t_{B}`).
 struct Key {
     label: String,
     colour: RGBColor,
@@ -185,36 +162,61 @@ impl Key {
     }
 }
 
-/// A legend key's mark, 24 px wide from `x`, centred on `y`.
+/// A legend mark's width (pt) and the gap after it and after its label.
+const MARK_PT: f64 = 11.0;
+const GAP_PT: f64 = 3.0;
+
+/// A legend key's mark, [`MARK_PT`] wide from `x`, centred on `y`.
 fn draw_mark<DB: DrawingBackend>(
     top: &DrawingArea<DB, plotters::coord::Shift>,
     k: &Key,
     (x, y): (i32, i32),
 ) -> Result<()> {
     let c = k.colour;
+    let w = px(MARK_PT) as i32;
+    let mid = (x + w / 2, y);
     match k.mark {
-        Mark::Dot => top.draw(&Circle::new((x + 12, y), 6, c.filled())),
-        Mark::Triangle => top.draw(&TriangleMarker::new((x + 12, y), 7, c.filled())),
+        Mark::Dot => top.draw(&Circle::new(mid, radius(DOT_PT), c.filled())),
+        Mark::Triangle => top.draw(&TriangleMarker::new(mid, radius(2.0), c.filled())),
         Mark::Line => top.draw(&PathElement::new(
-            vec![(x, y), (x + 24, y)],
-            c.stroke_width(3),
+            vec![(x, y), (x + w, y)],
+            c.stroke_width(stroke(1.2)),
         )),
         Mark::Dashed => top
             .draw(&PathElement::new(
-                vec![(x, y), (x + 9, y)],
-                c.stroke_width(2),
+                vec![(x, y), (x + 3 * w / 8, y)],
+                c.stroke_width(stroke(LINE_PT)),
             ))
             .and_then(|_| {
                 top.draw(&PathElement::new(
-                    vec![(x + 15, y), (x + 24, y)],
-                    c.stroke_width(2),
+                    vec![(x + 5 * w / 8, y), (x + w, y)],
+                    c.stroke_width(stroke(LINE_PT)),
                 ))
             }),
-        Mark::Band => top.draw(&Rectangle::new(
-            [(x, y - 8), (x + 24, y + 8)],
-            c.mix(0.3).filled(),
+        Mark::Dotted => {
+            let d = px(1.6) as i32;
+            (0..w / (2 * d) + 1)
+                .map(|i| x + 2 * i * d)
+                .filter(|x0| x0 + d <= x + w)
+                .try_for_each(|x0| {
+                    top.draw(&PathElement::new(
+                        vec![(x0, y), (x0 + d, y)],
+                        c.stroke_width(stroke(1.6)),
+                    ))
+                })
+        }
+        Mark::Band => {
+            let hh = px(0.35 * LEGEND_PT) as i32;
+            top.draw(&Rectangle::new(
+                [(x, y - hh), (x + w, y + hh)],
+                c.mix(0.3).filled(),
+            ))
+        }
+        Mark::Cross => top.draw(&Cross::new(
+            mid,
+            radius(DOT_PT),
+            c.stroke_width(stroke(0.5)),
         )),
-        Mark::Cross => top.draw(&Cross::new((x + 12, y), 6, c.stroke_width(2))),
     }
     .map_err(drawn)
 }
@@ -227,21 +229,24 @@ fn legend_band<DB: DrawingBackend>(
     title: &str,
     keys: &[Key],
 ) -> Result<DrawingArea<DB, plotters::coord::Shift>> {
-    const ROW: i32 = 28;
-    let title_h = if title.is_empty() {
+    let row = px(1.7 * LEGEND_PT) as i32;
+    let width = root.dim_in_pixel().0 as i32;
+    let lines = wrap(root, title, TITLE_PT, width - px(8.0) as i32);
+    let line_h = px(1.35 * TITLE_PT) as i32;
+    let title_h = if lines.is_empty() {
         0
     } else {
-        TITLE_PT as i32 + 16
+        line_h * lines.len() as i32 + px(0.6 * TITLE_PT) as i32
     };
-    let width = root.dim_in_pixel().0 as i32;
-    let text_w = |k: &Key| (k.label.chars().count() as f64 * 0.56 * TICK_PT as f64) as i32;
+    let (left, mark, gap) = (px(4.0) as i32, px(MARK_PT) as i32, px(GAP_PT) as i32);
+    let entry_w = |k: &Key| mark + gap + text::width(root, &k.label, LEGEND_PT) + 3 * gap;
     let mut rows: Vec<Vec<&Key>> = vec![Vec::new()];
-    let mut x = 20;
+    let mut x = left;
     for k in keys {
-        let w = 30 + text_w(k) + 24;
-        if x + w > width - 10 && !rows.last().is_some_and(|r| r.is_empty()) {
+        let w = entry_w(k);
+        if x + w > width - left && !rows.last().is_some_and(|r| r.is_empty()) {
             rows.push(Vec::new());
-            x = 20;
+            x = left;
         }
         rows.last_mut().expect("one row").push(k);
         x += w;
@@ -250,35 +255,43 @@ fn legend_band<DB: DrawingBackend>(
         + if keys.is_empty() {
             0
         } else {
-            ROW * rows.len() as i32 + 8
+            row * rows.len() as i32 + px(2.0) as i32
         };
     let (top, rest) = root.split_vertically(band as u32);
-    let centred = |size: u32, h: HPos| {
-        ("sans-serif", size)
-            .into_font()
-            .into_text_style(root)
-            .pos(Pos::new(h, VPos::Center))
-    };
-    if !title.is_empty() {
-        top.draw(&Text::new(
-            title.to_string(),
-            (width / 2, 8 + TITLE_PT as i32 / 2),
-            centred(TITLE_PT, HPos::Center),
-        ))
-        .map_err(drawn)?;
+    for (i, line) in lines.iter().enumerate() {
+        let y = px(0.3 * TITLE_PT) as i32 + line_h * i as i32 + line_h / 2;
+        text::draw(&top, line, TITLE_PT, (width / 2, y), HPos::Center)?;
     }
-    let font = centred(TICK_PT, HPos::Left);
-    for (r, row) in rows.iter().enumerate() {
-        let y = title_h + 6 + ROW * r as i32 + ROW / 2;
-        let mut x = 20;
-        for k in row {
+    for (r, entries) in rows.iter().enumerate() {
+        let y = title_h + row * r as i32 + row / 2;
+        let mut x = left;
+        for k in entries {
             draw_mark(&top, k, (x, y))?;
-            top.draw(&Text::new(k.label.clone(), (x + 30, y), font.clone()))
-                .map_err(drawn)?;
-            x += 30 + text_w(k) + 24;
+            text::draw(&top, &k.label, LEGEND_PT, (x + mark + gap, y), HPos::Left)?;
+            x += entry_w(k);
         }
     }
     Ok(rest)
+}
+
+/// `label` broken at spaces into lines at most `max` pixels wide at `pt`.
+fn wrap<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    label: &str,
+    pt: f64,
+    max: i32,
+) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in label.split_whitespace() {
+        match lines.last_mut() {
+            Some(line) if text::width(area, &format!("{line} {word}"), pt) <= max => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
 }
 
 /// A dashed horizontal level from `x0` to `x1`.
@@ -291,9 +304,9 @@ fn dashed<DB: DrawingBackend>(
     chart
         .draw_series(DashedLineSeries::new(
             [(x0, y), (x1, y)],
-            10,
-            6,
-            colour.stroke_width(2),
+            px(4.0) as u32,
+            px(2.5) as u32,
+            colour.stroke_width(stroke(LINE_PT)),
         ))
         .map_err(drawn)?;
     Ok(())
@@ -327,9 +340,4 @@ fn class_colour(class: &str) -> RGBColor {
         "latched" => SERIES[3],
         _ => RGBColor(130, 130, 130),
     }
-}
-
-/// A plotters error as the library's.
-fn drawn<E: std::fmt::Display>(e: E) -> Error {
-    Error::Draw(e.to_string())
 }

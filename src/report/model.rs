@@ -1,6 +1,10 @@
 //! The physics model's figures: one design's sweep, and a grid's angles against c.
 
-use super::{chart, drawn, legend_band, series, Figure, Key, Mark, GREY, TITLE_PT};
+use super::print::px;
+use super::{
+    chart, drawn, legend_band, radius, series, stroke, text, Figure, Key, Mark, Print, Width,
+    DOT_PT, GREY, LINE_PT,
+};
 use crate::error::Result;
 use plotters::prelude::*;
 
@@ -8,6 +12,10 @@ use plotters::prelude::*;
 pub struct SweepFigure<'a>(pub &'a crate::model::Prediction);
 
 impl Figure for SweepFigure<'_> {
+    fn print(&self) -> Print {
+        Print::new(Width::Column, 80.0)
+    }
+
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
@@ -19,11 +27,11 @@ impl Figure for SweepFigure<'_> {
         });
         let vmax = p.up.iter().map(|q| q.v).fold(1.0, f64::max);
         let title = format!(
-            "{}: model, left roll actuated ({}, peak {:.1} deg, held {:.1} deg)",
+            "{}: model, left roll actuated ({}, peak {}°, held {}°)",
             p.params.name(),
             p.class.as_str(),
-            p.peak_deg,
-            p.held_deg
+            text::tick(p.peak_deg, 1),
+            text::tick(p.held_deg, 1)
         );
         let (up, down) = (series(0), series(1));
         let mut keys = vec![
@@ -36,30 +44,28 @@ impl Figure for SweepFigure<'_> {
         let area = legend_band(root, &title, &keys)?;
         let mut chart = chart(
             &area,
-            "",
-            TITLE_PT,
             0.0..vmax,
             (lo - 2.0)..(hi + 2.0),
             "voltage on the left roll (V)",
-            "bending angle alpha (deg)",
+            "bending angle α (°)",
         )?;
         chart
             .draw_series(LineSeries::new(
                 p.up.iter().map(|q| (q.v, q.alpha_deg)),
-                up.stroke_width(2),
+                up.stroke_width(stroke(LINE_PT)),
             ))
             .map_err(drawn)?;
         chart
             .draw_series(LineSeries::new(
                 p.down.iter().map(|q| (q.v, q.alpha_deg)),
-                down.stroke_width(2),
+                down.stroke_width(stroke(LINE_PT)),
             ))
             .map_err(drawn)?;
         if let Some(v) = p.snap_v {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(v, lo - 2.0), (v, hi + 2.0)],
-                    GREY,
+                    GREY.stroke_width(stroke(0.5)),
                 )))
                 .map_err(drawn)?;
         }
@@ -71,6 +77,10 @@ impl Figure for SweepFigure<'_> {
 pub struct GridFigure<'a>(pub &'a [crate::model::Prediction]);
 
 impl Figure for GridFigure<'_> {
+    fn print(&self) -> Print {
+        Print::new(Width::Column, 90.0)
+    }
+
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
@@ -96,30 +106,14 @@ impl Figure for GridFigure<'_> {
         };
         let ts = sorted(|p| p.params.t_mm);
         let as_ = sorted(|p| p.params.a_mm);
-        let mut legend: Vec<Key> = ts
-            .iter()
-            .enumerate()
-            .map(|(k, t)| {
-                Key::new(
-                    format!("t_B = {:.2} mm", *t as f64 / 100.0),
-                    series(k),
-                    Mark::Line,
-                )
-            })
-            .collect();
-        legend.extend(as_.iter().enumerate().map(|(k, a)| {
-            let mark = if k % 2 == 0 { Mark::Line } else { Mark::Dashed };
-            Key::new(format!("a = {} mm", *a as f64 / 100.0), GREY, mark)
-        }));
+        let legend = grid_keys(&ts, &as_);
         let area = legend_band(root, "model: peak bending angle against c", &legend)?;
         let mut chart = chart(
             &area,
-            "",
-            TITLE_PT,
             (cmin - 1.0)..(cmax + 1.0),
             0.0..(pmax * 1.1),
             "c (mm)",
-            "peak angle (deg)",
+            "peak bending angle α (°)",
         )?;
         for (ti, t) in ts.iter().enumerate() {
             for (ai, a) in as_.iter().enumerate() {
@@ -132,20 +126,26 @@ impl Figure for GridFigure<'_> {
                 let colour = series(ti);
                 if ai % 2 == 0 {
                     chart
-                        .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+                        .draw_series(LineSeries::new(
+                            pts.clone(),
+                            colour.stroke_width(stroke(LINE_PT)),
+                        ))
                         .map_err(drawn)?;
                 } else {
                     chart
                         .draw_series(DashedLineSeries::new(
                             pts.clone(),
-                            10,
-                            6,
-                            colour.stroke_width(2),
+                            px(4.0) as u32,
+                            px(2.5) as u32,
+                            colour.stroke_width(stroke(LINE_PT)),
                         ))
                         .map_err(drawn)?;
                 }
                 chart
-                    .draw_series(pts.iter().map(|&q| Circle::new(q, 4, colour.filled())))
+                    .draw_series(
+                        pts.iter()
+                            .map(|&q| Circle::new(q, radius(0.7 * DOT_PT), colour.filled())),
+                    )
                     .map_err(drawn)?;
             }
         }
@@ -153,7 +153,32 @@ impl Figure for GridFigure<'_> {
     }
 }
 
-/// One design's outputs in `out`: `<run>_sweep.png/.svg` and `<run>.json`,
+/// The grid figure's legend: a colour per t_B, a line style per a (keys
+/// in hundredths of a millimetre).
+fn grid_keys(ts: &[i64], as_: &[i64]) -> Vec<Key> {
+    let mut legend: Vec<Key> = ts
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            Key::new(
+                format!("t_{{B}} = {:.2} mm", *t as f64 / 100.0),
+                series(k),
+                Mark::Line,
+            )
+        })
+        .collect();
+    legend.extend(as_.iter().enumerate().map(|(k, a)| {
+        let mark = if k % 2 == 0 { Mark::Line } else { Mark::Dashed };
+        Key::new(
+            format!("a = {} mm", text::number(*a as f64 / 100.0)),
+            GREY,
+            mark,
+        )
+    }));
+    legend
+}
+
+/// One design's outputs in `out`: `<run>_sweep.{png,svg,pdf}` and `<run>.json`,
 /// all or none.
 pub fn write_design(out: &std::path::Path, pr: &crate::model::Prediction) -> crate::Result<()> {
     let name = pr.params.name();
@@ -165,7 +190,7 @@ pub fn write_design(out: &std::path::Path, pr: &crate::model::Prediction) -> cra
 }
 
 /// A grid's outputs in `out`: `predictions.parquet/.csv` and
-/// `predictions.png/.svg`, all or none.
+/// `predictions.{png,svg,pdf}`, all or none.
 pub fn write_grid(
     out: &std::path::Path,
     p: &crate::model::ModelParams,

@@ -1,6 +1,10 @@
 //! A run's figure: the angle over time with its cycles.
 
-use super::{chart, dashed, drawn, legend_band, series, Chart, Figure, Key, Mark, GREY, TITLE_PT};
+use super::print::px;
+use super::{
+    chart, dashed, drawn, legend_band, radius, series, stroke, Chart, Figure, Key, Mark, Print,
+    Width, GREY, LINE_PT,
+};
 use crate::error::Result;
 use crate::protocol::Side;
 use plotters::prelude::*;
@@ -27,6 +31,8 @@ pub struct AngleFigure<'a> {
 
 /// The window a plateau is measured in (see `cycles`).
 const PLATEAU_WINDOW_S: f64 = 0.5;
+/// A plateau's and a held level's bar width (pt).
+const LEVEL_PT: f64 = 1.6;
 /// The window a held level is measured in.
 const HELD_WINDOW_S: f64 = 1.0;
 
@@ -45,7 +51,7 @@ impl AngleFigure<'_> {
             Key::new("angle", BLACK, Mark::Line),
             Key::new("peak", GREY, Mark::Triangle),
             Key::new("plateau (last 0.5 s on)", GREY, Mark::Line),
-            Key::new("held (last 1 s off)", GREY, Mark::Line),
+            Key::new("held (last 1 s off)", GREY, Mark::Dotted),
         ];
         if flagged {
             keys.push(Key::new("flagged frame", RED, Mark::Cross));
@@ -63,20 +69,30 @@ impl AngleFigure<'_> {
             chart
                 .draw_series(std::iter::once(TriangleMarker::new(
                     (a.t_peak_s, a.peak_deg),
-                    7,
+                    radius(2.0),
                     c.filled(),
                 )))
                 .map_err(drawn)?;
-            let mut level = |t0: f64, t1: f64, y: f64| {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(t0, y), (t1, y)],
-                        c.stroke_width(4),
-                    )))
-                    .map(|_| ())
-                    .map_err(drawn)
+            // The plateau a solid bar, the held level a dotted one.
+            let mut level = |t0: f64, t1: f64, y: f64, dotted: bool| {
+                let style = c.stroke_width(stroke(LEVEL_PT));
+                let ends = [(t0, y), (t1, y)];
+                let d = px(LEVEL_PT) as u32;
+                if dotted {
+                    chart
+                        .draw_series(DashedLineSeries::new(ends, d, d, style))
+                        .map(|_| ())
+                } else {
+                    chart.draw_series(LineSeries::new(ends, style)).map(|_| ())
+                }
+                .map_err(drawn)
             };
-            level(a.t_off_s - PLATEAU_WINDOW_S, a.t_off_s, a.plateau_deg)?;
+            level(
+                a.t_off_s - PLATEAU_WINDOW_S,
+                a.t_off_s,
+                a.plateau_deg,
+                false,
+            )?;
             if a.held_deg.is_finite() {
                 let next = seg
                     .phases
@@ -85,7 +101,7 @@ impl AngleFigure<'_> {
                     .find(|&t| t > a.t_off_s)
                     .unwrap_or(a.t_off_s + seg.protocol.off_s)
                     .min(tmax);
-                level(next - HELD_WINDOW_S, next, a.held_deg)?;
+                level(next - HELD_WINDOW_S, next, a.held_deg, true)?;
             }
         }
         if let Some(m) = &self.model {
@@ -105,8 +121,8 @@ impl AngleFigure<'_> {
 }
 
 impl Figure for AngleFigure<'_> {
-    fn size(&self) -> (u32, u32) {
-        (1100, 560)
+    fn print(&self) -> Print {
+        Print::new(Width::Page, 80.0)
     }
 
     fn draw<DB: DrawingBackend>(
@@ -134,15 +150,7 @@ impl Figure for AngleFigure<'_> {
         let (y0, y1) = (lo - pad, hi + pad);
         let tmax = self.t.last().copied().unwrap_or(1.0);
         let area = legend_band(root, &self.title, &self.keys(!flagged.is_empty()))?;
-        let mut chart = chart(
-            &area,
-            "",
-            TITLE_PT,
-            0.0..tmax,
-            y0..y1,
-            "time (s)",
-            "bending angle alpha (deg)",
-        )?;
+        let mut chart = chart(&area, 0.0..tmax, y0..y1, "time (s)", "bending angle α (°)")?;
         for a in &self.cycles.segmentation.phases {
             chart
                 .draw_series(std::iter::once(Rectangle::new(
@@ -162,7 +170,10 @@ impl Figure for AngleFigure<'_> {
         }
         for seg in segs {
             chart
-                .draw_series(LineSeries::new(seg, BLACK.stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    seg,
+                    BLACK.stroke_width(stroke(0.6 * LINE_PT)),
+                ))
                 .map_err(drawn)?;
         }
         let mark_y = y0 + 0.03 * (y1 - y0);
@@ -170,7 +181,7 @@ impl Figure for AngleFigure<'_> {
             .draw_series(
                 flagged
                     .iter()
-                    .map(|&t| Cross::new((t, mark_y), 5, RED.stroke_width(2))),
+                    .map(|&t| Cross::new((t, mark_y), radius(1.6), RED.stroke_width(stroke(0.5)))),
             )
             .map_err(drawn)?;
         self.levels(&mut chart, tmax)

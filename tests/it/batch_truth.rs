@@ -76,8 +76,8 @@ fn campaign_end_to_end() {
     for f in [
         "campaign.parquet",
         "report.html",
-        "peak_vs_c.png",
-        "peak_vs_t.svg",
+        "plateau_vs_c.png",
+        "plateau_vs_t.pdf",
         "measured_vs_predicted.png",
     ] {
         assert!(res.join(f).is_file(), "{f}");
@@ -268,7 +268,11 @@ fn fit_recovers_the_model(res: &Path) {
     // only the plate's weight tells them apart: the fit says so.
     let warnings = fit["warnings"].to_string();
     assert!(warnings.contains("correlated"), "{warnings}");
-    for f in ["fit_peak_vs_c.png", "fit_peak_vs_c.svg", "fit_runs.parquet"] {
+    for f in [
+        "fit_plateau_vs_c.png",
+        "fit_plateau_vs_c.pdf",
+        "fit_runs.parquet",
+    ] {
         assert!(res.join("fit").join(f).is_file(), "{f}");
     }
     // fitted.toml is the fitted model: the one-design command reproduces

@@ -48,21 +48,6 @@ fn render_svg(sh: &Sheet, work: &std::path::Path) -> (usize, usize, Vec<u8>) {
     (w as usize, h as usize, img.data_bytes().unwrap().to_vec())
 }
 
-/// The PDF page rendered by pdftoppm at PX_PER_MM, as a grey image.
-fn render_pdf(pdf: &std::path::Path, work: &std::path::Path) -> (usize, usize, Vec<u8>) {
-    let stem = work.join("page");
-    let status = std::process::Command::new("pdftoppm")
-        .args(["-r", "127", "-gray", "-png", "-singlefile"])
-        .arg(pdf)
-        .arg(&stem)
-        .status()
-        .expect("pdftoppm (poppler-utils) runs: scripts/setup.sh installs it");
-    assert!(status.success(), "pdftoppm failed on {}", pdf.display());
-    let img = tracker::source::read_gray(&stem.with_extension("png")).unwrap();
-    let (w, h) = (img.cols() as usize, img.rows() as usize);
-    (w, h, img.data_bytes().unwrap().to_vec())
-}
-
 /// Finds board `i` of the rig in a rendered page and returns its mean
 /// corner spacing (mm on the page) and where its first corner lies (mm).
 fn measure(rig: &Rig, i: usize, (w, h, px): &(usize, usize, Vec<u8>)) -> (f64, Vector2<f64>) {
@@ -114,7 +99,7 @@ fn printed_boards_are_found_at_their_stated_size() {
     assert_eq!(written.len(), 2 * rig.boards.len() + 2);
     for (i, b) in rig.boards.iter().enumerate() {
         let sh = sheet(b, Paper::A4).unwrap();
-        let pdf = render_pdf(&work.join(format!("{}.pdf", b.name)), &work);
+        let pdf = support::render_pdf(&work.join(format!("{}.pdf", b.name)), 127, &work);
         for (what, page) in [("svg", render_svg(&sh, &work)), ("pdf", pdf)] {
             let (spacing, first) = measure(&rig, i, &page);
             let rel = (spacing - b.square_mm).abs() / b.square_mm;
@@ -241,7 +226,7 @@ fn the_plate_markers_page_prints_every_marker_at_its_size_and_place() {
     let sh = marker_sheet(m, Paper::A4).unwrap();
     let work = support::scratch("markers-page");
     write_boards(&rig, &work, Paper::A4).unwrap();
-    let pdf = render_pdf(&work.join(format!("{MARKER_PAGE}.pdf")), &work);
+    let pdf = support::render_pdf(&work.join(format!("{MARKER_PAGE}.pdf")), 127, &work);
     for (what, page) in [("svg", render_svg(&sh, &work)), ("pdf", pdf)] {
         let blobs = dark_blobs(&page);
         for (plate, disc) in [(&m.base, &sh.discs[0..2]), (&m.top, &sh.discs[2..4])] {

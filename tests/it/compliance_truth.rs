@@ -79,9 +79,10 @@ fn compliance_stiffness_per_region_matches_the_truth() {
             table[0],
             ["t_s", "alpha_deg", "force_N", "moment_Nm", "branch", "ok"]
         );
-        assert!(out
-            .join(format!("compliance/{run}/compliance.png"))
-            .is_file());
+        crate::print::assert_print_ready(
+            &out.join(format!("compliance/{run}/compliance.pdf")),
+            &["loading", "unloading"],
+        );
     }
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(

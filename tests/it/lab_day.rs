@@ -247,4 +247,17 @@ fn from_init_to_the_report_on_a_lab_folder() {
     );
     let report = std::fs::read_to_string(res.join("report.html")).unwrap();
     assert!(report.contains("operator") && report.contains("trial4"));
+    // The figures, as a journal would print them.
+    for (pdf, legend) in [
+        (
+            "results/plateau_vs_c.pdf",
+            "measured plateau ± activation sd",
+        ),
+        ("results/plateau_vs_t.pdf", "bistable"),
+        ("results/measured_vs_predicted.pdf", "measured = predicted"),
+        ("results/trial1/angle.pdf", "held (last 1 s off)"),
+        ("camera_residuals.pdf", "cell holding a corner"),
+    ] {
+        crate::print::assert_print_ready(&lab.join(pdf), &[legend]);
+    }
 }

@@ -23,6 +23,7 @@ mod model_checkpoints;
 mod model_cli;
 mod outputs_doc;
 mod overlay;
+mod print;
 mod synth_truth;
 mod tracking_truth;
 mod uncertainty_truth;

@@ -97,10 +97,12 @@ fn one_design_and_grid_write_their_outputs() {
     for f in [
         "a15c18t135_sweep.png",
         "a15c18t135_sweep.svg",
+        "a15c18t135_sweep.pdf",
         "a15c18t135.json",
     ] {
         assert!(dir.join(f).is_file(), "{f}");
     }
+    crate::print::assert_print_ready(&dir.join("a15c18t135_sweep.pdf"), &["voltage up"]);
     let (code, _, err) = run(&[
         "model", "grid", "--c", "18,30", "--a", "15", "--t", "1.35", "--out", o,
     ]);
@@ -111,6 +113,7 @@ fn one_design_and_grid_write_their_outputs() {
     assert_eq!(peaks.len(), 2);
     assert!((peaks[0] - 24.0).abs() < 0.1 && peaks[1] < peaks[0]);
     assert!(dir.join("predictions.parquet").is_file() && dir.join("predictions.png").is_file());
+    crate::print::assert_print_ready(&dir.join("predictions.pdf"), &["a = 15 mm"]);
 }
 
 /// `tracker model moment` in its documented form (a negative FROM in
@@ -151,12 +154,16 @@ fn moment_writes_the_models_curve_and_its_regions() {
     assert!(regions[1].contains("stiffness -"), "{out}");
     assert!(dir.join("a15c18t135_moment.parquet").is_file());
     // And its figure: the model's curve with its regions' lines.
-    for ext in ["png", "svg"] {
+    for ext in ["png", "svg", "pdf"] {
         assert!(
             dir.join(format!("a15c18t135_moment.{ext}")).is_file(),
             "{ext}"
         );
     }
+    crate::print::assert_print_ready(
+        &dir.join("a15c18t135_moment.pdf"),
+        &["model, 0 V (quasi-static)"],
+    );
     // A range the wrong way round, or one value, is refused naming it.
     for bad in ["20,-20", "5"] {
         let (code, _, err) = run(&[

@@ -412,3 +412,20 @@ pub fn model_campaign_table(dir: &Path) -> PathBuf {
     std::fs::write(&path, csv).unwrap();
     path
 }
+
+/// A PDF's one page rendered by poppler's pdftoppm at `dpi` into `work`,
+/// as a grey image: width, height, pixels.
+pub fn render_pdf(pdf: &Path, dpi: u32, work: &Path) -> (usize, usize, Vec<u8>) {
+    use opencv::prelude::*;
+    let stem = work.join("page");
+    let status = std::process::Command::new("pdftoppm")
+        .args(["-r", &dpi.to_string(), "-gray", "-png", "-singlefile"])
+        .arg(pdf)
+        .arg(&stem)
+        .status()
+        .expect("pdftoppm (poppler-utils) runs: scripts/setup.sh installs it");
+    assert!(status.success(), "pdftoppm failed on {}", pdf.display());
+    let img = tracker::source::read_gray(&stem.with_extension("png")).unwrap();
+    let (w, h) = (img.cols() as usize, img.rows() as usize);
+    (w, h, img.data_bytes().unwrap().to_vec())
+}
