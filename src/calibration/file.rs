@@ -10,7 +10,7 @@ use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// One view's reprojection error.
+/// One view (a board in a frame): its reprojection error and its pose.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ViewRms {
     pub frame: String,
@@ -18,6 +18,13 @@ pub struct ViewRms {
     pub rms_px: f64,
     /// False when the view was dropped as an outlier.
     pub used: bool,
+    /// The board's pose in the camera with the final intrinsics: a
+    /// rotation vector (rad) and a translation (mm); OpenCV's
+    /// extrinsics. Zero in a camera file written without them.
+    #[serde(default)]
+    pub rvec: [f64; 3],
+    #[serde(default)]
+    pub tvec: [f64; 3],
 }
 
 /// The motion plane: the pose of the marker plane's frame (the reference
@@ -224,6 +231,14 @@ impl CameraFile {
                 "per_view_reprojection_errors",
                 &col(&rms)?,
             ))?;
+            // As OpenCV's sample: a row per view, rvec then tvec.
+            let rows: Vec<[f64; 6]> = self
+                .views
+                .iter()
+                .map(|v| std::array::from_fn(|j| if j < 3 { v.rvec[j] } else { v.tvec[j - 3] }))
+                .collect();
+            let m = Mat::from_slice_2d(&rows).map_err(cv("matrix"))?;
+            w(write_mat(&mut fs, "extrinsic_parameters", &m))?;
         }
         if let Some(p) = &self.plane {
             w(write_str(&mut fs, "reference_board", &p.board))?;

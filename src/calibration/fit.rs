@@ -303,7 +303,8 @@ fn fit_dropping_outliers(
     ))
 }
 
-/// The RMS of every view (dropped ones against the final fit).
+/// Every view's RMS (dropped ones against the final fit) and pose with
+/// the final intrinsics.
 fn every_view_rms(
     views: &[View],
     used: &[bool],
@@ -314,17 +315,20 @@ fn every_view_rms(
     let mut out = Vec::new();
     let mut k = 0;
     for (i, v) in views.iter().enumerate() {
+        let (pose, own_rms) = pose_and_rms(&fit.intr, &v.object, &v.image)?;
         let rms = if used[i] {
             k += 1;
             fit.per_view[k - 1]
         } else {
-            pose_and_rms(&fit.intr, &v.object, &v.image)?.1
+            own_rms
         };
         out.push(ViewRms {
             frame: det.frames[v.frame].source.clone(),
             board: rig.boards[v.board].name.clone(),
             rms_px: rms,
             used: used[i],
+            rvec: pose.rvec().into(),
+            tvec: pose.t.into(),
         });
     }
     Ok(out)

@@ -190,6 +190,53 @@ fn stills_alone_fix_the_plane() {
     assert!(u.plane_mm < 0.1 && u.angle_deg < 0.05);
 }
 
+/// Each view of the fixed reference board: its extrinsics, as OpenCV
+/// reads them from the camera file (`extrinsic_parameters`, a row of
+/// rvec and tvec per view), against the board's true pose.
+fn views_pose_the_reference_board_as_the_truth(cam: &CameraFile) {
+    use opencv::core::{FileStorage, FileStorage_Mode};
+    use opencv::prelude::*;
+    let rig = Rig::default();
+    let scene = Scene::default_rig(&rig, false);
+    let ri = rig
+        .boards
+        .iter()
+        .position(|b| b.name == "reference")
+        .unwrap();
+    let truth = scene.camera_pose.compose(&scene.board_poses[ri]);
+    let dir = support::scratch("extrinsics");
+    let yml = dir.join("camera.yml");
+    cam.write(&yml).unwrap();
+    let fs = FileStorage::new_def(yml.to_str().unwrap(), FileStorage_Mode::READ as i32).unwrap();
+    let m = fs.get("extrinsic_parameters").unwrap().mat().unwrap();
+    assert_eq!((m.rows() as usize, m.cols()), (cam.views.len(), 6));
+    let mut seen = 0;
+    for (i, v) in cam
+        .views
+        .iter()
+        .enumerate()
+        .filter(|v| v.1.board == "reference")
+    {
+        let at = |j: i32| *m.at_2d::<f64>(i as i32, j).unwrap();
+        let pose = tracker::camera::Pose::from_rvec(
+            nalgebra::Vector3::new(at(0), at(1), at(2)),
+            nalgebra::Vector3::new(at(3), at(4), at(5)),
+        );
+        let mm = (pose.t - truth.t).norm();
+        let deg = nalgebra::Rotation3::from_matrix(&(pose.r.transpose() * truth.r))
+            .angle()
+            .to_degrees();
+        eprintln!(
+            "{}: reference board {mm:.3} mm, {deg:.4} deg from its true pose",
+            v.frame
+        );
+        assert!(mm < 0.5 && deg < 0.1, "{}: {mm} mm, {deg} deg", v.frame);
+        seen += 1;
+    }
+    assert!(seen >= 3, "{seen} views of the reference board");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn handheld_intrinsics_plus_stills_fix_the_plane() {
     let s = set();
@@ -216,6 +263,7 @@ fn handheld_intrinsics_plus_stills_fix_the_plane() {
     assert!(mm < 3.0 * u.plane_mm && deg < 3.0 * u.angle_deg);
     assert!(u.plane_mm < 0.05 && u.angle_deg < 0.02);
     assert_eq!(cam.std_devs.as_ref().map(Vec::len), Some(12));
+    views_pose_the_reference_board_as_the_truth(&cam);
     // And through the camera file: the covariance is in the YAML.
     let dir = support::scratch("lens-cov");
     let lens = dir.join("lens.yml");
