@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 /// or calibrated now from the layout's stills (with the lens from its
 /// hand-held set when there is one) into `<out>/calibration/camera.yml`
 /// with its residuals figure; calibrated again only when the frames or the
-/// rig change. Returns the file and whether it was calibrated now.
+/// rig change; one process at a time (the shards of a batch wait for the
+/// first). Returns the file and whether it was calibrated now.
 pub fn campaign_calibration(
     lay: &Layout,
     given: Option<&Path>,
@@ -33,6 +34,9 @@ pub fn campaign_calibration(
         ));
     }
     let cam_path = out.join("calibration/camera.yml");
+    // Shards side by side: the first calibrates, the others wait and
+    // find it done.
+    let _lock = super::OutLock::wait(&out.join("calibration"))?;
     let hand = &lay.handheld;
     let mut inputs = crate::source::image_files(frames)?;
     if hand.is_dir() {

@@ -1,33 +1,93 @@
-//! One batch or merge at a time in a results folder.
+//! Who may write into a results folder at once: one batch or merge alone,
+//! or the shards of a batch side by side (each shard once), never both.
+//! The locks are the operating system's file locks, released by the
+//! system when their holder ends, however it ends (so a killed batch never
+//! leaves the folder locked).
 
+use super::schedule::Shard;
 use crate::error::{Error, Result};
 use std::path::Path;
 
-/// A results folder held by one batch or merge at a time: an exclusive
-/// lock of the operating system on `.tracker.lock`, held while this lives
-/// and released by the system when its holder ends, however it ends (so a
-/// killed batch never leaves the folder locked).
+/// Locks held while this lives.
 pub struct OutLock {
-    _file: std::fs::File,
+    _files: Vec<std::fs::File>,
 }
 
+/// `<dir>/<name>`, created if need be, opened for locking.
+fn lock_file(dir: &Path, name: &str) -> Result<std::fs::File> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let path = dir.join(name);
+    std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))
+}
+
+/// What a lock already held elsewhere means, as an error about `out`.
+fn held(out: &Path, path: &Path, e: std::fs::TryLockError, what: &str) -> Error {
+    match e {
+        std::fs::TryLockError::WouldBlock => Error::bad_file(out, what.to_string()),
+        std::fs::TryLockError::Error(e) => Error::io(path, e),
+    }
+}
+
+const FOLDER: &str = ".tracker.lock";
+
 impl OutLock {
+    /// The whole folder, for a batch or a merge: no other batch, merge or
+    /// shard writes into it meanwhile.
     pub fn acquire(out: &Path) -> Result<OutLock> {
-        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-        let path = out.join(".tracker.lock");
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&path)
-            .map_err(|e| Error::io(&path, e))?;
-        match file.try_lock() {
-            Ok(()) => Ok(OutLock { _file: file }),
-            Err(std::fs::TryLockError::WouldBlock) => Err(Error::bad_file(
+        let file = lock_file(out, FOLDER)?;
+        file.try_lock().map_err(|e| {
+            held(
                 out,
-                "another batch or merge is writing into this folder; wait for it, or use another --out",
-            )),
-            Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path, e)),
-        }
+                &out.join(FOLDER),
+                e,
+                "another batch, shard or merge is writing into this folder; wait for it, or use another --out",
+            )
+        })?;
+        Ok(OutLock { _files: vec![file] })
+    }
+
+    /// One shard of a batch: beside the other shards (the folder's lock
+    /// shared), never beside a whole batch or a merge, nor beside the same
+    /// shard run twice.
+    pub fn acquire_shard(out: &Path, shard: Shard) -> Result<OutLock> {
+        let folder = lock_file(out, FOLDER)?;
+        folder.try_lock_shared().map_err(|e| {
+            held(
+                out,
+                &out.join(FOLDER),
+                e,
+                "a whole batch or a merge is writing into this folder; wait for it, or use another --out",
+            )
+        })?;
+        let name = format!(".tracker-shard-{}-of-{}.lock", shard.index, shard.count);
+        let own = lock_file(out, &name)?;
+        own.try_lock().map_err(|e| {
+            held(
+                out,
+                &out.join(&name),
+                e,
+                &format!(
+                    "shard {}/{} is already running into this folder",
+                    shard.index, shard.count
+                ),
+            )
+        })?;
+        Ok(OutLock {
+            _files: vec![folder, own],
+        })
+    }
+
+    /// `dir` for this process alone, waiting while another holds it (the
+    /// campaign's calibration, made by the first shard that needs it and
+    /// then read by the others).
+    pub fn wait(dir: &Path) -> Result<OutLock> {
+        let file = lock_file(dir, FOLDER)?;
+        file.lock().map_err(|e| Error::io(dir.join(FOLDER), e))?;
+        Ok(OutLock { _files: vec![file] })
     }
 }

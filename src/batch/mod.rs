@@ -112,8 +112,17 @@ impl BatchReport {
 pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<BatchReport> {
     let opts = &req.options;
     let lay = layout(&req.campaign)?;
-    let _lock = OutLock::acquire(&opts.out)?;
-    crate::io::remove_orphans(&opts.out);
+    // A shard writes beside the other shards (on other machines too), so
+    // only a whole batch, alone in the folder, clears what killed ones
+    // left.
+    let _lock = match opts.shard {
+        Some(s) => OutLock::acquire_shard(&opts.out, s)?,
+        None => {
+            let lock = OutLock::acquire(&opts.out)?;
+            crate::io::remove_orphans(&opts.out);
+            lock
+        }
+    };
     let rig_path = req.rig.clone().unwrap_or_else(|| lay.rig.clone());
     let rig = Rig::load(&rig_path)?;
     for p in &lay.problems {

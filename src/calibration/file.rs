@@ -134,6 +134,30 @@ pub struct CameraFile {
     pub coverage: f64,
 }
 
+/// A column vector.
+fn col(v: &[f64]) -> Result<Mat> {
+    let m = Mat::from_slice(v).map_err(cv("matrix"))?;
+    m.t().map_err(cv("matrix"))?.to_mat().map_err(cv("matrix"))
+}
+
+/// Each view's RMS and, as OpenCV's sample writes them, its extrinsics: a
+/// row per view, rvec then tvec.
+fn write_views(fs: &mut FileStorage, views: &[ViewRms]) -> Result<()> {
+    use opencv::core::write_mat;
+    if views.is_empty() {
+        return Ok(());
+    }
+    let w = |r: opencv::Result<()>| r.map_err(cv("writing FileStorage"));
+    let rms: Vec<f64> = views.iter().map(|v| v.rms_px).collect();
+    w(write_mat(fs, "per_view_reprojection_errors", &col(&rms)?))?;
+    let rows: Vec<[f64; 6]> = views
+        .iter()
+        .map(|v| std::array::from_fn(|j| if j < 3 { v.rvec[j] } else { v.tvec[j - 3] }))
+        .collect();
+    let m = Mat::from_slice_2d(&rows).map_err(cv("matrix"))?;
+    w(write_mat(fs, "extrinsic_parameters", &m))
+}
+
 fn cv(ctx: &str) -> impl FnOnce(opencv::Error) -> Error + '_ {
     move |source| Error::OpenCv {
         context: ctx.to_string(),
@@ -186,10 +210,6 @@ impl CameraFile {
             .map_err(cv("matrix"))?
             .try_clone()
             .map_err(cv("matrix"))?;
-        let col = |v: &[f64]| -> Result<Mat> {
-            let m = Mat::from_slice(v).map_err(cv("matrix"))?;
-            m.t().map_err(cv("matrix"))?.to_mat().map_err(cv("matrix"))
-        };
         use opencv::core::{write_f64, write_i32, write_mat, write_str};
         let w = |r: opencv::Result<()>| r.map_err(cv("writing FileStorage"));
         // OpenCV's calibration sample's keys first: when, how many views,
@@ -224,22 +244,7 @@ impl CameraFile {
             let m = Mat::from_slice_2d(&rows).map_err(cv("matrix"))?;
             w(write_mat(&mut fs, "covariance_intrinsics", &m))?;
         }
-        let rms: Vec<f64> = self.views.iter().map(|v| v.rms_px).collect();
-        if !rms.is_empty() {
-            w(write_mat(
-                &mut fs,
-                "per_view_reprojection_errors",
-                &col(&rms)?,
-            ))?;
-            // As OpenCV's sample: a row per view, rvec then tvec.
-            let rows: Vec<[f64; 6]> = self
-                .views
-                .iter()
-                .map(|v| std::array::from_fn(|j| if j < 3 { v.rvec[j] } else { v.tvec[j - 3] }))
-                .collect();
-            let m = Mat::from_slice_2d(&rows).map_err(cv("matrix"))?;
-            w(write_mat(&mut fs, "extrinsic_parameters", &m))?;
-        }
+        write_views(&mut fs, &self.views)?;
         if let Some(p) = &self.plane {
             w(write_str(&mut fs, "reference_board", &p.board))?;
             w(write_f64(&mut fs, "plane_offset_mm", p.offset_mm))?;

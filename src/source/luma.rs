@@ -4,6 +4,8 @@
 //! picture handed out as it is (its buffer goes back to the decoder's pool
 //! when it is dropped), so nothing is copied. The tracker needs only the
 //! brightness of black markers on white plates, which the luma plane is.
+//! An intra-only codec without frame threads (MJPEG) is decoded by one
+//! decoder per core instead (`dealt`).
 
 use crate::error::{Error, Result};
 use ffmpeg_next as ff;
@@ -19,6 +21,11 @@ pub(super) struct Luma {
     frame: ff::frame::Video,
     packet: ff::Packet,
     flushed: bool,
+    /// The decoders an intra-only stream is dealt to, when it is.
+    dealt: Option<super::dealt::Dealt>,
+    /// How many decoders work on the stream (1: FFmpeg's own, with its
+    /// frame threads).
+    pub(super) decoders: usize,
     pub(super) width: u32,
     pub(super) height: u32,
     pub(super) fps: f64,
@@ -95,21 +102,34 @@ impl Luma {
             30.0
         };
         let claimed = stream.frames().max(0) as usize;
-        let mut ctx =
-            ff::codec::context::Context::from_parameters(stream.parameters()).map_err(not_video)?;
         let threads = std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(2);
-        ctx.set_threading(ff::threading::Config {
-            kind: ff::threading::Type::Frame,
-            count: threads,
-            safe: false,
-        });
-        let decoder = ctx.decoder().video().map_err(not_video)?;
+        let open = |kind: ff::threading::Type| {
+            let mut ctx = ff::codec::context::Context::from_parameters(stream.parameters())
+                .map_err(not_video)?;
+            ctx.set_threading(ff::threading::Config {
+                kind,
+                count: threads,
+                safe: false,
+            });
+            ctx.decoder().video().map_err(not_video)
+        };
+        let decoder = open(ff::threading::Type::Frame)?;
         let (width, height) = (decoder.width(), decoder.height());
         if width == 0 || height == 0 {
             return Err(Error::bad_file(path, "the video has no frame size"));
         }
+        let dealt =
+            if threads > 1 && super::dealt::worth_dealing(stream.parameters().id(), &decoder) {
+                let each = (0..threads)
+                    .map(|_| open(ff::threading::Type::None))
+                    .collect::<Result<Vec<_>>>()?;
+                Some(super::dealt::Dealt::new(each))
+            } else {
+                None
+            };
+        let decoders = dealt.as_ref().map_or(1, |_| threads);
         Ok(Luma {
             input,
             decoder,
@@ -119,6 +139,8 @@ impl Luma {
             frame: ff::frame::Video::empty(),
             packet: ff::Packet::empty(),
             flushed: false,
+            dealt,
+            decoders,
             width,
             height,
             fps,
@@ -129,6 +151,9 @@ impl Luma {
     /// Decodes the next picture. `Ok(None)` at the end; `Err` with what
     /// went wrong when the stream cannot be decoded further.
     pub(super) fn next(&mut self) -> std::result::Result<Option<Picture>, String> {
+        if self.dealt.is_some() {
+            return self.next_dealt();
+        }
         loop {
             match self.decoder.receive_frame(&mut self.frame) {
                 Ok(()) => return self.take().map(Some),
@@ -152,6 +177,32 @@ impl Luma {
                     let _ = self.decoder.send_eof();
                 }
                 Err(e) => return Err(format!("reading the file: {e}")),
+            }
+        }
+    }
+
+    /// The next picture of a stream dealt to several decoders.
+    fn next_dealt(&mut self) -> std::result::Result<Option<Picture>, String> {
+        let Some(d) = self.dealt.as_mut() else {
+            return Ok(None);
+        };
+        loop {
+            while d.wants_packet() {
+                let mut packet = ff::Packet::empty();
+                match packet.read(&mut self.input) {
+                    Ok(()) if packet.stream() == self.stream => d.deal(packet)?,
+                    Ok(()) => {}
+                    Err(ff::Error::Eof) => d.end(),
+                    Err(e) => return Err(format!("reading the file: {e}")),
+                }
+            }
+            match d.take()? {
+                Some(f) => {
+                    self.frame = f;
+                    return self.take().map(Some);
+                }
+                None if !d.wants_packet() => return Ok(None),
+                None => {}
             }
         }
     }

@@ -5,9 +5,11 @@
 //! overlap. Frame buffers go back to the decoder when a frame is dropped,
 //! so a run allocates a handful of them, not one per frame. With the
 //! cargo feature `v4l`, `Camera` gives frames straight from a V4L2 camera.
+//! An intra-only video (MJPEG) is decoded on every core (`dealt`).
 
 #[cfg(feature = "v4l")]
 mod camera;
+mod dealt;
 mod luma;
 
 #[cfg(feature = "v4l")]
@@ -123,6 +125,10 @@ pub struct SourceInfo {
     pub frames: usize,
     pub width: u32,
     pub height: u32,
+    /// Decoders working on it: one per core for an intra-only video
+    /// (MJPEG), else 1 (FFmpeg's decoder with its own frame threads, or
+    /// stills read one by one).
+    pub decoders: usize,
 }
 
 /// How decoding ended.
@@ -226,6 +232,7 @@ impl Source {
                     frames: files.len(),
                     width: first.cols() as u32,
                     height: first.rows() as u32,
+                    decoders: 1,
                 },
                 kind: Kind::Stills(files),
             });
@@ -246,6 +253,7 @@ impl Source {
             frames: video.claimed,
             width: video.width,
             height: video.height,
+            decoders: video.decoders,
         };
         Ok(Source {
             kind: Kind::Video(Box::new(video)),

@@ -1,7 +1,9 @@
 //! The frame source against FFmpeg's own command: every decoded frame's
 //! grey image is the video's luma plane byte for byte, for H.264 and MJPEG,
 //! at a width the decoder does not pad (the frame views the decoder's
-//! plane) and at one it does (the plane is copied row by row).
+//! plane) and at one it does (the plane is copied row by row). MJPEG is
+//! dealt to one decoder per core: its frames too come out identical and
+//! in order.
 
 use crate::support;
 
@@ -47,16 +49,24 @@ fn decoded_frames_are_the_luma_plane_at_padded_and_unpadded_widths() {
                 .unwrap();
             assert!(status.success());
             let want = ffmpeg_luma(&video, (w, h));
+            // Every frame unlike the one before: a swap would show.
+            assert!(want.windows(2).all(|p| p[0] != p[1]));
             let src = tracker::source::Source::open(&video, 30.0).unwrap();
+            let cores = std::thread::available_parallelism().unwrap().get();
+            let decoders = if codec == "mjpeg" { cores } else { 1 };
+            assert_eq!(src.info.decoders, decoders, "{}", video.display());
             let (frames, decoder) = src.start();
+            let mut times = Vec::new();
             let got: Vec<Vec<u8>> = frames
                 .iter()
                 .map(|f| {
+                    times.push(f.t_s);
                     let m = f.image();
                     assert_eq!((m.cols() as usize, m.rows() as usize), (w, h));
                     m.data_bytes().unwrap().to_vec()
                 })
                 .collect();
+            assert!(times.windows(2).all(|t| t[1] > t[0]), "{times:?}");
             decoder.join().unwrap().unwrap();
             assert_eq!(got.len(), want.len(), "{}", video.display());
             assert!(got.len() >= 20, "{}: {} frames", video.display(), got.len());
