@@ -12,12 +12,11 @@ cd "$(dirname "$0")/.."
 tracker=$(realpath "${TRACKER:-target/release/tracker}")
 limit=${SLURM_TEST_TIMEOUT:-240}
 
-SUDO=""
-[ "$(id -u)" -ne 0 ] && SUDO="sudo"
+as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo -E "$@"; fi; }
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   echo "slurm-test: installing slurm-wlm and munge"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends \
+  as_root apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq --no-install-recommends \
     slurm-wlm munge >/dev/null
 fi
 
@@ -25,10 +24,10 @@ work=$(mktemp -d /tmp/tracker-slurm.XXXXXX)
 host=$(hostname -s)
 pids=()
 stop() {
-  for p in "${pids[@]}"; do $SUDO kill "$p" 2>/dev/null || true; done
-  [ -f "$work/slurmd.pid" ] && $SUDO kill "$(cat "$work/slurmd.pid")" 2>/dev/null || true
-  [ -f "$work/slurmctld.pid" ] && $SUDO kill "$(cat "$work/slurmctld.pid")" 2>/dev/null || true
-  [ -f "$work/munged.pid" ] && $SUDO kill "$(cat "$work/munged.pid")" 2>/dev/null || true
+  for p in "${pids[@]}"; do as_root kill "$p" 2>/dev/null || true; done
+  [ -f "$work/slurmd.pid" ] && as_root kill "$(cat "$work/slurmd.pid")" 2>/dev/null || true
+  [ -f "$work/slurmctld.pid" ] && as_root kill "$(cat "$work/slurmctld.pid")" 2>/dev/null || true
+  [ -f "$work/munged.pid" ] && as_root kill "$(cat "$work/munged.pid")" 2>/dev/null || true
 }
 trap stop EXIT
 fail() {
@@ -41,10 +40,10 @@ fail() {
 
 # munge: its own key, socket and pid file in the work folder.
 mkdir -p "$work/munge" "$work/state" "$work/spool" "$work/jobs"
-$SUDO dd if=/dev/urandom of="$work/munge/munge.key" bs=1024 count=1 status=none
-$SUDO chmod 700 "$work/munge"
-$SUDO chmod 400 "$work/munge/munge.key"
-$SUDO munged --force --key-file="$work/munge/munge.key" \
+as_root dd if=/dev/urandom of="$work/munge/munge.key" bs=1024 count=1 status=none
+as_root chmod 700 "$work/munge"
+as_root chmod 400 "$work/munge/munge.key"
+as_root munged --force --key-file="$work/munge/munge.key" \
   --socket="$work/munge/munge.socket" --pid-file="$work/munged.pid" \
   --log-file="$work/munged.log" --seed-file="$work/munge/seed"
 
@@ -77,8 +76,8 @@ KillWait=5
 NodeName=$host NodeAddr=127.0.0.1 CPUs=$(nproc) State=UNKNOWN
 PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 CONF
-$SUDO -E slurmctld -c -f "$SLURM_CONF"
-$SUDO -E slurmd -f "$SLURM_CONF"
+as_root slurmctld -c -f "$SLURM_CONF"
+as_root slurmd -f "$SLURM_CONF"
 
 deadline=$((SECONDS + limit))
 wait_for() { # wait_for WHAT COMMAND...: until COMMAND succeeds
@@ -95,24 +94,36 @@ echo "slurm-test: one-node cluster up ($(sinfo -h -o '%n %c CPUs %t'))"
 # A small campaign, and the plain batch to compare with.
 camp=$work/campaign
 "$tracker" synth "$camp" --runs a15c18t135,a18c30t150,a15c24t140,a18c21t145 \
-  --duration 7 --leadin 1 --stills 3 --handheld 0 -q >/dev/null
+  --duration 30 --leadin 1.5 --stills 3 --handheld 0 -q >/dev/null
 "$tracker" batch "$camp" --out "$work/plain" -q >/dev/null
 
 state() { scontrol show job "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | sort -u | tr '\n' ' '; }
-done_ok() { [ "$(state "$1")" = "JobState=COMPLETED " ]; }
-same() { # same OUT: the campaign's tables as the plain batch's
-  for t in campaign.csv campaign_designs.csv; do
+done_ok() { # done_ok JOB: true once it completed; stops the test when it cannot
+  local s
+  s=$(scontrol show job "$1" 2>/dev/null)
+  case "$s" in
+    *DependencyNeverSatisfied* | *JobState=FAILED* | *JobState=CANCELLED* | *JobState=TIMEOUT*)
+      fail "job $1: $(echo "$s" | grep -o 'JobState=[A-Z_]* Reason=[^ ]*' | head -1)" ;;
+  esac
+  [ "$(state "$1")" = "JobState=COMPLETED " ]
+}
+same() { # same OUT: the campaign's and every run's tables as the plain batch's
+  local t
+  local tables
+  tables=$(cd "$work/plain" && ls campaign.csv campaign_designs.csv */angles.csv */cycles.csv */markers.csv)
+  [ "$(echo "$tables" | wc -l)" -eq 14 ] || fail "the plain batch's tables: $tables"
+  for t in $tables; do
     cmp -s "$work/plain/$t" "$1/$t" || fail "$1/$t differs from the plain batch's: $(diff "$work/plain/$t" "$1/$t" | head -5)"
   done
 }
 
 # 1. The array and the merge, as the recipe submits them.
+export TRACKER=$tracker
 cd "$work/jobs"
 ids=$("$OLDPWD/scripts/slurm/submit.sh" "$camp" "$work/slurm" 4)
 cd "$OLDPWD"
 array=$(echo "$ids" | awk '/^array/ {print $2}')
 merge=$(echo "$ids" | awk '/^merge/ {print $2}')
-export TRACKER=$tracker
 wait_for "the merge job $merge" done_ok "$merge"
 same "$work/slurm"
 echo "slurm-test: array $array (4 shards) and merge $merge: tables identical to the plain batch's"
@@ -123,12 +134,18 @@ ids=$("$OLDPWD/scripts/slurm/submit.sh" "$camp" "$work/again" 4)
 cd "$OLDPWD"
 array=$(echo "$ids" | awk '/^array/ {print $2}')
 merge=$(echo "$ids" | awk '/^merge/ {print $2}')
+# Cancelled as soon as it runs, its one run (the campaign's third) not
+# yet written.
 running() { squeue -h -j "${array}_2" -t R -o %i 2>/dev/null | grep -q .; }
-wait_for "shard 2 to start" running
-sleep 2
+until running; do
+  [ $SECONDS -lt $deadline ] || fail "timed out waiting for shard 2 to start"
+  sleep 0.1
+done
 scancel "${array}_2"
 wait_for "shard 2 to end" bash -c "! squeue -h -j ${array}_2 -o %i 2>/dev/null | grep -q ."
-echo "slurm-test: shard 2 cancelled while running ($(state "${array}_2"))"
+[ "$(state "${array}_2")" = "JobState=CANCELLED " ] || fail "shard 2 was not cancelled: $(state "${array}_2")"
+[ ! -e "$work/again/a18c21t145/summary.json" ] || fail "shard 2 finished its run before it was cancelled"
+echo "slurm-test: shard 2 cancelled while it ran"
 scancel "$merge" 2>/dev/null || true
 wait_for "the other shards" bash -c "! squeue -h -j $array -o %i 2>/dev/null | grep -q ."
 cd "$work/jobs"

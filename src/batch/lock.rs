@@ -91,3 +91,59 @@ impl OutLock {
         Ok(OutLock { _files: vec![file] })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("tracker-lock-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn shards_write_side_by_side_and_a_whole_batch_alone() {
+        let out = scratch("shards");
+        let shard = |index| Shard { index, count: 4 };
+        let a = OutLock::acquire_shard(&out, shard(0)).unwrap();
+        let b = OutLock::acquire_shard(&out, shard(1)).unwrap();
+        let twice = OutLock::acquire_shard(&out, shard(1)).err().unwrap();
+        assert!(
+            twice.to_string().contains("shard 1/4 is already running"),
+            "{twice}"
+        );
+        let whole = OutLock::acquire(&out).err().unwrap();
+        assert!(
+            whole.to_string().contains("another batch, shard or merge"),
+            "{whole}"
+        );
+        drop((a, b));
+        let whole = OutLock::acquire(&out).unwrap();
+        let one = OutLock::acquire_shard(&out, shard(2)).err().unwrap();
+        assert!(
+            one.to_string().contains("a whole batch or a merge"),
+            "{one}"
+        );
+        drop(whole);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    #[test]
+    fn the_calibration_waits_for_the_first_shard() {
+        let dir = scratch("wait");
+        let first = OutLock::wait(&dir).unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let d = dir.clone();
+        let other = std::thread::spawn(move || {
+            let _l = OutLock::wait(&d).unwrap();
+            tx.send(()).unwrap();
+        });
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        assert!(rx.try_recv().is_err(), "the second did not wait");
+        drop(first);
+        rx.recv_timeout(std::time::Duration::from_secs(5)).unwrap();
+        other.join().unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

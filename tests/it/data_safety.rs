@@ -233,7 +233,7 @@ fn the_batch_lock_is_held_by_the_system_not_by_a_process_id() {
     held.lock().unwrap();
     let (code, text) = run(&["batch", c, "--out", r], 60);
     assert_eq!(code, Some(2), "{text}");
-    assert!(text.contains("another batch or merge"), "{text}");
+    assert!(text.contains("another batch, shard or merge"), "{text}");
     let (code, text) = run(&["merge", r], 60);
     assert_eq!(code, Some(2), "{text}");
     drop(held);
