@@ -29,6 +29,7 @@ pub fn run_compliance(
             columns: ["t_s".into(), "force_N".into()],
             setup: s.setup,
             params: RunId::from_file_name(video).map(|id| id.params),
+            clock: crate::compliance::ClockSource::Record,
         };
         let run = match input.run() {
             Ok(r) => r,

@@ -201,6 +201,10 @@ pub(super) struct ComplianceArgs {
     /// Column names of the log: time (s), force (N).
     #[arg(long, default_value = "t_s,force_N", value_parser = two_names)]
     pub(super) force_columns: (String, String),
+    /// The log's clock minus the video's (s), when known (a trigger, a
+    /// measured offset); default: fitted from the whole record.
+    #[arg(long, allow_hyphen_values = true, value_parser = within(-3600.0, 3600.0, " s"))]
+    pub(super) offset: Option<f64>,
     /// Run parameters such as a18c24t140 for the model's stiffness
     /// (default: from the file name; none if it does not name them).
     #[arg(long)]

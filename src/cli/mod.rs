@@ -241,6 +241,10 @@ fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
         columns: [a.force_columns.0.clone(), a.force_columns.1.clone()],
         setup: a.setup.of(&cam, &rig),
         params,
+        clock: match a.offset {
+            Some(s) => tracker::compliance::ClockSource::Given(s),
+            None => tracker::compliance::ClockSource::Record,
+        },
     };
     let run = input.run()?;
     let dir = a.out.join(&run);
@@ -250,13 +254,29 @@ fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
             bar.at(i as u64, n as u64)
         })?;
     bar.finish();
+    let se = result.log_offset_se_s.map_or("given".to_string(), |se| {
+        format!("± {:.1} ms from the record", 1e3 * se)
+    });
     outln!(
-        "{run}: {} frames, {} flagged; load-cell clock offset {:+.3} s",
+        "{run}: {} frames, {} flagged; load-cell clock offset {:+.4} s ({se})",
         result.frames,
         result.frames_flagged,
         result.log_offset_s
     );
     out!("{}", tracker::compliance::regions_text(&result.regions));
+    match &result.hysteresis {
+        Some(h) => outln!(
+            "hysteresis over {:.1} to {:.1} deg: loop {:.4} ± {:.4} mJ a pull, largest gap {:.2e} ± {:.1e} N m at {:.1} deg",
+            h.from_deg,
+            h.to_deg,
+            h.area_mj,
+            h.area_se_mj,
+            h.gap_nm,
+            h.gap_se_nm,
+            h.gap_at_deg
+        ),
+        None => outln!("hysteresis: - (the branches share too few angles)"),
+    }
     if let Some(e) = &result.model_error {
         eprintln!("warning: the model has no moment curve: {e}");
     }

@@ -6,6 +6,12 @@
 //! stiffness regions of a moment-angle curve (the measured one and the
 //! model's alike).
 
+mod clock;
+mod hysteresis;
+
+pub use clock::Clock;
+pub use hysteresis::Hysteresis;
+
 use crate::error::{Error, Result};
 use crate::rig::Rope;
 use crate::tracking::Row;
@@ -61,11 +67,29 @@ impl ForceLog {
     }
 }
 
-/// When a signal leaves its starting level: a line fitted to its first
-/// rise (from four noise levels to a quarter of its swing) extended back to
-/// the level. The noise is the median absolute step over the first half
-/// second.
-fn onset(t: &[f64], y: &[f64]) -> Option<f64> {
+/// How a signal left its starting level, or why it did not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Onset {
+    At(f64),
+    /// Its swing from the level and its noise (one sample's standard
+    /// deviation): the swing is under [`MIN_SIGNAL_TO_NOISE`] noises.
+    TooWeak {
+        swing: f64,
+        noise: f64,
+    },
+}
+
+/// The least swing, in noise standard deviations, a signal must make to
+/// be timed.
+pub const MIN_SIGNAL_TO_NOISE: f64 = 8.0;
+
+/// When a signal leaves its starting level, to start the clock's search:
+/// the signal averaged over a tenth of a second either side, its noise
+/// measured over its first half second (the median step, as a standard
+/// deviation), and the first rise (from four of the averaged signal's
+/// noises, or 5 % of the swing, to 30 % of it) fitted with a line
+/// extended back to the level.
+fn onset(t: &[f64], y: &[f64]) -> Option<Onset> {
     let early: Vec<usize> = (0..t.len()).take_while(|&i| t[i] < t[0] + 0.5).collect();
     if early.len() < 5 {
         return None;
@@ -76,31 +100,40 @@ fn onset(t: &[f64], y: &[f64]) -> Option<f64> {
         .windows(2)
         .map(|w| (y[w[1]] - y[w[0]]).abs())
         .collect();
-    let noise = crate::kinematics::median(&mut steps).max(1e-12);
-    let dev: Vec<f64> = y.iter().map(|v| v - level).collect();
-    let swing = dev
+    // The median of |a - b| for two draws of N(0, s) is 0.954 s.
+    let noise = (crate::kinematics::median(&mut steps) / 0.954).max(1e-12);
+    let rate = (early.len() - 1) as f64 / (t[early[early.len() - 1]] - t[0]).max(1e-9);
+    let half = ((0.1 * rate).round() as usize).max(1);
+    let smooth: Vec<f64> = (0..y.len())
+        .map(|i| {
+            let w = &y[i.saturating_sub(half)..(i + half + 1).min(y.len())];
+            w.iter().sum::<f64>() / w.len() as f64 - level
+        })
+        .collect();
+    let swing = smooth
         .iter()
         .copied()
         .fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
+    if swing.abs() < MIN_SIGNAL_TO_NOISE * noise {
+        return Some(Onset::TooWeak {
+            swing: swing.abs(),
+            noise,
+        });
+    }
     let sign = swing.signum();
-    let lo = (4.0 * noise).max(0.02 * swing.abs());
-    let hi = 0.25 * swing.abs();
-    // Crossing found on a 5-sample running mean (a noisy log's single
-    // samples cross early); the line is fitted to the raw samples.
-    let mean5 = |i: usize| {
-        let w = &dev[i.saturating_sub(2)..(i + 3).min(dev.len())];
-        w.iter().sum::<f64>() / w.len() as f64
-    };
-    let first = (0..y.len()).find(|&i| sign * mean5(i) > lo)?;
+    let smooth_noise = noise / ((2 * half + 1) as f64).sqrt();
+    let lo = (4.0 * smooth_noise).max(0.05 * swing.abs());
+    let hi = 0.3 * swing.abs();
+    let first = (0..y.len()).find(|&i| sign * smooth[i] > lo)?;
     let pts: Vec<(f64, f64)> = (first..y.len())
-        .take_while(|&i| sign * dev[i] < hi)
-        .map(|i| (t[i], sign * dev[i]))
+        .take_while(|&i| sign * smooth[i] < hi)
+        .map(|i| (t[i], sign * smooth[i]))
         .collect();
     if pts.len() < 2 {
-        return None;
+        return Some(Onset::At(t[first]));
     }
     let (k, b) = line_fit(&pts)?.0;
-    (k > 0.0).then(|| -b / k)
+    Some(Onset::At(if k > 0.0 { -b / k } else { t[first] }))
 }
 
 /// Least-squares line y = k x + b through `pts`: ((k, b), standard error
@@ -172,65 +205,170 @@ pub fn lever_m(rope: &Rope, x_mm: f64, y_mm: f64, alpha_deg: f64) -> f64 {
     1e-3 * (arm.x * dir.y - arm.y * dir.x)
 }
 
-/// The frames joined with the log: the log's clock offset (log time minus
-/// video time, from the two onsets), each frame's force and moment, and
-/// its branch. Errors when the log and the video do not overlap.
+/// How the log's clock offset is had.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ClockSource {
+    /// Found from the record (the onsets start the search).
+    Record,
+    /// Given (s, log time minus video time): a lab's trigger or a
+    /// measured offset.
+    Given(f64),
+}
+
+/// The widest a clock's standard error may be for a result (s): a third
+/// of a frame at 30 frames/s.
+pub const MAX_CLOCK_SE_S: f64 = 0.01;
+
+/// The frames joined with the log: the log's clock (log time minus video
+/// time, from the whole record unless given), each frame's force and
+/// moment, and its branch. Errors when the log and the video do not
+/// overlap, a signal is too weak to time, or the record does not fix the
+/// clock.
 pub fn join(
     rows: &[Row],
     log: &ForceLog,
     rope: &Rope,
     log_path: &Path,
-) -> Result<(Vec<Sample>, f64)> {
+    source: ClockSource,
+) -> Result<(Vec<Sample>, Clock)> {
     let good: Vec<&Row> = rows.iter().filter(|r| r.ok).collect();
     let t: Vec<f64> = good.iter().map(|r| r.t_s).collect();
     let a: Vec<f64> = good.iter().map(|r| r.alpha_deg).collect();
-    let angle_onset = onset(&t, &a).ok_or_else(|| {
-        Error::bad_file(
-            log_path,
-            "the video's angle does not leave its starting level: no pull to time this load-cell log against",
-        )
-    })?;
-    let force_onset = onset(&log.t, &log.force).ok_or_else(|| {
-        Error::bad_file(
-            log_path,
-            "the force does not leave its starting level: no pull to time it against the video",
-        )
-    })?;
-    let offset = force_onset - angle_onset;
     let (v0, v1) = (rows[0].t_s, rows[rows.len() - 1].t_s);
-    check_clocks(offset, (v0, v1), log, log_path)?;
-    // The furthest angle from the start ends the loading branch.
-    let start = a.iter().take(5).sum::<f64>() / a.len().min(5) as f64;
-    let turn = good
-        .iter()
-        .max_by(|p, q| {
-            (p.alpha_deg - start)
-                .abs()
-                .total_cmp(&(q.alpha_deg - start).abs())
-        })
-        .map(|r| r.t_s)
-        .unwrap_or(v1);
+    let start = a.iter().take(5).sum::<f64>() / a.len().clamp(1, 5) as f64;
+    one_way(&a, start, log_path)?;
+    let clock = match source {
+        ClockSource::Given(offset) => {
+            check_clocks(offset, (v0, v1), log, log_path)?;
+            Clock {
+                offset_s: offset,
+                se_s: f64::NAN,
+                spread_nm: f64::NAN,
+            }
+        }
+        ClockSource::Record => record_clock(&good, log, rope, log_path, (v0, v1))?,
+    };
+    let branch = branches(&t, &a, start);
+    let mut k = 0;
     let samples: Vec<Sample> = rows
         .iter()
         .map(|r| {
-            let force = log.at(r.t_s + offset).unwrap_or(f64::NAN);
+            let force = log.at(r.t_s + clock.offset_s).unwrap_or(f64::NAN);
             let moment = force * lever_m(rope, r.x_mm, r.y_mm, r.alpha_deg);
+            // A flagged frame takes the branch of the good one before it.
+            while k + 1 < t.len() && t[k + 1] <= r.t_s {
+                k += 1;
+            }
             Sample {
                 t_s: r.t_s,
                 alpha_deg: r.alpha_deg,
                 force_n: force,
                 moment_nm: moment,
-                branch: if r.t_s <= turn {
-                    Branch::Loading
-                } else {
-                    Branch::Unloading
-                },
+                branch: branch.get(k).copied().unwrap_or(Branch::Loading),
                 ok: r.ok && moment.is_finite(),
             }
         })
         .collect();
-    one_way(&a, start, log_path)?;
-    Ok((samples, offset))
+    Ok((samples, clock))
+}
+
+/// The clock from the record: the onsets' difference as the start, then
+/// the offset that brings every frame's moment onto one curve.
+fn record_clock(
+    good: &[&Row],
+    log: &ForceLog,
+    rope: &Rope,
+    log_path: &Path,
+    span: (f64, f64),
+) -> Result<Clock> {
+    let t: Vec<f64> = good.iter().map(|r| r.t_s).collect();
+    let a: Vec<f64> = good.iter().map(|r| r.alpha_deg).collect();
+    let weak = |what: &str, unit: &str, swing: f64, noise: f64| {
+        Error::bad_file(
+            log_path,
+            format!(
+                "{what} moves {swing:.3e} {unit} from its starting level, {:.1} times its noise ({noise:.2e} {unit}): at least {MIN_SIGNAL_TO_NOISE} times is needed to time the log against the video (give --offset if the clocks' offset is known)",
+                swing / noise
+            ),
+        )
+    };
+    let angle = match onset(&t, &a) {
+        Some(Onset::At(x)) => x,
+        Some(Onset::TooWeak { swing, noise }) => {
+            return Err(weak("the video's angle", "deg", swing, noise))
+        }
+        None => {
+            return Err(Error::bad_file(
+                log_path,
+                "the video's angle does not leave its starting level: no pull to time this load-cell log against",
+            ))
+        }
+    };
+    let force =
+        match onset(&log.t, &log.force) {
+            Some(Onset::At(x)) => x,
+            Some(Onset::TooWeak { swing, noise }) => {
+                return Err(weak("the rope's force", "N", swing, noise))
+            }
+            None => return Err(Error::bad_file(
+                log_path,
+                "the force does not leave its starting level: no pull to time it against the video",
+            )),
+        };
+    let guess = force - angle;
+    check_clocks(guess, span, log, log_path)?;
+    let points: Vec<clock::Point> = good
+        .iter()
+        .map(|r| clock::Point {
+            t_s: r.t_s,
+            alpha_deg: r.alpha_deg,
+            lever_m: lever_m(rope, r.x_mm, r.y_mm, r.alpha_deg),
+        })
+        .collect();
+    let fitted = clock::fit(&points, log, guess, 0.5)
+        .filter(|c| c.se_s <= MAX_CLOCK_SE_S)
+        .ok_or_else(|| {
+            Error::bad_file(
+                log_path,
+                format!(
+                    "the record does not fix the log's clock: no offset within 0.5 s of the onsets' {guess:+.3} s brings the loading and unloading branches onto one curve to {MAX_CLOCK_SE_S} s (the angle must come back over the angles it went out through); give --offset if it is known"
+                ),
+            )
+        })?;
+    check_clocks(fitted.offset_s, span, log, log_path)?;
+    Ok(fitted)
+}
+
+/// Each good frame's branch: loading while the angle moves away from its
+/// start, unloading while it comes back (over a tenth of a second either
+/// side); a frame held still keeps the branch before it.
+fn branches(t: &[f64], a: &[f64], start: f64) -> Vec<Branch> {
+    let mut out = Vec::with_capacity(t.len());
+    let mut current = Branch::Loading;
+    // The pull's direction: towards its furthest angle.
+    let far = a.iter().copied().fold(start, |m, x| {
+        if (x - start).abs() > (m - start).abs() {
+            x
+        } else {
+            m
+        }
+    });
+    let dir = (far - start).signum();
+    for i in 0..t.len() {
+        let lo = t.partition_point(|&x| x < t[i] - 0.1);
+        let hi = (t.partition_point(|&x| x <= t[i] + 0.1)).max(lo + 1) - 1;
+        if hi > lo && t[hi] > t[lo] {
+            let rate = dir * (a[hi] - a[lo]) / (t[hi] - t[lo]);
+            // Faster than a tenth of a degree a second: moving.
+            if rate > 0.1 {
+                current = Branch::Loading;
+            } else if rate < -0.1 {
+                current = Branch::Unloading;
+            }
+        }
+        out.push(current);
+    }
+    out
 }
 
 /// Checks the log's clock `offset` against the video's (`v0` to `v1`):
@@ -436,6 +574,11 @@ pub fn slope_over(points: &[(f64, f64)], from: f64, to: f64) -> Option<f64> {
     line_fit(&inside).map(|f| f.0 .0)
 }
 
+/// The hysteresis of a joined run.
+pub fn run_hysteresis(samples: &[Sample]) -> Option<Hysteresis> {
+    hysteresis::measure(samples)
+}
+
 /// The regions of both branches of a joined run.
 pub fn run_regions(samples: &[Sample]) -> Vec<Region> {
     [Branch::Loading, Branch::Unloading]
@@ -459,9 +602,19 @@ pub struct ComplianceRun {
     pub log: String,
     /// Load-cell clock minus the video's (s).
     pub log_offset_s: f64,
+    /// Its standard error from the record (s); null when it was given.
+    #[serde(default)]
+    pub log_offset_se_s: Option<f64>,
+    /// "record" (fitted from the whole record) or "given" (--offset).
+    #[serde(default)]
+    pub log_offset_from: String,
     pub frames: usize,
     pub frames_flagged: usize,
     pub regions: Vec<Region>,
+    /// The loop's area and largest gap; null when the branches share too
+    /// few angles.
+    #[serde(default)]
+    pub hysteresis: Option<Hysteresis>,
     /// The model used for the predicted stiffness, if any.
     pub model: Option<crate::model::ModelParams>,
     pub model_error: Option<String>,
@@ -502,7 +655,7 @@ pub fn regions_table(regions: &[Region]) -> polars::prelude::DataFrame {
         "to_deg" => f(|r| r.to_deg),
         "stiffness_Nm_per_deg" => f(|r| r.stiffness_nm_per_deg),
         "stiffness_se_Nm_per_deg" => f(|r| r.stiffness_se_nm_per_deg),
-        "samples" => regions.iter().map(|r| r.samples as u32).collect::<Vec<_>>(),
+        "samples" => regions.iter().map(|r| r.samples as i64).collect::<Vec<_>>(),
         "predicted_Nm_per_deg" => f(|r| r.predicted_nm_per_deg.unwrap_or(f64::NAN)),
     )
     .expect("columns of equal length")
@@ -562,7 +715,30 @@ mod tests {
             .enumerate()
             .map(|(i, &t)| 2.0 * (t - 1.234).max(0.0) + if i % 2 == 0 { 1e-4 } else { -1e-4 })
             .collect();
-        let o = onset(&t, &y).unwrap();
+        let Some(Onset::At(o)) = onset(&t, &y) else {
+            panic!("no onset")
+        };
         assert!((o - 1.234).abs() < 0.005, "{o}");
+        // A step of five noises: too weak, both figures given.
+        let mut r = 7u64;
+        let noisy: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                r = r
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (r >> 11) as f64 / (1u64 << 53) as f64;
+                (if t > 1.5 { 5.0 } else { 0.0 }) + 3.4641 * (u - 0.5)
+            })
+            .collect();
+        match onset(&t, &noisy) {
+            Some(Onset::TooWeak { swing, noise }) => {
+                assert!(
+                    (noise - 1.0).abs() < 0.25 && swing < 8.0 * noise,
+                    "{swing} {noise}"
+                )
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }

@@ -18,6 +18,8 @@ pub struct ComplianceInput<'a> {
     pub setup: Setup<'a>,
     /// The design, when known: the model's stiffness is joined to it.
     pub params: Option<crate::params::RunParams>,
+    /// The log's clock: from the record, or given.
+    pub clock: crate::compliance::ClockSource,
 }
 
 impl ComplianceInput<'_> {
@@ -57,7 +59,7 @@ pub fn process_compliance(
     if track.rows.is_empty() {
         return Err(Error::bad_file(&input.video, "no frames"));
     }
-    let (samples, offset) = compliance::join(&track.rows, &log, &rope, &input.log)?;
+    let (samples, clock) = compliance::join(&track.rows, &log, &rope, &input.log, input.clock)?;
     let mut regions = compliance::run_regions(&samples);
     let (curve, model_error) = match (model, &input.params) {
         (Some(p), Some(d)) => model_moments(p, d, &samples, &mut regions),
@@ -68,9 +70,15 @@ pub fn process_compliance(
         run: run.clone(),
         video: crate::io::stored_path(&input.video),
         log: crate::io::stored_path(&input.log),
-        log_offset_s: offset,
+        log_offset_s: clock.offset_s,
+        log_offset_se_s: clock.se_s.is_finite().then_some(clock.se_s),
+        log_offset_from: match input.clock {
+            compliance::ClockSource::Record => "record".into(),
+            compliance::ClockSource::Given(_) => "given".into(),
+        },
         frames: track.frames,
         frames_flagged: track.frames_flagged,
+        hysteresis: compliance::run_hysteresis(&samples),
         regions,
         model: model.copied().filter(|_| input.params.is_some()),
         model_error,

@@ -18,40 +18,78 @@ use std::path::PathBuf;
 pub const FORCE_NOISE_N: f64 = 2e-4;
 
 /// The drive's protocol for one run: where it starts and turns, how fast
-/// it goes, and how long it waits.
+/// it goes, how (at a constant angle rate, or smoothly with raised-cosine
+/// acceleration), whether it holds half-way out, how long it waits at the
+/// turn, and how many times it pulls.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Ramp {
     pub from_deg: f64,
     pub to_deg: f64,
+    /// The mean angle rate out and back (degrees/s).
     pub speed_deg_per_s: f64,
     pub leadin_s: f64,
     pub hold_s: f64,
+    /// Raised-cosine position profile (zero rate at both ends of each
+    /// stroke) instead of a constant rate.
+    pub smooth: bool,
+    /// A hold half-way out (s; 0: none).
+    pub mid_hold_s: f64,
+    pub pulls: usize,
+    /// The rest at the start angle between pulls (s).
+    pub rest_s: f64,
 }
 
 impl Ramp {
     fn duration(&self) -> f64 {
-        self.leadin_s + 2.0 * self.travel() + self.hold_s + 1.0
+        self.leadin_s + self.pulls as f64 * self.pull() - self.rest_s + 1.0
     }
 
+    /// One stroke's travel time (s).
     fn travel(&self) -> f64 {
         (self.to_deg - self.from_deg).abs() / self.speed_deg_per_s
     }
 
-    /// The angle at time t: held, out, held at the turn, back, held.
+    /// One pull and the rest after it (s).
+    fn pull(&self) -> f64 {
+        2.0 * self.travel() + self.mid_hold_s + self.hold_s + self.rest_s
+    }
+
+    /// A stroke's progress (0 to 1) at `s` of its travel (0 to 1).
+    fn profile(&self, s: f64) -> f64 {
+        let s = s.clamp(0.0, 1.0);
+        if self.smooth {
+            0.5 * (1.0 - (std::f64::consts::PI * s).cos())
+        } else {
+            s
+        }
+    }
+
+    /// The angle at time t: held, then each pull out (with its mid-way
+    /// hold), held at the turn, back, and rested.
     fn alpha(&self, t: f64) -> f64 {
         let (a0, a1, tr) = (self.from_deg, self.to_deg, self.travel());
         let t = t - self.leadin_s;
         if t <= 0.0 {
-            a0
-        } else if t < tr {
-            a0 + (a1 - a0) * t / tr
-        } else if t < tr + self.hold_s {
-            a1
-        } else if t < 2.0 * tr + self.hold_s {
-            a1 - (a1 - a0) * (t - tr - self.hold_s) / tr
-        } else {
-            a0
+            return a0;
         }
+        let k = (t / self.pull()).floor();
+        if k >= self.pulls as f64 {
+            return a0;
+        }
+        let t = t - k * self.pull();
+        let half = 0.5 * tr;
+        let out = if t < half {
+            0.5 * self.profile(t / half)
+        } else if t < half + self.mid_hold_s {
+            0.5
+        } else if t < tr + self.mid_hold_s {
+            0.5 + 0.5 * self.profile((t - half - self.mid_hold_s) / half)
+        } else if t < tr + self.mid_hold_s + self.hold_s {
+            1.0
+        } else {
+            1.0 - self.profile((t - tr - self.mid_hold_s - self.hold_s) / tr)
+        };
+        a0 + (a1 - a0) * out
     }
 }
 
@@ -63,6 +101,8 @@ pub struct ComplianceTruth {
     /// Load-cell clock minus video clock (s).
     pub log_offset_s: f64,
     pub force_noise_n: f64,
+    /// The load cell's rate (samples/s).
+    pub log_rate_hz: f64,
     /// The model's moment-angle curve over the ramp, cut into regions as
     /// `tracker compliance` cuts the measured one.
     pub regions: Vec<compliance::Region>,
@@ -104,16 +144,24 @@ pub(super) fn ramp_ends(
 }
 
 impl Ramp {
-    /// A ramp from `from` to `to` (degrees) at a drawn speed (3 to 6
-    /// degrees/s) after a drawn lead-in (0.8 to 2 s), held half a second.
+    /// A drive from `from` to `to` (degrees) drawn as labs vary it: 2 to 6
+    /// degrees/s, a constant rate or a smooth profile, half the time a
+    /// hold half-way out, 1 to 3 pulls (as many as fit in 40 s), a
+    /// lead-in of 0.8 to 2 s.
     fn draw(from: f64, to: f64, rng: &mut SplitMix) -> Ramp {
-        Ramp {
+        let mut r = Ramp {
             from_deg: from,
             to_deg: to,
-            speed_deg_per_s: 3.0 + 3.0 * rng.uniform(),
+            speed_deg_per_s: 2.0 + 4.0 * rng.uniform(),
             leadin_s: 0.8 + 1.2 * rng.uniform(),
             hold_s: 0.5,
-        }
+            smooth: rng.uniform() < 0.5,
+            mid_hold_s: if rng.uniform() < 0.5 { 0.0 } else { 0.5 },
+            pulls: 1 + (3.0 * rng.uniform()).floor().min(2.0) as usize,
+            rest_s: 0.8,
+        };
+        r.pulls = r.pulls.min(((40.0 / r.pull()).floor() as usize).max(1));
+        r
     }
 }
 
@@ -134,6 +182,10 @@ pub fn write_compliance_run(
     let (from, to, curve) = ramp_ends(model, params)?;
     let ramp = Ramp::draw(from, to, &mut rng);
     let offset = (0.2 + 1.3 * rng.uniform()) * if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+    // The load cell: 100 to 1000 samples/s, its noise half to twice the
+    // nominal.
+    let log_rate = 100.0 * (10f64).powf(rng.uniform());
+    let noise = FORCE_NOISE_N * 2f64.powf(2.0 * rng.uniform() - 1.0);
     let moment_at = |a: f64| interpolate(&curve, a);
     let l = scene.platform.beam_length_mm;
     let force_at = |t: f64| {
@@ -167,7 +219,12 @@ pub fn write_compliance_run(
     sink.finish()?;
     let truth_csv = write_truth(opts, &name, &rows)?;
     let log_path = opts.out.join(format!("compliance/{name}_force.csv"));
-    write_force_log(&log_path, duration, offset, &force_at, &mut rng)?;
+    let cell = LoadCell {
+        offset_s: offset,
+        rate_hz: log_rate,
+        noise_n: noise,
+    };
+    write_force_log(&log_path, duration, &cell, &force_at, &mut rng)?;
     let on_ramp: Vec<(f64, f64)> = curve
         .iter()
         .filter(|m| m.alpha_deg <= to + 1e-9)
@@ -177,7 +234,8 @@ pub fn write_compliance_run(
         run: name.clone(),
         ramp,
         log_offset_s: offset,
-        force_noise_n: FORCE_NOISE_N,
+        force_noise_n: noise,
+        log_rate_hz: log_rate,
         regions: compliance::regions(Branch::Loading, &on_ramp),
     };
     let json_path = opts.out.join(format!("truth/compliance_{name}.json"));
@@ -213,21 +271,30 @@ fn interpolate(curve: &[model::MomentPoint], a: f64) -> f64 {
     m0.moment_nm + w * (m1.moment_nm - m0.moment_nm)
 }
 
-/// The load cell's log at 200 Hz, on its own clock (`offset` s ahead of
-/// the video's), from half a second before the video to after it, with
-/// its noise.
+/// A synthetic load cell: its clock's offset (s ahead of the video's),
+/// rate (samples/s) and noise (N, standard deviation).
+struct LoadCell {
+    offset_s: f64,
+    rate_hz: f64,
+    noise_n: f64,
+}
+
+/// The load cell's log on its own clock, from half a second before the
+/// video to after it, with its noise.
 fn write_force_log(
     path: &std::path::Path,
     duration: f64,
-    offset: f64,
+    cell: &LoadCell,
     force_at: &dyn Fn(f64) -> f64,
     rng: &mut SplitMix,
 ) -> Result<()> {
-    let n = ((duration + 1.0) * 200.0).round() as usize;
-    let log_t: Vec<f64> = (0..n).map(|k| offset - 0.5 + k as f64 / 200.0).collect();
+    let n = ((duration + 1.0) * cell.rate_hz).round() as usize;
+    let log_t: Vec<f64> = (0..n)
+        .map(|k| cell.offset_s - 0.5 + k as f64 / cell.rate_hz)
+        .collect();
     let log_f: Vec<f64> = log_t
         .iter()
-        .map(|&tl| force_at(tl - offset) + FORCE_NOISE_N * rng.gaussian() as f64)
+        .map(|&tl| force_at(tl - cell.offset_s) + cell.noise_n * rng.gaussian() as f64)
         .collect();
     let mut log = df!("t_s" => &log_t, "force_N" => &log_f).expect("columns of equal length");
     io::write_csv(&mut log, path)

@@ -25,7 +25,7 @@ fn compliance_stiffness_per_region_matches_the_truth() {
         "--periods",
         "1",
         "--compliance",
-        "a18c24t140,a15c18t135",
+        "a18c24t140,a15c18t135,a18c21t145,a15c21t135",
         "--seed",
         "5",
         "-q",
@@ -38,18 +38,56 @@ fn compliance_stiffness_per_region_matches_the_truth() {
     args.extend(model);
     let (code, _, err) = tracker(&args);
     assert!(code == Some(0) || code == Some(3), "batch: {err}");
-    for (run, regions) in [("a18c24t140", 1), ("a15c18t135", 2)] {
+    // Each run's drive drawn as labs vary it (its rate, a constant or a
+    // smooth profile, a hold mid-way, 1 to 3 pulls; the load cell's rate
+    // and noise; the clock's offset either way).
+    for run in ["a18c24t140", "a15c18t135", "a18c21t145", "a15c21t135"] {
         let truth = json(&dir.join(format!("truth/compliance_{run}.json")));
         let got = json(&out.join(format!("compliance/{run}/compliance.json")));
         let offset = got["log_offset_s"].as_f64().unwrap();
+        let se = got["log_offset_se_s"].as_f64().unwrap();
         let true_offset = truth["log_offset_s"].as_f64().unwrap();
-        println!("{run}: offset {offset:+.4} s (truth {true_offset:+.4})");
+        let r = &truth["ramp"];
+        println!(
+            "{run}: {} pull(s), {:.1} deg/s, {}, mid-way hold {} s; load cell {:.0} Hz, noise {:.2} mN; offset {offset:+.4} ± {:.4} s (truth {true_offset:+.4})",
+            r["pulls"], r["speed_deg_per_s"].as_f64().unwrap(),
+            if r["smooth"] == true { "smooth" } else { "constant rate" }, r["mid_hold_s"],
+            truth["log_rate_hz"].as_f64().unwrap(), 1e3 * truth["force_noise_n"].as_f64().unwrap(), se
+        );
         assert!(
-            (offset - true_offset).abs() < 0.02,
-            "{run}: offset {offset} vs {true_offset}"
+            (offset - true_offset).abs() < 0.01 && (offset - true_offset).abs() < 4.0 * se + 1e-3,
+            "{run}: offset {offset} ± {se} vs {true_offset}"
+        );
+        // The synthetic rig is elastic: no loop within its stated error.
+        let h = &got["hysteresis"];
+        let (area, area_se) = (
+            h["loop_area_mJ"].as_f64().unwrap(),
+            h["loop_area_se_mJ"].as_f64().unwrap(),
+        );
+        let (gap, gap_se) = (
+            h["largest_gap_Nm"].as_f64().unwrap(),
+            h["largest_gap_se_Nm"].as_f64().unwrap(),
+        );
+        println!("{run}: hysteresis loop {area:+.5} ± {area_se:.5} mJ, largest gap {gap:.2e} ± {gap_se:.1e} N m");
+        assert!(
+            area.abs() < 3.0 * area_se,
+            "{run}: loop {area} ± {area_se} mJ"
+        );
+        // The largest gap is the largest of many bins' and holds the
+        // tracking's own direction-dependent error (a few hundredths of a
+        // degree on a steep flank): within its error, or under 1 % of
+        // the moment's range.
+        let table = support::rows(&out.join(format!("compliance/{run}/compliance.csv")));
+        let peak = table[1..]
+            .iter()
+            .filter_map(|r| r[3].parse::<f64>().ok())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            gap < (4.5 * gap_se).max(0.01 * peak),
+            "{run}: gap {gap} ± {gap_se} N m, peak {peak}"
         );
         let t = truth["regions"].as_array().unwrap();
-        assert_eq!(t.len(), regions, "{run}: the truth's regions");
+        let regions = t.len();
         let g = got["regions"].as_array().unwrap();
         for branch in ["loading", "unloading"] {
             let mine: Vec<&serde_json::Value> =
@@ -107,11 +145,28 @@ fn compliance_stiffness_per_region_matches_the_truth() {
         })
         .collect();
     std::fs::write(&late, format!("t_s,force_N\n{rows}")).unwrap();
-    for (log, says) in [
-        (&no_force, "missing column 'force_N'"),
-        (&late, "more than the 10 s"),
-    ] {
-        let (code, _, err) = tracker(&[
+    // The run's own log drowned in noise: its pull 5 times the noise.
+    let weak = dir.join("weak.csv");
+    let own = support::rows(&dir.join("compliance/a18c24t140_force.csv"));
+    let force: Vec<f64> = own[1..].iter().map(|r| r[1].parse().unwrap()).collect();
+    let swing = force.iter().fold(0.0f64, |m, f| m.max(*f)) - force[0];
+    let mut seed = 3u64;
+    let noisy: String = own[1..]
+        .iter()
+        .zip(&force)
+        .map(|(r, f)| {
+            // Uniform noise of standard deviation swing / 5.
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            format!("{},{}\n", r[0], f + 3.4641 * swing / 5.0 * u)
+        })
+        .collect();
+    std::fs::write(&weak, format!("t_s,force_N\n{noisy}")).unwrap();
+    // `tracker compliance` on the video with a log, a rig and more flags.
+    let compliance = |log: &std::path::Path, rig: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
             "compliance",
             video.to_str().unwrap(),
             "--force",
@@ -122,7 +177,17 @@ fn compliance_stiffness_per_region_matches_the_truth() {
             cam.to_str().unwrap(),
             "--out",
             bad_out.to_str().unwrap(),
-        ]);
+        ];
+        args.extend(extra);
+        tracker(&args)
+    };
+    let own_log = dir.join("compliance/a18c24t140_force.csv");
+    for (log, says) in [
+        (&no_force, "missing column 'force_N'"),
+        (&late, "more than the 10 s"),
+        (&weak, "times its noise"),
+    ] {
+        let (code, _, err) = compliance(log, &rig, &[]);
         assert_eq!(code, Some(2), "{err}");
         assert!(
             err.contains(says) && err.contains(log.file_name().unwrap().to_str().unwrap()),
@@ -130,23 +195,20 @@ fn compliance_stiffness_per_region_matches_the_truth() {
         );
         assert!(!bad_out.join("a18c24t140").exists());
     }
+    // A known offset given: used as it is, said so, no standard error.
+    let truth = json(&dir.join("truth/compliance_a18c24t140.json"));
+    let given = format!("{}", truth["log_offset_s"].as_f64().unwrap());
+    let (code, out_text, err) = compliance(&own_log, &rig, &["--offset", &given, "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out_text.contains("(given)"), "{out_text}");
+    let g = json(&bad_out.join("a18c24t140/compliance.json"));
+    assert_eq!(g["log_offset_from"], "given");
+    assert!(g["log_offset_se_s"].is_null() && g["regions"].as_array().unwrap().len() == 2);
+    std::fs::remove_dir_all(bad_out.join("a18c24t140")).unwrap();
     // A rig without the rope is refused by name.
     let plain = dir.join("plain_rig.toml");
     std::fs::write(&plain, tracker::rig::Rig::default().to_toml()).unwrap();
-    let (code, _, err) = tracker(&[
-        "compliance",
-        video.to_str().unwrap(),
-        "--force",
-        dir.join("compliance/a18c24t140_force.csv")
-            .to_str()
-            .unwrap(),
-        "--rig",
-        plain.to_str().unwrap(),
-        "--calib",
-        cam.to_str().unwrap(),
-        "--out",
-        bad_out.to_str().unwrap(),
-    ]);
+    let (code, _, err) = compliance(&own_log, &plain, &[]);
     assert_eq!(code, Some(2));
     assert!(
         err.contains("plain_rig.toml") && err.contains("[rope]"),

@@ -1,0 +1,116 @@
+//! The hysteresis of a moment-angle record, measured: the loop's area
+//! (the energy a pull loses) and the largest loading-unloading moment gap
+//! at one angle, each with its standard error, from the two branches'
+//! means in common angle bins. On an elastic rig both are zero within
+//! their errors.
+
+use super::{Branch, Sample};
+use serde::{Deserialize, Serialize};
+
+/// A record's hysteresis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Hysteresis {
+    /// The loop's area: the integral of the loading minus the unloading
+    /// moment over the angle (rad), for one pull (mJ); positive when loading
+    /// takes more moment than unloading gives back.
+    #[serde(rename = "loop_area_mJ")]
+    pub area_mj: f64,
+    #[serde(rename = "loop_area_se_mJ")]
+    pub area_se_mj: f64,
+    /// The largest |loading - unloading| moment at one angle (N m), at
+    /// `gap_at_deg`, with its standard error.
+    #[serde(rename = "largest_gap_Nm")]
+    pub gap_nm: f64,
+    #[serde(rename = "largest_gap_se_Nm")]
+    pub gap_se_nm: f64,
+    pub gap_at_deg: f64,
+    /// The angle range both branches cover (degrees).
+    pub from_deg: f64,
+    pub to_deg: f64,
+}
+
+/// A bin's moment at its centre and that value's standard error (N m).
+type BinValue = (f64, f64);
+
+/// The bins the branches are compared in (degrees): wide enough for a
+/// few frames each at a drive's fastest.
+const BIN_DEG: f64 = 1.0;
+
+/// Each bin's moment at its centre and that value's standard error: a
+/// line through the bin's (angle, moment) points, so that two branches
+/// whose frames sit at different angles within a bin still compare at one
+/// angle (on a steep curve a bin's plain mean would differ by its slope
+/// times the offset); bins with five or more points.
+fn bins(samples: &[Sample], branch: Branch) -> std::collections::BTreeMap<i64, BinValue> {
+    // n, sum a, sum m, sum a^2, sum a m, sum m^2 (a about the centre).
+    let mut acc: std::collections::BTreeMap<i64, [f64; 6]> = Default::default();
+    for s in samples.iter().filter(|s| s.ok && s.branch == branch) {
+        let k = (s.alpha_deg / BIN_DEG).floor() as i64;
+        let a = s.alpha_deg - (k as f64 + 0.5) * BIN_DEG;
+        let m = s.moment_nm;
+        let e = acc.entry(k).or_insert([0.0; 6]);
+        for (v, x) in e.iter_mut().zip([1.0, a, m, a * a, a * m, m * m]) {
+            *v += x;
+        }
+    }
+    acc.into_iter()
+        .filter(|(_, v)| v[0] >= 5.0)
+        .map(|(k, [n, sa, sm, saa, sam, smm])| {
+            let (ma, mm) = (sa / n, sm / n);
+            let sxx = saa - n * ma * ma;
+            let sxy = sam - n * ma * mm;
+            let syy = smm - n * mm * mm;
+            // Frames all at one angle (a hold): the mean, no slope.
+            let slope = if sxx > 1e-12 * BIN_DEG * BIN_DEG * n {
+                sxy / sxx
+            } else {
+                0.0
+            };
+            let at = mm - slope * ma;
+            let dof = if slope == 0.0 { n - 1.0 } else { n - 2.0 };
+            let var = ((syy - slope * sxy) / dof.max(1.0)).max(0.0);
+            let lever = if slope == 0.0 { 0.0 } else { ma * ma / sxx };
+            (k, (at, (var * (1.0 / n + lever)).sqrt()))
+        })
+        .collect()
+}
+
+/// The hysteresis of `samples` (every pull's frames of a branch pooled,
+/// so the loop is one pull's), over the bins both branches fill; None
+/// when they share fewer than four. The largest gap is the largest of
+/// many bins' differences: on an elastic rig it is a few of its standard
+/// errors, not zero.
+pub fn measure(samples: &[Sample]) -> Option<Hysteresis> {
+    let (load, unload) = (
+        bins(samples, Branch::Loading),
+        bins(samples, Branch::Unloading),
+    );
+    let common: Vec<(i64, BinValue, BinValue)> = load
+        .iter()
+        .filter_map(|(k, l)| unload.get(k).map(|u| (*k, *l, *u)))
+        .collect();
+    if common.len() < 4 {
+        return None;
+    }
+    let step = BIN_DEG.to_radians();
+    let (mut area, mut var) = (0.0, 0.0);
+    let mut gap = (0.0f64, 0.0, 0.0);
+    for (k, l, u) in &common {
+        let d = l.0 - u.0;
+        let se2 = l.1 * l.1 + u.1 * u.1;
+        area += d * step;
+        var += se2 * step * step;
+        if d.abs() > gap.0.abs() {
+            gap = (d, se2.sqrt(), (*k as f64 + 0.5) * BIN_DEG);
+        }
+    }
+    Some(Hysteresis {
+        area_mj: 1e3 * area,
+        area_se_mj: 1e3 * var.sqrt(),
+        gap_nm: gap.0.abs(),
+        gap_se_nm: gap.1,
+        gap_at_deg: gap.2,
+        from_deg: common[0].0 as f64 * BIN_DEG,
+        to_deg: (common[common.len() - 1].0 + 1) as f64 * BIN_DEG,
+    })
+}
