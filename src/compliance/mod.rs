@@ -439,6 +439,21 @@ pub struct Region {
     /// The model's slope over the same range, if the model was given.
     #[serde(rename = "predicted_Nm_per_deg")]
     pub predicted_nm_per_deg: Option<f64>,
+    /// The pulls whose frames the region pools.
+    #[serde(default = "one")]
+    pub pulls: usize,
+    /// With two pulls or more: each pull's slope over the same range,
+    /// their mean, standard deviation and the mean's standard error.
+    #[serde(default, rename = "pull_mean_Nm_per_deg")]
+    pub pull_mean_nm_per_deg: Option<f64>,
+    #[serde(default, rename = "pull_sd_Nm_per_deg")]
+    pub pull_sd_nm_per_deg: Option<f64>,
+    #[serde(default, rename = "pull_se_Nm_per_deg")]
+    pub pull_se_nm_per_deg: Option<f64>,
+}
+
+fn one() -> usize {
+    1
 }
 
 /// Width of the angle bins a curve is averaged in before its regions are
@@ -559,6 +574,10 @@ pub fn regions(branch: Branch, points: &[(f64, f64)]) -> Vec<Region> {
                 intercept_nm: b,
                 samples: raw.iter().filter(|p| p.0 >= e[0] && p.0 <= e[1]).count(),
                 predicted_nm_per_deg: None,
+                pulls: 1,
+                pull_mean_nm_per_deg: None,
+                pull_sd_nm_per_deg: None,
+                pull_se_nm_per_deg: None,
             })
         })
         .collect()
@@ -579,19 +598,62 @@ pub fn run_hysteresis(samples: &[Sample]) -> Option<Hysteresis> {
     hysteresis::measure(samples)
 }
 
-/// The regions of both branches of a joined run.
-pub fn run_regions(samples: &[Sample]) -> Vec<Region> {
-    [Branch::Loading, Branch::Unloading]
-        .into_iter()
-        .flat_map(|b| {
-            let pts: Vec<(f64, f64)> = samples
-                .iter()
-                .filter(|s| s.ok && s.branch == b)
-                .map(|s| (s.alpha_deg, s.moment_nm))
-                .collect();
-            regions(b, &pts)
+/// Each sample's pull (0, 1, ...): a new one begins where loading starts
+/// again after unloading.
+fn pulls_of(samples: &[Sample]) -> Vec<usize> {
+    let mut pull = 0;
+    let mut last = Branch::Loading;
+    samples
+        .iter()
+        .map(|s| {
+            if s.ok {
+                if last == Branch::Unloading && s.branch == Branch::Loading {
+                    pull += 1;
+                }
+                last = s.branch;
+            }
+            pull
         })
         .collect()
+}
+
+/// The regions of both branches of a joined run, every pull's frames
+/// pooled; with several pulls each region also gets each pull's slope
+/// over its range: their mean, spread and standard error.
+pub fn run_regions(samples: &[Sample]) -> Vec<Region> {
+    let pull = pulls_of(samples);
+    let pulls = pull.last().map_or(0, |p| p + 1);
+    let points = |b: Branch, p: Option<usize>| -> Vec<(f64, f64)> {
+        samples
+            .iter()
+            .zip(&pull)
+            .filter(|(s, q)| s.ok && s.branch == b && p.is_none_or(|p| **q == p))
+            .map(|(s, _)| (s.alpha_deg, s.moment_nm))
+            .collect()
+    };
+    let mut out = Vec::new();
+    for b in [Branch::Loading, Branch::Unloading] {
+        for mut r in regions(b, &points(b, None)) {
+            let each: Vec<f64> = (0..pulls)
+                .filter_map(|p| {
+                    let mut pts = points(b, Some(p));
+                    pts.sort_by(|x, y| x.0.total_cmp(&y.0));
+                    slope_over(&binned(&pts), r.from_deg, r.to_deg)
+                })
+                .collect();
+            r.pulls = each.len().max(1);
+            if each.len() >= 2 {
+                let n = each.len() as f64;
+                let mean = each.iter().sum::<f64>() / n;
+                let sd = (each.iter().map(|k| (k - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+                r.pull_mean_nm_per_deg = Some(mean);
+                r.pull_sd_nm_per_deg = Some(sd);
+                r.pull_se_nm_per_deg = Some(sd / n.sqrt());
+            }
+            out.push(r);
+        }
+    }
+    out
 }
 
 /// What a compliance run gave.
@@ -657,6 +719,8 @@ pub fn regions_table(regions: &[Region]) -> polars::prelude::DataFrame {
         "stiffness_se_Nm_per_deg" => f(|r| r.stiffness_se_nm_per_deg),
         "samples" => regions.iter().map(|r| r.samples as i64).collect::<Vec<_>>(),
         "predicted_Nm_per_deg" => f(|r| r.predicted_nm_per_deg.unwrap_or(f64::NAN)),
+        "pulls" => regions.iter().map(|r| r.pulls as i64).collect::<Vec<_>>(),
+        "pull_sd_Nm_per_deg" => f(|r| r.pull_sd_nm_per_deg.unwrap_or(f64::NAN)),
     )
     .expect("columns of equal length")
 }

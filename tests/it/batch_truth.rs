@@ -275,6 +275,7 @@ fn fit_recovers_the_model(res: &Path) {
     ] {
         assert!(res.join("fit").join(f).is_file(), "{f}");
     }
+    crate::print::assert_print_ready(&res.join("fit/fit_plateau_vs_c.pdf"), &["model fitted"]);
     // fitted.toml is the fitted model: the one-design command reproduces
     // the fit's own prediction for a run.
     let rows = rows(&res.join("fit/fit_runs.csv"));

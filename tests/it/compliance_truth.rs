@@ -103,6 +103,18 @@ fn compliance_stiffness_per_region_matches_the_truth() {
                     f(m, "from_deg"), f(m, "to_deg"), f(t, "from_deg"), f(t, "to_deg"), 100.0 * rel
                 );
                 assert!(rel.abs() < 0.03, "{run} {branch}: stiffness {k} vs {kt}");
+                // Repeated pulls agree with the pooled fit within their
+                // spread.
+                let pulls = m["pulls"].as_u64().unwrap();
+                assert_eq!(pulls, r["pulls"].as_u64().unwrap(), "{run} {branch}: pulls");
+                if pulls >= 2 {
+                    let (mean, sd) = (f(m, "pull_mean_Nm_per_deg"), f(m, "pull_sd_Nm_per_deg"));
+                    println!("  {pulls} pulls: mean {mean:.4e}, spread {sd:.1e} N m/deg");
+                    assert!(
+                        (mean - k).abs() < 3.0 * sd.max(1e-3 * k.abs()),
+                        "{run} {branch}: pulls {mean} ± {sd} vs {k}"
+                    );
+                }
                 for key in ["from_deg", "to_deg"] {
                     assert!((f(m, key) - f(t, key)).abs() < 0.5, "{run} {branch}: {key}");
                 }
