@@ -25,11 +25,19 @@ fn lock_file(dir: &Path, name: &str) -> Result<std::fs::File> {
         .map_err(|e| Error::io(&path, e))
 }
 
-/// What a lock already held elsewhere means, as an error about `out`.
-fn held(out: &Path, path: &Path, e: std::fs::TryLockError, what: &str) -> Error {
-    match e {
-        std::fs::TryLockError::WouldBlock => Error::bad_file(out, what.to_string()),
-        std::fs::TryLockError::Error(e) => Error::io(path, e),
+/// `<out>/<name>` locked now, shared or exclusive, or an error about `out`
+/// saying `held` when another process holds it.
+fn try_hold(out: &Path, name: &str, shared: bool, held: &str) -> Result<std::fs::File> {
+    let file = lock_file(out, name)?;
+    let tried = if shared {
+        file.try_lock_shared()
+    } else {
+        file.try_lock()
+    };
+    match tried {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::bad_file(out, held.to_string())),
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::io(out.join(name), e)),
     }
 }
 
@@ -39,15 +47,12 @@ impl OutLock {
     /// The whole folder, for a batch or a merge: no other batch, merge or
     /// shard writes into it meanwhile.
     pub fn acquire(out: &Path) -> Result<OutLock> {
-        let file = lock_file(out, FOLDER)?;
-        file.try_lock().map_err(|e| {
-            held(
-                out,
-                &out.join(FOLDER),
-                e,
-                "another batch, shard or merge is writing into this folder; wait for it, or use another --out",
-            )
-        })?;
+        let file = try_hold(
+            out,
+            FOLDER,
+            false,
+            "another batch, shard or merge is writing into this folder; wait for it, or use another --out",
+        )?;
         Ok(OutLock { _files: vec![file] })
     }
 
@@ -55,28 +60,21 @@ impl OutLock {
     /// shared), never beside a whole batch or a merge, nor beside the same
     /// shard run twice.
     pub fn acquire_shard(out: &Path, shard: Shard) -> Result<OutLock> {
-        let folder = lock_file(out, FOLDER)?;
-        folder.try_lock_shared().map_err(|e| {
-            held(
-                out,
-                &out.join(FOLDER),
-                e,
-                "a whole batch or a merge is writing into this folder; wait for it, or use another --out",
-            )
-        })?;
-        let name = format!(".tracker-shard-{}-of-{}.lock", shard.index, shard.count);
-        let own = lock_file(out, &name)?;
-        own.try_lock().map_err(|e| {
-            held(
-                out,
-                &out.join(&name),
-                e,
-                &format!(
-                    "shard {}/{} is already running into this folder",
-                    shard.index, shard.count
-                ),
-            )
-        })?;
+        let folder = try_hold(
+            out,
+            FOLDER,
+            true,
+            "a whole batch or a merge is writing into this folder; wait for it, or use another --out",
+        )?;
+        let own = try_hold(
+            out,
+            &format!(".tracker-shard-{}-of-{}.lock", shard.index, shard.count),
+            false,
+            &format!(
+                "shard {}/{} is already running into this folder",
+                shard.index, shard.count
+            ),
+        )?;
         Ok(OutLock {
             _files: vec![folder, own],
         })

@@ -15,8 +15,6 @@ pub struct Clock {
     pub offset_s: f64,
     /// Its standard error (s).
     pub se_s: f64,
-    /// The moments' RMS spread about the one curve at that offset (N m).
-    pub spread_nm: f64,
 }
 
 /// Angle bins the one curve is the mean of (degrees).
@@ -101,7 +99,6 @@ pub fn fit(points: &[Point], log: &ForceLog, guess: f64, window: f64) -> Option<
     Some(Clock {
         offset_s: offset,
         se_s: (2.0 * var / curv).sqrt(),
-        spread_nm: (sse.max(0.0) / n as f64).sqrt(),
     })
 }
 

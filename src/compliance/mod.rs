@@ -10,7 +10,7 @@ mod clock;
 mod hysteresis;
 
 pub use clock::Clock;
-pub use hysteresis::Hysteresis;
+pub use hysteresis::{measure as run_hysteresis, Hysteresis};
 
 use crate::error::{Error, Result};
 use crate::rig::Rope;
@@ -243,10 +243,9 @@ pub fn join(
             Clock {
                 offset_s: offset,
                 se_s: f64::NAN,
-                spread_nm: f64::NAN,
             }
         }
-        ClockSource::Record => record_clock(&good, log, rope, log_path, (v0, v1))?,
+        ClockSource::Record => record_clock(&good, (&t, &a), log, rope, log_path, (v0, v1))?,
     };
     let branch = branches(&t, &a, start);
     let mut k = 0;
@@ -272,49 +271,39 @@ pub fn join(
     Ok((samples, clock))
 }
 
-/// The clock from the record: the onsets' difference as the start, then
-/// the offset that brings every frame's moment onto one curve.
-fn record_clock(
-    good: &[&Row],
-    log: &ForceLog,
-    rope: &Rope,
-    log_path: &Path,
-    span: (f64, f64),
-) -> Result<Clock> {
-    let t: Vec<f64> = good.iter().map(|r| r.t_s).collect();
-    let a: Vec<f64> = good.iter().map(|r| r.alpha_deg).collect();
-    let weak = |what: &str, unit: &str, swing: f64, noise: f64| {
-        Error::bad_file(
+/// When a signal leaves its starting level, or an error about the log
+/// saying why it cannot be timed (`what` names the signal, `unit` its
+/// unit).
+fn timed(t: &[f64], y: &[f64], what: &str, unit: &str, log_path: &Path) -> Result<f64> {
+    match onset(t, y) {
+        Some(Onset::At(x)) => Ok(x),
+        Some(Onset::TooWeak { swing, noise }) => Err(Error::bad_file(
             log_path,
             format!(
                 "{what} moves {swing:.3e} {unit} from its starting level, {:.1} times its noise ({noise:.2e} {unit}): at least {MIN_SIGNAL_TO_NOISE} times is needed to time the log against the video (give --offset if the clocks' offset is known)",
                 swing / noise
             ),
-        )
-    };
-    let angle = match onset(&t, &a) {
-        Some(Onset::At(x)) => x,
-        Some(Onset::TooWeak { swing, noise }) => {
-            return Err(weak("the video's angle", "deg", swing, noise))
-        }
-        None => {
-            return Err(Error::bad_file(
-                log_path,
-                "the video's angle does not leave its starting level: no pull to time this load-cell log against",
-            ))
-        }
-    };
-    let force =
-        match onset(&log.t, &log.force) {
-            Some(Onset::At(x)) => x,
-            Some(Onset::TooWeak { swing, noise }) => {
-                return Err(weak("the rope's force", "N", swing, noise))
-            }
-            None => return Err(Error::bad_file(
-                log_path,
-                "the force does not leave its starting level: no pull to time it against the video",
-            )),
-        };
+        )),
+        None => Err(Error::bad_file(
+            log_path,
+            format!("{what} does not leave its starting level: no pull to time the log against the video"),
+        )),
+    }
+}
+
+/// The clock from the record: the onsets' difference as the start, then
+/// the offset that brings every good frame's moment (times `t`, angles
+/// `a`) onto one curve.
+fn record_clock(
+    good: &[&Row],
+    (t, a): (&[f64], &[f64]),
+    log: &ForceLog,
+    rope: &Rope,
+    log_path: &Path,
+    span: (f64, f64),
+) -> Result<Clock> {
+    let angle = timed(t, a, "the video's angle", "deg", log_path)?;
+    let force = timed(&log.t, &log.force, "the rope's force", "N", log_path)?;
     let guess = force - angle;
     check_clocks(guess, span, log, log_path)?;
     let points: Vec<clock::Point> = good
@@ -591,11 +580,6 @@ pub fn slope_over(points: &[(f64, f64)], from: f64, to: f64) -> Option<f64> {
         .filter(|p| p.0 >= from && p.0 <= to && p.1.is_finite())
         .collect();
     line_fit(&inside).map(|f| f.0 .0)
-}
-
-/// The hysteresis of a joined run.
-pub fn run_hysteresis(samples: &[Sample]) -> Option<Hysteresis> {
-    hysteresis::measure(samples)
 }
 
 /// Each sample's pull (0, 1, ...): a new one begins where loading starts

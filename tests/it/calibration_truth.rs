@@ -181,13 +181,20 @@ fn stills_alone_fix_the_plane() {
     assert!(mm < 0.05 && deg < 0.02);
     // The stated uncertainty (one standard deviation) is honest: the true
     // error lies within three of it, and it is not inflated either.
-    let u = cam.uncertainty.expect("uncertainty");
+    let u = stated_covers(&cam, (mm, deg), "stills alone");
+    assert!(u.plane_mm < 0.1 && u.angle_deg < 0.05);
+}
+
+/// The calibration's stated plane and angle uncertainty, which must hold
+/// the true errors `(mm, deg)` within three of it.
+fn stated_covers(cam: &CameraFile, (mm, deg): (f64, f64), what: &str) -> calibration::Uncertainty {
+    let u = cam.uncertainty.expect("the uncertainty stated");
     eprintln!(
-        "stated uncertainty: plane {:.4} mm, angle {:.4} deg",
+        "{what}, stated: plane {:.4} mm, angle {:.4} deg",
         u.plane_mm, u.angle_deg
     );
     assert!(mm < 3.0 * u.plane_mm && deg < 3.0 * u.angle_deg);
-    assert!(u.plane_mm < 0.1 && u.angle_deg < 0.05);
+    u
 }
 
 /// Each view of the fixed reference board: its extrinsics, as OpenCV
@@ -255,12 +262,7 @@ fn handheld_intrinsics_plus_stills_fix_the_plane() {
     // The hand-held lens's covariance carries to the plane and the angle:
     // the true error within three stated standard deviations, the
     // statement smaller than the stills alone give.
-    let u = cam.uncertainty.expect("the lens's uncertainty carried");
-    eprintln!(
-        "hand-held + stills, stated: plane {:.4} mm, angle {:.4} deg",
-        u.plane_mm, u.angle_deg
-    );
-    assert!(mm < 3.0 * u.plane_mm && deg < 3.0 * u.angle_deg);
+    let u = stated_covers(&cam, (mm, deg), "hand-held + stills");
     assert!(u.plane_mm < 0.05 && u.angle_deg < 0.02);
     assert_eq!(cam.std_devs.as_ref().map(Vec::len), Some(12));
     views_pose_the_reference_board_as_the_truth(&cam);
