@@ -5,7 +5,8 @@
 
 use crate::error::{Error, Result};
 use crate::params::RunId;
-use crate::selfsense::{self, Calibration, CapacitanceLog, Columns, Frame, RollGeometry, RunInput};
+use crate::selfsense::{self, Calibration, CapacitanceLog, Frame, RollGeometry, RunInput};
+use crate::signal::Columns;
 use crate::summary::RunSummary;
 use crate::tracking::Track;
 use std::path::{Path, PathBuf};

@@ -5,7 +5,7 @@
 
 pub(super) use super::model_args::*;
 pub(super) use super::synth_args::*;
-use super::values::{count, peer, three_names, two_names, within};
+use super::values::{count, peer, two_names, within};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -14,6 +14,7 @@ use tracker::calibration::LensModel;
 use tracker::live::{FrameSize, SampleSource};
 use tracker::params::RunId;
 use tracker::report::boards::Paper;
+use tracker::signal::Columns;
 
 #[derive(Parser)]
 #[command(
@@ -352,8 +353,8 @@ pub(super) struct RunArgs {
     #[arg(long, default_value_t = 30.0, value_parser = within(0.1, 1000.0, " frames/s"))]
     pub(super) fps: f64,
     /// Column names of the voltage log: time, left, right.
-    #[arg(long, default_value = "t_s,v_left_V,v_right_V", value_parser = three_names)]
-    pub(super) voltage_columns: [String; 3],
+    #[arg(long, default_value = "t_s,v_left_V,v_right_V")]
+    pub(super) voltage_columns: Columns,
     /// Protocol: seconds on per activation (default: the protocol file's,
     /// else the rig's standard 2 s).
     #[arg(long, value_parser = within(0.05, 3600.0, " s"))]

@@ -114,12 +114,7 @@ impl BatchProgress {
                 for w in &r.warnings {
                     eprintln!("warning: {w}");
                 }
-                self.line(&format!(
-                    "batch: compliance {}: {} region(s)\n{}",
-                    r.run,
-                    r.regions.len(),
-                    tracker::compliance::regions_text(&r.regions).trim_end()
-                ))
+                self.line(&format!("batch: compliance {}", r.text().trim_end()))
             }
         }
     }

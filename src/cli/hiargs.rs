@@ -1,7 +1,7 @@
 //! The arguments validated into the library's options (the `HiArgs` of
 //! ripgrep's shape): each `*Args` knows how to build what its command runs.
 
-use super::args::{AnalyseArgs, BatchArgs, CalibrateArgs, FirstSide, RunArgs};
+use super::args::{AnalyseArgs, BatchArgs, CalibrateArgs, ComplianceArgs, FirstSide, RunArgs};
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use tracker::params::RunId;
@@ -135,5 +135,46 @@ impl BatchArgs {
             },
             model: self.run.model.params()?,
         })
+    }
+}
+
+impl ComplianceArgs {
+    /// The compliance run: its video, the load cell's log and columns,
+    /// the design (`--params`, else the file name's), the clock.
+    pub(super) fn input<'a>(
+        &'a self,
+        setup: tracker::tracking::Setup<'a>,
+    ) -> tracker::pipeline::ComplianceInput<'a> {
+        use tracker::compliance::{ClockSource, LogColumns};
+        tracker::pipeline::ComplianceInput {
+            video: self.video.clone(),
+            log: self.force.clone(),
+            columns: LogColumns {
+                time: self.force_columns.0.clone(),
+                force: self.force_columns.1.clone(),
+                trigger: self
+                    .trigger_column
+                    .clone()
+                    .unwrap_or_else(|| "trigger".into()),
+                trigger_required: self.trigger_column.is_some(),
+            },
+            setup,
+            params: self
+                .params
+                .map(|id| id.params)
+                .or_else(|| RunId::from_file_name(&self.video).map(|id| id.params)),
+            clock: match self.offset {
+                Some(s) => ClockSource::Given(s),
+                None => ClockSource::Record,
+            },
+        }
+    }
+
+    /// The model the stiffness is compared with; none with `--no-model`.
+    pub(super) fn model_params(&self) -> Result<Option<tracker::model::ModelParams>> {
+        if self.no_model {
+            return Ok(None);
+        }
+        Ok(Some(self.model.params()?))
     }
 }

@@ -58,8 +58,17 @@ impl LiveArgs {
     }
 }
 
+/// Set when Ctrl-C is pressed: the stream then ends as its source would.
+fn stop_on_ctrl_c() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let set = stop.clone();
+    // A second handler (a second live in one process) is not needed.
+    let _ = ctrlc::set_handler(move || set.store(true, Ordering::SeqCst));
+    stop
+}
+
 /// `tracker live --capacitance`: the angle from capacitance alone.
-fn sense_cmd(a: &LiveArgs, source: SampleSource) -> Result<Exit> {
+fn sense_cmd(a: &LiveArgs, source: SampleSource, format: LineFormat) -> Result<Exit> {
     let (Some(map_path), Some(id)) = (&a.map, a.params) else {
         bail!("--capacitance needs --map and --params");
     };
@@ -67,16 +76,7 @@ fn sense_cmd(a: &LiveArgs, source: SampleSource) -> Result<Exit> {
     if let Some(w) = map.range_warning(&id.params) {
         eprintln!("warning: {w}");
     }
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
-    let format = if a.json {
-        LineFormat::Json
-    } else {
-        LineFormat::Csv
-    };
+    let stop = stop_on_ctrl_c();
     let end = tracker::live::sense(
         source,
         &map,
@@ -96,8 +96,13 @@ fn sense_cmd(a: &LiveArgs, source: SampleSource) -> Result<Exit> {
 }
 
 pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
+    let format = if a.json {
+        LineFormat::Json
+    } else {
+        LineFormat::Csv
+    };
     if let Some(source) = a.capacitance {
-        return sense_cmd(a, source);
+        return sense_cmd(a, source, format);
     }
     let source = a.frame_source()?;
     if let Some(out) = &a.out {
@@ -106,20 +111,11 @@ pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
     let cam = load_camera(&a.setup.calib)?;
     let rig = tracker::rig::Rig::load(&a.setup.rig)?;
     let opts = LiveOptions {
-        format: if a.json {
-            LineFormat::Json
-        } else {
-            LineFormat::Csv
-        },
+        format,
         udp: a.udp,
         max_residual_mm: a.flagging.max_residual,
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second handler (a second live in one process) is not needed.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    let stop = stop_on_ctrl_c();
     let setup = a.setup.of(&cam, &rig);
     let s = tracker::live::run(&source, &setup, &opts, &mut std::io::stdout().lock(), &stop)?;
     eprintln!("live: {}", s.line());

@@ -224,35 +224,12 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
 fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
     let cam = load_camera(&a.setup.calib)?;
     let rig = tracker::rig::Rig::load(&a.setup.rig)?;
-    let params = match a.params {
-        Some(id) => Some(id.params),
-        None => tracker::params::RunId::from_file_name(&a.video).map(|id| id.params),
-    };
-    let model = if a.no_model {
-        None
-    } else {
-        Some(a.model.params()?)
-    };
+    let model = a.model_params()?;
     let tracking = tracker::tracking::Options {
         max_residual_mm: a.flagging.max_residual,
         ..Default::default()
     };
-    let input = tracker::pipeline::ComplianceInput {
-        video: a.video.clone(),
-        log: a.force.clone(),
-        columns: tracker::compliance::LogColumns {
-            time: a.force_columns.0.clone(),
-            force: a.force_columns.1.clone(),
-            trigger: a.trigger_column.clone().unwrap_or_else(|| "trigger".into()),
-            trigger_required: a.trigger_column.is_some(),
-        },
-        setup: a.setup.of(&cam, &rig),
-        params,
-        clock: match a.offset {
-            Some(s) => tracker::compliance::ClockSource::Given(s),
-            None => tracker::compliance::ClockSource::Record,
-        },
-    };
+    let input = a.input(a.setup.of(&cam, &rig));
     let run = input.run()?;
     let dir = a.out.join(&run);
     let bar = Bar::new(0, quiet, &run);
@@ -261,29 +238,7 @@ fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
             bar.at(i as u64, n as u64)
         })?;
     bar.finish();
-    let se = result.log_offset_se_s.map_or("given".to_string(), |se| {
-        format!("± {:.1} ms from the {}", 1e3 * se, result.log_offset_from)
-    });
-    outln!(
-        "{run}: {} frames, {} flagged; load-cell clock offset {:+.4} s ({se})",
-        result.frames,
-        result.frames_flagged,
-        result.log_offset_s
-    );
-    out!("{}", tracker::compliance::regions_text(&result.regions));
-    match &result.hysteresis {
-        Some(h) => outln!(
-            "hysteresis over {:.1} to {:.1} deg: loop {:+.2e} ± {:.1e} mJ a pull, largest gap {:.2e} ± {:.1e} N m at {:.1} deg",
-            h.from_deg,
-            h.to_deg,
-            h.area_mj,
-            h.area_se_mj,
-            h.gap_nm,
-            h.gap_se_nm,
-            h.gap_at_deg
-        ),
-        None => outln!("hysteresis: - (the branches share too few angles)"),
-    }
+    out!("{}", result.text());
     for w in &result.warnings {
         eprintln!("warning: {w}");
     }

@@ -2,12 +2,12 @@
 
 use super::model_args::ModelCommon;
 use super::progress::{log, Bar};
-use super::values::three_names;
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 use tracker::params::RunId;
-use tracker::selfsense::{Columns, RollGeometry};
+use tracker::selfsense::RollGeometry;
+use tracker::signal::Columns;
 
 #[derive(Args)]
 pub(super) struct SelfsenseArgs {
@@ -19,15 +19,8 @@ pub(super) struct SelfsenseArgs {
 #[derive(Args, Clone)]
 struct LogColumns {
     /// Column names of the capacitance log: time (s), left roll, right roll (pF).
-    #[arg(long, default_value = "t_s,c_left_pF,c_right_pF", value_parser = three_names)]
-    capacitance_columns: [String; 3],
-}
-
-impl LogColumns {
-    fn columns(&self) -> Columns {
-        let [time, left, right] = self.capacitance_columns.clone();
-        Columns { time, left, right }
-    }
+    #[arg(long, default_value = "t_s,c_left_pF,c_right_pF")]
+    capacitance_columns: Columns,
 }
 
 #[derive(Subcommand)]
@@ -78,7 +71,7 @@ pub(super) fn selfsense_cmd(a: &SelfsenseArgs, quiet: bool) -> Result<()> {
             let req = tracker::batch::SelfsenseRequest {
                 out: out.clone(),
                 logs: capacitance.clone(),
-                columns: columns.columns(),
+                columns: columns.capacitance_columns.clone(),
                 geometry: RollGeometry::of(&model.params()?),
             };
             let bar = Bar::new(0, quiet, "selfsense");
@@ -99,7 +92,7 @@ pub(super) fn selfsense_cmd(a: &SelfsenseArgs, quiet: bool) -> Result<()> {
         } => {
             let req = tracker::pipeline::PredictRequest {
                 log: path.clone(),
-                columns: columns.columns(),
+                columns: columns.capacitance_columns.clone(),
                 map: map.clone(),
                 design: params.map(|id| id.params),
                 out: out.clone(),
@@ -109,12 +102,13 @@ pub(super) fn selfsense_cmd(a: &SelfsenseArgs, quiet: bool) -> Result<()> {
                 eprintln!("warning: {w}");
             }
             let d = &done.prediction.drift;
+            let se = done.map_errors.drift_total_se(d);
             outln!(
                 "{}: {} samples; drift {:+.3} ± {:.3} % a minute",
                 done.design.name(),
                 done.prediction.samples.len(),
                 100.0 * d.per_min,
-                100.0 * d.se_per_min
+                100.0 * se
             );
             log(quiet, &format!("wrote {}", done.dir.display()));
         }

@@ -87,15 +87,6 @@ pub(super) fn two_counts(
     }
 }
 
-/// Three names, `A,B,C`.
-pub(super) fn three_names(s: &str) -> Result<[String; 3], String> {
-    let v: Vec<String> = s.split(',').map(|x| x.trim().to_string()).collect();
-    match <[String; 3]>::try_from(v) {
-        Ok(n) if n.iter().all(|x| !x.is_empty()) => Ok(n),
-        _ => Err(format!("'{s}': expected three names, TIME,LEFT,RIGHT")),
-    }
-}
-
 /// Two names, `A,B`.
 pub(super) fn two_names(s: &str) -> Result<(String, String), String> {
     match s.split_once(',') {

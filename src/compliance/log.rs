@@ -3,8 +3,8 @@
 //! video's first frame on the log's clock. Read once, checked, and read
 //! back as the force's mean over any span of time.
 
-use crate::error::{Error, Result};
-use crate::signal::Signal;
+use crate::error::Result;
+use crate::signal::{LogFile, Signal};
 use std::path::Path;
 
 /// The log's column names.
@@ -61,30 +61,16 @@ impl ForceLog {
     /// Reads a CSV log with these columns: the times must increase, and a
     /// trigger column (when there, or named) must rise once at least.
     pub fn load(path: &Path, columns: &LogColumns) -> Result<ForceLog> {
-        let df = crate::io::read_csv(path)?;
-        let t = crate::io::f64_column(&df, &columns.time, path)?;
-        let force = crate::io::f64_column(&df, &columns.force, path)?;
-        if t.len() < 10 {
-            return Err(Error::bad_file(
-                path,
-                format!("{} rows: a load-cell log needs at least 10", t.len()),
-            ));
-        }
-        crate::signal::check_increasing(&t, &columns.time, path)?;
-        let has_trigger = df
-            .get_column_names()
-            .iter()
-            .any(|c| c.as_str() == columns.trigger);
-        let trigger = if has_trigger || columns.trigger_required {
-            let level = crate::io::f64_column(&df, &columns.trigger, path)?;
+        let file = LogFile::read(path)?;
+        let t = file.times(&columns.time, "load-cell log", 10)?;
+        let force = file.numbers(&columns.force)?;
+        let trigger = if file.has(&columns.trigger) || columns.trigger_required {
+            let level = file.numbers(&columns.trigger)?;
             Some(first_edge(&t, &level).ok_or_else(|| {
-                Error::bad_file(
-                    path,
-                    format!(
-                        "column '{}' never rises (from its low level to its high one): no trigger to time the video by",
-                        columns.trigger
-                    ),
-                )
+                file.fault(format!(
+                    "column '{}' never rises (from its low level to its high one): no trigger to time the video by",
+                    columns.trigger
+                ))
             })?)
         } else {
             None

@@ -364,6 +364,29 @@ impl ComplianceRun {
         serde_json::from_str(&text)
             .map_err(|e| Error::bad_file(path, format!("not a compliance result: {e}")))
     }
+
+    /// The result as text: frames and clock, a line per region, the
+    /// hysteresis.
+    pub fn text(&self) -> String {
+        let se = self.log_offset_se_s.map_or("given".to_string(), |se| {
+            format!("± {:.1} ms from the {}", 1e3 * se, self.log_offset_from)
+        });
+        let hysteresis = match &self.hysteresis {
+            Some(h) => format!(
+                "hysteresis over {:.1} to {:.1} deg: loop {:+.2e} ± {:.1e} mJ a pull, largest gap {:.2e} ± {:.1e} N m at {:.1} deg",
+                h.from_deg, h.to_deg, h.area_mj, h.area_se_mj, h.gap_nm, h.gap_se_nm, h.gap_at_deg
+            ),
+            None => "hysteresis: - (the branches share too few angles)".to_string(),
+        };
+        format!(
+            "{}: {} frames, {} flagged; load-cell clock offset {:+.4} s ({se})\n{}{hysteresis}\n",
+            self.run,
+            self.frames,
+            self.frames_flagged,
+            self.log_offset_s,
+            regions_text(&self.regions)
+        )
+    }
 }
 
 /// The table of a compliance run: one row per frame.

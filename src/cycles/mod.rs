@@ -6,11 +6,13 @@
 //! data cannot support a class.
 
 mod segment;
+mod voltage;
+
+pub use voltage::VoltageLog;
 
 use crate::error::{Error, Result};
 use crate::protocol::{Phase, Protocol, Side, Stability};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// Classification thresholds on the retained fraction r of each activation
 /// (its held angle on the pushed side over the run's median plateau
@@ -161,118 +163,6 @@ pub struct Cycles {
     /// unclear.
     pub margin: f64,
     pub reason: String,
-}
-
-/// A voltage log: time and the two voltages.
-#[derive(Debug, Clone)]
-pub struct VoltageLog {
-    pub t: Vec<f64>,
-    pub left: Vec<f64>,
-    pub right: Vec<f64>,
-}
-
-impl VoltageLog {
-    /// Reads a CSV log; `columns` names time, left and right.
-    pub fn load(path: &Path, columns: [&str; 3]) -> Result<VoltageLog> {
-        let df = crate::io::read_csv(path)?;
-        let t = crate::io::f64_column(&df, columns[0], path)?;
-        let left = crate::io::f64_column(&df, columns[1], path)?;
-        let right = crate::io::f64_column(&df, columns[2], path)?;
-        if t.len() < 2 {
-            return Err(Error::bad_file(
-                path,
-                "the voltage log has fewer than two rows",
-            ));
-        }
-        for (name, v) in columns.iter().zip([&t, &left, &right]) {
-            crate::signal::check_finite(v, name, path)?;
-        }
-        if t.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(Error::bad_file(
-                path,
-                format!("column '{}' is not increasing", columns[0]),
-            ));
-        }
-        Ok(VoltageLog { t, left, right })
-    }
-
-    /// Whether both voltages are zero throughout (no activation logged).
-    pub fn is_silent(&self) -> bool {
-        self.left.iter().chain(&self.right).all(|v| *v == 0.0)
-    }
-
-    /// Checks the log against the video it is joined with (`video_s`: the
-    /// video's first and last frame times): a log that spans twenty times
-    /// the video, or that ends before the video starts or starts after it
-    /// ends, is not this video's (or its times are not in seconds).
-    pub fn check_against(&self, (from, to): (f64, f64), path: &Path) -> Result<()> {
-        let (t0, t1) = (self.t[0], self.t[self.t.len() - 1]);
-        let span = (to - from).max(1e-9);
-        if t1 - t0 > 20.0 * span {
-            return Err(Error::bad_file(
-                path,
-                format!(
-                    "the log spans {:.1} s, the video {span:.1} s: its time column is not in seconds (milliseconds?), or it is another run's log",
-                    t1 - t0
-                ),
-            ));
-        }
-        if t1 < from || t0 > to {
-            return Err(Error::bad_file(
-                path,
-                format!(
-                    "the log's times ({t0:.1} to {t1:.1} s) and the video's ({from:.1} to {to:.1} s) do not overlap"
-                ),
-            ));
-        }
-        Ok(())
-    }
-
-    /// On-phases (start, end, side), with edges where the voltage crosses
-    /// half its largest value.
-    fn phases(&self) -> Vec<Phase> {
-        let max = self
-            .left
-            .iter()
-            .chain(&self.right)
-            .fold(0.0f64, |m, v| m.max(v.abs()));
-        let half = 0.5 * max;
-        let mut out = Vec::new();
-        for (v, side) in [(&self.left, Side::Left), (&self.right, Side::Right)] {
-            let mut start = None;
-            for i in 0..v.len() {
-                let on = v[i].abs() > half;
-                let cross = |i: usize| {
-                    if i == 0 {
-                        return self.t[0];
-                    }
-                    let (a, b) = (v[i - 1].abs() - half, v[i].abs() - half);
-                    self.t[i - 1] + (self.t[i] - self.t[i - 1]) * a / (a - b)
-                };
-                match (on, start) {
-                    (true, None) => start = Some(cross(i)),
-                    (false, Some(s)) => {
-                        out.push(Phase {
-                            t_on: s,
-                            t_off: cross(i),
-                            side,
-                        });
-                        start = None;
-                    }
-                    _ => {}
-                }
-            }
-            if let Some(s) = start {
-                out.push(Phase {
-                    t_on: s,
-                    t_off: *self.t.last().expect("two rows"),
-                    side,
-                });
-            }
-        }
-        out.sort_by(|a, b| a.t_on.total_cmp(&b.t_on));
-        out
-    }
 }
 
 /// The angle series: time, angle (NaN where flagged).

@@ -8,6 +8,7 @@ use crate::model::{ModelParams, Preset};
 use crate::params::RunParams;
 use crate::protocol::{Protocol, Side};
 use crate::report::{AngleFigure, ModelLevels};
+use crate::signal::Columns;
 use crate::summary::{ModelJoin, RunSummary};
 use crate::tracking::{self, Setup, Track};
 use std::collections::BTreeMap;
@@ -21,19 +22,20 @@ pub struct RunOptions {
     /// Where the protocol came from (recorded in the summary's notes).
     pub protocol_source: String,
     pub thresholds: Thresholds,
-    pub voltage_columns: [String; 3],
+    pub voltage_columns: Columns,
     pub model: Option<(ModelParams, Preset)>,
 }
 
 impl RunOptions {
     /// A text that changes whenever an option that changes the outputs does.
     pub fn fingerprint(&self) -> String {
+        let c = &self.voltage_columns;
         format!(
             "{:?}|{:?}|{:?}|{:?}|{:?}|{}",
             self.tracking,
             self.protocol,
             self.thresholds,
-            self.voltage_columns,
+            [&c.time, &c.left, &c.right],
             self.model.map(|m| (
                 serde_json::to_string(&m.0).unwrap_or_default(),
                 m.1.as_str()
@@ -52,7 +54,7 @@ impl Default for RunOptions {
             protocol: Default::default(),
             protocol_source: "the standard protocol".into(),
             thresholds: Default::default(),
-            voltage_columns: ["t_s".into(), "v_left_V".into(), "v_right_V".into()],
+            voltage_columns: Columns::new("t_s", "v_left_V", "v_right_V"),
             model: None,
         }
     }
@@ -113,10 +115,7 @@ pub fn process_run(
     progress: &dyn Fn(usize, usize),
 ) -> Result<RunOutcome> {
     let log = match &input.spec.voltage {
-        Some(p) => {
-            let c = &opts.voltage_columns;
-            Some(VoltageLog::load(p, [&c[0], &c[1], &c[2]])?)
-        }
+        Some(p) => Some(VoltageLog::load(p, &opts.voltage_columns)?),
         None => None,
     };
     super::replace::check(dir, "track.json", &input.spec.video, input.replace_other)?;

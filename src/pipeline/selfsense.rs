@@ -4,7 +4,8 @@
 
 use crate::error::{Error, Result};
 use crate::params::RunParams;
-use crate::selfsense::{predict, CapacitanceLog, Columns, Map, Prediction};
+use crate::selfsense::{predict, propagate, CapacitanceLog, Map, MapUncertainty, Prediction};
+use crate::signal::Columns;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -23,6 +24,8 @@ pub struct PredictRequest {
 /// The prediction, its warnings and where it was written.
 pub struct Predicted {
     pub prediction: Prediction,
+    /// What the map's own errors move it by.
+    pub map_errors: MapUncertainty,
     pub design: RunParams,
     pub warnings: Vec<String>,
     pub dir: PathBuf,
@@ -37,6 +40,8 @@ struct Record<'a> {
     samples: usize,
     drift_per_min: f64,
     drift_se_per_min: f64,
+    drift_noise_se_per_min: f64,
+    drift_map_se_per_min: f64,
     warnings: &'a [String],
     provenance: crate::io::Provenance,
 }
@@ -57,7 +62,9 @@ pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
     };
     let log = CapacitanceLog::load(&req.log, &req.columns)?;
     let warnings: Vec<String> = map.range_warning(&design).into_iter().collect();
-    let prediction = predict(&map, &map.rolls(&design), &log);
+    let rolls = map.rolls(&design);
+    let prediction = predict(&map, &rolls, &log);
+    let map_errors = propagate(&map, &rolls, &log);
     let stem = req
         .log
         .file_stem()
@@ -65,10 +72,17 @@ pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
         .unwrap_or_else(|| design.name());
     let dir = req.out.join(&stem);
     let staged = crate::io::StagedDir::new(&dir)?;
-    write(staged.path(), req, &design, &prediction, &warnings)?;
+    write(
+        staged.path(),
+        req,
+        &design,
+        (&prediction, &map_errors),
+        &warnings,
+    )?;
     staged.commit()?;
     Ok(Predicted {
         prediction,
+        map_errors,
         design,
         warnings,
         dir,
@@ -79,7 +93,7 @@ fn write(
     dir: &Path,
     req: &PredictRequest,
     design: &RunParams,
-    p: &Prediction,
+    (p, m): (&Prediction, &MapUncertainty),
     warnings: &[String],
 ) -> Result<()> {
     use polars::prelude::*;
@@ -88,6 +102,7 @@ fn write(
         "t_s" => s.iter().map(|e| e.t_s).collect::<Vec<_>>(),
         "alpha_deg" => s.iter().map(|e| e.alpha_deg).collect::<Vec<_>>(),
         "alpha_se_deg" => s.iter().map(|e| e.se_deg).collect::<Vec<_>>(),
+        "alpha_map_se_deg" => &m.alpha_se_deg,
     )
     .expect("columns of equal length");
     crate::io::write_table_as(&mut df, dir, "angles", "<log>/angles")?;
@@ -97,7 +112,9 @@ fn write(
         run: design.name(),
         samples: s.len(),
         drift_per_min: p.drift.per_min,
-        drift_se_per_min: p.drift.se_per_min,
+        drift_se_per_min: m.drift_total_se(&p.drift),
+        drift_noise_se_per_min: p.drift.se_per_min,
+        drift_map_se_per_min: m.drift_se_per_min,
         warnings,
         provenance: crate::io::Provenance::new(&[&req.log, &req.map], None),
     };

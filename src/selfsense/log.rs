@@ -3,29 +3,8 @@
 //! column; read back at any time.
 
 use crate::error::{Error, Result};
-use crate::signal::Signal;
+use crate::signal::{Columns, LogFile, Signal};
 use std::path::Path;
-
-/// The log's column names.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Columns {
-    /// Time (s, the meter's clock).
-    pub time: String,
-    /// The left roll's capacitance (pF).
-    pub left: String,
-    /// The right roll's capacitance (pF).
-    pub right: String,
-}
-
-impl Default for Columns {
-    fn default() -> Columns {
-        Columns {
-            time: "t_s".into(),
-            left: "c_left_pF".into(),
-            right: "c_right_pF".into(),
-        }
-    }
-}
 
 /// The fewest samples a log may have.
 const MIN_ROWS: usize = 10;
@@ -48,27 +27,10 @@ impl CapacitanceLog {
     /// Reads a CSV log: the times must increase, every value be finite and
     /// each channel change (a constant channel is a meter not connected).
     pub fn load(path: &Path, columns: &Columns) -> Result<CapacitanceLog> {
-        let df = crate::io::read_csv(path)?;
-        let names = [&columns.time, &columns.left, &columns.right];
-        let mut cols = Vec::with_capacity(3);
-        for name in names {
-            let v = crate::io::f64_column(&df, name, path)?;
-            crate::signal::check_finite(&v, name, path)?;
-            cols.push(v);
-        }
-        let right = cols.pop().expect("three columns");
-        let left = cols.pop().expect("three columns");
-        let t = cols.pop().expect("three columns");
-        if t.len() < MIN_ROWS {
-            return Err(Error::bad_file(
-                path,
-                format!(
-                    "{} rows: a capacitance log needs at least {MIN_ROWS}",
-                    t.len()
-                ),
-            ));
-        }
-        crate::signal::check_increasing(&t, &columns.time, path)?;
+        let file = LogFile::read(path)?;
+        let t = file.times(&columns.time, "capacitance log", MIN_ROWS)?;
+        let left = file.finite(&columns.left)?;
+        let right = file.finite(&columns.right)?;
         for (name, v) in [(&columns.left, &left), (&columns.right, &right)] {
             if v.iter().all(|x| *x == v[0]) {
                 return Err(Error::bad_file(

@@ -23,6 +23,10 @@ pub struct Channel {
     /// Capacitance per unit of stretch (pF).
     pub gain_pf: f64,
     pub gain_se_pf: f64,
+    /// The correlation of the offset's and the gain's errors (-1 to 1;
+    /// a line fitted to stretches far from 0 makes it close to -1).
+    #[serde(default)]
+    pub offset_gain_correlation: f64,
     /// The residuals' spread about the fit (pF, one sd): the meter's
     /// noise and whatever the model leaves out.
     pub noise_pf: f64,

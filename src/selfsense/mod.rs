@@ -3,8 +3,9 @@
 //! log's clock (`clock`), the physical map from stretch to capacitance with
 //! its standard errors (`physical`, over the stretches of `rolls`) and a
 //! data-driven polynomial beside it (`poly`), kept as a file (`map`); the
-//! angle follows from capacitance alone (`predict`), and each run is
-//! checked by maps fitted without it (`validate`).
+//! angle follows from capacitance alone (`predict`), with what the map's
+//! own errors move it by (`propagate`), and each run is checked by maps
+//! fitted without it (`validate`).
 
 mod clock;
 mod log;
@@ -12,16 +13,18 @@ mod map;
 mod physical;
 mod poly;
 mod predict;
+mod propagate;
 mod rolls;
 mod tables;
 mod validate;
 
 pub use clock::{Clock, Frame};
-pub use log::{CapacitanceLog, Columns};
+pub use log::CapacitanceLog;
 pub use map::{Channel, Fitted, Map, Span, FORMAT};
 pub use physical::Drift;
 pub use poly::Polynomial;
 pub use predict::{predict, Estimate, Prediction, Stream};
+pub use propagate::{propagate, MapUncertainty};
 pub use rolls::{RollGeometry, Rolls};
 pub use validate::{Errors, FrameCheck, RunCheck};
 
@@ -220,17 +223,25 @@ pub fn calibrate(
 /// runs where that is larger (`held[i]` fitted without run i): the
 /// tracking's errors in the stretches are shared by a run's frames and
 /// differ from run to run, which the residuals' own scatter understates.
+/// The offset's and gain's correlation is then the jackknife's too.
 fn jackknife(map: &mut Map, held: &[&Map]) {
     let n = held.len() as f64;
-    let se = |get: &dyn Fn(&Map) -> f64| {
-        let mean = held.iter().map(|m| get(m)).sum::<f64>() / n;
-        ((n - 1.0) / n * held.iter().map(|m| (get(m) - mean).powi(2)).sum::<f64>()).sqrt()
+    let cov = |a: &dyn Fn(&Map) -> f64, b: &dyn Fn(&Map) -> f64| {
+        let (ma, mb) = (
+            held.iter().map(|m| a(m)).sum::<f64>() / n,
+            held.iter().map(|m| b(m)).sum::<f64>() / n,
+        );
+        (n - 1.0) / n * held.iter().map(|m| (a(m) - ma) * (b(m) - mb)).sum::<f64>()
     };
-    let left = (se(&|m| m.left.offset_pf), se(&|m| m.left.gain_pf));
-    let right = (se(&|m| m.right.offset_pf), se(&|m| m.right.gain_pf));
-    for (ch, (p, k)) in [(&mut map.left, left), (&mut map.right, right)] {
-        ch.offset_se_pf = ch.offset_se_pf.max(p);
-        ch.gain_se_pf = ch.gain_se_pf.max(k);
+    for (k, ch) in [&mut map.left, &mut map.right].into_iter().enumerate() {
+        let p = |m: &Map| m.channels()[k].offset_pf;
+        let g = |m: &Map| m.channels()[k].gain_pf;
+        let (sp, sg) = (cov(&p, &p).sqrt(), cov(&g, &g).sqrt());
+        if sp > ch.offset_se_pf || sg > ch.gain_se_pf {
+            ch.offset_gain_correlation = cov(&p, &g) / (sp * sg).max(1e-300);
+        }
+        ch.offset_se_pf = ch.offset_se_pf.max(sp);
+        ch.gain_se_pf = ch.gain_se_pf.max(sg);
     }
 }
 

@@ -135,6 +135,7 @@ fn with_errors(runs: &[Vec<Sample>], pk: [(f64, f64); 2], drift: Vec<f64>) -> Ph
         offset_se_pf: se(2 * k),
         gain_pf: pk[k].1,
         gain_se_pf: se(2 * k + 1),
+        offset_gain_correlation: cov[(2 * k, 2 * k + 1)] / (se(2 * k) * se(2 * k + 1)).max(1e-300),
         noise_pf: var[k].sqrt(),
     };
     Physical {

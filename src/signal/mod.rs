@@ -1,14 +1,14 @@
 //! Sampled signals from a lab's loggers (a load cell, a capacitance
 //! meter): read back at any time as the linear interpolant or as its exact
-//! mean over a span (`Signal`), and the offset between a logger's clock
-//! and the video's found from the whole record (`offset`).
+//! mean over a span (`Signal`), the offset between a logger's clock and
+//! the video's found from the whole record (`offset`), and a logger's file
+//! read and checked (`log`).
 
+mod log;
 mod offset;
 
+pub use log::{Columns, LogFile};
 pub use offset::{correlation_factor, least, Least};
-
-use crate::error::{Error, Result};
-use std::path::Path;
 
 /// One channel sampled at increasing times (s, the logger's clock).
 #[derive(Debug, Clone)]
@@ -88,45 +88,6 @@ impl Signal {
     }
 }
 
-/// The row (from 1) at which `t` first fails to increase, if it does.
-fn not_increasing_at(t: &[f64]) -> Option<usize> {
-    (1..t.len())
-        .find(|&i| t[i].partial_cmp(&t[i - 1]) != Some(std::cmp::Ordering::Greater))
-        .map(|i| i + 1)
-}
-
-/// A logger's time column must increase: else an error naming `path`,
-/// the column and the row.
-pub fn check_increasing(t: &[f64], column: &str, path: &Path) -> Result<()> {
-    match not_increasing_at(t) {
-        Some(row) => Err(Error::bad_file(
-            path,
-            format!(
-                "column '{column}' does not increase at row {row} ({} after {})",
-                t[row - 1],
-                t[row - 2]
-            ),
-        )),
-        None => Ok(()),
-    }
-}
-
-/// Every value of a logger's column must be a finite number: else an
-/// error naming `path`, the column and the row.
-pub fn check_finite(v: &[f64], column: &str, path: &Path) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(Error::bad_file(
-            path,
-            format!(
-                "column '{column}', row {}: {} is not a finite number",
-                i + 1,
-                v[i]
-            ),
-        )),
-        None => Ok(()),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,7 +104,5 @@ mod tests {
             assert!((m - (2.0 * c + 1.0)).abs() < 1e-9, "{c} {h}: {m}");
         }
         assert!(s.mean(0.005, 0.01).is_none() && s.mean(1.985, 0.01).is_none());
-        assert_eq!(not_increasing_at(&[0.0, 1.0, 1.0]), Some(3));
-        assert_eq!(not_increasing_at(&[0.0, 1.0, 2.0]), None);
     }
 }

@@ -482,10 +482,11 @@ fn fuzz_files_never_panic_hang_or_leave_output() {
         let result = std::panic::catch_unwind(|| match kind {
             "rig.toml" => tracker::rig::Rig::load(&path).map(|_| ()),
             "camera.yml" | "camera.json" => CameraFile::load_with_notes(&path).map(|_| ()),
-            "voltage.csv" => {
-                tracker::cycles::VoltageLog::load(&path, ["t_s", "v_left_V", "v_right_V"])
-                    .map(|_| ())
-            }
+            "voltage.csv" => tracker::cycles::VoltageLog::load(
+                &path,
+                &tracker::signal::Columns::new("t_s", "v_left_V", "v_right_V"),
+            )
+            .map(|_| ()),
             "model.toml" => tracker::model::ModelParams::preset(tracker::model::Preset::Calibrated)
                 .apply_file(&path),
             _ => tracker::protocol::Protocol::load(&path).map(|_| ()),

@@ -403,14 +403,20 @@ fn bad_voltage_logs_are_named() {
     let dir = support::scratch("vlog");
     let p = dir.join("log.csv");
     std::fs::write(&p, "t_s,v_left_V\n0,0\n1,0\n").unwrap();
-    let e = VoltageLog::load(&p, ["t_s", "v_left_V", "v_right_V"])
-        .unwrap_err()
-        .to_string();
+    let e = VoltageLog::load(
+        &p,
+        &tracker::signal::Columns::new("t_s", "v_left_V", "v_right_V"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("log.csv") && e.contains("v_right_V"), "{e}");
     std::fs::write(&p, "t_s,v_left_V,v_right_V\n0,0,0\n1,abc,0\n").unwrap();
-    let e = VoltageLog::load(&p, ["t_s", "v_left_V", "v_right_V"])
-        .unwrap_err()
-        .to_string();
+    let e = VoltageLog::load(
+        &p,
+        &tracker::signal::Columns::new("t_s", "v_left_V", "v_right_V"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("log.csv") && e.contains("v_left_V"), "{e}");
 }
 

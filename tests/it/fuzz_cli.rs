@@ -34,7 +34,7 @@ const ODD: [&str; 15] = [
 ];
 
 /// Flags whose value is an input file.
-const FILE_FLAGS: [&str; 9] = [
+const FILE_FLAGS: [&str; 10] = [
     "--calib",
     "--rig",
     "--voltage",
@@ -44,6 +44,7 @@ const FILE_FLAGS: [&str; 9] = [
     "--force",
     "--intrinsics",
     "--compliance-log",
+    "--map",
 ];
 
 /// Each command's flags as its `--help` lists them: (flag, takes a value).
@@ -94,6 +95,11 @@ struct Inputs {
     /// A campaign table of eight classified designs (the model's own
     /// angles), for `model fit`.
     table: String,
+    /// Three runs' results and their capacitance logs, and the map fitted
+    /// on them, for `selfsense`.
+    sensed: String,
+    logs: String,
+    map: String,
     frames: String,
     odd_files: Vec<String>,
 }
@@ -168,8 +174,12 @@ impl Inputs {
         assert_eq!(code, Some(0), "{text}");
         let rope_rig = comp.join("calibration/rig.toml");
         let force = comp.join("compliance/a18c24t140_force.csv");
+        let sensed = sensed_campaign(&dir);
         let s = |p: PathBuf| p.to_string_lossy().into_owned();
         Inputs {
+            map: s(sensed.join("results/selfsense/map.json")),
+            logs: s(sensed.join("capacitance")),
+            sensed: s(sensed.join("results")),
             video: s(video),
             cam: s(camp.join("calibration/camera.yml")),
             rig: s(rig),
@@ -221,10 +231,66 @@ impl Inputs {
             }
             "overlay" => "overlay OUT/a18c30t150".into(),
             "boards" => format!("boards --rig {rig} --out OUT"),
+            "selfsense fit" => format!("selfsense fit OUT --capacitance {}", self.logs),
+            "selfsense predict" => format!(
+                "selfsense predict {}/a15c18t135.csv --map {} --out OUT",
+                self.logs, self.map
+            ),
             _ => "completions bash".into(),
         };
         line.split_whitespace().map(String::from).collect()
     }
+}
+
+impl Inputs {
+    /// Puts into a case's results folder the finished runs its command
+    /// reads there.
+    fn fill(&self, cmd: &str, out: &Path) {
+        match cmd {
+            "merge" | "overlay" => copy_dir(Path::new(&self.results), out),
+            "selfsense fit" => copy_dir(Path::new(&self.sensed), out),
+            _ => {}
+        }
+    }
+}
+
+/// A self-sensing campaign in `dir`/sensed: three short runs with their
+/// capacitance logs, batched with the true camera, and the map fitted.
+fn sensed_campaign(dir: &Path) -> PathBuf {
+    let camp = dir.join("sensed");
+    let c = camp.to_str().unwrap();
+    let (code, text) = support::tracker_joined(
+        &[
+            "synth",
+            c,
+            "--runs",
+            "a15c18t135,a18c18t135,a18c30t150",
+            "--duration",
+            "4",
+            "--leadin",
+            "1",
+            "--fps",
+            "15",
+            "--stills",
+            "0",
+            "--handheld",
+            "0",
+            "--capacitance",
+            "--quiet",
+        ],
+        120,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    support::truth_camera(false)
+        .write(&camp.join("calibration/camera.yml"))
+        .unwrap();
+    let results = camp.join("results");
+    let r = results.to_str().unwrap();
+    let (code, text) = support::tracker_joined(&["batch", c, "--out", r, "--quiet"], 120);
+    assert!(matches!(code, Some(0) | Some(3)), "{text}");
+    let (code, text) = support::tracker_joined(&["selfsense", "fit", r, "--quiet"], 120);
+    assert_eq!(code, Some(0), "{text}");
+    camp
 }
 
 /// Every case: each flag with each odd value (or alone), each file
@@ -247,6 +313,8 @@ fn cases(inp: &Inputs) -> Vec<(String, Case)> {
         "inspect",
         "overlay",
         "boards",
+        "selfsense fit",
+        "selfsense predict",
         "completions",
     ];
     let mut all = Vec::new();
@@ -326,10 +394,8 @@ fn file_name(v: &str) -> String {
 fn run_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> {
     let out = inp.dir.join(format!("case{k}"));
     std::fs::create_dir_all(&out).unwrap();
-    // A finished run in `merge` and `overlay`'s folder, else a sentinel.
-    if cmd == "merge" || cmd == "overlay" {
-        copy_dir(Path::new(&inp.results), &out);
-    }
+    // Finished runs in the folder of the commands that read them.
+    inp.fill(cmd, &out);
     std::fs::write(out.join("keep.txt"), "an earlier result").unwrap();
     let o = out.to_string_lossy().into_owned();
     let args: Vec<String> = case.args.iter().map(|a| a.replace("OUT", &o)).collect();
@@ -464,9 +530,7 @@ fn every_command_and_flag_survives_odd_values_and_odd_files() {
     for cmd in commands {
         let out = inp.dir.join(format!("base-{}", cmd.replace(' ', "-")));
         std::fs::create_dir_all(&out).unwrap();
-        if cmd == "merge" || cmd == "overlay" {
-            copy_dir(Path::new(&inp.results), &out);
-        }
+        inp.fill(cmd, &out);
         let o = out.to_string_lossy().into_owned();
         let args: Vec<String> = inp.base(cmd).iter().map(|a| a.replace("OUT", &o)).collect();
         let (code, text, _) = bounded(&args, &out, 120);

@@ -263,18 +263,45 @@ fn a_run_held_out_is_predicted_within_its_uncertainty() {
     assert_eq!(code, Some(0), "{text}");
     assert!(!text.contains("warning"), "{text}");
     let truth = json(&camp.join("truth/selfsense.json"));
-    let offset = truth["logs"]
+    let true_log = truth["logs"]
         .as_array()
         .unwrap()
         .iter()
         .find(|l| l["run"] == held)
-        .unwrap()["offset_s"]
-        .as_f64()
-        .unwrap();
+        .unwrap()
+        .clone();
+    let offset = true_log["offset_s"].as_f64().unwrap();
+    // The drift, within 3 stated SE (the noise's and the map's together).
+    let record = json(&pred.join(format!("{held}/prediction.json")));
+    let (drift, se) = (
+        record["drift_per_min"].as_f64().unwrap(),
+        record["drift_se_per_min"].as_f64().unwrap(),
+    );
+    let true_drift = true_log["drift_per_min"].as_f64().unwrap();
+    println!(
+        "{held} drift {:+.4} ± {:.4} %/min (noise {:.4}, map {:.4}), truth {:+.4}",
+        100.0 * drift,
+        100.0 * se,
+        100.0 * record["drift_noise_se_per_min"].as_f64().unwrap(),
+        100.0 * record["drift_map_se_per_min"].as_f64().unwrap(),
+        100.0 * true_drift
+    );
+    assert!(
+        (drift - true_drift).abs() <= 3.0 * se,
+        "drift off by more than 3 SE"
+    );
     let tracked = rows(&out.join(format!("{held}/angles.csv")));
     let angles = rows(&pred.join(format!("{held}/angles.csv")));
     let (within, n) = agreement(&angles, &tracked, offset);
     println!("{held} held out: {within} of {n} frames within 2 stated sd");
+    let mut map_se = column(&angles, "alpha_map_se_deg");
+    assert!(map_se.iter().all(|x| x.is_finite() && *x >= 0.0));
+    map_se.sort_by(f64::total_cmp);
+    println!(
+        "{held}: the map's own errors move the angle by {:.3} deg (median), {:.3} at most",
+        map_se[map_se.len() / 2],
+        map_se[map_se.len() - 1]
+    );
     assert!(
         n > 300 && within as f64 >= 0.95 * n as f64,
         "{within} of {n}"
@@ -293,6 +320,29 @@ fn a_run_held_out_is_predicted_within_its_uncertainty() {
     assert!(
         n > 300 && within as f64 >= 0.95 * n as f64,
         "{within} of {n}"
+    );
+    // A sample whose time goes back ends the stream: exit 2, its line named.
+    let log_text = std::fs::read_to_string(&log).unwrap();
+    let mut back: Vec<&str> = log_text.lines().take(60).collect();
+    back.swap(40, 41);
+    let back_log = dir.join("back.csv");
+    std::fs::write(&back_log, back.join("\n")).unwrap();
+    let got = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
+        .args(["live", "--capacitance", "-", "--map", m, "--params", held])
+        .stdin(std::fs::File::open(&back_log).unwrap())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&got.stderr);
+    assert_eq!(got.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("stdin, line 42") && err.contains("the times must increase"),
+        "{err}"
+    );
+    let printed = String::from_utf8_lossy(&got.stdout);
+    assert_eq!(
+        printed.lines().count(),
+        41,
+        "the lines before it: {printed}"
     );
     // Over UDP, in datagrams of 40 lines, ended by Ctrl-C: the same lines.
     let port = 20_000 + (std::process::id() % 20_000) as u16;
@@ -395,7 +445,16 @@ fn bad_capacitance_logs_are_named() {
             }
         })
         .collect();
-    let cases: [(&str, String, &[&str], &str); 4] = [
+    let mut infinite = lines.clone();
+    let row30 = format!("{},inf", lines[30].rsplit_once(',').unwrap().0);
+    infinite[30] = &row30;
+    let cases: [(&str, String, &[&str], &str); 5] = [
+        (
+            "infinite",
+            infinite.join("\n"),
+            &[],
+            "column 'c_right_pF', row 30: inf is not a finite number",
+        ),
         (
             "short",
             lines[..200].join("\n"),

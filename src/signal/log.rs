@@ -1,0 +1,135 @@
+//! A logger's CSV file (the amplifier's voltages, the load cell, the
+//! capacitance meter), read once and checked: its columns as numbers, the
+//! time column finite and increasing, enough rows; each fault named with
+//! the file, the column and the row.
+
+use crate::error::{Error, Result};
+use polars::prelude::DataFrame;
+use std::path::{Path, PathBuf};
+
+/// The columns of a logger that reads both rolls: time, then the left
+/// and the right roll's values. Written `TIME,LEFT,RIGHT`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Columns {
+    pub time: String,
+    pub left: String,
+    pub right: String,
+}
+
+impl Columns {
+    pub fn new(time: &str, left: &str, right: &str) -> Columns {
+        Columns {
+            time: time.into(),
+            left: left.into(),
+            right: right.into(),
+        }
+    }
+}
+
+impl std::str::FromStr for Columns {
+    type Err = Error;
+
+    /// Parses `TIME,LEFT,RIGHT`: three names, none empty.
+    fn from_str(s: &str) -> Result<Columns> {
+        let names: Vec<&str> = s.split(',').map(str::trim).collect();
+        match names[..] {
+            [t, l, r] if !t.is_empty() && !l.is_empty() && !r.is_empty() => {
+                Ok(Columns::new(t, l, r))
+            }
+            _ => Err(Error::invalid(
+                format!("columns '{s}'"),
+                "expected three names, TIME,LEFT,RIGHT",
+            )),
+        }
+    }
+}
+
+/// A logger's file, read.
+pub struct LogFile {
+    path: PathBuf,
+    table: DataFrame,
+}
+
+impl LogFile {
+    pub fn read(path: &Path) -> Result<LogFile> {
+        Ok(LogFile {
+            table: crate::io::read_csv(path)?,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Whether the file has this column.
+    pub fn has(&self, name: &str) -> bool {
+        self.table
+            .get_column_names()
+            .iter()
+            .any(|c| c.as_str() == name)
+    }
+
+    /// A column of numbers (a cell that holds none is an error).
+    pub fn numbers(&self, name: &str) -> Result<Vec<f64>> {
+        crate::io::f64_column(&self.table, name, &self.path)
+    }
+
+    /// A column of finite numbers.
+    pub fn finite(&self, name: &str) -> Result<Vec<f64>> {
+        let v = self.numbers(name)?;
+        match v.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(self.fault(format!(
+                "column '{name}', row {}: {} is not a finite number",
+                i + 1,
+                v[i]
+            ))),
+            None => Ok(v),
+        }
+    }
+
+    /// The time column: finite numbers that increase, at least `min_rows`
+    /// of them (`what`: the logger, for the message).
+    pub fn times(&self, name: &str, what: &str, min_rows: usize) -> Result<Vec<f64>> {
+        let t = self.finite(name)?;
+        if t.len() < min_rows {
+            let rows = if t.len() == 1 { "row" } else { "rows" };
+            return Err(self.fault(format!(
+                "{} {rows}: a {what} needs at least {min_rows}",
+                t.len()
+            )));
+        }
+        match not_increasing_at(&t) {
+            Some(row) => Err(self.fault(format!(
+                "column '{name}' does not increase at row {row} ({} after {})",
+                t[row - 1],
+                t[row - 2]
+            ))),
+            None => Ok(t),
+        }
+    }
+
+    /// An error about this file.
+    pub fn fault(&self, msg: String) -> Error {
+        Error::bad_file(&self.path, msg)
+    }
+}
+
+/// The row (from 1) at which `t` first fails to increase, if it does.
+fn not_increasing_at(t: &[f64]) -> Option<usize> {
+    (1..t.len())
+        .find(|&i| t[i].partial_cmp(&t[i - 1]) != Some(std::cmp::Ordering::Greater))
+        .map(|i| i + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_parse_and_a_time_that_goes_back_is_found() {
+        let c: Columns = " t_s, a ,b".parse().unwrap();
+        assert_eq!(c, Columns::new("t_s", "a", "b"));
+        for bad in ["t_s,a", "t_s,,b", "t,a,b,c", ""] {
+            assert!(bad.parse::<Columns>().is_err(), "{bad}");
+        }
+        assert_eq!(not_increasing_at(&[0.0, 1.0, 1.0]), Some(3));
+        assert_eq!(not_increasing_at(&[0.0, 1.0, 2.0]), None);
+    }
+}
