@@ -61,7 +61,7 @@ impl ForceLog {
     /// Reads a CSV log with these columns: the times must increase, and a
     /// trigger column (when there, or named) must rise once at least.
     pub fn load(path: &Path, columns: &LogColumns) -> Result<ForceLog> {
-        let file = LogFile::read(path)?;
+        let file = LogFile::read(path, &[&columns.time, &columns.force])?;
         let t = file.times(&columns.time, "load-cell log", 10)?;
         let force = file.numbers(&columns.force)?;
         let trigger = if file.has(&columns.trigger) || columns.trigger_required {

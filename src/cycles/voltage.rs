@@ -18,7 +18,7 @@ pub struct VoltageLog {
 impl VoltageLog {
     /// Reads a CSV log: the times increasing, every value finite.
     pub fn load(path: &Path, columns: &Columns) -> Result<VoltageLog> {
-        let file = LogFile::read(path)?;
+        let file = LogFile::read(path, &[&columns.time, &columns.left, &columns.right])?;
         Ok(VoltageLog {
             t: file.times(&columns.time, "voltage log", 2)?,
             left: file.finite(&columns.left)?,

@@ -27,7 +27,7 @@ impl CapacitanceLog {
     /// Reads a CSV log: the times must increase, every value be finite and
     /// each channel change (a constant channel is a meter not connected).
     pub fn load(path: &Path, columns: &Columns) -> Result<CapacitanceLog> {
-        let file = LogFile::read(path)?;
+        let file = LogFile::read(path, &[&columns.time, &columns.left, &columns.right])?;
         let t = file.times(&columns.time, "capacitance log", MIN_ROWS)?;
         let left = file.finite(&columns.left)?;
         let right = file.finite(&columns.right)?;

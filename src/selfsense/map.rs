@@ -37,6 +37,18 @@ impl Channel {
     pub fn at(&self, stretch: f64) -> f64 {
         self.offset_pf + self.gain_pf * stretch
     }
+
+    /// The variance of a result that one sd of the offset moves by `a`
+    /// and one sd of the gain by `b`, the two correlated as fitted.
+    pub fn variance_of(&self, a: f64, b: f64) -> f64 {
+        let rho = self.offset_gain_correlation;
+        let rho = if rho.is_finite() {
+            rho.clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
+        (a * a + b * b + 2.0 * rho * a * b).max(0.0)
+    }
 }
 
 /// A closed range of values.
@@ -160,5 +172,30 @@ impl Map {
             }
         }
         Ok(map)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn correlated_changes_combine_as_their_covariance_says() {
+        let ch = |rho: f64| Channel {
+            offset_pf: 50.0,
+            offset_se_pf: 1.0,
+            gain_pf: 4000.0,
+            gain_se_pf: 1.0,
+            offset_gain_correlation: rho,
+            noise_pf: 1.0,
+        };
+        assert!((ch(0.0).variance_of(3.0, 4.0) - 25.0).abs() < 1e-12);
+        assert!((ch(1.0).variance_of(3.0, 4.0) - 49.0).abs() < 1e-12);
+        assert!((ch(-1.0).variance_of(3.0, 4.0) - 1.0).abs() < 1e-12);
+        assert_eq!(ch(1.0).variance_of(1.0, -1.0), 0.0);
+        // A map written without the correlation, or a wrong one, counts as
+        // uncorrelated or at most fully correlated.
+        assert!((ch(f64::NAN).variance_of(3.0, 4.0) - 25.0).abs() < 1e-12);
+        assert!((ch(-3.0).variance_of(3.0, 4.0) - 1.0).abs() < 1e-12);
     }
 }

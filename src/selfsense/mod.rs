@@ -196,6 +196,7 @@ pub fn calibrate(
         .collect::<Result<_>>()?;
     let maps: Vec<&Map> = held.iter().map(|h| &h.1).collect();
     jackknife(&mut map, &maps);
+    let drifts = drift_errors(&map, &drifts, &all);
     let checks = held.into_iter().map(|h| h.0);
     let results: Vec<RunResult> = runs
         .iter()
@@ -243,6 +244,22 @@ fn jackknife(map: &mut Map, held: &[&Map]) {
         ch.offset_se_pf = ch.offset_se_pf.max(sp);
         ch.gain_se_pf = ch.gain_se_pf.max(sg);
     }
+}
+
+/// Each run's drift with its whole standard error (`physical::drift_se`),
+/// once the map's own errors are known.
+fn drift_errors(map: &Map, drifts: &[Drift], all: &[Vec<(physical::Sample, f64)>]) -> Vec<Drift> {
+    drifts
+        .iter()
+        .zip(all)
+        .map(|(d, frames)| {
+            let run: Vec<physical::Sample> = frames.iter().map(|f| f.0).collect();
+            Drift {
+                per_min: d.per_min,
+                se_per_min: physical::drift_se(&run, map.channels(), d.se_per_min),
+            }
+        })
+        .collect()
 }
 
 /// The held-out checks pooled by class.

@@ -66,15 +66,7 @@ pub fn fit(runs: &[Vec<Sample>]) -> Option<Physical> {
         }
         let mut moved = 0.0f64;
         for (r, e) in runs.iter().zip(drift.iter_mut()) {
-            let (mut num, mut den) = (0.0, 0.0);
-            for s in r {
-                for (k, (p, g)) in pk.iter().enumerate() {
-                    let m = p + g * s.stretch[k];
-                    num += s.tau_min * m * (s.c_pf[k] - m);
-                    den += (s.tau_min * m).powi(2);
-                }
-            }
-            let new = if den > 0.0 { num / den } else { 0.0 };
+            let new = drift_given(r, pk);
             moved = moved.max((new - *e).abs());
             *e = new;
         }
@@ -83,6 +75,107 @@ pub fn fit(runs: &[Vec<Sample>]) -> Option<Physical> {
         }
     }
     Some(with_errors(runs, pk, drift))
+}
+
+/// A run's drift for channels `pk` (offset, gain): the least-squares gain
+/// change a minute.
+fn drift_given(run: &[Sample], pk: [(f64, f64); 2]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for s in run {
+        for (k, (p, g)) in pk.iter().enumerate() {
+            let m = p + g * s.stretch[k];
+            num += s.tau_min * m * (s.c_pf[k] - m);
+            den += (s.tau_min * m).powi(2);
+        }
+    }
+    if den > 0.0 {
+        num / den
+    } else {
+        0.0
+    }
+}
+
+/// A run's drift beside a gain level of its own, for channels `pk`: the
+/// least-squares (level, drift) of the capacitances' misfit.
+fn drift_beside_level(run: &[Sample], pk: [(f64, f64); 2]) -> f64 {
+    let (mut aa, mut ab, mut bb, mut ay, mut by) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for s in run {
+        for (k, (p, g)) in pk.iter().enumerate() {
+            let m = p + g * s.stretch[k];
+            let (a, b, y) = (m, s.tau_min * m, s.c_pf[k] - m);
+            aa += a * a;
+            ab += a * b;
+            bb += b * b;
+            ay += a * y;
+            by += b * y;
+        }
+    }
+    let det = aa * bb - ab * ab;
+    if det > 0.0 {
+        (aa * by - ab * ay) / det
+    } else {
+        0.0
+    }
+}
+
+/// Blocks of a run that the drift's jackknife leaves out in turn.
+const BLOCKS: usize = 8;
+
+/// How much of a run's drift information a gain level of its own would
+/// leave (0 to 1): the part of the drift's direction (minutes times the
+/// capacitance) that a constant gain change (the capacitance) cannot
+/// take up.
+fn beside_a_level(run: &[Sample], channels: [&Channel; 2]) -> f64 {
+    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+    for s in run {
+        for (k, ch) in channels.iter().enumerate() {
+            let m2 = ch.at(s.stretch[k]).powi(2) / ch.noise_pf.powi(2).max(1e-300);
+            a += m2;
+            b += s.tau_min * m2;
+            c += s.tau_min.powi(2) * m2;
+        }
+    }
+    (1.0 - b * b / (a * c).max(1e-300)).clamp(1e-6, 1.0)
+}
+
+/// A run's drift SE from its least-squares one (`formal`). A constant
+/// error in a run's capacitances (the tracking's bias in that run's
+/// stretches, the dielectric warmer at its start) looks like a drift, as
+/// a run is short beside a minute: the least-squares SE is widened to
+/// what the run would tell beside a gain level of its own. The larger of
+/// that and a jackknife over blocks of the run (the tracking's errors
+/// follow the motion), combined with what the channels' own errors (their
+/// SEs and correlation) move the drift by.
+pub fn drift_se(run: &[Sample], channels: [&Channel; 2], formal: f64) -> f64 {
+    let pk = channels.map(|c| (c.offset_pf, c.gain_pf));
+    let formal = formal / beside_a_level(run, channels).sqrt();
+    let n = run.len();
+    let jackknife = if n >= 2 * BLOCKS {
+        let parts: Vec<f64> = (0..BLOCKS)
+            .map(|b| {
+                let (lo, hi) = (b * n / BLOCKS, (b + 1) * n / BLOCKS);
+                let rest: Vec<Sample> = run[..lo].iter().chain(&run[hi..]).copied().collect();
+                drift_beside_level(&rest, pk)
+            })
+            .collect();
+        let mean = parts.iter().sum::<f64>() / BLOCKS as f64;
+        let b = BLOCKS as f64;
+        ((b - 1.0) / b * parts.iter().map(|x| (x - mean).powi(2)).sum::<f64>()).sqrt()
+    } else {
+        0.0
+    };
+    let mut var = 0.0;
+    for (k, c) in channels.iter().enumerate() {
+        let moved = |dp: f64, dg: f64| {
+            let mut q = pk;
+            q[k] = (q[k].0 + dp, q[k].1 + dg);
+            drift_given(run, q)
+        };
+        let a = 0.5 * (moved(c.offset_se_pf, 0.0) - moved(-c.offset_se_pf, 0.0));
+        let b = 0.5 * (moved(0.0, c.gain_se_pf) - moved(0.0, -c.gain_se_pf));
+        var += c.variance_of(a, b);
+    }
+    formal.max(jackknife).hypot(var.sqrt())
 }
 
 /// The channels' noise from the residuals and every parameter's standard

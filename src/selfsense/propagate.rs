@@ -60,45 +60,22 @@ fn change(
     }
 }
 
-/// The variance of two changes whose parameters correlate by `rho`.
-fn combined(a: f64, b: f64, rho: f64) -> f64 {
-    (a * a + b * b + 2.0 * rho * a * b).max(0.0)
-}
-
 /// The map's uncertainty through the prediction of `log` (the two
 /// channels' parameters taken as independent of each other).
 pub fn propagate(map: &Map, rolls: &Rolls, log: &CapacitanceLog) -> MapUncertainty {
     let mut var_alpha = vec![0.0; log.times().len()];
     let mut var_drift = 0.0;
     for k in 0..2 {
-        let rho = map.channels()[k].offset_gain_correlation;
-        let rho = if rho.is_finite() {
-            rho.clamp(-1.0, 1.0)
-        } else {
-            0.0
-        };
+        let ch = map.channels()[k];
         let p = change(map, rolls, log, k, |c, s| c.offset_pf += s * c.offset_se_pf);
         let g = change(map, rolls, log, k, |c, s| c.gain_pf += s * c.gain_se_pf);
         for (v, (a, b)) in var_alpha.iter_mut().zip(p.alpha.iter().zip(&g.alpha)) {
-            *v += combined(*a, *b, rho);
+            *v += ch.variance_of(*a, *b);
         }
-        var_drift += combined(p.drift, g.drift, rho);
+        var_drift += ch.variance_of(p.drift, g.drift);
     }
     MapUncertainty {
         alpha_se_deg: var_alpha.into_iter().map(f64::sqrt).collect(),
         drift_se_per_min: var_drift.sqrt(),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn correlated_changes_combine_as_their_covariance_says() {
-        assert!((combined(3.0, 4.0, 0.0) - 25.0).abs() < 1e-12);
-        assert!((combined(3.0, 4.0, 1.0) - 49.0).abs() < 1e-12);
-        assert!((combined(3.0, 4.0, -1.0) - 1.0).abs() < 1e-12);
-        assert_eq!(combined(1.0, -1.0, 1.0), 0.0);
     }
 }

@@ -51,11 +51,17 @@ pub struct LogFile {
 }
 
 impl LogFile {
-    pub fn read(path: &Path) -> Result<LogFile> {
-        Ok(LogFile {
+    /// Reads the file; each of `required` must be a column of numbers (a
+    /// column missing is named before any other fault).
+    pub fn read(path: &Path, required: &[&str]) -> Result<LogFile> {
+        let file = LogFile {
             table: crate::io::read_csv(path)?,
             path: path.to_path_buf(),
-        })
+        };
+        for name in required {
+            file.numbers(name)?;
+        }
+        Ok(file)
     }
 
     /// Whether the file has this column.

@@ -122,13 +122,29 @@ fn the_map_and_its_held_out_angles_match_the_truth() {
     let run_names = names(&runs, "run");
     assert_eq!(run_names.len(), 8, "{run_names:?}");
     let logs = truth["logs"].as_array().unwrap();
-    for (name, off) in run_names.iter().zip(column(&runs, "offset_s")) {
+    let drifts = column(&runs, "drift_per_min")
+        .into_iter()
+        .zip(column(&runs, "drift_se_per_min"));
+    for ((name, off), (drift, se)) in run_names.iter().zip(column(&runs, "offset_s")).zip(drifts) {
         let t = logs.iter().find(|l| l["run"] == name.as_str()).unwrap();
         let err = off - t["offset_s"].as_f64().unwrap();
         assert!(
             err.abs() < 0.003,
             "{name}: clock {off} s, {:.1} ms off",
             1e3 * err
+        );
+        // Each run's drift within 3 stated SE of the truth.
+        let true_drift = t["drift_per_min"].as_f64().unwrap();
+        println!(
+            "{name}: drift {:+.4} ± {:.4} %/min, truth {:+.4} ({:+.1} SE)",
+            100.0 * drift,
+            100.0 * se,
+            100.0 * true_drift,
+            (drift - true_drift) / se
+        );
+        assert!(
+            (drift - true_drift).abs() <= 3.0 * se,
+            "{name}: drift {drift} ± {se}, truth {true_drift}"
         );
     }
     let classes = rows(&out.join("selfsense/classes.csv"));
