@@ -6,11 +6,25 @@
 # unknown design. Checks that every Parquet column carries its description
 # (field metadata from docs/outputs.md), that no column is unsigned (in
 # pyarrow or in pandas), and that each CSV agrees with its Parquet twin in
-# columns, types and values. Run by scripts/test.sh after the tests.
+# columns, types and values. Run by scripts/test.sh after the tests;
+# `--prepare` only makes the two environments (scripts/test.sh does that
+# while the tests build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=target/release/tracker
 envs=("target/pyarrow-14:pyarrow==14.0.2 numpy<2 pandas==2.1.4" "target/pyarrow-current:pyarrow pandas")
+make_env() {
+  local venv=${1%%:*}
+  if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+    # shellcheck disable=SC2086
+    "$venv/bin/pip" install -q ${1#*:}
+  fi
+}
+if [ "${1:-}" = --prepare ]; then
+  for e in "${envs[@]}"; do make_env "$e"; done
+  exit 0
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 $bin synth "$work/c" --runs a15c18t135,a18c30t150,a15c24t145 --duration 10.5 --fps 15 --leadin 1 \
@@ -41,12 +55,8 @@ $bin selfsense fit "$work/r" --quiet > /dev/null 2>&1
 $bin selfsense predict "$work/c/capacitance/a15c18t135.csv" --map "$work/r/selfsense/map.json" \
   --out "$work/s" --quiet > /dev/null
 for e in "${envs[@]}"; do
+  make_env "$e"
   venv=${e%%:*}
-  if [ ! -x "$venv/bin/python" ]; then
-    python3 -m venv "$venv"
-    # shellcheck disable=SC2086
-    "$venv/bin/pip" install -q ${e#*:}
-  fi
   "$venv/bin/python" - "$work" <<'PY'
 import math, pathlib, sys
 import pandas, pyarrow, pyarrow.csv as pc, pyarrow.parquet as pq

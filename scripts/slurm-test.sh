@@ -7,9 +7,10 @@
 # campaign; then a shard killed while it runs (scancel), run again alone,
 # and the merge again the same. Called by scripts/test.sh; needs root (it
 # starts the daemons). TRACKER is the binary (default: the release build).
+# `--prepare` only installs the packages (scripts/test.sh does that while
+# the tests build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tracker=$(realpath "${TRACKER:-target/release/tracker}")
 limit=${SLURM_TEST_TIMEOUT:-240}
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo -E "$@"; fi; }
@@ -19,6 +20,8 @@ if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq --no-install-recommends \
     slurm-wlm munge >/dev/null
 fi
+[ "${1:-}" = --prepare ] && exit 0
+tracker=$(realpath "${TRACKER:-target/release/tracker}")
 
 work=$(mktemp -d /tmp/tracker-slurm.XXXXXX)
 host=$(hostname -s)

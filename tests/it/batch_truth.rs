@@ -205,14 +205,22 @@ fn bad_campaigns_are_named() {
     assert!(out.contains("no calibration"), "{out}");
 }
 
-/// All 32 runs of the default campaign (short runs at 15 fps, default noise and
-/// H.264), their class and angles from the model: every class right, every
-/// peak within 0.2 degrees of the truth.
+/// All 32 runs of the default campaign (short runs at 960 x 540 and 15 fps,
+/// default noise and H.264), their class and angles from the model: every
+/// class right, every peak within 0.2 degrees of the truth.
 #[test]
 fn all_32_runs_of_a_campaign_and_the_model_fitted_to_them() {
     let camp = campaign(
         "batch-32",
-        &["--campaign", "--set", "kappa=1.25", "--set", "E_B=1.7e9"],
+        &[
+            "--campaign",
+            "--preset",
+            "540p",
+            "--set",
+            "kappa=1.25",
+            "--set",
+            "E_B=1.7e9",
+        ],
     );
     let res = support::scratch("batch-32-out");
     let (code, out) = tracker(&[

@@ -38,13 +38,17 @@ fn run(dir: &Path, rig: &Path, opts: &Options) -> CameraFile {
     run_with(dir, rig, opts, &Refine::default())
 }
 
-fn handheld() -> CameraFile {
-    let s = set();
-    run(
-        &s.join("calibration/handheld"),
-        &s.join("calibration/handheld/rig.toml"),
-        &Options::default(),
-    )
+/// The hand-held set's calibration, made once per test run.
+fn handheld() -> &'static CameraFile {
+    static CAM: OnceLock<CameraFile> = OnceLock::new();
+    CAM.get_or_init(|| {
+        let s = set();
+        run(
+            &s.join("calibration/handheld"),
+            &s.join("calibration/handheld/rig.toml"),
+            &Options::default(),
+        )
+    })
 }
 
 #[test]
@@ -273,7 +277,7 @@ fn handheld_intrinsics_plus_stills_fix_the_plane() {
     std::fs::remove_file(lens.with_extension("json")).unwrap();
     let (back, want) = (
         CameraFile::load(&lens).unwrap().covariance,
-        handheld().covariance,
+        handheld().covariance.clone(),
     );
     let (back, want) = (
         back.expect("covariance_intrinsics read back"),
@@ -301,7 +305,7 @@ fn camera_yml_loads_in_opencv_filestorage() {
     assert_eq!(fs.get("image_width").unwrap().to_i32().unwrap(), 1280);
     // The JSON twin and the YAML give the same camera.
     let back = CameraFile::load(&path.with_extension("json")).unwrap();
-    assert_eq!(back, cam);
+    assert_eq!(&back, cam);
     std::fs::remove_file(path.with_extension("json")).unwrap();
     let yml = CameraFile::load(&path).unwrap();
     assert!(

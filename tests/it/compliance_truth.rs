@@ -119,6 +119,8 @@ fn compliance_matrix_matches_the_truth() {
             format,
             "--compliance",
             designs,
+            "--handheld",
+            "8",
             "--seed",
             &seed,
             "-q",

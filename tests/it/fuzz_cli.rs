@@ -201,14 +201,14 @@ impl Inputs {
         let (v, cam, rig) = (&self.video, &self.cam, &self.rig);
         let line = match cmd {
             "synth" => {
-                "synth OUT --runs a15c18t135 --duration 0.3 --stills 0 --handheld 0 --quiet".into()
+                "synth OUT --runs a15c18t135 --duration 0.3 --preset 540p --fps 10 --stills 0 --handheld 0 --quiet".into()
             }
             "calibrate" => format!(
                 "calibrate {} --rig {rig} --intrinsics {cam} --out OUT/camera.yml",
                 self.frames
             ),
             "analyse" => format!("analyse {v} --calib {cam} --rig {rig} --out OUT"),
-            "bench" => "bench --dir OUT --duration 5 --rounds 1".into(),
+            "bench" => "bench --dir OUT --duration 1 --rounds 1".into(),
             "model" => "model --params a15c18t135 --out OUT".into(),
             "model grid" => "model grid --c 18 --a 15 --t 1.35 --out OUT".into(),
             "model fit" => format!("model fit {} --free kappa --out OUT", self.table),
@@ -390,8 +390,14 @@ fn file_name(v: &str) -> String {
 }
 
 /// Runs one case in its own results folder (a sentinel file in it);
-/// returns a failure description, or None.
-fn run_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> {
+/// returns the seconds it took and a failure description, if any.
+fn run_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> (f64, Option<String>) {
+    let start = Instant::now();
+    let failure = check_case(k, cmd, case, inp);
+    (start.elapsed().as_secs_f64(), failure)
+}
+
+fn check_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> {
     let out = inp.dir.join(format!("case{k}"));
     std::fs::create_dir_all(&out).unwrap();
     // Finished runs in the folder of the commands that read them.
@@ -541,25 +547,29 @@ fn every_command_and_flag_survives_odd_values_and_odd_files() {
     }
     let next = AtomicUsize::new(0);
     let failures = Mutex::new(Vec::new());
-    let per_command = Mutex::new(std::collections::BTreeMap::<String, usize>::new());
+    // Each command's cases and their seconds.
+    let per_command = Mutex::new(std::collections::BTreeMap::<String, (usize, f64)>::new());
     std::thread::scope(|s| {
         for _ in 0..3 {
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::SeqCst);
                 let Some((cmd, case)) = all.get(k) else { break };
-                *per_command.lock().unwrap().entry(cmd.clone()).or_default() += 1;
-                if let Some(f) = run_case(k, cmd, case, &inp) {
+                let (secs, failure) = run_case(k, cmd, case, &inp);
+                let mut counts = per_command.lock().unwrap();
+                let c = counts.entry(cmd.clone()).or_default();
+                *c = (c.0 + 1, c.1 + secs);
+                drop(counts);
+                if let Some(f) = failure {
                     failures.lock().unwrap().push(f);
                 }
             });
         }
     });
     let failures = failures.into_inner().unwrap();
-    eprintln!(
-        "{} cases: {:?}",
-        all.len(),
-        per_command.into_inner().unwrap()
-    );
+    eprintln!("{} cases (command: cases, seconds):", all.len());
+    for (cmd, (n, secs)) in per_command.into_inner().unwrap() {
+        eprintln!("  {cmd}: {n}, {secs:.0} s");
+    }
     assert!(
         failures.is_empty(),
         "{} of {} cases failed:\n{}",
