@@ -123,30 +123,20 @@ impl Inputs {
             120,
         );
         assert!(matches!(code, Some(0) | Some(3)), "{text}");
-        let odd = dir.join("odd");
-        std::fs::create_dir_all(odd.join("a-folder")).unwrap();
-        std::fs::write(odd.join("empty.csv"), "").unwrap();
-        std::fs::write(odd.join("garbage.bin"), [0xff, 0x00, 0xfe, 0x13, 0x37]).unwrap();
-        let sparse = std::fs::File::create(odd.join("sparse.csv")).unwrap();
-        sparse.set_len(300 << 20).unwrap();
-        let fifo = odd.join("fifo");
-        let ok = std::process::Command::new("mkfifo")
-            .arg(&fifo)
-            .status()
-            .unwrap()
-            .success();
-        assert!(ok, "mkfifo");
+        // `ODD` stands for the case's own folder of odd files (made for
+        // each case: a command that writes where it is pointed, such as
+        // synth into a folder that is missing, changes no other case's).
         let odd_files = [
-            odd.join("missing.csv"),
-            odd.join("empty.csv"),
-            odd.join("a-folder"),
-            PathBuf::from("/dev/zero"),
-            fifo,
-            odd.join("garbage.bin"),
-            odd.join("sparse.csv"),
+            "ODD/missing.csv",
+            "ODD/empty.csv",
+            "ODD/a-folder",
+            "/dev/zero",
+            "ODD/fifo",
+            "ODD/garbage.bin",
+            "ODD/sparse.csv",
         ]
         .iter()
-        .map(|p| p.to_string_lossy().into_owned())
+        .map(|p| p.to_string())
         .collect();
         let rig = camp.join("calibration/rig.toml");
         // A compliance run (its rig has the rope), rendered small.
@@ -252,6 +242,22 @@ impl Inputs {
             _ => {}
         }
     }
+}
+
+/// The odd files in `odd`: an empty file, a folder, garbage, a sparse file
+/// past the size cap, a FIFO (and `missing.csv` not made).
+fn make_odd(odd: &Path) {
+    std::fs::create_dir_all(odd.join("a-folder")).unwrap();
+    std::fs::write(odd.join("empty.csv"), "").unwrap();
+    std::fs::write(odd.join("garbage.bin"), [0xff, 0x00, 0xfe, 0x13, 0x37]).unwrap();
+    let sparse = std::fs::File::create(odd.join("sparse.csv")).unwrap();
+    sparse.set_len(300 << 20).unwrap();
+    let ok = std::process::Command::new("mkfifo")
+        .arg(odd.join("fifo"))
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "mkfifo");
 }
 
 /// A self-sensing campaign in `dir`/sensed: three short runs with their
@@ -403,8 +409,14 @@ fn check_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> 
     // Finished runs in the folder of the commands that read them.
     inp.fill(cmd, &out);
     std::fs::write(out.join("keep.txt"), "an earlier result").unwrap();
-    let o = out.to_string_lossy().into_owned();
-    let args: Vec<String> = case.args.iter().map(|a| a.replace("OUT", &o)).collect();
+    let odd = inp.dir.join(format!("odd{k}"));
+    make_odd(&odd);
+    let (o, d) = (out.to_string_lossy(), odd.to_string_lossy());
+    let args: Vec<String> = case
+        .args
+        .iter()
+        .map(|a| a.replace("OUT", &o).replace("ODD", &d))
+        .collect();
     let before = snapshot(&out);
     // In the case's own folder: an output named by a relative odd value
     // (`--out=-1`) lands there, not in the repository.
@@ -453,6 +465,7 @@ fn check_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> 
         }
     }
     let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&odd);
     None
 }
 
