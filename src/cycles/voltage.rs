@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::protocol::{Phase, Side};
-use crate::signal::{Columns, LogFile};
+use crate::signal::Columns;
 use std::path::Path;
 
 /// A voltage log: time and the two voltages.
@@ -18,12 +18,8 @@ pub struct VoltageLog {
 impl VoltageLog {
     /// Reads a CSV log: the times increasing, every value finite.
     pub fn load(path: &Path, columns: &Columns) -> Result<VoltageLog> {
-        let file = LogFile::read(path, &[&columns.time, &columns.left, &columns.right])?;
-        Ok(VoltageLog {
-            t: file.times(&columns.time, "voltage log", 2)?,
-            left: file.finite(&columns.left)?,
-            right: file.finite(&columns.right)?,
-        })
+        let [t, left, right] = columns.read(path, "voltage log", 2)?;
+        Ok(VoltageLog { t, left, right })
     }
 
     /// Whether both voltages are zero throughout (no activation logged).

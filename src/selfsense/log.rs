@@ -3,7 +3,7 @@
 //! column; read back at any time.
 
 use crate::error::{Error, Result};
-use crate::signal::{Columns, LogFile, Signal};
+use crate::signal::{Columns, Signal};
 use std::path::Path;
 
 /// The fewest samples a log may have.
@@ -27,10 +27,7 @@ impl CapacitanceLog {
     /// Reads a CSV log: the times must increase, every value be finite and
     /// each channel change (a constant channel is a meter not connected).
     pub fn load(path: &Path, columns: &Columns) -> Result<CapacitanceLog> {
-        let file = LogFile::read(path, &[&columns.time, &columns.left, &columns.right])?;
-        let t = file.times(&columns.time, "capacitance log", MIN_ROWS)?;
-        let left = file.finite(&columns.left)?;
-        let right = file.finite(&columns.right)?;
+        let [t, left, right] = columns.read(path, "capacitance log", MIN_ROWS)?;
         for (name, v) in [(&columns.left, &left), (&columns.right, &right)] {
             if v.iter().all(|x| *x == v[0]) {
                 return Err(Error::bad_file(

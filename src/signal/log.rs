@@ -24,6 +24,18 @@ impl Columns {
             right: right.into(),
         }
     }
+
+    /// Reads these columns of the log at `path` (`what`: the logger, for
+    /// the messages): the times as `LogFile::times` checks them, both
+    /// rolls' values finite.
+    pub fn read(&self, path: &Path, what: &str, min_rows: usize) -> Result<[Vec<f64>; 3]> {
+        let file = LogFile::read(path, &[&self.time, &self.left, &self.right])?;
+        Ok([
+            file.times(&self.time, what, min_rows)?,
+            file.finite(&self.left)?,
+            file.finite(&self.right)?,
+        ])
+    }
 }
 
 impl std::str::FromStr for Columns {
@@ -51,15 +63,16 @@ pub struct LogFile {
 }
 
 impl LogFile {
-    /// Reads the file; each of `required` must be a column of numbers (a
+    /// Reads the file; each of `required` must be one of its columns (a
     /// column missing is named before any other fault).
     pub fn read(path: &Path, required: &[&str]) -> Result<LogFile> {
         let file = LogFile {
             table: crate::io::read_csv(path)?,
             path: path.to_path_buf(),
         };
-        for name in required {
-            file.numbers(name)?;
+        if let Some(missing) = required.iter().find(|name| !file.has(name)) {
+            // The table reader's own message for a missing column.
+            file.numbers(missing)?;
         }
         Ok(file)
     }

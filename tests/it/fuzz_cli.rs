@@ -185,6 +185,16 @@ impl Inputs {
         }
     }
 
+    /// Puts into a case's results folder the finished runs its command
+    /// reads there.
+    fn fill(&self, cmd: &str, out: &Path) {
+        match cmd {
+            "merge" | "overlay" => copy_dir(Path::new(&self.results), out),
+            "selfsense fit" => copy_dir(Path::new(&self.sensed), out),
+            _ => {}
+        }
+    }
+
     /// A command's arguments that run it quickly when nothing is odd;
     /// `OUT` stands for the case's results folder (no path has a space).
     fn base(&self, cmd: &str) -> Vec<String> {
@@ -229,18 +239,6 @@ impl Inputs {
             _ => "completions bash".into(),
         };
         line.split_whitespace().map(String::from).collect()
-    }
-}
-
-impl Inputs {
-    /// Puts into a case's results folder the finished runs its command
-    /// reads there.
-    fn fill(&self, cmd: &str, out: &Path) {
-        match cmd {
-            "merge" | "overlay" => copy_dir(Path::new(&self.results), out),
-            "selfsense fit" => copy_dir(Path::new(&self.sensed), out),
-            _ => {}
-        }
     }
 }
 
