@@ -2,9 +2,9 @@
 //! per active run under one overall (or log lines without a terminal), and
 //! the campaign table printed.
 
-use super::args::{BatchArgs, MergeArgs};
 use super::progress::{log, style};
 use super::Exit;
+use crate::flags::{BatchArgs, MergeArgs};
 use anyhow::Result;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget};
 use std::collections::HashMap;

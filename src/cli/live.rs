@@ -1,62 +1,12 @@
-//! `tracker live`: its arguments made into a frame source, the capture run
-//! by the library (`tracker::live`) with its lines on stdout, and its end
+//! `tracker live`: the capture run by the library (`tracker::live`) with its lines on stdout, and its end
 //! printed.
 
-use super::args::LiveArgs;
 use super::{load_camera, log, Exit};
+use crate::flags::LiveArgs;
 use anyhow::{bail, Result};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use tracker::live::{FrameSource, LineFormat, LiveOptions, SampleSource};
-
-impl LiveArgs {
-    /// Where the frames come from: `-`, a camera under /dev, else a file.
-    fn frame_source(&self) -> Result<FrameSource> {
-        let Some(source) = self.source.clone() else {
-            bail!("a frame source is needed without --capacitance");
-        };
-        let on_file = self.exposure_us.is_some() || self.gain.is_some();
-        if source.as_os_str() == "-" {
-            let Some(size) = self.size else {
-                bail!("frames from stdin need --size WIDTHxHEIGHT (and --fps)");
-            };
-            if on_file {
-                bail!("--exposure-us and --gain set a V4L2 camera's controls, not stdin's");
-            }
-            return Ok(FrameSource::Stdin {
-                size,
-                fps: self.fps,
-                pix: self.pix.into(),
-            });
-        }
-        if source.starts_with("/dev") {
-            let Some(size) = self.size else {
-                bail!(
-                    "{}: a camera needs --size WIDTHxHEIGHT (and --fps)",
-                    source.display()
-                );
-            };
-            return Ok(FrameSource::Camera {
-                device: source,
-                size,
-                fps: self.fps,
-                exposure_us: self.exposure_us,
-                gain: self.gain,
-            });
-        }
-        if on_file {
-            bail!(
-                "{}: --exposure-us and --gain set a V4L2 camera's controls, not a file's",
-                source.display()
-            );
-        }
-        Ok(FrameSource::File {
-            path: source,
-            fps: self.fps,
-            realtime: self.realtime.then_some(self.speed),
-        })
-    }
-}
+use tracker::live::{LineFormat, LiveOptions, SampleSource};
 
 /// Set when Ctrl-C is pressed: the stream then ends as its source would.
 fn stop_on_ctrl_c() -> Arc<AtomicBool> {

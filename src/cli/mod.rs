@@ -1,6 +1,6 @@
-//! Command-line interface: parses the arguments (`args`, validated in
-//! `hiargs`), runs the library's job for the command, shows progress and
-//! prints the results, and turns errors into messages and exit codes
+//! Command-line interface: takes the parsed and validated arguments
+//! (`crate::flags`), runs the library's job for the command, shows
+//! progress and prints the results, and turns errors into messages and exit codes
 //! (docs/cycles.md, "Exit codes"). No pipeline work happens here.
 
 /// `print!` to stdout; when its reader has gone (`tracker ... | head`),
@@ -15,22 +15,17 @@ macro_rules! outln {
     ($($t:tt)*) => { out!("{}\n", format_args!($($t)*)) };
 }
 
-mod args;
 mod batch;
-mod hiargs;
 mod live;
 mod model;
-mod model_args;
 mod progress;
 mod selfsense;
-mod synth_args;
-mod values;
 
-use anyhow::{Context, Result};
-use args::{
+use crate::flags::{
     AnalyseArgs, BenchArgs, BoardsArgs, CalibrateArgs, Cli, Command, ComplianceArgs, InitArgs,
     InspectArgs, OverlayArgs, SynthArgs,
 };
+use anyhow::{Context, Result};
 use clap::Parser;
 use progress::{log, Bar};
 use std::path::Path;

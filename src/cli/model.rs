@@ -1,8 +1,8 @@
 //! `tracker model`: one design, a grid, the best design, the holding
 //! moment, and the fit to a campaign, each run by the library and printed.
 
-use super::model_args::{ModelAction, ModelArgs, ModelSetup};
 use super::progress::log;
+use crate::flags::{ModelAction, ModelArgs, ModelSetup};
 use anyhow::{bail, Result};
 
 pub(super) fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {

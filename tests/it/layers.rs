@@ -114,7 +114,7 @@ fn modules_use_only_lower_layers() {
             .as_os_str()
             .to_string_lossy();
         let module = first.trim_end_matches(".rs").to_string();
-        if matches!(module.as_str(), "main" | "lib" | "cli") {
+        if matches!(module.as_str(), "main" | "lib" | "cli" | "flags") {
             continue;
         }
         let Some(mine) = layer(&module) else {
@@ -152,7 +152,10 @@ fn production_never_uses_the_synthetic_rig() {
     rust_files(&src, &mut files);
     for f in &files {
         let rel = f.strip_prefix(&src).unwrap().to_string_lossy().into_owned();
-        if rel.starts_with("synth") || rel.starts_with("bench") || rel.starts_with("cli") {
+        if ["synth", "bench", "cli", "flags"]
+            .iter()
+            .any(|m| rel.starts_with(m))
+        {
             continue;
         }
         if rel == "main.rs" || rel == "lib.rs" {
@@ -256,7 +259,7 @@ fn the_cli_only_parses_and_prints() {
     let banned = ["polars", "opencv", "std::thread", "rayon", "spawn("];
     let mut wrong = Vec::new();
     for (rel, f) in sources() {
-        if !rel.starts_with("cli") {
+        if !rel.starts_with("cli") && !rel.starts_with("flags") {
             continue;
         }
         for b in banned {
@@ -264,6 +267,41 @@ fn the_cli_only_parses_and_prints() {
                 wrong.push(format!("src/{rel} uses {b}"));
             }
         }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+#[test]
+fn flags_parse_and_cli_prints() {
+    // ripgrep's split: flags/ declares and validates the arguments and
+    // prints nothing; cli/ runs the job and prints, and declares no
+    // argument; cli/ stays small (it grew back to 2,178 lines once).
+    let printing = [
+        "println!", "print!", "out!", "outln!", "stdout()", "stderr()",
+    ];
+    let mut wrong = Vec::new();
+    let mut cli_lines = 0;
+    for (rel, f) in sources() {
+        let text = code(&f);
+        if rel.starts_with("flags") {
+            for b in printing {
+                if text.contains(b) {
+                    wrong.push(format!("src/{rel} prints ({b})"));
+                }
+            }
+        }
+        if rel.starts_with("cli") {
+            cli_lines += std::fs::read_to_string(&f).unwrap().lines().count();
+            for b in ["#[arg(", "#[derive(Parser", "#[derive(Args"] {
+                if text.contains(b) {
+                    wrong.push(format!("src/{rel} declares arguments ({b})"));
+                }
+            }
+        }
+    }
+    assert!(cli_lines > 200, "src/cli/ not found ({cli_lines} lines)");
+    if cli_lines > 1000 {
+        wrong.push(format!("src/cli/ is {cli_lines} lines, over 1,000"));
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }

@@ -9,49 +9,49 @@ use tracker::params::RunParams;
 
 #[derive(Parser)]
 #[command(args_conflicts_with_subcommands = true)]
-pub(super) struct ModelArgs {
+pub(crate) struct ModelArgs {
     #[command(subcommand)]
-    pub(super) action: Option<ModelAction>,
+    pub(crate) action: Option<ModelAction>,
     /// The design, e.g. a15c18t135.
     #[arg(long)]
-    pub(super) params: Option<RunParams>,
+    pub(crate) params: Option<RunParams>,
     #[command(flatten)]
-    pub(super) setup: ModelSetup,
+    pub(crate) setup: ModelSetup,
 }
 
 /// The model's parameters: preset, file, overrides.
 #[derive(Parser, Clone)]
-pub(super) struct ModelCommon {
+pub(crate) struct ModelCommon {
     /// Model parameter preset: calibrated (kappa 1.1615) or literal (kappa 1).
     #[arg(long = "preset", default_value = "calibrated")]
-    pub(super) preset: Preset,
+    pub(crate) preset: Preset,
     /// Override a model parameter: NAME=VALUE (SI units), repeatable.
     #[arg(long = "set")]
-    pub(super) sets: Vec<Assignment>,
+    pub(crate) sets: Vec<Assignment>,
     /// TOML file of NAME = VALUE model parameter overrides.
     #[arg(long)]
-    pub(super) model_file: Option<PathBuf>,
+    pub(crate) model_file: Option<PathBuf>,
 }
 
 impl ModelCommon {
     /// The model's parameters: the preset, then the file, then `--set`.
-    pub(super) fn params(&self) -> tracker::Result<ModelParams> {
+    pub(crate) fn params(&self) -> tracker::Result<ModelParams> {
         ModelParams::compose(self.preset, self.model_file.as_deref(), &self.sets)
     }
 }
 
 /// The model's parameters and where its outputs go.
 #[derive(Parser, Clone)]
-pub(super) struct ModelSetup {
+pub(crate) struct ModelSetup {
     #[command(flatten)]
-    pub(super) common: ModelCommon,
+    pub(crate) common: ModelCommon,
     /// Output folder for tables and figures.
     #[arg(long, default_value = "results/model")]
-    pub(super) out: PathBuf,
+    pub(crate) out: PathBuf,
 }
 
 #[derive(Subcommand)]
-pub(super) enum ModelAction {
+pub(crate) enum ModelAction {
     /// Predict a grid of designs (default: the campaign's 32 plus c = 27).
     Grid {
         #[command(flatten)]
@@ -112,7 +112,7 @@ pub(super) enum ModelAction {
 
 /// The search of `model optimise`.
 #[derive(Parser, Clone)]
-pub(super) struct SearchArgs {
+pub(crate) struct SearchArgs {
     /// Range of a searched (mm): MIN,MAX.
     #[arg(long, default_value = "12,20", value_parser = range_within(1.0, 1000.0, " mm"))]
     a_range: (f64, f64),
@@ -141,7 +141,7 @@ pub(super) struct SearchArgs {
 
 impl SearchArgs {
     /// The search; the library checks its ranges and size.
-    pub(super) fn search(&self) -> tracker::model::Search {
+    pub(crate) fn search(&self) -> tracker::model::Search {
         tracker::model::Search {
             a_mm: self.a_range,
             c_mm: self.c_range,

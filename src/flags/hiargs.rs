@@ -1,7 +1,8 @@
 //! The arguments validated into the library's options (the `HiArgs` of
 //! ripgrep's shape): each `*Args` knows how to build what its command runs.
 
-use super::args::{AnalyseArgs, BatchArgs, CalibrateArgs, ComplianceArgs, FirstSide, RunArgs};
+use super::lowargs::{AnalyseArgs, BatchArgs, CalibrateArgs, ComplianceArgs, LiveArgs, RunArgs};
+use super::synth::FirstSide;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use tracker::params::RunId;
@@ -10,7 +11,7 @@ use tracker::protocol::Protocol;
 impl CalibrateArgs {
     /// How to calibrate: the lens model, fixed intrinsics, corner
     /// refinement, which frames of a video.
-    pub(super) fn job(&self) -> Result<tracker::pipeline::CalibrationJob> {
+    pub(crate) fn job(&self) -> Result<tracker::pipeline::CalibrationJob> {
         use tracker::calibration::{CameraFile, Options, Refine};
         let fixed = match &self.intrinsics {
             Some(p) => Some(
@@ -41,7 +42,7 @@ impl RunArgs {
     /// The per-run options of `analyse` (and `batch`). The protocol: the
     /// flags over the protocol file (`file`, if any) over the rig's
     /// standard protocol.
-    pub(super) fn options(&self, file: Option<&Path>) -> Result<tracker::pipeline::RunOptions> {
+    pub(crate) fn options(&self, file: Option<&Path>) -> Result<tracker::pipeline::RunOptions> {
         let (base, from) = match file {
             Some(f) => (Protocol::load(f)?, f.display().to_string()),
             None => (Protocol::default(), "the standard protocol".to_string()),
@@ -95,13 +96,13 @@ impl RunArgs {
 impl AnalyseArgs {
     /// The run's design and trial: `--params`, or the file name's; none
     /// when neither says (the run is analysed without the model join).
-    pub(super) fn run_id(&self) -> Option<RunId> {
+    pub(crate) fn run_id(&self) -> Option<RunId> {
         self.params.or_else(|| RunId::from_file_name(&self.video))
     }
 
     /// The voltage log: `--voltage`, none with `--no-voltage`, else the
     /// campaign layout's (and whether it was found there).
-    pub(super) fn voltage_log(&self, run: Option<&RunId>) -> (Option<PathBuf>, bool) {
+    pub(crate) fn voltage_log(&self, run: Option<&RunId>) -> (Option<PathBuf>, bool) {
         if self.no_voltage {
             (None, false)
         } else if let Some(v) = &self.voltage {
@@ -117,7 +118,7 @@ impl AnalyseArgs {
 impl BatchArgs {
     /// The whole batch: the campaign, its files, the runs' options (the
     /// protocol from `--protocol`, else the campaign's protocol file).
-    pub(super) fn request(&self) -> Result<tracker::batch::BatchRequest> {
+    pub(crate) fn request(&self) -> Result<tracker::batch::BatchRequest> {
         let protocol_file = self
             .protocol
             .clone()
@@ -141,7 +142,7 @@ impl BatchArgs {
 impl ComplianceArgs {
     /// The compliance run: its video, the load cell's log and columns,
     /// the design (`--params`, else the file name's), the clock.
-    pub(super) fn input<'a>(
+    pub(crate) fn input<'a>(
         &'a self,
         setup: tracker::tracking::Setup<'a>,
     ) -> tracker::pipeline::ComplianceInput<'a> {
@@ -171,10 +172,59 @@ impl ComplianceArgs {
     }
 
     /// The model the stiffness is compared with; none with `--no-model`.
-    pub(super) fn model_params(&self) -> Result<Option<tracker::model::ModelParams>> {
+    pub(crate) fn model_params(&self) -> Result<Option<tracker::model::ModelParams>> {
         if self.no_model {
             return Ok(None);
         }
         Ok(Some(self.model.params()?))
+    }
+}
+
+impl LiveArgs {
+    /// Where the frames come from: `-`, a camera under /dev, else a file.
+    pub(crate) fn frame_source(&self) -> Result<tracker::live::FrameSource> {
+        let Some(source) = self.source.clone() else {
+            bail!("a frame source is needed without --capacitance");
+        };
+        let on_file = self.exposure_us.is_some() || self.gain.is_some();
+        if source.as_os_str() == "-" {
+            let Some(size) = self.size else {
+                bail!("frames from stdin need --size WIDTHxHEIGHT (and --fps)");
+            };
+            if on_file {
+                bail!("--exposure-us and --gain set a V4L2 camera's controls, not stdin's");
+            }
+            return Ok(tracker::live::FrameSource::Stdin {
+                size,
+                fps: self.fps,
+                pix: self.pix.into(),
+            });
+        }
+        if source.starts_with("/dev") {
+            let Some(size) = self.size else {
+                bail!(
+                    "{}: a camera needs --size WIDTHxHEIGHT (and --fps)",
+                    source.display()
+                );
+            };
+            return Ok(tracker::live::FrameSource::Camera {
+                device: source,
+                size,
+                fps: self.fps,
+                exposure_us: self.exposure_us,
+                gain: self.gain,
+            });
+        }
+        if on_file {
+            bail!(
+                "{}: --exposure-us and --gain set a V4L2 camera's controls, not a file's",
+                source.display()
+            );
+        }
+        Ok(tracker::live::FrameSource::File {
+            path: source,
+            fps: self.fps,
+            realtime: self.realtime.then_some(self.speed),
+        })
     }
 }

@@ -11,128 +11,128 @@ use tracker::protocol::{Protocol, Side};
 use tracker::synth::{self, Effects, VideoFormat};
 
 #[derive(Clone, Copy, ValueEnum)]
-pub(super) enum Format {
+pub(crate) enum Format {
     Mp4,
     Avi,
 }
 
 #[derive(Parser)]
-pub(super) struct SynthArgs {
+pub(crate) struct SynthArgs {
     /// Campaign folder to write.
-    pub(super) out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Runs to render, by name (comma-separated), e.g. a15c18t135,a18c30t150.
     #[arg(long, value_delimiter = ',', conflicts_with = "campaign")]
-    pub(super) runs: Vec<RunParams>,
+    pub(crate) runs: Vec<RunParams>,
     /// Render all 32 runs of a campaign.
     #[arg(long)]
-    pub(super) campaign: bool,
+    pub(crate) campaign: bool,
     /// Camera preset.
     #[arg(long, value_enum, default_value = "720p")]
-    pub(super) preset: Preset,
+    pub(crate) preset: Preset,
     /// Frame rate of the run videos (frames per second).
     #[arg(long, default_value_t = 30.0, value_parser = within(1.0, 1000.0, " frames/s"))]
-    pub(super) fps: f64,
+    pub(crate) fps: f64,
     /// Length of each run (s).
     #[arg(long, default_value_t = 26.0, conflicts_with = "periods", value_parser = within(0.1, 3600.0, " s"))]
-    pub(super) duration: f64,
+    pub(crate) duration: f64,
     /// Length of each run in whole periods (two activations each) after
     /// its lead-in, plus half a second.
     #[arg(long, value_parser = count(1, 1000))]
-    pub(super) periods: Option<usize>,
+    pub(crate) periods: Option<usize>,
     /// Idle lead-in before the first activation (s): one value, or MIN,MAX
     /// to draw one per run. Negative starts the video inside the protocol.
     #[arg(long, allow_hyphen_values = true, default_value = "1,3", value_parser = one_or_range_within(-3600.0, 3600.0, " s"))]
-    pub(super) leadin: (f64, f64),
+    pub(crate) leadin: (f64, f64),
     /// Which roll fires first: left, right, or random per run (recorded
     /// in truth/runs.csv).
     #[arg(long, value_enum, default_value = "random")]
-    pub(super) first: FirstSide,
+    pub(crate) first: FirstSide,
     /// Protocol: seconds on per activation.
     #[arg(long, default_value_t = 2.0, value_parser = within(0.05, 3600.0, " s"))]
-    pub(super) on: f64,
+    pub(crate) on: f64,
     /// Protocol: seconds off between activations.
     #[arg(long, default_value_t = 4.0, value_parser = within(0.05, 3600.0, " s"))]
-    pub(super) off: f64,
+    pub(crate) off: f64,
     /// Where a run starts: natural (bi-stable designs held, others
     /// upright), rest, or held (bi-stable and latched designs held on the
     /// side opposite the first activation).
     #[arg(long, value_enum, default_value = "natural")]
-    pub(super) start: StartArg,
+    pub(crate) start: StartArg,
     /// Sensor noise, standard deviation in grey levels.
     #[arg(long, default_value_t = Effects::default().noise_sigma, value_parser = within(0.0, 100.0, " grey levels"))]
-    pub(super) noise: f64,
+    pub(crate) noise: f64,
     /// Optical blur, Gaussian standard deviation in pixels.
     #[arg(long, default_value_t = Effects::default().blur_sigma, value_parser = within(0.0, 20.0, " px"))]
-    pub(super) blur: f64,
+    pub(crate) blur: f64,
     /// Exposure time (s) over which motion blurs; 0 for none.
     #[arg(long, default_value_t = Effects::default().exposure_s, value_parser = within(0.0, 1.0, " s"))]
-    pub(super) exposure: f64,
+    pub(crate) exposure: f64,
     /// H.264 constant rate factor, 0 to 51 (MJPEG: quality crf/8).
     #[arg(long, default_value_t = Effects::default().crf, value_parser = clap::value_parser!(u32).range(0..=51))]
-    pub(super) crf: u32,
+    pub(crate) crf: u32,
     /// No noise, blur, motion blur, and near-lossless compression.
     #[arg(long)]
-    pub(super) clean: bool,
+    pub(crate) clean: bool,
     /// Run videos as H.264 MP4 or MJPEG AVI.
     #[arg(long, value_enum, default_value = "mp4")]
-    pub(super) format: Format,
+    pub(crate) format: Format,
     /// Calibration stills of the static rig.
     #[arg(long, value_parser = count(0, 1000), default_value_t = 4)]
-    pub(super) stills: usize,
+    pub(crate) stills: usize,
     /// Frames of a single hand-held board.
     #[arg(long, value_parser = count(0, 1000), default_value_t = 20)]
-    pub(super) handheld: usize,
+    pub(crate) handheld: usize,
     /// Where each run's class, peak and held angle come from: the physics
     /// model (its parameters from --preset, --model-file and --set) or a
     /// table.
     #[arg(long, value_enum, default_value = "model")]
-    pub(super) responses: Responses,
+    pub(crate) responses: Responses,
     /// Response table (run,class,peak_deg,held_deg) for --responses table
     /// (default: datasets/synth_responses.csv, shipped).
     #[arg(long)]
-    pub(super) table: Option<PathBuf>,
+    pub(crate) table: Option<PathBuf>,
     /// Cover the top plate's left dot for COUNT frames from FIRST: FIRST,COUNT.
     #[arg(long, value_parser = two_counts(10_000_000))]
-    pub(super) occlude: Option<(usize, usize)>,
+    pub(crate) occlude: Option<(usize, usize)>,
     /// Seed of every random draw (lead-ins, sides, noise, poses).
     #[arg(long, default_value_t = 1)]
-    pub(super) seed: u64,
+    pub(crate) seed: u64,
     /// Also render compliance runs (compliance/: the rope pulling the top
     /// plate out and back at 0 V, and a load-cell log) of these designs.
     #[arg(long, value_delimiter = ',', num_args = 0.., default_missing_value = "a18c18t140,a15c18t135")]
-    pub(super) compliance: Option<Vec<RunParams>>,
+    pub(crate) compliance: Option<Vec<RunParams>>,
     /// Also write each run's capacitance log (capacitance/<run>.csv, for
     /// `tracker selfsense`), the truth in truth/selfsense.json.
     #[arg(long)]
-    pub(super) capacitance: bool,
+    pub(crate) capacitance: bool,
     /// --responses model: the model's preset, calibrated or literal
     /// (`--preset` here is the camera's).
     #[arg(long, default_value = "calibrated")]
-    pub(super) model_preset: tracker::model::Preset,
+    pub(crate) model_preset: tracker::model::Preset,
     /// --responses model: override a model parameter, NAME=VALUE (SI
     /// units), repeatable; recorded in truth/model.toml.
     #[arg(long = "set")]
-    pub(super) sets: Vec<Assignment>,
+    pub(crate) sets: Vec<Assignment>,
     /// --responses model: TOML file of NAME = VALUE model parameters.
     #[arg(long)]
-    pub(super) model_file: Option<PathBuf>,
+    pub(crate) model_file: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
-pub(super) enum StartArg {
+pub(crate) enum StartArg {
     Natural,
     Rest,
     Held,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
-pub(super) enum Responses {
+pub(crate) enum Responses {
     Model,
     Table,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
-pub(super) enum Preset {
+pub(crate) enum Preset {
     #[value(name = "540p")]
     P540,
     #[value(name = "720p")]
@@ -143,7 +143,7 @@ pub(super) enum Preset {
 
 impl SynthArgs {
     /// What to synthesise.
-    pub(super) fn options(&self) -> Result<synth::Options> {
+    pub(crate) fn options(&self) -> Result<synth::Options> {
         let params: Vec<RunParams> = if self.campaign {
             RunParams::campaign()
         } else if self.runs.is_empty() {
@@ -217,7 +217,7 @@ impl SynthArgs {
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
-pub(super) enum FirstSide {
+pub(crate) enum FirstSide {
     Left,
     Right,
     /// (synth only) drawn per run.
@@ -225,7 +225,7 @@ pub(super) enum FirstSide {
 }
 
 impl FirstSide {
-    pub(super) fn side(self) -> Option<Side> {
+    pub(crate) fn side(self) -> Option<Side> {
         match self {
             FirstSide::Left => Some(Side::Left),
             FirstSide::Right => Some(Side::Right),

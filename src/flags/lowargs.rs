@@ -3,8 +3,9 @@
 //! library never sees a flag's text. `hiargs` validates them into the
 //! library's options.
 
-pub(super) use super::model_args::*;
-pub(super) use super::synth_args::*;
+use super::model::ModelArgs;
+use super::model::ModelCommon;
+use super::synth::{FirstSide, SynthArgs};
 use super::values::{count, peer, two_names, within};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::SocketAddr;
@@ -22,17 +23,17 @@ use tracker::signal::Columns;
     version = tracker::io::VERSION.trim_start_matches("tracker "),
     about = "Calibrated bending angles of soft-robot T-platforms from video"
 )]
-pub(super) struct Cli {
+pub(crate) struct Cli {
     /// Print no progress bars or log lines; results and warnings are still
     /// printed (results on stdout, warnings on stderr).
     #[arg(long, short, global = true)]
-    pub(super) quiet: bool,
+    pub(crate) quiet: bool,
     #[command(subcommand)]
-    pub(super) command: Command,
+    pub(crate) command: Command,
 }
 
 #[derive(Subcommand)]
-pub(super) enum Command {
+pub(crate) enum Command {
     /// Make a lab folder ready to fill: a commented rig file, protocol.toml,
     /// a campaign.toml of the videos there, stills/ and the pages to print.
     Init(InitArgs),
@@ -80,18 +81,18 @@ pub(super) enum Command {
 
 /// The camera and rig files a video is measured with.
 #[derive(Args, Clone)]
-pub(super) struct Setup {
+pub(crate) struct Setup {
     /// Camera file from `tracker calibrate`.
     #[arg(long, default_value = "calibration/camera.yml")]
-    pub(super) calib: PathBuf,
+    pub(crate) calib: PathBuf,
     /// Rig file with the plate markers (and, for compliance, the [rope] table).
     #[arg(long, default_value = "calibration/rig.toml")]
-    pub(super) rig: PathBuf,
+    pub(crate) rig: PathBuf,
 }
 
 impl Setup {
     /// The camera and rig loaded from these files.
-    pub(super) fn of<'a>(
+    pub(crate) fn of<'a>(
         &'a self,
         cam: &'a tracker::calibration::CameraFile,
         rig: &'a tracker::rig::Rig,
@@ -107,134 +108,134 @@ impl Setup {
 
 /// When a frame is flagged.
 #[derive(Args, Clone, Copy)]
-pub(super) struct Flagging {
+pub(crate) struct Flagging {
     /// Flag frames whose top-plate fit residual exceeds this (mm).
     #[arg(long, default_value_t = 0.3, value_parser = within(0.001, 100.0, " mm"))]
-    pub(super) max_residual: f64,
+    pub(crate) max_residual: f64,
 }
 
 #[derive(Parser)]
-pub(super) struct BoardsArgs {
+pub(crate) struct BoardsArgs {
     /// Rig file whose boards to print.
     #[arg(long, default_value = "calibration/rig.toml")]
-    pub(super) rig: PathBuf,
+    pub(crate) rig: PathBuf,
     /// Folder for `<board>.svg` and `<board>.pdf`.
     #[arg(long, default_value = "calibration/boards")]
-    pub(super) out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Paper: a4, a3 or letter (a board is turned to landscape if it fits
     /// only so).
     #[arg(long, default_value = "a4")]
-    pub(super) paper: Paper,
+    pub(crate) paper: Paper,
 }
 
 #[derive(Parser)]
-pub(super) struct InitArgs {
+pub(crate) struct InitArgs {
     /// The lab's folder (created if missing; a file there is kept).
-    pub(super) dir: PathBuf,
+    pub(crate) dir: PathBuf,
     /// Paper of the printable pages: a4, a3 or letter.
     #[arg(long, default_value = "a4")]
-    pub(super) paper: Paper,
+    pub(crate) paper: Paper,
 }
 
 #[derive(Parser)]
-pub(super) struct BenchArgs {
+pub(crate) struct BenchArgs {
     /// Folder with (or for) the synthetic bench run; a temporary one if not given.
     #[arg(long)]
-    pub(super) dir: Option<PathBuf>,
+    pub(crate) dir: Option<PathBuf>,
     /// Length of the 720p bench run (s); the 1080p one is a third as long.
     #[arg(long, default_value_t = 26.0, value_parser = within(1.0, 3600.0, " s"))]
-    pub(super) duration: f64,
+    pub(crate) duration: f64,
     /// Alternating rounds of decode-only and analyse; the best of each counts.
     #[arg(long, default_value_t = 3, value_parser = count(1, 100))]
-    pub(super) rounds: usize,
+    pub(crate) rounds: usize,
     /// Also time a batch over this campaign folder against the sum of its
     /// runs' decode-only times (the ceiling).
     #[arg(long)]
-    pub(super) campaign: Option<PathBuf>,
+    pub(crate) campaign: Option<PathBuf>,
     /// Also run `tracker live` on the 720p run played at 30 and 120
     /// frames/s: latency p50, p99, max and drops.
     #[arg(long)]
-    pub(super) live: bool,
+    pub(crate) live: bool,
 }
 
 #[derive(Parser)]
-pub(super) struct AnalyseArgs {
+pub(crate) struct AnalyseArgs {
     /// Run video (MP4/H.264, AVI/MJPEG) or folder of frames.
-    pub(super) video: PathBuf,
+    pub(crate) video: PathBuf,
     /// Run parameters such as a15c18t135 (default: from the file name;
     /// without either, the run is measured and classified without the
     /// model join).
     #[arg(long)]
-    pub(super) params: Option<RunId>,
+    pub(crate) params: Option<RunId>,
     #[command(flatten)]
-    pub(super) setup: Setup,
+    pub(crate) setup: Setup,
     /// Results folder; the run's outputs go into <out>/<video's stem>/.
     #[arg(long, default_value = "results")]
-    pub(super) out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Replace a results folder made from another video (by content).
     #[arg(long)]
-    pub(super) force: bool,
+    pub(crate) force: bool,
     /// The amplifier's voltage log (CSV). Default: ../voltage/<stem>.csv
     /// beside the video's folder (the campaign layout) when it is there;
     /// without a log the on-phases are found from the angle's motion and
     /// the protocol.
     #[arg(long, conflicts_with = "no_voltage")]
-    pub(super) voltage: Option<PathBuf>,
+    pub(crate) voltage: Option<PathBuf>,
     /// Ignore any voltage log: on-phases from the motion alone.
     #[arg(long)]
-    pub(super) no_voltage: bool,
+    pub(crate) no_voltage: bool,
     /// Protocol file (on_s, off_s, first, voltage_v). Default:
     /// protocol.toml beside the video, else ../calibration/protocol.toml.
     #[arg(long)]
-    pub(super) protocol: Option<PathBuf>,
+    pub(crate) protocol: Option<PathBuf>,
     /// Also write <out>/<run>/overlay.mp4: every frame with what was
     /// measured drawn on it (costs a second decode and an H.264 encode).
     #[arg(long)]
-    pub(super) overlay: bool,
+    pub(crate) overlay: bool,
     #[command(flatten)]
-    pub(super) run: RunArgs,
+    pub(crate) run: RunArgs,
 }
 
 #[derive(Parser)]
-pub(super) struct ComplianceArgs {
+pub(crate) struct ComplianceArgs {
     /// The compliance run's video (the rope pulling the top plate at 0 V).
-    pub(super) video: PathBuf,
+    pub(crate) video: PathBuf,
     /// The load cell's log (CSV): time and rope force.
     #[arg(long)]
-    pub(super) force: PathBuf,
+    pub(crate) force: PathBuf,
     /// Column names of the log: time (s), force (N).
     #[arg(long, default_value = "t_s,force_N", value_parser = two_names)]
-    pub(super) force_columns: (String, String),
+    pub(crate) force_columns: (String, String),
     /// The log's trigger column (the camera's record output, rising at
     /// the video's first frame): it fixes the clock, and the record
     /// checks it. Default: `trigger`, when the log has it.
     #[arg(long)]
-    pub(super) trigger_column: Option<String>,
+    pub(crate) trigger_column: Option<String>,
     /// The log's clock minus the video's (s), when known (a trigger, a
     /// measured offset); default: fitted from the whole record.
     #[arg(long, allow_hyphen_values = true, value_parser = within(-3600.0, 3600.0, " s"))]
-    pub(super) offset: Option<f64>,
+    pub(crate) offset: Option<f64>,
     /// Run parameters such as a18c24t140 for the model's stiffness
     /// (default: from the file name; none if it does not name them).
     #[arg(long)]
-    pub(super) params: Option<RunId>,
+    pub(crate) params: Option<RunId>,
     #[command(flatten)]
-    pub(super) setup: Setup,
+    pub(crate) setup: Setup,
     /// Results folder; the outputs go into <out>/<run>/.
     #[arg(long, default_value = "results/compliance")]
-    pub(super) out: PathBuf,
+    pub(crate) out: PathBuf,
     #[command(flatten)]
-    pub(super) flagging: Flagging,
+    pub(crate) flagging: Flagging,
     /// Leave the model out.
     #[arg(long)]
-    pub(super) no_model: bool,
+    pub(crate) no_model: bool,
     #[command(flatten)]
-    pub(super) model: ModelCommon,
+    pub(crate) model: ModelCommon,
 }
 
 /// The pixel layout of raw frames on stdin.
 #[derive(Clone, Copy, ValueEnum)]
-pub(super) enum Pix {
+pub(crate) enum Pix {
     /// One byte a pixel.
     Gray,
     /// Planar YUV 4:2:0 (the luma plane is used).
@@ -251,203 +252,203 @@ impl From<Pix> for tracker::live::PixelFormat {
 }
 
 #[derive(Parser)]
-pub(super) struct LiveArgs {
+pub(crate) struct LiveArgs {
     /// `-` for raw frames on stdin (`--size`, `--fps`, `--pix`), a video
     /// file, or a V4L2 camera `/dev/videoN` (built with `--features v4l`;
     /// `--size`, `--fps`, `--exposure-us`, `--gain`).
     #[arg(required_unless_present = "capacitance")]
-    pub(super) source: Option<PathBuf>,
+    pub(crate) source: Option<PathBuf>,
     /// No camera: the angle from the rolls' capacitances alone, samples
     /// (t_s,c_left_pF,c_right_pF lines) from `-` (stdin) or `udp:HOST:PORT`
     /// (datagrams received there); needs `--map` and `--params`.
     #[arg(long, conflicts_with_all = ["source", "out"], requires_all = ["map", "params"])]
-    pub(super) capacitance: Option<SampleSource>,
+    pub(crate) capacitance: Option<SampleSource>,
     /// With --capacitance: the self-sensing map (`tracker selfsense fit`).
     #[arg(long, requires = "capacitance")]
-    pub(super) map: Option<PathBuf>,
+    pub(crate) map: Option<PathBuf>,
     /// With --capacitance: the design, such as a15c18t135.
     #[arg(long, requires = "capacitance")]
-    pub(super) params: Option<RunId>,
+    pub(crate) params: Option<RunId>,
     /// Frame size of stdin's raw frames: WIDTHxHEIGHT (px).
     #[arg(long)]
-    pub(super) size: Option<FrameSize>,
+    pub(crate) size: Option<FrameSize>,
     /// Frame rate of stdin's frames (frames/s); their times are frame / fps.
     #[arg(long, default_value_t = 30.0, value_parser = within(0.1, 1000.0, " frames/s"))]
-    pub(super) fps: f64,
+    pub(crate) fps: f64,
     /// Pixel layout of stdin's frames.
     #[arg(long, value_enum, default_value = "gray")]
-    pub(super) pix: Pix,
+    pub(crate) pix: Pix,
     /// A V4L2 camera (`/dev/videoN`, built with `--features v4l`): lock
     /// its exposure at this many microseconds (automatic exposure moves
     /// the markers' contrast).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
-    pub(super) exposure_us: Option<u32>,
+    pub(crate) exposure_us: Option<u32>,
     /// A V4L2 camera: lock its gain at this value (automatic gain off).
     #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(i32).range(-1_000_000..=1_000_000))]
-    pub(super) gain: Option<i32>,
+    pub(crate) gain: Option<i32>,
     /// Play a video file at its own frame rate (frames that arrive while
     /// one is processed are dropped, as from a camera).
     #[arg(long)]
-    pub(super) realtime: bool,
+    pub(crate) realtime: bool,
     /// With --realtime, play the file this many times faster than its own
     /// frame rate (4: a 30 frames/s file arrives at 120 frames/s); the
     /// lines keep the file's times.
     #[arg(long, default_value_t = 1.0, value_parser = within(0.01, 100.0, ""))]
-    pub(super) speed: f64,
+    pub(crate) speed: f64,
     /// JSON lines instead of CSV.
     #[arg(long)]
-    pub(super) json: bool,
+    pub(crate) json: bool,
     /// Also send each line as a UDP datagram to HOST:PORT.
     #[arg(long, value_parser = peer)]
-    pub(super) udp: Option<SocketAddr>,
+    pub(crate) udp: Option<SocketAddr>,
     /// Folder to save the angle series in (angles.parquet, angles.csv).
     #[arg(long)]
-    pub(super) out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     #[command(flatten)]
-    pub(super) setup: Setup,
+    pub(crate) setup: Setup,
     #[command(flatten)]
-    pub(super) flagging: Flagging,
+    pub(crate) flagging: Flagging,
 }
 
 #[derive(Parser)]
-pub(super) struct InspectArgs {
+pub(crate) struct InspectArgs {
     /// Run video or folder of frames.
-    pub(super) video: PathBuf,
+    pub(crate) video: PathBuf,
     /// The frame's index (from 0, in decoding order, as in angles.csv).
     #[arg(long, value_parser = count(0, 100_000_000), conflicts_with = "t", required_unless_present = "t")]
-    pub(super) frame: Option<usize>,
+    pub(crate) frame: Option<usize>,
     /// The first frame at or after this time (s).
     #[arg(long, value_parser = within(0.0, 86_400.0, " s"))]
-    pub(super) t: Option<f64>,
+    pub(crate) t: Option<f64>,
     #[command(flatten)]
-    pub(super) setup: Setup,
+    pub(crate) setup: Setup,
     /// The PNG to write (default: inspect-<frame>.png in the current folder).
     #[arg(long)]
-    pub(super) out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Frame rate of a folder of frames.
     #[arg(long, default_value_t = 30.0, value_parser = within(0.1, 1000.0, " frames/s"))]
-    pub(super) fps: f64,
+    pub(crate) fps: f64,
 }
 
 #[derive(Parser)]
-pub(super) struct OverlayArgs {
+pub(crate) struct OverlayArgs {
     /// A finished run's results folder (<out>/<run>/ of `tracker analyse`).
-    pub(super) dir: PathBuf,
+    pub(crate) dir: PathBuf,
     /// The run's video (default: the one its track.json names).
     #[arg(long)]
-    pub(super) video: Option<PathBuf>,
+    pub(crate) video: Option<PathBuf>,
     /// Camera file (default: the one its track.json names).
     #[arg(long)]
-    pub(super) calib: Option<PathBuf>,
+    pub(crate) calib: Option<PathBuf>,
     /// The flagging threshold the run was analysed with, for the flags' reasons.
     #[command(flatten)]
-    pub(super) flagging: Flagging,
+    pub(crate) flagging: Flagging,
 }
 
 /// What every run's analysis takes besides its files.
 #[derive(Parser, Clone)]
-pub(super) struct RunArgs {
+pub(crate) struct RunArgs {
     #[command(flatten)]
-    pub(super) flagging: Flagging,
+    pub(crate) flagging: Flagging,
     /// Frame rate of a folder of frames.
     #[arg(long, default_value_t = 30.0, value_parser = within(0.1, 1000.0, " frames/s"))]
-    pub(super) fps: f64,
+    pub(crate) fps: f64,
     /// Column names of the voltage log: time, left, right.
     #[arg(long, default_value = "t_s,v_left_V,v_right_V")]
-    pub(super) voltage_columns: Columns,
+    pub(crate) voltage_columns: Columns,
     /// Protocol: seconds on per activation (default: the protocol file's,
     /// else the rig's standard 2 s).
     #[arg(long, value_parser = within(0.05, 3600.0, " s"))]
-    pub(super) on: Option<f64>,
+    pub(crate) on: Option<f64>,
     /// Protocol: seconds off between activations (default: the protocol
     /// file's, else the rig's standard 4 s).
     #[arg(long, value_parser = within(0.05, 3600.0, " s"))]
-    pub(super) off: Option<f64>,
+    pub(crate) off: Option<f64>,
     /// Protocol: the side of the first activation that starts in the video,
     /// when known (default: the protocol file's, else fitted).
     #[arg(long, value_enum)]
-    pub(super) first: Option<FirstSide>,
+    pub(crate) first: Option<FirstSide>,
     /// Classification: retained fraction below which an activation returns to rest.
     #[arg(long, default_value_t = 0.2, value_parser = within(0.0, 1.0, ""))]
-    pub(super) returns_below: f64,
+    pub(crate) returns_below: f64,
     /// Classification: retained fraction above which an activation stays.
     #[arg(long, default_value_t = 0.2, value_parser = within(0.0, 1.0, ""))]
-    pub(super) stays_above: f64,
+    pub(crate) stays_above: f64,
     /// Model parameters joined with the measurement.
     #[command(flatten)]
-    pub(super) model: ModelCommon,
+    pub(crate) model: ModelCommon,
 }
 
 #[derive(Parser)]
-pub(super) struct BatchArgs {
+pub(crate) struct BatchArgs {
     /// Campaign folder (calibration/, runs/<run>.mp4|avi, voltage/<run>.csv),
     /// or a campaign file (TOML) for another layout.
-    pub(super) campaign: PathBuf,
+    pub(crate) campaign: PathBuf,
     /// Rig file (default: <campaign>/calibration/rig.toml).
     #[arg(long)]
-    pub(super) rig: Option<PathBuf>,
+    pub(crate) rig: Option<PathBuf>,
     /// Camera file (default: <campaign>/calibration/camera.yml if there,
     /// else calibrate from calibration/frames, with the lens from
     /// calibration/handheld when there).
     #[arg(long)]
-    pub(super) calib: Option<PathBuf>,
+    pub(crate) calib: Option<PathBuf>,
     /// Results folder.
     #[arg(long, default_value = "results")]
-    pub(super) out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Runs at a time (default: the number of cores).
     #[arg(long, value_parser = count(1, 1024))]
-    pub(super) jobs: Option<usize>,
+    pub(crate) jobs: Option<usize>,
     /// Redo runs whose outputs are up to date.
     #[arg(long)]
-    pub(super) force: bool,
+    pub(crate) force: bool,
     /// Process every N-th run starting at I (0-based): I/N.
     #[arg(long)]
-    pub(super) shard: Option<Shard>,
+    pub(crate) shard: Option<Shard>,
     /// Protocol file (default: <campaign>/calibration/protocol.toml, else
     /// <campaign>/runs/protocol.toml).
     #[arg(long)]
-    pub(super) protocol: Option<PathBuf>,
+    pub(crate) protocol: Option<PathBuf>,
     #[command(flatten)]
-    pub(super) run: RunArgs,
+    pub(crate) run: RunArgs,
 }
 
 #[derive(Parser)]
-pub(super) struct MergeArgs {
+pub(crate) struct MergeArgs {
     /// Results folder of one or more (sharded) batches.
-    pub(super) out: PathBuf,
+    pub(crate) out: PathBuf,
     #[command(flatten)]
-    pub(super) model: ModelCommon,
+    pub(crate) model: ModelCommon,
 }
 
 #[derive(Parser)]
-pub(super) struct CalibrateArgs {
+pub(crate) struct CalibrateArgs {
     /// Folder of PNG/JPEG frames, or a video (then every --every-th frame).
-    pub(super) input: PathBuf,
+    pub(crate) input: PathBuf,
     /// Rig file describing the boards (and markers).
     #[arg(long, default_value = "calibration/rig.toml")]
-    pub(super) rig: PathBuf,
+    pub(crate) rig: PathBuf,
     /// Camera file to write (OpenCV FileStorage YAML; a .json twin beside it).
     #[arg(long, default_value = "calibration/camera.yml")]
-    pub(super) out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Use every N-th frame of a video.
     #[arg(long, default_value_t = 10, value_parser = count(1, 100_000))]
-    pub(super) every: usize,
+    pub(crate) every: usize,
     /// Lens model: auto, minimal, reduced, no-k3, full, rational.
     #[arg(long, default_value = "auto")]
-    pub(super) model: LensModel,
+    pub(crate) model: LensModel,
     /// Hold these intrinsics fixed (a camera file from a hand-held set)
     /// and only fix the motion plane.
     #[arg(long)]
-    pub(super) intrinsics: Option<PathBuf>,
+    pub(crate) intrinsics: Option<PathBuf>,
     /// Drop views whose RMS exceeds this multiple of the median (above 1).
     #[arg(long, default_value_t = 3.0, value_parser = within(1.01, 100.0, ""))]
-    pub(super) drop_ratio: f64,
+    pub(crate) drop_ratio: f64,
     /// Half window of the sub-pixel corner search (px; default: a third of
     /// the corner spacing).
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=100))]
-    pub(super) subpix_window: Option<i32>,
+    pub(crate) subpix_window: Option<i32>,
     /// Keep cornerSubPix's corners as they are (OpenCV's own protocol),
     /// without the X-junction fit that follows it by default.
     #[arg(long)]
-    pub(super) subpix_only: bool,
+    pub(crate) subpix_only: bool,
 }
