@@ -1,5 +1,5 @@
-//! `tracker live`: the capture run by the library (`tracker::live`) with its lines on stdout, and its end
-//! printed.
+//! `tracker live`: the capture run by the library (`tracker::live`), its
+//! lines on stdout, and its end printed.
 
 use super::{load_camera, log, Exit};
 use crate::flags::LiveArgs;
