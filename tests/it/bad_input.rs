@@ -372,7 +372,7 @@ fn case_15_stale_runs_leave_the_table() {
     let res = camp.join("results");
     let r = res.to_str().unwrap();
     // 16 (one batch at a time): data_safety's lock test.
-    let (code, out) = run(&["batch", c, "--out", r, "--quiet"], 120);
+    let (code, out) = support::batch_quietly(&camp, &res);
     assert!(code == Some(0) || code == Some(3), "{out}");
     assert_eq!(support::rows(&res.join("campaign.csv")).len(), 3);
     // 15: a run removed from the campaign leaves the table, by batch and
@@ -604,16 +604,7 @@ fn repeated_trials_are_all_kept() {
     let src = Camp::get();
     let camp = src.copied_as("trials", &["a18c30t150", "a18c30t150_2", "a18c30t150-r3"]);
     let res = camp.join("results");
-    let (code, out) = run(
-        &[
-            "batch",
-            camp.to_str().unwrap(),
-            "--out",
-            res.to_str().unwrap(),
-            "--quiet",
-        ],
-        120,
-    );
+    let (code, out) = support::batch_quietly(&camp, &res);
     assert!(code == Some(0) || code == Some(3), "{out}");
     let rows = support::rows(&res.join("campaign.csv"));
     let runs: Vec<&str> = rows[1..].iter().map(|r| r[0].as_str()).collect();

@@ -186,16 +186,7 @@ fn names_from_files_are_escaped_in_html_and_guarded_in_csv() {
     // A results folder whose name is markup.
     let camp = Camp::get().copied_as("markup", &["a18c30t150"]);
     let res = camp.join("res<script>x</script>");
-    let (code, text) = run(
-        &[
-            "batch",
-            camp.to_str().unwrap(),
-            "--out",
-            res.to_str().unwrap(),
-            "--quiet",
-        ],
-        120,
-    );
+    let (code, text) = support::batch_quietly(&camp, &res);
     assert!(matches!(code, Some(0) | Some(3)), "{text}");
     let html = std::fs::read_to_string(res.join("report.html")).unwrap();
     assert!(!html.contains("<script>"), "live markup in report.html");

@@ -11,19 +11,9 @@ use std::path::Path;
 use support::tracker_joined as run;
 
 fn analyse(c: &Camp, video: &Path, out: &Path, extra: &[&str]) -> (Option<i32>, String) {
-    let (cam, rig) = (c.p("calibration/camera.yml"), c.p("calibration/rig.toml"));
-    let mut a = vec![
-        "analyse",
-        video.to_str().unwrap(),
-        "--calib",
-        &cam,
-        "--rig",
-        &rig,
-        "--out",
-        out.to_str().unwrap(),
-        "--no-voltage",
-    ];
-    a.extend_from_slice(extra);
+    let mut a = c.analyse_args(video, None, out);
+    a.extend(["--no-voltage"].iter().chain(extra).map(|s| s.to_string()));
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
     run(&a, 60)
 }
 

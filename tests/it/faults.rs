@@ -59,23 +59,11 @@ const FRACTIONS: [f64; 6] = [0.05, 0.2, 0.4, 0.6, 0.8, 0.95];
 fn kill_9_during_analyse_leaves_the_old_run_or_the_new_one() {
     let c = Camp::get();
     let dir = support::scratch("kill-analyse");
-    let (cam, rig) = (c.p("calibration/camera.yml"), c.p("calibration/rig.toml"));
-    let video = c.p("runs/a18c30t150.mp4");
+    let video = c.dir.join("runs/a18c30t150.mp4");
     let args = |out: &Path| -> Vec<String> {
-        [
-            "analyse",
-            &video,
-            "--calib",
-            &cam,
-            "--rig",
-            &rig,
-            "--no-voltage",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ]
-        .map(String::from)
-        .to_vec()
+        let mut a = c.analyse_args(&video, None, out);
+        a.extend(["--no-voltage", "--quiet"].map(String::from));
+        a
     };
     let refd = dir.join("ref");
     let a: Vec<String> = args(&refd);

@@ -112,16 +112,7 @@ impl Inputs {
         let video = camp.join("runs/a18c30t150.mp4");
         support::cut_video(&c.dir.join("runs/a18c30t150.mp4"), 1.0, &video);
         let results = dir.join("finished");
-        let (code, text) = support::tracker_joined(
-            &[
-                "batch",
-                camp.to_str().unwrap(),
-                "--out",
-                results.to_str().unwrap(),
-                "--quiet",
-            ],
-            120,
-        );
+        let (code, text) = support::batch_quietly(&camp, &results);
         assert!(matches!(code, Some(0) | Some(3)), "{text}");
         // `ODD` stands for the case's own folder of odd files (made for
         // each case: a command that writes where it is pointed, such as

@@ -187,6 +187,13 @@ pub fn tracker_joined(args: &[&str], limit_s: u64) -> (Option<i32>, String) {
     (code, out + &err)
 }
 
+/// `batch CAMPAIGN --out OUT --quiet` (two minutes at most): its exit
+/// code, and its stdout and stderr joined.
+pub fn batch_quietly(campaign: &Path, out: &Path) -> (Option<i32>, String) {
+    let (c, o) = (campaign.to_string_lossy(), out.to_string_lossy());
+    tracker_joined(&["batch", &c, "--out", &o, "--quiet"], 120)
+}
+
 /// A JSON file read back.
 pub fn json(path: &std::path::Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -303,31 +310,68 @@ impl Camp {
         out: &Path,
         extra: &[&str],
     ) -> (Option<i32>, String) {
-        let video = self.p("runs/a18c30t150.mp4");
-        let cam = match calib {
-            Some(c) => c.to_string_lossy().into_owned(),
-            None => self.p("calibration/camera.yml"),
-        };
-        let rig = self.p("calibration/rig.toml");
-        let mut a = vec![
-            "analyse",
-            &video,
-            "--calib",
-            &cam,
-            "--rig",
-            &rig,
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        a.extend_from_slice(extra);
-        let a: Vec<&str> = a.to_vec();
+        let video = self.dir.join("runs/a18c30t150.mp4");
+        let mut a = self.analyse_args(&video, calib, out);
+        a.extend(extra.iter().map(|s| s.to_string()));
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
         tracker_joined(&a, 60)
+    }
+
+    /// `analyse VIDEO --calib CAM --rig RIG --out OUT`, with the
+    /// campaign's rig and true camera (or `calib`).
+    pub fn analyse_args(&self, video: &Path, calib: Option<&Path>, out: &Path) -> Vec<String> {
+        let cam = match calib {
+            Some(c) => c.to_path_buf(),
+            None => self.dir.join("calibration/camera.yml"),
+        };
+        let rig = self.dir.join("calibration/rig.toml");
+        [
+            Path::new("analyse"),
+            video,
+            Path::new("--calib"),
+            &cam,
+            Path::new("--rig"),
+            &rig,
+            Path::new("--out"),
+            out,
+        ]
+        .iter()
+        .map(|s| s.to_string_lossy().into_owned())
+        .collect()
     }
 }
 
 /// Every file under `dir` (relative path, bytes) whose name ends with one
 /// of `ends`, sorted: what a rerun must reproduce byte for byte.
 pub fn files_ending(dir: &Path, ends: &[&str]) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = entries_under(dir)
+        .into_iter()
+        .filter(|p| !p.is_dir() && ends.iter().any(|x| p.to_string_lossy().ends_with(x)))
+        .map(|p| {
+            let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+            let bytes = std::fs::read(&p).unwrap();
+            (rel, bytes)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// What a write cut short could leave under `dir`: staged folders
+/// (`.partial-`) and temporary files (`.tmp`).
+pub fn leftovers(dir: &Path) -> Vec<String> {
+    entries_under(dir)
+        .into_iter()
+        .filter(|p| {
+            let name = p.file_name().unwrap_or_default().to_string_lossy();
+            name.contains(".partial-") || name.ends_with(".tmp")
+        })
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect()
+}
+
+/// Every file and folder under `dir` (what cannot be read is left out).
+fn entries_under(dir: &Path) -> Vec<PathBuf> {
     let mut v = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -337,33 +381,9 @@ pub fn files_ending(dir: &Path, ends: &[&str]) -> Vec<(String, Vec<u8>)> {
         for e in entries.flatten() {
             let p = e.path();
             if p.is_dir() {
-                stack.push(p);
-            } else if ends.iter().any(|x| p.to_string_lossy().ends_with(x)) {
-                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                v.push((rel, std::fs::read(&p).unwrap()));
+                stack.push(p.clone());
             }
-        }
-    }
-    v.sort();
-    v
-}
-
-/// What a write cut short could leave under `dir`: staged folders
-/// (`.partial-`) and temporary files (`.tmp`).
-pub fn leftovers(dir: &Path) -> Vec<String> {
-    let mut v = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.contains(".partial-") || name.ends_with(".tmp") {
-                v.push(e.path().to_string_lossy().into_owned());
-            } else if e.path().is_dir() {
-                stack.push(e.path());
-            }
+            v.push(p);
         }
     }
     v
