@@ -1,6 +1,7 @@
 //! Command-line interface: takes the parsed and validated arguments
 //! (`crate::flags`), runs the library's job for the command, shows
-//! progress and prints the results, and turns errors into messages and exit codes
+//! progress and prints the results, and turns errors into messages and
+//! exit codes
 //! (docs/cycles.md, "Exit codes"). No pipeline work happens here.
 
 /// `print!` to stdout; when its reader has gone (`tracker ... | head`),

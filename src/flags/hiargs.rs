@@ -5,6 +5,7 @@ use super::lowargs::{AnalyseArgs, BatchArgs, CalibrateArgs, ComplianceArgs, Live
 use super::synth::FirstSide;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
+use tracker::live::FrameSource;
 use tracker::params::RunId;
 use tracker::protocol::Protocol;
 
@@ -182,7 +183,7 @@ impl ComplianceArgs {
 
 impl LiveArgs {
     /// Where the frames come from: `-`, a camera under /dev, else a file.
-    pub(crate) fn frame_source(&self) -> Result<tracker::live::FrameSource> {
+    pub(crate) fn frame_source(&self) -> Result<FrameSource> {
         let Some(source) = self.source.clone() else {
             bail!("a frame source is needed without --capacitance");
         };
@@ -194,7 +195,7 @@ impl LiveArgs {
             if on_file {
                 bail!("--exposure-us and --gain set a V4L2 camera's controls, not stdin's");
             }
-            return Ok(tracker::live::FrameSource::Stdin {
+            return Ok(FrameSource::Stdin {
                 size,
                 fps: self.fps,
                 pix: self.pix.into(),
@@ -207,7 +208,7 @@ impl LiveArgs {
                     source.display()
                 );
             };
-            return Ok(tracker::live::FrameSource::Camera {
+            return Ok(FrameSource::Camera {
                 device: source,
                 size,
                 fps: self.fps,
@@ -221,7 +222,7 @@ impl LiveArgs {
                 source.display()
             );
         }
-        Ok(tracker::live::FrameSource::File {
+        Ok(FrameSource::File {
             path: source,
             fps: self.fps,
             realtime: self.realtime.then_some(self.speed),

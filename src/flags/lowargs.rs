@@ -3,8 +3,7 @@
 //! library never sees a flag's text. `hiargs` validates them into the
 //! library's options.
 
-use super::model::ModelArgs;
-use super::model::ModelCommon;
+use super::model::{ModelArgs, ModelCommon};
 use super::synth::{FirstSide, SynthArgs};
 use super::values::{count, peer, two_names, within};
 use clap::{Args, Parser, Subcommand, ValueEnum};

@@ -6,7 +6,7 @@ use std::net::{SocketAddr, ToSocketAddrs};
 
 /// A number from `lo` to `hi` (`unit`): every number a flag takes has a
 /// finite range, checked here, where it is parsed (docs/safety.md).
-pub(crate) fn within(
+pub(super) fn within(
     lo: f64,
     hi: f64,
     unit: &'static str,
@@ -18,7 +18,7 @@ pub(crate) fn within(
 }
 
 /// A whole number from `lo` to `hi`.
-pub(crate) fn count(
+pub(super) fn count(
     lo: usize,
     hi: usize,
 ) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync + 'static {
@@ -29,7 +29,7 @@ pub(crate) fn count(
 }
 
 /// HOST:PORT, resolved now.
-pub(crate) fn peer(s: &str) -> Result<SocketAddr, String> {
+pub(super) fn peer(s: &str) -> Result<SocketAddr, String> {
     s.to_socket_addrs()
         .ok()
         .and_then(|mut a| a.next())
@@ -37,7 +37,7 @@ pub(crate) fn peer(s: &str) -> Result<SocketAddr, String> {
 }
 
 /// Two numbers, `A,B`.
-pub(crate) fn pair(s: &str) -> Result<(f64, f64), String> {
+pub(super) fn pair(s: &str) -> Result<(f64, f64), String> {
     let num = |x: &str| x.trim().parse::<f64>().ok().filter(|v| v.is_finite());
     match s.split_once(',').map(|(a, b)| (num(a), num(b))) {
         Some((Some(a), Some(b))) => Ok((a, b)),
@@ -46,7 +46,7 @@ pub(crate) fn pair(s: &str) -> Result<(f64, f64), String> {
 }
 
 /// Two numbers `MIN,MAX` from `lo` to `hi` (`unit`) with MIN <= MAX.
-pub(crate) fn range_within(
+pub(super) fn range_within(
     lo: f64,
     hi: f64,
     unit: &'static str,
@@ -60,7 +60,7 @@ pub(crate) fn range_within(
 }
 
 /// One number `S` (as `S,S`) or `MIN,MAX`, from `lo` to `hi` (`unit`).
-pub(crate) fn one_or_range_within(
+pub(super) fn one_or_range_within(
     lo: f64,
     hi: f64,
     unit: &'static str,
@@ -73,7 +73,7 @@ pub(crate) fn one_or_range_within(
 }
 
 /// Two whole numbers `A,B`, each at most `hi`.
-pub(crate) fn two_counts(
+pub(super) fn two_counts(
     hi: usize,
 ) -> impl Fn(&str) -> Result<(usize, usize), String> + Clone + Send + Sync + 'static {
     move |s: &str| {
@@ -88,7 +88,7 @@ pub(crate) fn two_counts(
 }
 
 /// Two names, `A,B`.
-pub(crate) fn two_names(s: &str) -> Result<(String, String), String> {
+pub(super) fn two_names(s: &str) -> Result<(String, String), String> {
     match s.split_once(',') {
         Some((a, b)) if !a.trim().is_empty() && !b.trim().is_empty() && !b.contains(',') => {
             Ok((a.trim().to_string(), b.trim().to_string()))

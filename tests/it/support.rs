@@ -325,19 +325,17 @@ impl Camp {
             None => self.dir.join("calibration/camera.yml"),
         };
         let rig = self.dir.join("calibration/rig.toml");
-        [
-            Path::new("analyse"),
-            video,
-            Path::new("--calib"),
-            &cam,
-            Path::new("--rig"),
-            &rig,
-            Path::new("--out"),
-            out,
+        let s = |p: &Path| p.to_string_lossy().into_owned();
+        vec![
+            "analyse".into(),
+            s(video),
+            "--calib".into(),
+            s(&cam),
+            "--rig".into(),
+            s(&rig),
+            "--out".into(),
+            s(out),
         ]
-        .iter()
-        .map(|s| s.to_string_lossy().into_owned())
-        .collect()
     }
 }
 
