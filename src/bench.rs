@@ -299,7 +299,9 @@ pub fn batch(campaign: &Path) -> Result<BatchReport> {
         rig: &rig,
         rig_path: &rig_path,
     };
-    let o = crate::batch::run_campaign(&jobs, &setup, &opts, &|_, _, _| {});
+    let held = crate::io::FolderLock::whole(&opts.out)?;
+    let o = crate::batch::run_campaign(&jobs, &setup, &opts, &held, &|_, _, _| {});
+    drop(held);
     let wall_s = start.elapsed().as_secs_f64();
     std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
     Ok(BatchReport {

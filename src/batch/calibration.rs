@@ -36,7 +36,7 @@ pub fn campaign_calibration(
     let cam_path = out.join("calibration/camera.yml");
     // Shards side by side: the first calibrates, the others wait and
     // find it done.
-    let _lock = super::OutLock::wait(&out.join("calibration"))?;
+    let _lock = crate::io::Turn::wait(&out.join("calibration"))?;
     let hand = &lay.handheld;
     let mut inputs = crate::source::image_files(frames)?;
     if hand.is_dir() {
@@ -72,6 +72,8 @@ pub fn campaign_calibration(
         refine: Refine::default(),
         every: 1,
         fixed_from: fixed.map(|f| f.1),
+        // The batch's own calibration follows the campaign's frames.
+        replace_plane: true,
     };
     pipeline::calibrate(frames, rig, rig_path, &job, &cam_path, &|_, _| {})?;
     crate::io::write_json(&mpath, &m)?;

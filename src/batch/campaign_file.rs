@@ -62,7 +62,12 @@ pub(super) fn read(path: &Path) -> Result<Layout> {
         jobs,
         problems,
         rig: or("rig", "rig.toml")?,
-        calibration: file_key("calibration")?,
+        // The folder's own camera file (README's step 5) when the file
+        // names none.
+        calibration: match file_key("calibration")? {
+            Some(c) => Some(c),
+            None => Some(base.join("camera.yml")).filter(|c| c.is_file()),
+        },
         frames: match file_key("stills")? {
             Some(s) => s,
             None => or("frames", "stills")?,
@@ -121,7 +126,11 @@ fn run_entry(r: &toml::Table, base: &Path, earlier: &[RunSpec]) -> Result<RunSpe
         design,
         trial,
         meta: metadata(r)?,
-        voltage: text("voltage")?.map(|v| base.join(v)),
+        // Where the file says, else in the campaign's own voltage/.
+        voltage: match text("voltage")? {
+            Some(v) => Some(base.join(v)),
+            None => super::layout::log_in(base, &video, from_name.as_ref(), "voltage"),
+        },
         video,
     })
 }

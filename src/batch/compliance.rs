@@ -11,6 +11,8 @@ pub struct ComplianceSetup<'a> {
     pub model: &'a crate::model::ModelParams,
     /// The results folder: each run goes into `<out>/compliance/<run>/`.
     pub out: &'a Path,
+    /// Whether a run's results made from another video may be replaced.
+    pub force: bool,
 }
 
 /// Processes the compliance runs `jobs` (video, load-cell log), the
@@ -22,6 +24,20 @@ pub fn run_compliance(
     done: &dyn Fn(&crate::compliance::ComplianceRun),
 ) -> Vec<(String, String)> {
     let mut failed = Vec::new();
+    if jobs.is_empty() {
+        return failed;
+    }
+    let folder = s.out.join("compliance");
+    let held = match crate::io::FolderLock::shared(&folder) {
+        Ok(h) => h,
+        Err(e) => {
+            let why = e.to_string();
+            return jobs
+                .iter()
+                .map(|(v, _)| (v.display().to_string(), why.clone()))
+                .collect();
+        }
+    };
     for (video, log) in jobs {
         let input = crate::pipeline::ComplianceInput {
             video: video.clone(),
@@ -30,6 +46,7 @@ pub fn run_compliance(
             setup: s.setup,
             params: RunId::from_file_name(video).map(|id| id.params),
             clock: crate::compliance::ClockSource::Record,
+            replace_other: s.force,
         };
         let run = match input.run() {
             Ok(r) => r,
@@ -38,14 +55,16 @@ pub fn run_compliance(
                 continue;
             }
         };
-        let dir = s.out.join("compliance").join(&run);
-        match crate::pipeline::process_compliance(
-            &input,
-            s.tracking,
-            Some(s.model),
-            &dir,
-            &|_, _| {},
-        ) {
+        let processed = held.run(&run).and_then(|lock| {
+            crate::pipeline::process_compliance(
+                &input,
+                s.tracking,
+                Some(s.model),
+                &lock,
+                &|_, _| {},
+            )
+        });
+        match processed {
             Ok(r) => done(&r),
             Err(e) => failed.push((run, e.to_string())),
         }

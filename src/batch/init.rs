@@ -150,8 +150,10 @@ fn campaign_text(dir: &Path) -> Result<(String, usize, usize)> {
             }
             None => String::new(),
         };
-        s +=
-            &format!("\n[[run]]\nvideo = \"{file}\"\nparams = \"{params}\"\n# date = 2026-01-31\n");
+        // Values written by the toml crate: a name with a quote, a
+        // backslash or a control character stays one valid string.
+        let (file, params) = (toml_string(&file), toml_string(&params));
+        s += &format!("\n[[run]]\nvideo = {file}\nparams = {params}\n# date = 2026-01-31\n");
     }
     if videos.is_empty() {
         s += "\n# No videos here yet. For each run, a table like:\n# [[run]]\n# video = \"trial1.mp4\"\n# params = \"a15c18t135\"\n# date = 2026-01-31\n";
@@ -159,9 +161,46 @@ fn campaign_text(dir: &Path) -> Result<(String, usize, usize)> {
     Ok((s, videos.len(), named))
 }
 
+/// `text` as a TOML string, quoted and escaped by the toml crate.
+fn toml_string(text: &str) -> String {
+    toml::Value::String(text.to_string()).to_string()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn any_video_name_makes_a_valid_campaign_file() {
+        let dir = std::env::temp_dir().join(format!("init-names-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let names = [
+            "a\"b.mp4",
+            "a\\b.mp4",
+            "a\tb.mp4",
+            "a\nb.mp4",
+            "a'''b.mp4",
+            "a15c18t135.mp4",
+        ];
+        for n in names {
+            std::fs::write(dir.join(n), b"").unwrap();
+        }
+        let (text, videos, named) = campaign_text(&dir).unwrap();
+        assert_eq!((videos, named), (names.len(), 1));
+        let parsed: toml::Value = toml::from_str(&text).unwrap();
+        let mut listed: Vec<String> = parsed["run"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["video"].as_str().unwrap().to_string())
+            .collect();
+        listed.sort();
+        let mut want: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+        want.sort();
+        assert_eq!(listed, want);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn the_templates_are_the_default_rig_and_protocol() {

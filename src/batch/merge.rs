@@ -8,20 +8,33 @@ use std::path::{Path, PathBuf};
 
 /// `tracker merge`: the results folder `out` (of a batch, or of its
 /// shards) merged under its lock; its runs are those with a manifest,
-/// less those whose video is gone.
+/// less those whose video is gone. A folder with no finished run is no
+/// results folder: it is refused before any lock file is made in it.
 pub fn merge_folder(out: &Path, model: &crate::model::ModelParams) -> Result<Merged> {
     if !out.is_dir() {
         return Err(Error::bad_file(out, "no such results folder"));
     }
-    let _lock = super::OutLock::acquire(out)?;
-    merge(out, &[], Some(model), None)
+    if finished_runs(out, None)?.dirs.is_empty() {
+        return Err(no_runs(out));
+    }
+    let lock = crate::io::FolderLock::whole(out)?;
+    merge(&lock, &[], Some(model), None)
 }
 
-/// What a merge put in the campaign table, and the run folders it left
-/// out as stale (their run is no longer in the campaign).
+fn no_runs(out: &Path) -> Error {
+    Error::bad_file(
+        out,
+        "no finished runs (run folders with a manifest.json) to merge",
+    )
+}
+
+/// What a merge put in the campaign table, the run folders it left out as
+/// stale (their run is no longer in the campaign), and those left out as
+/// copies of another (the same video's results twice: copy, kept).
 pub struct Merged {
     pub rows: Vec<RunSummary>,
     pub stale: Vec<String>,
+    pub duplicates: Vec<(String, String)>,
 }
 
 /// The compliance results' files under `<out>/compliance/`, by run name.
@@ -45,13 +58,32 @@ fn compliance_results(out: &Path) -> Result<Vec<crate::compliance::ComplianceRun
         .collect()
 }
 
+/// A results folder's finished runs.
+pub(super) struct Finished {
+    /// The run folders to merge, sorted.
+    pub dirs: Vec<PathBuf>,
+    /// The names of the stale ones.
+    pub stale: Vec<String>,
+    /// Folders holding the results of a video another folder already
+    /// holds (a copied run folder): (copy, kept).
+    pub duplicates: Vec<(String, String)>,
+}
+
+/// The folder's name.
+fn name_of(d: &Path) -> String {
+    d.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
 /// The finished run folders of `out` (named like a run, with the manifest
 /// written last), sorted, and the names of those that are stale: not in
 /// `present` when given, else whose video named in the manifest is gone.
-pub(super) fn finished_runs(
-    out: &Path,
-    present: Option<&[String]>,
-) -> Result<(Vec<PathBuf>, Vec<String>)> {
+/// Runs are told apart by their video's content (the manifest's hash) and
+/// what the campaign says the run is (design, trial, metadata): of folders
+/// that hold the same, the one named as its summary names the run (else
+/// the first by name) is kept, the others named as duplicates.
+pub(super) fn finished_runs(out: &Path, present: Option<&[String]>) -> Result<Finished> {
     let entries = std::fs::read_dir(out).map_err(|e| Error::io(out, e))?;
     let mut dirs: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -66,10 +98,7 @@ pub(super) fn finished_runs(
     dirs.sort();
     let mut stale = Vec::new();
     dirs.retain(|d| {
-        let name = d
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let name = name_of(d);
         let keep = match present {
             Some(p) => p.contains(&name),
             None => RunManifest::load(&d.join("manifest.json"))
@@ -81,7 +110,44 @@ pub(super) fn finished_runs(
         }
         keep
     });
-    Ok((dirs, stale))
+    let duplicates = drop_duplicates(&mut dirs);
+    Ok(Finished {
+        dirs,
+        stale,
+        duplicates,
+    })
+}
+
+/// Removes from `dirs` every folder whose run (its video by content, its
+/// design, trial and metadata) another folder holds too, keeping the one
+/// whose name is its summary's run; returns (copy, kept).
+fn drop_duplicates(dirs: &mut Vec<PathBuf>) -> Vec<(String, String)> {
+    // One video analysed as one run (design, trial, metadata): a copied
+    // folder has both the same.
+    let video = |d: &Path| RunManifest::load(&d.join("manifest.json")).map(|m| (m.video, m.run));
+    let own_name =
+        |d: &Path| RunSummary::load(&d.join("summary.json")).is_ok_and(|s| s.run == name_of(d));
+    let mut by_video: std::collections::BTreeMap<(String, String), Vec<PathBuf>> =
+        Default::default();
+    for d in dirs.iter() {
+        if let Some(v) = video(d) {
+            by_video.entry(v).or_default().push(d.clone());
+        }
+    }
+    let mut duplicates = Vec::new();
+    for group in by_video.values().filter(|g| g.len() > 1) {
+        let kept = group
+            .iter()
+            .find(|d| own_name(d))
+            .unwrap_or(&group[0])
+            .clone();
+        for d in group.iter().filter(|d| **d != kept) {
+            duplicates.push((name_of(d), name_of(&kept)));
+        }
+    }
+    duplicates.sort();
+    dirs.retain(|d| !duplicates.iter().any(|(copy, _)| *copy == name_of(d)));
+    duplicates
 }
 
 /// What a merge is made from: the finished run folders, the stale ones,
@@ -89,8 +155,7 @@ pub(super) fn finished_runs(
 /// of every summary and compliance result, the failed and stale runs, the
 /// model, the tool), which the merge writes last as `manifest.json`.
 struct MergeInputs {
-    dirs: Vec<PathBuf>,
-    stale: Vec<String>,
+    runs: Finished,
     manifest: serde_json::Value,
 }
 
@@ -101,7 +166,7 @@ impl MergeInputs {
         model: Option<&crate::model::ModelParams>,
         present: Option<&[String]>,
     ) -> Result<MergeInputs> {
-        let (dirs, stale) = finished_runs(out, present)?;
+        let runs = finished_runs(out, present)?;
         let hash = |p: &Path| -> Result<(String, serde_json::Value)> {
             let name = p
                 .parent()
@@ -111,7 +176,8 @@ impl MergeInputs {
             let bytes = std::fs::read(p).map_err(|e| Error::io(p, e))?;
             Ok((name, crate::io::hash_of(&bytes).into()))
         };
-        let runs = dirs
+        let hashes = runs
+            .dirs
             .iter()
             .map(|d| hash(&d.join("summary.json")))
             .collect::<Result<serde_json::Map<_, _>>>()?;
@@ -120,18 +186,15 @@ impl MergeInputs {
             .map(|p| hash(p))
             .collect::<Result<serde_json::Map<_, _>>>()?;
         let manifest = serde_json::json!({
-            "runs": runs,
+            "runs": hashes,
             "compliance": compliance,
             "failed": failed,
-            "stale": stale,
+            "stale": runs.stale,
+            "duplicates": runs.duplicates,
             "model": model,
             "tool": env!("CARGO_PKG_VERSION"),
         });
-        Ok(MergeInputs {
-            dirs,
-            stale,
-            manifest,
-        })
+        Ok(MergeInputs { runs, manifest })
     }
 }
 
@@ -151,32 +214,31 @@ pub fn merged_up_to_date(
 /// `report.html` from the per-run outputs in `out`, and its manifest
 /// (`manifest.json`) last: removed first, so that a merge cut short is
 /// redone by the next batch, and the same inputs give the same outputs. `failed` lists runs to
-/// report as failed. `present` names the campaign's runs (a batch knows
+/// report as failed. The folder is held whole by `out`. `present` names the campaign's runs (a batch knows
 /// them): other run folders are stale. Without it (`tracker merge`), a run
 /// whose video named in its manifest is gone is stale. Stale runs are left
 /// out of the table and named in the report.
 pub fn merge(
-    out: &Path,
+    held: &crate::io::FolderLock,
     failed: &[(String, String)],
     model: Option<&crate::model::ModelParams>,
     present: Option<&[String]>,
 ) -> Result<Merged> {
-    let MergeInputs {
+    let out = held.dir();
+    let MergeInputs { runs, manifest } = MergeInputs::gather(out, failed, model, present)?;
+    let Finished {
         dirs,
         stale,
-        manifest,
-    } = MergeInputs::gather(out, failed, model, present)?;
+        duplicates,
+    } = runs;
     let rows = dirs
         .iter()
         .map(|d| RunSummary::load(&d.join("summary.json")))
         .collect::<Result<Vec<_>>>()?;
     if rows.is_empty() {
-        return Err(Error::bad_file(
-            out,
-            "no finished runs (run folders with a manifest.json) to merge",
-        ));
+        return Err(no_runs(out));
     }
-    let staged = crate::io::StagedFiles::new(out, "merge")?;
+    let staged = crate::io::StagedFiles::new(held, "merge")?;
     let dir = staged.path();
     let mut df = crate::summary::campaign_table(&rows);
     crate::io::write_table(&mut df, dir, "campaign")?;
@@ -197,6 +259,7 @@ pub fn merge(
             "provenance": provenance,
             "runs": rows.iter().map(|r| r.run.clone()).collect::<Vec<_>>(),
             "stale": stale,
+            "duplicates": duplicates,
             "failed": failed,
         }),
     )?;
@@ -214,7 +277,12 @@ pub fn merge(
         .unwrap_or_default();
     crate::report::campaign_figures(dir, &known, &curves)?;
     let compliance = compliance_results(out)?;
-    crate::report::campaign_html(out, dir, &rows, failed, &stale, &compliance, &provenance)?;
+    let left_out = crate::report::LeftOut {
+        failed,
+        stale: &stale,
+        duplicates: &duplicates,
+    };
+    crate::report::campaign_html(out, dir, &rows, &left_out, &compliance, &provenance)?;
     // The old manifest goes before the new outputs come in, the new one
     // after: a merge cut short between has none, and is redone.
     let mpath = out.join("manifest.json");
@@ -224,5 +292,9 @@ pub fn merge(
     }
     staged.commit()?;
     crate::io::write_json(&mpath, &manifest)?;
-    Ok(Merged { rows, stale })
+    Ok(Merged {
+        rows,
+        stale,
+        duplicates,
+    })
 }

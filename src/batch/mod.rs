@@ -8,8 +8,7 @@
 //! files (`campaign_file` reads a campaign file) into a `campaign::Layout`;
 //! `calibration` its camera, `schedule`
 //! runs its runs (`manifest` says which are up to date), `compliance` its
-//! compliance runs, `merge` builds its table and report, `lock` keeps a
-//! results folder to one batch at a time; `selfsense` fits the campaign's
+//! compliance runs, `merge` builds its table and report; `selfsense` fits the campaign's
 //! self-sensing map; `run` here does it all in order.
 
 mod calibration;
@@ -18,18 +17,20 @@ mod campaign_file;
 mod compliance;
 mod init;
 mod layout;
-mod lock;
 mod manifest;
 mod merge;
 mod schedule;
 mod selfsense;
 
+use crate::io::FolderLock;
 pub use calibration::campaign_calibration;
 pub use campaign::Layout;
 pub use compliance::{run_compliance, ComplianceSetup};
 pub use init::{init, Initialised, PROTOCOL_TEMPLATE, RIG_TEMPLATE};
-pub use layout::{compliance_jobs, discover, layout, log_beside, videos_in, voltage_log_beside};
-use lock::OutLock;
+pub use layout::{
+    campaign_folder, campaign_of, compliance_jobs, discover, layout, log_beside, log_in, videos_in,
+    voltage_log_beside,
+};
 pub use manifest::RunManifest;
 pub use merge::{merge, merge_folder, merged_up_to_date, Merged};
 pub use schedule::{run_campaign, shard_jobs, CampaignOptions, CampaignOutcome, Shard};
@@ -66,6 +67,8 @@ pub enum BatchEvent<'a> {
     Warning(&'a str),
     /// The camera was calibrated now from these frames into this file.
     Calibrated { frames: &'a Path, into: &'a Path },
+    /// The runs are measured with this camera file, made before.
+    Camera(&'a Path),
     /// How many runs this batch (or shard) has.
     Planned(usize),
     /// A run's progress (frame, frames), and (1, 1) when it ends.
@@ -118,10 +121,10 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
     // A shard writes beside the other shards (on other machines too), so
     // only a whole batch, alone in the folder, clears what killed ones
     // left.
-    let _lock = match opts.shard {
-        Some(s) => OutLock::acquire_shard(&opts.out, s)?,
+    let lock = match opts.shard {
+        Some(s) => FolderLock::shard(&opts.out, s.index, s.count)?,
         None => {
-            let lock = OutLock::acquire(&opts.out)?;
+            let lock = FolderLock::whole(&opts.out)?;
             crate::io::remove_orphans(&opts.out);
             lock
         }
@@ -140,7 +143,12 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
         });
     }
     let (cam, notes) = CameraFile::load_with_notes(&cam_path)?;
-    for n in &notes {
+    if !calibrated {
+        events(BatchEvent::Camera(&cam_path));
+    }
+    // The calibration's own warnings (a reduced lens model, a poor
+    // coverage) hold for every run.
+    for n in notes.iter().chain(&cam.warnings) {
         events(BatchEvent::Warning(n));
     }
     events(BatchEvent::Planned(shard_jobs(&lay.jobs, opts.shard).len()));
@@ -150,7 +158,7 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
         rig: &rig,
         rig_path: &rig_path,
     };
-    let outcome = run_campaign(&lay.jobs, &setup, opts, &|run, frame, frames| {
+    let outcome = run_campaign(&lay.jobs, &setup, opts, &lock, &|run, frame, frames| {
         events(BatchEvent::Progress { run, frame, frames })
     });
     for w in &outcome.warnings {
@@ -163,6 +171,7 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
         tracking: &opts.run.tracking,
         model: &req.model,
         out: &opts.out,
+        force: opts.force,
     };
     let compliance_failed = match opts.shard {
         None => run_compliance(&compliance, &setup, &|r| events(BatchEvent::Compliance(r))),
@@ -173,9 +182,12 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
     // kept; one cut short has none and is redone.
     let up_to_date = merged_up_to_date(&opts.out, &outcome.failed, Some(&req.model), Some(&names));
     let changed = !outcome.done.is_empty() || !outcome.failed.is_empty() || !up_to_date;
+    // When every run failed there is nothing to merge: the report says
+    // each run's cause.
+    let any = !outcome.done.is_empty() || !outcome.skipped.is_empty();
     let merged = match opts.shard {
-        None if changed => Some(merge(
-            &opts.out,
+        None if changed && any => Some(merge(
+            &lock,
             &outcome.failed,
             Some(&req.model),
             Some(&names),

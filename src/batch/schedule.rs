@@ -74,6 +74,7 @@ pub fn run_campaign(
     jobs: &[RunSpec],
     setup: &Setup,
     opts: &CampaignOptions,
+    out: &crate::io::FolderLock,
     progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> CampaignOutcome {
     let mine = shard_jobs(jobs, opts.shard);
@@ -86,9 +87,10 @@ pub fn run_campaign(
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(job) = mine.get(i) else { break };
                 let name = job.name.clone();
-                let dir = opts.out.join(&name);
-                let mpath = dir.join("manifest.json");
                 let result = (|| -> Result<Option<(usize, Vec<String>)>> {
+                    let run = out.run(&name)?;
+                    let dir = run.dir();
+                    let mpath = dir.join("manifest.json");
                     let m = RunManifest::of(job, setup, &opts.run)?;
                     if !opts.force
                         && dir.join("summary.json").is_file()
@@ -109,7 +111,7 @@ pub fn run_campaign(
                     let done = process_run(
                         &input,
                         &opts.run,
-                        &dir,
+                        &run,
                         Some(("manifest.json", &manifest)),
                         &|f, n| progress(&name, f, n),
                     )?;

@@ -91,8 +91,16 @@ pub fn selfsense_fit(
             return Err(Error::bad_file(d, "not a folder of capacitance logs"));
         }
     }
-    let _lock = super::OutLock::acquire(&req.out)?;
-    let (dirs, _) = super::merge::finished_runs(&req.out, None)?;
+    // A folder with no finished run is no results folder: refused before
+    // any lock file is made in it.
+    if super::merge::finished_runs(&req.out, None)?.dirs.is_empty() {
+        return Err(Error::bad_file(
+            &req.out,
+            "no finished runs (run folders with a manifest.json): not a batch's results folder",
+        ));
+    }
+    let _lock = crate::io::FolderLock::whole(&req.out)?;
+    let dirs = super::merge::finished_runs(&req.out, None)?.dirs;
     let mut runs = Vec::new();
     let mut skipped = Vec::new();
     for d in &dirs {

@@ -94,6 +94,10 @@ impl BatchProgress {
                 frames.display(),
                 into.display()
             )),
+            BatchEvent::Camera(path) => self.line(&format!(
+                "batch: measuring with the camera file {}",
+                path.display()
+            )),
             BatchEvent::Planned(n) => {
                 *self.start.lock().expect("not poisoned") = std::time::Instant::now();
                 self.overall.set_length(n as u64)
@@ -125,7 +129,7 @@ pub(super) fn batch_cmd(a: &BatchArgs, quiet: bool) -> Result<Exit> {
     let shown = BatchProgress::new(quiet);
     let report = tracker::batch::run(&req, &|e| shown.event(e))?;
     if let Some(m) = &report.merged {
-        print_campaign(m, &a.out, quiet);
+        print_campaign(m, &req.options.out, quiet);
     }
     for (run, why) in report
         .outcome
@@ -160,6 +164,11 @@ fn print_campaign(m: &Merged, out: &std::path::Path, quiet: bool) {
         eprintln!(
             "warning: left out of the campaign table, as their runs are no longer in the campaign: {}",
             m.stale.join(", ")
+        );
+    }
+    for (copy, kept) in &m.duplicates {
+        eprintln!(
+            "warning: {copy} left out of the campaign table: it holds the results of the same video as {kept}"
         );
     }
     out!("{}", tracker::summary::campaign_text(&m.rows));

@@ -58,15 +58,16 @@ pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
     if let Some(out) = &a.out {
         tracker::io::check_output_folder(out)?;
     }
-    let cam = load_camera(&a.setup.calib)?;
-    let rig = tracker::rig::Rig::load(&a.setup.rig)?;
+    let files = a.setup.files(a.source.as_deref());
+    let cam = load_camera(&files.calib)?;
+    let rig = tracker::rig::Rig::load(&files.rig)?;
     let opts = LiveOptions {
         format,
         udp: a.udp,
         max_residual_mm: a.flagging.max_residual,
     };
     let stop = stop_on_ctrl_c();
-    let setup = a.setup.of(&cam, &rig);
+    let setup = files.of(&cam, &rig);
     let s = tracker::live::run(&source, &setup, &opts, &mut std::io::stdout().lock(), &stop)?;
     eprintln!("live: {}", s.line());
     let end = s.end(a.out.as_deref())?;

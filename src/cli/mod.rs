@@ -145,8 +145,9 @@ fn load_camera(path: &Path) -> Result<tracker::calibration::CameraFile> {
 fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
     let name = tracker::params::run_name(&a.video)?;
     let id = a.run_id();
-    let cam = load_camera(&a.setup.calib)?;
-    let rig = tracker::rig::Rig::load(&a.setup.rig)?;
+    let files = a.setup.files(Some(&a.video));
+    let cam = load_camera(&files.calib)?;
+    let rig = tracker::rig::Rig::load(&files.rig)?;
     let protocol_file = a
         .protocol
         .clone()
@@ -173,11 +174,13 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
     };
     let input = tracker::pipeline::RunInput {
         spec: &spec,
-        setup: a.setup.of(&cam, &rig),
+        setup: files.of(&cam, &rig),
         replace_other: a.force,
     };
-    let dir = a.out.join(&name);
-    let done = tracker::pipeline::process_run(&input, &opts, &dir, None, &|i, n| {
+    let held = tracker::io::FolderLock::shared(&a.out)?;
+    let run = held.run(&name)?;
+    let dir = run.dir().to_path_buf();
+    let done = tracker::pipeline::process_run(&input, &opts, &run, None, &|i, n| {
         bar.at(i as u64, n as u64)
     })?;
     bar.finish();
@@ -218,21 +221,31 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
 }
 
 fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
-    let cam = load_camera(&a.setup.calib)?;
-    let rig = tracker::rig::Rig::load(&a.setup.rig)?;
+    let files = a.setup.files(Some(&a.video));
+    let cam = load_camera(&files.calib)?;
+    let rig = tracker::rig::Rig::load(&files.rig)?;
     let model = a.model_params()?;
     let tracking = tracker::tracking::Options {
         max_residual_mm: a.flagging.max_residual,
         ..Default::default()
     };
-    let input = a.input(a.setup.of(&cam, &rig));
+    let (force_log, replace, deprecated) = a.log_and_replace()?;
+    if let Some(w) = deprecated {
+        eprintln!("warning: {w}");
+    }
+    let input = a.input(files.of(&cam, &rig), (force_log, replace));
     let run = input.run()?;
-    let dir = a.out.join(&run);
+    let held = tracker::io::FolderLock::shared(&a.out)?;
+    let lock = held.run(&run)?;
+    let dir = lock.dir().to_path_buf();
     let bar = Bar::new(0, quiet, &run);
-    let result =
-        tracker::pipeline::process_compliance(&input, &tracking, model.as_ref(), &dir, &|i, n| {
-            bar.at(i as u64, n as u64)
-        })?;
+    let result = tracker::pipeline::process_compliance(
+        &input,
+        &tracking,
+        model.as_ref(),
+        &lock,
+        &|i, n| bar.at(i as u64, n as u64),
+    )?;
     bar.finish();
     out!("{}", result.text());
     for w in &result.warnings {
@@ -295,10 +308,11 @@ fn write_overlay(
 }
 
 fn inspect_cmd(a: &InspectArgs) -> Result<()> {
-    let cam = load_camera(&a.setup.calib)?;
-    let rig = tracker::rig::Rig::load(&a.setup.rig)?;
+    let files = a.setup.files(Some(&a.video));
+    let cam = load_camera(&files.calib)?;
+    let rig = tracker::rig::Rig::load(&files.rig)?;
     let frame = tracker::source::Source::open(&a.video, a.fps)?.frame_at(&a.video, a.frame, a.t)?;
-    let ins = tracker::tracking::inspect_frame(frame.image(), &a.video, &a.setup.of(&cam, &rig))?;
+    let ins = tracker::tracking::inspect_frame(frame.image(), &a.video, &files.of(&cam, &rig))?;
     let out = a
         .out
         .clone()
@@ -317,6 +331,7 @@ fn inspect_cmd(a: &InspectArgs) -> Result<()> {
 
 fn overlay_cmd(a: &OverlayArgs, quiet: bool) -> Result<()> {
     let track = tracker::tracking::Track::load(&a.dir)?;
+    let _held = tracker::io::hold_run_folder(&a.dir)?;
     let summary = tracker::summary::RunSummary::load(&a.dir.join("summary.json"))?;
     let calib = a
         .calib

@@ -34,6 +34,7 @@ pub(super) fn selfsense_cmd(a: &SelfsenseArgs, quiet: bool) -> Result<()> {
             map,
             params,
             out,
+            force,
             columns,
         } => {
             let req = tracker::pipeline::PredictRequest {
@@ -42,6 +43,7 @@ pub(super) fn selfsense_cmd(a: &SelfsenseArgs, quiet: bool) -> Result<()> {
                 map: map.clone(),
                 design: params.map(|id| id.params),
                 out: out.clone(),
+                force: *force,
             };
             let done = tracker::pipeline::selfsense_predict(&req)?;
             for w in &done.warnings {

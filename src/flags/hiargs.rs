@@ -1,13 +1,62 @@
 //! The arguments validated into the library's options (the `HiArgs` of
 //! ripgrep's shape): each `*Args` knows how to build what its command runs.
 
-use super::lowargs::{AnalyseArgs, BatchArgs, CalibrateArgs, ComplianceArgs, LiveArgs, RunArgs};
+use super::lowargs::{
+    AnalyseArgs, BatchArgs, CalibrateArgs, ComplianceArgs, LiveArgs, RunArgs, Setup,
+};
 use super::synth::FirstSide;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use tracker::live::FrameSource;
 use tracker::params::RunId;
 use tracker::protocol::Protocol;
+
+/// The camera and rig files a video is measured with, found.
+pub(crate) struct SetupFiles {
+    pub(crate) calib: PathBuf,
+    pub(crate) rig: PathBuf,
+}
+
+impl Setup {
+    /// `--calib` and `--rig`, else the files of the campaign folder the
+    /// video is in (`camera.yml`, `rig.toml`, or the same in its
+    /// `calibration/`), else `calibration/` in the working folder.
+    pub(crate) fn files(&self, video: Option<&Path>) -> SetupFiles {
+        let find = |given: &Option<PathBuf>, name: &str| -> PathBuf {
+            if let Some(p) = given {
+                return p.clone();
+            }
+            let campaign = video
+                .filter(|v| v.as_os_str() != "-" && !v.starts_with("/dev"))
+                .map(tracker::batch::campaign_of);
+            campaign
+                .iter()
+                .flat_map(|c| [c.join(name), c.join("calibration").join(name)])
+                .find(|p| p.is_file())
+                .unwrap_or_else(|| Path::new("calibration").join(name))
+        };
+        SetupFiles {
+            calib: find(&self.calib, "camera.yml"),
+            rig: find(&self.rig, "rig.toml"),
+        }
+    }
+}
+
+impl SetupFiles {
+    /// The camera and rig loaded from these files.
+    pub(crate) fn of<'a>(
+        &'a self,
+        cam: &'a tracker::calibration::CameraFile,
+        rig: &'a tracker::rig::Rig,
+    ) -> tracker::tracking::Setup<'a> {
+        tracker::tracking::Setup {
+            cam,
+            cam_path: &self.calib,
+            rig,
+            rig_path: &self.rig,
+        }
+    }
+}
 
 impl CalibrateArgs {
     /// How to calibrate: the lens model, fixed intrinsics, corner
@@ -35,6 +84,7 @@ impl CalibrateArgs {
             },
             every: self.every,
             fixed_from: self.intrinsics.clone(),
+            replace_plane: self.force,
         })
     }
 }
@@ -129,7 +179,9 @@ impl BatchArgs {
             rig: self.rig.clone(),
             calib: self.calib.clone(),
             options: tracker::batch::CampaignOptions {
-                out: self.out.clone(),
+                out: self.out.clone().unwrap_or_else(|| {
+                    tracker::batch::campaign_folder(&self.campaign).join("results")
+                }),
                 jobs: self.jobs,
                 force: self.force,
                 shard: self.shard,
@@ -141,16 +193,42 @@ impl BatchArgs {
 }
 
 impl ComplianceArgs {
+    /// The load cell's log (`--load-cell`, or the old `--force LOG` with a
+    /// warning) and whether results of another video may be replaced.
+    pub(crate) fn log_and_replace(&self) -> Result<(PathBuf, bool, Option<String>)> {
+        match (&self.load_cell, &self.force) {
+            (Some(log), Some(Some(old))) => bail!(
+                "--force {}: --force takes no file now; the load-cell log is --load-cell {} (give --force alone to replace results)",
+                old.display(),
+                log.display()
+            ),
+            (Some(log), force) => Ok((log.clone(), force.is_some(), None)),
+            (None, Some(Some(old))) => Ok((
+                old.clone(),
+                false,
+                Some(format!(
+                    "--force {} is the old spelling of --load-cell {}; it goes in the next release (--force alone now replaces results)",
+                    old.display(),
+                    old.display()
+                )),
+            )),
+            (None, _) => bail!("the load cell's log is missing: give --load-cell LOG"),
+        }
+    }
+
     /// The compliance run: its video, the load cell's log and columns,
-    /// the design (`--params`, else the file name's), the clock.
+    /// the design (`--params`, else the file name's), the clock, whether
+    /// another video's results may be replaced.
     pub(crate) fn input<'a>(
         &'a self,
         setup: tracker::tracking::Setup<'a>,
+        (log, replace_other): (PathBuf, bool),
     ) -> tracker::pipeline::ComplianceInput<'a> {
         use tracker::compliance::{ClockSource, LogColumns};
         tracker::pipeline::ComplianceInput {
             video: self.video.clone(),
-            log: self.force.clone(),
+            log,
+            replace_other,
             columns: LogColumns {
                 time: self.force_columns.0.clone(),
                 force: self.force_columns.1.clone(),

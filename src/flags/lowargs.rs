@@ -81,28 +81,15 @@ pub(crate) enum Command {
 /// The camera and rig files a video is measured with.
 #[derive(Args, Clone)]
 pub(crate) struct Setup {
-    /// Camera file from `tracker calibrate`.
-    #[arg(long, default_value = "calibration/camera.yml")]
-    pub(crate) calib: PathBuf,
-    /// Rig file with the plate markers (and, for compliance, the [rope] table).
-    #[arg(long, default_value = "calibration/rig.toml")]
-    pub(crate) rig: PathBuf,
-}
-
-impl Setup {
-    /// The camera and rig loaded from these files.
-    pub(crate) fn of<'a>(
-        &'a self,
-        cam: &'a tracker::calibration::CameraFile,
-        rig: &'a tracker::rig::Rig,
-    ) -> tracker::tracking::Setup<'a> {
-        tracker::tracking::Setup {
-            cam,
-            cam_path: &self.calib,
-            rig,
-            rig_path: &self.rig,
-        }
-    }
+    /// Camera file from `tracker calibrate` (default: the video's campaign
+    /// folder's camera.yml or calibration/camera.yml, else
+    /// calibration/camera.yml here).
+    #[arg(long)]
+    pub(crate) calib: Option<PathBuf>,
+    /// Rig file with the plate markers (and, for compliance, the [rope]
+    /// table; default: as for --calib, rig.toml).
+    #[arg(long)]
+    pub(crate) rig: Option<PathBuf>,
 }
 
 /// When a frame is flagged.
@@ -200,8 +187,13 @@ pub(crate) struct ComplianceArgs {
     /// The compliance run's video (the rope pulling the top plate at 0 V).
     pub(crate) video: PathBuf,
     /// The load cell's log (CSV): time and rope force.
-    #[arg(long)]
-    pub(crate) force: PathBuf,
+    #[arg(long, value_name = "LOG")]
+    pub(crate) load_cell: Option<PathBuf>,
+    /// Replace a results folder made from another video (by content).
+    /// `--force LOG` is the load-cell log's old spelling: it still works
+    /// in this release, with a warning; give `--load-cell LOG`.
+    #[arg(long, num_args = 0..=1, value_name = "OLD_LOG")]
+    pub(crate) force: Option<Option<PathBuf>>,
     /// Column names of the log: time (s), force (N).
     #[arg(long, default_value = "t_s,force_N", value_parser = two_names)]
     pub(crate) force_columns: (String, String),
@@ -391,9 +383,10 @@ pub(crate) struct BatchArgs {
     /// calibration/handheld when there).
     #[arg(long)]
     pub(crate) calib: Option<PathBuf>,
-    /// Results folder.
-    #[arg(long, default_value = "results")]
-    pub(crate) out: PathBuf,
+    /// Results folder (default: results/ in the campaign's folder, beside
+    /// its campaign file).
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
     /// Runs at a time (default: the number of cores).
     #[arg(long, value_parser = count(1, 1024))]
     pub(crate) jobs: Option<usize>,
@@ -450,4 +443,8 @@ pub(crate) struct CalibrateArgs {
     /// without the X-junction fit that follows it by default.
     #[arg(long)]
     pub(crate) subpix_only: bool,
+    /// Replace a camera file that has the motion plane with one that has
+    /// none (a lens-only calibration); without it that is refused.
+    #[arg(long)]
+    pub(crate) force: bool,
 }

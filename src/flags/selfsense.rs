@@ -27,8 +27,9 @@ pub(crate) enum Action {
     Fit {
         /// The campaign's results folder.
         out: PathBuf,
-        /// Folder of the runs' capacitance logs (<run>.csv). Default: each
-        /// run's capacitance/ folder beside its video's folder.
+        /// Folder of the runs' capacitance logs (<run>.csv). Default:
+        /// capacitance/ in each run's campaign folder (above runs/, or the
+        /// video's own folder).
         #[arg(long)]
         capacitance: Option<PathBuf>,
         #[command(flatten)]
@@ -52,6 +53,10 @@ pub(crate) enum Action {
         /// Results folder.
         #[arg(long, default_value = "results/selfsense")]
         out: PathBuf,
+        /// Replace a prediction made from another log of the same name (by
+        /// content).
+        #[arg(long)]
+        force: bool,
         #[command(flatten)]
         columns: LogColumns,
     },

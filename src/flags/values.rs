@@ -28,12 +28,20 @@ pub(super) fn count(
     }
 }
 
-/// HOST:PORT, resolved now.
+/// HOST:PORT, resolved now; port 0 (no port: nothing would receive) is
+/// refused.
 pub(super) fn peer(s: &str) -> Result<SocketAddr, String> {
-    s.to_socket_addrs()
+    let addr = s
+        .to_socket_addrs()
         .ok()
         .and_then(|mut a| a.next())
-        .ok_or_else(|| format!("'{s}' is not a reachable host:port"))
+        .ok_or_else(|| format!("'{s}' is not a reachable host:port"))?;
+    if addr.port() == 0 {
+        return Err(format!(
+            "'{s}': port 0 is no port a receiver listens on; give the receiver's port"
+        ));
+    }
+    Ok(addr)
 }
 
 /// Two numbers, `A,B`.

@@ -57,13 +57,36 @@ pub fn check_output_folder(dir: &Path) -> Result<()> {
     }
 }
 
+/// The longest file name the file systems we write to take (ext4, XFS,
+/// Btrfs, tmpfs), in bytes.
+const NAME_MAX: usize = 255;
+
+/// A hidden name `.<name>.<suffix>` for a file or folder that goes with
+/// `name`; where that is longer than a file name can be, the name is cut
+/// (at a character) and its hash put after it, so that a name that fits
+/// always has a staging name, a temporary name and a lock that fit too,
+/// each its own.
+pub(crate) fn hidden_name(name: &str, suffix: &str) -> String {
+    let plain = format!(".{name}.{suffix}");
+    if plain.len() <= NAME_MAX {
+        return plain;
+    }
+    let hash = format!("{:016x}", super::fnv1a(name.as_bytes()));
+    let room = NAME_MAX - suffix.len() - hash.len() - 3;
+    let mut cut = room.min(name.len());
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    format!(".{}~{hash}.{suffix}", &name[..cut])
+}
+
 /// A temporary path beside `path`, unique to this process.
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+    path.with_file_name(hidden_name(&name, &format!("{}.tmp", std::process::id())))
 }
 
 /// Removes what a process killed while writing into `dir` left there:

@@ -1,11 +1,13 @@
 //! Files in and out: output files written atomically (`files`), sets of
-//! them staged and put in place whole (`staged`), tables as
+//! them staged and put in place whole (`staged`), who writes into a
+//! results folder at once (`lock`), tables as
 //! Parquet and CSV twins (`table`), input files' content hashes taken once
 //! (`hash`), provenance (`provenance`), video output (`video`), small
 //! numeric helpers (`numbers`).
 
 mod files;
 mod hash;
+mod lock;
 mod numbers;
 mod provenance;
 mod staged;
@@ -17,6 +19,7 @@ pub use files::{
     write_png,
 };
 pub use hash::{hash_file, hash_of, hash_reads, read_input, read_input_text, INPUT_MAX};
+pub use lock::{hold_run_folder, FolderLock, RunLock, Turn};
 pub use numbers::{distinct, fnv1a, nan, nan_if_null};
 pub use provenance::{utc_now, CalibrationRef, Input, Provenance, VERSION};
 pub use staged::{StagedDir, StagedFiles};

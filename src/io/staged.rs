@@ -28,7 +28,10 @@ impl StagedDir {
             _ => Path::new("."),
         };
         super::remove_orphans(parent);
-        let tmp = dir.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+        let tmp = dir.with_file_name(super::files::hidden_name(
+            &name,
+            &format!("partial-{}", std::process::id()),
+        ));
         let _ = std::fs::remove_dir_all(&tmp);
         std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
         Ok(StagedDir {
@@ -78,21 +81,29 @@ impl Drop for StagedDir {
 
 /// An empty folder `.<label>.partial-<pid>` in `out`, whose files are
 /// moved into `out` by `commit` (each replacing its namesake in one step).
+/// The output set `label` of the held folder is held alone meanwhile.
 pub struct StagedFiles {
     tmp: PathBuf,
     out: PathBuf,
+    _lock: super::RunLock,
 }
 
 impl StagedFiles {
-    pub fn new(out: &Path, label: &str) -> Result<StagedFiles> {
+    pub fn new(held: &super::FolderLock, label: &str) -> Result<StagedFiles> {
+        let out = held.dir();
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        let lock = held.run(label)?;
         super::remove_orphans(out);
-        let tmp = out.join(format!(".{label}.partial-{}", std::process::id()));
+        let tmp = out.join(super::files::hidden_name(
+            label,
+            &format!("partial-{}", std::process::id()),
+        ));
         let _ = std::fs::remove_dir_all(&tmp);
         std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
         Ok(StagedFiles {
             tmp,
             out: out.to_path_buf(),
+            _lock: lock,
         })
     }
 

@@ -201,15 +201,62 @@ pub fn read_csv(path: &Path) -> Result<DataFrame> {
     // Types from every row: a log that starts with whole numbers ("0")
     // and turns to decimals later is still numbers.
     let bytes = super::hash::read_input(path)?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let line = 1 + bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        Error::bad_file(path, format!("line {line}: not UTF-8 text"))
+    })?;
+    // Blank lines at the end (an editor's, a logger's) are no rows.
+    let text = format!("{}\n", text.trim_end());
     CsvReadOptions::default()
         .with_has_header(true)
         .with_infer_schema_length(None)
-        .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+        .into_reader_with_file_handle(std::io::Cursor::new(text.as_bytes()))
         .finish()
-        .map_err(|source| Error::Table {
-            path: path.to_path_buf(),
-            source,
+        .map_err(|source| match csv_advice(&text) {
+            Some(advice) => Error::bad_file(path, advice),
+            None => Error::Table {
+                path: path.to_path_buf(),
+                source,
+            },
         })
+}
+
+/// What is wrong with a CSV text whose rows do not have the header's
+/// fields: a spreadsheet's semicolons and decimal commas, or a comma too
+/// many; none when every row has the header's count.
+fn csv_advice(text: &str) -> Option<String> {
+    let mut lines = text.lines();
+    let header = lines.next()?;
+    // Commas inside double quotes are text, not separators.
+    let fields = |l: &str| {
+        let mut quoted = false;
+        1 + l
+            .chars()
+            .filter(|&c| {
+                if c == '"' {
+                    quoted = !quoted;
+                }
+                c == ',' && !quoted
+            })
+            .count()
+    };
+    let want = fields(header);
+    let (n, line) = lines
+        .enumerate()
+        .find(|(_, l)| !l.trim().is_empty() && fields(l) != want)?;
+    let line_no = n + 2;
+    if header.contains(';') || line.contains(';') {
+        return Some(format!(
+            "line {line_no}: fields separated by ';' (a spreadsheet's CSV with decimal commas?): save it with ',' between fields and '.' in numbers"
+        ));
+    }
+    Some(format!(
+        "line {line_no} has {} fields where the header has {want}: decimal commas ('0,5' for 0.5) or a stray ','? Numbers take a '.'",
+        fields(line)
+    ))
 }
 
 /// Reads a table written by `write_table`: Parquet by its extension,

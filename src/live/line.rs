@@ -19,6 +19,57 @@ pub(super) fn udp_peer(peer: Option<SocketAddr>) -> Result<Option<UdpSocket>> {
     Ok(Some(s))
 }
 
+/// The longest line a reader of samples takes, in bytes (a sample is a
+/// few numbers; a line past this is no sample, such as a stream without
+/// line ends).
+pub const LINE_MAX: usize = 4096;
+
+/// Reads one line of `from` into `line` (its end kept), taking at most
+/// `LINE_MAX` bytes: false at the end of the input; a longer line, or one
+/// that is not UTF-8, is refused naming its number `n`.
+pub(super) fn read_bounded_line(
+    input: &mut dyn std::io::BufRead,
+    line: &mut String,
+    n: usize,
+    from: &str,
+) -> Result<bool> {
+    let mut bytes = Vec::new();
+    loop {
+        let buf = input.fill_buf().map_err(|e| Error::io(from, e))?;
+        if buf.is_empty() {
+            break;
+        }
+        let (take, end) = match buf.iter().position(|&b| b == b'\n') {
+            Some(i) => (i + 1, true),
+            None => (buf.len(), false),
+        };
+        let room = LINE_MAX + 1 - bytes.len();
+        bytes.extend_from_slice(&buf[..take.min(room)]);
+        input.consume(take);
+        if bytes.len() > LINE_MAX {
+            return Err(Error::invalid(
+                format!("{from}, line {n}"),
+                format!(
+                    "longer than {LINE_MAX} bytes: not a sample line (a stream without line ends?)"
+                ),
+            ));
+        }
+        if end {
+            break;
+        }
+    }
+    if bytes.is_empty() {
+        return Ok(false);
+    }
+    *line = String::from_utf8(bytes).map_err(|_| {
+        Error::invalid(
+            format!("{from}, line {n}"),
+            "not UTF-8 text: not a sample line",
+        )
+    })?;
+    Ok(true)
+}
+
 /// How the lines are written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LineFormat {
@@ -93,6 +144,25 @@ impl LiveLine {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_line_without_end_is_refused_and_ordinary_lines_read() {
+        use std::io::Read;
+        let mut zeros = std::io::BufReader::new(std::io::repeat(0).take(1 << 20));
+        let mut line = String::new();
+        let e = read_bounded_line(&mut zeros, &mut line, 1, "stdin").unwrap_err();
+        assert!(e.to_string().contains("stdin, line 1"), "{e}");
+        assert!(e.to_string().contains("longer than 4096 bytes"), "{e}");
+        let mut text = std::io::BufReader::with_capacity(3, "1,2,3\n4,5,6".as_bytes());
+        assert!(read_bounded_line(&mut text, &mut line, 1, "stdin").unwrap());
+        assert_eq!(line, "1,2,3\n");
+        assert!(read_bounded_line(&mut text, &mut line, 2, "stdin").unwrap());
+        assert_eq!(line, "4,5,6");
+        assert!(!read_bounded_line(&mut text, &mut line, 3, "stdin").unwrap());
+        let mut bad = std::io::BufReader::new(&b"1,2,\xff\n"[..]);
+        let e = read_bounded_line(&mut bad, &mut line, 7, "stdin").unwrap_err();
+        assert!(e.to_string().contains("line 7: not UTF-8"), "{e}");
+    }
 
     #[test]
     fn csv_and_json_carry_the_same_fields() {

@@ -179,11 +179,7 @@ pub fn sense(
             let mut line = String::new();
             while !stop.load(Ordering::SeqCst) {
                 line.clear();
-                if input
-                    .read_line(&mut line)
-                    .map_err(|e| Error::io("stdin", e))?
-                    == 0
-                {
+                if !super::line::read_bounded_line(input, &mut line, n + 1, "stdin")? {
                     break;
                 }
                 n += 1;

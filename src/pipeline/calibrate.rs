@@ -15,6 +15,9 @@ pub struct CalibrationJob {
     pub refine: calibration::Refine,
     pub every: usize,
     pub fixed_from: Option<PathBuf>,
+    /// Whether a camera file with the motion plane may be replaced by one
+    /// without (`--force`).
+    pub replace_plane: bool,
 }
 
 /// A finished calibration: the camera, the boards it came from, and the
@@ -27,8 +30,10 @@ pub struct Calibrated {
 
 /// `tracker calibrate` (and a batch's calibration): finds the boards of `rig` in `input`, calibrates,
 /// and writes the camera file `out` (YAML and its JSON twin) and
-/// `<out>_residuals.png` beside it. Fixed intrinsics must be for the
-/// frames' size.
+/// `<out>_residuals.{png,svg,pdf}` beside it, all staged and put in place
+/// together (a full disk leaves the old files as they were). Fixed
+/// intrinsics must be for the frames' size. A camera file with the motion
+/// plane is replaced by one without only with `replace_plane`.
 pub fn calibrate(
     input: &Path,
     rig: &Rig,
@@ -58,12 +63,24 @@ pub fn calibrate(
         }
     }
     let cam = calibration::calibrate(&det, rig, rig_path, &job.options)?;
-    let mut written = cam.write(out)?;
+    if cam.plane.is_none() && !job.replace_plane {
+        keep_the_plane(out)?;
+    }
+    let file_name = out
+        .file_name()
+        .ok_or_else(|| Error::bad_file(out, "not a file's name"))?;
+    let folder = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
     let stem = out
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let fig = out.with_file_name(format!("{stem}_residuals"));
+    let held = crate::io::FolderLock::shared(folder)?;
+    let staged = crate::io::StagedFiles::new(&held, &stem)?;
+    cam.write(&staged.path().join(file_name))?;
+    let fig = staged.path().join(format!("{stem}_residuals"));
     let res = calibration::residuals(&cam, &det, rig)?;
     let boards: Vec<String> = rig.boards.iter().map(|b| b.name.clone()).collect();
     let mut views: Vec<&calibration::ViewRms> = cam.views.iter().filter(|v| v.used).collect();
@@ -96,6 +113,25 @@ pub fn calibrate(
             worst: &worst,
         },
     )?;
+    staged.commit()?;
+    let fig = out.with_file_name(format!("{stem}_residuals"));
+    let mut written = vec![out.to_path_buf(), out.with_extension("json")];
     written.extend(["png", "svg", "pdf"].map(|e| fig.with_extension(e)));
     Ok(Calibrated { cam, det, written })
+}
+
+/// Refuses to replace a camera file that has the motion plane with this
+/// one, which has none.
+fn keep_the_plane(out: &Path) -> Result<()> {
+    let has_plane = out.is_file()
+        && CameraFile::load(out)
+            .map(|c| c.plane.is_some())
+            .unwrap_or(false);
+    if !has_plane {
+        return Ok(());
+    }
+    Err(Error::bad_file(
+        out,
+        "has the motion plane and this calibration has none (no reference board in view: a lens-only calibration); it is kept: write to another --out (lens.yml), or give --force to replace it",
+    ))
 }

@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::io::StagedDir;
 use crate::model::ModelParams;
 use crate::tracking::{self, Setup};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A compliance run's inputs: the video, the load cell's log and its
 /// column names, and the rig and camera it was filmed with.
@@ -20,6 +20,9 @@ pub struct ComplianceInput<'a> {
     pub params: Option<crate::params::RunParams>,
     /// The log's clock: from the record, or given.
     pub clock: crate::compliance::ClockSource,
+    /// Whether a results folder made from another video may be replaced
+    /// (`--force`); without it, such a folder is an error that names both.
+    pub replace_other: bool,
 }
 
 impl ComplianceInput<'_> {
@@ -35,13 +38,14 @@ impl ComplianceInput<'_> {
 /// `tracker compliance` (and a batch's compliance runs): tracks the video,
 /// joins the log, and writes `compliance.{parquet,csv}`,
 /// `compliance_regions.{parquet,csv}`, `compliance.json` and
-/// `compliance.{png,svg,pdf}` into `dir`, all or nothing. Every input is read
+/// `compliance.{png,svg,pdf}` into the run's folder, held by `run`, all or
+/// nothing. Every input is read
 /// before any work.
 pub fn process_compliance(
     input: &ComplianceInput,
     tracking_opts: &tracking::Options,
     model: Option<&ModelParams>,
-    dir: &Path,
+    run_lock: &crate::io::RunLock,
     progress: &dyn Fn(usize, usize),
 ) -> Result<crate::compliance::ComplianceRun> {
     use crate::compliance::{self, ComplianceRun, ForceLog};
@@ -52,9 +56,12 @@ pub fn process_compliance(
         )
     })?;
     let log = ForceLog::load(&input.log, &input.columns)?;
-    // A compliance result of another video is replaced (rerun with a new
-    // recording); a folder that holds no compliance result never.
-    super::replace::check(dir, "compliance.json", &input.video, true)?;
+    let dir = run_lock.dir();
+    let record = super::replace::Record {
+        file: "compliance.json",
+        key: "video",
+    };
+    super::replace::check(run_lock, record, &input.video, input.replace_other)?;
     let track = tracking::analyse(&input.video, &input.setup, tracking_opts, progress)?;
     if track.rows.is_empty() {
         return Err(Error::bad_file(&input.video, "no frames"));

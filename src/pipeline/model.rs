@@ -56,7 +56,8 @@ pub fn moment(
     })?;
     let pts: Vec<(f64, f64)> = curve.iter().map(|m| (m.alpha_deg, m.moment_nm)).collect();
     let regions = compliance::regions(Branch::Loading, &pts);
-    let staged = crate::io::StagedFiles::new(out, &stem)?;
+    let held = crate::io::FolderLock::shared(out)?;
+    let staged = crate::io::StagedFiles::new(&held, &stem)?;
     crate::io::write_table_as(&mut df, staged.path(), &stem, "<run>_moment")?;
     let figure = crate::report::ComplianceFigure {
         run: &d.name(),
@@ -101,7 +102,8 @@ pub fn fit_campaign(
     let clock = std::time::Instant::now();
     let result = fit::fit(start, &free, &observed)?;
     let seconds = clock.elapsed().as_secs_f64();
-    let staged = crate::io::StagedFiles::new(&out, "fit")?;
+    let held = crate::io::FolderLock::shared(&out)?;
+    let staged = crate::io::StagedFiles::new(&held, "fit")?;
     let inputs: Vec<&Path> = std::iter::once(table).chain(model_file).collect();
     result.write(
         staged.path(),

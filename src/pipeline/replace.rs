@@ -2,14 +2,32 @@
 //! from the same video (by content hash; a folder of frames by its path).
 //! One made from another video only when asked (`--force`); a folder that
 //! holds no run's results (its `record`: `track.json`, or a compliance
-//! run's `compliance.json`) never.
+//! run's `compliance.json`) never, nor one made read-only (a user's way
+//! of keeping it). Checked under the run's lock (`io::FolderLock::run`),
+//! so that no other writer replaces the folder between the check and the
+//! commit.
 
 use crate::error::{Error, Result};
 use std::path::Path;
 
-/// Checks that the run of `video` may be written into `dir`, a results
-/// folder whose `record` names the video it was made from.
-pub(super) fn check(dir: &Path, record: &str, video: &Path, replace_other: bool) -> Result<()> {
+/// What names the input a results folder was made from: its record file
+/// and the key there that holds the input's path (its hash is the
+/// provenance's).
+pub(super) struct Record {
+    pub file: &'static str,
+    pub key: &'static str,
+}
+
+/// Checks that the results of `video` (a video; a capacitance log for a
+/// prediction) may be written into the run's folder, whose `record`
+/// names the input it was made from.
+pub(super) fn check(
+    run: &crate::io::RunLock,
+    record: Record,
+    video: &Path,
+    replace_other: bool,
+) -> Result<()> {
+    let dir = run.dir();
     if !dir.exists() {
         return Ok(());
     }
@@ -19,6 +37,16 @@ pub(super) fn check(dir: &Path, record: &str, video: &Path, replace_other: bool)
             "is a file, not a run's results folder; it is never replaced (choose another --out)",
         ));
     }
+    let readonly = std::fs::metadata(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .permissions()
+        .readonly();
+    if readonly {
+        return Err(Error::bad_file(
+            dir,
+            "is read-only, so it is kept: make it writable (chmod u+w) to replace it, or choose another --out",
+        ));
+    }
     let empty = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
         .next()
@@ -26,10 +54,13 @@ pub(super) fn check(dir: &Path, record: &str, video: &Path, replace_other: bool)
     if empty {
         return Ok(());
     }
-    let Some(old) = made_from(&dir.join(record)) else {
+    let Some(old) = made_from(&dir.join(record.file), record.key) else {
         return Err(Error::bad_file(
             dir,
-            format!("holds no run's results (no readable {record}); it is never replaced (choose another --out)"),
+            format!(
+                "holds no run's results (no readable {}); it is never replaced (choose another --out)",
+                record.file
+            ),
         ));
     };
     let ours = (
@@ -47,18 +78,19 @@ pub(super) fn check(dir: &Path, record: &str, video: &Path, replace_other: bool)
     Err(Error::bad_file(
         dir,
         format!(
-            "holds the results of another video, {} (its content differs from {}); give --force to replace them, or choose another --out",
-            old.0, ours.0
+            "holds the results of another {}, {} (its content differs from {}); give --force to replace them, or choose another --out",
+            record.key, old.0, ours.0
         ),
     ))
 }
 
-/// The video a run folder was made from: its path and content hash as its
-/// record (`track.json`, `compliance.json`) states them.
-fn made_from(record: &Path) -> Option<(String, Option<String>)> {
+/// The input a run folder was made from: its path (under `key`) and
+/// content hash as its record (`track.json`, `compliance.json`,
+/// `prediction.json`) states them.
+fn made_from(record: &Path, key: &str) -> Option<(String, Option<String>)> {
     let text = std::fs::read_to_string(record).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let video = v.get("video")?.as_str()?.to_string();
+    let video = v.get(key)?.as_str()?.to_string();
     let hash = v["provenance"]["inputs"]
         .as_array()?
         .iter()

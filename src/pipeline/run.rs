@@ -100,17 +100,17 @@ pub struct RunOutcome {
     pub warnings: Vec<String>,
 }
 
-/// Analyses one run into `dir`: `angles.parquet/.csv`, `track.json`,
+/// Analyses one run into its folder, held by `run`: `angles.parquet/.csv`, `track.json`,
 /// `cycles.parquet/.csv`, `summary.json` and `angle.{png,svg,pdf}`, and `last`
 /// (a file name and its JSON: batch's manifest) after them, written into a
 /// staged folder beside it that replaces `dir` whole at the end, so that a
 /// failure leaves no half-written run and the old one untouched. Every
-/// input (the voltage log too) is read, and `dir` checked to be this
-/// video's results folder or none, before any work.
+/// input (the voltage log too) is read, and the run's folder held and
+/// checked to be this video's results folder or none, before any work.
 pub fn process_run(
     input: &RunInput,
     opts: &RunOptions,
-    dir: &Path,
+    run: &crate::io::RunLock,
     last: Option<(&str, &serde_json::Value)>,
     progress: &dyn Fn(usize, usize),
 ) -> Result<RunOutcome> {
@@ -118,7 +118,12 @@ pub fn process_run(
         Some(p) => Some(VoltageLog::load(p, &opts.voltage_columns)?),
         None => None,
     };
-    super::replace::check(dir, "track.json", &input.spec.video, input.replace_other)?;
+    let dir = run.dir();
+    let record = super::replace::Record {
+        file: "track.json",
+        key: "video",
+    };
+    super::replace::check(run, record, &input.spec.video, input.replace_other)?;
     let track = tracking::analyse(&input.spec.video, &input.setup, &opts.tracking, progress)?;
     if let (Some(log), Some(path), Some(first), Some(last)) = (
         &log,

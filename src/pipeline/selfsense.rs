@@ -19,6 +19,9 @@ pub struct PredictRequest {
     pub design: Option<RunParams>,
     /// Results folder; the outputs go into `<out>/<log's stem>/`.
     pub out: PathBuf,
+    /// Whether a prediction made from another log of the same stem may be
+    /// replaced (`--force`).
+    pub force: bool,
 }
 
 /// The prediction, its warnings and where it was written.
@@ -46,7 +49,9 @@ struct Record<'a> {
     provenance: crate::io::Provenance,
 }
 
-/// Predicts the angle of every sample of the log and writes it.
+/// Predicts the angle of every sample of the log and writes it, under the
+/// results folder's lock; a prediction made from another log of the same
+/// stem is replaced only with `force`.
 pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
     let map = Map::load(&req.map)?;
     let design = match req.design {
@@ -70,7 +75,14 @@ pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| design.name());
-    let dir = req.out.join(&stem);
+    let held = crate::io::FolderLock::shared(&req.out)?;
+    let run = held.run(&stem)?;
+    let record = super::replace::Record {
+        file: "prediction.json",
+        key: "log",
+    };
+    super::replace::check(&run, record, &req.log, req.force)?;
+    let dir = run.dir().to_path_buf();
     let staged = crate::io::StagedDir::new(&dir)?;
     write(
         staged.path(),

@@ -15,14 +15,21 @@ const HEAD: &str = "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>tr
      td.text{text-align:left;white-space:normal;min-width:28em}th{background:#f2f2f2}\
      img{max-width:100%}figure{margin:1.5em 0}figcaption{max-width:60em}</style></head><body><h1>Campaign report</h1>";
 
+/// The run folders a merge left out: failed (run, why), stale, and
+/// copies of another (copy, kept).
+pub struct LeftOut<'a> {
+    pub failed: &'a [(String, String)],
+    pub stale: &'a [String],
+    pub duplicates: &'a [(String, String)],
+}
+
 /// Writes `<dir>/report.html` from the merged runs, the campaign figures
 /// in `dir` and the runs' figures in their folders in `out`.
 pub fn campaign_html(
     out: &Path,
     dir: &Path,
     rows: &[RunSummary],
-    failed: &[(String, String)],
-    stale: &[String],
+    left_out: &LeftOut,
     compliance: &[ComplianceRun],
     provenance: &Provenance,
 ) -> Result<()> {
@@ -34,7 +41,7 @@ pub fn campaign_html(
         esc(&out.display().to_string())
     );
     h += &runs_table(rows);
-    h += &problems(rows, failed, stale);
+    h += &problems(rows, left_out);
     h += &figures(out, dir, rows);
     if !compliance.is_empty() {
         h += &compliance_section(out, compliance);
@@ -118,8 +125,14 @@ fn runs_table(rows: &[RunSummary]) -> String {
     h
 }
 
-/// What was left out as stale, what failed, and the flagged frames.
-fn problems(rows: &[RunSummary], failed: &[(String, String)], stale: &[String]) -> String {
+/// What was left out as stale or a copy, what failed, and the flagged
+/// frames.
+fn problems(rows: &[RunSummary], left_out: &LeftOut) -> String {
+    let LeftOut {
+        failed,
+        stale,
+        duplicates,
+    } = left_out;
     let mut h = String::new();
     if !stale.is_empty() {
         h += &format!(
@@ -127,9 +140,20 @@ fn problems(rows: &[RunSummary], failed: &[(String, String)], stale: &[String]) 
             esc(&stale.join(", "))
         );
     }
+    if !duplicates.is_empty() {
+        h += "<h2>Duplicates</h2><p>Left out: folders holding the results of a video another folder holds (each video counted once):</p><ul>";
+        for (copy, kept) in duplicates.iter() {
+            h += &format!(
+                "<li><b>{}</b>: the same video as {}</li>",
+                esc(copy),
+                esc(kept)
+            );
+        }
+        h += "</ul>";
+    }
     if !failed.is_empty() {
         h += "<h2>Failed</h2><ul>";
-        for (run, why) in failed {
+        for (run, why) in failed.iter() {
             h += &format!("<li><b>{}</b>: {}</li>", esc(run), esc(why));
         }
         h += "</ul>";

@@ -18,7 +18,7 @@ mod text;
 pub use calibration::Residuals;
 pub use campaign::{campaign_figures, fit_figure, Plateau};
 pub use compliance::ComplianceFigure;
-pub use html::campaign_html;
+pub use html::{campaign_html, LeftOut};
 pub use model::{write_design, write_grid, GridFigure, SweepFigure};
 pub use overlay::{inspection_png, write_overlay, CROSS_BGR};
 pub use print::{write_figure, Figure, Print, Width};

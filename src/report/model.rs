@@ -182,7 +182,8 @@ fn grid_keys(ts: &[i64], as_: &[i64]) -> Vec<Key> {
 /// all or none.
 pub fn write_design(out: &std::path::Path, pr: &crate::model::Prediction) -> crate::Result<()> {
     let name = pr.params.name();
-    let staged = crate::io::StagedFiles::new(out, &name)?;
+    let held = crate::io::FolderLock::shared(out)?;
+    let staged = crate::io::StagedFiles::new(&held, &name)?;
     let dir = staged.path();
     super::write_figure(&dir.join(format!("{name}_sweep")), &SweepFigure(pr))?;
     crate::io::write_json(&dir.join(format!("{name}.json")), pr)?;
@@ -198,7 +199,8 @@ pub fn write_grid(
     designs: &[crate::params::RunParams],
     preds: &[Result<crate::model::Prediction, crate::model::ModelError>],
 ) -> crate::Result<()> {
-    let staged = crate::io::StagedFiles::new(out, "predictions")?;
+    let held = crate::io::FolderLock::shared(out)?;
+    let staged = crate::io::StagedFiles::new(&held, "predictions")?;
     let mut df = crate::model::predictions_table(p, preset, designs, preds);
     crate::io::write_table(&mut df, staged.path(), "predictions")?;
     let ok: Vec<crate::model::Prediction> = preds

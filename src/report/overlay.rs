@@ -245,9 +245,11 @@ pub fn write_overlay(
     max_residual_mm: f64,
     progress: &dyn Fn(usize, usize),
 ) -> Result<PathBuf> {
+    let given = video.is_some();
     let video = video
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from(&track.video));
+    check_same_video(track, &video, given)?;
     let src = Source::open(&video, track.fps)?;
     let (w, h) = (src.info.width as usize, src.info.height as usize);
     let fps = if src.info.fps > 0.0 {
@@ -279,6 +281,48 @@ pub fn write_overlay(
         .map_err(|_| Error::bad_file(&video, "the decoding thread failed"))??;
     sink.finish()?;
     Ok(out)
+}
+
+/// Refuses a video whose content is not the one the run was measured from
+/// (`track.json`'s hash): another run's, or the run's path after another
+/// take replaced the file. A folder of frames has no hash and is taken by
+/// its path.
+fn check_same_video(track: &Track, video: &Path, given: bool) -> Result<()> {
+    let expected = track
+        .provenance
+        .inputs
+        .iter()
+        .find(|i| i.path == track.video)
+        .and_then(|i| i.hash.clone());
+    let Some(expected) = expected else {
+        return Ok(());
+    };
+    if !video.is_file() {
+        return Err(Error::bad_file(
+            video,
+            if given {
+                "no such video file".to_string()
+            } else {
+                "the run's video is not there any more; give --video with where it is now"
+                    .to_string()
+            },
+        ));
+    }
+    if crate::io::hash_file(video)? == expected {
+        return Ok(());
+    }
+    Err(Error::bad_file(
+        video,
+        format!(
+            "is not the video this run was measured from ({}): its content differs{}",
+            track.video,
+            if given {
+                ""
+            } else {
+                "; the file was replaced since (give --video with the run's own video)"
+            }
+        ),
+    ))
 }
 
 /// Blob `n` of an inspection, circled: a marker by name with its cross, a

@@ -72,8 +72,8 @@ fn given_offset(camp: &std::path::Path, out: &std::path::Path, run: &str) {
     assert_eq!(code, Some(0), "{run} with --offset: {err}");
 }
 
-/// `tracker compliance VIDEO --force LOG` with a rig, a camera file, a
-/// results folder and more flags.
+/// `tracker compliance VIDEO --load-cell LOG` with a rig, a camera file,
+/// a results folder and more flags.
 fn compliance(
     video: &std::path::Path,
     log: &std::path::Path,
@@ -83,7 +83,7 @@ fn compliance(
     let mut args = vec![
         "compliance",
         video.to_str().unwrap(),
-        "--force",
+        "--load-cell",
         log.to_str().unwrap(),
         "--rig",
         rig.to_str().unwrap(),
@@ -373,6 +373,9 @@ fn bad_logs(dir: &std::path::Path) {
         })
         .collect();
     std::fs::write(&weak, format!("t_s,force_N\n{noisy}")).unwrap();
+    let compliance_of = |video: &std::path::Path, log: &std::path::Path, extra: &[&str]| {
+        compliance(video, log, [&rig, &cam, &bad_out], extra)
+    };
     // `tracker compliance` on the video with a log, a rig and more flags.
     let compliance = |log: &std::path::Path, rig: &std::path::Path, extra: &[&str]| {
         compliance(&video, log, [rig, &cam, &bad_out], extra)
@@ -400,6 +403,39 @@ fn bad_logs(dir: &std::path::Path) {
     let g = json(&bad_out.join("a18c24t140/compliance.json"));
     assert_eq!(g["log_offset_from"], "given");
     assert!(g["log_offset_se_s"].is_null() && g["regions"].as_array().unwrap().len() == 2);
+    // The log's old spelling, --force LOG: still taken, with a warning.
+    let old_spelling = [
+        "compliance",
+        video.to_str().unwrap(),
+        "--force",
+        own_log.to_str().unwrap(),
+        "--rig",
+        rig.to_str().unwrap(),
+        "--calib",
+        cam.to_str().unwrap(),
+        "--out",
+        bad_out.to_str().unwrap(),
+        "--offset",
+        &given,
+        "-q",
+    ];
+    let (code, _, err) = tracker(&[&old_spelling[..], &MODEL[..]].concat());
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("old spelling of --load-cell"), "{err}");
+    // Another video of the same name: refused, naming both, untouched;
+    // --force gets past the rule.
+    let other = dir.join("other/a18c24t140.mp4");
+    support::cut_video(&video, 6.0, &other);
+    let before_other = support::snapshot(&bad_out);
+    let (code, _, err) = compliance_of(&other, &own_log, &[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("holds the results of another video") && err.contains("--force"),
+        "{err}"
+    );
+    assert!(support::snapshot(&bad_out) == before_other);
+    let (_, _, err) = compliance_of(&other, &own_log, &["--force"]);
+    assert!(!err.contains("holds the results of another video"), "{err}");
     std::fs::remove_dir_all(bad_out.join("a18c24t140")).unwrap();
     // A trigger 60 ms late: used (the clock is the lab's), and the record's
     // disagreement warned of; a named trigger column that never rises

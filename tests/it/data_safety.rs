@@ -223,7 +223,7 @@ fn the_batch_lock_is_held_by_the_system_not_by_a_process_id() {
     held.lock().unwrap();
     let (code, text) = run(&["batch", c, "--out", r], 60);
     assert_eq!(code, Some(2), "{text}");
-    assert!(text.contains("another batch, shard or merge"), "{text}");
+    assert!(text.contains("another command"), "{text}");
     let (code, text) = run(&["merge", r], 60);
     assert_eq!(code, Some(2), "{text}");
     drop(held);
@@ -232,4 +232,176 @@ fn the_batch_lock_is_held_by_the_system_not_by_a_process_id() {
     let (code, text) = run(&["batch", c, "--out", r, "--quiet"], 120);
     assert!(ok(code), "{text}");
     assert_eq!(support::rows(&res.join("campaign.csv")).len(), 2);
+}
+
+/// OpenCV's sample photos (one 9 x 6 board, no reference board) in
+/// `dir/stills` with their rig file: a lens-only calibration.
+fn lens_only(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let stills = dir.join("stills");
+    std::fs::create_dir_all(&stills).unwrap();
+    let src = support::opencv_samples();
+    for k in (1..=14).filter(|&k| k != 10) {
+        let name = format!("left{k:02}.jpg");
+        std::fs::copy(src.join(&name), stills.join(&name)).unwrap();
+    }
+    let rig = dir.join("rig.toml");
+    std::fs::write(
+        &rig,
+        "[[board]]\nname = \"sample\"\ninner_corners = [9, 6]\nsquare_mm = 30.0\nrole = \"calibration\"\n",
+    )
+    .unwrap();
+    (stills, rig)
+}
+
+/// Data-loss case 8: a camera file with the motion plane is never replaced
+/// by a lens-only one without a word: refused, naming the file, unless
+/// `--force`; written elsewhere (lens.yml) it is fine.
+#[test]
+fn a_lens_only_calibration_never_replaces_the_plane_silently() {
+    let c = Camp::get();
+    let dir = support::scratch("keep-plane");
+    let (stills, rig) = lens_only(&dir);
+    let cam = dir.join("camera.yml");
+    for f in ["camera.yml", "camera.json"] {
+        std::fs::copy(c.dir.join("calibration").join(f), dir.join(f)).unwrap();
+    }
+    let before = support::snapshot(&dir);
+    let (s, r, o) = (
+        stills.to_str().unwrap(),
+        rig.to_str().unwrap(),
+        cam.to_str().unwrap(),
+    );
+    let (code, text) = run(&["calibrate", s, "--rig", r, "--out", o], 120);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(
+        text.contains(o) && text.contains("has the motion plane"),
+        "{text}"
+    );
+    assert!(text.contains("--force"), "{text}");
+    assert!(
+        support::snapshot(&dir) == before,
+        "a refused calibration wrote"
+    );
+    let lens = dir.join("lens.yml");
+    let (code, text) = run(
+        &["calibrate", s, "--rig", r, "--out", lens.to_str().unwrap()],
+        120,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    let (code, text) = run(&["calibrate", s, "--rig", r, "--out", o, "--force"], 120);
+    assert_eq!(code, Some(0), "{text}");
+    let j = support::json(&dir.join("camera.json"));
+    assert!(j["plane"].is_null(), "{j}");
+    assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));
+}
+
+/// Data-loss case 9: a run folder a user made read-only is kept (the run
+/// fails naming it, the batch exits 2) and nothing hidden is left.
+#[test]
+fn a_read_only_run_folder_is_kept_and_nothing_is_left_behind() {
+    use std::os::unix::fs::PermissionsExt;
+    let camp = Camp::get().copied_as("read-only", &["a18c30t150"]);
+    let res = camp.join("results");
+    let (code, text) = support::batch_quietly(&camp, &res);
+    assert!(ok(code), "{text}");
+    let run_dir = res.join("a18c30t150");
+    let mode = |m| std::fs::set_permissions(&run_dir, std::fs::Permissions::from_mode(m)).unwrap();
+    mode(0o555);
+    let before = support::snapshot(&res);
+    let (c, r) = (camp.to_str().unwrap(), res.to_str().unwrap());
+    let (code, text) = run(&["batch", c, "--out", r, "--force", "--quiet"], 120);
+    mode(0o755);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("is read-only, so it is kept"), "{text}");
+    assert!(
+        support::snapshot(&res) == before,
+        "the read-only run changed"
+    );
+    assert!(leftovers(&res).is_empty(), "{:?}", leftovers(&res));
+}
+
+/// Data-loss case 10: a stem as long as a file name can be (up to 250
+/// bytes, and a name of many-byte characters) has a staging folder, a lock
+/// and temporary files that fit.
+#[test]
+fn a_long_stem_is_analysed_into_its_own_folder() {
+    let c = Camp::get();
+    let dir = support::scratch("long-stem");
+    let out = dir.join("results");
+    for stem in ["a".repeat(250), "é".repeat(125)] {
+        let video = dir.join(format!("{stem}.mp4"));
+        std::fs::copy(c.dir.join("runs/a18c30t150.mp4"), &video).unwrap();
+        let (code, text) = analyse(c, &video, &out, &["--params", "a18c30t150", "--quiet"]);
+        assert!(ok(code), "{text}");
+        let s = support::json(&out.join(&stem).join("summary.json"));
+        assert_eq!(s["run"], stem.as_str());
+    }
+    assert!(leftovers(&out).is_empty(), "{:?}", leftovers(&out));
+}
+
+/// Data-loss case 11: a copy of a run folder is not a second run: the
+/// merge counts the video once and names the copy.
+#[test]
+fn a_copied_run_folder_is_counted_once() {
+    let camp = Camp::get().copied_as("copied-run", &["a18c30t150", "a15c30t150"]);
+    let res = camp.join("results");
+    let (code, text) = support::batch_quietly(&camp, &res);
+    assert!(ok(code), "{text}");
+    let copy = res.join("a18c30t150 (copy)");
+    let status = std::process::Command::new("cp")
+        .arg("-a")
+        .arg(res.join("a18c30t150"))
+        .arg(&copy)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let (code, text) = run(&["merge", res.to_str().unwrap()], 60);
+    assert!(ok(code), "{text}");
+    assert!(
+        text.contains("a18c30t150 (copy) left out") && text.contains("same video as a18c30t150"),
+        "{text}"
+    );
+    // The same file under another design's name (a15c30t150) is another
+    // run: both counted; the copy not.
+    let rows = support::rows(&res.join("campaign.csv"));
+    let runs: Vec<&str> = rows[1..].iter().map(|r| r[0].as_str()).collect();
+    assert!(!runs.contains(&"a18c30t150 (copy)"), "{runs:?}");
+    let report = std::fs::read_to_string(res.join("report.html")).unwrap();
+    assert!(
+        report.contains("<h2>Duplicates</h2>"),
+        "duplicates not in the report"
+    );
+}
+
+/// Data-loss case 12: `overlay` draws only on the run's own video: another
+/// video (or the run's path after another take replaced it) is refused,
+/// and a moved video is pointed to with --video.
+#[test]
+fn overlay_refuses_another_video() {
+    let c = Camp::get();
+    let dir = support::scratch("overlay-other");
+    let video = dir.join("trial.mp4");
+    std::fs::copy(c.dir.join("runs/a18c30t150.mp4"), &video).unwrap();
+    let out = dir.join("results");
+    let (code, text) = analyse(c, &video, &out, &["--params", "a18c30t150", "--quiet"]);
+    assert!(ok(code), "{text}");
+    let run_dir = out.join("trial");
+    let other = dir.join("other.mp4");
+    support::cut_video(&video, 6.0, &other);
+    let r = run_dir.to_str().unwrap();
+    let (code, text) = run(&["overlay", r, "--video", other.to_str().unwrap()], 60);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(
+        text.contains("is not the video this run was measured from"),
+        "{text}"
+    );
+    std::fs::copy(&other, &video).unwrap();
+    let (code, text) = run(&["overlay", r], 60);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("the file was replaced since"), "{text}");
+    std::fs::remove_file(&video).unwrap();
+    let (code, text) = run(&["overlay", r], 60);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("give --video"), "{text}");
+    assert!(!run_dir.join("overlay.mp4").exists());
 }

@@ -220,3 +220,70 @@ fn a_full_disk_keeps_what_was_there_and_says_so() {
     assert_eq!(tables(&work.join("after-rerun")), want);
     assert!(leftovers(&work.join("after-rerun")).is_empty());
 }
+
+/// A calibration on a full disk (a tmpfs filled to its last block, in a
+/// mount namespace of its own): the camera file and its JSON twin are
+/// staged together, so the old pair stays whole.
+const CALIBRATE_FULL: &str = r#"
+set -u
+bin=$1 stills=$2 rig=$3 old=$4 work=$5
+mnt=$work/mnt
+mkdir -p "$mnt"
+mount -t tmpfs -o size=2048k tmpfs "$mnt" || exit 90
+cp "$old/camera.yml" "$old/camera.json" "$mnt/" || exit 91
+dd if=/dev/zero of="$mnt/fill" bs=4k 2>/dev/null
+"$bin" calibrate "$stills" --rig "$rig" --out "$mnt/camera.yml" --force > "$work/cal.txt" 2>&1
+echo $? > "$work/cal.rc"
+rm -f "$mnt/fill"
+mkdir -p "$work/after"
+cp -a "$mnt/." "$work/after/"
+"#;
+
+#[test]
+fn a_full_disk_keeps_the_camera_file_and_its_twin_together() {
+    let c = Camp::get();
+    let work = support::scratch("calibrate-full");
+    let stills = work.join("stills");
+    std::fs::create_dir_all(&stills).unwrap();
+    let src = support::opencv_samples();
+    for k in (1..=14).filter(|&k| k != 10) {
+        let name = format!("left{k:02}.jpg");
+        std::fs::copy(src.join(&name), stills.join(&name)).unwrap();
+    }
+    let rig = work.join("rig.toml");
+    std::fs::write(
+        &rig,
+        "[[board]]\nname = \"sample\"\ninner_corners = [9, 6]\nsquare_mm = 30.0\nrole = \"calibration\"\n",
+    )
+    .unwrap();
+    let old = c.dir.join("calibration");
+    let script = work.join("calibrate-full.sh");
+    std::fs::write(&script, CALIBRATE_FULL).unwrap();
+    let status = std::process::Command::new("unshare")
+        .args(["--map-root-user", "--mount", "bash"])
+        .arg(&script)
+        .arg(env!("CARGO_BIN_EXE_tracker"))
+        .args([&stills, &rig, &old, &work])
+        .status()
+        .expect("unshare (util-linux) runs the full-disk scenario");
+    assert!(
+        status.success(),
+        "the scenario could not mount its tmpfs: {status}"
+    );
+    let read = |f: &str| std::fs::read_to_string(work.join(f)).unwrap();
+    let text = read("cal.txt");
+    assert_eq!(read("cal.rc").trim(), "2", "{text}");
+    assert!(text.contains("No space left on device"), "{text}");
+    for f in ["camera.yml", "camera.json"] {
+        assert_eq!(
+            std::fs::read(work.join("after").join(f)).unwrap(),
+            std::fs::read(old.join(f)).unwrap(),
+            "{f} changed on a full disk"
+        );
+    }
+    assert!(
+        leftovers(&work.join("after")).is_empty(),
+        "{:?}",
+        leftovers(&work.join("after"))
+    );
+}

@@ -214,7 +214,7 @@ impl Inputs {
             "merge" => "merge OUT".into(),
             "live" => format!("live {v} --calib {cam} --rig {rig} --out OUT/live"),
             "compliance" => format!(
-                "compliance {} --force {} --calib {cam} --rig {} --out OUT",
+                "compliance {} --load-cell {} --calib {cam} --rig {} --out OUT",
                 self.comp_video, self.force, self.rope_rig
             ),
             "inspect" => {

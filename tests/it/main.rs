@@ -19,6 +19,7 @@ mod inspect;
 mod lab_day;
 mod layers;
 mod live;
+mod locks;
 mod model_checkpoints;
 mod model_cli;
 mod outputs_doc;
