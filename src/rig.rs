@@ -325,6 +325,19 @@ impl Markers {
             if sep <= p.dot_diameter_mm {
                 return Err(format!("markers.{name}.dots: the two dots overlap"));
             }
+            // A dot touching the line would be one blob with it.
+            let clear = p.dot_diameter_mm / 2.0 + p.line_width_mm / 2.0;
+            for (k, d) in p.dots.iter().enumerate() {
+                let gap = to_segment(*d, p.line[0], p.line[1]);
+                if gap <= clear {
+                    return Err(format!(
+                        "markers.{name}.dots: dot {} at ({}, {}) touches the line ({gap:.2} mm from its axis; a dot and the line need {clear:.2} mm to be told apart)",
+                        k + 1,
+                        d[0],
+                        d[1]
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -348,21 +361,35 @@ impl Rope {
 /// The largest length or coordinate a rig file may give (mm): 10 m.
 pub const RIG_MAX_MM: f64 = 10_000.0;
 
+/// The smallest length a rig file may give (mm): 10 µm, below anything
+/// printed or measured on a rig (a value under it is a unit slip).
+pub const RIG_MIN_MM: f64 = 0.01;
+
 /// A length or coordinate of the rig file: finite, at most `RIG_MAX_MM`
-/// across, and above zero when `positive`.
+/// across, and at least `RIG_MIN_MM` when `positive`.
 fn length(name: &str, v: f64, positive: bool) -> std::result::Result<(), String> {
-    let ok = v.is_finite() && v.abs() <= RIG_MAX_MM && (!positive || v > 0.0);
+    let ok = v.is_finite() && v.abs() <= RIG_MAX_MM && (!positive || v >= RIG_MIN_MM);
     if ok {
         return Ok(());
     }
     let what = if positive {
-        "a positive length"
+        format!("a length from {RIG_MIN_MM} to {RIG_MAX_MM}")
     } else {
-        "a coordinate"
+        format!("a coordinate at most {RIG_MAX_MM} across")
     };
-    Err(format!(
-        "{name} = {v}: expected {what} in mm, at most {RIG_MAX_MM} across"
-    ))
+    Err(format!("{name} = {v}: expected {what} (mm)"))
+}
+
+/// The distance from point `p` to the segment from `a` to `b`.
+fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
 }
 
 #[cfg(test)]
@@ -396,6 +423,7 @@ mod tests {
             ("[[board]]\nname = \"x\"\ninner_corners = [2, 6]\nsquare_mm = 1.0\nrole = \"calibration\"\n", "inner_corners"),
             ("[[board]]\nname = \"x\"\ninner_corners = [9, 6]\nsquare_mm = -1.0\nrole = \"calibration\"\n", "square_mm"),
             ("[[board]]\nname = \"x\"\ninner_corners = [9, 6]\nsquare_mm = \"a\"\nrole = \"calibration\"\n", "square_mm"),
+            ("[[board]]\nname = \"x\"\ninner_corners = [9, 6]\nsquare_mm = 1e-300\nrole = \"calibration\"\n", "square_mm"),
             (
                 "[[board]]\nname = \"x\"\ninner_corners = [9, 6]\nsquare_mm = 1.0\nrole = \"calibration\"\n\
                  [[board]]\nname = \"y\"\ninner_corners = [6, 9]\nsquare_mm = 1.0\nrole = \"calibration\"\n",

@@ -82,6 +82,16 @@ pub struct Initialised {
     /// name their design.
     pub videos: usize,
     pub named: usize,
+    /// A campaign file that was there already: what it still lacks.
+    pub missing: Option<Missing>,
+}
+
+/// What a lab's campaign file still lacks: its runs with no design
+/// (`params = ""`), and the folder's videos it does not list.
+#[derive(Debug, Default)]
+pub struct Missing {
+    pub without_params: Vec<String>,
+    pub unlisted: Vec<String>,
 }
 
 /// Makes `dir` (created if missing) ready to fill.
@@ -104,6 +114,9 @@ pub fn init(dir: &Path, paper: Paper) -> Result<Initialised> {
     file("campaign.toml", &campaign)?;
     done.videos = videos;
     done.named = named;
+    if done.kept.contains(&dir.join("campaign.toml")) {
+        done.missing = Some(missing(dir)?);
+    }
     for sub in ["stills", "boards"] {
         let path = dir.join(sub);
         if path.exists() {
@@ -161,6 +174,43 @@ fn campaign_text(dir: &Path) -> Result<(String, usize, usize)> {
     Ok((s, videos.len(), named))
 }
 
+/// What the folder's campaign file still lacks: the runs it lists with an
+/// empty `params`, and the videos of the folder it does not list.
+fn missing(dir: &Path) -> Result<Missing> {
+    let path = dir.join("campaign.toml");
+    let text = crate::io::read_input_text(&path)?;
+    let table: toml::Table =
+        toml::from_str(&text).map_err(|e| Error::bad_file(&path, format!("not TOML: {e}")))?;
+    let runs = table
+        .get("run")
+        .and_then(|r| r.as_array())
+        .map(Vec::as_slice)
+        .unwrap_or(&[]);
+    let mut m = Missing::default();
+    let mut listed = Vec::new();
+    for r in runs {
+        let Some(video) = r.get("video").and_then(|v| v.as_str()) else {
+            continue;
+        };
+        listed.push(dir.join(video));
+        let params = r.get("params").and_then(|p| p.as_str()).unwrap_or("");
+        let named = RunId::from_file_name(Path::new(video)).is_some();
+        if params.trim().is_empty() && !named {
+            m.without_params.push(video.to_string());
+        }
+    }
+    for v in super::videos_in(dir)? {
+        if !listed.contains(&v) {
+            m.unlisted.push(
+                v.file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+            );
+        }
+    }
+    Ok(m)
+}
+
 /// `text` as a TOML string, quoted and escaped by the toml crate.
 fn toml_string(text: &str) -> String {
     toml::Value::String(text.to_string()).to_string()
@@ -200,6 +250,36 @@ mod tests {
         want.sort();
         assert_eq!(listed, want);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_unit_slip_or_a_dot_on_the_line_is_refused() {
+        let good = RIG_TEMPLATE;
+        for (from, to, says) in [
+            (
+                "beam_length_mm = 110.0",
+                "beam_length_mm = 1e-9",
+                "beam_length_mm",
+            ),
+            (
+                "dot_diameter_mm = 4.0",
+                "dot_diameter_mm = 1e-300",
+                "dot_diameter_mm",
+            ),
+            (
+                "dots = [[-15.0, -8.0], [15.0, -8.0]]",
+                "dots = [[0.0, -20.0], [15.0, -8.0]]",
+                "touches the line",
+            ),
+        ] {
+            assert!(good.contains(from), "{from}");
+            let text = good.replacen(from, to, 1);
+            let e = Rig::parse(&text, Path::new("lab/rig.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("lab/rig.toml") && e.contains(says), "{e}");
+        }
+        Rig::parse(good, Path::new("lab/rig.toml")).unwrap();
     }
 
     #[test]

@@ -26,7 +26,7 @@ use crate::io::FolderLock;
 pub use calibration::campaign_calibration;
 pub use campaign::Layout;
 pub use compliance::{run_compliance, ComplianceSetup};
-pub use init::{init, Initialised, PROTOCOL_TEMPLATE, RIG_TEMPLATE};
+pub use init::{init, Initialised, Missing, PROTOCOL_TEMPLATE, RIG_TEMPLATE};
 pub use layout::{
     campaign_folder, campaign_of, compliance_jobs, discover, layout, log_beside, log_in, videos_in,
     voltage_log_beside,

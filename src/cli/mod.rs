@@ -350,11 +350,30 @@ fn init_cmd(a: &InitArgs) -> Result<()> {
     for p in &d.kept {
         outln!("kept {} (already there)", p.display());
     }
-    outln!(
-        "campaign.toml lists {} video(s), {} with their design from the name; fill in the others' params",
-        d.videos,
-        d.named
-    );
+    match &d.missing {
+        None => outln!(
+            "campaign.toml lists {} video(s), {} with their design from the name; fill in the others' params",
+            d.videos,
+            d.named
+        ),
+        Some(m) if m.without_params.is_empty() && m.unlisted.is_empty() => {
+            outln!("campaign.toml: every run has its design and every video here is listed")
+        }
+        Some(m) => {
+            if !m.without_params.is_empty() {
+                outln!(
+                    "campaign.toml: runs with no design yet (params = \"\": measured without the model): {}",
+                    m.without_params.join(", ")
+                );
+            }
+            if !m.unlisted.is_empty() {
+                outln!(
+                    "campaign.toml does not list these videos of the folder (add a [[run]] each): {}",
+                    m.unlisted.join(", ")
+                );
+            }
+        }
+    }
     outln!(
         "next: print boards/*.pdf at 100 %, measure them, edit rig.toml to your rig, put the calibration stills in stills/, then `tracker batch {}`",
         a.dir.display()

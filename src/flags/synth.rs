@@ -151,6 +151,19 @@ impl SynthArgs {
         } else {
             self.runs.clone()
         };
+        // A run's files are named by its design: twice would write one
+        // run's files over the other's.
+        if let Some((i, p)) = params
+            .iter()
+            .enumerate()
+            .find(|(i, p)| params[..*i].contains(p))
+        {
+            bail!(
+                "--runs: {} is given twice (run {}); each design is one run of the synthetic campaign",
+                p.name(),
+                i + 1
+            );
+        }
         let model =
             ModelParams::compose(self.model_preset, self.model_file.as_deref(), &self.sets)?;
         let model_given = !self.sets.is_empty() || self.model_file.is_some();

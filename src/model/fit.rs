@@ -126,6 +126,9 @@ pub fn free_parameters(specs: &[FreeSpec], start: &ModelParams) -> Result<Vec<Fr
         if free.iter().any(|f| f.param == param) {
             return Err(Error::invalid(name, "given twice"));
         }
+        if let Some(why) = not_fitted(param) {
+            return Err(Error::invalid(format!("--free {name}"), why));
+        }
         let (lo, hi) = match spec.bounds {
             Some(b) => b,
             None if v > 0.0 => (v / 4.0, v * 4.0),
@@ -142,6 +145,16 @@ pub fn free_parameters(specs: &[FreeSpec], start: &ModelParams) -> Result<Vec<Fr
                 format!("its start {v} is outside its bounds {lo}:{hi}"),
             ));
         }
+        // Both bounds must be a model: a negative kappa or a zero length
+        // is no parameter set to search.
+        for bound in [lo, hi] {
+            let mut q = *start;
+            q.set(Assignment {
+                param,
+                value: bound,
+            })
+            .map_err(|e| Error::invalid(format!("--free {name}={lo}:{hi}"), e.to_string()))?;
+        }
         free.push(Free { param, lo, hi });
     }
     if free.is_empty() {
@@ -151,6 +164,19 @@ pub fn free_parameters(specs: &[FreeSpec], start: &ModelParams) -> Result<Vec<Fr
         ));
     }
     Ok(free)
+}
+
+/// Why a parameter is not one to fit, if it is not: the sweep's step
+/// (`v_step`), or the experiment's own setting (`v_max`). (The counts,
+/// `n` and `segments`, are refused where `--free` is parsed.)
+fn not_fitted(param: Param) -> Option<&'static str> {
+    match param {
+        Param::VStep => {
+            Some("a setting of the model's numerics, not a physical parameter: it is not fitted")
+        }
+        Param::VMax => Some("the experiment's actuation voltage, known: it is not fitted"),
+        _ => None,
+    }
 }
 
 /// The runs of a campaign table (`campaign.parquet` or `.csv`, as batch
@@ -179,6 +205,35 @@ pub fn observations(path: &Path) -> Result<Vec<Observed>> {
         sd("plateau_left_meas_sd_deg")?,
         sd("plateau_right_meas_sd_deg")?,
     );
+    // Each value as the table gives it: a number or missing, never
+    // infinite; a standard deviation never negative.
+    for (name, v, sd) in [
+        ("plateau_left_deg", &pl, false),
+        ("plateau_right_deg", &pr, false),
+        ("held_left_deg", &hl, false),
+        ("held_right_deg", &hr, false),
+        ("plateau_left_sd_deg", &sl, true),
+        ("plateau_right_sd_deg", &sr, true),
+        ("plateau_left_meas_sd_deg", &ml, true),
+        ("plateau_right_meas_sd_deg", &mr, true),
+    ] {
+        if let Some(i) = v.iter().position(|x| x.is_infinite() || (sd && *x < 0.0)) {
+            let want = if sd {
+                "a standard deviation: at least 0, or empty"
+            } else {
+                "a finite angle, or empty"
+            };
+            return Err(Error::bad_file(
+                path,
+                format!(
+                    "row {} (run {}), column {name}: {}: expected {want}",
+                    i + 1,
+                    runs[i],
+                    v[i]
+                ),
+            ));
+        }
+    }
     let mean = |v: &[f64]| {
         let f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
         if f.is_empty() {

@@ -53,6 +53,10 @@ pub struct ModelParams {
     pub segments: usize,
 }
 
+/// The most dielectric layers a roll is taken to have (a rolled actuator
+/// has a few to tens; more is a typing error).
+const N_MAX: f64 = 1000.0;
+
 /// The named parameter sets of docs/model.md.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -327,6 +331,7 @@ impl ModelParams {
             ("n", self.n),
             ("kappa", self.kappa),
             ("v_step", self.v_step),
+            ("v_max", self.v_max),
         ];
         for (name, v) in positive {
             if !(v > 0.0 && v.is_finite()) {
@@ -341,7 +346,6 @@ impl ModelParams {
             ("b_top", self.b_top),
             ("h_cm", self.h_cm),
             ("l_cr", self.l_cr),
-            ("v_max", self.v_max),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(format!(
@@ -359,9 +363,15 @@ impl ModelParams {
                 self.v_max, self.v_step
             ));
         }
-        if self.n.fract() != 0.0 {
+        if self.v_max < self.v_step {
             return Err(format!(
-                "model parameter n = {}: expected a whole number of dielectric layers",
+                "model parameters v_max = {} and v_step = {}: the sweep needs at least one step (v_max at least v_step)",
+                self.v_max, self.v_step
+            ));
+        }
+        if self.n.fract() != 0.0 || self.n > N_MAX {
+            return Err(format!(
+                "model parameter n = {}: expected a whole number of dielectric layers, 1 to {N_MAX}",
                 self.n
             ));
         }

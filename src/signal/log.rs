@@ -41,10 +41,15 @@ impl Columns {
 impl std::str::FromStr for Columns {
     type Err = Error;
 
-    /// Parses `TIME,LEFT,RIGHT`: three names, none empty.
+    /// Parses `TIME,LEFT,RIGHT`: three names, none empty, no two alike
+    /// (one column given for both rolls would read one roll twice).
     fn from_str(s: &str) -> Result<Columns> {
         let names: Vec<&str> = s.split(',').map(str::trim).collect();
         match names[..] {
+            [t, l, r] if t == l || t == r || l == r => Err(Error::invalid(
+                format!("columns '{s}'"),
+                "a column is named twice: TIME, LEFT and RIGHT are three columns of the log",
+            )),
             [t, l, r] if !t.is_empty() && !l.is_empty() && !r.is_empty() => {
                 Ok(Columns::new(t, l, r))
             }

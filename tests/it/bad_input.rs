@@ -337,6 +337,20 @@ fn case_12_messages_name_the_value() {
         &[&one[..], &["--set", "E_B=nan"]].concat(),
         &["E_B", "not a finite number"],
     );
+    refused(&[&one[..], &["--set", "v_max=0"]].concat(), &["v_max"]);
+    refused(
+        &[&one[..], &["--set", "n=1e9"]].concat(),
+        &["n = 1000000000", "1 to 1000"],
+    );
+    refused(
+        &["synth", out, "--runs", "a15c18t135,a18c30t150,a15c18t135"],
+        &["--runs", "a15c18t135 is given twice"],
+    );
+    let c = Camp::get();
+    let mut a = c.analyse_args(&c.dir.join("runs/a18c30t150.mp4"), None, &o);
+    a.extend(["--voltage-columns".into(), "t_s,v_left_V,v_left_V".into()]);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    refused(&a, &["t_s,v_left_V,v_left_V", "named twice"]);
 }
 
 #[test]
@@ -713,4 +727,59 @@ fn a_compliance_video_named_with_dots_is_refused_and_touches_nothing() {
         assert_eq!(std::fs::read_to_string(&keep).unwrap(), "an earlier result");
         assert!(!dir.join("R/sub").exists(), "{name}");
     }
+}
+
+/// A logger's CSV as labs' tools write it: trailing blank lines are no
+/// rows (accepted); decimal commas, a spreadsheet's semicolons and bytes
+/// that are not UTF-8 are refused with what to do, naming the line.
+#[test]
+fn a_logs_blank_lines_are_accepted_and_its_odd_forms_named() {
+    let c = Camp::get();
+    let dir = support::scratch("log-forms");
+    let own = std::fs::read_to_string(c.dir.join("voltage/a18c30t150.csv")).unwrap();
+    let out = dir.join("results");
+    let analyse = |log: &Path| {
+        let mut a = c.analyse_args(&c.dir.join("runs/a18c30t150.mp4"), None, &out);
+        a.extend([
+            "--voltage".into(),
+            log.to_string_lossy().into_owned(),
+            "-q".into(),
+        ]);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        run(&a, 60)
+    };
+    let blank = dir.join("blank.csv");
+    std::fs::write(&blank, format!("{own}\n\n  \n\r\n")).unwrap();
+    let (code, text) = analyse(&blank);
+    assert!(matches!(code, Some(0) | Some(3)), "{text}");
+    let s = support::json(&out.join("a18c30t150/summary.json"));
+    assert_eq!(s["segmentation"]["source"], "voltage log", "{s}");
+    let comma = dir.join("comma.csv");
+    std::fs::write(&comma, own.replace('.', ",")).unwrap();
+    let (code, text) = analyse(&comma);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(
+        text.contains("comma.csv") && text.contains("decimal commas"),
+        "{text}"
+    );
+    assert!(!text.contains("truncate_ragged_lines"), "{text}");
+    let semi = dir.join("semicolon.csv");
+    std::fs::write(&semi, own.replace(',', ";").replace('.', ",")).unwrap();
+    let (code, text) = analyse(&semi);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("separated by ';'"), "{text}");
+    let mut bytes = own.clone().into_bytes();
+    let fifth = bytes
+        .iter()
+        .enumerate()
+        .filter(|(_, &b)| b == b'\n')
+        .nth(3)
+        .unwrap()
+        .0;
+    bytes.insert(fifth + 1, 0xff);
+    let latin = dir.join("latin.csv");
+    std::fs::write(&latin, bytes).unwrap();
+    let (code, text) = analyse(&latin);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("latin.csv: line 5: not UTF-8"), "{text}");
 }

@@ -210,7 +210,13 @@ fn a_full_disk_keeps_what_was_there_and_says_so() {
     let text = read("grid.txt");
     assert_eq!(read("grid.rc").trim(), "2", "{text}");
     assert!(text.contains("No space left on device"), "{text}");
-    assert_eq!(read("grid.ls").trim(), "keep.txt", "{text}");
+    // (The folder's locks' empty files stay: they are no output.)
+    let listed: Vec<String> = read("grid.ls")
+        .lines()
+        .filter(|n| !n.ends_with(".lock") && !n.ends_with(".run-lock"))
+        .map(String::from)
+        .collect();
+    assert_eq!(listed, ["keep.txt"], "{text}");
     // Freed, the batch reruns to the undisturbed outputs.
     assert!(
         matches!(read("rerun.rc").trim(), "0" | "3"),

@@ -126,14 +126,33 @@ fn from_init_to_the_report_on_a_lab_folder() {
     ] {
         let blank = format!("video = \"{name}.mp4\"\nparams = \"\"\n");
         assert!(c.contains(&blank), "{c}");
-        let voltage = if name == "trial1" {
-            "voltage = \"voltage/trial1.csv\"\n"
-        } else {
-            ""
-        };
-        c = c.replace(&blank, &format!("video = \"{name}.mp4\"\nparams = \"{design}\"\n{voltage}operator = \"{operator}\"\n"));
+        // The log is found where step 6 puts it: no voltage key.
+        c = c.replace(
+            &blank,
+            &format!("video = \"{name}.mp4\"\nparams = \"{design}\"\noperator = \"{operator}\"\n"),
+        );
     }
     std::fs::write(lab.join("campaign.toml"), c).unwrap();
+    // init again says what is still missing.
+    let (code, out) = run(&["init", l]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(
+        out.contains("no design yet") && out.contains("trial4.mp4"),
+        "{out}"
+    );
+    assert!(!out.contains("trial1.mp4"), "{out}");
+    // inspect inside the folder takes its camera and rig files.
+    let snap = work.join("inspect.png");
+    let (code, out) = run(&[
+        "inspect",
+        lab.join("trial3.mp4").to_str().unwrap(),
+        "--frame",
+        "5",
+        "--out",
+        snap.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(snap.is_file());
     // One video alone, without its design: measured, classified, no model.
     let single = work.join("single");
     let (code, out) = run(&[
@@ -148,10 +167,16 @@ fn from_init_to_the_report_on_a_lab_folder() {
     ]);
     assert_eq!(code, Some(0), "{out}");
     assert!(out.contains("design (a, c, t_B) is not known"), "{out}");
-    // 8. The campaign.
+    // 8. The campaign, into the folder's own results/, measured with the
+    // folder's camera file (said, not recalibrated).
     let res = lab.join("results");
-    let (code, out) = run(&["batch", l, "--out", res.to_str().unwrap(), "-q"]);
+    let (code, out) = tracker_joined(&["batch", l], 600);
     assert_eq!(code, Some(0), "{out}");
+    assert!(
+        out.contains(&format!("measuring with the camera file {}", cam.display())),
+        "{out}"
+    );
+    assert!(!out.contains("calibrated from"), "{out}");
     assert!(
         out.contains("trial4: the design (a, c, t_B) is not known"),
         "{out}"

@@ -220,8 +220,31 @@ fn fit_recovers_its_own_model_and_refuses_a_bad_table() {
         l[2] = cells.join(",");
         l.join("\n") + "\n"
     };
+    // Row 2's left plateau alone replaced.
+    let with_left = |v: &str| {
+        let mut cells: Vec<String> = lines[2].split(',').map(String::from).collect();
+        cells[5] = v.to_string();
+        let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        l[2] = cells.join(",");
+        l.join("\n") + "\n"
+    };
+    // A right-side sd column, 0.1 deg but `v` in row 2.
+    let with_sd = |v: &str| {
+        let l: Vec<String> = lines
+            .iter()
+            .enumerate()
+            .map(|(i, s)| match i {
+                0 => format!("{s},plateau_right_sd_deg"),
+                2 => format!("{s},{v}"),
+                _ => format!("{s},0.1"),
+            })
+            .collect();
+        l.join("\n") + "\n"
+    };
     let twice = format!("{text}{}\n", lines[1]);
     for (name, body, says) in [
+        ("inf.csv", with_left("inf"), "expected a finite angle"),
+        ("negsd.csv", with_sd("-1"), "at least 0"),
         ("nan.csv", with_plateau(""), "no plateau angle"),
         ("text.csv", with_plateau("abc"), "not numeric"),
         ("huge.csv", with_plateau("1e300"), "at most 180"),
@@ -242,5 +265,29 @@ fn fit_recovers_its_own_model_and_refuses_a_bad_table() {
         assert_eq!(code, Some(2), "{name}: {err}");
         assert!(err.contains(name) && err.contains(says), "{name}: {err}");
         assert!(!o.exists(), "{name}: an output was written");
+    }
+    // Free parameters a fit cannot search: bounds that are no model, and
+    // the sweep's own settings.
+    for (free, says) in [
+        ("kappa=-1:2", "kappa"),
+        ("v_step", "not a physical parameter"),
+        ("n", "not fitted"),
+    ] {
+        let o = dir.join("out-free");
+        let (code, _, err) = support::tracker(&[
+            "model",
+            "fit",
+            t,
+            "--free",
+            free,
+            "--out",
+            o.to_str().unwrap(),
+        ]);
+        assert_eq!(code, Some(2), "{free}: {err}");
+        assert!(
+            err.contains(says) && err.contains("--free"),
+            "{free}: {err}"
+        );
+        assert!(!o.exists(), "{free}: an output was written");
     }
 }

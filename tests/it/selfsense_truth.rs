@@ -360,6 +360,28 @@ fn a_run_held_out_is_predicted_within_its_uncertainty() {
         41,
         "the lines before it: {printed}"
     );
+    // A stream without line ends (/dev/zero): refused at the bound, no
+    // abort; a UDP peer on port 0 refused, naming the flag.
+    let got = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
+        .args(["live", "--capacitance", "-", "--map", m, "--params", held])
+        .stdin(std::fs::File::open("/dev/zero").unwrap())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&got.stderr);
+    assert_eq!(got.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("stdin, line 1") && err.contains("longer than 4096 bytes"),
+        "{err}"
+    );
+    let got = std::process::Command::new(env!("CARGO_BIN_EXE_tracker"))
+        .args(["live", "--capacitance", "-", "--map", m, "--params", held])
+        .args(["--udp", "127.0.0.1:0"])
+        .stdin(std::fs::File::open(&log).unwrap())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&got.stderr);
+    assert_eq!(got.status.code(), Some(2), "{err}");
+    assert!(err.contains("--udp") && err.contains("port 0"), "{err}");
     // Over UDP, in datagrams of 40 lines, ended by Ctrl-C: the same lines.
     let port = 20_000 + (std::process::id() % 20_000) as u16;
     let listen = format!("udp:127.0.0.1:{port}");
