@@ -272,7 +272,7 @@ pub struct BatchReport {
 /// Times a batch over the campaign folder (true camera, every run forced)
 /// against the sum of its runs' decode-only times.
 pub fn batch(campaign: &Path) -> Result<BatchReport> {
-    let (jobs, _) = crate::batch::discover(campaign)?;
+    let jobs = crate::batch::discover(campaign)?.jobs;
     let rig_path = campaign.join("calibration/rig.toml");
     let rig = Rig::load(&rig_path)?;
     let cam = synth::truth_camera(&Scene::default_rig(&rig, synth::CameraSize::P720), &rig);

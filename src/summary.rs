@@ -64,6 +64,11 @@ pub struct RunSummary {
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub held_right_deg: f64,
     pub segmentation: Segmentation,
+    /// What set the run's on-phases: its voltage log (named), or the
+    /// angle's motion fitted with the protocol (and where the protocol
+    /// came from).
+    #[serde(default)]
+    pub phases_from: String,
     pub model: Option<ModelJoin>,
     /// The tool, command, inputs and calibration of this run's analysis.
     #[serde(default)]
@@ -271,12 +276,18 @@ pub enum Cell {
 
 impl Cell {
     /// As the terminal and the HTML report show it: a missing number as
-    /// "-" (null in the tables).
+    /// "-" (null in the tables), a number to two decimals, and one too
+    /// small for them (a standard deviation of 0.004 deg) to two
+    /// significant digits, never as "0.00".
     pub fn show(&self) -> String {
         match self {
             Cell::Text(t) => t.clone(),
             Cell::Count(n) => n.to_string(),
             Cell::Number(x) if x.is_nan() => "-".to_string(),
+            Cell::Number(x) if *x != 0.0 && x.abs() < 0.005 => {
+                let decimals = 1 - x.abs().log10().floor() as i32;
+                format!("{x:.*}", decimals.clamp(2, 12) as usize)
+            }
             Cell::Number(x) => format!("{x:.2}"),
         }
     }
@@ -297,6 +308,11 @@ pub const COLUMNS: &[CampaignColumn] = &[
         name: "run",
         short: Some("run"),
         value: |r| Cell::Text(r.run.clone()),
+    },
+    CampaignColumn {
+        name: "design",
+        short: None,
+        value: |r| Cell::Text(r.params().map(|p| p.name()).unwrap_or_default()),
     },
     CampaignColumn {
         name: "trial",
@@ -419,6 +435,11 @@ pub const COLUMNS: &[CampaignColumn] = &[
         name: "held_diff_deg",
         short: None,
         value: |r| Cell::Number(r.model_value(|m| m.held_diff_deg)),
+    },
+    CampaignColumn {
+        name: "phases_from",
+        short: None,
+        value: |r| Cell::Text(r.phases_from.clone()),
     },
     CampaignColumn {
         name: "reason",

@@ -10,8 +10,10 @@ use std::path::PathBuf;
 #[derive(Debug, Clone)]
 pub struct Layout {
     pub jobs: Vec<RunSpec>,
-    /// Files left out, and why.
+    /// Files left out, and why (a batch with any exits 2).
     pub problems: Vec<String>,
+    /// Files skipped by rule (hidden ones), said once.
+    pub notes: Vec<String>,
     pub rig: PathBuf,
     /// A ready camera file, when there is one.
     pub calibration: Option<PathBuf>,

@@ -61,12 +61,13 @@ pub(super) fn read(path: &Path) -> Result<Layout> {
     Ok(Layout {
         jobs,
         problems,
+        notes: Vec::new(),
         rig: or("rig", "rig.toml")?,
         // The folder's own camera file (README's step 5) when the file
         // names none.
         calibration: match file_key("calibration")? {
             Some(c) => Some(c),
-            None => Some(base.join("camera.yml")).filter(|c| c.is_file()),
+            None => Some(base.join("camera.yml")).filter(|c| crate::io::present(c)),
         },
         frames: match file_key("stills")? {
             Some(s) => s,

@@ -56,13 +56,40 @@ pub fn voltage_log_beside(video: &Path, run: Option<&RunId>) -> Option<PathBuf> 
 
 /// The video files a folder holds (.mp4, .avi, .mov, .mkv), sorted.
 pub fn videos_in(dir: &Path) -> Result<Vec<PathBuf>> {
+    Ok(video_entries(dir)?.files)
+}
+
+/// A folder's entries named like videos: the regular files (sorted), the
+/// hidden ones (skipped with a note), and those that are no file to read
+/// (a dangling link, a FIFO, a device: each with why).
+struct VideoEntries {
+    files: Vec<PathBuf>,
+    hidden: Vec<PathBuf>,
+    odd: Vec<(PathBuf, &'static str)>,
+}
+
+fn video_entries(dir: &Path) -> Result<VideoEntries> {
     let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
-    let mut files: Vec<PathBuf> = entries
+    let mut named: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && is_video(p))
+        .filter(|p| is_video(p))
         .collect();
-    files.sort();
-    Ok(files)
+    named.sort();
+    let mut v = VideoEntries {
+        files: Vec::new(),
+        hidden: Vec::new(),
+        odd: Vec::new(),
+    };
+    for p in named {
+        if crate::io::is_hidden(&p) {
+            v.hidden.push(p);
+        } else if let Some(why) = crate::io::not_a_file(&p) {
+            v.odd.push((p, why));
+        } else {
+            v.files.push(p);
+        }
+    }
+    Ok(v)
 }
 
 fn is_video(p: &Path) -> bool {
@@ -80,12 +107,23 @@ const EXPECTED: &str = "expected one of:\n  \
     a campaign file (campaign.toml in the folder, or its path) listing [[run]] video = \"...\" params = \"a15c18t135\".\n\
     `tracker init DIR` writes the rig file and a campaign.toml of the videos found (docs/guide/batch.md)";
 
+/// The runs a folder of videos holds, what keeps files out of them, and
+/// what was skipped.
+pub struct Found {
+    pub jobs: Vec<RunSpec>,
+    /// Files that are no run, and why (two files of one run, a dangling
+    /// link, a FIFO): a batch with any exits 2.
+    pub problems: Vec<String>,
+    /// Files skipped by rule (hidden ones), said once.
+    pub notes: Vec<String>,
+}
+
 /// The runs of a folder of videos (`runs/` in the default layout, else the
 /// folder itself), their voltage logs, and the problems that keep files
-/// out (two files of one run). A video whose name names a design
+/// out (two files of one run, a video that is no file to read). A video whose name names a design
 /// (`a15c18t135.mp4`, `a15c18t135_2.mp4`) is that design's trial; any
 /// other is a run of unknown design, named by its stem.
-pub fn discover(dir: &Path) -> Result<(Vec<RunSpec>, Vec<String>)> {
+pub fn discover(dir: &Path) -> Result<Found> {
     let runs = dir.join("runs");
     let folder = if runs.is_dir() {
         runs
@@ -94,7 +132,18 @@ pub fn discover(dir: &Path) -> Result<(Vec<RunSpec>, Vec<String>)> {
     };
     let mut jobs = Vec::new();
     let mut problems = Vec::new();
-    for f in videos_in(&folder)? {
+    let mut notes = Vec::new();
+    let entries = video_entries(&folder)?;
+    for (p, why) in &entries.odd {
+        problems.push(format!("{}: {why}; not a run", p.display()));
+    }
+    for h in &entries.hidden {
+        notes.push(format!(
+            "{}: a hidden file (a macOS `._` twin?); skipped",
+            h.display()
+        ));
+    }
+    for f in entries.files {
         let id = RunId::from_file_name(&f);
         let name = match id {
             Some(id) => id.name(),
@@ -122,7 +171,11 @@ pub fn discover(dir: &Path) -> Result<(Vec<RunSpec>, Vec<String>)> {
             format!("no run videos (.mp4, .avi, .mov, .mkv); {EXPECTED}"),
         ));
     }
-    Ok((jobs, problems))
+    Ok(Found {
+        jobs,
+        problems,
+        notes,
+    })
 }
 
 /// The folder of a campaign given as a folder or as its campaign file.
@@ -153,13 +206,17 @@ pub fn layout(path: &Path) -> Result<Layout> {
     if file.is_file() {
         return super::campaign_file::read(&file);
     }
-    let (jobs, problems) = discover(path)?;
+    let Found {
+        jobs,
+        problems,
+        notes,
+    } = discover(path)?;
     let default = path.join("runs").is_dir();
     // The default layout keeps the rig's files in calibration/; a plain
     // folder beside its videos (calibration/ is looked in too).
     let first = |plain: &str, default_path: &str| {
         let p = path.join(plain);
-        if !default && p.exists() {
+        if !default && crate::io::present(&p) {
             p
         } else {
             path.join(default_path)
@@ -169,8 +226,9 @@ pub fn layout(path: &Path) -> Result<Layout> {
     Ok(Layout {
         jobs,
         problems,
+        notes,
         rig: first("rig.toml", "calibration/rig.toml"),
-        calibration: ready.is_file().then_some(ready),
+        calibration: crate::io::present(&ready).then_some(ready),
         frames: first("stills", "calibration/frames"),
         handheld: first("handheld", "calibration/handheld"),
     })

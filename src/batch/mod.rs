@@ -29,7 +29,7 @@ pub use compliance::{run_compliance, ComplianceSetup};
 pub use init::{init, Initialised, Missing, PROTOCOL_TEMPLATE, RIG_TEMPLATE};
 pub use layout::{
     campaign_folder, campaign_of, compliance_jobs, discover, layout, log_beside, log_in, videos_in,
-    voltage_log_beside,
+    voltage_log_beside, Found,
 };
 pub use manifest::RunManifest;
 pub use merge::{merge, merge_folder, merged_up_to_date, Merged};
@@ -133,6 +133,9 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
     let rig = Rig::load(&rig_path)?;
     for p in &lay.problems {
         events(BatchEvent::Problem(p));
+    }
+    for n in &lay.notes {
+        events(BatchEvent::Warning(n));
     }
     let (cam_path, calibrated) =
         campaign_calibration(&lay, req.calib.as_deref(), &opts.out, &rig, &rig_path)?;

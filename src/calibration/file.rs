@@ -184,6 +184,7 @@ impl CameraFile {
             rms_px: self.avg_reprojection_error,
             plane_uncertainty_mm: u.map(|u| u.plane_mm).unwrap_or(f64::NAN),
             angle_uncertainty_deg: u.map(|u| u.angle_deg).unwrap_or(f64::NAN),
+            warnings: self.warnings.clone(),
         }
     }
 

@@ -7,6 +7,7 @@
 //! poorly determined parameters are reported in words, and the result is
 //! written as OpenCV FileStorage YAML with a JSON twin.
 
+mod check;
 mod corner;
 mod covariance;
 mod coverage;
@@ -16,6 +17,7 @@ mod fit;
 mod summary;
 mod views;
 
+pub use check::{check_camera, CameraCheck, MIN_TOLERANCE_MM, TOLERANCE_SDS};
 pub use coverage::{covered_cells, COVERAGE_GRID, COVERAGE_WARNING};
 pub use detect::{find_boards, BoardView, Refine};
 pub use file::{CameraFile, FixedLens, PlaneFix, Uncertainty, ViewRms};
@@ -120,6 +122,15 @@ pub fn detect(
         return Err(Error::bad_file(input, "no such folder or video"));
     }
     let src = Source::open(input, 1.0)?;
+    let hidden: Vec<String> = crate::source::hidden_images(input)
+        .iter()
+        .map(|h| {
+            format!(
+                "{}: a hidden file (a macOS `._` twin?); skipped",
+                crate::io::stored_path(h)
+            )
+        })
+        .collect();
     let total = src.info.frames as u64;
     let video = src.is_video();
     let name = crate::io::stored_path(input);
@@ -150,6 +161,7 @@ pub fn detect(
     if frames.iter().all(|f| f.views.is_empty()) {
         return Err(no_board(input, rig, frames.len()));
     }
+    left_out.extend(hidden);
     Ok(Detections {
         width: s.width as u32,
         height: s.height as u32,

@@ -172,12 +172,35 @@ fn print_campaign(m: &Merged, out: &std::path::Path, quiet: bool) {
         );
     }
     out!("{}", tracker::summary::campaign_text(&m.rows));
+    for (from, runs) in phases_sources(&m.rows) {
+        outln!("phases from {from}: {}", runs.join(", "));
+    }
     if !quiet {
         outln!(
             "wrote {}/campaign.{{parquet,csv}}, figures and report.html",
             out.display()
         );
     }
+}
+
+/// The runs grouped by what set their phases (each run's own voltage log
+/// counted as one source), in the order first seen.
+fn phases_sources(rows: &[tracker::summary::RunSummary]) -> Vec<(String, Vec<String>)> {
+    let mut out: Vec<(String, Vec<String>)> = Vec::new();
+    for r in rows {
+        let from = if r.phases_from.starts_with("voltage log") {
+            "each run's voltage log".to_string()
+        } else if r.phases_from.is_empty() {
+            "(not recorded: analysed by an older tracker)".to_string()
+        } else {
+            r.phases_from.clone()
+        };
+        match out.iter_mut().find(|o| o.0 == from) {
+            Some(o) => o.1.push(r.run.clone()),
+            None => out.push((from, vec![r.run.clone()])),
+        }
+    }
+    out
 }
 
 pub(super) fn merge_cmd(a: &MergeArgs, quiet: bool) -> Result<()> {

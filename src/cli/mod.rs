@@ -70,10 +70,27 @@ pub fn run() -> i32 {
         Ok(Exit::Done) => 0,
         Ok(Exit::Unclear) => 3,
         Err(e) => {
-            eprintln!("tracker: error: {e:#}");
+            eprintln!("tracker: error: {}", message(&e));
             2
         }
     }
+}
+
+/// An error and its causes, each said once: a cause its context already
+/// quotes (an OS error inside a file's message) is not repeated.
+fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }
 
 /// How a command that ran to the end went: 0, or 3 when the outputs are

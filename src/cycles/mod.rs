@@ -554,6 +554,15 @@ fn classify(acts: &[Activation], th: &Thresholds, flagged: f64) -> (Stability, f
 }
 
 impl Cycles {
+    /// Makes the run `unclear` for a reason found outside the angle series
+    /// (the camera moved since its calibration); the activations stay
+    /// measured.
+    pub fn set_unclear(&mut self, why: String) {
+        self.class = Stability::Unclear;
+        self.margin = f64::NAN;
+        self.reason = why;
+    }
+
     /// The per-activation table.
     pub fn table(&self) -> polars::prelude::DataFrame {
         use polars::prelude::*;

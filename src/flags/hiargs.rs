@@ -32,7 +32,7 @@ impl Setup {
             campaign
                 .iter()
                 .flat_map(|c| [c.join(name), c.join("calibration").join(name)])
-                .find(|p| p.is_file())
+                .find(|p| tracker::io::present(p))
                 .unwrap_or_else(|| Path::new("calibration").join(name))
         };
         SetupFiles {

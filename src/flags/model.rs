@@ -1,6 +1,6 @@
 //! The arguments of `tracker model`.
 
-use super::values::{range_within, within};
+use super::values::{range_within, span_within, within};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use tracker::model::fit::FreeSpec;
@@ -95,7 +95,7 @@ pub(crate) enum ModelAction {
         #[arg(long)]
         params: RunParams,
         /// Angle range (degrees): FROM,TO.
-        #[arg(long, allow_hyphen_values = true, default_value = "-25,25", value_parser = range_within(-90.0, 90.0, " deg"))]
+        #[arg(long, allow_hyphen_values = true, default_value = "-25,25", value_parser = span_within(-90.0, 90.0, " deg"))]
         range: (f64, f64),
         /// Angle step (degrees).
         #[arg(long, default_value_t = 0.25, value_parser = within(0.001, 10.0, " deg"))]

@@ -67,6 +67,21 @@ pub(super) fn range_within(
     }
 }
 
+/// `FROM,TO` with `lo <= FROM < TO <= hi` (`unit`): a span to step
+/// through, never empty.
+pub(super) fn span_within(
+    lo: f64,
+    hi: f64,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<(f64, f64), String> + Clone + Send + Sync + 'static {
+    move |s: &str| match pair(s)? {
+        (a, b) if lo <= a && a < b && b <= hi => Ok((a, b)),
+        _ => Err(format!(
+            "'{s}': expected FROM,TO with {lo} <= FROM < TO <= {hi}{unit}"
+        )),
+    }
+}
+
 /// One number `S` (as `S,S`) or `MIN,MAX`, from `lo` to `hi` (`unit`).
 pub(super) fn one_or_range_within(
     lo: f64,

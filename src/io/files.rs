@@ -57,6 +57,37 @@ pub fn check_output_folder(dir: &Path) -> Result<()> {
     }
 }
 
+/// Why `path` is not a regular file to read, if it is not: missing, a
+/// symbolic link to nothing, a folder, or a special file (a FIFO, a device
+/// such as /dev/zero, a socket), whose reading would never end.
+pub fn not_a_file(path: &Path) -> Option<&'static str> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => None,
+        Ok(m) if m.is_dir() => Some("is a folder, not a regular file"),
+        Ok(_) => Some("is a device, a pipe or a socket, not a regular file"),
+        Err(_) if std::fs::symlink_metadata(path).is_ok() => {
+            Some("is a symbolic link to nothing (its target is gone)")
+        }
+        Err(_) => Some("no such file"),
+    }
+}
+
+/// Whether a name is taken in its folder, by anything: a file, a folder, a
+/// device, or a link even to nothing. A camera or rig file that is present
+/// but no file to read is an error to report, never a file to do without.
+pub fn present(path: &Path) -> bool {
+    std::fs::symlink_metadata(path).is_ok()
+}
+
+/// Whether a file's name is hidden (a dot-file, such as the `._name`
+/// twins macOS writes beside files on other disks): never a frame, a run
+/// or a log.
+pub fn is_hidden(path: &Path) -> bool {
+    path.file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.starts_with('.'))
+}
+
 /// The longest file name the file systems we write to take (ext4, XFS,
 /// Btrfs, tmpfs), in bytes.
 const NAME_MAX: usize = 255;

@@ -52,18 +52,10 @@ fn cache() -> std::sync::MutexGuard<'static, Cache> {
 /// file), with its length and modification time now. Only a regular file
 /// has one: a device, a pipe or a folder would be read without end.
 fn key(path: &Path) -> Result<(PathBuf, u64, Option<SystemTime>)> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-    if !meta.is_file() {
-        let what = if meta.is_dir() {
-            "a folder"
-        } else {
-            "a device or a pipe"
-        };
-        return Err(Error::bad_file(
-            path,
-            format!("is {what}, not a regular file"),
-        ));
+    if let Some(why) = super::not_a_file(path) {
+        return Err(Error::bad_file(path, why));
     }
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     Ok((abs, meta.len(), meta.modified().ok()))
 }

@@ -49,6 +49,10 @@ pub struct CalibrationRef {
     pub plane_uncertainty_mm: f64,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub angle_uncertainty_deg: f64,
+    /// What the calibration warned of (a reduced lens model, poor
+    /// coverage of the image), as its camera file records it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 impl Input {

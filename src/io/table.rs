@@ -195,8 +195,8 @@ fn formulas_guarded(df: &DataFrame) -> DataFrame {
 /// Reads a CSV file with a header into a table (the file read once, its
 /// hash taken from the same bytes).
 pub fn read_csv(path: &Path) -> Result<DataFrame> {
-    if !path.is_file() {
-        return Err(Error::bad_file(path, "no such file"));
+    if let Some(why) = super::not_a_file(path) {
+        return Err(Error::bad_file(path, why));
     }
     // Types from every row: a log that starts with whole numbers ("0")
     // and turns to decimals later is still numbers.

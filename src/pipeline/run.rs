@@ -170,6 +170,19 @@ fn summarise(
     if let (Some(l), Some(p)) = (log, &input.spec.voltage) {
         silent_log(&mut cyc, l, p);
     }
+    if let Some(c) = &track.camera_check {
+        match (c.moved(), &c.unchecked) {
+            (Some(why), _) => cyc.set_unclear(why),
+            (None, Some(why)) => cyc
+                .segmentation
+                .notes
+                .push(format!("the camera was not checked against its calibration: {why}")),
+            (None, None) => cyc.segmentation.notes.push(format!(
+                "the camera is its calibration's: the reference board within {:.2} mm of its place (tolerance {:.2} mm)",
+                c.offset_mm, c.tolerance_mm
+            )),
+        }
+    }
     let sd: Vec<f64> = track.rows.iter().map(|r| r.alpha_sd_deg).collect();
     cyc.attach_sd(&t, &sd);
     let p = &opts.protocol;
@@ -200,6 +213,7 @@ fn summarise(
         track.frames,
         track.frames_flagged,
         opts.model.as_ref().map(|m| (&m.0, m.1)),
+        phases_from(&cyc, input.spec.voltage.as_deref(), &opts.protocol_source),
         provenance,
     );
     crate::io::write_json(&dir.join("summary.json"), &summary)?;
@@ -241,6 +255,16 @@ fn design_warnings(input: &RunInput, opts: &RunOptions) -> Vec<String> {
     }
 }
 
+/// What set a run's on-phases, in words: its voltage log, or the
+/// angle's motion fitted with the protocol from `protocol_source`.
+fn phases_from(cyc: &Cycles, voltage: Option<&Path>, protocol_source: &str) -> String {
+    match (cyc.segmentation.source.as_str(), voltage) {
+        ("voltage log", Some(v)) => format!("voltage log {}", crate::io::stored_path(v)),
+        ("angle and protocol", _) => format!("the angle's motion and {protocol_source}"),
+        _ => "nothing: no motion matching the protocol".into(),
+    }
+}
+
 /// An unclear run whose voltage log records no activation says so.
 fn silent_log(cyc: &mut Cycles, log: &VoltageLog, path: &Path) {
     if log.is_silent() && cyc.class == crate::protocol::Stability::Unclear {
@@ -260,6 +284,7 @@ pub fn summary(
     frames: usize,
     flagged: usize,
     model: Option<(&ModelParams, Preset)>,
+    phases_from: String,
     provenance: crate::io::Provenance,
 ) -> RunSummary {
     let l = cycles.side_stats(Side::Left);
@@ -316,6 +341,7 @@ pub fn summary(
         plateau_right_meas_sd_deg: r.plateau_meas_sd_deg,
         held_right_deg: r.held_deg,
         segmentation: cycles.segmentation.clone(),
+        phases_from,
         model,
         provenance,
     }

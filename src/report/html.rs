@@ -41,6 +41,8 @@ pub fn campaign_html(
         esc(&out.display().to_string())
     );
     h += &runs_table(rows);
+    h += &design_table(rows);
+    h += &calibration_section(out, rows);
     h += &problems(rows, left_out);
     h += &figures(out, dir, rows);
     if !compliance.is_empty() {
@@ -125,6 +127,101 @@ fn runs_table(rows: &[RunSummary]) -> String {
     h
 }
 
+/// Each design's trials together (`campaign_designs.*`, column for
+/// column): how many, their classes, and the mean and spread of their
+/// plateaus and held angles per side.
+fn design_table(rows: &[RunSummary]) -> String {
+    use polars::prelude::AnyValue;
+    let df = crate::summary::designs_table(rows);
+    if df.height() == 0 {
+        return String::new();
+    }
+    let mut h = String::from(
+        "<h2>Designs</h2><p>Each design over its trials (<i>trials</i>: how many runs): the \
+         mean of each side's plateau and held angle, and their standard deviation over the \
+         trials (\"-\" under two trials). Degrees; every column: docs/outputs.md \
+         (campaign_designs).</p><div class=\"wide\"><table><tr>",
+    );
+    for c in df.columns() {
+        h += &format!("<th>{}</th>", esc(c.name()));
+    }
+    h += "</tr>";
+    for i in 0..df.height() {
+        h += "<tr>";
+        for c in df.columns() {
+            let cell = match c.get(i) {
+                Ok(AnyValue::Float64(v)) => crate::summary::Cell::Number(v).show(),
+                Ok(AnyValue::Null) => "-".to_string(),
+                Ok(AnyValue::String(t)) => t.to_string(),
+                Ok(v) => v.to_string(),
+                Err(_) => "-".to_string(),
+            };
+            h += &format!("<td>{}</td>", esc(&cell));
+        }
+        h += "</tr>";
+    }
+    h += "</table></div>";
+    h
+}
+
+/// The camera files the runs were measured with: each one's lens model,
+/// reprojection RMS, stated uncertainty at the robot and warnings, how
+/// many runs used it, and the residuals figure of a calibration the batch
+/// made.
+fn calibration_section(out: &Path, rows: &[RunSummary]) -> String {
+    let mut cams: Vec<(&crate::io::CalibrationRef, usize)> = Vec::new();
+    for c in rows
+        .iter()
+        .filter_map(|r| r.provenance.calibration.as_ref())
+    {
+        match cams
+            .iter_mut()
+            .find(|(k, _)| k.path == c.path && k.hash == c.hash)
+        {
+            Some(k) => k.1 += 1,
+            None => cams.push((c, 1)),
+        }
+    }
+    let mut h = String::from("<h2>Calibration</h2>");
+    if cams.is_empty() {
+        return h + "<p>No run records its camera file.</p>";
+    }
+    if cams.len() > 1 {
+        h += "<p><b>The runs were measured with different camera files.</b></p>";
+    }
+    for (c, n) in &cams {
+        h += &format!(
+            "<p>{} ({} run{}): lens model {}, reprojection RMS {:.3} px; stated uncertainty at the \
+             robot: plane map ± {:.3} mm, bending angle ± {:.3} deg.</p>",
+            esc(&c.path),
+            n,
+            if *n == 1 { "" } else { "s" },
+            esc(&c.model),
+            c.rms_px,
+            c.plane_uncertainty_mm,
+            c.angle_uncertainty_deg
+        );
+        if c.warnings.is_empty() {
+            h += "<p>The calibration gave no warnings.</p>";
+        } else {
+            h += "<p>Its warnings:</p><ul>";
+            for w in &c.warnings {
+                h += &format!("<li>{}</li>", esc(w));
+            }
+            h += "</ul>";
+        }
+    }
+    let residuals = out.join("calibration/residuals.png");
+    if residuals.is_file() {
+        h += &format!(
+            "<figure>{}<figcaption>The batch's calibration: each corner's residual as an arrow \
+             (scale in the figure), the image cells the corners cover shaded.</figcaption></figure>",
+            img(&residuals)
+        );
+    }
+    h
+}
+
 /// What was left out as stale or a copy, what failed, and the flagged
 /// frames.
 fn problems(rows: &[RunSummary], left_out: &LeftOut) -> String {
@@ -194,18 +291,35 @@ fn figures(out: &Path, dir: &Path, rows: &[RunSummary]) -> String {
         } else {
             String::new()
         };
+        let design = match r.params() {
+            Some(p) => format!(
+                "design {} (a = {} mm, c = {} mm, t_B = {} mm)",
+                p.name(),
+                p.a_mm,
+                p.c_mm,
+                p.t_mm
+            ),
+            None => "design not known".into(),
+        };
+        let phases = if r.phases_from.is_empty() {
+            String::new()
+        } else {
+            format!(" Phases from {}.", r.phases_from)
+        };
         h += &format!(
-            "<h3>{}</h3><figure>{}<figcaption>{}: {} ({margin}{}); {} of {} frames flagged. \
+            "<h3>{}: {}</h3><figure>{}<figcaption>{}: {} ({margin}{}); {} of {} frames flagged.{} \
              On-phases shaded by side; peaks as triangles; plateaus and held levels as bars over \
              the windows they are measured in; flagged frames as red crosses along the bottom; \
              the model's plateau and held angle dashed.</figcaption></figure>",
             esc(&r.run),
+            esc(&design),
             img(&out.join(&r.run).join("angle.png")),
             esc(&r.run),
             esc(r.class.as_str()),
             esc(&r.reason),
             r.frames_flagged,
-            r.frames
+            r.frames,
+            esc(&phases)
         );
     }
     h
@@ -271,14 +385,7 @@ fn provenance_html(provenance: &crate::io::Provenance) -> String {
         esc(&provenance.command.join(" "))
     );
     if let Some(c) = &provenance.calibration {
-        h += &format!(
-            "<br>calibration: {} (lens model {}, RMS {:.3} px; stated plane map +- {:.3} mm, bending angle +- {:.3} deg)",
-            esc(&c.path),
-            esc(&c.model),
-            c.rms_px,
-            c.plane_uncertainty_mm,
-            c.angle_uncertainty_deg
-        );
+        h += &format!("<br>calibration: {} (see Calibration)", esc(&c.path));
     }
     h += "</p>";
     h

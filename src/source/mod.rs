@@ -146,8 +146,23 @@ enum Kind {
 
 /// The image files of a folder (PNG and JPEG), sorted by name.
 pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let (files, _) = image_entries(dir)?;
+    if files.is_empty() {
+        return Err(Error::bad_file(dir, "no PNG or JPEG frames in this folder"));
+    }
+    Ok(files)
+}
+
+/// The hidden files of a folder named like frames (`._left01.png`, which
+/// macOS writes beside files on other disks): skipped, with a note.
+pub fn hidden_images(dir: &Path) -> Vec<PathBuf> {
+    image_entries(dir).map(|e| e.1).unwrap_or_default()
+}
+
+/// A folder's PNG and JPEG files, sorted: the frames, and the hidden ones.
+fn image_entries(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
     let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
-    let mut files: Vec<PathBuf> = entries
+    let (mut hidden, mut files): (Vec<PathBuf>, Vec<PathBuf>) = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
             p.extension()
@@ -155,12 +170,10 @@ pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
                 .map(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg"))
                 .unwrap_or(false)
         })
-        .collect();
+        .partition(|p| crate::io::is_hidden(p));
     files.sort();
-    if files.is_empty() {
-        return Err(Error::bad_file(dir, "no PNG or JPEG frames in this folder"));
-    }
-    Ok(files)
+    hidden.sort();
+    Ok((files, hidden))
 }
 
 /// Whether an image file's bytes end as a whole PNG (its IEND chunk) or
@@ -237,11 +250,15 @@ impl Source {
                 kind: Kind::Stills(files),
             });
         }
-        if !path.is_file() {
-            return Err(Error::bad_file(
-                path,
-                "no such video file or folder of frames",
-            ));
+        match crate::io::not_a_file(path) {
+            None => {}
+            Some("no such file") => {
+                return Err(Error::bad_file(
+                    path,
+                    "no such video file or folder of frames",
+                ))
+            }
+            Some(why) => return Err(Error::bad_file(path, why)),
         }
         let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
         if meta.len() == 0 {

@@ -131,6 +131,11 @@ pub struct Track {
     pub base_alpha_sd_deg: f64,
     #[serde(deserialize_with = "crate::io::nan_if_null")]
     pub calibration_alpha_sd_deg: f64,
+    /// The run's first frame against the calibration (the reference
+    /// board where the camera file puts it); None for a track written
+    /// before the check or by `live`.
+    #[serde(default)]
+    pub camera_check: Option<crate::calibration::CameraCheck>,
     /// Every frame, from `angles.*` (not in track.json).
     #[serde(skip)]
     pub rows: Vec<Row>,
@@ -171,9 +176,17 @@ pub fn analyse(
     let start = std::time::Instant::now();
     let (rx, handle) = src.start();
     let mut tracker = Tracker::new(&map, markers, expected);
+    let mut camera_check = None;
     for frame in rx.iter() {
         if tracker.tracks.is_none() && frame.index >= opts.search_frames {
             break;
+        }
+        if camera_check.is_none() {
+            camera_check = Some(crate::calibration::check_camera(
+                frame.image(),
+                cam,
+                setup.rig,
+            )?);
         }
         let img = gray(frame.image())?;
         tracker.frame(&img, Row::unmeasured(frame.index, frame.t_s));
@@ -226,6 +239,7 @@ pub fn analyse(
             .as_ref()
             .map(|u| u.angle_deg)
             .unwrap_or(f64::NAN),
+        camera_check,
         rows: p.rows,
         markers: p.markers,
     })

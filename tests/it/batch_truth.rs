@@ -188,13 +188,45 @@ fn bad_campaigns_are_named() {
     ] {
         std::fs::write(d.join("runs").join(f), b"x").unwrap();
     }
-    let (jobs, problems) = tracker::batch::discover(&d).unwrap();
+    // A macOS twin (skipped with a note), a link to nothing, a FIFO and a
+    // link to /dev/zero (each a problem with why, never silently dropped).
+    std::fs::write(d.join("runs/._a18c30t150.mp4"), b"x").unwrap();
+    std::os::unix::fs::symlink(d.join("nowhere.mp4"), d.join("runs/gone.mp4")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", d.join("runs/zero.mp4")).unwrap();
+    let fifo = d.join("runs/pipe.mp4");
+    let ok = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let found = tracker::batch::discover(&d).unwrap();
+    let (jobs, problems) = (&found.jobs, &found.problems);
     let names: Vec<&str> = jobs.iter().map(|j| j.name.as_str()).collect();
     assert_eq!(names, ["a18c30t150", "test_run"]);
     assert!(jobs[1].design.is_none());
     assert!(problems
         .iter()
         .any(|p| p.contains("a15c18t135") && p.contains("more than once")));
+    for (file, says) in [
+        ("gone.mp4", "symbolic link to nothing"),
+        ("zero.mp4", "a device, a pipe or a socket"),
+        ("pipe.mp4", "a device, a pipe or a socket"),
+    ] {
+        assert!(
+            problems
+                .iter()
+                .any(|p| p.contains(file) && p.contains(says)),
+            "{file}: {problems:?}"
+        );
+    }
+    assert!(
+        found
+            .notes
+            .iter()
+            .any(|n| n.contains("._a18c30t150.mp4") && n.contains("hidden")),
+        "{:?}",
+        found.notes
+    );
     let (code, out) = tracker(&[
         "batch",
         d.to_str().unwrap(),

@@ -7,6 +7,7 @@ mod bad_input;
 mod batch_truth;
 mod boards;
 mod calibration_truth;
+mod camera_check;
 mod compliance_truth;
 mod confident;
 mod cycles_truth;

@@ -42,7 +42,15 @@ fn every_column_and_field_is_documented() {
         video: "a15c18t135.mp4".into(),
         voltage: None,
     };
-    let s = tracker::pipeline::summary(&run, &c, 300, 0, None, Default::default());
+    let s = tracker::pipeline::summary(
+        &run,
+        &c,
+        300,
+        0,
+        None,
+        "voltage log a15c18t135.csv".into(),
+        Default::default(),
+    );
     let v = serde_json::to_value(&s).unwrap();
     for key in v.as_object().unwrap().keys() {
         if !named(&doc, key) && !doc.contains(&format!("`{key}.")) {
