@@ -49,14 +49,22 @@ impl CameraCheck {
     /// Why the run cannot be measured with this calibration, if the board
     /// moved past the tolerance.
     pub fn moved(&self) -> Option<String> {
-        (self.offset_mm > self.tolerance_mm).then(|| {
+        let held = self.offset_mm <= self.tolerance_mm;
+        if self.unchecked.is_some() || held {
+            return None;
+        }
+        let off = if self.offset_mm.is_finite() {
             format!(
-                "the reference board lies {:.2} mm (RMS) from where the calibration puts it, past the {:.2} mm tolerance: \
-                 the camera was moved or bumped since the calibration, the video is mirrored or flipped, \
-                 or the camera file is another rig's",
+                "the reference board lies {:.2} mm (RMS) from where the calibration puts it, past the {:.2} mm tolerance",
                 self.offset_mm, self.tolerance_mm
             )
-        })
+        } else {
+            "the reference board's corners do not map onto its plane through the calibration".into()
+        };
+        Some(format!(
+            "{off}: the camera was moved or bumped since the calibration, the video is mirrored or flipped, \
+             or the camera file is another rig's"
+        ))
     }
 }
 

@@ -421,15 +421,22 @@ impl CameraFile {
             *o = *v;
         }
         let (w, h) = (int("image_width")?, int("image_height")?);
-        let plane = match (mat("plane_rvec"), mat("plane_tvec")) {
-            (Ok(r), Ok(t)) if r.len() == 3 && t.len() == 3 => Some(PlaneFix {
+        // No plane when neither key is there (a lens-only file); either one
+        // there must be a readable 3-vector, with the other.
+        let plane = if st.node("plane_rvec").is_err() && st.node("plane_tvec").is_err() {
+            None
+        } else {
+            let (r, t) = (mat("plane_rvec")?, mat("plane_tvec")?);
+            if r.len() != 3 || t.len() != 3 {
+                return Err(bad("plane_rvec, plane_tvec: expected 3x1 matrices"));
+            }
+            Some(PlaneFix {
                 board: text("reference_board").unwrap_or_default(),
                 offset_mm: real("plane_offset_mm").unwrap_or(0.0),
                 rvec: [r[0], r[1], r[2]],
                 tvec: [t[0], t[1], t[2]],
                 rms_px: f64::NAN,
-            }),
-            _ => None,
+            })
         };
         Ok(CameraFile {
             image_width: w,

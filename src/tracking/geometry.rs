@@ -86,14 +86,14 @@ pub(super) fn geometry(
     }
     if (width, height) != (cam.image_width, cam.image_height) {
         return Err(Error::bad_file(
-            video,
+            cam_path,
             format!(
-                "frames are {}x{} but the calibration {} is for {}x{}",
-                width,
-                height,
-                cam_path.display(),
+                "is a calibration for {}x{} images, but the frames of {} are {}x{}: a camera file of another camera or resolution",
                 cam.image_width,
-                cam.image_height
+                cam.image_height,
+                video.display(),
+                width,
+                height
             ),
         ));
     }

@@ -197,6 +197,17 @@ pub fn analyse(
         .join()
         .map_err(|_| Error::bad_file(video, "the decoding thread failed"))??;
     if tracker.tracks.is_none() {
+        // A camera file whose map puts the reference board elsewhere is
+        // the file at fault, not the video.
+        if let Some(why) = camera_check.as_ref().and_then(|c| c.moved()) {
+            return Err(Error::bad_file(
+                cam_path,
+                format!(
+                    "does not describe the camera of {}: the plate markers were not found, and {why}",
+                    video.display()
+                ),
+            ));
+        }
         return Err(Error::bad_file(
             video,
             format!(

@@ -79,3 +79,96 @@ fn a_mirrored_flipped_or_bumped_video_is_unclear() {
         assert!(off > tol, "{name}: {off} <= {tol}");
     }
 }
+
+/// The tiny campaign's camera file with `from` replaced by `to`, written
+/// as `name.yml` in a scratch folder.
+fn edited_camera(name: &str, from: &str, to: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(Camp::get().dir.join("calibration/camera.yml")).unwrap();
+    assert!(text.contains(from), "{from} not in the camera file");
+    let dir = support::scratch(&format!("camera-edit-{name}"));
+    let path = dir.join(format!("{name}.yml"));
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    path
+}
+
+#[test]
+fn an_edited_camera_file_is_blamed_not_the_video() {
+    let c = Camp::get();
+    // Another image size, a focal length ten times too long, a k1 of 1e6:
+    // exit 2, the camera file named first.
+    for (name, from, to, says) in [
+        (
+            "size",
+            "image_width: 1280",
+            "image_width: 1920",
+            "is a calibration for 1920x720 images",
+        ),
+        (
+            "fx",
+            "data: [ 1100., 0.",
+            "data: [ 11000., 0.",
+            "does not describe the camera of",
+        ),
+        (
+            "k1",
+            "data: [ -1.0000000000000001e-01",
+            "data: [ 1.0e6",
+            "does not describe the camera of",
+        ),
+        (
+            "plane",
+            "plane_rvec: !!opencv-matrix",
+            "plane_rvec_: !!opencv-matrix",
+            "plane_rvec",
+        ),
+    ] {
+        let cam = edited_camera(name, from, to);
+        let out = cam.parent().unwrap().join("out");
+        let (code, text) = c.analyse_with(Some(&cam), &out, &["--quiet"]);
+        assert_eq!(code, Some(2), "{name}: {text}");
+        let first = text
+            .lines()
+            .find(|l| l.starts_with("tracker: error"))
+            .unwrap_or_default();
+        assert!(
+            first.contains(&format!("{name}.yml: ")) && first.contains(says),
+            "{name}: {text}"
+        );
+        assert!(
+            !out.join("a18c30t150").exists(),
+            "{name}: a run folder was written"
+        );
+    }
+}
+
+#[test]
+fn a_camera_plane_turned_by_half_a_turn_is_unclear() {
+    use nalgebra::{Rotation3, Vector3};
+    let c = Camp::get();
+    // About the plane's own x axis (it then faces away) and its normal.
+    for (name, axis) in [
+        ("about-x", Vector3::x_axis()),
+        ("about-z", Vector3::z_axis()),
+    ] {
+        let mut cam =
+            tracker::calibration::CameraFile::load(&c.dir.join("calibration/camera.yml")).unwrap();
+        let plane = cam.plane.as_mut().unwrap();
+        let r = Rotation3::new(Vector3::from(plane.rvec))
+            * Rotation3::from_axis_angle(&axis, std::f64::consts::PI);
+        plane.rvec = r.scaled_axis().into();
+        let dir = support::scratch(&format!("camera-turned-{name}"));
+        let path = dir.join("camera.yml");
+        cam.write(&path).unwrap();
+        let out = dir.join("out");
+        let (code, text) = c.analyse_with(Some(&path), &out, &["--quiet"]);
+        assert_eq!(code, Some(3), "{name}: {text}");
+        let s = support::json(&out.join("a18c30t150/summary.json"));
+        assert!(
+            s["reason"]
+                .as_str()
+                .unwrap()
+                .contains("reference board lies"),
+            "{name}: {s}"
+        );
+    }
+}
