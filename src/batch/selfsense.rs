@@ -20,6 +20,8 @@ pub struct SelfsenseRequest {
     /// `capacitance/` folder beside its video's folder.
     pub logs: Option<PathBuf>,
     pub columns: Columns,
+    /// The logs' capacitance unit (pF unless stated).
+    pub unit: crate::selfsense::CapacitanceUnit,
     /// The rig's sizes (from the model's parameters).
     pub geometry: RollGeometry,
 }
@@ -50,7 +52,7 @@ fn run_input(dir: &Path, req: &SelfsenseRequest) -> Result<std::result::Result<R
     let Some(log_path) = log_path else {
         return Ok(Err(format!("{name}: no capacitance log")));
     };
-    let log = CapacitanceLog::load(&log_path, &req.columns)?;
+    let log = CapacitanceLog::load(&log_path, &req.columns)?.in_unit(req.unit);
     let rows: Vec<_> = track.rows.iter().filter(|r| r.ok).collect();
     if let (Some(a), Some(b)) = (track.rows.first(), track.rows.last()) {
         log.check_covers(b.t_s - a.t_s, &log_path)?;

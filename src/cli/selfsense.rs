@@ -18,6 +18,7 @@ pub(super) fn selfsense_cmd(a: &SelfsenseArgs, quiet: bool) -> Result<()> {
                 out: out.clone(),
                 logs: capacitance.clone(),
                 columns: columns.capacitance_columns.clone(),
+                unit: columns.capacitance_unit,
                 geometry: RollGeometry::of(&model.params()?),
             };
             let bar = Bar::new(0, quiet, "selfsense");
@@ -40,6 +41,7 @@ pub(super) fn selfsense_cmd(a: &SelfsenseArgs, quiet: bool) -> Result<()> {
             let req = tracker::pipeline::PredictRequest {
                 log: path.clone(),
                 columns: columns.capacitance_columns.clone(),
+                unit: columns.capacitance_unit,
                 map: map.clone(),
                 design: params.map(|id| id.params),
                 out: out.clone(),

@@ -19,6 +19,11 @@ pub struct LogColumns {
     /// The trigger column must be there (it was named); otherwise it is
     /// used when the log has it.
     pub trigger_required: bool,
+    /// The force column's unit (newtons unless stated).
+    pub unit: super::ForceUnit,
+    /// Whether the unit was stated (`--force-unit`): a stiffness far from
+    /// the model's is then a warning, not a refusal.
+    pub unit_stated: bool,
 }
 
 impl Default for LogColumns {
@@ -28,6 +33,8 @@ impl Default for LogColumns {
             force: "force_N".into(),
             trigger: "trigger".into(),
             trigger_required: false,
+            unit: super::ForceUnit::Newton,
+            unit_stated: false,
         }
     }
 }
@@ -63,9 +70,14 @@ impl ForceLog {
     pub fn load(path: &Path, columns: &LogColumns) -> Result<ForceLog> {
         let file = LogFile::read(path, &[&columns.time, &columns.force])?;
         let t = file.times(&columns.time, "load-cell log", 10)?;
-        let force = file.numbers(&columns.force)?;
+        let to_newtons = columns.unit.newtons();
+        let force: Vec<f64> = file
+            .finite(&columns.force)?
+            .into_iter()
+            .map(|f| f * to_newtons)
+            .collect();
         let trigger = if file.has(&columns.trigger) || columns.trigger_required {
-            let level = file.numbers(&columns.trigger)?;
+            let level = file.finite(&columns.trigger)?;
             Some(first_edge(&t, &level).ok_or_else(|| {
                 file.fault(format!(
                     "column '{}' never rises (from its low level to its high one): no trigger to time the video by",

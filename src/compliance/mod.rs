@@ -11,6 +11,7 @@ mod hysteresis;
 mod log;
 mod onset;
 mod regions;
+mod unit;
 
 pub use clock::{Clock, ClockFrom};
 pub use hysteresis::{measure as run_hysteresis, Hysteresis};
@@ -21,6 +22,7 @@ use regions::line_fit;
 pub use regions::{
     regions, regions_table, regions_text, run_regions, slope_over, Region, BIN_DEG, MIN_REGION_DEG,
 };
+pub use unit::{implausible, ForceUnit, Implausible, MAX_STIFFNESS_RATIO};
 
 use crate::error::{Error, Result};
 use crate::rig::Rope;

@@ -237,6 +237,10 @@ impl ComplianceArgs {
                     .clone()
                     .unwrap_or_else(|| "trigger".into()),
                 trigger_required: self.trigger_column.is_some(),
+                unit: self
+                    .force_unit
+                    .unwrap_or(tracker::compliance::ForceUnit::Newton),
+                unit_stated: self.force_unit.is_some(),
             },
             setup,
             params: self

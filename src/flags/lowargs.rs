@@ -5,7 +5,7 @@
 
 use super::model::{ModelArgs, ModelCommon};
 use super::synth::{FirstSide, SynthArgs};
-use super::values::{count, peer, two_names, within};
+use super::values::{count, force_unit, peer, two_names, within};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -197,6 +197,12 @@ pub(crate) struct ComplianceArgs {
     /// Column names of the log: time (s), force (N).
     #[arg(long, default_value = "t_s,force_N", value_parser = two_names)]
     pub(crate) force_columns: (String, String),
+    /// The force column's unit: N, mN, kN, gf, kgf or lbf. Without it the
+    /// force is taken in newtons, and a stiffness more than ten times off
+    /// the model's either way is refused as a unit slip; with it, such a
+    /// stiffness is kept with a warning.
+    #[arg(long, value_name = "UNIT", value_parser = force_unit)]
+    pub(crate) force_unit: Option<tracker::compliance::ForceUnit>,
     /// The log's trigger column (the camera's record output, rising at
     /// the video's first frame): it fixes the clock, and the record
     /// checks it. Default: `trigger`, when the log has it.

@@ -18,6 +18,19 @@ pub(crate) struct LogColumns {
     /// Column names of the capacitance log: time (s), left roll, right roll (pF).
     #[arg(long, default_value = "t_s,c_left_pF,c_right_pF")]
     pub(crate) capacitance_columns: Columns,
+    /// The capacitance columns' unit: pF, nF, fF or uF. A log that fits
+    /// the map only in another unit is refused, naming it.
+    #[arg(long, default_value = "pF", value_parser = capacitance_unit)]
+    pub(crate) capacitance_unit: tracker::selfsense::CapacitanceUnit,
+}
+
+fn capacitance_unit(s: &str) -> Result<tracker::selfsense::CapacitanceUnit, String> {
+    tracker::selfsense::CapacitanceUnit::parse(s.trim()).ok_or_else(|| {
+        format!(
+            "'{s}': expected one of {}",
+            tracker::selfsense::CapacitanceUnit::names()
+        )
+    })
 }
 
 #[derive(Subcommand)]

@@ -111,6 +111,16 @@ pub(super) fn two_counts(
 }
 
 /// Two names, `A,B`.
+/// A force unit's name (N, mN, kN, gf, kgf, lbf).
+pub(super) fn force_unit(s: &str) -> Result<tracker::compliance::ForceUnit, String> {
+    tracker::compliance::ForceUnit::parse(s.trim()).ok_or_else(|| {
+        format!(
+            "'{s}': expected one of {}",
+            tracker::compliance::ForceUnit::names()
+        )
+    })
+}
+
 pub(super) fn two_names(s: &str) -> Result<(String, String), String> {
     match s.split_once(',') {
         Some((a, b)) if !a.trim().is_empty() && !b.trim().is_empty() && !b.contains(',') => {

@@ -72,6 +72,13 @@ pub fn process_compliance(
         (Some(p), Some(d)) => model_moments(p, d, &samples, &mut regions),
         _ => (Vec::new(), None),
     };
+    let mut warnings: Vec<String> = clock.warning.into_iter().collect();
+    if let Some(odd) = compliance::implausible(&regions, input.columns.unit) {
+        if !input.columns.unit_stated {
+            return Err(Error::bad_file(&input.log, odd.refusal()));
+        }
+        warnings.push(format!("{}: {}", input.log.display(), odd.warning()));
+    }
     let run = input.run()?;
     let result = ComplianceRun {
         run: run.clone(),
@@ -80,7 +87,7 @@ pub fn process_compliance(
         log_offset_s: clock.offset_s,
         log_offset_se_s: clock.se_s.is_finite().then_some(clock.se_s),
         log_offset_from: clock.from.as_str().into(),
-        warnings: clock.warning.into_iter().collect(),
+        warnings,
         frames: track.frames,
         frames_flagged: track.frames_flagged,
         hysteresis: compliance::run_hysteresis(&samples, clock.se_s.max(0.0)),

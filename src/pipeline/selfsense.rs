@@ -14,6 +14,8 @@ use std::path::{Path, PathBuf};
 pub struct PredictRequest {
     pub log: PathBuf,
     pub columns: Columns,
+    /// The log's capacitance unit (pF unless stated).
+    pub unit: crate::selfsense::CapacitanceUnit,
     pub map: PathBuf,
     /// The design; default: from the log's file name.
     pub design: Option<RunParams>,
@@ -51,7 +53,9 @@ struct Record<'a> {
 
 /// Predicts the angle of every sample of the log and writes it, under the
 /// results folder's lock; a prediction made from another log of the same
-/// stem is replaced only with `force`.
+/// stem is replaced only with `force`. A log the map cannot read (its
+/// columns swapped, another unit, other rolls: `selfsense::implausible`)
+/// is refused, naming the likely cause.
 pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
     let map = Map::load(&req.map)?;
     let design = match req.design {
@@ -65,10 +69,14 @@ pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
                 )
             })?,
     };
-    let log = CapacitanceLog::load(&req.log, &req.columns)?;
+    let log = CapacitanceLog::load(&req.log, &req.columns)?.in_unit(req.unit);
     let warnings: Vec<String> = map.range_warning(&design).into_iter().collect();
     let rolls = map.rolls(&design);
     let prediction = predict(&map, &rolls, &log);
+    if let Some(why) = crate::selfsense::implausible(&map, &rolls, &log, &prediction, req.unit.name)
+    {
+        return Err(Error::bad_file(&req.log, why));
+    }
     let map_errors = propagate(&map, &rolls, &log);
     let stem = req
         .log

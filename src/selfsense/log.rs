@@ -9,6 +9,39 @@ use std::path::Path;
 /// The fewest samples a log may have.
 const MIN_ROWS: usize = 10;
 
+/// The units a capacitance meter writes, with their size in picofarads.
+const UNITS: [(&str, f64); 4] = [("pF", 1.0), ("nF", 1e3), ("fF", 1e-3), ("uF", 1e6)];
+
+/// A capacitance log's unit: one of pF (the default), nF, fF, uF.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CapacitanceUnit {
+    pub name: &'static str,
+    pub picofarads: f64,
+}
+
+impl Default for CapacitanceUnit {
+    fn default() -> Self {
+        CapacitanceUnit {
+            name: "pF",
+            picofarads: 1.0,
+        }
+    }
+}
+
+impl CapacitanceUnit {
+    pub fn parse(s: &str) -> Option<CapacitanceUnit> {
+        UNITS.iter().find(|u| u.0 == s).map(|u| CapacitanceUnit {
+            name: u.0,
+            picofarads: u.1,
+        })
+    }
+
+    /// The names, for a message.
+    pub fn names() -> String {
+        UNITS.map(|u| u.0).join(", ")
+    }
+}
+
 /// A capacitance log: both rolls on one clock (pF, s).
 #[derive(Debug, Clone)]
 pub struct CapacitanceLog {
@@ -40,6 +73,26 @@ impl CapacitanceLog {
             }
         }
         Ok(CapacitanceLog::new(t, left, right))
+    }
+
+    /// The log read in `unit`, in picofarads.
+    pub fn in_unit(self, unit: CapacitanceUnit) -> CapacitanceLog {
+        let scale = |c: &Signal| {
+            Signal::new(
+                c.times().to_vec(),
+                c.values().iter().map(|v| v * unit.picofarads).collect(),
+            )
+        };
+        CapacitanceLog {
+            channels: [scale(&self.channels[0]), scale(&self.channels[1])],
+        }
+    }
+
+    /// The log with its left and right channels exchanged.
+    pub fn swapped(&self) -> CapacitanceLog {
+        CapacitanceLog {
+            channels: [self.channels[1].clone(), self.channels[0].clone()],
+        }
     }
 
     /// The first and last sample's times (the meter's clock).

@@ -394,6 +394,67 @@ fn bad_logs(dir: &std::path::Path) {
         );
         assert!(!bad_out.join("a18c24t140").exists());
     }
+    // The run's own log in other units: grams-force and millinewtons are
+    // refused naming the unit that explains the stiffness; a NaN force is
+    // refused naming its row; given the unit, the stiffness is the
+    // newton log's.
+    let scaled = |name: &str, per_newton: f64, nan_row: Option<usize>| {
+        let path = dir.join(name);
+        let body: String = own[1..]
+            .iter()
+            .zip(&force)
+            .enumerate()
+            .map(|(i, (r, f))| match nan_row {
+                Some(k) if k == i => format!("{},NaN\n", r[0]),
+                _ => format!("{},{}\n", r[0], f * per_newton),
+            })
+            .collect();
+        std::fs::write(&path, format!("t_s,force_N\n{body}")).unwrap();
+        path
+    };
+    let grams = scaled("grams.csv", 1.0 / 9.80665e-3, None);
+    let milli = scaled("milli.csv", 1e3, None);
+    let nan = scaled("nan.csv", 1.0, Some(41));
+    for (log, says) in [
+        (&grams, "reads as gf, not N (give --force-unit gf)"),
+        (&milli, "reads as mN, not N (give --force-unit mN)"),
+        (&nan, "column 'force_N', row 42: NaN is not a finite number"),
+    ] {
+        let (code, _, err) = compliance(log, &rig, &[]);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(
+            err.contains(says) && err.contains(log.file_name().unwrap().to_str().unwrap()),
+            "{err}"
+        );
+        assert!(!bad_out.join("a18c24t140").exists());
+    }
+    let stiffness = |log: &std::path::Path, extra: &[&str], out: &str| {
+        let out = dir.join(out);
+        let (code, _, err) =
+            crate::compliance_truth::compliance(&video, log, [&rig, &cam, &out], extra);
+        assert_eq!(code, Some(0), "{err}");
+        let j = json(&out.join("a18c24t140/compliance.json"));
+        (
+            j["regions"][0]["stiffness_Nm_per_deg"].as_f64().unwrap(),
+            err,
+        )
+    };
+    let (in_newtons, _) = stiffness(&own_log, &["-q"], "unit-n");
+    let (in_grams, _) = stiffness(&grams, &["-q", "--force-unit", "gf"], "unit-gf");
+    assert!(
+        (in_grams / in_newtons - 1.0).abs() < 1e-6,
+        "{in_grams} vs {in_newtons}"
+    );
+    // The unit stated, the stiffness kept with a warning.
+    let (kept, warned) = stiffness(&grams, &["-q", "--force-unit", "N"], "unit-kept");
+    assert!(
+        (kept / in_newtons - 1.0 / 9.80665e-3).abs() < 1e-3 * kept / in_newtons,
+        "{kept}"
+    );
+    assert!(
+        warned.contains("times the model's, with the force in N as --force-unit says"),
+        "{warned}"
+    );
     // A known offset given: used as it is, said so, no standard error.
     let truth = json(&dir.join("truth/compliance_a18c24t140.json"));
     let given = format!("{}", truth["log_offset_s"].as_f64().unwrap());
