@@ -130,7 +130,7 @@ fn run_entry(r: &toml::Table, base: &Path, earlier: &[RunSpec]) -> Result<RunSpe
         // Where the file says, else in the campaign's own voltage/.
         voltage: match text("voltage")? {
             Some(v) => Some(base.join(v)),
-            None => super::layout::log_in(base, &video, from_name.as_ref(), "voltage"),
+            None => super::logs::log_in(base, &video, from_name.as_ref(), "voltage"),
         },
         video,
     })

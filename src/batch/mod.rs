@@ -17,6 +17,7 @@ mod campaign_file;
 mod compliance;
 mod init;
 mod layout;
+mod logs;
 mod manifest;
 mod merge;
 mod schedule;
@@ -27,10 +28,8 @@ pub use calibration::campaign_calibration;
 pub use campaign::Layout;
 pub use compliance::{run_compliance, ComplianceSetup};
 pub use init::{init, Initialised, Missing, PROTOCOL_TEMPLATE, RIG_TEMPLATE};
-pub use layout::{
-    campaign_folder, campaign_of, compliance_jobs, discover, layout, log_beside, log_in, videos_in,
-    voltage_log_beside, Found,
-};
+pub use layout::{campaign_folder, compliance_jobs, discover, layout, videos_in, Found};
+pub use logs::{campaign_of, log_beside, log_in, voltage_log_beside};
 pub use manifest::RunManifest;
 pub use merge::{merge, merge_folder, merged_up_to_date, Merged};
 pub use schedule::{run_campaign, shard_jobs, CampaignOptions, CampaignOutcome, Shard};
@@ -112,6 +111,34 @@ impl BatchReport {
     }
 }
 
+/// The campaign's camera file (`campaign_calibration`) loaded, what was
+/// done to get it told, and its warnings (a reduced lens model, a poor
+/// coverage), which hold for every run.
+fn camera(
+    lay: &Layout,
+    req: &BatchRequest,
+    (rig, rig_path): (&Rig, &Path),
+    events: &(dyn Fn(BatchEvent) + Sync),
+) -> Result<(PathBuf, CameraFile)> {
+    let out = &req.options.out;
+    let (cam_path, calibrated) =
+        campaign_calibration(lay, req.calib.as_deref(), out, rig, rig_path)?;
+    if calibrated {
+        events(BatchEvent::Calibrated {
+            frames: &lay.frames,
+            into: &cam_path,
+        });
+    }
+    let (cam, notes) = CameraFile::load_with_notes(&cam_path)?;
+    if !calibrated {
+        events(BatchEvent::Camera(&cam_path));
+    }
+    for n in notes.iter().chain(&cam.warnings) {
+        events(BatchEvent::Warning(n));
+    }
+    Ok((cam_path, cam))
+}
+
 /// Runs a batch: the layout, the results folder's lock, the camera (found
 /// or calibrated), every run of the shard, the compliance runs and the
 /// merge (a whole batch only: a shard's runs are merged by `merge`).
@@ -137,23 +164,7 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
     for n in &lay.notes {
         events(BatchEvent::Warning(n));
     }
-    let (cam_path, calibrated) =
-        campaign_calibration(&lay, req.calib.as_deref(), &opts.out, &rig, &rig_path)?;
-    if calibrated {
-        events(BatchEvent::Calibrated {
-            frames: &lay.frames,
-            into: &cam_path,
-        });
-    }
-    let (cam, notes) = CameraFile::load_with_notes(&cam_path)?;
-    if !calibrated {
-        events(BatchEvent::Camera(&cam_path));
-    }
-    // The calibration's own warnings (a reduced lens model, a poor
-    // coverage) hold for every run.
-    for n in notes.iter().chain(&cam.warnings) {
-        events(BatchEvent::Warning(n));
-    }
+    let (cam_path, cam) = camera(&lay, req, (&rig, &rig_path), events)?;
     events(BatchEvent::Planned(shard_jobs(&lay.jobs, opts.shard).len()));
     let setup = Setup {
         cam: &cam,

@@ -54,9 +54,6 @@ fn run_input(dir: &Path, req: &SelfsenseRequest) -> Result<std::result::Result<R
     };
     let log = CapacitanceLog::load(&log_path, &req.columns)?.in_unit(req.unit);
     let rows: Vec<_> = track.rows.iter().filter(|r| r.ok).collect();
-    if let (Some(a), Some(b)) = (track.rows.first(), track.rows.last()) {
-        log.check_covers(b.t_s - a.t_s, &log_path)?;
-    }
     let rolls = selfsense::Rolls::new(req.geometry, &design);
     let frames = rows
         .iter()

@@ -85,6 +85,21 @@ fn no_board(input: &Path, rig: &Rig, n: usize) -> Error {
     )
 }
 
+/// A note for each hidden file named like a frame in a folder of stills
+/// (`._left01.png`, which macOS writes beside files on other disks),
+/// skipped.
+fn hidden_notes(input: &Path) -> Vec<String> {
+    crate::source::hidden_images(input)
+        .iter()
+        .map(|h| {
+            format!(
+                "{}: a hidden file (a macOS `._` twin?); skipped",
+                crate::io::stored_path(h)
+            )
+        })
+        .collect()
+}
+
 /// Finds the boards of `rig` in every frame of `input`: a folder of stills,
 /// or a video of which every `every`-th frame is used. `progress` is told
 /// each frame done.
@@ -122,15 +137,7 @@ pub fn detect(
         return Err(Error::bad_file(input, "no such folder or video"));
     }
     let src = Source::open(input, 1.0)?;
-    let hidden: Vec<String> = crate::source::hidden_images(input)
-        .iter()
-        .map(|h| {
-            format!(
-                "{}: a hidden file (a macOS `._` twin?); skipped",
-                crate::io::stored_path(h)
-            )
-        })
-        .collect();
+    let hidden = hidden_notes(input);
     let total = src.info.frames as u64;
     let video = src.is_video();
     let name = crate::io::stored_path(input);

@@ -17,6 +17,9 @@ use std::path::{Path, PathBuf};
 pub struct FolderLock {
     dir: PathBuf,
     _files: Vec<std::fs::File>,
+    /// Whether taking the lock made the folder: a command that then fails
+    /// leaves no folder of lock files behind (see `Drop`).
+    made: bool,
 }
 
 /// One run (or one set of output files) of a held folder, held alone.
@@ -65,6 +68,7 @@ impl FolderLock {
     /// The whole folder, for a batch, a merge or a self-sensing fit: no
     /// other writer of any kind writes into it meanwhile.
     pub fn whole(dir: &Path) -> Result<FolderLock> {
+        let made = !dir.exists();
         let file = try_hold(
             dir,
             FOLDER,
@@ -75,12 +79,14 @@ impl FolderLock {
         Ok(FolderLock {
             dir: dir.to_path_buf(),
             _files: vec![file],
+            made,
         })
     }
 
     /// The folder shared with other runs' writers and shards, never beside
     /// a whole batch, a merge or a fit.
     pub fn shared(dir: &Path) -> Result<FolderLock> {
+        let made = !dir.exists();
         let file = try_hold(
             dir,
             FOLDER,
@@ -91,6 +97,7 @@ impl FolderLock {
         Ok(FolderLock {
             dir: dir.to_path_buf(),
             _files: vec![file],
+            made,
         })
     }
 
@@ -126,6 +133,38 @@ impl FolderLock {
             "another command is writing these results now; wait for it, or use another --out",
         )?;
         Ok(RunLock { dir, _file: file })
+    }
+}
+
+/// Whether a file name is one of the locks' own.
+fn is_lock_name(name: &str) -> bool {
+    name.starts_with('.') && (name.ends_with(".lock") || name.ends_with(".run-lock"))
+}
+
+impl Drop for FolderLock {
+    /// A folder this lock made that holds nothing but lock files when its
+    /// holder is done (the command failed before writing) is removed, when
+    /// no other process holds it: a failure leaves no trace.
+    fn drop(&mut self) {
+        let Some(folder) = self._files.first() else {
+            return;
+        };
+        if !self.made || folder.try_lock().is_err() {
+            return;
+        }
+        let Ok(entries) = std::fs::read_dir(&self.dir) else {
+            return;
+        };
+        let names: Vec<String> = entries
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        if names.iter().all(|n| is_lock_name(n)) {
+            for n in &names {
+                let _ = std::fs::remove_file(self.dir.join(n));
+            }
+            let _ = std::fs::remove_dir(&self.dir);
+        }
     }
 }
 

@@ -179,6 +179,31 @@ fn not_fitted(param: Param) -> Option<&'static str> {
     }
 }
 
+/// Each value of a campaign table's columns (name, values, whether a
+/// standard deviation) as the table gives it: a number or missing, never
+/// infinite; a standard deviation never negative.
+fn check_columns(path: &Path, runs: &[String], columns: &[(&str, &Vec<f64>, bool)]) -> Result<()> {
+    for (name, v, sd) in columns {
+        if let Some(i) = v.iter().position(|x| x.is_infinite() || (*sd && *x < 0.0)) {
+            let want = if *sd {
+                "a standard deviation: at least 0, or empty"
+            } else {
+                "a finite angle, or empty"
+            };
+            return Err(Error::bad_file(
+                path,
+                format!(
+                    "row {} (run {}), column {name}: {}: expected {want}",
+                    i + 1,
+                    runs[i],
+                    v[i]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The runs of a campaign table (`campaign.parquet` or `.csv`, as batch
 /// writes it).
 pub fn observations(path: &Path) -> Result<Vec<Observed>> {
@@ -205,35 +230,20 @@ pub fn observations(path: &Path) -> Result<Vec<Observed>> {
         sd("plateau_left_meas_sd_deg")?,
         sd("plateau_right_meas_sd_deg")?,
     );
-    // Each value as the table gives it: a number or missing, never
-    // infinite; a standard deviation never negative.
-    for (name, v, sd) in [
-        ("plateau_left_deg", &pl, false),
-        ("plateau_right_deg", &pr, false),
-        ("held_left_deg", &hl, false),
-        ("held_right_deg", &hr, false),
-        ("plateau_left_sd_deg", &sl, true),
-        ("plateau_right_sd_deg", &sr, true),
-        ("plateau_left_meas_sd_deg", &ml, true),
-        ("plateau_right_meas_sd_deg", &mr, true),
-    ] {
-        if let Some(i) = v.iter().position(|x| x.is_infinite() || (sd && *x < 0.0)) {
-            let want = if sd {
-                "a standard deviation: at least 0, or empty"
-            } else {
-                "a finite angle, or empty"
-            };
-            return Err(Error::bad_file(
-                path,
-                format!(
-                    "row {} (run {}), column {name}: {}: expected {want}",
-                    i + 1,
-                    runs[i],
-                    v[i]
-                ),
-            ));
-        }
-    }
+    check_columns(
+        path,
+        &runs,
+        &[
+            ("plateau_left_deg", &pl, false),
+            ("plateau_right_deg", &pr, false),
+            ("held_left_deg", &hl, false),
+            ("held_right_deg", &hr, false),
+            ("plateau_left_sd_deg", &sl, true),
+            ("plateau_right_sd_deg", &sr, true),
+            ("plateau_left_meas_sd_deg", &ml, true),
+            ("plateau_right_meas_sd_deg", &mr, true),
+        ],
+    )?;
     let mean = |v: &[f64]| {
         let f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
         if f.is_empty() {

@@ -43,25 +43,7 @@ pub fn calibrate(
     progress: &dyn Fn(u64, u64),
 ) -> Result<Calibrated> {
     let det = calibration::detect(input, rig, job.every, &job.refine, progress)?;
-    if let Some(f) = job.options.fixed.as_ref().map(|l| &l.intrinsics) {
-        if (f.width, f.height) != (det.width, det.height) {
-            let from = job
-                .fixed_from
-                .as_deref()
-                .unwrap_or(Path::new("the intrinsics"));
-            return Err(Error::bad_file(
-                from,
-                format!(
-                    "intrinsics are for {}x{} frames but {} has {}x{}",
-                    f.width,
-                    f.height,
-                    input.display(),
-                    det.width,
-                    det.height
-                ),
-            ));
-        }
-    }
+    check_fixed_size(job, input, &det)?;
     let cam = calibration::calibrate(&det, rig, rig_path, &job.options)?;
     if cam.plane.is_none() && !job.replace_plane {
         keep_the_plane(out)?;
@@ -81,6 +63,50 @@ pub fn calibrate(
     let staged = crate::io::StagedFiles::new(&held, &stem)?;
     cam.write(&staged.path().join(file_name))?;
     let fig = staged.path().join(format!("{stem}_residuals"));
+    residual_figure(&cam, &det, rig, &fig)?;
+    staged.commit()?;
+    let fig = out.with_file_name(format!("{stem}_residuals"));
+    let mut written = vec![out.to_path_buf(), out.with_extension("json")];
+    written.extend(["png", "svg", "pdf"].map(|e| fig.with_extension(e)));
+    Ok(Calibrated { cam, det, written })
+}
+
+/// Refuses a fixed lens (`--intrinsics`) made for another frame size.
+fn check_fixed_size(
+    job: &CalibrationJob,
+    input: &Path,
+    det: &calibration::Detections,
+) -> Result<()> {
+    if let Some(f) = job.options.fixed.as_ref().map(|l| &l.intrinsics) {
+        if (f.width, f.height) != (det.width, det.height) {
+            let from = job
+                .fixed_from
+                .as_deref()
+                .unwrap_or(Path::new("the intrinsics"));
+            return Err(Error::bad_file(
+                from,
+                format!(
+                    "intrinsics are for {}x{} frames but {} has {}x{}",
+                    f.width,
+                    f.height,
+                    input.display(),
+                    det.width,
+                    det.height
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The residuals figure: every corner's residual, the covered cells and
+/// the three worst views, into `fig` (.png, .svg, .pdf).
+fn residual_figure(
+    cam: &calibration::CameraFile,
+    det: &calibration::Detections,
+    rig: &Rig,
+    fig: &Path,
+) -> Result<()> {
     let res = calibration::residuals(&cam, &det, rig)?;
     let boards: Vec<String> = rig.boards.iter().map(|b| b.name.clone()).collect();
     let mut views: Vec<&calibration::ViewRms> = cam.views.iter().filter(|v| v.used).collect();
@@ -113,11 +139,7 @@ pub fn calibrate(
             worst: &worst,
         },
     )?;
-    staged.commit()?;
-    let fig = out.with_file_name(format!("{stem}_residuals"));
-    let mut written = vec![out.to_path_buf(), out.with_extension("json")];
-    written.extend(["png", "svg", "pdf"].map(|e| fig.with_extension(e)));
-    Ok(Calibrated { cam, det, written })
+    Ok(())
 }
 
 /// Refuses to replace a camera file that has the motion plane with this

@@ -170,34 +170,10 @@ fn summarise(
     if let (Some(l), Some(p)) = (log, &input.spec.voltage) {
         silent_log(&mut cyc, l, p);
     }
-    if let Some(c) = &track.camera_check {
-        match (c.moved(), &c.unchecked) {
-            (Some(why), _) => cyc.set_unclear(why),
-            (None, Some(why)) => cyc
-                .segmentation
-                .notes
-                .push(format!("the camera was not checked against its calibration: {why}")),
-            (None, None) => cyc.segmentation.notes.push(format!(
-                "the camera is its calibration's: the reference board within {:.2} mm of its place (tolerance {:.2} mm)",
-                c.offset_mm, c.tolerance_mm
-            )),
-        }
-    }
+    camera_verdict(&mut cyc, track.camera_check.as_ref());
     let sd: Vec<f64> = track.rows.iter().map(|r| r.alpha_sd_deg).collect();
     cyc.attach_sd(&t, &sd);
-    let p = &opts.protocol;
-    let mut notes = vec![format!(
-        "protocol: {} s on, {} s off{}, from {}",
-        p.on_s,
-        p.off_s,
-        p.first
-            .map(|s| format!(", {} roll first", s.as_str()))
-            .unwrap_or_default(),
-        opts.protocol_source
-    )];
-    if let Some(v) = &input.spec.voltage {
-        notes.push(format!("voltage log: {}", v.display()));
-    }
+    let mut notes = source_notes(input, opts);
     notes.append(&mut cyc.segmentation.notes);
     cyc.segmentation.notes = notes;
     crate::io::write_table(&mut cyc.table(), dir, "cycles")?;
@@ -238,6 +214,43 @@ fn summarise(
         },
     )?;
     Ok(summary)
+}
+
+/// The camera check's verdict on a run: `unclear` when the camera moved
+/// since its calibration, else a note that it held or why it was not
+/// checked.
+fn camera_verdict(cyc: &mut Cycles, check: Option<&crate::calibration::CameraCheck>) {
+    let Some(c) = check else { return };
+    match (c.moved(), &c.unchecked) {
+        (Some(why), _) => cyc.set_unclear(why),
+        (None, Some(why)) => cyc
+            .segmentation
+            .notes
+            .push(format!("the camera was not checked against its calibration: {why}")),
+        (None, None) => cyc.segmentation.notes.push(format!(
+            "the camera is its calibration's: the reference board within {:.2} mm of its place (tolerance {:.2} mm)",
+            c.offset_mm, c.tolerance_mm
+        )),
+    }
+}
+
+/// The notes a run's segmentation starts with: the protocol and where it
+/// came from, and the voltage log.
+fn source_notes(input: &RunInput, opts: &RunOptions) -> Vec<String> {
+    let p = &opts.protocol;
+    let mut notes = vec![format!(
+        "protocol: {} s on, {} s off{}, from {}",
+        p.on_s,
+        p.off_s,
+        p.first
+            .map(|s| format!(", {} roll first", s.as_str()))
+            .unwrap_or_default(),
+        opts.protocol_source
+    )];
+    if let Some(v) = &input.spec.voltage {
+        notes.push(format!("voltage log: {}", v.display()));
+    }
+    notes
 }
 
 /// What a run's design means for the model join: none when unknown, an

@@ -211,7 +211,7 @@ fn calibration_section(out: &Path, rows: &[RunSummary]) -> String {
             h += "</ul>";
         }
     }
-    let residuals = out.join("calibration/residuals.png");
+    let residuals = out.join("calibration/camera_residuals.png");
     if residuals.is_file() {
         h += &format!(
             "<figure>{}<figcaption>The batch's calibration: each corner's residual as an arrow \

@@ -29,38 +29,56 @@ pub struct Clock {
     pub offset_s: f64,
     /// Its standard error (s).
     pub se_s: f64,
+    /// How much of the run's tracked span (s) the log does not cover at
+    /// this offset (a meter started late or stopped early): those frames
+    /// are left out of the map.
+    pub uncovered_s: f64,
 }
 
+/// The least share of the frames a candidate offset must find in the
+/// log (a fine search stepping past the end of a log that only just
+/// covers the motion).
+const MIN_COVERED: f64 = 0.9;
+
 /// Each channel's residuals (left's frames, then right's) about its line
-/// against stretch and time, the capacitances read at video time + `d`;
-/// None unless the log covers every frame.
+/// against stretch and time, the capacitances read at video time + `d`
+/// (None for a frame the log does not reach); None when the log reaches
+/// fewer than `MIN_COVERED` of the frames.
 fn residuals(frames: &[Frame], log: &CapacitanceLog, d: f64) -> Option<Vec<Option<f64>>> {
-    let c: Vec<[f64; 2]> = frames
-        .iter()
-        .map(|f| log.mean(f.t_s + d, 0.0))
-        .collect::<Option<_>>()?;
+    let c: Vec<Option<[f64; 2]>> = frames.iter().map(|f| log.mean(f.t_s + d, 0.0)).collect();
+    let covered = c.iter().flatten().count();
+    if (covered as f64) < MIN_COVERED * frames.len() as f64 {
+        return None;
+    }
     let mut out = Vec::with_capacity(2 * frames.len());
     for k in 0..2 {
         let row = |f: &Frame| Vector3::new(1.0, f.stretch[k], f.t_s);
         let (mut m, mut v) = (Matrix3::<f64>::zeros(), Vector3::<f64>::zeros());
         for (f, c) in frames.iter().zip(&c) {
-            let r = row(f);
-            m += r * r.transpose();
-            v += r * c[k];
+            if let Some(c) = c {
+                let r = row(f);
+                m += r * r.transpose();
+                v += r * c[k];
+            }
         }
         let beta = m.try_inverse()? * v;
         out.extend(
             frames
                 .iter()
                 .zip(&c)
-                .map(|(f, c)| Some(c[k] - row(f).dot(&beta))),
+                .map(|(f, c)| c.map(|c| c[k] - row(f).dot(&beta))),
         );
     }
     Some(out)
 }
 
+/// The residuals' sum of squares, scaled to every frame (a few frames
+/// past the log's end do not make an offset look better).
 fn misfit(frames: &[Frame], log: &CapacitanceLog, d: f64) -> Option<f64> {
-    residuals(frames, log, d).map(|r| r.iter().flatten().map(|x| x * x).sum())
+    residuals(frames, log, d).map(|r| {
+        let n = r.iter().flatten().count().max(1) as f64;
+        r.iter().flatten().map(|x| x * x).sum::<f64>() * r.len() as f64 / n
+    })
 }
 
 /// The coarse grid's step (s) over the offsets the spans allow, and the
@@ -69,21 +87,54 @@ const COARSE_S: f64 = 0.01;
 const FINE_WINDOW_S: f64 = 0.05;
 const PARABOLA_S: f64 = 0.03;
 
-/// The meter's clock from the record. Errors, naming `path`, when the log
-/// cannot hold the frames at any offset or the record does not fix one.
+/// The frames that fix the clock, which the log must cover: those of the
+/// run's motion, from a second before the angle first leaves its starting
+/// level by a tenth of its range to a second after it last comes to its
+/// final one. The idle frames either side fix nothing, and a meter
+/// started late or stopped early misses only them.
+fn needed(frames: &[Frame]) -> &[Frame] {
+    let (first, last) = (frames[0], frames[frames.len() - 1]);
+    let (lo, hi) = frames
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), f| {
+            (l.min(f.alpha_deg), h.max(f.alpha_deg))
+        });
+    let step = 0.1 * (hi - lo);
+    let start = frames
+        .iter()
+        .position(|f| (f.alpha_deg - first.alpha_deg).abs() > step)
+        .unwrap_or(0);
+    let end = frames
+        .iter()
+        .rposition(|f| (f.alpha_deg - last.alpha_deg).abs() > step)
+        .unwrap_or(frames.len() - 1);
+    let a = frames.partition_point(|f| f.t_s < frames[start].t_s - 1.0);
+    let b = frames.partition_point(|f| f.t_s <= frames[end].t_s + 1.0);
+    &frames[a..b.max(a + 1)]
+}
+
+/// The meter's clock from the record of the run's motion (`needed`).
+/// Errors, naming `path`, when the log cannot hold the motion at any
+/// offset or the record does not fix one. What of the run the log leaves
+/// uncovered at the offset found is in `Clock::uncovered_s`.
 pub fn find(frames: &[Frame], log: &CapacitanceLog, path: &Path) -> Result<Clock> {
-    let (Some(first), Some(last)) = (frames.first(), frames.last()) else {
+    if frames.is_empty() {
         return Err(Error::bad_file(path, "its run has no tracked frames"));
-    };
+    }
     let (l0, l1) = log.span();
+    let all = frames;
+    let frames = needed(all);
+    let (first, last) = (frames[0], frames[frames.len() - 1]);
     let (lo, hi) = (l0 - first.t_s, l1 - last.t_s);
     if hi < lo {
         return Err(Error::bad_file(
             path,
             format!(
-                "the log spans {:.2} s, shorter than its run's tracked frames ({:.2} s): it must cover the whole run",
+                "the log spans {:.2} s, shorter than its run's motion ({:.2} s, from {:.2} to {:.2} s of the video): it must cover every activation",
                 l1 - l0,
-                last.t_s - first.t_s
+                last.t_s - first.t_s,
+                first.t_s,
+                last.t_s
             ),
         ));
     }
@@ -111,9 +162,12 @@ pub fn find(frames: &[Frame], log: &CapacitanceLog, path: &Path) -> Result<Clock
     let sse: f64 = r.iter().flatten().map(|x| x * x).sum();
     let var = sse / (r.len().saturating_sub(6)).max(1) as f64;
     let formal = (2.0 * var / least.curvature * crate::signal::correlation_factor(&r)).sqrt();
+    let (v0, v1) = (all[0].t_s, all[all.len() - 1].t_s);
+    let covered = (l1 - least.offset).min(v1) - (l0 - least.offset).max(v0);
     Ok(Clock {
         offset_s: least.offset,
         se_s: formal.max(block_jackknife(frames, log, least.offset)),
+        uncovered_s: ((v1 - v0) - covered.max(0.0)).max(0.0),
     })
 }
 

@@ -117,20 +117,4 @@ impl CapacitanceLog {
     pub fn sample(&self, i: usize) -> [f64; 2] {
         [self.channels[0].values()[i], self.channels[1].values()[i]]
     }
-
-    /// Checks that the log can hold a run of `video_s` s: a log shorter
-    /// than the run cannot be the run's.
-    pub fn check_covers(&self, video_s: f64, path: &Path) -> Result<()> {
-        let (t0, t1) = self.span();
-        if t1 - t0 < video_s {
-            return Err(Error::bad_file(
-                path,
-                format!(
-                    "the log spans {:.2} s, shorter than its run's video ({video_s:.2} s): it must cover the whole run",
-                    t1 - t0
-                ),
-            ));
-        }
-        Ok(())
-    }
 }

@@ -18,6 +18,7 @@ impl Calibration {
             "frames" => r.iter().map(|r| r.check.frames.len() as u32).collect::<Vec<_>>(),
             "offset_s" => col(&|r| r.clock.offset_s),
             "offset_se_s" => col(&|r| r.clock.se_s),
+            "log_uncovered_s" => col(&|r| r.clock.uncovered_s),
             "drift_per_min" => col(&|r| r.drift.per_min),
             "drift_se_per_min" => col(&|r| r.drift.se_per_min),
             "physical_rms_deg" => col(&|r| r.check.physical.rms_deg),
@@ -103,6 +104,12 @@ impl Calibration {
         };
         if !holds(&|c| &c.polynomial) {
             s += "the design-blind polynomial does not: it needs one per design\n";
+        }
+        for r in self.runs.iter().filter(|r| r.clock.uncovered_s > 0.0) {
+            s += &format!(
+                "{}: its capacitance log leaves {:.2} s of the video uncovered (a meter started late or stopped early); those frames are left out\n",
+                r.name, r.clock.uncovered_s
+            );
         }
         s
     }

@@ -78,6 +78,17 @@ fn luma_first(f: ff::format::Pixel) -> bool {
     )
 }
 
+/// Why a video of `codec` in pixel `format` cannot be read, and how to
+/// make one that can.
+fn unreadable(codec: &str, format: ff::format::Pixel) -> String {
+    let name = format!("{format:?}").to_lowercase();
+    format!(
+        "its video is {codec} in pixel format {name}, which has no 8-bit luma plane (10- and 12-bit video, RGB): \
+         tracker reads 8-bit YUV or grey video (yuv420p, yuvj420p, yuv422p, yuv444p, nv12, gray); convert it, \
+         e.g. `ffmpeg -i IN -pix_fmt yuv420p -c:v libx264 -crf 12 OUT.mp4`"
+    )
+}
+
 impl Luma {
     /// Opens `path`, or says why it is not a video FFmpeg can decode.
     pub(super) fn open(path: &Path) -> Result<Luma> {
@@ -116,6 +127,16 @@ impl Luma {
             ctx.decoder().video().map_err(not_video)
         };
         let decoder = open(ff::threading::Type::Frame)?;
+        // A format known before the first frame (most containers state it)
+        // that has no 8-bit luma plane is refused now, named.
+        let format = decoder.format();
+        if format != ff::format::Pixel::None && !luma_first(format) {
+            let codec = decoder.codec().map_or_else(
+                || format!("{:?}", stream.parameters().id()),
+                |c| c.name().to_string(),
+            );
+            return Err(Error::bad_file(path, unreadable(&codec, format)));
+        }
         let (width, height) = (decoder.width(), decoder.height());
         if width == 0 || height == 0 {
             return Err(Error::bad_file(path, "the video has no frame size"));
@@ -212,10 +233,12 @@ impl Luma {
     fn take(&mut self) -> std::result::Result<Picture, String> {
         let f = &self.frame;
         if !luma_first(f.format()) {
-            return Err(format!(
-                "pixel format {:?} is not one with a luma plane",
-                f.format()
-            ));
+            let codec = self
+                .decoder
+                .codec()
+                .map(|c| c.name().to_string())
+                .unwrap_or_default();
+            return Err(unreadable(&codec, f.format()));
         }
         let (w, h) = (self.width as usize, self.height as usize);
         if (f.width() as usize, f.height() as usize) != (w, h) {

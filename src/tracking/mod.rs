@@ -197,25 +197,12 @@ pub fn analyse(
         .join()
         .map_err(|_| Error::bad_file(video, "the decoding thread failed"))??;
     if tracker.tracks.is_none() {
-        // A camera file whose map puts the reference board elsewhere is
-        // the file at fault, not the video.
-        if let Some(why) = camera_check.as_ref().and_then(|c| c.moved()) {
-            return Err(Error::bad_file(
-                cam_path,
-                format!(
-                    "does not describe the camera of {}: the plate markers were not found, and {why}",
-                    video.display()
-                ),
-            ));
-        }
-        return Err(Error::bad_file(
+        return Err(not_found(
             video,
-            format!(
-                "the plate markers were not found in the first {} frames (expected dots of {:.1} px and lines of {:.1} px from the calibration)",
-                tracker.pending.len(),
-                2.0 * expected.dot_radius,
-                expected.line_length
-            ),
+            cam_path,
+            &tracker,
+            camera_check.as_ref(),
+            &end,
         ));
     }
     let p = poses::poses(tracker, video, opts.max_residual_mm)?;
@@ -254,6 +241,41 @@ pub fn analyse(
         rows: p.rows,
         markers: p.markers,
     })
+}
+
+/// Why no marker was found in a video's first frames: no frame decoded
+/// (why), a camera file whose map puts the reference board elsewhere (the
+/// file at fault, not the video), or markers not where the calibration
+/// says they are.
+fn not_found(
+    video: &Path,
+    cam_path: &Path,
+    tracker: &Tracker,
+    check: Option<&crate::calibration::CameraCheck>,
+    end: &source::End,
+) -> Error {
+    if let (0, source::End::Truncated(why)) = (tracker.pending.len(), end) {
+        return Error::bad_file(video, format!("no frame could be decoded: {why}"));
+    }
+    if let Some(why) = check.and_then(|c| c.moved()) {
+        return Error::bad_file(
+            cam_path,
+            format!(
+                "does not describe the camera of {}: the plate markers were not found, and {why}",
+                video.display()
+            ),
+        );
+    }
+    let e = tracker.expected;
+    Error::bad_file(
+        video,
+        format!(
+            "the plate markers were not found in the first {} frames (expected dots of {:.1} px and lines of {:.1} px from the calibration)",
+            tracker.pending.len(),
+            2.0 * e.dot_radius,
+            e.line_length
+        ),
+    )
 }
 
 /// Inspects one frame of `video` (`tracker inspect`): every dark blob the

@@ -544,3 +544,155 @@ fn bad_capacitance_logs_are_named() {
         assert!(!results.join("selfsense").exists(), "{name}: wrote a fit");
     }
 }
+
+/// A capacitance log `from` rewritten row by row into `to`: `keep(t)`
+/// says whether a sample stays, `row` writes its three fields.
+fn rewritten(
+    from: &Path,
+    to: &Path,
+    keep: &dyn Fn(f64, f64, f64) -> bool,
+    row: &dyn Fn(&[String]) -> String,
+) {
+    let table = rows(from);
+    let t: Vec<f64> = column(&table, "t_s");
+    let (t0, t1) = (t[0], t[t.len() - 1]);
+    let body: String = table[1..]
+        .iter()
+        .zip(&t)
+        .filter(|(_, t)| keep(**t, t0, t1))
+        .map(|(r, _)| row(r) + "\n")
+        .collect();
+    std::fs::write(to, format!("{}\n{body}", table[0].join(","))).unwrap();
+}
+
+#[test]
+fn logs_started_late_are_used_and_logs_read_wrong_are_refused() {
+    let (camp, out) = campaign();
+    let dir = out.parent().unwrap().join("partial");
+    let results = dir.join("results");
+    let designs: Vec<&str> = DESIGNS.split(',').collect();
+    results_of(out, &designs, &results);
+    // Every log cut: the meter started 0.7 to 1.9 s late, or stopped 0.5 to
+    // 3 s early (past the video's end or not), each by its own amount.
+    let caps = dir.join("capacitance");
+    std::fs::create_dir_all(&caps).unwrap();
+    let as_is = |r: &[String]| r.join(",");
+    for (i, d) in designs.iter().enumerate() {
+        let (late, early) = (0.7 + 0.17 * i as f64, 0.5 + 0.35 * i as f64);
+        let from = camp.join(format!("capacitance/{d}.csv"));
+        let keep = move |t: f64, t0: f64, t1: f64| {
+            if i % 2 == 0 {
+                t >= t0 + late
+            } else {
+                t <= t1 - early
+            }
+        };
+        rewritten(&from, &caps.join(format!("{d}.csv")), &keep, &as_is);
+    }
+    let r = results.to_str().unwrap();
+    let l = caps.to_str().unwrap();
+    let (code, text) = tracker_joined(&["selfsense", "fit", r, "--capacitance", l, "-q"], 600);
+    assert_eq!(code, Some(0), "{text}");
+    let truth = json(&camp.join("truth/selfsense.json"));
+    let runs = rows(&results.join("selfsense/runs.csv"));
+    let uncovered = column(&runs, "log_uncovered_s");
+    for ((name, off), gap) in names(&runs, "run")
+        .iter()
+        .zip(column(&runs, "offset_s"))
+        .zip(&uncovered)
+    {
+        let t = truth["logs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["run"] == name.as_str())
+            .unwrap();
+        let err = off - t["offset_s"].as_f64().unwrap();
+        assert!(err.abs() < 0.003, "{name}: clock {:.1} ms off", 1e3 * err);
+        assert!(gap.is_finite() && *gap >= 0.0, "{name}: {gap}");
+    }
+    // The late starts leave the video's first frames uncovered, and say so.
+    assert!(
+        uncovered.iter().filter(|g| **g > 0.1).count() >= 3,
+        "{uncovered:?}"
+    );
+    assert!(
+        text.contains("uncovered (a meter started late or stopped early)"),
+        "{text}"
+    );
+    // Read wrong through that map: swapped columns, nF for pF.
+    let map = results.join("selfsense/map.json");
+    let m = map.to_str().unwrap();
+    let held = "a18c21t140";
+    let own = camp.join(format!("capacitance/{held}.csv"));
+    let swapped = dir.join(format!("swapped/{held}.csv"));
+    let nano = dir.join(format!("nano/{held}.csv"));
+    for f in [&swapped, &nano] {
+        std::fs::create_dir_all(f.parent().unwrap()).unwrap();
+    }
+    let all = |_: f64, _: f64, _: f64| true;
+    rewritten(&own, &swapped, &all, &|r| {
+        format!("{},{},{}", r[0], r[2], r[1])
+    });
+    let nf = |v: &String| v.parse::<f64>().unwrap() / 1000.0;
+    rewritten(&own, &nano, &all, &|r| {
+        format!("{},{},{}", r[0], nf(&r[1]), nf(&r[2]))
+    });
+    let pred = dir.join("predicted");
+    let p = pred.to_str().unwrap();
+    for (log, says) in [
+        (&swapped, "its left and right columns are swapped"),
+        (
+            &nano,
+            "the log is in nF, not pF (give --capacitance-unit nF)",
+        ),
+    ] {
+        let (code, text) = tracker_joined(
+            &[
+                "selfsense",
+                "predict",
+                log.to_str().unwrap(),
+                "--map",
+                m,
+                "--out",
+                p,
+            ],
+            120,
+        );
+        assert_eq!(code, Some(2), "{text}");
+        assert!(
+            text.contains(says) && text.contains(&log.display().to_string()),
+            "{text}"
+        );
+        assert!(!pred.join(held).exists());
+    }
+    // In its own unit, the nF log reads as the pF one.
+    let angles = |log: &Path, extra: &[&str], to: &str| {
+        let o = dir.join(to);
+        let mut a = vec![
+            "selfsense",
+            "predict",
+            log.to_str().unwrap(),
+            "--map",
+            m,
+            "--out",
+            o.to_str().unwrap(),
+            "-q",
+        ];
+        a.extend(extra);
+        let (code, text) = tracker_joined(&a, 120);
+        assert_eq!(code, Some(0), "{text}");
+        column(&rows(&o.join(format!("{held}/angles.csv"))), "alpha_deg")
+    };
+    let pf = angles(&own, &[], "in-pf");
+    let nfa = angles(&nano, &["--capacitance-unit", "nF"], "in-nf");
+    let worst = pf
+        .iter()
+        .zip(&nfa)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        pf.len() == nfa.len() && worst < 1e-3,
+        "nF log off by {worst} deg"
+    );
+}
