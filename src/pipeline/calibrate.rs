@@ -107,7 +107,7 @@ fn residual_figure(
     rig: &Rig,
     fig: &Path,
 ) -> Result<()> {
-    let res = calibration::residuals(&cam, &det, rig)?;
+    let res = calibration::residuals(cam, det, rig)?;
     let boards: Vec<String> = rig.boards.iter().map(|b| b.name.clone()).collect();
     let mut views: Vec<&calibration::ViewRms> = cam.views.iter().filter(|v| v.used).collect();
     views.sort_by(|a, b| b.rms_px.total_cmp(&a.rms_px));
@@ -128,7 +128,7 @@ fn residual_figure(
         cam.image_height,
     );
     crate::report::write_figure(
-        &fig,
+        fig,
         &crate::report::Residuals {
             corners: &res,
             boards: &boards,
