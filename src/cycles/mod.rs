@@ -276,7 +276,17 @@ pub fn analyse(
     let coherence = segment::coherence(s, &phases, w);
     let contrast = segment::contrast(s, &phases, w, coherence);
     let acts = measure(s, &phases, p);
-    let inconsistent = check(&acts, coherence, contrast, tol, th);
+    let inconsistent = check(&acts, coherence, contrast, tol, th).map(|why| {
+        // A log's phases that explain the motion the other way round.
+        if source == "voltage log" && coherence < -th.min_coherence {
+            format!(
+                "the motion goes the other way from the voltage log's rolls (coherence {coherence:.2}): \
+                 the video is mirrored, or the log's left and right columns are swapped"
+            )
+        } else {
+            why
+        }
+    });
     let (class, margin, reason) = match suspect.or(inconsistent) {
         Some(why) if !acts.is_empty() => (Stability::Unclear, f64::NAN, why),
         _ => classify(&acts, th, flagged),

@@ -172,3 +172,29 @@ fn a_camera_plane_turned_by_half_a_turn_is_unclear() {
         );
     }
 }
+
+#[test]
+fn a_voltage_log_the_other_way_round_from_the_motion_is_unclear() {
+    let c = Camp::get();
+    let own = support::rows(&c.dir.join("voltage/a18c30t150.csv"));
+    let dir = support::scratch("camera-check-swapped-log");
+    let log = dir.join("swapped.csv");
+    let body: String = own
+        .iter()
+        .map(|r| format!("{},{},{}\n", r[0], r[2], r[1]))
+        .collect();
+    std::fs::write(
+        &log,
+        body.replacen("v_right_V,v_left_V", "v_left_V,v_right_V", 1),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (code, text) = c.analyse(&out, &["--voltage", log.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, Some(3), "{text}");
+    let s = support::json(&out.join("a18c30t150/summary.json"));
+    let reason = s["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("the motion goes the other way from the voltage log's rolls"),
+        "{reason}"
+    );
+}
