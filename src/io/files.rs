@@ -44,17 +44,28 @@ pub fn stored_path(path: &Path) -> String {
 }
 
 /// Checks, before any work, that `dir` can be an output folder: it is a
-/// folder, or the nearest of its ancestors that exists is one.
+/// folder, or the nearest of its ancestors that exists is one, and a file
+/// can be made in it.
 pub fn check_output_folder(dir: &Path) -> Result<()> {
     let abs = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
     match abs.ancestors().find(|a| a.exists()) {
-        Some(a) if a.is_dir() => Ok(()),
+        Some(a) if a.is_dir() => writable(a),
         Some(a) => Err(Error::bad_file(
             dir,
             format!("cannot be an output folder: {} is a file", a.display()),
         )),
         None => Ok(()),
     }
+}
+
+/// Whether a file can be made in folder `dir` (its permissions, a
+/// read-only mount), tried with a hidden file removed at once: a command
+/// that writes at its end (`live --out`) fails before its work, not after.
+fn writable(dir: &Path) -> Result<()> {
+    let probe = dir.join(format!(".tracker-probe-{}", std::process::id()));
+    std::fs::File::create(&probe).map_err(|e| Error::io(dir, e))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
 }
 
 /// Why `path` is not a regular file to read, if it is not: missing, a

@@ -138,10 +138,7 @@ pub fn write_table_as(df: &mut DataFrame, dir: &Path, stem: &str, doc_stem: &str
             .with_key_value_metadata(Some(KeyValueMetadata::Static(vec![key])))
             .finish(df)
             .map(|_| ())
-            .map_err(|source| Error::Table {
-                path: parquet.clone(),
-                source,
-            })
+            .map_err(|source| table_error(&parquet, source))
     })?;
     write_csv(df, &dir.join(format!("{stem}.csv")))
 }
@@ -156,11 +153,26 @@ pub fn write_csv(df: &mut DataFrame, path: &Path) -> Result<()> {
         let mut file = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
         CsvWriter::new(&mut file)
             .finish(&mut df)
-            .map_err(|source| Error::Table {
-                path: path.to_path_buf(),
-                source,
-            })
+            .map_err(|source| table_error(path, source))
     })
+}
+
+/// A table's write error: the operating system's own when one is inside
+/// it (a full disk reads "No space left on device", not the Parquet
+/// writer's wrapping of it), else the table library's.
+fn table_error(path: &Path, source: polars::error::PolarsError) -> Error {
+    let text = source.to_string();
+    let code = text
+        .rsplit_once("(os error ")
+        .and_then(|(_, rest)| rest.split_once(')'))
+        .and_then(|(n, _)| n.parse::<i32>().ok());
+    match code {
+        Some(n) => Error::io(path, std::io::Error::from_raw_os_error(n)),
+        None => Error::Table {
+            path: path.to_path_buf(),
+            source,
+        },
+    }
 }
 
 /// `df` with every text cell a spreadsheet would read as a formula

@@ -66,7 +66,11 @@ impl Capture {
         let cycles = cycles::analyse_standard(&t, &alpha, flagged);
         let written = match dir {
             Some(dir) => {
-                self.write_angles(dir)?;
+                // Written whole or not at all, the folder held meanwhile.
+                let (_folder, run) = crate::io::hold_run_folder(dir)?;
+                let staged = crate::io::StagedDir::new(run.dir())?;
+                self.write_angles(staged.path())?;
+                staged.commit()?;
                 Some(dir.join("angles"))
             }
             None => None,

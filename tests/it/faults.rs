@@ -293,3 +293,66 @@ fn a_full_disk_keeps_the_camera_file_and_its_twin_together() {
         leftovers(&work.join("after"))
     );
 }
+
+/// `live --out` on a read-only disk and on a full one (tmpfs mounts in a
+/// mount namespace of their own).
+const LIVE_FULL: &str = r#"
+set -u
+bin=$1 video=$2 cam=$3 rig=$4 work=$5
+mnt=$work/mnt
+mkdir -p "$mnt"
+mount -t tmpfs -o size=1024k tmpfs "$mnt" || exit 90
+mount -o remount,ro "$mnt" || exit 91
+start=$(date +%s%N)
+"$bin" live "$video" --calib "$cam" --rig "$rig" --out "$mnt/live" -q > /dev/null 2> "$work/ro.txt"
+echo $? > "$work/ro.rc"
+echo $(( ($(date +%s%N) - start) / 1000000 )) > "$work/ro.ms"
+mount -o remount,rw "$mnt" || exit 92
+dd if=/dev/zero of="$mnt/fill" bs=4k 2>/dev/null
+"$bin" live "$video" --calib "$cam" --rig "$rig" --out "$mnt/live" -q > /dev/null 2> "$work/full.txt"
+echo $? > "$work/full.rc"
+ls -A "$mnt" > "$work/full.ls"
+"#;
+
+#[test]
+fn live_out_fails_at_once_on_a_read_only_disk_and_whole_on_a_full_one() {
+    let c = Camp::get();
+    let work = support::scratch("live-full");
+    let script = work.join("live-full.sh");
+    std::fs::write(&script, LIVE_FULL).unwrap();
+    let status = std::process::Command::new("unshare")
+        .args(["--map-root-user", "--mount", "bash"])
+        .arg(&script)
+        .arg(env!("CARGO_BIN_EXE_tracker"))
+        .arg(c.dir.join("runs/a18c30t150.mp4"))
+        .arg(c.dir.join("calibration/camera.yml"))
+        .arg(c.dir.join("calibration/rig.toml"))
+        .arg(&work)
+        .status()
+        .expect("unshare (util-linux) runs the scenario");
+    assert!(
+        status.success(),
+        "the scenario could not mount its tmpfs: {status}"
+    );
+    let read = |f: &str| std::fs::read_to_string(work.join(f)).unwrap();
+    // Read-only: refused before the stream, naming the folder.
+    assert_eq!(read("ro.rc").trim(), "2", "{}", read("ro.txt"));
+    assert!(
+        read("ro.txt").contains("Read-only file system"),
+        "{}",
+        read("ro.txt")
+    );
+    let ms: u64 = read("ro.ms").trim().parse().unwrap();
+    assert!(ms < 2000, "refused after {ms} ms: after the stream?");
+    // Full: the OS's reason, once, and no half-written folder.
+    let text = read("full.txt");
+    assert_eq!(read("full.rc").trim(), "2", "{text}");
+    assert_eq!(text.matches("No space left on device").count(), 1, "{text}");
+    assert!(!text.contains("out of specification"), "{text}");
+    let listed: Vec<String> = read("full.ls")
+        .lines()
+        .filter(|n| !n.ends_with(".lock") && !n.ends_with(".run-lock"))
+        .map(String::from)
+        .collect();
+    assert_eq!(listed, ["fill"], "{text}");
+}
