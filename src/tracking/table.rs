@@ -71,7 +71,19 @@ impl Track {
                 format!("not a track file of this tracker (run `tracker analyse` again): {e}"),
             )
         })?;
-        track.rows = rows(&dir.join("angles.csv"))?;
+        let angles = dir.join("angles.csv");
+        track.rows = rows(&angles)?;
+        if track.rows.len() != track.frames {
+            return Err(Error::bad_file(
+                &angles,
+                format!(
+                    "{} rows for the {} frames of {}: the file is cut short or another run's (run `tracker analyse` again)",
+                    track.rows.len(),
+                    track.frames,
+                    path.display()
+                ),
+            ));
+        }
         track.markers = markers(&dir.join("markers.csv"), track.rows.len())?;
         Ok(track)
     }

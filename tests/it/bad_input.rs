@@ -783,3 +783,21 @@ fn a_logs_blank_lines_are_accepted_and_its_odd_forms_named() {
     assert_eq!(code, Some(2), "{text}");
     assert!(text.contains("latin.csv: line 5: not UTF-8"), "{text}");
 }
+
+#[test]
+fn a_cut_angles_table_is_named_not_the_markers_table() {
+    let c = Camp::get();
+    let out = support::scratch("cut-angles");
+    let (code, text) = c.analyse(&out, &["--quiet"]);
+    assert!(matches!(code, Some(0) | Some(3)), "{text}");
+    let angles = out.join("a18c30t150/angles.csv");
+    let full = std::fs::read(&angles).unwrap();
+    std::fs::write(&angles, &full[..full.len() / 3]).unwrap();
+    let run = out.join("a18c30t150");
+    let (code, _, err) = support::tracker(&["overlay", run.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("angles.csv: ") && err.contains("cut short") && !err.contains("markers.csv"),
+        "{err}"
+    );
+}
