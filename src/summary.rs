@@ -272,23 +272,34 @@ pub enum Cell {
     Text(String),
     Count(u64),
     Number(f64),
+    /// A standard deviation: shown to two significant digits when two
+    /// decimals would round it to 0.00.
+    Sd(f64),
 }
 
 impl Cell {
     /// As the terminal and the HTML report show it: a missing number as
-    /// "-" (null in the tables), a number to two decimals, and one too
-    /// small for them (a standard deviation of 0.004 deg) to two
-    /// significant digits, never as "0.00".
+    /// "-" (null in the tables), a number to two decimals, and a standard
+    /// deviation too small for them (0.004 deg) to two significant digits,
+    /// never as "0.00".
     pub fn show(&self) -> String {
         match self {
             Cell::Text(t) => t.clone(),
             Cell::Count(n) => n.to_string(),
-            Cell::Number(x) if x.is_nan() => "-".to_string(),
-            Cell::Number(x) if *x != 0.0 && x.abs() < 0.005 => {
+            Cell::Number(x) | Cell::Sd(x) if x.is_nan() => "-".to_string(),
+            Cell::Sd(x) if *x != 0.0 && x.abs() < 0.005 => {
                 let decimals = 1 - x.abs().log10().floor() as i32;
                 format!("{x:.*}", decimals.clamp(2, 12) as usize)
             }
-            Cell::Number(x) => format!("{x:.2}"),
+            Cell::Number(x) | Cell::Sd(x) => format!("{x:.2}"),
+        }
+    }
+
+    /// The number, NaN for a text or a count.
+    fn number(&self) -> f64 {
+        match self {
+            Cell::Number(v) | Cell::Sd(v) => *v,
+            _ => f64::NAN,
         }
     }
 }
@@ -367,22 +378,22 @@ pub const COLUMNS: &[CampaignColumn] = &[
     CampaignColumn {
         name: "plateau_left_sd_deg",
         short: None,
-        value: |r| Cell::Number(r.plateau_left_sd_deg),
+        value: |r| Cell::Sd(r.plateau_left_sd_deg),
     },
     CampaignColumn {
         name: "plateau_right_sd_deg",
         short: None,
-        value: |r| Cell::Number(r.plateau_right_sd_deg),
+        value: |r| Cell::Sd(r.plateau_right_sd_deg),
     },
     CampaignColumn {
         name: "plateau_left_meas_sd_deg",
         short: None,
-        value: |r| Cell::Number(r.plateau_left_meas_sd_deg),
+        value: |r| Cell::Sd(r.plateau_left_meas_sd_deg),
     },
     CampaignColumn {
         name: "plateau_right_meas_sd_deg",
         short: None,
-        value: |r| Cell::Number(r.plateau_right_meas_sd_deg),
+        value: |r| Cell::Sd(r.plateau_right_meas_sd_deg),
     },
     CampaignColumn {
         name: "held_left_deg",
@@ -470,16 +481,7 @@ pub fn campaign_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
                         })
                         .collect::<Vec<u64>>(),
                 ),
-                _ => Series::new(
-                    name,
-                    cells
-                        .iter()
-                        .map(|x| match x {
-                            Cell::Number(v) => *v,
-                            _ => f64::NAN,
-                        })
-                        .collect::<Vec<f64>>(),
-                ),
+                _ => Series::new(name, cells.iter().map(Cell::number).collect::<Vec<f64>>()),
             };
             series.into()
         })

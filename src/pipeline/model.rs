@@ -120,6 +120,7 @@ pub fn fit_campaign(
             t_mm: o.params.t_mm,
             deg: o.plateau_deg,
             sd_deg: o.sd_deg,
+            latched_sides: None,
         })
         .collect();
     crate::report::fit_figure(

@@ -24,6 +24,8 @@ pub fn campaign_figures(out: &Path, rows: &[RunSummary], curves: &[ModelCurve]) 
             t_mm: r.t_mm,
             deg: r.plateau(),
             sd_deg: r.plateau_sd(),
+            latched_sides: (r.class == crate::protocol::Stability::Latched)
+                .then(|| [r.plateau_left_deg.abs(), r.plateau_right_deg.abs()]),
         })
         .collect();
     write_figure(
@@ -50,6 +52,10 @@ pub struct Plateau {
     pub deg: f64,
     /// The error bar's half height (NaN: none).
     pub sd_deg: f64,
+    /// A latched run's two rolls' plateau magnitudes, drawn each as what
+    /// it is (one roll bends it, the other cannot bring it back: their
+    /// mean means nothing); None for any other run.
+    pub latched_sides: Option<[f64; 2]>,
 }
 
 /// The plateau-against-c figure of a model fit (the paper's figure 14):
@@ -80,6 +86,10 @@ struct PlateauVsC<'a> {
     points: &'a [Plateau],
     curves: &'a [(&'a str, &'a [ModelCurve], bool)],
 }
+
+/// An error bar shorter than this share of the y axis hides under its
+/// dot (a dot's radius is about 1 % of a panel's height).
+const HIDDEN_BAR: f64 = 0.015;
 
 /// Classes in the order every figure lists them.
 const CLASSES: [&str; 4] = ["monostable", "bistable", "latched", "unclear"];
@@ -114,19 +124,118 @@ fn point_with_bar<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A latched run's two rolls' plateaus, hollow, joined by a thin line.
+fn latched_point<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    c: f64,
+    sides: [f64; 2],
+    colour: RGBColor,
+) -> Result<()> {
+    chart
+        .draw_series(LineSeries::new(
+            [(c, sides[0]), (c, sides[1])],
+            colour.mix(0.6).stroke_width(stroke(0.4)),
+        ))
+        .map_err(drawn)?;
+    chart
+        .draw_series(
+            sides
+                .iter()
+                .filter(|y| y.is_finite())
+                .map(|&y| Circle::new((c, y), radius(DOT_PT), colour.stroke_width(stroke(0.6)))),
+        )
+        .map_err(drawn)?;
+    Ok(())
+}
+
+/// A run's measured plateau at `x`: its dot and bar, or a latched run's
+/// two rolls' plateaus (`latched_point`).
+fn run_point<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    x: f64,
+    r: &RunSummary,
+    colour: RGBColor,
+) -> Result<()> {
+    if r.class == crate::protocol::Stability::Latched {
+        let sides = [r.plateau_left_deg.abs(), r.plateau_right_deg.abs()];
+        latched_point(chart, x, sides, colour)
+    } else {
+        point_with_bar(chart, (x, r.plateau()), r.plateau_sd(), colour)
+    }
+}
+
+/// A class's legend entry: latched runs are drawn hollow, each roll's
+/// plateau apart.
+fn class_key(label: String, class: &str) -> Key {
+    if class == "latched" {
+        Key::new(
+            format!("{label} (each roll's plateau)"),
+            class_colour(class),
+            Mark::Ring,
+        )
+    } else {
+        Key::new(label, class_colour(class), Mark::Dot)
+    }
+}
+
+/// "n = 2" beside the dots of a design measured more than once (its
+/// trials drawn one over another).
+fn trials<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    points: &[&Plateau],
+    colour: RGBColor,
+) -> Result<()> {
+    let cs = crate::io::distinct(points.iter().map(|p| p.c_mm));
+    for c in cs {
+        let at: Vec<&&Plateau> = points
+            .iter()
+            .filter(|p| (p.c_mm - c).abs() < 1e-9)
+            .collect();
+        if at.len() < 2 {
+            continue;
+        }
+        let y = at.iter().map(|p| p.deg).sum::<f64>() / at.len() as f64;
+        let (x0, x1) = (chart.x_range().start, chart.x_range().end);
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("n = {}", at.len()),
+                (c + 0.012 * (x1 - x0), y),
+                text::style(LEGEND_PT * 0.85).color(&colour),
+            )))
+            .map_err(drawn)?;
+    }
+    Ok(())
+}
+
 impl PlateauVsC<'_> {
-    /// The legend: a colour per a, the measured points, each curve set.
-    fn keys(&self, as_: &[f64]) -> Vec<Key> {
+    /// The legend: a colour per a, the measured points (saying when
+    /// their bars are too small to see), latched runs' sides, each curve
+    /// set.
+    fn keys(&self, as_: &[f64], ymax: f64) -> Vec<Key> {
         let mut keys: Vec<Key> = as_
             .iter()
             .enumerate()
             .map(|(k, a)| Key::new(format!("a = {} mm", text::number(*a)), series(k), Mark::Dot))
             .collect();
-        keys.push(Key::new(
-            "measured plateau ± activation sd",
-            BLACK,
-            Mark::Dot,
-        ));
+        let largest = self
+            .points
+            .iter()
+            .filter(|p| p.latched_sides.is_none())
+            .map(|p| p.sd_deg)
+            .filter(|x| x.is_finite())
+            .fold(f64::NAN, f64::max);
+        let measured = if largest.is_finite() && largest < HIDDEN_BAR * ymax {
+            format!(
+                "measured plateau (± activation sd, at most {}°: inside the dot)",
+                text::number(largest)
+            )
+        } else {
+            "measured plateau ± activation sd".to_string()
+        };
+        keys.push(Key::new(measured, BLACK, Mark::Dot));
+        if self.points.iter().any(|p| p.latched_sides.is_some()) {
+            keys.push(Key::new("latched: each roll's plateau", BLACK, Mark::Ring));
+        }
         for (label, _, dash) in self.curves {
             let mark = if *dash { Mark::Dashed } else { Mark::Line };
             keys.push(Key::new(*label, GREY, mark));
@@ -170,7 +279,7 @@ impl Figure for PlateauVsC<'_> {
             .filter(|x| x.is_finite())
             .fold(1.0, f64::max)
             * 1.1;
-        let area = legend_band(root, self.title, &self.keys(&as_))?;
+        let area = legend_band(root, self.title, &self.keys(&as_, ymax))?;
         let panels = area.split_evenly(self.grid());
         let same = |x: f64, y: f64| (x - y).abs() < 1e-9;
         for (panel, t) in panels.iter().zip(&ts) {
@@ -207,13 +316,18 @@ impl Figure for PlateauVsC<'_> {
                         }
                     }
                 }
-                for p in self
+                let here: Vec<&Plateau> = self
                     .points
                     .iter()
                     .filter(|p| same(p.t_mm, *t) && same(p.a_mm, *a) && p.deg.is_finite())
-                {
-                    point_with_bar(&mut chart, (p.c_mm, p.deg), p.sd_deg, colour)?;
+                    .collect();
+                for p in &here {
+                    match p.latched_sides {
+                        Some(sides) => latched_point(&mut chart, p.c_mm, sides, colour)?,
+                        None => point_with_bar(&mut chart, (p.c_mm, p.deg), p.sd_deg, colour)?,
+                    }
                 }
+                trials(&mut chart, &here, colour)?;
             }
         }
         Ok(())
@@ -265,7 +379,7 @@ impl Figure for PlateauVsT<'_> {
         let mut keys: Vec<Key> = CLASSES
             .iter()
             .filter(|c| rows.iter().any(|r| r.class.as_str() == **c))
-            .map(|c| Key::new(*c, class_colour(c), Mark::Dot))
+            .map(|c| class_key(c.to_string(), c))
             .collect();
         if !thresholds.is_empty() {
             // Drawn only at a t_B where both classes were measured.
@@ -284,12 +398,7 @@ impl Figure for PlateauVsT<'_> {
                 .iter()
                 .filter(|r| r.class.as_str() == class && r.plateau().is_finite())
             {
-                point_with_bar(
-                    &mut chart,
-                    (r.t_mm, r.plateau()),
-                    r.plateau_sd(),
-                    class_colour(class),
-                )?;
+                run_point(&mut chart, r.t_mm, r, class_colour(class))?;
             }
         }
         for (t, th) in thresholds {
@@ -336,7 +445,7 @@ impl Figure for MeasuredVsPredicted<'_> {
         let mut keys: Vec<Key> = CLASSES
             .iter()
             .filter(|c| rows.iter().any(|r| r.class.as_str() == **c))
-            .map(|c| Key::new(format!("measured {c}"), class_colour(c), Mark::Dot))
+            .map(|c| class_key(format!("measured {c}"), c))
             .collect();
         keys.push(Key::new("measured = predicted", GREY, Mark::Line));
         let area = legend_band(root, "measured plateau against the model's", &keys)?;
@@ -355,12 +464,7 @@ impl Figure for MeasuredVsPredicted<'_> {
             .map_err(drawn)?;
         for class in CLASSES {
             for r in rows.iter().filter(|r| r.class.as_str() == class) {
-                point_with_bar(
-                    &mut chart,
-                    (r.model_plateau(), r.plateau()),
-                    r.plateau_sd(),
-                    class_colour(class),
-                )?;
+                run_point(&mut chart, r.model_plateau(), r, class_colour(class))?;
             }
         }
         Ok(())

@@ -150,6 +150,9 @@ fn design_table(rows: &[RunSummary]) -> String {
         h += "<tr>";
         for c in df.columns() {
             let cell = match c.get(i) {
+                Ok(AnyValue::Float64(v)) if c.name().contains("sd") => {
+                    crate::summary::Cell::Sd(v).show()
+                }
                 Ok(AnyValue::Float64(v)) => crate::summary::Cell::Number(v).show(),
                 Ok(AnyValue::Null) => "-".to_string(),
                 Ok(AnyValue::String(t)) => t.to_string(),

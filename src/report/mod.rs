@@ -138,6 +138,8 @@ fn chart<'a, DB: DrawingBackend>(
 #[derive(Clone, Copy)]
 enum Mark {
     Dot,
+    /// A hollow dot.
+    Ring,
     Triangle,
     Line,
     Dashed,
@@ -179,6 +181,11 @@ fn draw_mark<DB: DrawingBackend>(
     let mid = (x + w / 2, y);
     match k.mark {
         Mark::Dot => top.draw(&Circle::new(mid, radius(DOT_PT), c.filled())),
+        Mark::Ring => top.draw(&Circle::new(
+            mid,
+            radius(DOT_PT),
+            c.stroke_width(stroke(0.6)),
+        )),
         Mark::Triangle => top.draw(&TriangleMarker::new(mid, radius(2.0), c.filled())),
         Mark::Line => top.draw(&PathElement::new(
             vec![(x, y), (x + w, y)],

@@ -143,7 +143,7 @@ impl Figure for AngleFigure<'_> {
             .filter(|x| x.is_finite())
             .unwrap_or(0.0);
         let (lo, hi) = self.alpha.iter().filter(|a| a.is_finite()).fold(
-            (-1.0f64.min(-model_max), 1.0f64.max(model_max)),
+            ((-1.0f64).min(-model_max), 1.0f64.max(model_max)),
             |(l, h), a| (l.min(*a), h.max(*a)),
         );
         let pad = 0.08 * (hi - lo);
