@@ -166,5 +166,17 @@ fn draw_arrows<DB: DrawingBackend>(
             BLACK.stroke_width(stroke(0.8)),
         )))
         .map_err(drawn)?;
+    // The scale arrow's own label: its residual and the magnification.
+    chart
+        .draw_series(std::iter::once(Text::new(
+            format!(
+                "{} px residual, drawn ×{}",
+                text::number(key_px),
+                text::number(gain)
+            ),
+            (at.0 + gain * key_px + 0.01 * w, at.1 - 0.012 * h),
+            text::style(TICK_PT),
+        )))
+        .map_err(drawn)?;
     Ok(())
 }

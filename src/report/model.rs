@@ -35,8 +35,8 @@ impl Figure for SweepFigure<'_> {
         );
         let (up, down) = (series(0), series(1));
         let mut keys = vec![
-            Key::new("voltage up", up, Mark::Line),
-            Key::new("voltage down", down, Mark::Line),
+            Key::new("voltage up (wide)", up, Mark::Line),
+            Key::new("voltage down (dashed, over it)", down, Mark::Dashed),
         ];
         if let Some(v) = p.snap_v {
             keys.push(Key::new(format!("snap at {v:.0} V"), GREY, Mark::Line));
@@ -49,15 +49,20 @@ impl Figure for SweepFigure<'_> {
             "voltage on the left roll (V)",
             "bending angle α (°)",
         )?;
+        // Where the branches coincide (below the snap, and everywhere on a
+        // mono-stable design) the wide light "up" shows under the dashed
+        // "down".
         chart
             .draw_series(LineSeries::new(
                 p.up.iter().map(|q| (q.v, q.alpha_deg)),
-                up.stroke_width(stroke(LINE_PT)),
+                up.mix(0.55).stroke_width(stroke(3.0 * LINE_PT)),
             ))
             .map_err(drawn)?;
         chart
-            .draw_series(LineSeries::new(
+            .draw_series(DashedLineSeries::new(
                 p.down.iter().map(|q| (q.v, q.alpha_deg)),
+                px(4.0) as u32,
+                px(2.5) as u32,
                 down.stroke_width(stroke(LINE_PT)),
             ))
             .map_err(drawn)?;
