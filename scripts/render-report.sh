@@ -28,8 +28,17 @@ fi
 profile=$(mktemp -d)
 trap 'rm -rf "$profile"' EXIT
 # The flags keep Chromium off the network this machine does not have.
-chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
-  --disable-background-networking --disable-component-update --disable-sync \
-  --hide-scrollbars --user-data-dir="$profile" --window-size=1280,6000 \
+flags=(--headless --no-sandbox --disable-gpu --disable-quic --no-first-run
+  --disable-background-networking --disable-component-update --disable-sync
+  --hide-scrollbars --user-data-dir="$profile")
+# First the page's whole height, however long: a copy of the report that
+# writes it into its title once laid out, read back from the DOM.
+probe="$profile/probe.html"
+sed 's|</body>|<script>addEventListener("load",()=>{document.title="height:"+document.documentElement.scrollHeight})</script></body>|' \
+  "$report" > "$probe"
+height=$(chromium "${flags[@]}" --window-size=1280,800 --dump-dom "file://$probe" 2>/dev/null |
+  sed -n 's|.*<title>height:\([0-9]*\)</title>.*|\1|p' | head -1)
+height=${height:-6000}
+chromium "${flags[@]}" --window-size=1280,"$height" \
   --screenshot="$(realpath -m "$out")" "file://$(realpath "$report")" 2>/dev/null
-echo "rendered $report into $out"
+echo "rendered $report (1280 x $height px, the whole page) into $out"

@@ -28,9 +28,11 @@ pub struct RunSummary {
     pub c_mm: f64,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub t_mm: f64,
-    /// Free metadata from the campaign file (date, operator, ...).
+    /// Free metadata from the campaign file (date, operator, ...), each
+    /// value of its TOML type (text, whole number, number, true/false; a
+    /// date as text).
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
-    pub meta: std::collections::BTreeMap<String, String>,
+    pub meta: Metadata,
     pub class: Stability,
     #[serde(deserialize_with = "nan_if_null", default = "nan")]
     pub margin: f64,
@@ -312,6 +314,58 @@ pub struct CampaignColumn {
     pub value: fn(&RunSummary) -> Cell,
 }
 
+/// A run's free metadata: each key's value as the campaign file typed it.
+pub type Metadata = std::collections::BTreeMap<String, serde_json::Value>;
+
+/// A metadata value as text (a string without its quotes).
+pub fn meta_text(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// A metadata key's column over the runs, typed as its values are: true/
+/// false, whole numbers, numbers (whole ones among them widened), else
+/// text; null where a run has none.
+fn meta_column(rows: &[RunSummary], key: &str) -> polars::prelude::Series {
+    use polars::prelude::*;
+    use serde_json::Value;
+    let values: Vec<Option<&Value>> = rows.iter().map(|r| r.meta.get(key)).collect();
+    let present = || values.iter().flatten();
+    let name: PlSmallStr = key.into();
+    if present().all(|v| v.is_boolean()) {
+        Series::new(
+            name,
+            values
+                .iter()
+                .map(|v| v.and_then(Value::as_bool))
+                .collect::<Vec<_>>(),
+        )
+    } else if present().all(|v| v.is_i64()) {
+        Series::new(
+            name,
+            values
+                .iter()
+                .map(|v| v.and_then(Value::as_i64))
+                .collect::<Vec<_>>(),
+        )
+    } else if present().all(|v| v.is_number()) {
+        Series::new(
+            name,
+            values
+                .iter()
+                .map(|v| v.and_then(Value::as_f64))
+                .collect::<Vec<_>>(),
+        )
+    } else {
+        Series::new(
+            name,
+            values.iter().map(|v| v.map(meta_text)).collect::<Vec<_>>(),
+        )
+    }
+}
+
 /// The campaign table's columns, in order; the table, the HTML report and
 /// the terminal all take theirs from here.
 pub const COLUMNS: &[CampaignColumn] = &[
@@ -485,10 +539,7 @@ pub fn campaign_table(rows: &[RunSummary]) -> polars::prelude::DataFrame {
             };
             series.into()
         })
-        .chain(meta_keys(rows).into_iter().map(|k| {
-            let cells: Vec<Option<String>> = rows.iter().map(|r| r.meta.get(&k).cloned()).collect();
-            Series::new(k.into(), cells).into()
-        }))
+        .chain(meta_keys(rows).iter().map(|k| meta_column(rows, k).into()))
         .collect();
     DataFrame::new(rows.len(), columns).expect("columns of equal length")
 }

@@ -136,10 +136,10 @@ fn run_entry(r: &toml::Table, base: &Path, earlier: &[RunSpec]) -> Result<RunSpe
     })
 }
 
-/// The run's metadata: every key the run table gives no meaning to, as
-/// text. A key a letter or two from a known key is taken for a typing
+/// The run's metadata: every key the run table gives no meaning to, of
+/// its TOML type (a date as text). A key a letter or two from a known key is taken for a typing
 /// error; a key that is a column of the campaign table is refused.
-fn metadata(r: &toml::Table) -> Result<BTreeMap<String, String>> {
+fn metadata(r: &toml::Table) -> Result<crate::summary::Metadata> {
     let mut meta = BTreeMap::new();
     for (k, v) in r.iter().filter(|(k, _)| !RUN.contains(&k.as_str())) {
         // One letter off a short key, two off a long one (`voltag`).
@@ -156,12 +156,15 @@ fn metadata(r: &toml::Table) -> Result<BTreeMap<String, String>> {
                 "is a column of the campaign table; name the metadata otherwise",
             ));
         }
+        use serde_json::Value;
         let value = match v {
-            toml::Value::String(s) => s.clone(),
-            toml::Value::Datetime(d) => d.to_string(),
-            toml::Value::Integer(_) | toml::Value::Float(_) | toml::Value::Boolean(_) => {
-                v.to_string()
-            }
+            toml::Value::String(s) => Value::String(s.clone()),
+            toml::Value::Datetime(d) => Value::String(d.to_string()),
+            toml::Value::Integer(n) => Value::from(*n),
+            // inf and nan have no JSON number: kept as their TOML text.
+            toml::Value::Float(x) => serde_json::Number::from_f64(*x)
+                .map_or_else(|| Value::String(v.to_string()), Value::Number),
+            toml::Value::Boolean(b) => Value::Bool(*b),
             _ => {
                 return Err(Error::invalid(
                     k.as_str(),
@@ -227,7 +230,7 @@ mod tests {
         assert_eq!((j[0].name.as_str(), j[0].trial), ("trial3", 1));
         assert_eq!((j[1].name.as_str(), j[1].trial), ("trial4", 2));
         assert_eq!(j[0].meta["date"], "2026-12-01");
-        assert_eq!(j[1].meta["temperature_C"], "22.5");
+        assert_eq!(j[1].meta["temperature_C"], 22.5);
         assert!(j[2].design.is_none() && j[2].name == "mystery");
         assert_eq!((j[3].name.as_str(), j[3].trial), ("a18c30t150-r2", 2));
     }

@@ -11,7 +11,6 @@ use crate::report::{AngleFigure, ModelLevels};
 use crate::signal::Columns;
 use crate::summary::{ModelJoin, RunSummary};
 use crate::tracking::{self, Setup, Track};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Everything a run's analysis depends on besides its video and log.
@@ -75,7 +74,7 @@ pub struct RunSpec {
     pub trial: u32,
     /// Free metadata of the run (a campaign file's keys: date, operator,
     /// ...), carried into its summary and the campaign table.
-    pub meta: BTreeMap<String, String>,
+    pub meta: crate::summary::Metadata,
     pub video: PathBuf,
     pub voltage: Option<PathBuf>,
 }

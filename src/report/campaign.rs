@@ -200,7 +200,7 @@ fn trials<DB: DrawingBackend>(
             .draw_series(std::iter::once(Text::new(
                 format!("n = {}", at.len()),
                 (c + 0.012 * (x1 - x0), y),
-                text::style(LEGEND_PT * 0.85).color(&colour),
+                text::style(LEGEND_PT).color(&colour),
             )))
             .map_err(drawn)?;
     }

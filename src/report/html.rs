@@ -118,8 +118,8 @@ fn runs_table(rows: &[RunSummary]) -> String {
             h += &format!("<td{class}>{}</td>", esc(&cell.show()));
         }
         for k in &keys {
-            let v = r.meta.get(k).map_or("-", String::as_str);
-            h += &format!("<td class=\"text\">{}</td>", esc(v));
+            let v = r.meta.get(k).map_or("-".into(), crate::summary::meta_text);
+            h += &format!("<td class=\"text\">{}</td>", esc(&v));
         }
         h += "</tr>";
     }

@@ -129,7 +129,10 @@ fn from_init_to_the_report_on_a_lab_folder() {
         // The log is found where step 6 puts it: no voltage key.
         c = c.replace(
             &blank,
-            &format!("video = \"{name}.mp4\"\nparams = \"{design}\"\noperator = \"{operator}\"\n"),
+            &format!(
+                "video = \"{name}.mp4\"\nparams = \"{design}\"\noperator = \"{operator}\"\n\
+                 temperature_C = 22.5\ntake = 3\ndry = true\n"
+            ),
         );
     }
     std::fs::write(lab.join("campaign.toml"), c).unwrap();
@@ -272,12 +275,49 @@ fn from_init_to_the_report_on_a_lab_folder() {
     );
     let report = std::fs::read_to_string(res.join("report.html")).unwrap();
     assert!(report.contains("operator") && report.contains("trial4"));
+    // The report's sections a reader looks for; each run's heading says
+    // its design, and what set its phases.
+    for part in [
+        "<h2>Designs</h2>",
+        "<h2>Calibration</h2>",
+        "trial1: design a15c18t135 (a = 15 mm, c = 18 mm, t_B = 1.35 mm)",
+        "Phases from voltage log",
+    ] {
+        assert!(report.contains(part), "report.html lacks {part}");
+    }
+    // The metadata keep their TOML types in Parquet and CSV alike; the
+    // table says each run's design and what set its phases.
+    let table = res.join("campaign.parquet");
+    let df = tracker::io::read_table(&table).unwrap();
+    use polars::prelude::DataType;
+    for (key, want) in [
+        ("temperature_C", DataType::Float64),
+        ("take", DataType::Int64),
+        ("dry", DataType::Boolean),
+        ("operator", DataType::String),
+    ] {
+        assert_eq!(df.column(key).unwrap().dtype(), &want, "{key}");
+    }
+    let csv = support::rows(&res.join("campaign.csv"));
+    let at = |name: &str| csv[0].iter().position(|h| h == name).unwrap();
+    let trial1 = csv.iter().find(|r| r[0] == "trial1").unwrap();
+    assert_eq!(
+        [
+            &trial1[at("temperature_C")],
+            &trial1[at("take")],
+            &trial1[at("dry")],
+            &trial1[at("design")]
+        ],
+        ["22.5", "3", "true", "a15c18t135"]
+    );
+    assert!(
+        trial1[at("phases_from")].starts_with("voltage log"),
+        "{trial1:?}"
+    );
     // The figures, as a journal would print them.
     for (pdf, legend) in [
-        (
-            "results/plateau_vs_c.pdf",
-            "measured plateau ± activation sd",
-        ),
+        // Bars this small said so.
+        ("results/plateau_vs_c.pdf", "inside the dot)"),
         ("results/plateau_vs_t.pdf", "bistable"),
         ("results/measured_vs_predicted.pdf", "measured = predicted"),
         ("results/trial1/angle.pdf", "held (last 1 s off)"),
@@ -285,4 +325,12 @@ fn from_init_to_the_report_on_a_lab_folder() {
     ] {
         crate::print::assert_print_ready(&lab.join(pdf), &[legend]);
     }
+    // Two trials of one design marked n = 2 beside their dots.
+    let text = std::process::Command::new("pdftotext")
+        .arg(lab.join("results/plateau_vs_c.pdf"))
+        .arg("-")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&text.stdout).replace(' ', "");
+    assert!(text.contains("n=2"), "{text}");
 }

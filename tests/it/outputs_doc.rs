@@ -38,7 +38,7 @@ fn every_column_and_field_is_documented() {
         name: p.name(),
         design: Some(p),
         trial: 1,
-        meta: [("operator".to_string(), "jk".to_string())].into(),
+        meta: [("operator".to_string(), "jk".into())].into(),
         video: "a15c18t135.mp4".into(),
         voltage: None,
     };
