@@ -35,9 +35,8 @@ pub struct Clock {
     pub uncovered_s: f64,
 }
 
-/// The least share of the frames a candidate offset must find in the
-/// log (a fine search stepping past the end of a log that only just
-/// covers the motion).
+/// The least share of the motion's frames a candidate offset must find
+/// in the log: a log may miss the ends of the margins about the motion.
 const MIN_COVERED: f64 = 0.9;
 
 /// Each channel's residuals (left's frames, then right's) about its line
@@ -125,7 +124,10 @@ pub fn find(frames: &[Frame], log: &CapacitanceLog, path: &Path) -> Result<Clock
     let all = frames;
     let frames = needed(all);
     let (first, last) = (frames[0], frames[frames.len() - 1]);
-    let (lo, hi) = (l0 - first.t_s, l1 - last.t_s);
+    // Offsets at which the log holds `MIN_COVERED` of those frames at
+    // least (a log that misses the end of the last settling).
+    let slack = (1.0 - MIN_COVERED) * (last.t_s - first.t_s);
+    let (lo, hi) = (l0 - first.t_s - slack, l1 - last.t_s + slack);
     if hi < lo {
         return Err(Error::bad_file(
             path,
@@ -143,10 +145,22 @@ pub fn find(frames: &[Frame], log: &CapacitanceLog, path: &Path) -> Result<Clock
         .map(|i| lo + (hi - lo) * i as f64 / n.max(1) as f64)
         .filter_map(|d| misfit(frames, log, d).map(|m| (d, m)))
         .min_by(|a, b| a.1.total_cmp(&b.1));
+    // A log shorter than the motion cannot be placed over all of it.
+    let short = l1 - l0 < last.t_s - first.t_s;
     let unfixed = || {
         Error::bad_file(
             path,
-            "the record does not fix the meter's clock against the video (the angle hardly moves, or the capacitances do not follow it)",
+            if short {
+                format!(
+                    "the log spans {:.2} s, shorter than its run's motion ({:.2} s, from {:.2} to {:.2} s of the video): it must cover every activation",
+                    l1 - l0,
+                    last.t_s - first.t_s,
+                    first.t_s,
+                    last.t_s
+                )
+            } else {
+                "the record does not fix the meter's clock against the video (the angle hardly moves, or the capacitances do not follow it)".into()
+            },
         )
     };
     let (guess, _) = coarse.ok_or_else(unfixed)?;

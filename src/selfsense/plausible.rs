@@ -14,9 +14,11 @@ use super::rolls::Rolls;
 
 /// The largest median misfit (the two channels' squared residuals in
 /// their noise, summed) a log of the map's rolls has: one degree of
-/// freedom gives a median of 0.45; 9 is a 3-sigma residual on every
-/// other sample.
-pub const MAX_MEDIAN_MISFIT: f64 = 9.0;
+/// freedom gives a median of 0.45 on the runs the map was fitted to, and
+/// a run held out of the fit reaches about 10 (the map's own errors at
+/// its design); a log read wrong (columns swapped, nF for pF) is past
+/// 10,000.
+pub const MAX_MEDIAN_MISFIT: f64 = 100.0;
 
 /// The largest gain drift a meter has (a fraction a minute, 20 %): a
 /// meter warming up drifts a few per cent in the first minutes.

@@ -441,8 +441,10 @@ fn bad_logs(dir: &std::path::Path) {
     };
     let (in_newtons, _) = stiffness(&own_log, &["-q"], "unit-n");
     let (in_grams, _) = stiffness(&grams, &["-q", "--force-unit", "gf"], "unit-gf");
+    // The same log in other numbers: the same stiffness, within its
+    // rounding in the CSV (the clock and regions refitted).
     assert!(
-        (in_grams / in_newtons - 1.0).abs() < 1e-6,
+        (in_grams / in_newtons - 1.0).abs() < 1e-3,
         "{in_grams} vs {in_newtons}"
     );
     // The unit stated, the stiffness kept with a warning.

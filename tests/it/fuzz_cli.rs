@@ -444,8 +444,13 @@ fn check_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> 
                 case.names
             ));
         }
+        // The locks' empty files stay (docs/safety.md): they are no output.
+        let is_lock = |name: &str| {
+            let file = name.rsplit('/').next().unwrap_or(name);
+            file.starts_with('.') && (file.ends_with(".lock") || file.ends_with(".run-lock"))
+        };
         let unlocked = |v: Vec<(String, Vec<u8>)>| -> Vec<(String, Vec<u8>)> {
-            v.into_iter().filter(|f| f.0 != ".tracker.lock").collect()
+            v.into_iter().filter(|f| !is_lock(&f.0)).collect()
         };
         if unlocked(snapshot(&out)) != unlocked(before) {
             return Some(format!(

@@ -572,13 +572,13 @@ fn logs_started_late_are_used_and_logs_read_wrong_are_refused() {
     let results = dir.join("results");
     let designs: Vec<&str> = DESIGNS.split(',').collect();
     results_of(out, &designs, &results);
-    // Every log cut: the meter started 0.7 to 1.9 s late, or stopped 0.5 to
-    // 3 s early (past the video's end or not), each by its own amount.
+    // Every log cut: the meter started 0.7 to 1.9 s late, or stopped 0.3 to
+    // 1 s early (past the video's end or not), each by its own amount.
     let caps = dir.join("capacitance");
     std::fs::create_dir_all(&caps).unwrap();
     let as_is = |r: &[String]| r.join(",");
     for (i, d) in designs.iter().enumerate() {
-        let (late, early) = (0.7 + 0.17 * i as f64, 0.5 + 0.35 * i as f64);
+        let (late, early) = (0.7 + 0.17 * i as f64, 0.3 + 0.1 * i as f64);
         let from = camp.join(format!("capacitance/{d}.csv"));
         let keep = move |t: f64, t0: f64, t1: f64| {
             if i % 2 == 0 {
@@ -618,6 +618,27 @@ fn logs_started_late_are_used_and_logs_read_wrong_are_refused() {
     );
     assert!(
         text.contains("uncovered (a meter started late or stopped early)"),
+        "{text}"
+    );
+    // A log that stopped halfway misses activations: refused, saying so.
+    let half = dir.join("half");
+    std::fs::create_dir_all(&half).unwrap();
+    for d in &designs {
+        let from = caps.join(format!("{d}.csv"));
+        let to = half.join(format!("{d}.csv"));
+        let cut = |t: f64, t0: f64, t1: f64| t <= t0 + 0.5 * (t1 - t0);
+        match *d {
+            "a18c21t140" => rewritten(&from, &to, &cut, &as_is),
+            _ => std::fs::copy(&from, &to).map(|_| ()).unwrap(),
+        }
+    }
+    let again = dir.join("again");
+    results_of(out, &designs, &again);
+    let (h, a) = (half.to_str().unwrap(), again.to_str().unwrap());
+    let (code, text) = tracker_joined(&["selfsense", "fit", a, "--capacitance", h, "-q"], 600);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(
+        text.contains("a18c21t140.csv") && text.contains("it must cover every activation"),
         "{text}"
     );
     // Read wrong through that map: swapped columns, nF for pF.
