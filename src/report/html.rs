@@ -304,11 +304,19 @@ fn figures(out: &Path, dir: &Path, rows: &[RunSummary]) -> String {
             ),
             None => "design not known".into(),
         };
-        let phases = if r.phases_from.is_empty() {
+        let mut phases = if r.phases_from.is_empty() {
             String::new()
         } else {
             format!(" Phases from {}.", r.phases_from)
         };
+        if !r.meta.is_empty() {
+            let meta: Vec<String> = r
+                .meta
+                .iter()
+                .map(|(k, v)| format!("{k} {}", crate::summary::meta_text(v)))
+                .collect();
+            phases += &format!(" Campaign file: {}.", meta.join(", "));
+        }
         h += &format!(
             "<h3>{}: {}</h3><figure>{}<figcaption>{}: {} ({margin}{}); {} of {} frames flagged.{} \
              On-phases shaded by side; peaks as triangles; plateaus and held levels as bars over \

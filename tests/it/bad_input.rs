@@ -801,3 +801,40 @@ fn a_cut_angles_table_is_named_not_the_markers_table() {
         "{err}"
     );
 }
+
+#[test]
+fn a_campaign_camera_file_that_is_no_file_is_an_error_not_a_recalibration() {
+    let camp = Camp::get().copied_as("camera-dev-zero", &["a18c30t150"]);
+    let cam = camp.join("calibration/camera.yml");
+    std::fs::remove_file(&cam).unwrap();
+    std::fs::remove_file(camp.join("calibration/camera.json")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", &cam).unwrap();
+    let out = camp.join("results");
+    let (code, text) = support::batch_quietly(&camp, &out);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(
+        text.contains("camera.yml") && text.contains("not a regular file"),
+        "{text}"
+    );
+    assert!(
+        !out.join("calibration/camera.yml").exists(),
+        "recalibrated: {text}"
+    );
+}
+
+#[test]
+fn an_empty_moment_range_names_the_flag() {
+    let (code, _, err) = support::tracker(&[
+        "model",
+        "moment",
+        "--params",
+        "a18c24t140",
+        "--range",
+        "0,0",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--range") && err.contains("FROM < TO"),
+        "{err}"
+    );
+}

@@ -572,28 +572,45 @@ fn logs_started_late_are_used_and_logs_read_wrong_are_refused() {
     let results = dir.join("results");
     let designs: Vec<&str> = DESIGNS.split(',').collect();
     results_of(out, &designs, &results);
-    // Every log cut: the meter started 0.7 to 1.9 s late, or stopped 0.3 to
-    // 1 s early (past the video's end or not), each by its own amount.
+    // Every log cut: half of them start 0.3 to 1 s after the video (the
+    // meter started late), the others stop 0.3 to 1 s early (past the
+    // video's end or not), each by its own amount.
+    let truth = json(&camp.join("truth/selfsense.json"));
+    let true_offset = |run: &str| {
+        truth["logs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["run"] == run)
+            .unwrap()["offset_s"]
+            .as_f64()
+            .unwrap()
+    };
     let caps = dir.join("capacitance");
     std::fs::create_dir_all(&caps).unwrap();
     let as_is = |r: &[String]| r.join(",");
+    let mut late_by = std::collections::BTreeMap::new();
     for (i, d) in designs.iter().enumerate() {
-        let (late, early) = (0.7 + 0.17 * i as f64, 0.3 + 0.1 * i as f64);
-        let from = camp.join(format!("capacitance/{d}.csv"));
-        let keep = move |t: f64, t0: f64, t1: f64| {
+        let cut = 0.3 + 0.1 * i as f64;
+        // The video's first frame is at the meter's time `offset`.
+        let offset = true_offset(d);
+        if i % 2 == 0 {
+            late_by.insert(d.to_string(), cut);
+        }
+        let keep = move |t: f64, _: f64, t1: f64| {
             if i % 2 == 0 {
-                t >= t0 + late
+                t >= offset + cut
             } else {
-                t <= t1 - early
+                t <= t1 - cut
             }
         };
+        let from = camp.join(format!("capacitance/{d}.csv"));
         rewritten(&from, &caps.join(format!("{d}.csv")), &keep, &as_is);
     }
     let r = results.to_str().unwrap();
     let l = caps.to_str().unwrap();
     let (code, text) = tracker_joined(&["selfsense", "fit", r, "--capacitance", l, "-q"], 600);
     assert_eq!(code, Some(0), "{text}");
-    let truth = json(&camp.join("truth/selfsense.json"));
     let runs = rows(&results.join("selfsense/runs.csv"));
     let uncovered = column(&runs, "log_uncovered_s");
     for ((name, off), gap) in names(&runs, "run")
@@ -601,21 +618,18 @@ fn logs_started_late_are_used_and_logs_read_wrong_are_refused() {
         .zip(column(&runs, "offset_s"))
         .zip(&uncovered)
     {
-        let t = truth["logs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|l| l["run"] == name.as_str())
-            .unwrap();
-        let err = off - t["offset_s"].as_f64().unwrap();
+        let err = off - true_offset(name);
         assert!(err.abs() < 0.003, "{name}: clock {:.1} ms off", 1e3 * err);
+        // A late start's uncovered span is how late it started, to a
+        // sample or two of the log.
+        if let Some(late) = late_by.get(name) {
+            assert!(
+                (gap - late).abs() < 0.02,
+                "{name}: {gap} s uncovered, started {late} s late"
+            );
+        }
         assert!(gap.is_finite() && *gap >= 0.0, "{name}: {gap}");
     }
-    // The late starts leave the video's first frames uncovered, and say so.
-    assert!(
-        uncovered.iter().filter(|g| **g > 0.1).count() >= 3,
-        "{uncovered:?}"
-    );
     assert!(
         text.contains("uncovered (a meter started late or stopped early)"),
         "{text}"
