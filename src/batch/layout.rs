@@ -41,7 +41,7 @@ fn video_entries(dir: &Path) -> Result<VideoEntries> {
         if crate::io::is_hidden(&p) {
             v.hidden.push(p);
         } else if let Some(why) = crate::io::not_a_file(&p) {
-            v.odd.push((p, why));
+            v.odd.push((p, why.why()));
         } else {
             v.files.push(p);
         }

@@ -293,11 +293,15 @@ impl CameraFile {
     /// uncertainty) when it agrees with the YAML; a twin that is broken or
     /// disagrees is left out, and the notes say so.
     pub fn load_with_notes(path: &Path) -> Result<(CameraFile, Vec<String>)> {
-        if !path.is_file() {
-            return Err(Error::bad_file(
-                path,
-                "no such calibration file (`tracker calibrate FRAMES --rig RIG --out FILE` makes one)",
-            ));
+        match io::not_a_file(path) {
+            None => {}
+            Some(io::NotAFile::Missing) => {
+                return Err(Error::bad_file(
+                    path,
+                    "no such calibration file (`tracker calibrate FRAMES --rig RIG --out FILE` makes one)",
+                ))
+            }
+            Some(why) => return Err(Error::bad_file(path, why.why())),
         }
         let is_json = path.extension().map(|e| e == "json").unwrap_or(false);
         if is_json {

@@ -68,18 +68,37 @@ fn writable(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Why `path` is not a regular file to read, if it is not: missing, a
-/// symbolic link to nothing, a folder, or a special file (a FIFO, a device
-/// such as /dev/zero, a socket), whose reading would never end.
-pub fn not_a_file(path: &Path) -> Option<&'static str> {
+/// Why a path is not a regular file to read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NotAFile {
+    Missing,
+    /// A symbolic link whose target is gone.
+    Dangling,
+    Folder,
+    /// A FIFO, a device such as /dev/zero, a socket: read without end.
+    Special,
+}
+
+impl NotAFile {
+    /// The reason, as a message says it after the path.
+    pub fn why(self) -> &'static str {
+        match self {
+            NotAFile::Missing => "no such file",
+            NotAFile::Dangling => "is a symbolic link to nothing (its target is gone)",
+            NotAFile::Folder => "is a folder, not a regular file",
+            NotAFile::Special => "is a device, a pipe or a socket, not a regular file",
+        }
+    }
+}
+
+/// Why `path` is not a regular file to read, if it is not.
+pub fn not_a_file(path: &Path) -> Option<NotAFile> {
     match std::fs::metadata(path) {
         Ok(m) if m.is_file() => None,
-        Ok(m) if m.is_dir() => Some("is a folder, not a regular file"),
-        Ok(_) => Some("is a device, a pipe or a socket, not a regular file"),
-        Err(_) if std::fs::symlink_metadata(path).is_ok() => {
-            Some("is a symbolic link to nothing (its target is gone)")
-        }
-        Err(_) => Some("no such file"),
+        Ok(m) if m.is_dir() => Some(NotAFile::Folder),
+        Ok(_) => Some(NotAFile::Special),
+        Err(_) if std::fs::symlink_metadata(path).is_ok() => Some(NotAFile::Dangling),
+        Err(_) => Some(NotAFile::Missing),
     }
 }
 

@@ -53,7 +53,7 @@ fn cache() -> std::sync::MutexGuard<'static, Cache> {
 /// has one: a device, a pipe or a folder would be read without end.
 fn key(path: &Path) -> Result<(PathBuf, u64, Option<SystemTime>)> {
     if let Some(why) = super::not_a_file(path) {
-        return Err(Error::bad_file(path, why));
+        return Err(Error::bad_file(path, why.why()));
     }
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());

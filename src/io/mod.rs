@@ -16,7 +16,7 @@ mod video;
 
 pub use files::{
     check_output_folder, is_hidden, not_a_file, present, remove_orphans, stored_path, write_atomic,
-    write_bytes, write_json, write_png,
+    write_bytes, write_json, write_png, NotAFile,
 };
 pub use hash::{hash_file, hash_of, hash_reads, read_input, read_input_text, INPUT_MAX};
 pub use lock::{hold_run_folder, FolderLock, RunLock, Turn};

@@ -208,7 +208,7 @@ fn formulas_guarded(df: &DataFrame) -> DataFrame {
 /// hash taken from the same bytes).
 pub fn read_csv(path: &Path) -> Result<DataFrame> {
     if let Some(why) = super::not_a_file(path) {
-        return Err(Error::bad_file(path, why));
+        return Err(Error::bad_file(path, why.why()));
     }
     // Types from every row: a log that starts with whole numbers ("0")
     // and turns to decimals later is still numbers.

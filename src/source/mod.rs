@@ -252,13 +252,13 @@ impl Source {
         }
         match crate::io::not_a_file(path) {
             None => {}
-            Some("no such file") => {
+            Some(crate::io::NotAFile::Missing) => {
                 return Err(Error::bad_file(
                     path,
                     "no such video file or folder of frames",
                 ))
             }
-            Some(why) => return Err(Error::bad_file(path, why)),
+            Some(why) => return Err(Error::bad_file(path, why.why())),
         }
         let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
         if meta.len() == 0 {
