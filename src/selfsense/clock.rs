@@ -128,8 +128,8 @@ pub fn find(frames: &[Frame], log: &CapacitanceLog, path: &Path) -> Result<Clock
     // least (a log that misses the end of the last settling).
     let slack = (1.0 - MIN_COVERED) * (last.t_s - first.t_s);
     let (lo, hi) = (l0 - first.t_s - slack, l1 - last.t_s + slack);
-    if hi < lo {
-        return Err(Error::bad_file(
+    let too_short = || {
+        Error::bad_file(
             path,
             format!(
                 "the log spans {:.2} s, shorter than its run's motion ({:.2} s, from {:.2} to {:.2} s of the video): it must cover every activation",
@@ -138,7 +138,10 @@ pub fn find(frames: &[Frame], log: &CapacitanceLog, path: &Path) -> Result<Clock
                 first.t_s,
                 last.t_s
             ),
-        ));
+        )
+    };
+    if hi < lo {
+        return Err(too_short());
     }
     let n = ((hi - lo) / COARSE_S).ceil() as usize;
     let coarse = (0..=n)
@@ -148,19 +151,12 @@ pub fn find(frames: &[Frame], log: &CapacitanceLog, path: &Path) -> Result<Clock
     // A log shorter than the motion cannot be placed over all of it.
     let short = l1 - l0 < last.t_s - first.t_s;
     let unfixed = || {
+        if short {
+            return too_short();
+        }
         Error::bad_file(
             path,
-            if short {
-                format!(
-                    "the log spans {:.2} s, shorter than its run's motion ({:.2} s, from {:.2} to {:.2} s of the video): it must cover every activation",
-                    l1 - l0,
-                    last.t_s - first.t_s,
-                    first.t_s,
-                    last.t_s
-                )
-            } else {
-                "the record does not fix the meter's clock against the video (the angle hardly moves, or the capacitances do not follow it)".into()
-            },
+            "the record does not fix the meter's clock against the video (the angle hardly moves, or the capacitances do not follow it)",
         )
     };
     let (guess, _) = coarse.ok_or_else(unfixed)?;

@@ -380,23 +380,9 @@ fn bad_logs(dir: &std::path::Path) {
     let compliance = |log: &std::path::Path, rig: &std::path::Path, extra: &[&str]| {
         compliance(&video, log, [rig, &cam, &bad_out], extra)
     };
-    let own_log = dir.join("compliance/a18c24t140_force.csv");
-    for (log, says) in [
-        (&no_force, "missing column 'force_N'"),
-        (&late, "more than the 10 s"),
-        (&weak, "times its noise"),
-    ] {
-        let (code, _, err) = compliance(log, &rig, &[]);
-        assert_eq!(code, Some(2), "{err}");
-        assert!(
-            err.contains(says) && err.contains(log.file_name().unwrap().to_str().unwrap()),
-            "{err}"
-        );
-        assert!(!bad_out.join("a18c24t140").exists());
-    }
     // The run's own log in other units: grams-force and millinewtons are
     // refused naming the unit that explains the stiffness; a NaN force is
-    // refused naming its row; given the unit, the stiffness is the
+    // refused naming its row (below); given the unit, the stiffness is the
     // newton log's.
     let scaled = |name: &str, per_newton: f64, nan_row: Option<usize>| {
         let path = dir.join(name);
@@ -415,7 +401,11 @@ fn bad_logs(dir: &std::path::Path) {
     let grams = scaled("grams.csv", 1.0 / 9.80665e-3, None);
     let milli = scaled("milli.csv", 1e3, None);
     let nan = scaled("nan.csv", 1.0, Some(41));
+    let own_log = dir.join("compliance/a18c24t140_force.csv");
     for (log, says) in [
+        (&no_force, "missing column 'force_N'"),
+        (&late, "more than the 10 s"),
+        (&weak, "times its noise"),
         (&grams, "reads as gf, not N (give --force-unit gf)"),
         (&milli, "reads as mN, not N (give --force-unit mN)"),
         (&nan, "column 'force_N', row 42: NaN is not a finite number"),
