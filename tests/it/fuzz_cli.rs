@@ -2,7 +2,8 @@
 //! `--help` lists, each given odd values (NaN, infinities, 1e300, 1e-300,
 //! zero, negatives, a number past 64 bits, text, a spreadsheet formula),
 //! every file input given every odd kind of file (missing, empty, a folder,
-//! `/dev/zero`, a FIFO, garbage, a sparse file past the size cap), and every
+//! `/dev/zero`, a FIFO, garbage, a sparse file past the size cap, a link to
+//! nothing, a macOS `._` twin, a log saved by a spreadsheet), and every
 //! results folder as a file. Each case is bounded in time and in memory
 //! (4 GiB of address space) and must end with exit code 0, 2 or 3, no panic,
 //! no abort; a refusal names its flag or file; and a case that exits 2
@@ -125,6 +126,9 @@ impl Inputs {
             "ODD/fifo",
             "ODD/garbage.bin",
             "ODD/sparse.csv",
+            "ODD/dangling.csv",
+            "ODD/._twin.csv",
+            "ODD/spreadsheet.csv",
         ]
         .iter()
         .map(|p| p.to_string())
@@ -234,9 +238,22 @@ impl Inputs {
 }
 
 /// The odd files in `odd`: an empty file, a folder, garbage, a sparse file
-/// past the size cap, a FIFO (and `missing.csv` not made).
+/// past the size cap, a FIFO, a link to nothing, a macOS `._` twin (its
+/// AppleDouble header), a log as a spreadsheet saves it (`;` between
+/// fields, decimal commas), and `missing.csv` not made.
 fn make_odd(odd: &Path) {
     std::fs::create_dir_all(odd.join("a-folder")).unwrap();
+    std::os::unix::fs::symlink(odd.join("gone.csv"), odd.join("dangling.csv")).unwrap();
+    std::fs::write(
+        odd.join("._twin.csv"),
+        [0x00, 0x05, 0x16, 0x07, 0x00, 0x02, 0x00, 0x00],
+    )
+    .unwrap();
+    std::fs::write(
+        odd.join("spreadsheet.csv"),
+        "t_s;v_left_V;v_right_V;c_left_pF;c_right_pF;force_N\n0,0;0,0;0,0;55,1;54,9;0,001\n0,1;3000,0;0,0;56,2;54,8;0,002\n",
+    )
+    .unwrap();
     std::fs::write(odd.join("empty.csv"), "").unwrap();
     std::fs::write(odd.join("garbage.bin"), [0xff, 0x00, 0xfe, 0x13, 0x37]).unwrap();
     let sparse = std::fs::File::create(odd.join("sparse.csv")).unwrap();
