@@ -363,7 +363,16 @@ fn a_log_with_its_sides_swapped_is_unclear() {
             class.as_str(),
             c.reason
         );
-        assert!(c.reason.contains("inconsistent"), "{}", c.reason);
+        // Named for what it is where the motion runs clearly against the
+        // log's sides, else as an inconsistent segmentation.
+        assert!(
+            c.reason
+                .contains("the motion goes the other way from the voltage log's rolls")
+                || c.reason.contains("inconsistent"),
+            "{}",
+            c.reason
+        );
+        println!("{}: {}", class.as_str(), c.reason);
     }
 }
 
