@@ -684,7 +684,8 @@ fn videos_end_to_end() {
     );
     assert_eq!(code, Some(3), "{err}");
     assert!(
-        err.contains("unclear") && err.contains("inconsistent"),
+        err.contains("unclear")
+            && err.contains("the motion goes the other way from the voltage log's rolls"),
         "{err}"
     );
     let summary: serde_json::Value = serde_json::from_str(
