@@ -68,6 +68,20 @@ fn writable(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// A path's folder (`.` for a bare name) and its own name, or an error
+/// for a path that names no entry of its own (`..`, `/`).
+pub(crate) fn parent_and_name(path: &Path) -> Result<(&Path, String)> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| Error::bad_file(path, "not a folder's own name"))?;
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    Ok((parent, name))
+}
+
 /// Why a path is not a regular file to read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NotAFile {

@@ -188,14 +188,7 @@ impl Turn {
 /// A run's folder given by its own path (`overlay DIR`): the folder it is
 /// in shared, the run held alone.
 pub fn hold_run_folder(dir: &Path) -> Result<(FolderLock, RunLock)> {
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| Error::bad_file(dir, "not a folder's own name"))?;
-    let parent = match dir.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let (parent, name) = super::files::parent_and_name(dir)?;
     let folder = FolderLock::shared(parent)?;
     let run = folder.run(&name)?;
     Ok((folder, run))

@@ -19,14 +19,7 @@ pub struct StagedDir {
 impl StagedDir {
     pub fn new(dir: &Path) -> Result<StagedDir> {
         // A folder named `..` would replace the one above it.
-        let name = dir
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .ok_or_else(|| Error::bad_file(dir, "not a folder's own name"))?;
-        let parent = match dir.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
+        let (parent, name) = super::files::parent_and_name(dir)?;
         super::remove_orphans(parent);
         let tmp = dir.with_file_name(super::files::hidden_name(
             &name,
