@@ -27,13 +27,15 @@ pub fn campaign_of(video: &Path) -> PathBuf {
 /// A log of a run video in its campaign folder:
 /// `<campaign>/<folder>/<stem>.csv` (else `<run>.csv`, the run's name),
 /// when it is there: `voltage` for the amplifier's, `capacitance` for the
-/// rolls'.
+/// rolls'. Any entry of that name counts, a link to nothing or a FIFO as
+/// well: reading it then says what is wrong with it, rather than the run
+/// going on as if the lab had left no log.
 pub fn log_in(campaign: &Path, video: &Path, run: Option<&RunId>, folder: &str) -> Option<PathBuf> {
     let stem = video.file_stem().map(|s| s.to_string_lossy().into_owned());
     stem.into_iter()
         .chain(run.map(|r| r.name()))
         .map(|n| campaign.join(folder).join(format!("{n}.csv")))
-        .find(|p| p.is_file())
+        .find(|p| p.symlink_metadata().is_ok())
 }
 
 /// A log of a run video in the campaign folder it belongs to

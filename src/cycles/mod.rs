@@ -5,6 +5,7 @@
 //! mono-stable, bi-stable or latched, or `unclear` with the reason when the
 //! data cannot support a class.
 
+mod arrow;
 mod segment;
 mod voltage;
 
@@ -179,6 +180,33 @@ impl Series<'_> {
         (self.t[self.t.len() - 1] - self.t[0]) / (self.t.len() - 1) as f64
     }
 
+    /// The part of the series the voltage log covers (all of it when the
+    /// log covers the video to within half a second at either end; else a
+    /// note says what is left out: the motion outside the log has no edges
+    /// to be measured by, and is not judged against the log).
+    fn covered_by(&self, log: &VoltageLog, notes: &mut Vec<String>) -> Series<'_> {
+        let (t0, t1) = (log.t[0], log.t[log.t.len() - 1]);
+        let (from, to) = (self.t.first().copied(), self.t.last().copied());
+        let (Some(from), Some(to)) = (from, to) else {
+            return Series { ..*self };
+        };
+        if t0 <= from + 0.5 && t1 >= to - 0.5 {
+            return Series { ..*self };
+        }
+        notes.push(format!(
+            "the voltage log covers {t0:.2} to {t1:.2} s but the video {from:.2} to {to:.2} s: \
+             only the motion from {:.2} to {:.2} s is segmented and measured",
+            t0.max(from),
+            t1.min(to)
+        ));
+        let (i, j) = (self.index(t0), self.t.partition_point(|x| *x <= t1));
+        let j = j.max(i);
+        Series {
+            t: &self.t[i..j],
+            alpha: &self.alpha[i..j],
+        }
+    }
+
     /// Index of the first sample at or after time `t`.
     fn index(&self, t: f64) -> usize {
         self.t.partition_point(|x| *x < t)
@@ -241,28 +269,24 @@ pub fn analyse(
     th: &Thresholds,
     flagged: f64,
 ) -> Cycles {
+    let mut notes = Vec::new();
+    let covered;
+    let s = match log {
+        Some(log) => {
+            covered = s.covered_by(log, &mut notes);
+            &covered
+        }
+        None => s,
+    };
     let noise = s.noise();
     let noise = if noise.is_finite() { noise } else { 0.0 };
     // What "more than the noise" means for a level (a median of many
     // frames) and for one sample's departure from a level.
     let tol = (6.0 * noise).max(0.1);
     let onset_thr = (5.0 * noise).max(0.15);
-    let mut notes = Vec::new();
     let mut suspect = None;
-    let (source, phases, log_offset_s) = if s.t.len() < 2 {
-        ("none", Vec::new(), None)
-    } else if let Some(log) = log {
-        let (ph, off) = segment::from_log(s, log, onset_thr, &mut notes, &mut suspect);
-        ("voltage log", ph, off)
-    } else {
-        match segment::fit_protocol(s, p, onset_thr, &mut notes) {
-            Some(ph) => ("angle and protocol", ph, None),
-            None => {
-                notes.push("no motion matching the protocol was found".into());
-                ("none", Vec::new(), None)
-            }
-        }
-    };
+    let (source, phases, log_offset_s) =
+        find_phases(s, p, log, onset_thr, &mut notes, &mut suspect);
     let t0 = s.t.first().copied().unwrap_or(0.0);
     let first = phases.iter().find(|x| x.t_on > t0);
     if let Some(ph) = phases.first().filter(|x| x.t_on <= t0) {
@@ -276,12 +300,13 @@ pub fn analyse(
     let coherence = segment::coherence(s, &phases, w);
     let contrast = segment::contrast(s, &phases, w, coherence);
     let acts = measure(s, &phases, p);
-    let inconsistent = check(&acts, coherence, contrast, tol, th).map(|why| {
+    let backwards = arrow::backwards(s, &acts, noise);
+    let inconsistent = check(&acts, backwards.clone(), coherence, contrast, tol, th).map(|why| {
         // A log's phases that explain the motion the other way round.
-        if source == "voltage log" && coherence < -th.min_coherence {
+        if source == "voltage log" && coherence < -th.min_coherence && backwards.is_none() {
             format!(
                 "the motion goes the other way from the voltage log's rolls (coherence {coherence:.2}): \
-                 the video is mirrored, or the log's left and right columns are swapped"
+                 the video is mirrored or plays backwards, or the log's left and right columns are swapped"
             )
         } else {
             why
@@ -312,6 +337,33 @@ pub fn analyse(
         class,
         margin,
         reason,
+    }
+}
+
+/// The on-phases, from the log or fitted to the motion under the protocol,
+/// and their source: "voltage log", "angle and protocol" or "none"; the
+/// log's clock offset when one was applied.
+fn find_phases(
+    s: &Series,
+    p: &Protocol,
+    log: Option<&VoltageLog>,
+    onset_thr: f64,
+    notes: &mut Vec<String>,
+    suspect: &mut Option<String>,
+) -> (&'static str, Vec<Phase>, Option<f64>) {
+    if s.t.len() < 2 {
+        return ("none", Vec::new(), None);
+    }
+    if let Some(log) = log {
+        let (ph, off) = segment::from_log(s, log, onset_thr, notes, suspect);
+        return ("voltage log", ph, off);
+    }
+    match segment::fit_protocol(s, p, onset_thr, notes) {
+        Some(ph) => ("angle and protocol", ph, None),
+        None => {
+            notes.push("no motion matching the protocol was found".into());
+            ("none", Vec::new(), None)
+        }
     }
 }
 
@@ -439,12 +491,14 @@ fn quadratic(pts: &[(f64, f64)], at: f64) -> Option<nalgebra::Vector3<f64>> {
 
 /// The checks a segmentation must pass before any class is given (docs/cycles.md,
 /// "Consistency before any class"): no activation moves the angle away from its pushed
-/// side by more than `tol`, the angle follows the protocol at all, the
-/// phases explain most of the motion the way they say, and clearly better
-/// than their shifted twin.
+/// side by more than `tol`, the angle follows the protocol at all, its
+/// time runs forwards (`backwards`: why not, from `arrow`), the phases
+/// explain most of the motion the way they say, and clearly better than
+/// their shifted twin.
 /// Returns why it fails.
 fn check(
     acts: &[Activation],
+    backwards: Option<String>,
     coherence: f64,
     contrast: f64,
     tol: f64,
@@ -470,8 +524,8 @@ fn check(
             "the angle does not follow the protocol: no activation moved it more than {largest:.2} deg (noise level {tol:.2} deg)"
         ));
     }
-    if let Some(why) = backwards(acts) {
-        return Some(why);
+    if backwards.is_some() {
+        return backwards;
     }
     if coherence.is_nan() || coherence < th.min_coherence {
         return Some(format!(
@@ -486,28 +540,6 @@ fn check(
         ));
     }
     None
-}
-
-/// Time's arrow: an actuator rings after its on-edge and settles; played
-/// backwards, the ringing builds up to the off-edge. When every activation
-/// that overshoots (by 5 % of its swing or more, at least two of them) has
-/// its peak in the last quarter of its on-phase and never settles before
-/// the end of it, the run runs backwards (or its phases are misplaced).
-fn backwards(acts: &[Activation]) -> Option<String> {
-    let ringing: Vec<&Activation> = acts.iter().filter(|a| a.overshoot >= 0.05).collect();
-    let late = |a: &&Activation| {
-        let on = a.t_off_s - a.t_on_s;
-        a.t_peak_s - a.t_on_s > 0.75 * on && a.settling_s >= 0.9 * on
-    };
-    (ringing.len() >= 2 && ringing.iter().all(late)).then(|| {
-        let a = ringing[0];
-        format!(
-            "the motion rings up to the off-edges instead of settling after the on-edges (activation {}: peak {:.2} s into its {:.2} s on-phase): the video runs backwards, or the on-phases are misplaced",
-            a.index,
-            a.t_peak_s - a.t_on_s,
-            a.t_off_s - a.t_on_s
-        )
-    })
 }
 
 /// The rule (docs/cycles.md, "Classification"). The margin is how far the deciding

@@ -183,14 +183,6 @@ pub(super) fn from_log(
     notes: &mut Vec<String>,
     suspect: &mut Option<String>,
 ) -> (Vec<Phase>, Option<f64>) {
-    let (t0, t1) = (log.t[0], *log.t.last().expect("two rows"));
-    if t0 > s.t[0] + 0.5 || t1 < s.end() - 0.5 {
-        notes.push(format!(
-            "the voltage log covers {t0:.2} to {t1:.2} s but the video {:.2} to {:.2} s",
-            s.t[0],
-            s.end()
-        ));
-    }
     let mut phases = log.phases();
     let mut d: Vec<f64> = phases
         .iter()

@@ -21,7 +21,9 @@ fn filtered(filter: &str, crf: u32, to: &Path) {
     assert!(ok, "ffmpeg {filter}");
 }
 
-fn analysed(
+/// The tiny campaign's run through `ffmpeg -vf FILTER` (H.264, `crf`),
+/// analysed: the exit code, the output, summary.json and track.json.
+pub(crate) fn analysed(
     name: &str,
     filter: &str,
     crf: u32,

@@ -210,9 +210,26 @@ fn names_from_files_are_escaped_in_html_and_guarded_in_csv() {
     assert_eq!(names[0], "=cmd|' /C calc'!A0", "Parquet keeps the name");
 }
 
+/// A mono-stable run played backwards looks like a run (rest, swing,
+/// hold, swing back): only its motion settling before each swing, not
+/// after, tells it. Read without a log it is `unclear` (exit 3) for that
+/// reason; forwards it is mono-stable (`a_camera_that_held_still_passes`).
+#[test]
+fn a_mono_stable_run_played_backwards_is_unclear() {
+    let (code, text, summary, _) = crate::camera_check::analysed("reverse", "reverse", 18);
+    assert_eq!(code, Some(3), "{text}");
+    assert_eq!(summary["class"], "unclear", "{text}");
+    let reason = summary["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("the video plays backwards in time"),
+        "{reason}"
+    );
+}
+
 /// A bi-stable run played backwards, from its motion alone: `unclear`,
-/// because its ringing comes before the edges (it was `latched` with a
-/// margin of 0.21); played forwards it is bi-stable.
+/// because its motion settles before its swings (it was `latched` with a
+/// margin of 0.21 before any check of time's arrow); played forwards it is
+/// bi-stable.
 #[test]
 fn a_run_played_backwards_is_unclear() {
     let dir = support::scratch("backwards");

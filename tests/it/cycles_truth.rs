@@ -695,3 +695,74 @@ fn videos_end_to_end() {
     assert_eq!(summary["class"], "unclear");
     assert!(summary["margin"].is_null());
 }
+
+/// Played backwards, a mono-stable run looks like a run (rest, swing, hold,
+/// swing back) whose swings settle before they happen; bi-stable and
+/// latched runs backwards also move against their held states. Every run
+/// played backwards is `unclear` (mono-stable ones for that reason),
+/// without a log and with its own, unreversed, log; the same runs forwards
+/// keep their class. Responses, protocols, lead-ins, frame rates (15 to
+/// 120 fps) and noise (0.025 to 0.065 deg) are drawn at random.
+#[test]
+fn a_run_played_backwards_is_unclear() {
+    let mut rng = SplitMix::new(21);
+    for k in 0..36 {
+        let class = [
+            Stability::Monostable,
+            Stability::Bistable,
+            Stability::Latched,
+        ][k % 3];
+        let first = if rng.uniform() < 0.5 {
+            Side::Left
+        } else {
+            Side::Right
+        };
+        let p = Protocol {
+            on_s: 1.5 + 1.5 * rng.uniform(),
+            off_s: 2.5 + 2.5 * rng.uniform(),
+            ..Protocol::default()
+        };
+        let half = p.on_s + p.off_s;
+        let leadin = 0.3 + (half - 0.3) * rng.uniform();
+        let fps = [15.0, 30.0, 60.0, 120.0][(k / 3) % 4];
+        let periods = 1 + k % 3;
+        let extra = 0.04 * rng.uniform();
+        let r = response(class, &mut rng);
+        let sch = Schedule::new(&p, leadin, first);
+        let duration = leadin + 2.0 * periods as f64 * half + 0.5 + rng.uniform();
+        let start = Start::natural(class, first);
+        let mut data = run(&r, &sch, start, fps, duration, 100 + k as u64);
+        let mut noise = SplitMix::new(k as u64);
+        for a in &mut data.alpha {
+            *a += extra * normal(&mut noise);
+        }
+        let case = format!(
+            "{} {first:?} first, {:.2}/{:.2} s, lead-in {leadin:.2} s, {periods} periods, {fps} fps, \
+             noise +{extra:.3}, {:.2} Hz, damping {:.2}",
+            class.as_str(),
+            p.on_s,
+            p.off_s,
+            r.natural_hz,
+            r.damping
+        );
+        let forwards = analyse(&data, &p, None);
+        assert_eq!(forwards.class, class, "{case}: {}", forwards.reason);
+        data.alpha.reverse();
+        for with_log in [false, true] {
+            let c = analyse(&data, &p, with_log.then_some(&data.log));
+            assert_eq!(
+                c.class,
+                Stability::Unclear,
+                "{case}, log {with_log}: backwards read as {}",
+                c.class.as_str()
+            );
+            if class == Stability::Monostable && !with_log {
+                assert!(
+                    c.reason.contains("backwards in time"),
+                    "{case}: {}",
+                    c.reason
+                );
+            }
+        }
+    }
+}

@@ -16,6 +16,7 @@ mod decode;
 mod docs_links;
 mod faults;
 mod fuzz_cli;
+mod fuzz_lab;
 mod inspect;
 mod lab_day;
 mod layers;
