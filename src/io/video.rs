@@ -127,16 +127,37 @@ impl VideoSink {
         })
     }
 
-    /// One frame's bytes, row by row.
+    /// One frame's bytes, row by row. When ffmpeg stops taking them (it
+    /// failed: a full disk, say), its own reason is the error.
     pub fn write(&mut self, frame: &[u8]) -> Result<()> {
         let stdin = self.child.stdin.as_mut().expect("stdin is piped");
-        stdin
-            .write_all(frame)
-            .map_err(|e| Error::bad_file(&self.path, format!("ffmpeg stopped taking frames: {e}")))
+        match stdin.write_all(frame) {
+            Ok(()) => Ok(()),
+            Err(e) => {
+                let (_, why) = self.ended()?;
+                let why = if why.is_empty() { e.to_string() } else { why };
+                Err(Error::bad_file(
+                    &self.path,
+                    format!("ffmpeg stopped taking frames: {why}"),
+                ))
+            }
+        }
     }
 
     /// Waits for ffmpeg and renames the file into place.
     pub fn finish(mut self) -> Result<()> {
+        let (ok, why) = self.ended()?;
+        if !ok {
+            // Drop removes the partial file.
+            return Err(Error::bad_file(&self.path, format!("ffmpeg failed: {why}")));
+        }
+        self.finished = true;
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+    }
+
+    /// Closes ffmpeg's input and waits for it: whether it succeeded, and
+    /// what it said on stderr (each line once, in order).
+    fn ended(&mut self) -> Result<(bool, String)> {
         use std::io::Read;
         drop(self.child.stdin.take());
         let mut err = String::new();
@@ -144,14 +165,12 @@ impl VideoSink {
             let _ = e.read_to_string(&mut err);
         }
         let status = self.child.wait().map_err(|e| Error::io(&self.path, e))?;
-        if !status.success() {
-            // Drop removes the partial file.
-            return Err(Error::bad_file(
-                &self.path,
-                format!("ffmpeg failed: {}", err.trim()),
-            ));
+        let mut lines: Vec<&str> = Vec::new();
+        for l in err.lines().map(str::trim).filter(|l| !l.is_empty()) {
+            if !lines.contains(&l) {
+                lines.push(l);
+            }
         }
-        self.finished = true;
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+        Ok((status.success(), lines.join("; ")))
     }
 }

@@ -8,6 +8,8 @@
 //! (4 GiB of address space) and must end with exit code 0, 2 or 3, no panic,
 //! no abort; a refusal names its flag or file; and a case that exits 2
 //! leaves the results folder exactly as it was, with nothing half-written.
+//! First, every command that writes runs once on a full disk: exit 2, the
+//! OS's "No space left on device" once, its results folder as it was.
 
 use crate::support::{self, leftovers, snapshot, Camp};
 use std::path::{Path, PathBuf};
@@ -538,6 +540,91 @@ fn bounded(args: &[String], cwd: &Path, limit_s: u64) -> (Option<i32>, String, f
     (status.and_then(|s| s.code()), text, secs)
 }
 
+/// Every command that writes, run as its base on a full disk: a tmpfs in
+/// a mount namespace of its own, each command's results folder filled
+/// with what it reads and a sentinel first, then the disk filled to its
+/// last block. `$MNT` stands for the mount.
+const FULL_DISK: &str = r#"
+set -u
+work=$1 size_mb=$2
+mnt=$work/mnt
+mkdir -p "$mnt"
+mount -t tmpfs -o size=${size_mb}m tmpfs "$mnt" || exit 90
+cp -a "$work/filled/." "$mnt/" || exit 91
+dd if=/dev/zero of="$mnt/fill" bs=4k 2>/dev/null
+k=0
+while IFS= read -r line; do
+  eval "set -- $line"
+  "$@" > "$work/case$k.txt" 2>&1 < /dev/null
+  echo $? > "$work/case$k.rc"
+  k=$((k + 1))
+done < "$work/commands"
+rm -f "$mnt/fill"
+cp -a "$mnt/." "$work/after/"
+"#;
+
+/// The commands that write, each on a full disk: exit 2, the OS's reason
+/// once, and its results folder as it was (lock files aside).
+fn full_disk_sweep(inp: &Inputs, commands: &[&str]) {
+    let work = inp.dir.join("full-disk");
+    let (filled, mnt) = (work.join("filled"), work.join("mnt"));
+    std::fs::create_dir_all(work.join("after")).unwrap();
+    // (`completions` and `model optimise` print, and write nothing.)
+    let writers: Vec<&str> = commands
+        .iter()
+        .copied()
+        .filter(|c| !matches!(*c, "completions" | "model optimise"))
+        .collect();
+    let mut lines = String::new();
+    for (k, cmd) in writers.iter().enumerate() {
+        let out = filled.join(format!("out{k}"));
+        std::fs::create_dir_all(&out).unwrap();
+        inp.fill(cmd, &out);
+        std::fs::write(out.join("keep.txt"), "an earlier result").unwrap();
+        let o = mnt.join(format!("out{k}")).to_string_lossy().into_owned();
+        let args: Vec<String> = inp.base(cmd).iter().map(|a| a.replace("OUT", &o)).collect();
+        lines += &format!("'{}' {}\n", env!("CARGO_BIN_EXE_tracker"), args.join(" "));
+    }
+    std::fs::write(work.join("commands"), lines).unwrap();
+    let used: usize = snapshot(&filled).iter().map(|f| f.1.len() + 8192).sum();
+    std::fs::write(work.join("full-disk.sh"), FULL_DISK).unwrap();
+    let status = std::process::Command::new("unshare")
+        .args(["--map-root-user", "--mount", "bash"])
+        .arg(work.join("full-disk.sh"))
+        .arg(&work)
+        .arg((used / (1 << 20) + 4).to_string())
+        .status()
+        .expect("unshare (util-linux) runs the full-disk sweep");
+    assert!(
+        status.success(),
+        "the sweep could not mount its tmpfs: {status}"
+    );
+    let unlocked = |dir: &Path| -> Vec<(String, Vec<u8>)> {
+        snapshot(dir)
+            .into_iter()
+            .filter(|f| !f.0.ends_with(".lock") && !f.0.ends_with(".run-lock"))
+            .collect()
+    };
+    let mut failures = Vec::new();
+    for (k, cmd) in writers.iter().enumerate() {
+        let read = |f: String| std::fs::read_to_string(work.join(f)).unwrap_or_default();
+        let (rc, text) = (read(format!("case{k}.rc")), read(format!("case{k}.txt")));
+        let out = format!("out{k}");
+        let kept = unlocked(&filled.join(&out)) == unlocked(&work.join("after").join(&out));
+        if rc.trim() != "2" || text.matches("No space left on device").count() != 1 || !kept {
+            failures.push(format!(
+                "{cmd}: exit {}, folder kept {kept}: {text}",
+                rc.trim()
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "on a full disk:\n{}",
+        failures.join("\n")
+    );
+}
+
 #[test]
 fn every_command_and_flag_survives_odd_values_and_odd_files() {
     // Nothing a case writes may land in the repository.
@@ -557,7 +644,7 @@ fn every_command_and_flag_survives_odd_values_and_odd_files() {
     // the base's own sake).
     let mut commands: Vec<&str> = all.iter().map(|c| c.0.as_str()).collect();
     commands.dedup();
-    for cmd in commands {
+    for &cmd in &commands {
         let out = inp.dir.join(format!("base-{}", cmd.replace(' ', "-")));
         std::fs::create_dir_all(&out).unwrap();
         inp.fill(cmd, &out);
@@ -569,6 +656,7 @@ fn every_command_and_flag_survives_odd_values_and_odd_files() {
             "the base {args:?}: {text}"
         );
     }
+    full_disk_sweep(&inp, &commands);
     let next = AtomicUsize::new(0);
     let failures = Mutex::new(Vec::new());
     // Each command's cases and their seconds.
