@@ -22,10 +22,30 @@ const MODEL: [&str; 4] = ["--set", "kappa=1.25", "--set", "E_B=1.7e9"];
 /// to 5 pulls), load cell (100 to 1000 Hz, 0.1 to 1 mN, or a bi-stable
 /// design's peak at 10 to 20 noises; a trigger column or none) and clock.
 const MATRIX: [(&str, &str, &str, &str); 4] = [
-    ("a18c24t140,a15c18t135,a18c21t145,a15c21t135", "20", "mp4", "5"),
-    ("a15c27t140,a15c21t140,a18c30t145,a18c18t140", "15", "mp4", "6"),
-    ("a18c21t140,a15c24t135,a15c30t150,a18c18t135", "25", "avi", "7"),
-    ("a18c24t140,a15c21t140,a15c21t145,a15c24t135", "30", "mp4", "9"),
+    (
+        "a18c24t140,a15c18t135,a18c21t145,a15c21t135",
+        "20",
+        "mp4",
+        "5",
+    ),
+    (
+        "a15c27t140,a15c21t140,a18c30t145,a18c18t140",
+        "15",
+        "mp4",
+        "6",
+    ),
+    (
+        "a18c21t140,a15c24t135,a15c30t150,a18c18t135",
+        "25",
+        "avi",
+        "7",
+    ),
+    (
+        "a18c24t140,a15c21t140,a15c21t145,a15c24t135",
+        "30",
+        "mp4",
+        "9",
+    ),
 ];
 
 /// What one run's check found, for the summary.

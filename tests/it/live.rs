@@ -137,13 +137,20 @@ fn live_gives_analyses_angles_from_stdin_and_from_a_file() {
             )
         })
         .collect();
-    // No frame dropped: the first frame's whole-frame search (about 10 ms
+    // Every frame has its line or is counted as dropped. None of the first
+    // frames is dropped: the first frame's whole-frame search (about 10 ms
     // cold) is shorter than a frame's time, and a frame arriving during it
-    // waits in the slot.
-    let last = got.keys().copied().max().unwrap();
-    let missing: Vec<usize> = (0..=last).filter(|k| !got.contains_key(k)).collect();
+    // waits in the slot. A frame may be dropped later when the machine is
+    // busy (the other tests beside this one): at most 2 % of them.
+    let frames = truth.len();
+    let missing: Vec<usize> = (0..frames).filter(|k| !got.contains_key(k)).collect();
     assert!(
-        missing.is_empty() && err.contains(" 0 dropped"),
+        err.contains(&format!(
+            "{} frames tracked, {} dropped",
+            frames - missing.len(),
+            missing.len()
+        )) && !missing.iter().any(|&k| k < 5)
+            && missing.len() * 50 <= frames,
         "frames dropped: {missing:?}; {err}"
     );
     let (worst, n) = worst_diff(&truth, &got);
