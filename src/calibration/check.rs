@@ -6,7 +6,7 @@
 //! camera file of another rig moves them by millimetres; a camera that
 //! held still leaves them within the corners' own noise.
 
-use super::detect::{find_boards, Refine};
+use super::detect::{find_board_of, Refine};
 use super::file::CameraFile;
 use crate::error::Result;
 use crate::rig::Rig;
@@ -83,8 +83,7 @@ pub fn check_camera(gray: &opencv::core::Mat, cam: &CameraFile, rig: &Rig) -> Re
         )));
     };
     let board = &rig.boards[ri];
-    let views = find_boards(gray, rig, &Refine::default())?;
-    let Some(view) = views.iter().find(|v| v.board == ri) else {
+    let Some(view) = find_board_of(gray, rig, &Refine::default(), ri)? else {
         return Ok(CameraCheck::unchecked(format!(
             "the reference board '{}' is not in the run's first frame",
             board.name

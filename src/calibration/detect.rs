@@ -52,6 +52,25 @@ impl Default for Refine {
 
 /// Finds every board of `rig` in a grey frame.
 pub fn find_boards(gray: &Mat, rig: &Rig, refine: &Refine) -> Result<Vec<BoardView>> {
+    search(gray, rig, refine, None)
+}
+
+/// Finds board `board` of `rig` alone: the boards larger than it are
+/// searched first and painted out, as `find_boards` does (a larger grid
+/// holds a smaller one), the smaller ones not at all.
+pub fn find_board_of(
+    gray: &Mat,
+    rig: &Rig,
+    refine: &Refine,
+    board: usize,
+) -> Result<Option<BoardView>> {
+    let views = search(gray, rig, refine, Some(board))?;
+    Ok(views.into_iter().find(|v| v.board == board))
+}
+
+/// The boards found, largest grid first, each painted out once found;
+/// the search ends after board `until` when one is given.
+fn search(gray: &Mat, rig: &Rig, refine: &Refine, until: Option<usize>) -> Result<Vec<BoardView>> {
     let mut work = gray.try_clone().map_err(Error::cv("copying a frame"))?;
     let mut order: Vec<usize> = (0..rig.boards.len()).collect();
     order.sort_by_key(|&i| {
@@ -67,6 +86,9 @@ pub fn find_boards(gray: &Mat, rig: &Rig, refine: &Refine) -> Result<Vec<BoardVi
                 corners,
                 unfitted,
             });
+        }
+        if until == Some(i) {
+            break;
         }
     }
     found.sort_by_key(|v| v.board);
