@@ -35,7 +35,7 @@ pub fn log_in(campaign: &Path, video: &Path, run: Option<&RunId>, folder: &str) 
     stem.into_iter()
         .chain(run.map(|r| r.name()))
         .map(|n| campaign.join(folder).join(format!("{n}.csv")))
-        .find(|p| p.symlink_metadata().is_ok())
+        .find(|p| crate::io::present(p))
 }
 
 /// A log of a run video in the campaign folder it belongs to

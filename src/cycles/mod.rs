@@ -167,6 +167,7 @@ pub struct Cycles {
 }
 
 /// The angle series: time, angle (NaN where flagged).
+#[derive(Clone, Copy)]
 pub struct Series<'a> {
     pub t: &'a [f64],
     pub alpha: &'a [f64],
@@ -188,10 +189,10 @@ impl Series<'_> {
         let (t0, t1) = (log.t[0], log.t[log.t.len() - 1]);
         let (from, to) = (self.t.first().copied(), self.t.last().copied());
         let (Some(from), Some(to)) = (from, to) else {
-            return Series { ..*self };
+            return *self;
         };
         if t0 <= from + 0.5 && t1 >= to - 0.5 {
-            return Series { ..*self };
+            return *self;
         }
         notes.push(format!(
             "the voltage log covers {t0:.2} to {t1:.2} s but the video {from:.2} to {to:.2} s: \
@@ -301,7 +302,7 @@ pub fn analyse(
     let contrast = segment::contrast(s, &phases, w, coherence);
     let acts = measure(s, &phases, p);
     let backwards = arrow::backwards(s, &acts, noise);
-    let inconsistent = check(&acts, backwards.clone(), coherence, contrast, tol, th).map(|why| {
+    let inconsistent = check(&acts, backwards.as_deref(), coherence, contrast, tol, th).map(|why| {
         // A log's phases that explain the motion the other way round.
         if source == "voltage log" && coherence < -th.min_coherence && backwards.is_none() {
             format!(
@@ -498,7 +499,7 @@ fn quadratic(pts: &[(f64, f64)], at: f64) -> Option<nalgebra::Vector3<f64>> {
 /// Returns why it fails.
 fn check(
     acts: &[Activation],
-    backwards: Option<String>,
+    backwards: Option<&str>,
     coherence: f64,
     contrast: f64,
     tol: f64,
@@ -524,8 +525,8 @@ fn check(
             "the angle does not follow the protocol: no activation moved it more than {largest:.2} deg (noise level {tol:.2} deg)"
         ));
     }
-    if backwards.is_some() {
-        return backwards;
+    if let Some(why) = backwards {
+        return Some(why.to_string());
     }
     if coherence.is_nan() || coherence < th.min_coherence {
         return Some(format!(

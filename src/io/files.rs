@@ -111,7 +111,7 @@ pub fn not_a_file(path: &Path) -> Option<NotAFile> {
         Ok(m) if m.is_file() => None,
         Ok(m) if m.is_dir() => Some(NotAFile::Folder),
         Ok(_) => Some(NotAFile::Special),
-        Err(_) if std::fs::symlink_metadata(path).is_ok() => Some(NotAFile::Dangling),
+        Err(_) if present(path) => Some(NotAFile::Dangling),
         Err(_) => Some(NotAFile::Missing),
     }
 }

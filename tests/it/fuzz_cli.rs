@@ -463,14 +463,6 @@ fn check_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> 
                 case.names
             ));
         }
-        // The locks' empty files stay (docs/safety.md): they are no output.
-        let is_lock = |name: &str| {
-            let file = name.rsplit('/').next().unwrap_or(name);
-            file.starts_with('.') && (file.ends_with(".lock") || file.ends_with(".run-lock"))
-        };
-        let unlocked = |v: Vec<(String, Vec<u8>)>| -> Vec<(String, Vec<u8>)> {
-            v.into_iter().filter(|f| !is_lock(&f.0)).collect()
-        };
         if unlocked(snapshot(&out)) != unlocked(before) {
             return Some(format!(
                 "{shown}: exit 2 changed the results folder: {text}"
@@ -480,6 +472,16 @@ fn check_case(k: usize, cmd: &str, case: &Case, inp: &Inputs) -> Option<String> 
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(&odd);
     None
+}
+
+/// A folder's snapshot without its locks' empty files: they stay
+/// (docs/safety.md) and are no output.
+fn unlocked(files: Vec<(String, Vec<u8>)>) -> Vec<(String, Vec<u8>)> {
+    let is_lock = |name: &str| {
+        let file = name.rsplit('/').next().unwrap_or(name);
+        file.starts_with('.') && (file.ends_with(".lock") || file.ends_with(".run-lock"))
+    };
+    files.into_iter().filter(|f| !is_lock(&f.0)).collect()
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -599,18 +601,13 @@ fn full_disk_sweep(inp: &Inputs, commands: &[&str]) {
         status.success(),
         "the sweep could not mount its tmpfs: {status}"
     );
-    let unlocked = |dir: &Path| -> Vec<(String, Vec<u8>)> {
-        snapshot(dir)
-            .into_iter()
-            .filter(|f| !f.0.ends_with(".lock") && !f.0.ends_with(".run-lock"))
-            .collect()
-    };
     let mut failures = Vec::new();
     for (k, cmd) in writers.iter().enumerate() {
         let read = |f: String| std::fs::read_to_string(work.join(f)).unwrap_or_default();
         let (rc, text) = (read(format!("case{k}.rc")), read(format!("case{k}.txt")));
         let out = format!("out{k}");
-        let kept = unlocked(&filled.join(&out)) == unlocked(&work.join("after").join(&out));
+        let kept = unlocked(snapshot(&filled.join(&out)))
+            == unlocked(snapshot(&work.join("after").join(&out)));
         if rc.trim() != "2" || text.matches("No space left on device").count() != 1 || !kept {
             failures.push(format!(
                 "{cmd}: exit {}, folder kept {kept}: {text}",
