@@ -6,6 +6,7 @@
 //! synthesises its own run with `synth`.
 
 use crate::error::{Error, Result};
+use crate::io::{Loaded, Opened};
 use crate::params::RunParams;
 use crate::rig::Rig;
 use crate::synth::{self, Scene};
@@ -146,7 +147,7 @@ pub fn run(videos: &[(PathBuf, String)], rounds: usize, exe: &Path) -> Result<Re
         } else {
             synth::CameraSize::P720
         };
-        let rig = Rig::default();
+        let rig = Loaded::made(Rig::default(), "the synthetic rig");
         let cam = synth::truth_camera(&Scene::default_rig(&rig, size), &rig);
         let dir = video
             .parent()
@@ -154,6 +155,10 @@ pub fn run(videos: &[(PathBuf, String)], rounds: usize, exe: &Path) -> Result<Re
             .unwrap_or(Path::new("."));
         let (calib, rig_path) = (dir.join("camera.yml"), dir.join("calibration/rig.toml"));
         cam.write(&calib)?;
+        let cam = Loaded::made(cam, "the synthetic rig's true camera");
+        // Hashed before any timing: the analysis records the hash.
+        let input = Opened::file(video);
+        input.checked_hash()?;
         let (mut ffmpeg, mut decode, mut analyse) = (None::<f64>, f64::MAX, f64::MAX);
         let mut command = f64::MAX;
         let mut frames = 0;
@@ -168,12 +173,10 @@ pub fn run(videos: &[(PathBuf, String)], rounds: usize, exe: &Path) -> Result<Re
             let start = std::time::Instant::now();
             let setup = crate::tracking::Setup {
                 cam: &cam,
-                cam_path: Path::new("truth"),
                 rig: &rig,
-                rig_path: Path::new("rig.toml"),
             };
             let opts = crate::tracking::Options::default();
-            crate::tracking::analyse(video, &setup, &opts, &|_, _| {})?;
+            crate::tracking::analyse(&input, &setup, &opts, &|_, _| {})?;
             analyse = analyse.min(start.elapsed().as_secs_f64());
         }
         let fps = |t: f64| frames as f64 / t;
@@ -273,15 +276,16 @@ pub struct BatchReport {
 /// against the sum of its runs' decode-only times.
 pub fn batch(campaign: &Path) -> Result<BatchReport> {
     let jobs = crate::batch::discover(campaign)?.jobs;
-    let rig_path = campaign.join("calibration/rig.toml");
-    let rig = Rig::load(&rig_path)?;
+    let rig = Rig::load(&campaign.join("calibration/rig.toml"))?;
     let cam = synth::truth_camera(&Scene::default_rig(&rig, synth::CameraSize::P720), &rig);
     let tmp = std::env::temp_dir().join(format!("tracker-bench-{}", std::process::id()));
     let cam_path = tmp.join("camera.json");
     crate::io::write_json(&cam_path, &cam)?;
+    // Read back: each run's manifest records the camera file's hash.
+    let cam = crate::calibration::CameraFile::load(&cam_path)?;
     let (mut ceiling, mut frames) = (0.0, 0);
     for j in &jobs {
-        let (n, t) = crate::source::decode_only(&j.video)?;
+        let (n, t) = crate::source::decode_only(j.video.path())?;
         ceiling += t;
         frames += n;
     }
@@ -295,9 +299,7 @@ pub fn batch(campaign: &Path) -> Result<BatchReport> {
     let start = std::time::Instant::now();
     let setup = crate::tracking::Setup {
         cam: &cam,
-        cam_path: &cam_path,
         rig: &rig,
-        rig_path: &rig_path,
     };
     let held = crate::io::FolderLock::whole(&opts.out)?;
     let o = crate::batch::run_campaign(&jobs, &setup, &opts, &held, &|_, _, _| {});
@@ -355,9 +357,7 @@ pub fn live(v: &VideoReport) -> Result<String> {
         let stop = std::sync::atomic::AtomicBool::new(false);
         let setup = crate::tracking::Setup {
             cam: &cam,
-            cam_path: &v.calib,
             rig: &rig,
-            rig_path: &v.rig,
         };
         let s = crate::live::run(&source, &setup, &opts, &mut std::io::sink(), &stop)?;
         out += &format!(

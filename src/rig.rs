@@ -3,6 +3,7 @@
 //! reads the rig from here; nothing assumes the defaults.
 
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -173,15 +174,14 @@ fn array_lengths(raw: &toml::Table) -> std::result::Result<(), String> {
 
 impl Rig {
     /// Reads and validates a rig file.
-    pub fn load(path: &Path) -> Result<Rig> {
+    pub fn load(path: &Path) -> Result<Loaded<Rig>> {
         if !path.is_file() {
             return Err(Error::bad_file(
                 path,
                 "no such rig file (docs/rig-file.md says what it holds; `tracker synth` writes the synthetic rig's)",
             ));
         }
-        let text = crate::io::read_input_text(path)?;
-        Self::parse(&text, path)
+        crate::io::read_input_text(path)?.try_map(|text, _| Self::parse(&text, path))
     }
 
     /// Parses and validates rig-file text; `path` names it in messages.
@@ -276,12 +276,14 @@ impl Rig {
     pub fn reference(&self) -> Option<&Board> {
         self.boards.iter().find(|b| b.role == BoardRole::Reference)
     }
+}
 
+impl Loaded<Rig> {
     /// The markers, or an error saying that this stage needs them.
-    pub fn markers(&self, path: &Path) -> Result<&Markers> {
+    pub fn markers(&self) -> Result<&Markers> {
         self.markers.as_ref().ok_or_else(|| {
             Error::bad_file(
-                path,
+                self.path(),
                 "this rig file has no [markers] tables; tracking needs them",
             )
         })
@@ -406,14 +408,15 @@ mod tests {
     #[test]
     fn boards_only_is_valid() {
         let text = "[[board]]\nname = \"hand\"\ninner_corners = [9, 6]\nsquare_mm = 30.0\nrole = \"calibration\"\n";
-        let rig = Rig::parse(text, Path::new("h.toml")).unwrap();
+        let dir = std::env::temp_dir().join(format!("tracker-rig-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("h.toml");
+        std::fs::write(&path, text).unwrap();
+        let rig = Rig::load(&path).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
         assert!(rig.markers.is_none());
         assert!(rig.reference().is_none());
-        assert!(rig
-            .markers(Path::new("h.toml"))
-            .unwrap_err()
-            .to_string()
-            .contains("h.toml"));
+        assert!(rig.markers().unwrap_err().to_string().contains("h.toml"));
     }
 
     #[test]

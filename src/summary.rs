@@ -138,11 +138,12 @@ impl RunSummary {
     }
 
     /// A run's summary, read back from its `summary.json`.
-    pub fn load(path: &std::path::Path) -> crate::error::Result<RunSummary> {
+    pub fn load(path: &std::path::Path) -> crate::error::Result<crate::io::Loaded<RunSummary>> {
         use crate::error::Error;
-        let text = crate::io::read_input_text(path)?;
-        serde_json::from_str(&text)
-            .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))
+        crate::io::read_input_text(path)?.try_map(|text, _| {
+            serde_json::from_str(&text)
+                .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))
+        })
     }
 
     /// The run's settled angle: the mean of both sides' plateau

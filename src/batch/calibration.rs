@@ -5,6 +5,7 @@
 use super::manifest::{content_manifest, manifest_matches};
 use super::Layout;
 use crate::error::{Error, Result};
+use crate::io::{Loaded, Opened};
 use crate::rig::Rig;
 use std::path::{Path, PathBuf};
 
@@ -18,8 +19,7 @@ pub fn campaign_calibration(
     lay: &Layout,
     given: Option<&Path>,
     out: &Path,
-    rig: &Rig,
-    rig_path: &Path,
+    rig: &Loaded<Rig>,
 ) -> Result<(PathBuf, bool)> {
     use crate::calibration::{Options, Refine};
     use crate::pipeline::{self, CalibrationJob};
@@ -38,11 +38,14 @@ pub fn campaign_calibration(
     // find it done.
     let _lock = crate::io::Turn::wait(&out.join("calibration"))?;
     let hand = &lay.handheld;
-    let mut inputs = crate::source::image_files(frames)?;
+    let mut stills = crate::source::image_files(frames)?;
     if hand.is_dir() {
-        inputs.extend(crate::source::image_files(hand).unwrap_or_default());
+        stills.extend(crate::source::image_files(hand).unwrap_or_default());
     }
-    inputs.push(rig_path.to_path_buf());
+    let stills: Vec<Opened> = stills.iter().map(|p| Opened::file(p)).collect();
+    let mut inputs: Vec<&Loaded<()>> = stills.iter().collect();
+    let rig_input = rig.clone().map(|_| ());
+    inputs.push(&rig_input);
     let m = content_manifest(&inputs)?;
     let mpath = out.join("calibration/manifest.json");
     if cam_path.is_file() && manifest_matches(&mpath, &m) {
@@ -50,32 +53,33 @@ pub fn campaign_calibration(
     }
     let _ = std::fs::remove_file(&mpath);
     let fixed = if hand.is_dir() && hand.join("rig.toml").is_file() {
-        let hrig_path = hand.join("rig.toml");
-        let hrig = Rig::load(&hrig_path)?;
+        let hrig = Rig::load(&hand.join("rig.toml"))?;
         let lens = pipeline::calibrate(
             hand,
             &hrig,
-            &hrig_path,
             &CalibrationJob::default(),
             &out.join("calibration/lens.yml"),
             &|_, _| {},
         )?;
-        Some((lens.cam.lens(), out.join("calibration/lens.yml")))
+        let lens_file = out.join("calibration/lens.yml");
+        Some(Loaded::made(
+            lens.cam.lens(),
+            &lens_file.display().to_string(),
+        ))
     } else {
         None
     };
     let job = CalibrationJob {
         options: Options {
-            fixed: fixed.as_ref().map(|f| f.0.clone()),
+            fixed,
             ..Default::default()
         },
         refine: Refine::default(),
         every: 1,
-        fixed_from: fixed.map(|f| f.1),
         // The batch's own calibration follows the campaign's frames.
         replace_plane: true,
     };
-    pipeline::calibrate(frames, rig, rig_path, &job, &cam_path, &|_, _| {})?;
+    pipeline::calibrate(frames, rig, &job, &cam_path, &|_, _| {})?;
     crate::io::write_json(&mpath, &m)?;
     Ok((cam_path, true))
 }

@@ -132,7 +132,7 @@ fn run_entry(r: &toml::Table, base: &Path, earlier: &[RunSpec]) -> Result<RunSpe
             Some(v) => Some(base.join(v)),
             None => super::logs::log_in(base, &video, from_name.as_ref(), "voltage"),
         },
-        video,
+        video: crate::io::Opened::file(&video),
     })
 }
 

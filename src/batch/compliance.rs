@@ -40,7 +40,7 @@ pub fn run_compliance(
     };
     for (video, log) in jobs {
         let input = crate::pipeline::ComplianceInput {
-            video: video.clone(),
+            video: crate::io::Opened::file(video),
             log: log.clone(),
             columns: Default::default(),
             setup: s.setup,

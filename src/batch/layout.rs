@@ -118,7 +118,7 @@ pub fn discover(dir: &Path) -> Result<Found> {
             trial: id.map_or(1, |i| i.trial),
             meta: BTreeMap::new(),
             voltage: super::logs::voltage_log_beside(&f, id.as_ref()),
-            video: f,
+            video: crate::io::Opened::file(&f),
         });
     }
     drop_duplicates(&mut jobs, &mut problems, &folder.display().to_string());

@@ -2,18 +2,20 @@
 //! written last, so that a step whose manifest still matches its inputs is
 //! up to date and one interrupted before it is redone.
 
+use crate::cycles::VoltageLog;
 use crate::error::Result;
-use crate::io::hash_file;
+use crate::io::Loaded;
 use crate::pipeline::{RunOptions, RunSpec};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// Content hashes of files, by path: what a step's outputs were made from.
-pub(super) fn content_manifest(files: &[PathBuf]) -> Result<serde_json::Value> {
+/// Content hashes of inputs, by the path each was given as: what a step's
+/// outputs were made from.
+pub(super) fn content_manifest<T>(inputs: &[&Loaded<T>]) -> Result<serde_json::Value> {
     let mut m = serde_json::Map::new();
-    for f in files {
+    for f in inputs {
         m.insert(
-            f.to_string_lossy().into_owned(),
-            serde_json::Value::String(hash_file(f)?),
+            f.path().to_string_lossy().into_owned(),
+            serde_json::Value::String(f.checked_hash()?.to_string()),
         );
     }
     Ok(serde_json::Value::Object(m))
@@ -50,22 +52,25 @@ impl RunManifest {
     /// The manifest a run of `job` would have now.
     pub(super) fn of(
         job: &RunSpec,
+        log: Option<&Loaded<VoltageLog>>,
         setup: &crate::tracking::Setup,
         opts: &RunOptions,
     ) -> Result<RunManifest> {
         Ok(RunManifest {
-            calibration: hash_file(setup.cam_path)?,
+            calibration: setup.cam.checked_hash()?.to_string(),
             options: opts.fingerprint(),
-            rig: hash_file(setup.rig_path)?,
+            rig: setup.rig.checked_hash()?.to_string(),
             run: format!(
                 "{}|{}|{:?}",
                 job.design.map(|d| d.name()).unwrap_or_default(),
                 job.trial,
                 job.meta
             ),
-            video: hash_file(&job.video)?,
-            video_path: crate::io::stored_path(&job.video),
-            voltage: job.voltage.as_ref().map(|v| hash_file(v)).transpose()?,
+            video: job.video.checked_hash()?.to_string(),
+            video_path: job.video.origin().stored(),
+            voltage: log
+                .map(|l| l.checked_hash().map(str::to_string))
+                .transpose()?,
         })
     }
 

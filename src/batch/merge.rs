@@ -231,10 +231,14 @@ pub fn merge(
         stale,
         duplicates,
     } = runs;
-    let rows = dirs
+    let loaded = dirs
         .iter()
         .map(|d| RunSummary::load(&d.join("summary.json")))
         .collect::<Result<Vec<_>>>()?;
+    // Where the table came from: each run's summary, and the calibration
+    // the runs were measured with.
+    let inputs: Vec<crate::io::Input> = loaded.iter().map(|s| s.input()).collect();
+    let rows: Vec<RunSummary> = loaded.into_iter().map(|s| s.into_inner()).collect();
     if rows.is_empty() {
         return Err(no_runs(out));
     }
@@ -247,12 +251,8 @@ pub fn merge(
         dir,
         "campaign_designs",
     )?;
-    // Where the table came from: each run's summary, and the calibration
-    // the runs were measured with.
-    let summaries: Vec<PathBuf> = dirs.iter().map(|d| d.join("summary.json")).collect();
-    let paths: Vec<&Path> = summaries.iter().map(PathBuf::as_path).collect();
     let calibration = rows.iter().find_map(|r| r.provenance.calibration.clone());
-    let provenance = crate::io::Provenance::new(&paths, calibration);
+    let provenance = crate::io::Provenance::new(inputs, calibration);
     crate::io::write_json(
         &dir.join("campaign.json"),
         &serde_json::json!({

@@ -23,7 +23,7 @@ mod merge;
 mod schedule;
 mod selfsense;
 
-use crate::io::FolderLock;
+use crate::io::{FolderLock, Loaded};
 pub use calibration::campaign_calibration;
 pub use campaign::Layout;
 pub use compliance::{run_compliance, ComplianceSetup};
@@ -117,12 +117,11 @@ impl BatchReport {
 fn camera(
     lay: &Layout,
     req: &BatchRequest,
-    (rig, rig_path): (&Rig, &Path),
+    rig: &Loaded<Rig>,
     events: &(dyn Fn(BatchEvent) + Sync),
-) -> Result<(PathBuf, CameraFile)> {
+) -> Result<Loaded<CameraFile>> {
     let out = &req.options.out;
-    let (cam_path, calibrated) =
-        campaign_calibration(lay, req.calib.as_deref(), out, rig, rig_path)?;
+    let (cam_path, calibrated) = campaign_calibration(lay, req.calib.as_deref(), out, rig)?;
     if calibrated {
         events(BatchEvent::Calibrated {
             frames: &lay.frames,
@@ -136,7 +135,7 @@ fn camera(
     for n in notes.iter().chain(&cam.warnings) {
         events(BatchEvent::Warning(n));
     }
-    Ok((cam_path, cam))
+    Ok(cam)
 }
 
 /// Runs a batch: the layout, the results folder's lock, the camera (found
@@ -156,21 +155,18 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
             lock
         }
     };
-    let rig_path = req.rig.clone().unwrap_or_else(|| lay.rig.clone());
-    let rig = Rig::load(&rig_path)?;
+    let rig = Rig::load(req.rig.as_deref().unwrap_or(&lay.rig))?;
     for p in &lay.problems {
         events(BatchEvent::Problem(p));
     }
     for n in &lay.notes {
         events(BatchEvent::Warning(n));
     }
-    let (cam_path, cam) = camera(&lay, req, (&rig, &rig_path), events)?;
+    let cam = camera(&lay, req, &rig, events)?;
     events(BatchEvent::Planned(shard_jobs(&lay.jobs, opts.shard).len()));
     let setup = Setup {
         cam: &cam,
-        cam_path: &cam_path,
         rig: &rig,
-        rig_path: &rig_path,
     };
     let outcome = run_campaign(&lay.jobs, &setup, opts, &lock, &|run, frame, frames| {
         events(BatchEvent::Progress { run, frame, frames })

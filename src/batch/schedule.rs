@@ -91,7 +91,8 @@ pub fn run_campaign(
                     let run = out.run(&name)?;
                     let dir = run.dir();
                     let mpath = dir.join("manifest.json");
-                    let m = RunManifest::of(job, setup, &opts.run)?;
+                    let log = job.log(&opts.run.voltage_columns)?;
+                    let m = RunManifest::of(job, log.as_ref(), setup, &opts.run)?;
                     if !opts.force
                         && dir.join("summary.json").is_file()
                         && RunManifest::load(&mpath).as_ref() == Some(&m)
@@ -104,6 +105,7 @@ pub fn run_campaign(
                     let input = RunInput {
                         spec: job,
                         setup: *setup,
+                        log,
                         replace_other: opts.force,
                     };
                     let manifest = serde_json::to_value(&m)

@@ -45,14 +45,14 @@ fn run_input(dir: &Path, req: &SelfsenseRequest) -> Result<std::result::Result<R
     let track = Track::load(dir)?;
     let video = PathBuf::from(&track.video);
     let id = RunId::parse(&name).ok();
-    let log_path = match &req.logs {
+    let found = match &req.logs {
         Some(d) => Some(d.join(format!("{name}.csv"))).filter(|p| p.is_file()),
         None => super::log_beside(&video, id.as_ref(), "capacitance"),
     };
-    let Some(log_path) = log_path else {
+    let Some(found) = found else {
         return Ok(Err(format!("{name}: no capacitance log")));
     };
-    let log = CapacitanceLog::load(&log_path, &req.columns)?.in_unit(req.unit);
+    let log = CapacitanceLog::load(&found, &req.columns)?.map(|l| l.in_unit(req.unit));
     let rows: Vec<_> = track.rows.iter().filter(|r| r.ok).collect();
     let rolls = selfsense::Rolls::new(req.geometry, &design);
     let frames = rows
@@ -70,7 +70,6 @@ fn run_input(dir: &Path, req: &SelfsenseRequest) -> Result<std::result::Result<R
         class: summary.class,
         frames,
         log,
-        log_path,
     }))
 }
 

@@ -173,13 +173,15 @@ impl CameraFile {
             covariance: self.covariance.clone(),
         }
     }
+}
 
+impl io::Loaded<CameraFile> {
     /// What an output measured with this camera file records of it.
-    pub fn reference(&self, path: &Path) -> io::CalibrationRef {
+    pub fn reference(&self) -> io::CalibrationRef {
         let u = self.uncertainty.as_ref();
         io::CalibrationRef {
-            path: io::stored_path(path),
-            hash: io::hash_file(path).ok(),
+            path: self.origin().stored(),
+            hash: self.hash().map(str::to_string),
             model: self.model.clone(),
             rms_px: self.avg_reprojection_error,
             plane_uncertainty_mm: u.map(|u| u.plane_mm).unwrap_or(f64::NAN),
@@ -187,7 +189,9 @@ impl CameraFile {
             warnings: self.warnings.clone(),
         }
     }
+}
 
+impl CameraFile {
     /// Number of distortion coefficients to write for the model.
     fn dist_len(&self) -> usize {
         if self.intrinsics.dist[5..].iter().any(|v| *v != 0.0) || self.model == "rational" {
@@ -283,7 +287,7 @@ impl CameraFile {
 
     /// Loads the camera file named: our JSON twin in full, or a FileStorage
     /// YAML (ours or OpenCV's own). See `load_with_notes`.
-    pub fn load(path: &Path) -> Result<CameraFile> {
+    pub fn load(path: &Path) -> Result<io::Loaded<CameraFile>> {
         Self::load_with_notes(path).map(|(c, _)| c)
     }
 
@@ -292,7 +296,7 @@ impl CameraFile {
     /// twin beside it adds what the YAML does not hold (views,
     /// uncertainty) when it agrees with the YAML; a twin that is broken or
     /// disagrees is left out, and the notes say so.
-    pub fn load_with_notes(path: &Path) -> Result<(CameraFile, Vec<String>)> {
+    pub fn load_with_notes(path: &Path) -> Result<(io::Loaded<CameraFile>, Vec<String>)> {
         match io::not_a_file(path) {
             None => {}
             Some(io::NotAFile::Missing) => {
@@ -318,16 +322,17 @@ impl CameraFile {
         let note =
             |why: String| format!("{}: {why}; using {} alone", twin.display(), path.display());
         match Self::load_json(&twin) {
-            Ok(j) if j.agrees(&yaml) => Ok((j, Vec::new())),
+            Ok(j) if j.agrees(&yaml) => Ok((yaml.map(|_| j.into_inner()), Vec::new())),
             Ok(_) => Ok((yaml, vec![note("disagrees with the YAML beside it".into())])),
             Err(e) => Ok((yaml, vec![note(format!("unreadable ({e})"))])),
         }
     }
 
-    fn load_json(path: &Path) -> Result<CameraFile> {
-        let text = io::read_input_text(path)?;
-        serde_json::from_str(&text)
-            .map_err(|e| Error::bad_file(path, format!("not a tracker camera file: {e}")))
+    fn load_json(path: &Path) -> Result<io::Loaded<CameraFile>> {
+        io::read_input_text(path)?.try_map(|text, _| {
+            serde_json::from_str(&text)
+                .map_err(|e| Error::bad_file(path, format!("not a tracker camera file: {e}")))
+        })
     }
 
     /// Whether two camera files hold the same camera and plane.
@@ -402,11 +407,18 @@ impl CameraFile {
         Ok(())
     }
 
-    fn load_yaml(path: &Path) -> Result<CameraFile> {
+    fn load_yaml(path: &Path) -> Result<io::Loaded<CameraFile>> {
+        let raw = io::read_input_text(path)?;
+        let cam = Self::parse_yaml(&raw, path)?;
+        Ok(raw.map(|_| cam))
+    }
+
+    /// A camera file from FileStorage YAML text; `path` names it in
+    /// messages.
+    fn parse_yaml(raw: &str, path: &Path) -> Result<CameraFile> {
         let bad = |m: &str| Error::bad_file(path, m.to_string());
-        let text = io::read_input_text(path)?;
-        refuse_repeated_keys(&text, path)?;
-        let st = Storage::parse(&text, path)?;
+        refuse_repeated_keys(raw, path)?;
+        let st = Storage::parse(raw, path)?;
         let (mat, int) = (|k: &str| st.mat(k), |k: &str| st.int(k));
         let (real, text) = (|k: &str| st.real(k), |k: &str| st.text(k));
         let k = mat("camera_matrix")?;

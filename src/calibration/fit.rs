@@ -13,7 +13,6 @@ use crate::rig::Rig;
 use nalgebra::{Vector2, Vector3};
 use opencv::calib3d;
 use opencv::core::{Mat, Point2f, Point3f, Size, TermCriteria, Vector};
-use std::path::Path;
 
 /// Which lens parameters to fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -97,7 +96,7 @@ pub struct Options {
     /// A lens to hold fixed (from a hand-held set): then only the views'
     /// poses and the plane are fitted, and the lens's covariance is what
     /// the plane's and the angle's uncertainty come from.
-    pub fixed: Option<FixedLens>,
+    pub fixed: Option<crate::io::Loaded<FixedLens>>,
     /// Views whose RMS exceeds this multiple of the median are dropped.
     pub drop_ratio: f64,
 }
@@ -134,11 +133,10 @@ fn distinct_poses(det: &Detections) -> usize {
     seen.len()
 }
 
-/// Calibrates from detections. `rig_path` is recorded in the output.
+/// Calibrates from detections. The rig's origin is recorded in the output.
 pub fn calibrate(
     det: &Detections,
-    rig: &Rig,
-    rig_path: &Path,
+    rig: &crate::io::Loaded<Rig>,
     opts: &Options,
 ) -> Result<CameraFile> {
     let views = views_of(det, rig);
@@ -194,7 +192,7 @@ pub fn calibrate(
         board_rms,
         plane,
         uncertainty,
-        rig_file: crate::io::stored_path(rig_path),
+        rig_file: rig.origin().stored(),
         warnings,
         distinct_poses: poses,
         coverage: covered,
@@ -272,7 +270,7 @@ fn fit_dropping_outliers(
     warnings: &mut Vec<String>,
 ) -> Result<(Fit, Vec<bool>)> {
     let mut used: Vec<bool> = vec![true; views.len()];
-    let fit = run_fit(views, &used, size, model, opts.fixed.as_ref())?;
+    let fit = run_fit(views, &used, size, model, opts.fixed.as_deref())?;
     if views.len() < 4 {
         return Ok((fit, used));
     }
@@ -298,7 +296,7 @@ fn fit_dropping_outliers(
         ));
     }
     Ok((
-        run_fit(views, &used, size, model, opts.fixed.as_ref())?,
+        run_fit(views, &used, size, model, opts.fixed.as_deref())?,
         used,
     ))
 }

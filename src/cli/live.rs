@@ -67,7 +67,10 @@ pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
         max_residual_mm: a.flagging.max_residual,
     };
     let stop = stop_on_ctrl_c();
-    let setup = files.of(&cam, &rig);
+    let setup = tracker::tracking::Setup {
+        cam: &cam,
+        rig: &rig,
+    };
     let s = tracker::live::run(&source, &setup, &opts, &mut std::io::stdout().lock(), &stop)?;
     eprintln!("live: {}", s.line());
     let end = s.end(a.out.as_deref())?;

@@ -30,6 +30,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use progress::{log, Bar};
 use std::path::Path;
+use tracker::tracking::Setup;
 
 /// Runs the CLI; returns the process exit code.
 pub fn run() -> i32 {
@@ -126,9 +127,8 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
     let rig = tracker::rig::Rig::load(&a.rig)?;
     let job = a.job()?;
     let bar = Bar::new(0, quiet, "frames");
-    let done =
-        tracker::pipeline::calibrate(&a.input, &rig, &a.rig, &job, &a.out, &|i, n| bar.at(i, n))
-            .with_context(|| format!("calibrating from {}", a.input.display()))?;
+    let done = tracker::pipeline::calibrate(&a.input, &rig, &job, &a.out, &|i, n| bar.at(i, n))
+        .with_context(|| format!("calibrating from {}", a.input.display()))?;
     bar.finish();
     // The summary is the result: printed with --quiet too (its warnings
     // are in it); --quiet drops the progress and the "wrote" lines.
@@ -150,7 +150,7 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
 
 /// The camera file named, with a warning for a twin beside it that is
 /// left out.
-fn load_camera(path: &Path) -> Result<tracker::calibration::CameraFile> {
+fn load_camera(path: &Path) -> Result<tracker::io::Loaded<tracker::calibration::CameraFile>> {
     // The error names the file already.
     let (cam, notes) = tracker::calibration::CameraFile::load_with_notes(path)?;
     for n in notes {
@@ -186,12 +186,16 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
         design: id.map(|i| i.params),
         trial: id.map_or(1, |i| i.trial),
         meta: Default::default(),
-        video: a.video.clone(),
+        video: tracker::io::Opened::file(&a.video),
         voltage,
     };
     let input = tracker::pipeline::RunInput {
         spec: &spec,
-        setup: files.of(&cam, &rig),
+        setup: Setup {
+            cam: &cam,
+            rig: &rig,
+        },
+        log: spec.log(&opts.voltage_columns)?,
         replace_other: a.force,
     };
     let held = tracker::io::FolderLock::shared(&a.out)?;
@@ -250,7 +254,13 @@ fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
     if let Some(w) = deprecated {
         eprintln!("warning: {w}");
     }
-    let input = a.input(files.of(&cam, &rig), (force_log, replace));
+    let input = a.input(
+        Setup {
+            cam: &cam,
+            rig: &rig,
+        },
+        (force_log, replace),
+    );
     let run = input.run()?;
     let held = tracker::io::FolderLock::shared(&a.out)?;
     let lock = held.run(&run)?;
@@ -329,7 +339,12 @@ fn inspect_cmd(a: &InspectArgs) -> Result<()> {
     let cam = load_camera(&files.calib)?;
     let rig = tracker::rig::Rig::load(&files.rig)?;
     let frame = tracker::source::Source::open(&a.video, a.fps)?.frame_at(&a.video, a.frame, a.t)?;
-    let ins = tracker::tracking::inspect_frame(frame.image(), &a.video, &files.of(&cam, &rig))?;
+    let setup = Setup {
+        cam: &cam,
+        rig: &rig,
+    };
+    let video = tracker::io::Origin::File(a.video.clone());
+    let ins = tracker::tracking::inspect_frame(frame.image(), &video, &setup)?;
     let out = a
         .out
         .clone()

@@ -44,14 +44,7 @@ pub(super) fn model_cmd(a: &ModelArgs, quiet: bool) -> Result<()> {
             out,
         }) => {
             let start = common.params()?;
-            let model_file = common.model_file.as_deref();
-            let done = tracker::pipeline::fit_campaign(
-                campaign,
-                &start,
-                free,
-                model_file,
-                out.as_deref(),
-            )?;
+            let done = tracker::pipeline::fit_campaign(campaign, &start, free, out.as_deref())?;
             out!("{}", done.fit.describe());
             outln!("fit: {:.1} s", done.seconds);
             log(

@@ -19,7 +19,7 @@ pub(super) fn selfsense_cmd(a: &SelfsenseArgs, quiet: bool) -> Result<()> {
                 logs: capacitance.clone(),
                 columns: columns.capacitance_columns.clone(),
                 unit: columns.capacitance_unit,
-                geometry: RollGeometry::of(&model.params()?),
+                geometry: RollGeometry::of(&*model.params()?),
             };
             let bar = Bar::new(0, quiet, "selfsense");
             let done = tracker::batch::selfsense_fit(&req, &|i, n| bar.at(i, n))?;

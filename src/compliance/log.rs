@@ -4,6 +4,7 @@
 //! back as the force's mean over any span of time.
 
 use crate::error::Result;
+use crate::io::Loaded;
 use crate::signal::{LogFile, Signal};
 use std::path::Path;
 
@@ -67,7 +68,7 @@ impl ForceLog {
 
     /// Reads a CSV log with these columns: the times must increase, and a
     /// trigger column (when there, or named) must rise once at least.
-    pub fn load(path: &Path, columns: &LogColumns) -> Result<ForceLog> {
+    pub fn load(path: &Path, columns: &LogColumns) -> Result<Loaded<ForceLog>> {
         let file = LogFile::read(path, &[&columns.time, &columns.force])?;
         let t = file.times(&columns.time, "load-cell log", 10)?;
         let to_newtons = columns.unit.newtons();
@@ -87,10 +88,10 @@ impl ForceLog {
         } else {
             None
         };
-        Ok(ForceLog {
+        Ok(file.holding(ForceLog {
             trigger,
             ..ForceLog::new(t, force)
-        })
+        }))
     }
 
     /// The force's mean over `t - half` to `t + half` (the log's clock;

@@ -25,6 +25,7 @@ pub use regions::{
 pub use unit::{implausible, ForceUnit, Implausible, MAX_STIFFNESS_RATIO};
 
 use crate::error::{Error, Result};
+use crate::io::{Loaded, Origin};
 use crate::rig::Rope;
 use crate::tracking::Row;
 use nalgebra::Vector2;
@@ -108,9 +109,8 @@ pub const MAX_CLOCK_SE_S: f64 = 0.01;
 /// clock.
 pub fn join(
     rows: &[Row],
-    log: &ForceLog,
+    log: &Loaded<ForceLog>,
     rope: &Rope,
-    log_path: &Path,
     source: ClockSource,
 ) -> Result<(Vec<Sample>, Clock)> {
     let good: Vec<&Row> = rows.iter().filter(|r| r.ok).collect();
@@ -118,13 +118,13 @@ pub fn join(
     let a: Vec<f64> = good.iter().map(|r| r.alpha_deg).collect();
     let (v0, v1) = (rows[0].t_s, rows[rows.len() - 1].t_s);
     let start = a.iter().take(5).sum::<f64>() / a.len().clamp(1, 5) as f64;
-    one_way(&a, start, log_path)?;
+    one_way(&a, start, log.origin())?;
     // Each frame's force is the log's mean over the frame's own time.
     let half = 0.5 * (v1 - v0) / (rows.len().max(2) - 1) as f64;
-    let record = || record_clock(&good, (&t, &a), log, rope, log_path, (v0, v1, half));
+    let record = || record_clock(&good, (&t, &a), log, rope, (v0, v1, half));
     let clock = match (source, log.trigger) {
         (ClockSource::Given(offset), _) => {
-            check_clocks(offset, (v0, v1), log, log_path)?;
+            check_clocks(offset, (v0, v1), log)?;
             Clock {
                 offset_s: offset,
                 se_s: f64::NAN,
@@ -133,8 +133,8 @@ pub fn join(
             }
         }
         (ClockSource::Record, Some(trigger)) => {
-            let clock = trigger_clock(trigger, v0, record(), log_path);
-            check_clocks(clock.offset_s, (v0, v1), log, log_path)?;
+            let clock = trigger_clock(trigger, v0, record(), log.origin());
+            check_clocks(clock.offset_s, (v0, v1), log)?;
             clock
         }
         (ClockSource::Record, None) => record()?,
@@ -169,22 +169,21 @@ pub fn join(
 fn record_clock(
     good: &[&Row],
     (t, a): (&[f64], &[f64]),
-    log: &ForceLog,
+    log: &Loaded<ForceLog>,
     rope: &Rope,
-    log_path: &Path,
     (v0, v1, half): (f64, f64, f64),
 ) -> Result<Clock> {
     let span = (v0, v1);
-    let angle = timed(t, a, "the video's angle", "deg", log_path)?;
+    let angle = timed(t, a, "the video's angle", "deg", log.origin())?;
     let force = timed(
         log.force.times(),
         log.force.values(),
         "the rope's force",
         "N",
-        log_path,
+        log.origin(),
     )?;
     let guess = force - angle;
-    check_clocks(guess, span, log, log_path)?;
+    check_clocks(guess, span, log)?;
     let points: Vec<clock::Point> = good
         .iter()
         .map(|r| clock::Point {
@@ -197,19 +196,19 @@ fn record_clock(
         .filter(|c| c.se_s <= MAX_CLOCK_SE_S)
         .ok_or_else(|| {
             Error::bad_file(
-                log_path,
+                log.path(),
                 format!(
                     "the record does not fix the log's clock: no offset within 0.5 s of the onsets' {guess:+.3} s brings the loading and unloading branches onto one curve to {MAX_CLOCK_SE_S} s (the angle must come back over the angles it went out through); give --offset if it is known"
                 ),
             )
         })?;
-    check_clocks(fitted.offset_s, span, log, log_path)?;
+    check_clocks(fitted.offset_s, span, log)?;
     Ok(fitted)
 }
 
 /// The clock from the log's trigger (its edge is the video's first frame,
 /// at `v0`), with a warning when the record fixes another offset.
-fn trigger_clock(trigger: Trigger, v0: f64, record: Result<Clock>, log_path: &Path) -> Clock {
+fn trigger_clock(trigger: Trigger, v0: f64, record: Result<Clock>, log: &Origin) -> Clock {
     let offset = trigger.edge_s - v0;
     let warning = match record {
         Ok(r) => {
@@ -219,7 +218,7 @@ fn trigger_clock(trigger: Trigger, v0: f64, record: Result<Clock>, log_path: &Pa
             (d.abs() > allowed).then(|| {
                 format!(
                     "{}: the trigger puts the video's first frame at {offset:+.4} s on the log's clock, but the record's branches meet at {:+.4} s ({:+.1} ms apart, more than {:.1} ms): is the trigger the camera's, and does it rise at the first frame?",
-                    log_path.display(),
+                    log,
                     r.offset_s,
                     1e3 * d,
                     1e3 * allowed
@@ -281,10 +280,10 @@ fn branches(a: &[f64], start: f64) -> Vec<Branch> {
 
 /// Checks the log's clock `offset` against the video's (`v0` to `v1`):
 /// within `MAX_CLOCK_OFFSET_S`, and the two overlapping by half the video.
-fn check_clocks(offset: f64, (v0, v1): (f64, f64), log: &ForceLog, log_path: &Path) -> Result<()> {
+fn check_clocks(offset: f64, (v0, v1): (f64, f64), log: &Loaded<ForceLog>) -> Result<()> {
     if offset.abs() > MAX_CLOCK_OFFSET_S {
         return Err(Error::bad_file(
-            log_path,
+            log.path(),
             format!(
                 "the pull starts {offset:+.1} s later in the log than in the video: more than the {MAX_CLOCK_OFFSET_S} s two clocks of one run can differ by (another run's log, or a log of another clock?)"
             ),
@@ -294,7 +293,7 @@ fn check_clocks(offset: f64, (v0, v1): (f64, f64), log: &ForceLog, log_path: &Pa
     let (l0, l1) = (l0 - offset, l1 - offset);
     if l1 <= v0 || l0 >= v1 || (l1.min(v1) - l0.max(v0)) < 0.5 * (v1 - v0) {
         return Err(Error::bad_file(
-            log_path,
+            log.path(),
             format!(
                 "covers {:.2} to {:.2} s of the video's clock (offset {offset:+.3} s) but the video runs {v0:.2} to {v1:.2} s: they overlap by less than half the video",
                 l0, l1
@@ -313,12 +312,12 @@ pub const MAX_BACKWARDS: f64 = 0.25;
 
 /// Checks that the angle moves one way from its start, as a rope pulls
 /// it: an actuation video (both rolls, both ways) is not a compliance run.
-fn one_way(alpha: &[f64], start: f64, log_path: &Path) -> Result<()> {
+fn one_way(alpha: &[f64], start: f64, log: &Origin) -> Result<()> {
     let up = alpha.iter().fold(0.0f64, |m, a| m.max(a - start));
     let down = alpha.iter().fold(0.0f64, |m, a| m.max(start - a));
     if up.min(down) > MAX_BACKWARDS * up.max(down) && up.max(down) > 1.0 {
         return Err(Error::bad_file(
-            log_path,
+            log.path(),
             format!(
                 "the video's angle moves both ways from its start (+{up:.1} and -{down:.1} deg) but a rope pulls one way: is the video a compliance run, and this its log?"
             ),

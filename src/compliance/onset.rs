@@ -5,7 +5,7 @@
 
 use super::line_fit;
 use crate::error::{Error, Result};
-use std::path::Path;
+use crate::io::Origin;
 
 /// How a signal left its starting level, or why it did not.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,18 +79,18 @@ fn onset(t: &[f64], y: &[f64]) -> Option<Onset> {
 /// When a signal leaves its starting level, or an error about the log
 /// saying why it cannot be timed (`what` names the signal, `unit` its
 /// unit).
-pub(super) fn timed(t: &[f64], y: &[f64], what: &str, unit: &str, log_path: &Path) -> Result<f64> {
+pub(super) fn timed(t: &[f64], y: &[f64], what: &str, unit: &str, log: &Origin) -> Result<f64> {
     match onset(t, y) {
         Some(Onset::At(x)) => Ok(x),
         Some(Onset::TooWeak { swing, noise }) => Err(Error::bad_file(
-            log_path,
+            log.path(),
             format!(
                 "{what} moves {swing:.3e} {unit} from its starting level, {:.1} times its noise ({noise:.2e} {unit}): at least {MIN_SIGNAL_TO_NOISE} times is needed to time the log against the video (give --offset if the clocks' offset is known)",
                 swing / noise
             ),
         )),
         None => Err(Error::bad_file(
-            log_path,
+            log.path(),
             format!("{what} does not leave its starting level: no pull to time the log against the video"),
         )),
     }

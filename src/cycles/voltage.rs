@@ -3,6 +3,7 @@
 //! joined with.
 
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use crate::protocol::{Phase, Side};
 use crate::signal::Columns;
 use std::path::Path;
@@ -17,21 +18,24 @@ pub struct VoltageLog {
 
 impl VoltageLog {
     /// Reads a CSV log: the times increasing, every value finite.
-    pub fn load(path: &Path, columns: &Columns) -> Result<VoltageLog> {
-        let [t, left, right] = columns.read(path, "voltage log", 2)?;
-        Ok(VoltageLog { t, left, right })
+    pub fn load(path: &Path, columns: &Columns) -> Result<Loaded<VoltageLog>> {
+        let read = columns.read(path, "voltage log", 2)?;
+        Ok(read.map(|[t, left, right]| VoltageLog { t, left, right }))
     }
 
     /// Whether both voltages are zero throughout (no activation logged).
     pub fn is_silent(&self) -> bool {
         self.left.iter().chain(&self.right).all(|v| *v == 0.0)
     }
+}
 
+impl Loaded<VoltageLog> {
     /// Checks the log against the video it is joined with (`video_s`: the
     /// video's first and last frame times): a log that spans twenty times
     /// the video, or that ends before the video starts or starts after it
     /// ends, is not this video's (or its times are not in seconds).
-    pub fn check_against(&self, (from, to): (f64, f64), path: &Path) -> Result<()> {
+    pub fn check_against(&self, (from, to): (f64, f64)) -> Result<()> {
+        let path = self.path();
         let (t0, t1) = (self.t[0], self.t[self.t.len() - 1]);
         let span = (to - from).max(1e-9);
         if t1 - t0 > 20.0 * span {
@@ -53,7 +57,9 @@ impl VoltageLog {
         }
         Ok(())
     }
+}
 
+impl VoltageLog {
     /// On-phases (start, end, side), with edges where the voltage crosses
     /// half its largest value.
     pub(super) fn phases(&self) -> Vec<Phase> {

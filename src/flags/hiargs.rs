@@ -42,22 +42,6 @@ impl Setup {
     }
 }
 
-impl SetupFiles {
-    /// The camera and rig loaded from these files.
-    pub(crate) fn of<'a>(
-        &'a self,
-        cam: &'a tracker::calibration::CameraFile,
-        rig: &'a tracker::rig::Rig,
-    ) -> tracker::tracking::Setup<'a> {
-        tracker::tracking::Setup {
-            cam,
-            cam_path: &self.calib,
-            rig,
-            rig_path: &self.rig,
-        }
-    }
-}
-
 impl CalibrateArgs {
     /// How to calibrate: the lens model, fixed intrinsics, corner
     /// refinement, which frames of a video.
@@ -67,7 +51,7 @@ impl CalibrateArgs {
             Some(p) => Some(
                 CameraFile::load(p)
                     .with_context(|| format!("loading intrinsics {}", p.display()))?
-                    .lens(),
+                    .map(|c| c.lens()),
             ),
             None => None,
         };
@@ -83,7 +67,6 @@ impl CalibrateArgs {
                 ..Default::default()
             },
             every: self.every,
-            fixed_from: self.intrinsics.clone(),
             replace_plane: self.force,
         })
     }
@@ -139,7 +122,7 @@ impl RunArgs {
             protocol_source,
             thresholds,
             voltage_columns: self.voltage_columns.clone(),
-            model: Some((self.model.params()?, self.model.preset)),
+            model: Some((self.model.params()?.into_inner(), self.model.preset)),
         })
     }
 }
@@ -187,7 +170,7 @@ impl BatchArgs {
                 shard: self.shard,
                 run: self.run.options(protocol_file.as_deref())?,
             },
-            model: self.run.model.params()?,
+            model: self.run.model.params()?.into_inner(),
         })
     }
 }
@@ -226,7 +209,7 @@ impl ComplianceArgs {
     ) -> tracker::pipeline::ComplianceInput<'a> {
         use tracker::compliance::{ClockSource, LogColumns};
         tracker::pipeline::ComplianceInput {
-            video: self.video.clone(),
+            video: tracker::io::Opened::file(&self.video),
             log,
             replace_other,
             columns: LogColumns {
@@ -259,7 +242,7 @@ impl ComplianceArgs {
         if self.no_model {
             return Ok(None);
         }
-        Ok(Some(self.model.params()?))
+        Ok(Some(self.model.params()?.into_inner()))
     }
 }
 

@@ -35,7 +35,7 @@ pub(crate) struct ModelCommon {
 
 impl ModelCommon {
     /// The model's parameters: the preset, then the file, then `--set`.
-    pub(crate) fn params(&self) -> tracker::Result<ModelParams> {
+    pub(crate) fn params(&self) -> tracker::Result<tracker::io::Loaded<ModelParams>> {
         ModelParams::compose(self.preset, self.model_file.as_deref(), &self.sets)
     }
 }

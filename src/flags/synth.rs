@@ -165,7 +165,8 @@ impl SynthArgs {
             );
         }
         let model =
-            ModelParams::compose(self.model_preset, self.model_file.as_deref(), &self.sets)?;
+            ModelParams::compose(self.model_preset, self.model_file.as_deref(), &self.sets)?
+                .into_inner();
         let model_given = !self.sets.is_empty() || self.model_file.is_some();
         if model_given && (self.responses == Responses::Table || self.table.is_some()) {
             bail!("--set and --model-file choose the model of --responses model; the responses here come from a table");

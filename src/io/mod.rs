@@ -1,12 +1,13 @@
 //! Files in and out: output files written atomically (`files`), sets of
 //! them staged and put in place whole (`staged`), who writes into a
 //! results folder at once (`lock`), tables as
-//! Parquet and CSV twins (`table`), input files' content hashes taken once
-//! (`hash`), provenance (`provenance`), video output (`video`), small
+//! Parquet and CSV twins (`table`), input files read once with their content hashes (`hash`), each
+//! input with where it came from (`loaded`), provenance (`provenance`), video output (`video`), small
 //! numeric helpers (`numbers`).
 
 mod files;
 mod hash;
+mod loaded;
 mod lock;
 mod numbers;
 mod provenance;
@@ -18,7 +19,8 @@ pub use files::{
     check_output_folder, is_hidden, not_a_file, present, remove_orphans, stored_path, write_atomic,
     write_bytes, write_json, write_png, NotAFile,
 };
-pub use hash::{hash_file, hash_of, hash_reads, read_input, read_input_text, INPUT_MAX};
+pub use hash::{hash_of, hash_reads, read_input, read_input_text, INPUT_MAX};
+pub use loaded::{Loaded, Opened, Origin};
 pub use lock::{hold_run_folder, FolderLock, RunLock, Turn};
 pub use numbers::{distinct, fnv1a, nan, nan_if_null};
 pub use provenance::{utc_now, CalibrationRef, Input, Provenance, VERSION};

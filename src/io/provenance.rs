@@ -1,9 +1,7 @@
 //! Where an output came from: the tool, the command line, when, the input
 //! files with their content hashes, and the calibration.
 
-use super::hash::hash_file;
 use super::numbers::{nan, nan_if_null};
-use std::path::Path;
 
 /// The tool, its version and the commit it was built from, as every
 /// output's provenance records it (`tracker 0.2.0 (1c95792a0b3d)`).
@@ -55,23 +53,15 @@ pub struct CalibrationRef {
     pub warnings: Vec<String>,
 }
 
-impl Input {
-    pub fn of(path: &Path) -> Input {
-        Input {
-            path: super::stored_path(path),
-            hash: hash_file(path).ok(),
-        }
-    }
-}
-
 impl Provenance {
-    /// This process's provenance for outputs made from `inputs`.
-    pub fn new(inputs: &[&Path], calibration: Option<CalibrationRef>) -> Provenance {
+    /// This process's provenance for outputs made from `inputs`
+    /// (`Loaded::input`).
+    pub fn new(inputs: Vec<Input>, calibration: Option<CalibrationRef>) -> Provenance {
         Provenance {
             tool: VERSION.to_string(),
             command: std::env::args().collect(),
             created: utc_now(),
-            inputs: inputs.iter().map(|p| Input::of(p)).collect(),
+            inputs,
             calibration,
         }
     }

@@ -206,7 +206,7 @@ fn formulas_guarded(df: &DataFrame) -> DataFrame {
 
 /// Reads a CSV file with a header into a table (the file read once, its
 /// hash taken from the same bytes).
-pub fn read_csv(path: &Path) -> Result<DataFrame> {
+pub fn read_csv(path: &Path) -> Result<super::Loaded<DataFrame>> {
     if let Some(why) = super::not_a_file(path) {
         return Err(Error::bad_file(path, why.why()));
     }
@@ -222,7 +222,7 @@ pub fn read_csv(path: &Path) -> Result<DataFrame> {
     })?;
     // Blank lines at the end (an editor's, a logger's) are no rows.
     let text = format!("{}\n", text.trim_end());
-    CsvReadOptions::default()
+    let table = CsvReadOptions::default()
         .with_has_header(true)
         .with_infer_schema_length(None)
         .into_reader_with_file_handle(std::io::Cursor::new(text.as_bytes()))
@@ -233,7 +233,8 @@ pub fn read_csv(path: &Path) -> Result<DataFrame> {
                 path: path.to_path_buf(),
                 source,
             },
-        })
+        })?;
+    Ok(bytes.map(|_| table))
 }
 
 /// What is wrong with a CSV text whose rows do not have the header's
@@ -283,7 +284,7 @@ pub fn read_table(path: &Path) -> Result<DataFrame> {
                 source,
             });
     }
-    read_csv(path)
+    read_csv(path).map(super::Loaded::into_inner)
 }
 
 /// A column cast to `dtype`, or an error naming the file and the column

@@ -2,6 +2,7 @@
 //! name or from a TOML file.
 
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::str::FromStr;
@@ -265,19 +266,22 @@ impl ModelParams {
 
     /// The parameters of a preset, then a TOML file's, then the
     /// overrides, in that order.
+    ///
+    /// The result's origin is the file when one is given, else the preset.
     pub fn compose(
         preset: Preset,
         file: Option<&Path>,
         sets: &[Assignment],
-    ) -> Result<ModelParams> {
+    ) -> Result<Loaded<ModelParams>> {
         let mut p = ModelParams::preset(preset);
-        if let Some(f) = file {
-            p.apply_file(f)?;
-        }
+        let from = file.map(|f| p.apply_file(f)).transpose()?;
         for s in sets {
             p.set(*s)?;
         }
-        Ok(p)
+        Ok(match from {
+            Some(file) => file.map(|_| p),
+            None => Loaded::made(p, &format!("the {} preset", preset.as_str())),
+        })
     }
 
     /// Every parameter as `name = value` lines under a comment header: a
@@ -291,8 +295,9 @@ impl ModelParams {
         text
     }
 
-    /// Overrides parameters from a TOML file of `name = value` lines.
-    pub fn apply_file(&mut self, path: &Path) -> Result<()> {
+    /// Overrides parameters from a TOML file of `name = value` lines; the
+    /// file as it was read.
+    pub fn apply_file(&mut self, path: &Path) -> Result<Loaded<()>> {
         let text = crate::io::read_input_text(path)?;
         let table: toml::Table = toml::from_str(&text)
             .map_err(|e| Error::bad_file(path, format!("not a TOML table of name = value: {e}")))?;
@@ -313,7 +318,7 @@ impl ModelParams {
             self.set(Assignment { param, value })
                 .map_err(|e| Error::bad_file(path, e.to_string()))?;
         }
-        Ok(())
+        Ok(text.map(|_| ()))
     }
 
     /// Rejects non-physical values.

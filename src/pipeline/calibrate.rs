@@ -3,18 +3,18 @@
 
 use crate::calibration::{self, CameraFile};
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use crate::rig::Rig;
 use std::path::{Path, PathBuf};
 
-/// How to calibrate: the fit's options, the corner refinement, which
-/// frames of a video (every `every`-th), and the file fixed intrinsics
-/// came from (for messages).
+/// How to calibrate: the fit's options (with the fixed lens and the file it
+/// came from), the corner refinement, which frames of a video (every
+/// `every`-th).
 #[derive(Debug, Clone, Default)]
 pub struct CalibrationJob {
     pub options: calibration::Options,
     pub refine: calibration::Refine,
     pub every: usize,
-    pub fixed_from: Option<PathBuf>,
     /// Whether a camera file with the motion plane may be replaced by one
     /// without (`--force`).
     pub replace_plane: bool,
@@ -36,15 +36,14 @@ pub struct Calibrated {
 /// plane is replaced by one without only with `replace_plane`.
 pub fn calibrate(
     input: &Path,
-    rig: &Rig,
-    rig_path: &Path,
+    rig: &Loaded<Rig>,
     job: &CalibrationJob,
     out: &Path,
     progress: &dyn Fn(u64, u64),
 ) -> Result<Calibrated> {
     let det = calibration::detect(input, rig, job.every, &job.refine, progress)?;
     check_fixed_size(job, input, &det)?;
-    let cam = calibration::calibrate(&det, rig, rig_path, &job.options)?;
+    let cam = calibration::calibrate(&det, rig, &job.options)?;
     if cam.plane.is_none() && !job.replace_plane {
         keep_the_plane(out)?;
     }
@@ -77,14 +76,11 @@ fn check_fixed_size(
     input: &Path,
     det: &calibration::Detections,
 ) -> Result<()> {
-    if let Some(f) = job.options.fixed.as_ref().map(|l| &l.intrinsics) {
+    if let Some(lens) = &job.options.fixed {
+        let f = &lens.intrinsics;
         if (f.width, f.height) != (det.width, det.height) {
-            let from = job
-                .fixed_from
-                .as_deref()
-                .unwrap_or(Path::new("the intrinsics"));
             return Err(Error::bad_file(
-                from,
+                lens.path(),
                 format!(
                     "intrinsics are for {}x{} frames but {} has {}x{}",
                     f.width,

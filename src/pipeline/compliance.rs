@@ -3,7 +3,7 @@
 //! model's), written all or nothing.
 
 use crate::error::{Error, Result};
-use crate::io::StagedDir;
+use crate::io::{Opened, StagedDir};
 use crate::model::ModelParams;
 use crate::tracking::{self, Setup};
 use std::path::PathBuf;
@@ -11,7 +11,8 @@ use std::path::PathBuf;
 /// A compliance run's inputs: the video, the load cell's log and its
 /// column names, and the rig and camera it was filmed with.
 pub struct ComplianceInput<'a> {
-    pub video: PathBuf,
+    pub video: Opened,
+    /// Where the load cell's log is (read when the run starts).
     pub log: PathBuf,
     /// The log's time, force and trigger columns.
     pub columns: crate::compliance::LogColumns,
@@ -31,7 +32,7 @@ impl ComplianceInput<'_> {
     /// that cannot name a folder of its own (empty, `.`, `..`, hidden) is
     /// refused: the run's folder replaces whatever has that name.
     pub fn run(&self) -> Result<String> {
-        crate::params::run_name(&self.video)
+        crate::params::run_name(self.video.path())
     }
 }
 
@@ -51,7 +52,7 @@ pub fn process_compliance(
     use crate::compliance::{self, ComplianceRun, ForceLog};
     let rope = input.setup.rig.rope.ok_or_else(|| {
         Error::bad_file(
-            input.setup.rig_path,
+            input.setup.rig.path(),
             "no [rope] table: tracker compliance needs where the rope is tied to the top plate, its pulley and the plate's centre of mass (docs/guide/compliance.md)",
         )
     })?;
@@ -61,12 +62,12 @@ pub fn process_compliance(
         file: "compliance.json",
         key: "video",
     };
-    super::replace::check(run_lock, record, &input.video, input.replace_other)?;
+    super::replace::check(run_lock, record, input.video.input(), input.replace_other)?;
     let track = tracking::analyse(&input.video, &input.setup, tracking_opts, progress)?;
     if track.rows.is_empty() {
-        return Err(Error::bad_file(&input.video, "no frames"));
+        return Err(Error::bad_file(input.video.path(), "no frames"));
     }
-    let (samples, clock) = compliance::join(&track.rows, &log, &rope, &input.log, input.clock)?;
+    let (samples, clock) = compliance::join(&track.rows, &log, &rope, input.clock)?;
     let mut regions = compliance::run_regions(&samples);
     let (curve, model_error) = match (model, &input.params) {
         (Some(p), Some(d)) => model_moments(p, d, &samples, &mut regions),
@@ -75,15 +76,15 @@ pub fn process_compliance(
     let mut warnings: Vec<String> = clock.warning.into_iter().collect();
     if let Some(odd) = compliance::implausible(&regions, input.columns.unit) {
         if !input.columns.unit_stated {
-            return Err(Error::bad_file(&input.log, odd.refusal()));
+            return Err(Error::bad_file(log.path(), odd.refusal()));
         }
-        warnings.push(format!("{}: {}", input.log.display(), odd.warning()));
+        warnings.push(format!("{}: {}", log.origin(), odd.warning()));
     }
     let run = input.run()?;
     let result = ComplianceRun {
         run: run.clone(),
-        video: crate::io::stored_path(&input.video),
-        log: crate::io::stored_path(&input.log),
+        video: input.video.origin().stored(),
+        log: log.origin().stored(),
         log_offset_s: clock.offset_s,
         log_offset_se_s: clock.se_s.is_finite().then_some(clock.se_s),
         log_offset_from: clock.from.as_str().into(),
@@ -95,8 +96,8 @@ pub fn process_compliance(
         model: model.copied().filter(|_| input.params.is_some()),
         model_error,
         provenance: crate::io::Provenance::new(
-            &[&input.video, &input.log, input.setup.rig_path],
-            Some(input.setup.cam.reference(input.setup.cam_path)),
+            vec![input.video.input(), log.input(), input.setup.rig.input()],
+            Some(input.setup.cam.reference()),
         ),
     };
     let staged = StagedDir::new(dir)?;

@@ -5,6 +5,7 @@
 
 use crate::compliance::{self, Branch, Region};
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use crate::model::fit::{self, Fit, FreeSpec};
 use crate::model::{ModelParams, MomentPoint};
 use crate::params::RunParams;
@@ -84,13 +85,12 @@ pub struct FitOutput {
 /// Fits the `free` parameters of `start` to the campaign table `table`
 /// (`campaign.parquet` or `.csv`), and writes `fit.json`,
 /// `fit_runs.{parquet,csv}`, `fitted.toml` and `fit_plateau_vs_c.{png,svg,pdf}`
-/// into `out` (default: `fit/` beside the table). `model_file` is the
-/// starting model's file, for the provenance.
+/// into `out` (default: `fit/` beside the table). The starting model's
+/// file, when it has one, is in the provenance.
 pub fn fit_campaign(
     table: &Path,
-    start: &ModelParams,
+    start: &Loaded<ModelParams>,
     free: &[FreeSpec],
-    model_file: Option<&Path>,
     out: Option<&Path>,
 ) -> Result<FitOutput> {
     let free = fit::free_parameters(free, start)?;
@@ -104,11 +104,12 @@ pub fn fit_campaign(
     let seconds = clock.elapsed().as_secs_f64();
     let held = crate::io::FolderLock::shared(&out)?;
     let staged = crate::io::StagedFiles::new(&held, "fit")?;
-    let inputs: Vec<&Path> = std::iter::once(table).chain(model_file).collect();
+    let mut inputs = vec![crate::io::Opened::file(table).input()];
+    inputs.extend(start.origin().file().is_some().then(|| start.input()));
     result.write(
         staged.path(),
         seconds,
-        &crate::io::Provenance::new(&inputs, None),
+        &crate::io::Provenance::new(inputs, None),
     )?;
     let designs: Vec<RunParams> = result.runs.iter().map(|o| o.params).collect();
     let points: Vec<crate::report::Plateau> = result

@@ -18,13 +18,13 @@ pub(super) struct Record {
     pub key: &'static str,
 }
 
-/// Checks that the results of `video` (a video; a capacitance log for a
-/// prediction) may be written into the run's folder, whose `record`
-/// names the input it was made from.
+/// Checks that the results of `input` (a video; a capacitance log for a
+/// prediction, as provenance records it) may be written into the run's
+/// folder, whose `record` names the input it was made from.
 pub(super) fn check(
     run: &crate::io::RunLock,
     record: Record,
-    video: &Path,
+    input: crate::io::Input,
     replace_other: bool,
 ) -> Result<()> {
     let dir = run.dir();
@@ -63,10 +63,7 @@ pub(super) fn check(
             ),
         ));
     };
-    let ours = (
-        crate::io::stored_path(video),
-        crate::io::hash_file(video).ok(),
-    );
+    let ours = (input.path, input.hash);
     let same = match (&old.1, &ours.1) {
         (Some(a), Some(b)) => a == b,
         (None, None) => old.0 == ours.0,

@@ -4,6 +4,7 @@
 
 use crate::cycles::{self, Cycles, Series, Thresholds, VoltageLog};
 use crate::error::Result;
+use crate::io::{Loaded, Opened, Origin};
 use crate::model::{ModelParams, Preset};
 use crate::params::RunParams;
 use crate::protocol::{Protocol, Side};
@@ -75,8 +76,20 @@ pub struct RunSpec {
     /// Free metadata of the run (a campaign file's keys: date, operator,
     /// ...), carried into its summary and the campaign table.
     pub meta: crate::summary::Metadata,
-    pub video: PathBuf,
+    pub video: Opened,
+    /// Where the run's voltage log is, when it has one (`RunSpec::log`
+    /// reads it).
     pub voltage: Option<PathBuf>,
+}
+
+impl RunSpec {
+    /// The run's voltage log, read with `columns`; None when it has none.
+    pub fn log(&self, columns: &Columns) -> Result<Option<Loaded<VoltageLog>>> {
+        self.voltage
+            .as_deref()
+            .map(|p| VoltageLog::load(p, columns))
+            .transpose()
+    }
 }
 
 /// The inputs of one run.
@@ -84,6 +97,8 @@ pub struct RunSpec {
 pub struct RunInput<'a> {
     pub spec: &'a RunSpec,
     pub setup: Setup<'a>,
+    /// The run's voltage log (`RunSpec::log`), read before any work.
+    pub log: Option<Loaded<VoltageLog>>,
     /// Whether a results folder made from another video may be replaced
     /// (`--force`); without it, such a folder is an error that names both.
     pub replace_other: bool,
@@ -113,28 +128,20 @@ pub fn process_run(
     last: Option<(&str, &serde_json::Value)>,
     progress: &dyn Fn(usize, usize),
 ) -> Result<RunOutcome> {
-    let log = match &input.spec.voltage {
-        Some(p) => Some(VoltageLog::load(p, &opts.voltage_columns)?),
-        None => None,
-    };
+    let log = input.log.as_ref();
     let dir = run.dir();
     let record = super::replace::Record {
         file: "track.json",
         key: "video",
     };
-    super::replace::check(run, record, &input.spec.video, input.replace_other)?;
+    super::replace::check(run, record, input.spec.video.input(), input.replace_other)?;
     let track = tracking::analyse(&input.spec.video, &input.setup, &opts.tracking, progress)?;
-    if let (Some(log), Some(path), Some(first), Some(last)) = (
-        &log,
-        &input.spec.voltage,
-        track.rows.first(),
-        track.rows.last(),
-    ) {
-        log.check_against((first.t_s, last.t_s), path)?;
+    if let (Some(log), Some(first), Some(last)) = (log, track.rows.first(), track.rows.last()) {
+        log.check_against((first.t_s, last.t_s))?;
     }
     let staged = crate::io::StagedDir::new(dir)?;
     track.write(staged.path())?;
-    let summary = summarise(input, opts, &track, log.as_ref(), staged.path())?;
+    let summary = summarise(input, opts, &track, staged.path())?;
     if let Some((name, value)) = last {
         crate::io::write_json(&staged.path().join(name), value)?;
     }
@@ -146,13 +153,8 @@ pub fn process_run(
     })
 }
 
-fn summarise(
-    input: &RunInput,
-    opts: &RunOptions,
-    track: &Track,
-    log: Option<&VoltageLog>,
-    dir: &Path,
-) -> Result<RunSummary> {
+fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> Result<RunSummary> {
+    let log = input.log.as_ref();
     let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
     let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
     let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
@@ -162,12 +164,12 @@ fn summarise(
             alpha: &alpha,
         },
         &opts.protocol,
-        log,
+        log.map(|l| &**l),
         &opts.thresholds,
         flagged,
     );
-    if let (Some(l), Some(p)) = (log, &input.spec.voltage) {
-        silent_log(&mut cyc, l, p);
+    if let Some(l) = log {
+        silent_log(&mut cyc, l);
     }
     camera_verdict(&mut cyc, track.camera_check.as_ref());
     let sd: Vec<f64> = track.rows.iter().map(|r| r.alpha_sd_deg).collect();
@@ -179,16 +181,14 @@ fn summarise(
     // The track's provenance already holds the video, rig and calibration
     // with their hashes: add the voltage log rather than hash them again.
     let mut provenance = track.provenance.clone();
-    provenance
-        .inputs
-        .extend(input.spec.voltage.as_deref().map(crate::io::Input::of));
+    provenance.inputs.extend(log.map(|l| l.input()));
     let summary = summary(
         input.spec,
         &cyc,
         track.frames,
         track.frames_flagged,
         opts.model.as_ref().map(|m| (&m.0, m.1)),
-        phases_from(&cyc, input.spec.voltage.as_deref(), &opts.protocol_source),
+        phases_from(&cyc, log.map(|l| l.origin()), &opts.protocol_source),
         provenance,
     );
     crate::io::write_json(&dir.join("summary.json"), &summary)?;
@@ -246,8 +246,8 @@ fn source_notes(input: &RunInput, opts: &RunOptions) -> Vec<String> {
             .unwrap_or_default(),
         opts.protocol_source
     )];
-    if let Some(v) = &input.spec.voltage {
-        notes.push(format!("voltage log: {}", v.display()));
+    if let Some(log) = &input.log {
+        notes.push(format!("voltage log: {}", log.origin()));
     }
     notes
 }
@@ -269,20 +269,20 @@ fn design_warnings(input: &RunInput, opts: &RunOptions) -> Vec<String> {
 
 /// What set a run's on-phases, in words: its voltage log, or the
 /// angle's motion fitted with the protocol from `protocol_source`.
-fn phases_from(cyc: &Cycles, voltage: Option<&Path>, protocol_source: &str) -> String {
+fn phases_from(cyc: &Cycles, voltage: Option<&Origin>, protocol_source: &str) -> String {
     match (cyc.segmentation.source.as_str(), voltage) {
-        ("voltage log", Some(v)) => format!("voltage log {}", crate::io::stored_path(v)),
+        ("voltage log", Some(v)) => format!("voltage log {}", v.stored()),
         ("angle and protocol", _) => format!("the angle's motion and {protocol_source}"),
         _ => "nothing: no motion matching the protocol".into(),
     }
 }
 
 /// An unclear run whose voltage log records no activation says so.
-fn silent_log(cyc: &mut Cycles, log: &VoltageLog, path: &Path) {
+fn silent_log(cyc: &mut Cycles, log: &Loaded<VoltageLog>) {
     if log.is_silent() && cyc.class == crate::protocol::Stability::Unclear {
         cyc.reason = format!(
             "the voltage log {} records no activation (both voltages zero throughout)",
-            path.display()
+            log.origin()
         );
     }
 }

@@ -3,6 +3,7 @@
 //! `angles.{parquet,csv}` and `prediction.json`, written whole).
 
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use crate::params::RunParams;
 use crate::selfsense::{predict, propagate, CapacitanceLog, Map, MapUncertainty, Prediction};
 use crate::signal::Columns;
@@ -69,13 +70,13 @@ pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
                 )
             })?,
     };
-    let log = CapacitanceLog::load(&req.log, &req.columns)?.in_unit(req.unit);
+    let log = CapacitanceLog::load(&req.log, &req.columns)?.map(|l| l.in_unit(req.unit));
     let warnings: Vec<String> = map.range_warning(&design).into_iter().collect();
     let rolls = map.rolls(&design);
     let prediction = predict(&map, &rolls, &log);
     if let Some(why) = crate::selfsense::implausible(&map, &rolls, &log, &prediction, req.unit.name)
     {
-        return Err(Error::bad_file(&req.log, why));
+        return Err(Error::bad_file(log.path(), why));
     }
     let map_errors = propagate(&map, &rolls, &log);
     let stem = req
@@ -89,12 +90,12 @@ pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
         file: "prediction.json",
         key: "log",
     };
-    super::replace::check(&run, record, &req.log, req.force)?;
+    super::replace::check(&run, record, log.input(), req.force)?;
     let dir = run.dir().to_path_buf();
     let staged = crate::io::StagedDir::new(&dir)?;
     write(
         staged.path(),
-        req,
+        (&log, &map),
         &design,
         (&prediction, &map_errors),
         &warnings,
@@ -111,7 +112,7 @@ pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
 
 fn write(
     dir: &Path,
-    req: &PredictRequest,
+    (log, map): (&Loaded<CapacitanceLog>, &Loaded<Map>),
     design: &RunParams,
     (p, m): (&Prediction, &MapUncertainty),
     warnings: &[String],
@@ -127,8 +128,8 @@ fn write(
     .expect("columns of equal length");
     crate::io::write_table_as(&mut df, dir, "angles", "<log>/angles")?;
     let record = Record {
-        log: crate::io::stored_path(&req.log),
-        map: crate::io::stored_path(&req.map),
+        log: log.origin().stored(),
+        map: map.origin().stored(),
         run: design.name(),
         samples: s.len(),
         drift_per_min: p.drift.per_min,
@@ -136,7 +137,7 @@ fn write(
         drift_noise_se_per_min: p.drift.se_per_min,
         drift_map_se_per_min: m.drift_se_per_min,
         warnings,
-        provenance: crate::io::Provenance::new(&[&req.log, &req.map], None),
+        provenance: crate::io::Provenance::new(vec![log.input(), map.input()], None),
     };
     crate::io::write_json(&dir.join("prediction.json"), &record)
 }

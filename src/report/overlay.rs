@@ -308,7 +308,7 @@ fn check_same_video(track: &Track, video: &Path, given: bool) -> Result<()> {
             },
         ));
     }
-    if crate::io::hash_file(video)? == expected {
+    if crate::io::Opened::file(video).checked_hash()? == expected {
         return Ok(());
     }
     Err(Error::bad_file(

@@ -7,8 +7,8 @@
 
 use super::log::CapacitanceLog;
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use nalgebra::{Matrix3, Vector3};
-use std::path::Path;
 
 /// One tracked frame joined to the capacitances.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -113,10 +113,11 @@ fn needed(frames: &[Frame]) -> &[Frame] {
 }
 
 /// The meter's clock from the record of the run's motion (`needed`).
-/// Errors, naming `path`, when the log cannot hold the motion at any
+/// Errors, naming the log, when the log cannot hold the motion at any
 /// offset or the record does not fix one. What of the run the log leaves
 /// uncovered at the offset found is in `Clock::uncovered_s`.
-pub fn find(frames: &[Frame], log: &CapacitanceLog, path: &Path) -> Result<Clock> {
+pub fn find(frames: &[Frame], log: &Loaded<CapacitanceLog>) -> Result<Clock> {
+    let path = log.path();
     if frames.is_empty() {
         return Err(Error::bad_file(path, "its run has no tracked frames"));
     }

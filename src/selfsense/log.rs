@@ -3,6 +3,7 @@
 //! column; read back at any time.
 
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use crate::signal::{Columns, Signal};
 use std::path::Path;
 
@@ -59,9 +60,10 @@ impl CapacitanceLog {
 
     /// Reads a CSV log: the times must increase, every value be finite and
     /// each channel change (a constant channel is a meter not connected).
-    pub fn load(path: &Path, columns: &Columns) -> Result<CapacitanceLog> {
-        let [t, left, right] = columns.read(path, "capacitance log", MIN_ROWS)?;
-        for (name, v) in [(&columns.left, &left), (&columns.right, &right)] {
+    pub fn load(path: &Path, columns: &Columns) -> Result<Loaded<CapacitanceLog>> {
+        let read = columns.read(path, "capacitance log", MIN_ROWS)?;
+        let [_, left, right] = &*read;
+        for (name, v) in [(&columns.left, left), (&columns.right, right)] {
             if v.iter().all(|x| *x == v[0]) {
                 return Err(Error::bad_file(
                     path,
@@ -72,7 +74,7 @@ impl CapacitanceLog {
                 ));
             }
         }
-        Ok(CapacitanceLog::new(t, left, right))
+        Ok(read.map(|[t, left, right]| CapacitanceLog::new(t, left, right)))
     }
 
     /// The log read in `unit`, in picofarads.

@@ -142,7 +142,7 @@ impl Map {
         crate::io::write_json(path, self)
     }
 
-    pub fn load(path: &Path) -> Result<Map> {
+    pub fn load(path: &Path) -> Result<crate::io::Loaded<Map>> {
         let text = crate::io::read_input_text(path)?;
         let map: Map = serde_json::from_str(&text).map_err(|e| {
             Error::bad_file(
@@ -171,7 +171,7 @@ impl Map {
                 ));
             }
         }
-        Ok(map)
+        Ok(text.map(|_| map))
     }
 }
 

@@ -31,10 +31,10 @@ pub use rolls::{RollGeometry, Rolls};
 pub use validate::{Errors, FrameCheck, RunCheck};
 
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use crate::params::RunParams;
 use crate::protocol::Stability;
 use rayon::prelude::*;
-use std::path::PathBuf;
 
 /// One tracked run with its capacitance log.
 #[derive(Debug, Clone)]
@@ -45,8 +45,7 @@ pub struct RunInput {
     pub class: Stability,
     /// Its good frames (flagged ones left out).
     pub frames: Vec<Frame>,
-    pub log: CapacitanceLog,
-    pub log_path: PathBuf,
+    pub log: Loaded<CapacitanceLog>,
 }
 
 /// One run's part in the fit and its check.
@@ -166,7 +165,7 @@ pub fn calibrate(
     let clocks: Vec<Clock> = runs
         .par_iter()
         .map(|r| {
-            let c = clock::find(&r.frames, &r.log, &r.log_path);
+            let c = clock::find(&r.frames, &r.log);
             progress();
             c
         })

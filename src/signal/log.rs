@@ -4,8 +4,9 @@
 //! the file, the column and the row.
 
 use crate::error::{Error, Result};
+use crate::io::Loaded;
 use polars::prelude::DataFrame;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The columns of a logger that reads both rolls: time, then the left
 /// and the right roll's values. Written `TIME,LEFT,RIGHT`.
@@ -28,13 +29,14 @@ impl Columns {
     /// Reads these columns of the log at `path` (`what`: the logger, for
     /// the messages): the times as `LogFile::times` checks them, both
     /// rolls' values finite.
-    pub fn read(&self, path: &Path, what: &str, min_rows: usize) -> Result<[Vec<f64>; 3]> {
+    pub fn read(&self, path: &Path, what: &str, min_rows: usize) -> Result<Loaded<[Vec<f64>; 3]>> {
         let file = LogFile::read(path, &[&self.time, &self.left, &self.right])?;
-        Ok([
+        let columns = [
             file.times(&self.time, what, min_rows)?,
             file.finite(&self.left)?,
             file.finite(&self.right)?,
-        ])
+        ];
+        Ok(file.holding(columns))
     }
 }
 
@@ -63,8 +65,7 @@ impl std::str::FromStr for Columns {
 
 /// A logger's file, read.
 pub struct LogFile {
-    path: PathBuf,
-    table: DataFrame,
+    table: Loaded<DataFrame>,
 }
 
 impl LogFile {
@@ -73,7 +74,6 @@ impl LogFile {
     pub fn read(path: &Path, required: &[&str]) -> Result<LogFile> {
         let file = LogFile {
             table: crate::io::read_csv(path)?,
-            path: path.to_path_buf(),
         };
         if let Some(missing) = required.iter().find(|name| !file.has(name)) {
             // The table reader's own message for a missing column.
@@ -92,7 +92,7 @@ impl LogFile {
 
     /// A column of numbers (a cell that holds none is an error).
     pub fn numbers(&self, name: &str) -> Result<Vec<f64>> {
-        crate::io::f64_column(&self.table, name, &self.path)
+        crate::io::f64_column(&self.table, name, self.table.path())
     }
 
     /// A column of finite numbers.
@@ -131,7 +131,12 @@ impl LogFile {
 
     /// An error about this file.
     pub fn fault(&self, msg: String) -> Error {
-        Error::bad_file(&self.path, msg)
+        Error::bad_file(self.table.path(), msg)
+    }
+
+    /// What was read from this file, with the file's origin and hash.
+    pub fn holding<T>(self, value: T) -> Loaded<T> {
+        self.table.map(|_| value)
     }
 }
 

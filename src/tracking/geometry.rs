@@ -5,11 +5,11 @@ use crate::calibration::{CameraFile, PlaneFix};
 use crate::camera::Intrinsics;
 use crate::detection::{Blob, Expected, Gray};
 use crate::error::{Error, Result};
+use crate::io::{Loaded, Origin};
 use crate::kinematics::{self, Rigid};
 use crate::rig::{Markers, PlateMarkers};
 use nalgebra::{Matrix2, Vector2, Vector3};
 use opencv::prelude::*;
-use std::path::Path;
 
 /// The image-to-plane geometry of a calibration.
 pub(super) struct PlaneMap {
@@ -66,32 +66,31 @@ pub fn project_p(
 /// The image-to-plane map of a calibration, checked against the frames'
 /// size, and the marker sizes it predicts.
 pub(super) fn geometry(
-    cam: &CameraFile,
-    cam_path: &Path,
-    video: &Path,
+    cam: &Loaded<CameraFile>,
+    video: &Origin,
     (width, height): (u32, u32),
     markers: &Markers,
 ) -> Result<(PlaneMap, Expected)> {
     let plane = cam.plane.clone().ok_or_else(|| {
         Error::bad_file(
-            cam_path,
+            cam.path(),
             "this calibration has no motion plane (no reference board was found when calibrating)",
         )
     })?;
     if let Some(why) = cam.uncertainty.as_ref().and_then(|u| u.too_large()) {
         return Err(Error::bad_file(
-            cam_path,
+            cam.path(),
             format!("{why}; calibrate again from more poses"),
         ));
     }
     if (width, height) != (cam.image_width, cam.image_height) {
         return Err(Error::bad_file(
-            cam_path,
+            cam.path(),
             format!(
                 "is a calibration for {}x{} images, but the frames of {} are {}x{}: a camera file of another camera or resolution",
                 cam.image_width,
                 cam.image_height,
-                video.display(),
+                video,
                 width,
                 height
             ),
@@ -112,7 +111,7 @@ pub(super) fn geometry(
     let dot = 2.0 * expected.dot_radius;
     if !(dot.is_finite() && dot >= 1.0 && dot <= width as f64 / 4.0) {
         return Err(Error::bad_file(
-            cam_path,
+            cam.path(),
             format!(
                 "its motion plane puts the rig's {} mm dots at {dot:.1} px across in {}x{} frames: \
                  the plane or the focal length is wrong (or this is another camera's file)",

@@ -12,7 +12,6 @@ use crate::detection::Expected;
 use crate::error::Result;
 use crate::kinematics::Rigid;
 use crate::rig::Markers;
-use std::path::Path;
 
 /// Base fits whose median fixes the base pose.
 const BASE_FRAMES: usize = 15;
@@ -34,9 +33,9 @@ impl LiveGeometry {
         (width, height): (u32, u32),
         max_residual_mm: f64,
     ) -> Result<LiveGeometry> {
-        let markers = setup.markers()?.clone();
-        let (cam, cam_path) = (setup.cam, setup.cam_path);
-        let (map, expected) = geometry(cam, cam_path, Path::new("-"), (width, height), &markers)?;
+        let markers = setup.rig.markers()?.clone();
+        let frames = crate::io::Origin::Stream("-".into());
+        let (map, expected) = geometry(setup.cam, &frames, (width, height), &markers)?;
         Ok(LiveGeometry {
             map,
             expected,

@@ -24,11 +24,11 @@ use crate::source::{self, Source};
 
 use crate::calibration::CameraFile;
 use crate::error::{Error, Result};
+use crate::io::{Loaded, Opened, Origin};
 use crate::rig::Rig;
 use geometry::{geometry, gray};
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 use tracker::Tracker;
 
 /// Tracking options.
@@ -144,35 +144,26 @@ pub struct Track {
     pub markers: Vec<MarkerRow>,
 }
 
-/// The camera and the rig a video is measured with, each with the file it
-/// was loaded from (named in messages and provenance).
+/// The camera and the rig a video is measured with, each as it was loaded
+/// (its origin named in messages and provenance).
 #[derive(Debug, Clone, Copy)]
 pub struct Setup<'a> {
-    pub cam: &'a CameraFile,
-    pub cam_path: &'a Path,
-    pub rig: &'a Rig,
-    pub rig_path: &'a Path,
-}
-
-impl Setup<'_> {
-    /// The rig's plate markers, or an error saying that tracking needs them.
-    fn markers(&self) -> Result<&crate::rig::Markers> {
-        self.rig.markers(self.rig_path)
-    }
+    pub cam: &'a Loaded<CameraFile>,
+    pub rig: &'a Loaded<Rig>,
 }
 
 /// Analyses one video or folder of frames.
 pub fn analyse(
-    video: &Path,
+    video: &Opened,
     setup: &Setup,
     opts: &Options,
     progress: &dyn Fn(usize, usize),
 ) -> Result<Track> {
-    let (cam, cam_path) = (setup.cam, setup.cam_path);
-    let markers = setup.markers()?;
-    let src = Source::open(video, opts.stills_fps)?;
+    let cam = setup.cam;
+    let markers = setup.rig.markers()?;
+    let src = Source::open(video.path(), opts.stills_fps)?;
     let info = src.info.clone();
-    let (map, expected) = geometry(cam, cam_path, video, (info.width, info.height), markers)?;
+    let (map, expected) = geometry(cam, video.origin(), (info.width, info.height), markers)?;
     let start = std::time::Instant::now();
     let (rx, handle) = src.start();
     let mut tracker = Tracker::new(&map, markers, expected);
@@ -195,20 +186,14 @@ pub fn analyse(
     drop(rx);
     let end = handle
         .join()
-        .map_err(|_| Error::bad_file(video, "the decoding thread failed"))??;
+        .map_err(|_| Error::bad_file(video.path(), "the decoding thread failed"))??;
     if tracker.tracks.is_none() {
-        return Err(not_found(
-            video,
-            cam_path,
-            &tracker,
-            camera_check.as_ref(),
-            &end,
-        ));
+        return Err(not_found(video, cam, &tracker, camera_check.as_ref(), &end));
     }
-    let p = poses::poses(tracker, video, opts.max_residual_mm)?;
+    let p = poses::poses(tracker, video.path(), opts.max_residual_mm)?;
     let elapsed = start.elapsed().as_secs_f64();
     Ok(Track {
-        video: crate::io::stored_path(video),
+        video: video.origin().stored(),
         frames: p.rows.len(),
         fps: info.fps,
         frames_flagged: p.rows.iter().filter(|r| !r.ok).count(),
@@ -216,7 +201,7 @@ pub fn analyse(
         expected_line_length_px: expected.line_length,
         seen_dot_diameter_px: p.seen_dot_px,
         seen_line_length_px: p.seen_line_px,
-        calibration: crate::io::stored_path(cam_path),
+        calibration: cam.origin().stored(),
         base_angle_deg: p.base.angle().to_degrees(),
         base_origin_mm: [p.base.t.x, p.base.t.y],
         base_residual_mm: p.base_residual,
@@ -228,8 +213,8 @@ pub fn analyse(
             source::End::Truncated(why) => Some(why),
         },
         provenance: crate::io::Provenance::new(
-            &[video, setup.rig_path],
-            Some(cam.reference(cam_path)),
+            vec![video.input(), setup.rig.input()],
+            Some(cam.reference()),
         ),
         base_alpha_sd_deg: p.base_alpha_sd_deg,
         calibration_alpha_sd_deg: cam
@@ -248,27 +233,27 @@ pub fn analyse(
 /// file at fault, not the video), or markers not where the calibration
 /// says they are.
 fn not_found(
-    video: &Path,
-    cam_path: &Path,
+    video: &Opened,
+    cam: &Loaded<CameraFile>,
     tracker: &Tracker,
     check: Option<&crate::calibration::CameraCheck>,
     end: &source::End,
 ) -> Error {
     if let (0, source::End::Truncated(why)) = (tracker.pending.len(), end) {
-        return Error::bad_file(video, format!("no frame could be decoded: {why}"));
+        return Error::bad_file(video.path(), format!("no frame could be decoded: {why}"));
     }
     if let Some(why) = check.and_then(|c| c.moved()) {
         return Error::bad_file(
-            cam_path,
+            cam.path(),
             format!(
                 "does not describe the camera of {}: the plate markers were not found, and {why}",
-                video.display()
+                video.origin()
             ),
         );
     }
     let e = tracker.expected;
     Error::bad_file(
-        video,
+        video.path(),
         format!(
             "the plate markers were not found in the first {} frames (expected dots of {:.1} px and lines of {:.1} px from the calibration)",
             tracker.pending.len(),
@@ -281,9 +266,13 @@ fn not_found(
 /// Inspects one frame of `video` (`tracker inspect`): every dark blob the
 /// whole-frame search considered and what became of it, and every marker
 /// found or why not (see `inspect`'s module doc).
-pub fn inspect_frame(frame: &opencv::core::Mat, video: &Path, setup: &Setup) -> Result<Inspection> {
-    let markers = setup.markers()?;
+pub fn inspect_frame(
+    frame: &opencv::core::Mat,
+    video: &Origin,
+    setup: &Setup,
+) -> Result<Inspection> {
+    let markers = setup.rig.markers()?;
     let size = (frame.cols() as u32, frame.rows() as u32);
-    let (map, expected) = geometry(setup.cam, setup.cam_path, video, size, markers)?;
+    let (map, expected) = geometry(setup.cam, video, size, markers)?;
     Ok(inspect::inspect(&gray(frame)?, &map, markers, expected))
 }

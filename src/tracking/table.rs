@@ -91,7 +91,7 @@ impl Track {
 
 /// The frames of `angles.csv`.
 fn rows(path: &Path) -> Result<Vec<Row>> {
-    let df = read_csv(path)?;
+    let df = read_csv(path)?.into_inner();
     let col = |n: &str| f64_column_or_nan(&df, n, path);
     let [frame, t, a, x, y, asd, xsd, ysd, res, found, ok] = [
         "frame",
@@ -128,7 +128,7 @@ fn rows(path: &Path) -> Result<Vec<Row>> {
 
 /// The marker points of `markers.csv`: eight rows for each of `frames`.
 fn markers(path: &Path, frames: usize) -> Result<Vec<MarkerRow>> {
-    let df = read_csv(path)?;
+    let df = read_csv(path)?.into_inner();
     let col = |n: &str| f64_column_or_nan(&df, n, path);
     let names = str_column(&df, "marker", path)?;
     let [frame, u, v, x, y, found] = ["frame", "u_px", "v_px", "x_mm", "y_mm", "found"].map(col);

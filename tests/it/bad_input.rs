@@ -229,7 +229,9 @@ fn case_8_10_11_13_camera_files() {
     use tracker::calibration::CameraFile;
     let c = Camp::get();
     let dir = support::scratch("bad-camera");
-    let good = CameraFile::load(&c.dir.join("calibration/camera.yml")).unwrap();
+    let good = CameraFile::load(&c.dir.join("calibration/camera.yml"))
+        .unwrap()
+        .into_inner();
     let yml = dir.join("camera.yml");
     // 8: a negative focal length (YAML and JSON), a height that disagrees,
     // a repeated YAML key.
@@ -502,7 +504,8 @@ fn fuzz_files_never_panic_hang_or_leave_output() {
             )
             .map(|_| ()),
             "model.toml" => tracker::model::ModelParams::preset(tracker::model::Preset::Calibrated)
-                .apply_file(&path),
+                .apply_file(&path)
+                .map(|_| ()),
             _ => tracker::protocol::Protocol::load(&path).map(|_| ()),
         });
         let r = result.unwrap_or_else(|_| panic!("{kind} case {k} panicked: {}", path.display()));

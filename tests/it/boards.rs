@@ -24,6 +24,7 @@ fn rig() -> Rig {
         "/calibration/rig.toml"
     )))
     .unwrap()
+    .into_inner()
 }
 
 /// The SVG page rendered at PX_PER_MM by librsvg's rsvg-convert (a

@@ -31,7 +31,7 @@ fn set() -> &'static PathBuf {
 fn run_with(dir: &Path, rig: &Path, opts: &Options, refine: &Refine) -> CameraFile {
     let rig_file = Rig::load(rig).unwrap();
     let det = calibration::detect(dir, &rig_file, 1, refine, &|_, _| {}).unwrap();
-    calibration::calibrate(&det, &rig_file, rig, opts).unwrap()
+    calibration::calibrate(&det, &rig_file, opts).unwrap()
 }
 
 fn run(dir: &Path, rig: &Path, opts: &Options) -> CameraFile {
@@ -252,7 +252,10 @@ fn views_pose_the_reference_board_as_the_truth(cam: &CameraFile) {
 fn handheld_intrinsics_plus_stills_fix_the_plane() {
     let s = set();
     let opts = Options {
-        fixed: Some(handheld().lens()),
+        fixed: Some(tracker::io::Loaded::made(
+            handheld().lens(),
+            "the hand-held lens",
+        )),
         ..Options::default()
     };
     let cam = run(
@@ -276,7 +279,7 @@ fn handheld_intrinsics_plus_stills_fix_the_plane() {
     handheld().write(&lens).unwrap();
     std::fs::remove_file(lens.with_extension("json")).unwrap();
     let (back, want) = (
-        CameraFile::load(&lens).unwrap().covariance,
+        CameraFile::load(&lens).unwrap().into_inner().covariance,
         handheld().covariance.clone(),
     );
     let (back, want) = (
@@ -305,7 +308,7 @@ fn camera_yml_loads_in_opencv_filestorage() {
     assert_eq!(fs.get("image_width").unwrap().to_i32().unwrap(), 1280);
     // The JSON twin and the YAML give the same camera.
     let back = CameraFile::load(&path.with_extension("json")).unwrap();
-    assert_eq!(&back, cam);
+    assert_eq!(&*back, cam);
     std::fs::remove_file(path.with_extension("json")).unwrap();
     let yml = CameraFile::load(&path).unwrap();
     assert!(
@@ -518,7 +521,7 @@ fn every_nth_frame_of_a_video() {
     let sources: Vec<&str> = det.frames.iter().map(|f| f.source.as_str()).collect();
     assert_eq!(det.frames.len(), 8, "{sources:?}");
     assert!(sources[1].ends_with("handheld.mp4#2"), "{sources:?}");
-    let cam = calibration::calibrate(&det, &rig, &rig_path, &Options::default()).unwrap();
+    let cam = calibration::calibrate(&det, &rig, &Options::default()).unwrap();
     let truth = Scene::default_rig(&Rig::default(), tracker::synth::CameraSize::P720).camera;
     let i = cam.intrinsics;
     eprintln!(

@@ -152,8 +152,9 @@ fn a_camera_plane_turned_by_half_a_turn_is_unclear() {
         ("about-x", Vector3::x_axis()),
         ("about-z", Vector3::z_axis()),
     ] {
-        let mut cam =
-            tracker::calibration::CameraFile::load(&c.dir.join("calibration/camera.yml")).unwrap();
+        let mut cam = tracker::calibration::CameraFile::load(&c.dir.join("calibration/camera.yml"))
+            .unwrap()
+            .into_inner();
         let plane = cam.plane.as_mut().unwrap();
         let r = Rotation3::new(Vector3::from(plane.rvec))
             * Rotation3::from_axis_angle(&axis, std::f64::consts::PI);

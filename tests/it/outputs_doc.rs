@@ -39,7 +39,7 @@ fn every_column_and_field_is_documented() {
         design: Some(p),
         trial: 1,
         meta: [("operator".to_string(), "jk".into())].into(),
-        video: "a15c18t135.mp4".into(),
+        video: tracker::io::Opened::file(std::path::Path::new("a15c18t135.mp4")),
         voltage: None,
     };
     let s = tracker::pipeline::summary(

@@ -16,16 +16,14 @@ struct Errors {
 }
 
 fn analyse(out: &Path, run: &str, hd: bool) -> Track {
-    let cam = support::truth_camera(hd);
-    let rig = Rig::default();
-    let video = out.join(format!("runs/{run}.mp4"));
+    let cam = tracker::io::Loaded::made(support::truth_camera(hd), "truth");
+    let rig = tracker::io::Loaded::made(Rig::default(), "rig.toml");
+    let video = tracker::io::Opened::file(&out.join(format!("runs/{run}.mp4")));
     tracking::analyse(
         &video,
         &tracking::Setup {
             cam: &cam,
-            cam_path: Path::new("truth"),
             rig: &rig,
-            rig_path: Path::new("rig.toml"),
         },
         &Options::default(),
         &|_, _| {},
@@ -131,12 +129,10 @@ fn occluded_marker_is_flagged_and_reacquired() {
 
 fn analyse_err(video: &Path, cam: &tracker::calibration::CameraFile, rig: &Rig) -> String {
     tracking::analyse(
-        video,
+        &tracker::io::Opened::file(video),
         &tracking::Setup {
-            cam,
-            cam_path: Path::new("cam.yml"),
-            rig,
-            rig_path: Path::new("rig.toml"),
+            cam: &tracker::io::Loaded::made(cam.clone(), "cam.yml"),
+            rig: &tracker::io::Loaded::made(rig.clone(), "rig.toml"),
         },
         &Options::default(),
         &|_, _| {},
@@ -206,12 +202,10 @@ fn truncated_mjpeg_analyses_what_decodes() {
     std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
     let cam = support::truth_camera(false);
     let track = tracking::analyse(
-        &cut,
+        &tracker::io::Opened::file(&cut),
         &tracking::Setup {
-            cam: &cam,
-            cam_path: Path::new("cam.yml"),
-            rig: &Rig::default(),
-            rig_path: Path::new("rig.toml"),
+            cam: &tracker::io::Loaded::made(cam, "cam.yml"),
+            rig: &tracker::io::Loaded::made(Rig::default(), "rig.toml"),
         },
         &Options::default(),
         &|_, _| {},

@@ -34,12 +34,10 @@ fn synth_run(out: &Path, run: &str, fx: Effects, format: VideoFormat, seed: u64)
 
 fn analyse(video: &Path) -> Track {
     tracking::analyse(
-        video,
+        &tracker::io::Opened::file(video),
         &tracking::Setup {
-            cam: &support::truth_camera(false),
-            cam_path: Path::new("truth"),
-            rig: &Rig::default(),
-            rig_path: Path::new("rig.toml"),
+            cam: &tracker::io::Loaded::made(support::truth_camera(false), "truth"),
+            rig: &tracker::io::Loaded::made(Rig::default(), "rig.toml"),
         },
         &Options::default(),
         &|_, _| {},
