@@ -8,6 +8,7 @@
 use crate::error::{Error, Result};
 use crate::io::{Loaded, Opened};
 use crate::params::RunParams;
+use crate::places::{CampaignDir, SetupFile};
 use crate::rig::Rig;
 use crate::synth::{self, Scene};
 use std::fmt;
@@ -63,7 +64,7 @@ pub fn videos(dir: &Path, duration: f64, log: &dyn Fn(&str)) -> Result<Vec<(Path
         ),
     ] {
         let d = dir.join(sub);
-        let video = d.join(format!("runs/{run}.{}", format.extension()));
+        let video = CampaignDir::new(&d).run_video(run, format.extension());
         if !video.is_file() {
             log(&format!(
                 "bench: synthesising a {length:.0} s {what} run into {}",
@@ -153,7 +154,9 @@ pub fn run(videos: &[(PathBuf, String)], rounds: usize, exe: &Path) -> Result<Re
             .parent()
             .and_then(Path::parent)
             .unwrap_or(Path::new("."));
-        let (calib, rig_path) = (dir.join("camera.yml"), dir.join("calibration/rig.toml"));
+        let campaign = CampaignDir::new(dir);
+        let calib = campaign.plain_setup_file(SetupFile::Camera);
+        let rig_file = campaign.rig();
         cam.write(&calib)?;
         let cam = Loaded::made(cam, "the synthetic rig's true camera");
         // Hashed before any timing: the analysis records the hash.
@@ -163,7 +166,7 @@ pub fn run(videos: &[(PathBuf, String)], rounds: usize, exe: &Path) -> Result<Re
         let mut command = f64::MAX;
         let mut frames = 0;
         for _ in 0..rounds.max(1) {
-            command = command.min(analyse_command(exe, video, &calib, &rig_path)?);
+            command = command.min(analyse_command(exe, video, &calib, &rig_file)?);
             if let Some(t) = ffmpeg_null(video) {
                 ffmpeg = Some(ffmpeg.map_or(t, |b| b.min(t)));
             }
@@ -183,7 +186,7 @@ pub fn run(videos: &[(PathBuf, String)], rounds: usize, exe: &Path) -> Result<Re
         reports.push(VideoReport {
             video: video.clone(),
             calib,
-            rig: rig_path,
+            rig: rig_file,
             what: what.clone(),
             frames,
             ffmpeg_fps: ffmpeg.map(fps),
@@ -276,7 +279,7 @@ pub struct BatchReport {
 /// against the sum of its runs' decode-only times.
 pub fn batch(campaign: &Path) -> Result<BatchReport> {
     let jobs = crate::batch::discover(campaign)?.jobs;
-    let rig = Rig::load(&campaign.join("calibration/rig.toml"))?;
+    let rig = Rig::load(&CampaignDir::new(campaign).rig())?;
     let cam = synth::truth_camera(&Scene::default_rig(&rig, synth::CameraSize::P720), &rig);
     let tmp = std::env::temp_dir().join(format!("tracker-bench-{}", std::process::id()));
     let cam_path = tmp.join("camera.json");

@@ -17,6 +17,8 @@ pub mod io;
 pub mod camera;
 /// A run's parameters (a, c, t_B) and its name.
 pub mod params;
+/// The folders read and written, and the names of the files in them.
+pub mod places;
 /// Sides, stability classes, the protocol's timing and schedules.
 pub mod protocol;
 /// The rig file: boards and plate markers.

@@ -6,7 +6,7 @@
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Which roll (RDEA) is on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -181,36 +181,6 @@ impl Protocol {
         };
         p.validate(&path.display().to_string())?;
         Ok(p)
-    }
-
-    /// The protocol file that belongs to a run video: `protocol.toml`
-    /// beside it, else `../calibration/protocol.toml` (the campaign
-    /// layout).
-    pub fn file_for_video(video: &Path) -> Option<PathBuf> {
-        let dir = video.parent().unwrap_or(Path::new("."));
-        [
-            dir.join("protocol.toml"),
-            dir.join("../calibration/protocol.toml"),
-        ]
-        .into_iter()
-        .find(|p| p.is_file())
-    }
-
-    /// The protocol file of a campaign folder (or of the folder a campaign
-    /// file is in): `protocol.toml`, else `calibration/protocol.toml`, else
-    /// `runs/protocol.toml`.
-    pub fn file_for_campaign(campaign: &Path) -> Option<PathBuf> {
-        let dir = match campaign.is_file() {
-            true => campaign.parent().unwrap_or(Path::new(".")),
-            false => campaign,
-        };
-        [
-            dir.join("protocol.toml"),
-            dir.join("calibration/protocol.toml"),
-            dir.join("runs/protocol.toml"),
-        ]
-        .into_iter()
-        .find(|p| p.is_file())
     }
 }
 

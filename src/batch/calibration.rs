@@ -6,6 +6,7 @@ use super::manifest::{content_manifest, manifest_matches};
 use super::Layout;
 use crate::error::{Error, Result};
 use crate::io::{Loaded, Opened};
+use crate::places::{CampaignDir, ResultsDir};
 use crate::rig::Rig;
 use std::path::{Path, PathBuf};
 
@@ -33,10 +34,11 @@ pub fn campaign_calibration(
             "no calibration: give --calib, or provide calibration/camera.yml or calibration frames here",
         ));
     }
-    let cam_path = out.join("calibration/camera.yml");
+    let results = ResultsDir::new(out);
+    let cam_path = results.camera();
     // Shards side by side: the first calibrates, the others wait and
     // find it done.
-    let _lock = crate::io::Turn::wait(&out.join("calibration"))?;
+    let _lock = crate::io::Turn::wait(&results.calibration())?;
     let hand = &lay.handheld;
     let mut stills = crate::source::image_files(frames)?;
     if hand.is_dir() {
@@ -47,25 +49,23 @@ pub fn campaign_calibration(
     let rig_input = rig.clone().map(|_| ());
     inputs.push(&rig_input);
     let m = content_manifest(&inputs)?;
-    let mpath = out.join("calibration/manifest.json");
+    let mpath = results.calibration_manifest();
     if cam_path.is_file() && manifest_matches(&mpath, &m) {
         return Ok((cam_path, false));
     }
     let _ = std::fs::remove_file(&mpath);
-    let fixed = if hand.is_dir() && hand.join("rig.toml").is_file() {
-        let hrig = Rig::load(&hand.join("rig.toml"))?;
+    let hand_rig = CampaignDir::handheld_rig(hand);
+    let fixed = if hand.is_dir() && hand_rig.is_file() {
+        let hrig = Rig::load(&hand_rig)?;
         let lens = pipeline::calibrate(
             hand,
             &hrig,
             &CalibrationJob::default(),
-            &out.join("calibration/lens.yml"),
+            &results.lens(),
             &|_, _| {},
         )?;
-        let lens_file = out.join("calibration/lens.yml");
-        Some(Loaded::made(
-            lens.cam.lens(),
-            &lens_file.display().to_string(),
-        ))
+        let lens_file = results.lens().display().to_string();
+        Some(Loaded::made(lens.cam.lens(), &lens_file))
     } else {
         None
     };

@@ -20,6 +20,15 @@ pub struct Layout {
     /// Stills of the rig to calibrate from, and an optional hand-held set.
     pub frames: PathBuf,
     pub handheld: PathBuf,
+    /// The compliance runs of the campaign folder's `compliance/`.
+    pub compliance: Vec<ComplianceJob>,
+}
+
+/// A compliance run of a campaign: its video and its load-cell log.
+#[derive(Debug, Clone)]
+pub struct ComplianceJob {
+    pub video: PathBuf,
+    pub log: PathBuf,
 }
 
 /// Two jobs of one name (or one design's trial twice) are reported and

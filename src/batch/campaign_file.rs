@@ -7,6 +7,7 @@ use super::campaign::{drop_duplicates, Layout};
 use crate::error::{Error, Result};
 use crate::params::{RunId, RunParams};
 use crate::pipeline::RunSpec;
+use crate::places::{CampaignDir, LogKind, SetupFile};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -55,25 +56,28 @@ pub(super) fn read(path: &Path) -> Result<Layout> {
             "no [[run]] tables: nothing to process (each needs video = \"...\", and params = \"a15c18t135\" unless the video's name says it)".into(),
         ));
     }
-    let or = |key: &str, default: &str| -> Result<PathBuf> {
-        Ok(file_key(key)?.unwrap_or_else(|| base.join(default)))
-    };
+    let or =
+        |key: &str, default: PathBuf| -> Result<PathBuf> { Ok(file_key(key)?.unwrap_or(default)) };
+    let folder = CampaignDir::new(base);
     Ok(Layout {
         jobs,
         problems,
         notes: Vec::new(),
-        rig: or("rig", "rig.toml")?,
+        rig: or("rig", folder.plain_setup_file(SetupFile::Rig))?,
         // The folder's own camera file (README's step 5) when the file
         // names none.
         calibration: match file_key("calibration")? {
             Some(c) => Some(c),
-            None => Some(base.join("camera.yml")).filter(|c| crate::io::present(c)),
+            None => {
+                Some(folder.plain_setup_file(SetupFile::Camera)).filter(|c| crate::io::present(c))
+            }
         },
         frames: match file_key("stills")? {
             Some(s) => s,
-            None => or("frames", "stills")?,
+            None => or("frames", folder.plain_frames())?,
         },
-        handheld: or("handheld", "handheld")?,
+        handheld: or("handheld", folder.plain_handheld())?,
+        compliance: Vec::new(),
     })
 }
 
@@ -130,7 +134,11 @@ fn run_entry(r: &toml::Table, base: &Path, earlier: &[RunSpec]) -> Result<RunSpe
         // Where the file says, else in the campaign's own voltage/.
         voltage: match text("voltage")? {
             Some(v) => Some(base.join(v)),
-            None => super::logs::log_in(base, &video, from_name.as_ref(), "voltage"),
+            None => CampaignDir::new(base).log_of(
+                LogKind::Voltage,
+                &video,
+                from_name.map(|id| id.name()).as_deref(),
+            ),
         },
         video: crate::io::Opened::file(&video),
     })

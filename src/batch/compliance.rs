@@ -1,8 +1,9 @@
 //! A campaign's compliance runs, each into `<out>/compliance/<run>/`.
 
+use super::ComplianceJob;
 use crate::params::RunId;
 use crate::tracking::Setup;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// What a batch's compliance runs are measured with.
 pub struct ComplianceSetup<'a> {
@@ -19,7 +20,7 @@ pub struct ComplianceSetup<'a> {
 /// design from each file name; `done` is told each result. Returns the
 /// runs that failed, with why.
 pub fn run_compliance(
-    jobs: &[(PathBuf, PathBuf)],
+    jobs: &[ComplianceJob],
     s: &ComplianceSetup,
     done: &dyn Fn(&crate::compliance::ComplianceRun),
 ) -> Vec<(String, String)> {
@@ -27,18 +28,18 @@ pub fn run_compliance(
     if jobs.is_empty() {
         return failed;
     }
-    let folder = s.out.join("compliance");
+    let folder = crate::places::ResultsDir::new(s.out).compliance();
     let held = match crate::io::FolderLock::shared(&folder) {
         Ok(h) => h,
         Err(e) => {
             let why = e.to_string();
             return jobs
                 .iter()
-                .map(|(v, _)| (v.display().to_string(), why.clone()))
+                .map(|j| (j.video.display().to_string(), why.clone()))
                 .collect();
         }
     };
-    for (video, log) in jobs {
+    for ComplianceJob { video, log } in jobs {
         let input = crate::pipeline::ComplianceInput {
             video: crate::io::Opened::file(video),
             log: log.clone(),

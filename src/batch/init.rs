@@ -6,6 +6,7 @@
 
 use crate::error::{Error, Result};
 use crate::params::RunId;
+use crate::places::{CampaignDir, SetupFile};
 use crate::report::boards::{write_boards, Paper};
 use crate::rig::Rig;
 use std::path::{Path, PathBuf};
@@ -98,8 +99,8 @@ pub struct Missing {
 pub fn init(dir: &Path, paper: Paper) -> Result<Initialised> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut done = Initialised::default();
-    let mut file = |name: &str, text: &str| -> Result<()> {
-        let path = dir.join(name);
+    let folder = CampaignDir::new(dir);
+    let mut file = |path: PathBuf, text: &str| -> Result<()> {
         if path.exists() {
             done.kept.push(path);
         } else {
@@ -108,23 +109,23 @@ pub fn init(dir: &Path, paper: Paper) -> Result<Initialised> {
         }
         Ok(())
     };
-    file("rig.toml", RIG_TEMPLATE)?;
-    file("protocol.toml", PROTOCOL_TEMPLATE)?;
+    file(folder.plain_setup_file(SetupFile::Rig), RIG_TEMPLATE)?;
+    file(folder.plain_protocol(), PROTOCOL_TEMPLATE)?;
     let (campaign, videos, named) = campaign_text(dir)?;
-    file("campaign.toml", &campaign)?;
+    file(folder.campaign_file(), &campaign)?;
     done.videos = videos;
     done.named = named;
-    if done.kept.contains(&dir.join("campaign.toml")) {
+    if done.kept.contains(&folder.campaign_file()) {
         done.missing = Some(missing(dir)?);
     }
-    for sub in ["stills", "boards"] {
-        let path = dir.join(sub);
+    let boards = folder.plain_boards();
+    for path in [folder.plain_frames(), boards.clone()] {
         if path.exists() {
             done.kept.push(path);
             continue;
         }
-        if sub == "boards" {
-            let rig = Rig::parse(RIG_TEMPLATE, Path::new("rig.toml"))?;
+        if path == boards {
+            let rig = Rig::parse(RIG_TEMPLATE, Path::new(SetupFile::Rig.name()))?;
             let staged = crate::io::StagedDir::new(&path)?;
             write_boards(&rig, staged.path(), paper)?;
             staged.commit()?;
@@ -177,7 +178,7 @@ fn campaign_text(dir: &Path) -> Result<(String, usize, usize)> {
 /// What the folder's campaign file still lacks: the runs it lists with an
 /// empty `params`, and the videos of the folder it does not list.
 fn missing(dir: &Path) -> Result<Missing> {
-    let path = dir.join("campaign.toml");
+    let path = CampaignDir::new(dir).campaign_file();
     let text = crate::io::read_input_text(&path)?;
     let table: toml::Table =
         toml::from_str(&text).map_err(|e| Error::bad_file(&path, format!("not TOML: {e}")))?;

@@ -4,10 +4,11 @@
 //! (TOML) for any other, with each run's design, trial and free metadata
 //! (docs/guide/batch.md).
 
-use super::campaign::{drop_duplicates, Layout};
+use super::campaign::{drop_duplicates, ComplianceJob, Layout};
 use crate::error::{Error, Result};
 use crate::params::RunId;
 use crate::pipeline::RunSpec;
+use crate::places::{CampaignDir, LogKind, SetupFile};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -81,9 +82,9 @@ pub struct Found {
 /// (`a15c18t135.mp4`, `a15c18t135_2.mp4`) is that design's trial; any
 /// other is a run of unknown design, named by its stem.
 pub fn discover(dir: &Path) -> Result<Found> {
-    let runs = dir.join("runs");
-    let folder = if runs.is_dir() {
-        runs
+    let campaign = CampaignDir::new(dir);
+    let folder = if campaign.is_default_layout() {
+        campaign.runs()
     } else {
         dir.to_path_buf()
     };
@@ -117,7 +118,11 @@ pub fn discover(dir: &Path) -> Result<Found> {
             design: id.map(|i| i.params),
             trial: id.map_or(1, |i| i.trial),
             meta: BTreeMap::new(),
-            voltage: super::logs::voltage_log_beside(&f, id.as_ref()),
+            voltage: CampaignDir::of_video(&f).log_of(
+                LogKind::Voltage,
+                &f,
+                id.map(|i| i.name()).as_deref(),
+            ),
             video: crate::io::Opened::file(&f),
         });
     }
@@ -135,21 +140,16 @@ pub fn discover(dir: &Path) -> Result<Found> {
     })
 }
 
-/// The folder of a campaign given as a folder or as its campaign file.
-pub fn campaign_folder(campaign: &Path) -> PathBuf {
-    if campaign.is_file() {
-        match campaign.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        }
-    } else {
-        campaign.to_path_buf()
-    }
+/// The layout of a campaign folder (a `campaign.toml` in it is read as
+/// the campaign file), or of a campaign file (paths relative to the file),
+/// with the folder's compliance runs.
+pub fn layout(path: &Path) -> Result<Layout> {
+    let mut lay = runs_layout(path)?;
+    lay.compliance = compliance_jobs(path);
+    Ok(lay)
 }
 
-/// The layout of a campaign folder (a `campaign.toml` in it is read as
-/// the campaign file), or of a campaign file (paths relative to the file).
-pub fn layout(path: &Path) -> Result<Layout> {
+fn runs_layout(path: &Path) -> Result<Layout> {
     if path.is_file() {
         return super::campaign_file::read(path);
     }
@@ -159,7 +159,8 @@ pub fn layout(path: &Path) -> Result<Layout> {
             format!("no such campaign folder or campaign file; {EXPECTED}"),
         ));
     }
-    let file = path.join("campaign.toml");
+    let campaign = CampaignDir::new(path);
+    let file = campaign.campaign_file();
     if file.is_file() {
         return super::campaign_file::read(&file);
     }
@@ -168,45 +169,41 @@ pub fn layout(path: &Path) -> Result<Layout> {
         problems,
         notes,
     } = discover(path)?;
-    let default = path.join("runs").is_dir();
+    let default = campaign.is_default_layout();
     // The default layout keeps the rig's files in calibration/; a plain
     // folder beside its videos (calibration/ is looked in too).
-    let first = |plain: &str, default_path: &str| {
-        let p = path.join(plain);
-        if !default && crate::io::present(&p) {
-            p
+    let first = |plain: PathBuf, in_default: PathBuf| {
+        if !default && crate::io::present(&plain) {
+            plain
         } else {
-            path.join(default_path)
+            in_default
         }
     };
-    let ready = first("camera.yml", "calibration/camera.yml");
+    let setup = |f: SetupFile| first(campaign.plain_setup_file(f), campaign.setup_file(f));
+    let ready = setup(SetupFile::Camera);
     Ok(Layout {
         jobs,
         problems,
         notes,
-        rig: first("rig.toml", "calibration/rig.toml"),
+        rig: setup(SetupFile::Rig),
         calibration: crate::io::present(&ready).then_some(ready),
-        frames: first("stills", "calibration/frames"),
-        handheld: first("handheld", "calibration/handheld"),
+        frames: first(campaign.plain_frames(), campaign.frames()),
+        handheld: first(campaign.plain_handheld(), campaign.handheld()),
+        compliance: Vec::new(),
     })
 }
 
 /// The compliance runs of a campaign folder: each `compliance/<run>.mp4`
 /// (or .avi) with its load-cell log `compliance/<run>_force.csv`.
-pub fn compliance_jobs(campaign: &Path) -> Vec<(PathBuf, PathBuf)> {
-    let dir = campaign.join("compliance");
-    let Ok(videos) = videos_in(&dir) else {
+fn compliance_jobs(campaign: &Path) -> Vec<ComplianceJob> {
+    let Ok(videos) = videos_in(&CampaignDir::new(campaign).compliance()) else {
         return Vec::new();
     };
     videos
         .into_iter()
-        .map(|v| {
-            let stem = v
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let log = dir.join(format!("{stem}_force.csv"));
-            (v, log)
+        .map(|video| ComplianceJob {
+            log: CampaignDir::force_log_of(&video),
+            video,
         })
         .collect()
 }

@@ -39,7 +39,7 @@ pub struct Merged {
 
 /// The compliance results' files under `<out>/compliance/`, by run name.
 fn compliance_files(out: &Path) -> Vec<PathBuf> {
-    let Ok(entries) = std::fs::read_dir(out.join("compliance")) else {
+    let Ok(entries) = std::fs::read_dir(crate::places::ResultsDir::new(out).compliance()) else {
         return Vec::new();
     };
     let mut files: Vec<PathBuf> = entries
@@ -92,7 +92,9 @@ pub(super) fn finished_runs(out: &Path, present: Option<&[String]>) -> Result<Fi
                 .file_name()
                 .and_then(|n| n.to_str())
                 .is_none_or(|n| n.starts_with('.'));
-            !hidden && p.join("manifest.json").is_file() && p.join("summary.json").is_file()
+            !hidden
+                && crate::places::RunDir::new(p).manifest().is_file()
+                && crate::places::RunDir::new(p).summary().is_file()
         })
         .collect();
     dirs.sort();
@@ -101,7 +103,7 @@ pub(super) fn finished_runs(out: &Path, present: Option<&[String]>) -> Result<Fi
         let name = name_of(d);
         let keep = match present {
             Some(p) => p.contains(&name),
-            None => RunManifest::load(&d.join("manifest.json"))
+            None => RunManifest::load(&crate::places::RunDir::new(d).manifest())
                 .map(|m| Path::new(&m.video_path).is_file())
                 .unwrap_or(true),
         };
@@ -124,9 +126,13 @@ pub(super) fn finished_runs(out: &Path, present: Option<&[String]>) -> Result<Fi
 fn drop_duplicates(dirs: &mut Vec<PathBuf>) -> Vec<(String, String)> {
     // One video analysed as one run (design, trial, metadata): a copied
     // folder has both the same.
-    let video = |d: &Path| RunManifest::load(&d.join("manifest.json")).map(|m| (m.video, m.run));
-    let own_name =
-        |d: &Path| RunSummary::load(&d.join("summary.json")).is_ok_and(|s| s.run == name_of(d));
+    let video = |d: &Path| {
+        RunManifest::load(&crate::places::RunDir::new(d).manifest()).map(|m| (m.video, m.run))
+    };
+    let own_name = |d: &Path| {
+        RunSummary::load(&crate::places::RunDir::new(d).summary())
+            .is_ok_and(|s| s.run == name_of(d))
+    };
     let mut by_video: std::collections::BTreeMap<(String, String), Vec<PathBuf>> =
         Default::default();
     for d in dirs.iter() {
@@ -179,7 +185,7 @@ impl MergeInputs {
         let hashes = runs
             .dirs
             .iter()
-            .map(|d| hash(&d.join("summary.json")))
+            .map(|d| hash(&crate::places::RunDir::new(d).summary()))
             .collect::<Result<serde_json::Map<_, _>>>()?;
         let compliance = compliance_files(out)
             .iter()
@@ -206,8 +212,12 @@ pub fn merged_up_to_date(
     model: Option<&crate::model::ModelParams>,
     present: Option<&[String]>,
 ) -> bool {
-    MergeInputs::gather(out, failed, model, present)
-        .is_ok_and(|m| super::manifest::manifest_matches(&out.join("manifest.json"), &m.manifest))
+    MergeInputs::gather(out, failed, model, present).is_ok_and(|m| {
+        super::manifest::manifest_matches(
+            &crate::places::ResultsDir::new(out).manifest(),
+            &m.manifest,
+        )
+    })
 }
 
 /// Builds the campaign table (`campaign.parquet/.csv`), the figures and
@@ -233,7 +243,7 @@ pub fn merge(
     } = runs;
     let loaded = dirs
         .iter()
-        .map(|d| RunSummary::load(&d.join("summary.json")))
+        .map(|d| RunSummary::load(&crate::places::RunDir::new(d).summary()))
         .collect::<Result<Vec<_>>>()?;
     // Where the table came from: each run's summary, and the calibration
     // the runs were measured with.
@@ -285,7 +295,7 @@ pub fn merge(
     crate::report::campaign_html(out, dir, &rows, &left_out, &compliance, &provenance)?;
     // The old manifest goes before the new outputs come in, the new one
     // after: a merge cut short between has none, and is redone.
-    let mpath = out.join("manifest.json");
+    let mpath = crate::places::ResultsDir::new(out).manifest();
     match std::fs::remove_file(&mpath) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(Error::io(&mpath, e)),
         _ => {}

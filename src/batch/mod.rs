@@ -17,7 +17,6 @@ mod campaign_file;
 mod compliance;
 mod init;
 mod layout;
-mod logs;
 mod manifest;
 mod merge;
 mod schedule;
@@ -25,11 +24,10 @@ mod selfsense;
 
 use crate::io::{FolderLock, Loaded};
 pub use calibration::campaign_calibration;
-pub use campaign::Layout;
+pub use campaign::{ComplianceJob, Layout};
 pub use compliance::{run_compliance, ComplianceSetup};
 pub use init::{init, Initialised, Missing, PROTOCOL_TEMPLATE, RIG_TEMPLATE};
-pub use layout::{campaign_folder, compliance_jobs, discover, layout, videos_in, Found};
-pub use logs::{campaign_of, log_beside, log_in, voltage_log_beside};
+pub use layout::{discover, layout, videos_in, Found};
 pub use manifest::RunManifest;
 pub use merge::{merge, merge_folder, merged_up_to_date, Merged};
 pub use schedule::{run_campaign, shard_jobs, CampaignOptions, CampaignOutcome, Shard};
@@ -175,7 +173,7 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
         events(BatchEvent::Warning(w));
     }
     events(BatchEvent::Analysed(&outcome));
-    let compliance = compliance_jobs(&req.campaign);
+
     let setup = ComplianceSetup {
         setup,
         tracking: &opts.run.tracking,
@@ -184,7 +182,9 @@ pub fn run(req: &BatchRequest, events: &(dyn Fn(BatchEvent) + Sync)) -> Result<B
         force: opts.force,
     };
     let compliance_failed = match opts.shard {
-        None => run_compliance(&compliance, &setup, &|r| events(BatchEvent::Compliance(r))),
+        None => run_compliance(&lay.compliance, &setup, &|r| {
+            events(BatchEvent::Compliance(r))
+        }),
         Some(_) => Vec::new(),
     };
     let names: Vec<String> = lay.jobs.iter().map(|j| j.name.clone()).collect();

@@ -90,11 +90,11 @@ pub fn run_campaign(
                 let result = (|| -> Result<Option<(usize, Vec<String>)>> {
                     let run = out.run(&name)?;
                     let dir = run.dir();
-                    let mpath = dir.join("manifest.json");
+                    let mpath = crate::places::RunDir::new(dir).manifest();
                     let log = job.log(&opts.run.voltage_columns)?;
                     let m = RunManifest::of(job, log.as_ref(), setup, &opts.run)?;
                     if !opts.force
-                        && dir.join("summary.json").is_file()
+                        && crate::places::RunDir::new(dir).summary().is_file()
                         && RunManifest::load(&mpath).as_ref() == Some(&m)
                     {
                         return Ok(None);
@@ -105,7 +105,7 @@ pub fn run_campaign(
                     let input = RunInput {
                         spec: job,
                         setup: *setup,
-                        log,
+                        log: log.as_ref(),
                         replace_other: opts.force,
                     };
                     let manifest = serde_json::to_value(&m)
@@ -114,7 +114,7 @@ pub fn run_campaign(
                         &input,
                         &opts.run,
                         &run,
-                        Some(("manifest.json", &manifest)),
+                        Some((crate::places::RunDir::MANIFEST, &manifest)),
                         &|f, n| progress(&name, f, n),
                     )?;
                     Ok(Some((done.track.frames, done.warnings)))

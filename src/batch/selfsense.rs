@@ -5,6 +5,7 @@
 
 use crate::error::{Error, Result};
 use crate::params::RunId;
+use crate::places::{CampaignDir, LogKind};
 use crate::selfsense::{self, Calibration, CapacitanceLog, Frame, RollGeometry, RunInput};
 use crate::signal::Columns;
 use crate::summary::RunSummary;
@@ -35,7 +36,7 @@ pub struct SelfsenseDone {
 
 /// One finished run's input, or why it has none (no design, no log).
 fn run_input(dir: &Path, req: &SelfsenseRequest) -> Result<std::result::Result<RunInput, String>> {
-    let summary = RunSummary::load(&dir.join("summary.json"))?;
+    let summary = RunSummary::load(&crate::places::RunDir::new(dir).summary())?;
     let name = summary.run.clone();
     let Some(design) = summary.params() else {
         return Ok(Err(format!(
@@ -47,7 +48,11 @@ fn run_input(dir: &Path, req: &SelfsenseRequest) -> Result<std::result::Result<R
     let id = RunId::parse(&name).ok();
     let found = match &req.logs {
         Some(d) => Some(d.join(format!("{name}.csv"))).filter(|p| p.is_file()),
-        None => super::log_beside(&video, id.as_ref(), "capacitance"),
+        None => CampaignDir::of_video(&video).log_of(
+            LogKind::Capacitance,
+            &video,
+            id.map(|i| i.name()).as_deref(),
+        ),
     };
     let Some(found) = found else {
         return Ok(Err(format!("{name}: no capacitance log")));

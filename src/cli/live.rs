@@ -1,7 +1,7 @@
 //! `tracker live`: the capture run by the library (`tracker::live`), its
 //! lines on stdout, and its end printed.
 
-use super::{load_camera, log, Exit};
+use super::{log, warn, Exit};
 use crate::flags::LiveArgs;
 use anyhow::{bail, Result};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -58,20 +58,21 @@ pub(super) fn live_cmd(a: &LiveArgs, quiet: bool) -> Result<Exit> {
     if let Some(out) = &a.out {
         tracker::io::check_output_folder(out)?;
     }
-    let files = a.setup.files(a.source.as_deref());
-    let cam = load_camera(&files.calib)?;
-    let rig = tracker::rig::Rig::load(&files.rig)?;
+    let loaded = a.setup.files(a.source.as_deref()).load()?;
+    warn(&loaded.warnings);
     let opts = LiveOptions {
         format,
         udp: a.udp,
         max_residual_mm: a.flagging.max_residual,
     };
     let stop = stop_on_ctrl_c();
-    let setup = tracker::tracking::Setup {
-        cam: &cam,
-        rig: &rig,
-    };
-    let s = tracker::live::run(&source, &setup, &opts, &mut std::io::stdout().lock(), &stop)?;
+    let s = tracker::live::run(
+        &source,
+        &loaded.setup(),
+        &opts,
+        &mut std::io::stdout().lock(),
+        &stop,
+    )?;
     eprintln!("live: {}", s.line());
     let end = s.end(a.out.as_deref())?;
     let c = &end.cycles;

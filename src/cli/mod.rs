@@ -30,7 +30,6 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use progress::{log, Bar};
 use std::path::Path;
-use tracker::tracking::Setup;
 
 /// Runs the CLI; returns the process exit code.
 pub fn run() -> i32 {
@@ -153,66 +152,38 @@ fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
 fn load_camera(path: &Path) -> Result<tracker::io::Loaded<tracker::calibration::CameraFile>> {
     // The error names the file already.
     let (cam, notes) = tracker::calibration::CameraFile::load_with_notes(path)?;
-    for n in notes {
-        eprintln!("warning: {n}");
-    }
+    warn(&notes);
     Ok(cam)
 }
 
-fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
-    let name = tracker::params::run_name(&a.video)?;
-    let id = a.run_id();
-    let files = a.setup.files(Some(&a.video));
-    let cam = load_camera(&files.calib)?;
-    let rig = tracker::rig::Rig::load(&files.rig)?;
-    let protocol_file = a
-        .protocol
-        .clone()
-        .or_else(|| tracker::protocol::Protocol::file_for_video(&a.video));
-    let opts = a.run.options(protocol_file.as_deref())?;
-    let (voltage, beside) = a.voltage_log(id.as_ref());
-    if let (Some(v), true) = (&voltage, beside) {
-        log(
-            quiet,
-            &format!(
-                "analyse: using the voltage log {} (found beside the runs; --no-voltage to ignore it)",
-                v.display()
-            ),
-        );
+/// Each of `warnings` on its own line of standard error.
+fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
     }
-    let bar = Bar::new(0, quiet, &name);
-    let spec = tracker::pipeline::RunSpec {
-        name: name.clone(),
-        design: id.map(|i| i.params),
-        trial: id.map_or(1, |i| i.trial),
-        meta: Default::default(),
-        video: tracker::io::Opened::file(&a.video),
-        voltage,
-    };
-    let input = tracker::pipeline::RunInput {
-        spec: &spec,
-        setup: Setup {
-            cam: &cam,
-            rig: &rig,
-        },
-        log: spec.log(&opts.voltage_columns)?,
-        replace_other: a.force,
-    };
-    let held = tracker::io::FolderLock::shared(&a.out)?;
-    let run = held.run(&name)?;
+}
+
+fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
+    let plan = a.plan()?;
+    warn(&plan.setup.warnings);
+    for n in &plan.notes {
+        log(quiet, n);
+    }
+    let name = &plan.spec.name;
+    let bar = Bar::new(0, quiet, name);
+    let held = tracker::io::FolderLock::shared(&plan.out)?;
+    let run = held.run(name)?;
     let dir = run.dir().to_path_buf();
-    let done = tracker::pipeline::process_run(&input, &opts, &run, None, &|i, n| {
+    let done = tracker::pipeline::process_run(&plan.input(), &plan.opts, &run, None, &|i, n| {
         bar.at(i as u64, n as u64)
     })?;
     bar.finish();
-    for w in &done.warnings {
-        eprintln!("warning: {w}");
-    }
+    warn(&done.warnings);
     let track = &done.track;
-    if a.overlay {
+    if let Some(max) = plan.overlay {
         let run = (track, &done.summary);
-        let max = a.run.flagging.max_residual;
-        write_overlay(run, &dir, Some(&a.video), &cam, max, quiet)?;
+        let video = Some(plan.spec.video.path());
+        write_overlay(run, &dir, video, &plan.setup.cam, max, quiet)?;
     }
     if !quiet {
         outln!(
@@ -242,9 +213,8 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
 }
 
 fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
-    let files = a.setup.files(Some(&a.video));
-    let cam = load_camera(&files.calib)?;
-    let rig = tracker::rig::Rig::load(&files.rig)?;
+    let loaded = a.setup.files(Some(&a.video)).load()?;
+    warn(&loaded.warnings);
     let model = a.model_params()?;
     let tracking = tracker::tracking::Options {
         max_residual_mm: a.flagging.max_residual,
@@ -254,13 +224,7 @@ fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
     if let Some(w) = deprecated {
         eprintln!("warning: {w}");
     }
-    let input = a.input(
-        Setup {
-            cam: &cam,
-            rig: &rig,
-        },
-        (force_log, replace),
-    );
+    let input = a.input(loaded.setup(), (force_log, replace));
     let run = input.run()?;
     let held = tracker::io::FolderLock::shared(&a.out)?;
     let lock = held.run(&run)?;
@@ -335,16 +299,11 @@ fn write_overlay(
 }
 
 fn inspect_cmd(a: &InspectArgs) -> Result<()> {
-    let files = a.setup.files(Some(&a.video));
-    let cam = load_camera(&files.calib)?;
-    let rig = tracker::rig::Rig::load(&files.rig)?;
+    let loaded = a.setup.files(Some(&a.video)).load()?;
+    warn(&loaded.warnings);
     let frame = tracker::source::Source::open(&a.video, a.fps)?.frame_at(&a.video, a.frame, a.t)?;
-    let setup = Setup {
-        cam: &cam,
-        rig: &rig,
-    };
     let video = tracker::io::Origin::File(a.video.clone());
-    let ins = tracker::tracking::inspect_frame(frame.image(), &video, &setup)?;
+    let ins = tracker::tracking::inspect_frame(frame.image(), &video, &loaded.setup())?;
     let out = a
         .out
         .clone()
@@ -364,7 +323,8 @@ fn inspect_cmd(a: &InspectArgs) -> Result<()> {
 fn overlay_cmd(a: &OverlayArgs, quiet: bool) -> Result<()> {
     let track = tracker::tracking::Track::load(&a.dir)?;
     let _held = tracker::io::hold_run_folder(&a.dir)?;
-    let summary = tracker::summary::RunSummary::load(&a.dir.join("summary.json"))?;
+    let summary =
+        tracker::summary::RunSummary::load(&tracker::places::RunDir::new(&a.dir).summary())?;
     let calib = a
         .calib
         .clone()

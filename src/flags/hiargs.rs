@@ -2,14 +2,21 @@
 //! ripgrep's shape): each `*Args` knows how to build what its command runs.
 
 use super::lowargs::{
-    AnalyseArgs, BatchArgs, CalibrateArgs, ComplianceArgs, LiveArgs, RunArgs, Setup,
+    AnalyseArgs, BatchArgs, CalibrateArgs, ComplianceArgs, LiveArgs, RunArgs, SetupFlags,
 };
 use super::synth::FirstSide;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
+use tracker::calibration::CameraFile;
+use tracker::cycles::VoltageLog;
+use tracker::io::{Loaded, Opened};
 use tracker::live::FrameSource;
 use tracker::params::RunId;
+use tracker::pipeline::{RunInput, RunOptions, RunSpec};
+use tracker::places::{CampaignDir, LogKind, SetupFile};
 use tracker::protocol::Protocol;
+use tracker::rig::Rig;
+use tracker::tracking::Setup;
 
 /// The camera and rig files a video is measured with, found.
 pub(crate) struct SetupFiles {
@@ -17,27 +24,84 @@ pub(crate) struct SetupFiles {
     pub(crate) rig: PathBuf,
 }
 
-impl Setup {
+impl SetupFlags {
     /// `--calib` and `--rig`, else the files of the campaign folder the
     /// video is in (`camera.yml`, `rig.toml`, or the same in its
     /// `calibration/`), else `calibration/` in the working folder.
     pub(crate) fn files(&self, video: Option<&Path>) -> SetupFiles {
-        let find = |given: &Option<PathBuf>, name: &str| -> PathBuf {
+        let find = |given: &Option<PathBuf>, file: SetupFile| -> PathBuf {
             if let Some(p) = given {
                 return p.clone();
             }
             let campaign = video
                 .filter(|v| v.as_os_str() != "-" && !v.starts_with("/dev"))
-                .map(tracker::batch::campaign_of);
+                .map(CampaignDir::of_video);
             campaign
                 .iter()
-                .flat_map(|c| [c.join(name), c.join("calibration").join(name)])
+                .flat_map(|c| c.setup_candidates(file))
                 .find(|p| tracker::io::present(p))
-                .unwrap_or_else(|| Path::new("calibration").join(name))
+                .unwrap_or_else(|| CampaignDir::new("").setup_file(file))
         };
         SetupFiles {
-            calib: find(&self.calib, "camera.yml"),
-            rig: find(&self.rig, "rig.toml"),
+            calib: find(&self.calib, SetupFile::Camera),
+            rig: find(&self.rig, SetupFile::Rig),
+        }
+    }
+}
+
+/// The camera and the rig, loaded, and what loading the camera file
+/// warned of (its JSON twin left out).
+pub(crate) struct LoadedSetup {
+    pub(crate) cam: Loaded<CameraFile>,
+    pub(crate) rig: Loaded<Rig>,
+    pub(crate) warnings: Vec<String>,
+}
+
+impl SetupFiles {
+    /// The camera and rig files loaded (each error names its file).
+    pub(crate) fn load(&self) -> Result<LoadedSetup> {
+        let (cam, warnings) = CameraFile::load_with_notes(&self.calib)?;
+        Ok(LoadedSetup {
+            cam,
+            rig: Rig::load(&self.rig)?,
+            warnings,
+        })
+    }
+}
+
+impl LoadedSetup {
+    pub(crate) fn setup(&self) -> Setup<'_> {
+        Setup {
+            cam: &self.cam,
+            rig: &self.rig,
+        }
+    }
+}
+
+/// `tracker analyse` as asked: the run, its camera, rig and voltage log
+/// loaded, its options, where its results go, and what to tell the user
+/// before it starts.
+pub(crate) struct AnalysePlan {
+    pub(crate) spec: RunSpec,
+    pub(crate) setup: LoadedSetup,
+    pub(crate) log: Option<Loaded<VoltageLog>>,
+    pub(crate) opts: RunOptions,
+    pub(crate) out: PathBuf,
+    pub(crate) replace_other: bool,
+    /// `--overlay`: the largest top-plate residual drawn as measured (mm).
+    pub(crate) overlay: Option<f64>,
+    /// Where an input was found when it was not given.
+    pub(crate) notes: Vec<String>,
+}
+
+impl AnalysePlan {
+    /// The run's inputs for `pipeline::process_run`.
+    pub(crate) fn input(&self) -> RunInput<'_> {
+        RunInput {
+            spec: &self.spec,
+            setup: self.setup.setup(),
+            log: self.log.as_ref(),
+            replace_other: self.replace_other,
         }
     }
 }
@@ -46,7 +110,7 @@ impl CalibrateArgs {
     /// How to calibrate: the lens model, fixed intrinsics, corner
     /// refinement, which frames of a video.
     pub(crate) fn job(&self) -> Result<tracker::pipeline::CalibrationJob> {
-        use tracker::calibration::{CameraFile, Options, Refine};
+        use tracker::calibration::{Options, Refine};
         let fixed = match &self.intrinsics {
             Some(p) => Some(
                 CameraFile::load(p)
@@ -128,24 +192,57 @@ impl RunArgs {
 }
 
 impl AnalyseArgs {
-    /// The run's design and trial: `--params`, or the file name's; none
-    /// when neither says (the run is analysed without the model join).
-    pub(crate) fn run_id(&self) -> Option<RunId> {
-        self.params.or_else(|| RunId::from_file_name(&self.video))
-    }
-
-    /// The voltage log: `--voltage`, none with `--no-voltage`, else the
-    /// campaign layout's (and whether it was found there).
-    pub(crate) fn voltage_log(&self, run: Option<&RunId>) -> (Option<PathBuf>, bool) {
-        if self.no_voltage {
-            (None, false)
-        } else if let Some(v) = &self.voltage {
-            (Some(v.clone()), false)
-        } else {
-            let found = tracker::batch::voltage_log_beside(&self.video, run);
-            let beside = found.is_some();
-            (found, beside)
-        }
+    /// The run as asked, every input loaded: the run's name (the video's
+    /// stem), its design and trial (`--params`, or the file name's; none
+    /// when neither says: analysed without the model join), the camera
+    /// and rig, the protocol (`--protocol`, else the campaign's), the
+    /// voltage log (`--voltage`, none with `--no-voltage`, else the
+    /// campaign layout's, said in a note).
+    pub(crate) fn plan(&self) -> Result<AnalysePlan> {
+        let name = tracker::params::run_name(&self.video)?;
+        let id = self.params.or_else(|| RunId::from_file_name(&self.video));
+        let setup = self.setup.files(Some(&self.video)).load()?;
+        let protocol_file = self
+            .protocol
+            .clone()
+            .or_else(|| CampaignDir::protocol_of(&self.video));
+        let opts = self.run.options(protocol_file.as_deref())?;
+        let mut notes = Vec::new();
+        let voltage = match (&self.voltage, self.no_voltage) {
+            (_, true) => None,
+            (Some(v), false) => Some(v.clone()),
+            (None, false) => {
+                let run = id.map(|r| r.name());
+                let found = CampaignDir::of_video(&self.video).log_of(
+                    LogKind::Voltage,
+                    &self.video,
+                    run.as_deref(),
+                );
+                notes.extend(found.as_ref().map(|v| format!(
+                    "analyse: using the voltage log {} (found beside the runs; --no-voltage to ignore it)",
+                    v.display()
+                )));
+                found
+            }
+        };
+        let spec = RunSpec {
+            name,
+            design: id.map(|i| i.params),
+            trial: id.map_or(1, |i| i.trial),
+            meta: Default::default(),
+            video: Opened::file(&self.video),
+            voltage,
+        };
+        Ok(AnalysePlan {
+            log: spec.log(&opts.voltage_columns)?,
+            spec,
+            setup,
+            opts,
+            out: self.out.clone(),
+            replace_other: self.force,
+            overlay: self.overlay.then_some(self.run.flagging.max_residual),
+            notes,
+        })
     }
 }
 
@@ -156,15 +253,16 @@ impl BatchArgs {
         let protocol_file = self
             .protocol
             .clone()
-            .or_else(|| Protocol::file_for_campaign(&self.campaign));
+            .or_else(|| CampaignDir::of(&self.campaign).protocol());
         Ok(tracker::batch::BatchRequest {
             campaign: self.campaign.clone(),
             rig: self.rig.clone(),
             calib: self.calib.clone(),
             options: tracker::batch::CampaignOptions {
-                out: self.out.clone().unwrap_or_else(|| {
-                    tracker::batch::campaign_folder(&self.campaign).join("results")
-                }),
+                out: self
+                    .out
+                    .clone()
+                    .unwrap_or_else(|| CampaignDir::of(&self.campaign).root().join("results")),
                 jobs: self.jobs,
                 force: self.force,
                 shard: self.shard,

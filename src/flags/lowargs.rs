@@ -13,6 +13,7 @@ use tracker::batch::Shard;
 use tracker::calibration::LensModel;
 use tracker::live::{FrameSize, SampleSource};
 use tracker::params::RunId;
+use tracker::places::CampaignDir;
 use tracker::report::boards::Paper;
 use tracker::signal::Columns;
 
@@ -80,7 +81,7 @@ pub(crate) enum Command {
 
 /// The camera and rig files a video is measured with.
 #[derive(Args, Clone)]
-pub(crate) struct Setup {
+pub(crate) struct SetupFlags {
     /// Camera file from `tracker calibrate` (default: the video's campaign
     /// folder's camera.yml or calibration/camera.yml, else
     /// calibration/camera.yml here).
@@ -103,10 +104,10 @@ pub(crate) struct Flagging {
 #[derive(Parser)]
 pub(crate) struct BoardsArgs {
     /// Rig file whose boards to print.
-    #[arg(long, default_value = "calibration/rig.toml")]
+    #[arg(long, default_value_os_t = CampaignDir::new("").rig())]
     pub(crate) rig: PathBuf,
     /// Folder for `<board>.svg` and `<board>.pdf`.
-    #[arg(long, default_value = "calibration/boards")]
+    #[arg(long, default_value_os_t = CampaignDir::new("").boards())]
     pub(crate) out: PathBuf,
     /// Paper: a4, a3 or letter (a board is turned to landscape if it fits
     /// only so).
@@ -154,7 +155,7 @@ pub(crate) struct AnalyseArgs {
     #[arg(long)]
     pub(crate) params: Option<RunId>,
     #[command(flatten)]
-    pub(crate) setup: Setup,
+    pub(crate) setup: SetupFlags,
     /// Results folder; the run's outputs go into <out>/<video's stem>/.
     #[arg(long, default_value = "results")]
     pub(crate) out: PathBuf,
@@ -217,7 +218,7 @@ pub(crate) struct ComplianceArgs {
     #[arg(long)]
     pub(crate) params: Option<RunId>,
     #[command(flatten)]
-    pub(crate) setup: Setup,
+    pub(crate) setup: SetupFlags,
     /// Results folder; the outputs go into <out>/<run>/.
     #[arg(long, default_value = "results/compliance")]
     pub(crate) out: PathBuf,
@@ -302,7 +303,7 @@ pub(crate) struct LiveArgs {
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
     #[command(flatten)]
-    pub(crate) setup: Setup,
+    pub(crate) setup: SetupFlags,
     #[command(flatten)]
     pub(crate) flagging: Flagging,
 }
@@ -318,7 +319,7 @@ pub(crate) struct InspectArgs {
     #[arg(long, value_parser = within(0.0, 86_400.0, " s"))]
     pub(crate) t: Option<f64>,
     #[command(flatten)]
-    pub(crate) setup: Setup,
+    pub(crate) setup: SetupFlags,
     /// The PNG to write (default: inspect-<frame>.png in the current folder).
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
@@ -423,10 +424,10 @@ pub(crate) struct CalibrateArgs {
     /// Folder of PNG/JPEG frames, or a video (then every --every-th frame).
     pub(crate) input: PathBuf,
     /// Rig file describing the boards (and markers).
-    #[arg(long, default_value = "calibration/rig.toml")]
+    #[arg(long, default_value_os_t = CampaignDir::new("").rig())]
     pub(crate) rig: PathBuf,
     /// Camera file to write (OpenCV FileStorage YAML; a .json twin beside it).
-    #[arg(long, default_value = "calibration/camera.yml")]
+    #[arg(long, default_value_os_t = CampaignDir::new("").camera())]
     pub(crate) out: PathBuf,
     /// Use every N-th frame of a video.
     #[arg(long, default_value_t = 10, value_parser = count(1, 100_000))]

@@ -1,11 +1,8 @@
-//! Content hashes of input files (XXH3-64 and the length) and inputs read
-//! whole: `read_input` reads a file's bytes once and returns them as a
-//! `Loaded` with their hash, so the parse, the messages and the provenance
-//! share one read; a video is hashed in pieces (`hash_pieces`), once, by
-//! the `Opened` that names it. Nothing is cached: each read is counted
-//! (`hash_reads`), so a test can see that an input was read once.
+//! Content hashes (XXH3-64 and the length): of bytes read (`hash_of`), and
+//! of a file read in pieces (`hash_pieces`: a video). Nothing is cached:
+//! each read of a file is counted (`hash_reads`, by `count_read`), so a
+//! test can see that an input was read once.
 
-use super::loaded::{Loaded, Origin};
 use crate::error::{Error, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -18,7 +15,8 @@ pub const INPUT_MAX: u64 = 256 << 20;
 /// How many times this process has read each file (by absolute path).
 static READS: Mutex<BTreeMap<PathBuf, usize>> = Mutex::new(BTreeMap::new());
 
-fn count_read(path: &Path) {
+/// Counts a read of `path`.
+pub(super) fn count_read(path: &Path) {
     let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     if let Ok(mut reads) = READS.lock() {
         *reads.entry(abs).or_default() += 1;
@@ -40,7 +38,7 @@ pub fn hash_of(bytes: &[u8]) -> String {
 
 /// Only a regular file can be read: a device, a pipe or a folder would be
 /// read without end.
-fn regular(path: &Path) -> Result<u64> {
+pub(super) fn regular(path: &Path) -> Result<u64> {
     if let Some(why) = super::not_a_file(path) {
         return Err(Error::bad_file(path, why.why()));
     }
@@ -70,41 +68,14 @@ pub(super) fn hash_pieces(path: &Path) -> Result<String> {
     Ok(format!("{:016x}-{n_read}", h.digest()))
 }
 
-/// An input file's bytes, read once, with their hash.
-pub fn read_input(path: &Path) -> Result<Loaded<Vec<u8>>> {
-    let len = regular(path)?;
-    if len > INPUT_MAX {
-        return Err(Error::bad_file(
-            path,
-            format!(
-                "is {} MiB: an input read whole is at most {} MiB",
-                len >> 20,
-                INPUT_MAX >> 20
-            ),
-        ));
-    }
-    count_read(path);
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let hash = hash_of(&bytes);
-    Ok(Loaded::read(bytes, Origin::File(path.to_path_buf()), hash))
-}
-
-/// An input text file, read once (as `read_input`).
-pub fn read_input_text(path: &Path) -> Result<Loaded<String>> {
-    read_input(path)?.try_map(|bytes, _| {
-        String::from_utf8(bytes).map_err(|_| Error::bad_file(path, "not a text file (UTF-8)"))
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A file hashed in pieces has the hash of its bytes at once, an
-    /// opened file is hashed once however often its hash is asked for, and
-    /// an input read whole carries the hash of its bytes.
+    /// A file hashed in pieces has the hash of its bytes at once, and the
+    /// read is counted.
     #[test]
-    fn pieces_and_whole_agree_and_a_file_is_read_once() {
+    fn pieces_and_whole_agree() {
         let dir = std::env::temp_dir().join(format!("tracker-hash-unit-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let big = dir.join("big.bin");
@@ -112,20 +83,9 @@ mod tests {
             .map(|i| (i * 7 % 251) as u8)
             .collect();
         std::fs::write(&big, &bytes).unwrap();
-        let video = crate::io::Opened::file(&big);
-        assert_eq!(video.hash(), Some(hash_of(&bytes).as_str()));
-        assert_eq!(
-            video.input().hash.as_deref(),
-            Some(hash_of(&bytes).as_str())
-        );
+        assert_eq!(hash_pieces(&big).unwrap(), hash_of(&bytes));
         assert_eq!(hash_reads(&big), 1);
-        let small = dir.join("small.csv");
-        std::fs::write(&small, "t_s,v\n0,1\n").unwrap();
-        let read = read_input(&small).unwrap();
-        assert_eq!(&read[..], b"t_s,v\n0,1\n");
-        assert_eq!(read.hash(), Some(hash_of(b"t_s,v\n0,1\n").as_str()));
-        assert_eq!(hash_reads(&small), 1);
-        assert!(crate::io::Opened::file(&dir).hash().is_none());
+        assert!(hash_pieces(&dir).is_err());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

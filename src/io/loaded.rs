@@ -1,10 +1,13 @@
 //! An input with where it came from: `Loaded<T>` is a value read from a
 //! file, standard input or made by the program itself (the synthetic rig's
 //! truth, a camera file built in memory), with the content hash of the
-//! bytes it was read from. Messages name its origin, provenance and
+//! bytes it was read from (`read_input` reads a file whole, once, and
+//! hashes the same bytes). Messages name its origin, provenance and
 //! manifests record its origin and hash; no path travels beside a value.
 
+use super::hash::{count_read, hash_of, hash_pieces, regular, INPUT_MAX};
 use super::provenance::Input;
+use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -105,7 +108,10 @@ impl<T> Loaded<T> {
     }
 
     /// As `map`, for a parse that can fail.
-    pub fn try_map<U, E>(self, f: impl FnOnce(T, &Origin) -> Result<U, E>) -> Result<Loaded<U>, E> {
+    pub fn try_map<U, E>(
+        self,
+        f: impl FnOnce(T, &Origin) -> std::result::Result<U, E>,
+    ) -> std::result::Result<Loaded<U>, E> {
         let value = f(self.value, &self.origin)?;
         Ok(Loaded {
             value,
@@ -127,27 +133,24 @@ impl<T> Loaded<T> {
     /// read from; None for a made value, a stream or a folder.
     pub fn hash(&self) -> Option<&str> {
         self.hash
-            .get_or_init(|| super::hash::hash_pieces(self.origin.file()?).ok())
+            .get_or_init(|| hash_pieces(self.origin.file()?).ok())
             .as_deref()
     }
 
     /// The content hash, or the error that kept it from being taken (the
     /// file read again for its message: a failure is rare).
-    pub fn checked_hash(&self) -> crate::error::Result<&str> {
+    pub fn checked_hash(&self) -> Result<&str> {
         if let Some(h) = self.hash() {
             return Ok(h);
         }
         let Some(path) = self.origin.file() else {
-            return Err(crate::error::Error::bad_file(
+            return Err(Error::bad_file(
                 self.path(),
                 "not a file: it has no content hash",
             ));
         };
-        super::hash::hash_pieces(path)?;
-        Err(crate::error::Error::bad_file(
-            path,
-            "changed while it was read",
-        ))
+        hash_pieces(path)?;
+        Err(Error::bad_file(path, "changed while it was read"))
     }
 
     /// The input as provenance records it.
@@ -197,5 +200,65 @@ impl<T: Clone> Clone for Loaded<T> {
             origin: self.origin.clone(),
             hash: self.hash.clone(),
         }
+    }
+}
+
+/// An input file's bytes, read once, with their hash.
+pub fn read_input(path: &Path) -> Result<Loaded<Vec<u8>>> {
+    let len = regular(path)?;
+    if len > INPUT_MAX {
+        return Err(Error::bad_file(
+            path,
+            format!(
+                "is {} MiB: an input read whole is at most {} MiB",
+                len >> 20,
+                INPUT_MAX >> 20
+            ),
+        ));
+    }
+    count_read(path);
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let hash = hash_of(&bytes);
+    Ok(Loaded::read(bytes, Origin::File(path.to_path_buf()), hash))
+}
+
+/// An input text file, read once (as `read_input`).
+pub fn read_input_text(path: &Path) -> Result<Loaded<String>> {
+    read_input(path)?.try_map(|bytes, _| {
+        String::from_utf8(bytes).map_err(|_| Error::bad_file(path, "not a text file (UTF-8)"))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An opened file is hashed once however often its hash is asked for,
+    /// an input read whole carries the hash of its bytes, and a folder or
+    /// a made value has none.
+    #[test]
+    fn a_file_is_read_once() {
+        let dir = std::env::temp_dir().join(format!("tracker-loaded-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let video = dir.join("v.bin");
+        std::fs::write(&video, b"frames").unwrap();
+        let opened = Opened::file(&video);
+        for _ in 0..3 {
+            assert_eq!(opened.hash(), Some(hash_of(b"frames").as_str()));
+        }
+        assert_eq!(
+            opened.input().hash.as_deref(),
+            Some(hash_of(b"frames").as_str())
+        );
+        assert_eq!(super::super::hash_reads(&video), 1);
+        let small = dir.join("small.csv");
+        std::fs::write(&small, "t_s,v\n0,1\n").unwrap();
+        let read = read_input(&small).unwrap();
+        assert_eq!(&read[..], b"t_s,v\n0,1\n");
+        assert_eq!(read.hash(), Some(hash_of(b"t_s,v\n0,1\n").as_str()));
+        assert_eq!(super::super::hash_reads(&small), 1);
+        assert!(Opened::file(&dir).hash().is_none());
+        assert!(Loaded::made(1, "one").checked_hash().is_err());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

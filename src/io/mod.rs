@@ -19,8 +19,8 @@ pub use files::{
     check_output_folder, is_hidden, not_a_file, present, remove_orphans, stored_path, write_atomic,
     write_bytes, write_json, write_png, NotAFile,
 };
-pub use hash::{hash_of, hash_reads, read_input, read_input_text, INPUT_MAX};
-pub use loaded::{Loaded, Opened, Origin};
+pub use hash::{hash_of, hash_reads, INPUT_MAX};
+pub use loaded::{read_input, read_input_text, Loaded, Opened, Origin};
 pub use lock::{hold_run_folder, FolderLock, RunLock, Turn};
 pub use numbers::{distinct, fnv1a, nan, nan_if_null};
 pub use provenance::{utc_now, CalibrationRef, Input, Provenance, VERSION};

@@ -212,7 +212,7 @@ pub fn read_csv(path: &Path) -> Result<super::Loaded<DataFrame>> {
     }
     // Types from every row: a log that starts with whole numbers ("0")
     // and turns to decimals later is still numbers.
-    let bytes = super::hash::read_input(path)?;
+    let bytes = super::loaded::read_input(path)?;
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         let line = 1 + bytes[..e.valid_up_to()]
             .iter()

@@ -98,7 +98,7 @@ pub struct RunInput<'a> {
     pub spec: &'a RunSpec,
     pub setup: Setup<'a>,
     /// The run's voltage log (`RunSpec::log`), read before any work.
-    pub log: Option<Loaded<VoltageLog>>,
+    pub log: Option<&'a Loaded<VoltageLog>>,
     /// Whether a results folder made from another video may be replaced
     /// (`--force`); without it, such a folder is an error that names both.
     pub replace_other: bool,
@@ -128,10 +128,10 @@ pub fn process_run(
     last: Option<(&str, &serde_json::Value)>,
     progress: &dyn Fn(usize, usize),
 ) -> Result<RunOutcome> {
-    let log = input.log.as_ref();
+    let log = input.log;
     let dir = run.dir();
     let record = super::replace::Record {
-        file: "track.json",
+        file: crate::places::RunDir::TRACK,
         key: "video",
     };
     super::replace::check(run, record, input.spec.video.input(), input.replace_other)?;
@@ -154,7 +154,7 @@ pub fn process_run(
 }
 
 fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> Result<RunSummary> {
-    let log = input.log.as_ref();
+    let log = input.log;
     let t: Vec<f64> = track.rows.iter().map(|r| r.t_s).collect();
     let alpha: Vec<f64> = track.rows.iter().map(|r| r.alpha_deg).collect();
     let flagged = track.frames_flagged as f64 / track.frames.max(1) as f64;
@@ -191,7 +191,7 @@ fn summarise(input: &RunInput, opts: &RunOptions, track: &Track, dir: &Path) -> 
         phases_from(&cyc, log.map(|l| l.origin()), &opts.protocol_source),
         provenance,
     );
-    crate::io::write_json(&dir.join("summary.json"), &summary)?;
+    crate::io::write_json(&crate::places::RunDir::new(dir).summary(), &summary)?;
     let title = format!(
         "{}: {} (margin {:.2}), {} cycles",
         input.spec.name,

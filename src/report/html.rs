@@ -214,7 +214,7 @@ fn calibration_section(out: &Path, rows: &[RunSummary]) -> String {
             h += "</ul>";
         }
     }
-    let residuals = out.join("calibration/camera_residuals.png");
+    let residuals = crate::places::ResultsDir::new(out).camera_residuals_png();
     if residuals.is_file() {
         h += &format!(
             "<figure>{}<figcaption>The batch's calibration: each corner's residual as an arrow \
@@ -368,7 +368,7 @@ fn compliance_section(out: &Path, compliance: &[ComplianceRun]) -> String {
             "<h3>{0}</h3><figure>{1}<figcaption>{0}: moment against angle; load-cell clock \
              offset {2:+.3} s; {3} of {4} frames flagged.</figcaption></figure>",
             esc(&c.run),
-            img(&out.join("compliance").join(&c.run).join("compliance.png")),
+            img(&crate::places::ResultsDir::new(out).compliance_png(&c.run)),
             c.log_offset_s,
             c.frames_flagged,
             c.frames

@@ -8,6 +8,7 @@ use super::{RunTruth, SplitMix};
 use crate::error::Result;
 use crate::io;
 use crate::model::ModelParams;
+use crate::places::{CampaignDir, LogKind};
 use crate::selfsense::{RollGeometry, Rolls};
 use polars::prelude::*;
 use serde::Serialize;
@@ -101,7 +102,7 @@ pub(super) fn write_log(
     let [t, left, right] = cols;
     let mut df = df!("t_s" => t, "c_left_pF" => left, "c_right_pF" => right)
         .expect("columns of equal length");
-    let path = out.join(format!("capacitance/{name}.csv"));
+    let path = CampaignDir::new(out).log(LogKind::Capacitance, &name);
     io::write_csv(&mut df, &path)?;
     Ok((
         path,
@@ -122,7 +123,7 @@ pub(super) fn write_truth(out: &Path, meter: &Meter, logs: &[LogTruth]) -> Resul
         meter: &'a Meter,
         logs: &'a [LogTruth],
     }
-    let path = out.join("truth/selfsense.json");
+    let path = CampaignDir::new(out).truth("selfsense.json");
     io::write_json(&path, &Truth { meter, logs })?;
     Ok(path)
 }

@@ -10,6 +10,7 @@ use crate::error::Result;
 use crate::io;
 use crate::model::{self, ModelParams};
 use crate::params::RunParams;
+use crate::places::CampaignDir;
 use polars::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -388,7 +389,8 @@ pub fn write_compliance_run(
     let frames = (duration * opts.fps).round() as usize;
     let region = renderer.moving_region(params, from.abs().max(to.abs()) + 2.0);
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let (video, mut sink) = super::open_video(opts, scene, &format!("compliance/{name}"))?;
+    let video = CampaignDir::new(&opts.out).compliance_video(&name, opts.format.extension());
+    let mut sink = super::open_video(opts, scene, &video)?;
     let mut rows: Vec<[f64; 6]> = Vec::with_capacity(frames);
     for i in 0..frames {
         let t = i as f64 / opts.fps;
@@ -409,8 +411,8 @@ pub fn write_compliance_run(
     }
     sink.finish()?;
     let truth_csv = write_truth(opts, &name, &rows)?;
-    let log_path = opts.out.join(format!("compliance/{name}_force.csv"));
-    write_force_log(&log_path, duration, &cell, &force_at, &mut rng)?;
+    let log = CampaignDir::force_log_of(&video);
+    write_force_log(&log, duration, &cell, &force_at, &mut rng)?;
     let on_ramp: Vec<(f64, f64)> = curve
         .iter()
         .filter(|m| dir * (m.alpha_deg - to) <= 1e-9 && dir * (m.alpha_deg - from) >= -1e-9)
@@ -429,9 +431,9 @@ pub fn write_compliance_run(
         direction: dir,
         regions: compliance::regions(Branch::Loading, &on_ramp),
     };
-    let json_path = opts.out.join(format!("truth/compliance_{name}.json"));
-    io::write_json(&json_path, &json)?;
-    Ok(vec![video, log_path, truth_csv, json_path])
+    let json_file = CampaignDir::new(&opts.out).truth(&format!("compliance_{name}.json"));
+    io::write_json(&json_file, &json)?;
+    Ok(vec![video, log, truth_csv, json_file])
 }
 
 /// The rope's length from its tie point to the pulley (mm), the plate at
@@ -455,7 +457,7 @@ fn write_truth(opts: &Options, name: &str, rows: &[[f64; 6]]) -> Result<PathBuf>
         "force_N" => col(5),
     )
     .expect("columns of equal length");
-    let path = opts.out.join(format!("truth/compliance_{name}.csv"));
+    let path = CampaignDir::new(&opts.out).truth(&format!("compliance_{name}.csv"));
     io::write_csv(&mut truth, &path)?;
     Ok(path)
 }

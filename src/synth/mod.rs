@@ -25,6 +25,7 @@ pub use crate::io::VideoFormat;
 use crate::io::{Pixels, VideoSink};
 use crate::kinematics::tip_pose;
 use crate::params::RunParams;
+use crate::places::{CampaignDir, LogKind};
 use crate::protocol::{Protocol, Schedule, Side, Stability};
 use crate::rig::{BoardRole, Rig};
 use nalgebra::{Rotation3, Vector3};
@@ -384,9 +385,10 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
     let scene = Scene::default_rig(&rig, opts.size);
     let mut written = Vec::new();
 
-    let rig_path = out.join("calibration/rig.toml");
-    io::write_bytes(&rig_path, rig.to_toml().as_bytes())?;
-    written.push(rig_path);
+    let campaign = CampaignDir::new(out);
+    let rig_file = campaign.rig();
+    io::write_bytes(&rig_file, rig.to_toml().as_bytes())?;
+    written.push(rig_file);
     written.push(write_camera_truth(out, &scene, &rig)?);
 
     let renderer = Renderer::new(&scene, &plain);
@@ -400,7 +402,7 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
     let sharp = renderer.frame(&region, &rest, &[0.0]);
     for i in 0..opts.stills {
         let img = render::finish(&sharp, w, h, &opts.effects, opts.seed ^ (0x5717 + i as u64));
-        let path = out.join(format!("calibration/frames/still_{i:02}.png"));
+        let path = campaign.frames().join(format!("still_{i:02}.png"));
         io::write_png(&path, &img, (w, h), 1)?;
         written.push(path);
     }
@@ -414,11 +416,11 @@ pub fn write_campaign(opts: &Options, progress: &dyn Fn(u64)) -> Result<Vec<Path
         )?);
     }
     let mut df = runs_table(&runs);
-    let runs_csv = out.join("truth/runs.csv");
+    let runs_csv = campaign.truth("runs.csv");
     io::write_csv(&mut df, &runs_csv)?;
     written.push(runs_csv);
     if let Some(model) = &opts.model {
-        let path = out.join("truth/model.toml");
+        let path = campaign.truth("model.toml");
         let header = "The model parameters the synthetic runs' responses came from (SI units).";
         io::write_bytes(&path, model.to_toml(header).as_bytes())?;
         written.push(path);
@@ -478,7 +480,7 @@ fn write_camera_truth(out: &Path, scene: &Scene, rig: &Rig) -> Result<PathBuf> {
         boards,
         platform: &scene.platform,
     };
-    let path = out.join("truth/camera.json");
+    let path = CampaignDir::new(out).truth("camera.json");
     io::write_json(&path, &truth)?;
     Ok(path)
 }
@@ -552,7 +554,7 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
     let mut rng = SplitMix::new(opts.seed ^ 0x4A4D);
     let mut written = Vec::new();
     let mut poses = Vec::new();
-    let dir = opts.out.join("calibration/handheld");
+    let dir = CampaignDir::new(&opts.out).handheld();
     let mut attempts = 0;
     while poses.len() < opts.handheld {
         attempts += 1;
@@ -587,10 +589,10 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
         written.push(path);
         poses.push((pose.rvec(), pose.t));
     }
-    let rig_path = dir.join("rig.toml");
-    io::write_bytes(&rig_path, hand_rig.to_toml().as_bytes())?;
-    written.push(rig_path);
-    let truth = opts.out.join("truth/handheld.json");
+    let rig_file = CampaignDir::handheld_rig(&dir);
+    io::write_bytes(&rig_file, hand_rig.to_toml().as_bytes())?;
+    written.push(rig_file);
+    let truth = CampaignDir::new(&opts.out).truth("handheld.json");
     let views: Vec<_> = poses
         .iter()
         .enumerate()
@@ -674,7 +676,8 @@ fn write_run(
     let max = spec.response.peak_deg.max(spec.response.held_deg) * 1.25 + 1.0;
     let region = renderer.moving_region(&spec.params, max);
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let (video, mut sink) = open_video(opts, scene, &format!("runs/{name}"))?;
+    let video = CampaignDir::new(&opts.out).run_video(&name, opts.format.extension());
+    let mut sink = open_video(opts, scene, &video)?;
     let l = scene.platform.beam_length_mm;
     // Per frame: t, alpha, x, y, left and right volts.
     let mut rows: Vec<[f64; 6]> = Vec::with_capacity(frames);
@@ -703,27 +706,25 @@ fn write_run(
         progress(1);
     }
     sink.finish()?;
-    let truth_path = write_truth(opts, &name, &rows)?;
-    let cycles_path = write_true_cycles(opts, &name, &traj, frames)?;
-    let log_path = write_voltage_log(opts, &name, run)?;
-    Ok(vec![video, truth_path, cycles_path, log_path])
+    let truth = write_truth(opts, &name, &rows)?;
+    let cycles = write_true_cycles(opts, &name, &traj, frames)?;
+    let log = write_voltage_log(opts, &name, run)?;
+    Ok(vec![video, truth, cycles, log])
 }
 
-/// A grey video of the scene's frame size at `<out>/<stem>.<ext>`, in the
-/// campaign's format, rate and quality.
-fn open_video(opts: &Options, scene: &Scene, stem: &str) -> Result<(PathBuf, VideoSink)> {
+/// A grey video of the scene's frame size at `video`, in the campaign's
+/// format, rate and quality.
+fn open_video(opts: &Options, scene: &Scene, video: &Path) -> Result<VideoSink> {
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let video = opts.out.join(format!("{stem}.{}", opts.format.extension()));
-    let sink = VideoSink::open(
-        &video,
+    VideoSink::open(
+        video,
         w,
         h,
         opts.fps,
         opts.format,
         opts.effects.crf,
         Pixels::Gray,
-    )?;
-    Ok((video, sink))
+    )
 }
 
 /// `truth/<run>.csv`: every frame's true pose and voltages.
@@ -739,7 +740,7 @@ fn write_truth(opts: &Options, name: &str, rows: &[[f64; 6]]) -> Result<PathBuf>
         "v_right_V" => col(5),
     )
     .expect("columns of equal length");
-    let path = opts.out.join(format!("truth/{name}.csv"));
+    let path = CampaignDir::new(&opts.out).truth(&format!("{name}.csv"));
     io::write_csv(&mut truth, &path)?;
     Ok(path)
 }
@@ -763,7 +764,7 @@ fn write_true_cycles(
         "held_deg" => col(&|a| a.held_deg),
     )
     .expect("columns of equal length");
-    let path = opts.out.join(format!("truth/{name}_cycles.csv"));
+    let path = CampaignDir::new(&opts.out).truth(&format!("{name}_cycles.csv"));
     io::write_csv(&mut cycles, &path)?;
     Ok(path)
 }
@@ -779,7 +780,7 @@ fn write_voltage_log(opts: &Options, name: &str, run: &RunTruth) -> Result<PathB
         "v_right_V" => volts.iter().map(|v| v.1).collect::<Vec<_>>(),
     )
     .expect("columns of equal length");
-    let path = opts.out.join(format!("voltage/{name}.csv"));
+    let path = CampaignDir::new(&opts.out).log(LogKind::Voltage, name);
     io::write_csv(&mut log, &path)?;
     Ok(path)
 }

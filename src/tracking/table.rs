@@ -48,7 +48,7 @@ impl Track {
     pub fn write(&self, dir: &Path) -> Result<()> {
         crate::io::write_table(&mut self.table(), dir, "angles")?;
         crate::io::write_table(&mut self.markers_table(), dir, "markers")?;
-        crate::io::write_json(&dir.join("track.json"), self)
+        crate::io::write_json(&crate::places::RunDir::new(dir).track(), self)
     }
 }
 
@@ -57,7 +57,7 @@ impl Track {
     /// `angles.csv` and its marker points from `markers.csv` (eight rows a
     /// frame).
     pub fn load(dir: &Path) -> Result<Track> {
-        let path = dir.join("track.json");
+        let path = crate::places::RunDir::new(dir).track();
         if !path.is_file() {
             return Err(Error::bad_file(
                 dir,

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 const LAYERS: &[&[&str]] = &[
     &["error"],
     &["io"],
-    &["params", "protocol", "rig", "camera", "signal"],
+    &["params", "places", "protocol", "rig", "camera", "signal"],
     &["source", "model"],
     &["calibration", "detection", "kinematics"],
     &["tracking", "cycles"],
