@@ -158,7 +158,7 @@ fn metadata(r: &toml::Table) -> Result<crate::summary::Metadata> {
                 format!("unknown key: did you mean '{known}'? (other keys are metadata)"),
             ));
         }
-        if crate::summary::COLUMNS.iter().any(|c| c.name == k) {
+        if crate::summary::columns().iter().any(|c| c.name == k) {
             return Err(Error::invalid(
                 k.as_str(),
                 "is a column of the campaign table; name the metadata otherwise",

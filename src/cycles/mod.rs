@@ -697,7 +697,7 @@ impl Cycles {
 }
 
 /// One side's figures over its activations (degrees, the rig's sign).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SideStats {
     /// The extreme angle on the pushed side while on, over all of them.
     pub peak_deg: f64,
@@ -708,4 +708,29 @@ pub struct SideStats {
     pub plateau_meas_sd_deg: f64,
     /// Mean held angle.
     pub held_deg: f64,
+}
+
+impl SideStats {
+    /// A side with no activation measured: every figure NaN.
+    pub fn unmeasured() -> SideStats {
+        SideStats {
+            peak_deg: f64::NAN,
+            plateau_deg: f64::NAN,
+            plateau_sd_deg: f64::NAN,
+            plateau_meas_sd_deg: f64::NAN,
+            held_deg: f64::NAN,
+        }
+    }
+
+    /// The uncertainty of one activation's plateau on this side: the
+    /// activations' spread and their measurement sd combined, or
+    /// whichever is known (NaN when neither is).
+    pub fn plateau_uncertainty_deg(&self) -> f64 {
+        let (spread, meas) = (self.plateau_sd_deg, self.plateau_meas_sd_deg);
+        match (spread.is_finite(), meas.is_finite()) {
+            (true, true) => spread.hypot(meas),
+            (true, false) => spread,
+            (false, _) => meas,
+        }
+    }
 }

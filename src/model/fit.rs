@@ -179,116 +179,10 @@ fn not_fitted(param: Param) -> Option<&'static str> {
     }
 }
 
-/// Each value of a campaign table's columns (name, values, whether a
-/// standard deviation) as the table gives it: a number or missing, never
-/// infinite; a standard deviation never negative.
-fn check_columns(path: &Path, runs: &[String], columns: &[(&str, &Vec<f64>, bool)]) -> Result<()> {
-    for (name, v, sd) in columns {
-        if let Some(i) = v.iter().position(|x| x.is_infinite() || (*sd && *x < 0.0)) {
-            let want = if *sd {
-                "a standard deviation: at least 0, or empty"
-            } else {
-                "a finite angle, or empty"
-            };
-            return Err(Error::bad_file(
-                path,
-                format!(
-                    "row {} (run {}), column {name}: {}: expected {want}",
-                    i + 1,
-                    runs[i],
-                    v[i]
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// The runs of a campaign table (`campaign.parquet` or `.csv`, as batch
-/// writes it).
-pub fn observations(path: &Path) -> Result<Vec<Observed>> {
-    use crate::io::{f64_column_or_nan, read_table, str_column};
-    let df = read_table(path)?;
-    let runs = str_column(&df, "run", path)?;
-    // A run of unknown design has no a, c, t_B (null): left out.
-    let a = f64_column_or_nan(&df, "a_mm", path)?;
-    let c = f64_column_or_nan(&df, "c_mm", path)?;
-    let t = f64_column_or_nan(&df, "t_mm", path)?;
-    let class = str_column(&df, "class", path)?;
-    let col = |n: &str| f64_column_or_nan(&df, n, path);
-    let (pl, pr) = (col("plateau_left_deg")?, col("plateau_right_deg")?);
-    let (hl, hr) = (col("held_left_deg")?, col("held_right_deg")?);
-    let sd = |n: &str| -> Result<Vec<f64>> {
-        Ok(if df.column(n).is_ok() {
-            col(n)?
-        } else {
-            vec![f64::NAN; df.height()]
-        })
-    };
-    let (sl, sr) = (sd("plateau_left_sd_deg")?, sd("plateau_right_sd_deg")?);
-    let (ml, mr) = (
-        sd("plateau_left_meas_sd_deg")?,
-        sd("plateau_right_meas_sd_deg")?,
-    );
-    check_columns(
-        path,
-        &runs,
-        &[
-            ("plateau_left_deg", &pl, false),
-            ("plateau_right_deg", &pr, false),
-            ("held_left_deg", &hl, false),
-            ("held_right_deg", &hr, false),
-            ("plateau_left_sd_deg", &sl, true),
-            ("plateau_right_sd_deg", &sr, true),
-            ("plateau_left_meas_sd_deg", &ml, true),
-            ("plateau_right_meas_sd_deg", &mr, true),
-        ],
-    )?;
-    let mean = |v: &[f64]| {
-        let f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-        if f.is_empty() {
-            f64::NAN
-        } else {
-            f.iter().sum::<f64>() / f.len() as f64
-        }
-    };
-    let rows = (0..df.height())
-        .map(|i| {
-            // A measured run may be unclear (the model never is).
-            let class: Stability = class[i].parse().map_err(|_| {
-                Error::bad_file(path, format!("row {}: unknown class '{}'", i + 1, class[i]))
-            })?;
-            // Per side: spread and measurement sd combined, as the
-            // campaign figures' error bars.
-            let side = |s: f64, m: f64| match (s.is_finite(), m.is_finite()) {
-                (true, true) => s.hypot(m),
-                (true, false) => s,
-                _ => m,
-            };
-            let sds = [side(sl[i], ml[i]), side(sr[i], mr[i])];
-            let sd2 = mean(&sds.map(|x| x * x));
-            Ok(Observed {
-                run: runs[i].clone(),
-                params: RunParams {
-                    a_mm: a[i],
-                    c_mm: c[i],
-                    t_mm: t[i],
-                },
-                class,
-                plateau_deg: mean(&[pl[i].abs(), pr[i].abs()]),
-                held_deg: mean(&[-hl[i], hr[i]]),
-                sd_deg: sd2.sqrt(),
-            })
-        })
-        .collect::<Result<Vec<Observed>>>()?;
-    check_observations(&rows, path)?;
-    Ok(rows)
-}
-
 /// A campaign table's rows as a fit can use them: each run once, its
 /// design in range, its angles finite and within a half turn, and a
 /// classified run with a plateau.
-fn check_observations(rows: &[Observed], path: &Path) -> Result<()> {
+pub fn check_observations(rows: &[Observed], path: &Path) -> Result<()> {
     let bad = |i: usize, o: &Observed, why: String| {
         Error::bad_file(path, format!("row {} (run {}): {why}", i + 1, o.run))
     };
@@ -897,25 +791,27 @@ mod tests {
     #[test]
     fn unclear_runs_are_left_out_and_missing_sds_weigh_equally() {
         let p = ModelParams::preset(Preset::Calibrated);
-        let dir = std::env::temp_dir().join(format!("tracker-fit-unit-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("campaign.csv");
-        let mut text = String::from(
-            "run,a_mm,c_mm,t_mm,class,plateau_left_deg,plateau_right_deg,held_left_deg,held_right_deg\n",
-        );
-        for (k, c) in [18.0, 21.0, 24.0, 30.0].iter().enumerate() {
-            let d = RunParams {
-                a_mm: 15.0,
-                c_mm: *c,
-                t_mm: 1.35,
-            };
-            let q = predict(&p, &d).unwrap();
-            let class = if k == 3 { "unclear" } else { q.class.as_str() };
-            let (pk, h) = (q.peak_magnitude(), q.held_magnitude());
-            text += &format!("{},15,{c},1.35,{class},{},{pk},{},{h}\n", d.name(), -pk, -h);
-        }
-        std::fs::write(&path, text).unwrap();
-        let obs = observations(&path).unwrap();
+        let obs: Vec<Observed> = [18.0, 21.0, 24.0, 30.0]
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let d = RunParams {
+                    a_mm: 15.0,
+                    c_mm: *c,
+                    t_mm: 1.35,
+                };
+                let q = predict(&p, &d).unwrap();
+                Observed {
+                    run: d.name(),
+                    params: d,
+                    class: if k == 3 { Stability::Unclear } else { q.class },
+                    plateau_deg: q.peak_magnitude(),
+                    held_deg: q.held_magnitude(),
+                    sd_deg: f64::NAN,
+                }
+            })
+            .collect();
+        check_observations(&obs, Path::new("campaign.csv")).unwrap();
         assert_eq!(obs.len(), 4);
         let free = free_parameters(&["kappa".parse().unwrap()], &p).unwrap();
         let f = fit(&p, &free, &obs).unwrap();
@@ -926,6 +822,5 @@ mod tests {
         );
         assert!(!f.weighted && f.warnings.iter().any(|w| w.contains("equally")));
         assert!((f.values[0] - p.kappa).abs() < 1e-6, "{}", f.values[0]);
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -94,7 +94,7 @@ pub fn fit_campaign(
     out: Option<&Path>,
 ) -> Result<FitOutput> {
     let free = fit::free_parameters(free, start)?;
-    let observed = fit::observations(table)?;
+    let observed = observations(table)?;
     let out = match out {
         Some(o) => o.to_path_buf(),
         None => table.parent().unwrap_or(Path::new(".")).join("fit"),
@@ -136,4 +136,23 @@ pub fn fit_campaign(
         seconds,
         out,
     })
+}
+
+/// The runs of a campaign table as the fit uses them: each run's plateau,
+/// held angle and plateau sd as its summary defines them
+/// (`summary::Sides`), checked (`fit::check_observations`).
+fn observations(table: &Path) -> Result<Vec<fit::Observed>> {
+    let rows: Vec<fit::Observed> = crate::summary::read_campaign(table)?
+        .into_iter()
+        .map(|r| fit::Observed {
+            plateau_deg: r.sides.plateau(),
+            held_deg: r.sides.held(),
+            sd_deg: r.sides.plateau_sd(),
+            run: r.run,
+            params: r.params,
+            class: r.class,
+        })
+        .collect();
+    fit::check_observations(&rows, table)?;
+    Ok(rows)
 }

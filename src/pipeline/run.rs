@@ -10,7 +10,7 @@ use crate::params::RunParams;
 use crate::protocol::{Protocol, Side};
 use crate::report::{AngleFigure, ModelLevels};
 use crate::signal::Columns;
-use crate::summary::{ModelJoin, RunSummary};
+use crate::summary::{ModelJoin, RunSummary, Sides};
 use crate::tracking::{self, Setup, Track};
 use std::path::{Path, PathBuf};
 
@@ -299,36 +299,14 @@ pub fn summary(
     phases_from: String,
     provenance: crate::io::Provenance,
 ) -> RunSummary {
-    let l = cycles.side_stats(Side::Left);
-    let r = cycles.side_stats(Side::Right);
-    let measured_plateau = 0.5 * (l.plateau_deg.abs() + r.plateau_deg.abs());
-    let measured_held = 0.5 * (-l.held_deg + r.held_deg);
+    let sides = crate::summary::Sides {
+        left: cycles.side_stats(Side::Left),
+        right: cycles.side_stats(Side::Right),
+    };
     let design = run.design.as_ref();
-    let model =
-        model.zip(design).map(
-            |((mp, preset), params)| match crate::model::predict(mp, params) {
-                Ok(p) => ModelJoin {
-                    preset,
-                    predicted_plateau_deg: p.peak_magnitude(),
-                    predicted_held_deg: p.held_magnitude(),
-                    predicted_class: Some(p.class),
-                    plateau_diff_deg: measured_plateau - p.peak_magnitude(),
-                    held_diff_deg: measured_held - p.held_magnitude(),
-                    error: None,
-                    parameters: *mp,
-                },
-                Err(e) => ModelJoin {
-                    preset,
-                    predicted_plateau_deg: f64::NAN,
-                    predicted_held_deg: f64::NAN,
-                    predicted_class: None,
-                    plateau_diff_deg: f64::NAN,
-                    held_diff_deg: f64::NAN,
-                    error: Some(e.to_string()),
-                    parameters: *mp,
-                },
-            },
-        );
+    let model = model
+        .zip(design)
+        .map(|((mp, preset), params)| join_model(mp, preset, params, &sides));
     RunSummary {
         run: run.name.clone(),
         trial: run.trial,
@@ -342,19 +320,38 @@ pub fn summary(
         cycles: cycles.activations.len(),
         frames,
         frames_flagged: flagged,
-        peak_left_deg: l.peak_deg,
-        plateau_left_deg: l.plateau_deg,
-        plateau_left_sd_deg: l.plateau_sd_deg,
-        plateau_left_meas_sd_deg: l.plateau_meas_sd_deg,
-        held_left_deg: l.held_deg,
-        peak_right_deg: r.peak_deg,
-        plateau_right_deg: r.plateau_deg,
-        plateau_right_sd_deg: r.plateau_sd_deg,
-        plateau_right_meas_sd_deg: r.plateau_meas_sd_deg,
-        held_right_deg: r.held_deg,
+        sides,
         segmentation: cycles.segmentation.clone(),
         phases_from,
         model,
         provenance,
+    }
+}
+
+/// The model's prediction for `params` beside the run's figures: measured
+/// minus predicted on the plateau and the held angle (`Sides::plateau`,
+/// `Sides::held`), or why the model has none.
+fn join_model(mp: &ModelParams, preset: Preset, params: &RunParams, sides: &Sides) -> ModelJoin {
+    match crate::model::predict(mp, params) {
+        Ok(p) => ModelJoin {
+            preset,
+            predicted_plateau_deg: p.peak_magnitude(),
+            predicted_held_deg: p.held_magnitude(),
+            predicted_class: Some(p.class),
+            plateau_diff_deg: sides.plateau() - p.peak_magnitude(),
+            held_diff_deg: sides.held() - p.held_magnitude(),
+            error: None,
+            parameters: *mp,
+        },
+        Err(e) => ModelJoin {
+            preset,
+            predicted_plateau_deg: f64::NAN,
+            predicted_held_deg: f64::NAN,
+            predicted_class: None,
+            plateau_diff_deg: f64::NAN,
+            held_diff_deg: f64::NAN,
+            error: Some(e.to_string()),
+            parameters: *mp,
+        },
     }
 }

@@ -24,8 +24,12 @@ pub fn campaign_figures(out: &Path, rows: &[RunSummary], curves: &[ModelCurve]) 
             t_mm: r.t_mm,
             deg: r.plateau(),
             sd_deg: r.plateau_sd(),
-            latched_sides: (r.class == crate::protocol::Stability::Latched)
-                .then(|| [r.plateau_left_deg.abs(), r.plateau_right_deg.abs()]),
+            latched_sides: (r.class == crate::protocol::Stability::Latched).then(|| {
+                [
+                    r.sides.left.plateau_deg.abs(),
+                    r.sides.right.plateau_deg.abs(),
+                ]
+            }),
         })
         .collect();
     write_figure(
@@ -157,7 +161,10 @@ fn run_point<DB: DrawingBackend>(
     colour: RGBColor,
 ) -> Result<()> {
     if r.class == crate::protocol::Stability::Latched {
-        let sides = [r.plateau_left_deg.abs(), r.plateau_right_deg.abs()];
+        let sides = [
+            r.sides.left.plateau_deg.abs(),
+            r.sides.right.plateau_deg.abs(),
+        ];
         latched_point(chart, x, sides, colour)
     } else {
         point_with_bar(chart, (x, r.plateau()), r.plateau_sd(), colour)

@@ -5,7 +5,7 @@
 use crate::compliance::ComplianceRun;
 use crate::error::Result;
 use crate::io::Provenance;
-use crate::summary::{RunSummary, COLUMNS};
+use crate::summary::{columns, RunSummary};
 use std::path::Path;
 
 const HEAD: &str = "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>tracker campaign report</title>\
@@ -84,7 +84,7 @@ fn runs_table(rows: &[RunSummary]) -> String {
           quasi-static). <i>margin</i>: 0 to 1, how far the deciding activation is past its \
           threshold towards the textbook case. Every column: docs/outputs.md.</p><div class=\"wide\"><table><tr>",
     );
-    for c in COLUMNS {
+    for c in columns() {
         // The column's meaning and unit (docs/outputs.md) on hover.
         let title = crate::io::column_doc("campaign", c.name)
             .map(|d| {
@@ -108,8 +108,8 @@ fn runs_table(rows: &[RunSummary]) -> String {
     h += "</tr>";
     for r in rows {
         h += "<tr>";
-        for c in COLUMNS {
-            let cell = (c.value)(r);
+        for c in columns() {
+            let cell = c.cell(r);
             let class = if c.name == "reason" {
                 " class=\"text\""
             } else {

@@ -20,7 +20,7 @@ fn named(doc: &str, name: &str) -> bool {
 fn every_column_and_field_is_documented() {
     let doc = doc();
     let mut missing = Vec::new();
-    for c in tracker::summary::COLUMNS {
+    for c in tracker::summary::columns() {
         if !named(&doc, c.name) {
             missing.push(format!("campaign column {}", c.name));
         }
@@ -72,7 +72,7 @@ fn every_column_and_field_is_documented() {
 fn every_table_column_has_a_stored_description() {
     use tracker::io::column_doc;
     let mut missing = Vec::new();
-    for c in tracker::summary::COLUMNS {
+    for c in tracker::summary::columns() {
         if column_doc("campaign", c.name).is_none() {
             missing.push(format!("campaign.{}", c.name));
         }
