@@ -61,6 +61,14 @@ pub enum Stability {
 }
 
 impl Stability {
+    /// Every class, in the order the figures' legends list them.
+    pub const ALL: [Stability; 4] = [
+        Stability::Monostable,
+        Stability::Bistable,
+        Stability::Latched,
+        Stability::Unclear,
+    ];
+
     pub fn as_str(&self) -> &'static str {
         match self {
             Stability::Monostable => "monostable",

@@ -1,8 +1,8 @@
 //! The merge: the per-run outputs of a results folder made into the
 //! campaign's table, figures and report.
 
-use super::manifest::RunManifest;
 use crate::error::{Error, Result};
+use crate::pipeline::RunManifest;
 use crate::summary::RunSummary;
 use std::path::{Path, PathBuf};
 

@@ -28,7 +28,6 @@ pub use campaign::{ComplianceJob, Layout};
 pub use compliance::{run_compliance, ComplianceSetup};
 pub use init::{init, Initialised, Missing, PROTOCOL_TEMPLATE, RIG_TEMPLATE};
 pub use layout::{discover, layout, videos_in, Found};
-pub use manifest::RunManifest;
 pub use merge::{merge, merge_folder, merged_up_to_date, Merged};
 pub use schedule::{run_campaign, shard_jobs, CampaignOptions, CampaignOutcome, Shard};
 pub use selfsense::{selfsense_fit, SelfsenseDone, SelfsenseRequest};

@@ -1,9 +1,8 @@
 //! The runs of a campaign (or of one shard of it) analysed a few at a time
 //! on threads, each skipped while its manifest matches its inputs.
 
-use super::manifest::RunManifest;
 use crate::error::{Error, Result};
-use crate::pipeline::{process_run, RunInput, RunOptions, RunSpec};
+use crate::pipeline::{process_run, RunInput, RunManifest, RunOptions, RunSpec};
 use crate::tracking::Setup;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -108,15 +107,9 @@ pub fn run_campaign(
                         log: log.as_ref(),
                         replace_other: opts.force,
                     };
-                    let manifest = serde_json::to_value(&m)
-                        .map_err(|e| Error::Internal(format!("a manifest as JSON: {e}")))?;
-                    let done = process_run(
-                        &input,
-                        &opts.run,
-                        &run,
-                        Some((crate::places::RunDir::MANIFEST, &manifest)),
-                        &|f, n| progress(&name, f, n),
-                    )?;
+                    let done = process_run(&input, &opts.run, &run, Some(&m), &|f, n| {
+                        progress(&name, f, n)
+                    })?;
                     Ok(Some((done.track.frames, done.warnings)))
                 })();
                 progress(&name, 1, 1);

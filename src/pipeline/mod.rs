@@ -8,6 +8,7 @@
 
 mod calibrate;
 mod compliance;
+mod manifest;
 mod model;
 mod replace;
 mod run;
@@ -15,6 +16,7 @@ mod selfsense;
 
 pub use calibrate::{calibrate, Calibrated, CalibrationJob};
 pub use compliance::{process_compliance, ComplianceInput};
+pub use manifest::RunManifest;
 pub use model::{fit_campaign, moment, FitOutput, Moment};
-pub use run::{process_run, summary, RunInput, RunOptions, RunOutcome, RunSpec};
+pub use run::{process_run, summary, Fingerprint, RunInput, RunOptions, RunOutcome, RunSpec};
 pub use selfsense::{selfsense_predict, PredictRequest, Predicted};

@@ -26,22 +26,33 @@ pub struct RunOptions {
     pub model: Option<(ModelParams, Preset)>,
 }
 
+/// Every option that changes a run's outputs, and the tool's version: what
+/// a run's manifest records, so that a change of any redoes the run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
+pub struct Fingerprint(serde_json::Value);
+
 impl RunOptions {
-    /// A text that changes whenever an option that changes the outputs does.
-    pub fn fingerprint(&self) -> String {
-        let c = &self.voltage_columns;
-        format!(
-            "{:?}|{:?}|{:?}|{:?}|{:?}|{}",
-            self.tracking,
-            self.protocol,
-            self.thresholds,
-            [&c.time, &c.left, &c.right],
-            self.model.map(|m| (
-                serde_json::to_string(&m.0).unwrap_or_default(),
-                m.1.as_str()
-            )),
-            env!("CARGO_PKG_VERSION")
-        )
+    /// The options' fingerprint (the protocol's source is only a note).
+    pub fn fingerprint(&self) -> Fingerprint {
+        #[derive(serde::Serialize)]
+        struct Record<'a> {
+            tracking: &'a tracking::Options,
+            protocol: &'a Protocol,
+            thresholds: &'a Thresholds,
+            voltage_columns: &'a Columns,
+            model: Option<&'a (ModelParams, Preset)>,
+            version: &'a str,
+        }
+        let record = Record {
+            tracking: &self.tracking,
+            protocol: &self.protocol,
+            thresholds: &self.thresholds,
+            voltage_columns: &self.voltage_columns,
+            model: self.model.as_ref(),
+            version: env!("CARGO_PKG_VERSION"),
+        };
+        Fingerprint(serde_json::to_value(record).unwrap_or_default())
     }
 }
 
@@ -115,8 +126,8 @@ pub struct RunOutcome {
 }
 
 /// Analyses one run into its folder, held by `run`: `angles.parquet/.csv`, `track.json`,
-/// `cycles.parquet/.csv`, `summary.json` and `angle.{png,svg,pdf}`, and `last`
-/// (a file name and its JSON: batch's manifest) after them, written into a
+/// `cycles.parquet/.csv`, `summary.json` and `angle.{png,svg,pdf}`, and
+/// a batch's `manifest` (`manifest.json`) after them, written into a
 /// staged folder beside it that replaces `dir` whole at the end, so that a
 /// failure leaves no half-written run and the old one untouched. Every
 /// input (the voltage log too) is read, and the run's folder held and
@@ -125,7 +136,7 @@ pub fn process_run(
     input: &RunInput,
     opts: &RunOptions,
     run: &crate::io::RunLock,
-    last: Option<(&str, &serde_json::Value)>,
+    manifest: Option<&super::RunManifest>,
     progress: &dyn Fn(usize, usize),
 ) -> Result<RunOutcome> {
     let log = input.log;
@@ -142,8 +153,8 @@ pub fn process_run(
     let staged = crate::io::StagedDir::new(dir)?;
     track.write(staged.path())?;
     let summary = summarise(input, opts, &track, staged.path())?;
-    if let Some((name, value)) = last {
-        crate::io::write_json(&staged.path().join(name), value)?;
+    if let Some(m) = manifest {
+        crate::io::write_json(&crate::places::RunDir::new(staged.path()).manifest(), m)?;
     }
     staged.commit()?;
     Ok(RunOutcome {

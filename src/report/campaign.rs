@@ -7,6 +7,7 @@ use super::{
 };
 use crate::error::Result;
 use crate::model::ModelCurve;
+use crate::protocol::Stability;
 use crate::summary::RunSummary;
 use plotters::prelude::*;
 use std::path::Path;
@@ -95,9 +96,6 @@ struct PlateauVsC<'a> {
 /// dot (a dot's radius is about 1 % of a panel's height).
 const HIDDEN_BAR: f64 = 0.015;
 
-/// Classes in the order every figure lists them.
-const CLASSES: [&str; 4] = ["monostable", "bistable", "latched", "unclear"];
-
 /// A measured point with its error bar (± the pooled activation spread,
 /// when the run repeats a side).
 fn point_with_bar<DB: DrawingBackend>(
@@ -173,8 +171,8 @@ fn run_point<DB: DrawingBackend>(
 
 /// A class's legend entry: latched runs are drawn hollow, each roll's
 /// plateau apart.
-fn class_key(label: String, class: &str) -> Key {
-    if class == "latched" {
+fn class_key(label: String, class: Stability) -> Key {
+    if class == Stability::Latched {
         Key::new(
             format!("{label} (each roll's plateau)"),
             class_colour(class),
@@ -383,10 +381,10 @@ impl Figure for PlateauVsT<'_> {
             .iter()
             .filter_map(|&t| threshold(rows, t).map(|th| (t, th)))
             .collect();
-        let mut keys: Vec<Key> = CLASSES
-            .iter()
-            .filter(|c| rows.iter().any(|r| r.class.as_str() == **c))
-            .map(|c| class_key(c.to_string(), c))
+        let mut keys: Vec<Key> = Stability::ALL
+            .into_iter()
+            .filter(|c| rows.iter().any(|r| r.class == *c))
+            .map(|c| class_key(c.as_str().to_string(), c))
             .collect();
         if !thresholds.is_empty() {
             // Drawn only at a t_B where both classes were measured.
@@ -400,10 +398,10 @@ impl Figure for PlateauVsT<'_> {
             "t_{B} (mm)",
             "plateau angle α (°)",
         )?;
-        for class in CLASSES {
+        for class in Stability::ALL {
             for r in rows
                 .iter()
-                .filter(|r| r.class.as_str() == class && r.plateau().is_finite())
+                .filter(|r| r.class == class && r.plateau().is_finite())
             {
                 run_point(&mut chart, r.t_mm, r, class_colour(class))?;
             }
@@ -449,10 +447,10 @@ impl Figure for MeasuredVsPredicted<'_> {
             .fold(1.0, f64::max)
             * 1.1;
         // Coloured by the measured class, one legend entry per class seen.
-        let mut keys: Vec<Key> = CLASSES
-            .iter()
-            .filter(|c| rows.iter().any(|r| r.class.as_str() == **c))
-            .map(|c| class_key(format!("measured {c}"), c))
+        let mut keys: Vec<Key> = Stability::ALL
+            .into_iter()
+            .filter(|c| rows.iter().any(|r| r.class == *c))
+            .map(|c| class_key(format!("measured {}", c.as_str()), c))
             .collect();
         keys.push(Key::new("measured = predicted", GREY, Mark::Line));
         let area = legend_band(root, "measured plateau against the model's", &keys)?;
@@ -469,8 +467,8 @@ impl Figure for MeasuredVsPredicted<'_> {
                 BLACK.mix(0.5).stroke_width(stroke(0.5)),
             )))
             .map_err(drawn)?;
-        for class in CLASSES {
-            for r in rows.iter().filter(|r| r.class.as_str() == class) {
+        for class in Stability::ALL {
+            for r in rows.iter().filter(|r| r.class == class) {
                 run_point(&mut chart, r.model_plateau(), r, class_colour(class))?;
             }
         }

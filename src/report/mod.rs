@@ -26,6 +26,7 @@ pub use run::{AngleFigure, ModelLevels};
 pub use selfsense::SelfsenseFigure;
 
 use crate::error::Result;
+use crate::protocol::Stability;
 use plotters::coord::ranged1d::Ranged;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -342,11 +343,11 @@ fn series(k: usize) -> RGBColor {
 }
 
 /// The colour of a stability class, the same in every figure.
-fn class_colour(class: &str) -> RGBColor {
+fn class_colour(class: Stability) -> RGBColor {
     match class {
-        "monostable" => SERIES[0],
-        "bistable" => SERIES[1],
-        "latched" => SERIES[3],
-        _ => RGBColor(130, 130, 130),
+        Stability::Monostable => SERIES[0],
+        Stability::Bistable => SERIES[1],
+        Stability::Latched => SERIES[3],
+        Stability::Unclear => RGBColor(130, 130, 130),
     }
 }

@@ -7,6 +7,7 @@ use super::{
     Width, GREY, LINE_PT,
 };
 use crate::error::Result;
+use crate::protocol::Stability;
 use crate::selfsense::Calibration;
 use plotters::prelude::*;
 
@@ -15,7 +16,7 @@ pub struct SelfsenseFigure<'a>(pub &'a Calibration);
 
 impl SelfsenseFigure<'_> {
     /// Every held-out frame: class, time, tracked angle, predicted angle.
-    fn points(&self) -> Vec<(&'static str, f64, f64, f64)> {
+    fn points(&self) -> Vec<(Stability, f64, f64, f64)> {
         self.0
             .runs
             .iter()
@@ -24,7 +25,7 @@ impl SelfsenseFigure<'_> {
                     .frames
                     .iter()
                     .filter(|f| f.physical_deg.is_finite())
-                    .map(move |f| (r.class.as_str(), f.t_s, f.alpha_deg, f.physical_deg))
+                    .map(move |f| (r.class, f.t_s, f.alpha_deg, f.physical_deg))
             })
             .collect()
     }
@@ -40,12 +41,13 @@ impl Figure for SelfsenseFigure<'_> {
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<()> {
         let points = self.points();
-        let mut classes: Vec<&str> = points.iter().map(|p| p.0).collect();
-        classes.sort();
+        // In the order of their names, as the legend has always listed them.
+        let mut classes: Vec<Stability> = points.iter().map(|p| p.0).collect();
+        classes.sort_by_key(|c| c.as_str());
         classes.dedup();
         let mut keys: Vec<Key> = classes
             .iter()
-            .map(|c| Key::new(*c, class_colour(c), Mark::Dot))
+            .map(|c| Key::new(c.as_str(), class_colour(*c), Mark::Dot))
             .collect();
         keys.push(Key::new("equal", GREY, Mark::Line));
         let area = legend_band(
@@ -79,7 +81,7 @@ impl Figure for SelfsenseFigure<'_> {
                 points
                     .iter()
                     .filter(|p| p.0 == *class)
-                    .map(|p| Circle::new((p.2, p.3), radius(0.5), class_colour(class).filled())),
+                    .map(|p| Circle::new((p.2, p.3), radius(0.5), class_colour(*class).filled())),
             )
             .map_err(drawn)?;
         }
@@ -103,11 +105,9 @@ impl Figure for SelfsenseFigure<'_> {
         ))
         .map_err(drawn)?;
         for class in &classes {
-            c.draw_series(
-                points.iter().filter(|p| p.0 == *class).map(|p| {
-                    Circle::new((p.1, p.3 - p.2), radius(0.5), class_colour(class).filled())
-                }),
-            )
+            c.draw_series(points.iter().filter(|p| p.0 == *class).map(|p| {
+                Circle::new((p.1, p.3 - p.2), radius(0.5), class_colour(*class).filled())
+            }))
             .map_err(drawn)?;
         }
         Ok(())

@@ -10,7 +10,7 @@ use std::path::Path;
 
 /// The columns of a logger that reads both rolls: time, then the left
 /// and the right roll's values. Written `TIME,LEFT,RIGHT`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Columns {
     pub time: String,
     pub left: String,

@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 use tracker::Tracker;
 
 /// Tracking options.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize)]
 pub struct Options {
     /// A frame whose top-plate fit residual exceeds this (mm) is flagged.
     pub max_residual_mm: f64,
