@@ -1,4 +1,7 @@
-//! The library's error type: every failure names the file or value it is about.
+//! The library's error type: every failure names the file or value it is
+//! about, and a file's fault says which kind of input it is (a rig file, a
+//! camera file, a logger's file, a video, a campaign, a model file), so a
+//! caller can tell the kinds apart without reading the message.
 
 use std::path::PathBuf;
 
@@ -13,7 +16,30 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// A configuration or data file has a wrong, missing or impossible value.
+    /// A rig file is missing, unreadable or holds a wrong value.
+    #[error("{}: {msg}", path.display())]
+    Rig { path: PathBuf, msg: String },
+    /// A camera file is missing, unreadable, wrong, or not the camera of
+    /// the video it is used with.
+    #[error("{}: {msg}", path.display())]
+    Camera { path: PathBuf, msg: String },
+    /// A logger's file (voltages, load cell, capacitances) is unreadable,
+    /// wrong, or not the run's it is joined with.
+    #[error("{}: {msg}", path.display())]
+    Log { path: PathBuf, msg: String },
+    /// A video, a folder of frames or a camera device cannot be read, or
+    /// shows no plate markers.
+    #[error("{}: {msg}", path.display())]
+    Video { path: PathBuf, msg: String },
+    /// A campaign (its folder, campaign file or protocol file), a results
+    /// folder, or a campaign table is not one, or holds a wrong value.
+    #[error("{}: {msg}", path.display())]
+    Campaign { path: PathBuf, msg: String },
+    /// A model parameter file or a self-sensing map holds a wrong value.
+    #[error("{}: {msg}", path.display())]
+    ModelFile { path: PathBuf, msg: String },
+    /// Any other file: an output that cannot be written as asked, a file
+    /// this tool wrote that is read back and is not what it wrote.
     #[error("{}: {msg}", path.display())]
     BadFile { path: PathBuf, msg: String },
     /// A value (a setting, a name, a number) that does not parse or is out
@@ -76,6 +102,57 @@ impl Error {
         Error::BadFile {
             path: path.into(),
             msg: msg.into(),
+        }
+    }
+
+    pub(crate) fn rig(path: impl Into<PathBuf>, msg: impl Into<String>) -> Self {
+        Error::Rig {
+            path: path.into(),
+            msg: msg.into(),
+        }
+    }
+
+    pub(crate) fn camera(path: impl Into<PathBuf>, msg: impl Into<String>) -> Self {
+        Error::Camera {
+            path: path.into(),
+            msg: msg.into(),
+        }
+    }
+
+    pub(crate) fn log(path: impl Into<PathBuf>, msg: impl Into<String>) -> Self {
+        Error::Log {
+            path: path.into(),
+            msg: msg.into(),
+        }
+    }
+
+    pub(crate) fn video(path: impl Into<PathBuf>, msg: impl Into<String>) -> Self {
+        Error::Video {
+            path: path.into(),
+            msg: msg.into(),
+        }
+    }
+
+    pub(crate) fn campaign(path: impl Into<PathBuf>, msg: impl Into<String>) -> Self {
+        Error::Campaign {
+            path: path.into(),
+            msg: msg.into(),
+        }
+    }
+
+    pub(crate) fn model_file(path: impl Into<PathBuf>, msg: impl Into<String>) -> Self {
+        Error::ModelFile {
+            path: path.into(),
+            msg: msg.into(),
+        }
+    }
+
+    /// The same fault, about a file of another kind (a file read as
+    /// bytes, then found to be a rig file's, a log's...).
+    pub(crate) fn as_kind(self, kind: fn(PathBuf, String) -> Error) -> Self {
+        match self {
+            Error::BadFile { path, msg } => kind(path, msg),
+            other => other,
         }
     }
 

@@ -169,13 +169,13 @@ impl Protocol {
     /// Reads a protocol file: `on_s`, `off_s`, optional `first` ("left" or
     /// "right") and `voltage_v`.
     pub fn load(path: &Path) -> Result<Protocol> {
-        let text = crate::io::read_input_text(path)?;
+        let text = crate::io::read_input_text(path).map_err(|e| e.as_kind(Error::campaign))?;
         let f: ProtocolFile = toml::from_str(&text)
-            .map_err(|e| Error::bad_file(path, format!("not a protocol file: {e}")))?;
+            .map_err(|e| Error::campaign(path, format!("not a protocol file: {e}")))?;
         let first = match f.first.as_deref() {
             None => None,
             Some(s) => Some(Side::parse(s).ok_or_else(|| {
-                Error::bad_file(
+                Error::campaign(
                     path,
                     format!("first must be \"left\" or \"right\", not {s:?}"),
                 )
@@ -187,7 +187,11 @@ impl Protocol {
             first,
             volts: f.voltage_v.unwrap_or(3000.0),
         };
-        p.validate(&path.display().to_string())?;
+        p.validate(&path.display().to_string())
+            .map_err(|e| match e {
+                Error::Invalid { why, .. } => Error::campaign(path, why),
+                other => other,
+            })?;
         Ok(p)
     }
 }

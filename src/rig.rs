@@ -176,23 +176,25 @@ impl Rig {
     /// Reads and validates a rig file.
     pub fn load(path: &Path) -> Result<Loaded<Rig>> {
         if !path.is_file() {
-            return Err(Error::bad_file(
+            return Err(Error::rig(
                 path,
                 "no such rig file (docs/rig-file.md says what it holds; `tracker synth` writes the synthetic rig's)",
             ));
         }
-        crate::io::read_input_text(path)?.try_map(|text, _| Self::parse(&text, path))
+        crate::io::read_input_text(path)
+            .map_err(|e| e.as_kind(Error::rig))?
+            .try_map(|text, _| Self::parse(&text, path))
     }
 
     /// Parses and validates rig-file text; `path` names it in messages.
     pub fn parse(text: &str, path: &Path) -> Result<Rig> {
         let rig: Rig = toml::from_str(text)
-            .map_err(|e| Error::bad_file(path, format!("not a valid rig file: {e}")))?;
+            .map_err(|e| Error::rig(path, format!("not a valid rig file: {e}")))?;
         // serde reads a fixed-size array from a longer list: check lengths.
         let raw: toml::Table = toml::from_str(text)
-            .map_err(|e| Error::bad_file(path, format!("not a valid rig file: {e}")))?;
-        array_lengths(&raw).map_err(|msg| Error::bad_file(path, msg))?;
-        rig.validate().map_err(|msg| Error::bad_file(path, msg))?;
+            .map_err(|e| Error::rig(path, format!("not a valid rig file: {e}")))?;
+        array_lengths(&raw).map_err(|msg| Error::rig(path, msg))?;
+        rig.validate().map_err(|msg| Error::rig(path, msg))?;
         Ok(rig)
     }
 
@@ -282,7 +284,7 @@ impl Loaded<Rig> {
     /// The markers, or an error saying that this stage needs them.
     pub fn markers(&self) -> Result<&Markers> {
         self.markers.as_ref().ok_or_else(|| {
-            Error::bad_file(
+            Error::rig(
                 self.path(),
                 "this rig file has no [markers] tables; tracking needs them",
             )

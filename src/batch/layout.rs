@@ -128,7 +128,7 @@ pub fn discover(dir: &Path) -> Result<Found> {
     }
     drop_duplicates(&mut jobs, &mut problems, &folder.display().to_string());
     if jobs.is_empty() {
-        return Err(Error::bad_file(
+        return Err(Error::campaign(
             &folder,
             format!("no run videos (.mp4, .avi, .mov, .mkv); {EXPECTED}"),
         ));
@@ -154,7 +154,7 @@ fn runs_layout(path: &Path) -> Result<Layout> {
         return super::campaign_file::read(path);
     }
     if !path.is_dir() {
-        return Err(Error::bad_file(
+        return Err(Error::campaign(
             path,
             format!("no such campaign folder or campaign file; {EXPECTED}"),
         ));

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// results folder: it is refused before any lock file is made in it.
 pub fn merge_folder(out: &Path, model: &crate::model::ModelParams) -> Result<Merged> {
     if !out.is_dir() {
-        return Err(Error::bad_file(out, "no such results folder"));
+        return Err(Error::campaign(out, "no such results folder"));
     }
     if finished_runs(out, None)?.dirs.is_empty() {
         return Err(no_runs(out));
@@ -22,7 +22,7 @@ pub fn merge_folder(out: &Path, model: &crate::model::ModelParams) -> Result<Mer
 }
 
 fn no_runs(out: &Path) -> Error {
-    Error::bad_file(
+    Error::campaign(
         out,
         "no finished runs (run folders with a manifest.json) to merge",
     )

@@ -87,17 +87,17 @@ pub fn selfsense_fit(
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<SelfsenseDone> {
     if !req.out.is_dir() {
-        return Err(Error::bad_file(&req.out, "no such results folder"));
+        return Err(Error::campaign(&req.out, "no such results folder"));
     }
     if let Some(d) = &req.logs {
         if !d.is_dir() {
-            return Err(Error::bad_file(d, "not a folder of capacitance logs"));
+            return Err(Error::campaign(d, "not a folder of capacitance logs"));
         }
     }
     // A folder with no finished run is no results folder: refused before
     // any lock file is made in it.
     if super::merge::finished_runs(&req.out, None)?.dirs.is_empty() {
-        return Err(Error::bad_file(
+        return Err(Error::campaign(
             &req.out,
             "no finished runs (run folders with a manifest.json): not a batch's results folder",
         ));

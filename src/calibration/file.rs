@@ -273,7 +273,7 @@ impl CameraFile {
     /// is refused (its twin would overwrite it).
     pub fn write(&self, path: &Path) -> Result<Vec<PathBuf>> {
         if path.extension().map(|e| e == "json").unwrap_or(false) {
-            return Err(Error::bad_file(
+            return Err(Error::camera(
                 path,
                 "the camera file is OpenCV FileStorage YAML (.yml or .yaml); its JSON twin is written beside it",
             ));
@@ -300,21 +300,21 @@ impl CameraFile {
         match io::not_a_file(path) {
             None => {}
             Some(io::NotAFile::Missing) => {
-                return Err(Error::bad_file(
+                return Err(Error::camera(
                     path,
                     "no such calibration file (`tracker calibrate FRAMES --rig RIG --out FILE` makes one)",
                 ))
             }
-            Some(why) => return Err(Error::bad_file(path, why.why())),
+            Some(why) => return Err(Error::camera(path, why.why())),
         }
         let is_json = path.extension().map(|e| e == "json").unwrap_or(false);
         if is_json {
             let cam = Self::load_json(path)?;
-            cam.check().map_err(|m| Error::bad_file(path, m))?;
+            cam.check().map_err(|m| Error::camera(path, m))?;
             return Ok((cam, Vec::new()));
         }
         let yaml = Self::load_yaml(path)?;
-        yaml.check().map_err(|m| Error::bad_file(path, m))?;
+        yaml.check().map_err(|m| Error::camera(path, m))?;
         let twin = path.with_extension("json");
         if !twin.is_file() {
             return Ok((yaml, Vec::new()));
@@ -329,10 +329,12 @@ impl CameraFile {
     }
 
     fn load_json(path: &Path) -> Result<io::Loaded<CameraFile>> {
-        io::read_input_text(path)?.try_map(|text, _| {
-            serde_json::from_str(&text)
-                .map_err(|e| Error::bad_file(path, format!("not a tracker camera file: {e}")))
-        })
+        io::read_input_text(path)
+            .map_err(|e| e.as_kind(Error::camera))?
+            .try_map(|text, _| {
+                serde_json::from_str(&text)
+                    .map_err(|e| Error::camera(path, format!("not a tracker camera file: {e}")))
+            })
     }
 
     /// Whether two camera files hold the same camera and plane.
@@ -408,7 +410,7 @@ impl CameraFile {
     }
 
     fn load_yaml(path: &Path) -> Result<io::Loaded<CameraFile>> {
-        let raw = io::read_input_text(path)?;
+        let raw = io::read_input_text(path).map_err(|e| e.as_kind(Error::camera))?;
         let cam = Self::parse_yaml(&raw, path)?;
         Ok(raw.map(|_| cam))
     }
@@ -416,7 +418,7 @@ impl CameraFile {
     /// A camera file from FileStorage YAML text; `path` names it in
     /// messages.
     fn parse_yaml(raw: &str, path: &Path) -> Result<CameraFile> {
-        let bad = |m: &str| Error::bad_file(path, m.to_string());
+        let bad = |m: &str| Error::camera(path, m.to_string());
         refuse_repeated_keys(raw, path)?;
         let st = Storage::parse(raw, path)?;
         let (mat, int) = (|k: &str| st.mat(k), |k: &str| st.int(k));
@@ -491,7 +493,7 @@ fn refuse_repeated_keys(text: &str, path: &Path) -> Result<()> {
         };
         let top = !line.starts_with([' ', '\t', '-', '%', '#']);
         if top && !key.is_empty() && !keys.insert(key.trim().to_string()) {
-            return Err(Error::bad_file(
+            return Err(Error::camera(
                 path,
                 format!("key '{}' appears twice", key.trim()),
             ));
@@ -511,7 +513,7 @@ impl<'a> Storage<'a> {
     /// The storage of `text`, the contents of `path` (read once, by the
     /// caller).
     fn parse(text: &str, path: &'a Path) -> Result<Storage<'a>> {
-        let not = || Error::bad_file(path, "not an OpenCV FileStorage (YAML/XML) file");
+        let not = || Error::camera(path, "not an OpenCV FileStorage (YAML/XML) file");
         let mode = FileStorage_Mode::READ as i32 | FileStorage_Mode::MEMORY as i32;
         let fs = FileStorage::new_def(text, mode).map_err(|_| not())?;
         if !fs.is_opened().unwrap_or(false) {
@@ -521,7 +523,7 @@ impl<'a> Storage<'a> {
     }
 
     fn bad(&self, m: String) -> Error {
-        Error::bad_file(self.path, m)
+        Error::camera(self.path, m)
     }
 
     fn node(&self, key: &str) -> Result<opencv::core::FileNode> {

@@ -76,7 +76,7 @@ fn no_board(input: &Path, rig: &Rig, n: usize) -> Error {
         .iter()
         .map(|b| format!("{} ({}x{})", b.name, b.inner_corners[0], b.inner_corners[1]))
         .collect();
-    Error::bad_file(
+    Error::video(
         input,
         format!(
             "no board of the rig file ({}) was found in any of its {n} frames",
@@ -134,7 +134,7 @@ pub fn detect(
         Ok(())
     };
     if !input.exists() {
-        return Err(Error::bad_file(input, "no such folder or video"));
+        return Err(Error::video(input, "no such folder or video"));
     }
     let src = Source::open(input, 1.0)?;
     let hidden = hidden_notes(input);
@@ -157,12 +157,12 @@ pub fn detect(
     }
     match decoder.join() {
         Ok(Ok(End::Complete)) => {}
-        Ok(Ok(End::Truncated(why))) => return Err(Error::bad_file(input, why)),
+        Ok(Ok(End::Truncated(why))) => return Err(Error::video(input, why)),
         Ok(Err(e)) => return Err(e),
-        Err(_) => return Err(Error::bad_file(input, "the decoding thread failed")),
+        Err(_) => return Err(Error::video(input, "the decoding thread failed")),
     }
     if seen == 0 {
-        return Err(Error::bad_file(input, "the video has no decodable frame"));
+        return Err(Error::video(input, "the video has no decodable frame"));
     }
     let (s, _) = size.expect("at least one frame");
     if frames.iter().all(|f| f.views.is_empty()) {

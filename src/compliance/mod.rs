@@ -195,7 +195,7 @@ fn record_clock(
     let fitted = clock::fit(&points, log, guess, 0.5, half)
         .filter(|c| c.se_s <= MAX_CLOCK_SE_S)
         .ok_or_else(|| {
-            Error::bad_file(
+            Error::log(
                 log.path(),
                 format!(
                     "the record does not fix the log's clock: no offset within 0.5 s of the onsets' {guess:+.3} s brings the loading and unloading branches onto one curve to {MAX_CLOCK_SE_S} s (the angle must come back over the angles it went out through); give --offset if it is known"
@@ -282,7 +282,7 @@ fn branches(a: &[f64], start: f64) -> Vec<Branch> {
 /// within `MAX_CLOCK_OFFSET_S`, and the two overlapping by half the video.
 fn check_clocks(offset: f64, (v0, v1): (f64, f64), log: &Loaded<ForceLog>) -> Result<()> {
     if offset.abs() > MAX_CLOCK_OFFSET_S {
-        return Err(Error::bad_file(
+        return Err(Error::log(
             log.path(),
             format!(
                 "the pull starts {offset:+.1} s later in the log than in the video: more than the {MAX_CLOCK_OFFSET_S} s two clocks of one run can differ by (another run's log, or a log of another clock?)"
@@ -292,7 +292,7 @@ fn check_clocks(offset: f64, (v0, v1): (f64, f64), log: &Loaded<ForceLog>) -> Re
     let (l0, l1) = log.force.span();
     let (l0, l1) = (l0 - offset, l1 - offset);
     if l1 <= v0 || l0 >= v1 || (l1.min(v1) - l0.max(v0)) < 0.5 * (v1 - v0) {
-        return Err(Error::bad_file(
+        return Err(Error::log(
             log.path(),
             format!(
                 "covers {:.2} to {:.2} s of the video's clock (offset {offset:+.3} s) but the video runs {v0:.2} to {v1:.2} s: they overlap by less than half the video",
@@ -316,7 +316,7 @@ fn one_way(alpha: &[f64], start: f64, log: &Origin) -> Result<()> {
     let up = alpha.iter().fold(0.0f64, |m, a| m.max(a - start));
     let down = alpha.iter().fold(0.0f64, |m, a| m.max(start - a));
     if up.min(down) > MAX_BACKWARDS * up.max(down) && up.max(down) > 1.0 {
-        return Err(Error::bad_file(
+        return Err(Error::log(
             log.path(),
             format!(
                 "the video's angle moves both ways from its start (+{up:.1} and -{down:.1} deg) but a rope pulls one way: is the video a compliance run, and this its log?"
@@ -363,7 +363,7 @@ impl ComplianceRun {
     pub fn load(path: &Path) -> Result<ComplianceRun> {
         let text = crate::io::read_input_text(path)?;
         serde_json::from_str(&text)
-            .map_err(|e| Error::bad_file(path, format!("not a compliance result: {e}")))
+            .map_err(|e| Error::log(path, format!("not a compliance result: {e}")))
     }
 
     /// The result as text: frames and clock, a line per region, the

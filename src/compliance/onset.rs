@@ -82,14 +82,14 @@ fn onset(t: &[f64], y: &[f64]) -> Option<Onset> {
 pub(super) fn timed(t: &[f64], y: &[f64], what: &str, unit: &str, log: &Origin) -> Result<f64> {
     match onset(t, y) {
         Some(Onset::At(x)) => Ok(x),
-        Some(Onset::TooWeak { swing, noise }) => Err(Error::bad_file(
+        Some(Onset::TooWeak { swing, noise }) => Err(Error::log(
             log.path(),
             format!(
                 "{what} moves {swing:.3e} {unit} from its starting level, {:.1} times its noise ({noise:.2e} {unit}): at least {MIN_SIGNAL_TO_NOISE} times is needed to time the log against the video (give --offset if the clocks' offset is known)",
                 swing / noise
             ),
         )),
-        None => Err(Error::bad_file(
+        None => Err(Error::log(
             log.path(),
             format!("{what} does not leave its starting level: no pull to time the log against the video"),
         )),

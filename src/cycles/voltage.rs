@@ -39,7 +39,7 @@ impl Loaded<VoltageLog> {
         let (t0, t1) = (self.t[0], self.t[self.t.len() - 1]);
         let span = (to - from).max(1e-9);
         if t1 - t0 > 20.0 * span {
-            return Err(Error::bad_file(
+            return Err(Error::log(
                 path,
                 format!(
                     "the log spans {:.1} s, the video {span:.1} s: its time column is not in seconds (milliseconds?), or it is another run's log",
@@ -48,7 +48,7 @@ impl Loaded<VoltageLog> {
             ));
         }
         if t1 < from || t0 > to {
-            return Err(Error::bad_file(
+            return Err(Error::log(
                 path,
                 format!(
                     "the log's times ({t0:.1} to {t1:.1} s) and the video's ({from:.1} to {to:.1} s) do not overlap"

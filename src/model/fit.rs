@@ -184,7 +184,7 @@ fn not_fitted(param: Param) -> Option<&'static str> {
 /// classified run with a plateau.
 pub fn check_observations(rows: &[Observed], path: &Path) -> Result<()> {
     let bad = |i: usize, o: &Observed, why: String| {
-        Error::bad_file(path, format!("row {} (run {}): {why}", i + 1, o.run))
+        Error::campaign(path, format!("row {} (run {}): {why}", i + 1, o.run))
     };
     for (i, o) in rows.iter().enumerate() {
         if let Some(j) = rows[..i].iter().position(|p| p.run == o.run) {

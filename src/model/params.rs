@@ -298,15 +298,16 @@ impl ModelParams {
     /// Overrides parameters from a TOML file of `name = value` lines; the
     /// file as it was read.
     pub fn apply_file(&mut self, path: &Path) -> Result<Loaded<()>> {
-        let text = crate::io::read_input_text(path)?;
-        let table: toml::Table = toml::from_str(&text)
-            .map_err(|e| Error::bad_file(path, format!("not a TOML table of name = value: {e}")))?;
+        let text = crate::io::read_input_text(path).map_err(|e| e.as_kind(Error::model_file))?;
+        let table: toml::Table = toml::from_str(&text).map_err(|e| {
+            Error::model_file(path, format!("not a TOML table of name = value: {e}"))
+        })?;
         for (k, v) in table {
             let value = match v {
                 toml::Value::Float(f) => f,
                 toml::Value::Integer(i) => i as f64,
                 other => {
-                    return Err(Error::bad_file(
+                    return Err(Error::model_file(
                         path,
                         format!("key '{k}': expected a number, got {other}"),
                     ))
@@ -314,9 +315,9 @@ impl ModelParams {
             };
             let param: Param = k
                 .parse()
-                .map_err(|e: Error| Error::bad_file(path, e.to_string()))?;
+                .map_err(|e: Error| Error::model_file(path, e.to_string()))?;
             self.set(Assignment { param, value })
-                .map_err(|e| Error::bad_file(path, e.to_string()))?;
+                .map_err(|e| Error::model_file(path, e.to_string()))?;
         }
         Ok(text.map(|_| ()))
     }

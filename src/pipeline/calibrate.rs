@@ -79,7 +79,7 @@ fn check_fixed_size(
     if let Some(lens) = &job.options.fixed {
         let f = &lens.intrinsics;
         if (f.width, f.height) != (det.width, det.height) {
-            return Err(Error::bad_file(
+            return Err(Error::camera(
                 lens.path(),
                 format!(
                     "intrinsics are for {}x{} frames but {} has {}x{}",

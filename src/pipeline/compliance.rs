@@ -51,7 +51,7 @@ pub fn process_compliance(
 ) -> Result<crate::compliance::ComplianceRun> {
     use crate::compliance::{self, ComplianceRun, ForceLog};
     let rope = input.setup.rig.rope.ok_or_else(|| {
-        Error::bad_file(
+        Error::rig(
             input.setup.rig.path(),
             "no [rope] table: tracker compliance needs where the rope is tied to the top plate, its pulley and the plate's centre of mass (docs/guide/compliance.md)",
         )
@@ -65,7 +65,7 @@ pub fn process_compliance(
     super::replace::check(run_lock, record, input.video.input(), input.replace_other)?;
     let track = tracking::analyse(&input.video, &input.setup, tracking_opts, progress)?;
     if track.rows.is_empty() {
-        return Err(Error::bad_file(input.video.path(), "no frames"));
+        return Err(Error::video(input.video.path(), "no frames"));
     }
     let (samples, clock) = compliance::join(&track.rows, &log, &rope, input.clock)?;
     let mut regions = compliance::run_regions(&samples);
@@ -76,7 +76,7 @@ pub fn process_compliance(
     let mut warnings: Vec<String> = clock.warning.into_iter().collect();
     if let Some(odd) = compliance::implausible(&regions, input.columns.unit) {
         if !input.columns.unit_stated {
-            return Err(Error::bad_file(log.path(), odd.refusal()));
+            return Err(Error::log(log.path(), odd.refusal()));
         }
         warnings.push(format!("{}: {}", log.origin(), odd.warning()));
     }

@@ -32,7 +32,7 @@ pub(super) fn check(
         return Ok(());
     }
     if !dir.is_dir() {
-        return Err(Error::bad_file(
+        return Err(Error::campaign(
             dir,
             "is a file, not a run's results folder; it is never replaced (choose another --out)",
         ));
@@ -42,7 +42,7 @@ pub(super) fn check(
         .permissions()
         .readonly();
     if readonly {
-        return Err(Error::bad_file(
+        return Err(Error::campaign(
             dir,
             "is read-only, so it is kept: make it writable (chmod u+w) to replace it, or choose another --out",
         ));
@@ -55,7 +55,7 @@ pub(super) fn check(
         return Ok(());
     }
     let Some(old) = made_from(&dir.join(record.file), record.key) else {
-        return Err(Error::bad_file(
+        return Err(Error::campaign(
             dir,
             format!(
                 "holds no run's results (no readable {}); it is never replaced (choose another --out)",
@@ -72,7 +72,7 @@ pub(super) fn check(
     if same || replace_other {
         return Ok(());
     }
-    Err(Error::bad_file(
+    Err(Error::campaign(
         dir,
         format!(
             "holds the results of another {}, {} (its content differs from {}); give --force to replace them, or choose another --out",

@@ -64,7 +64,7 @@ pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
         None => crate::params::RunId::from_file_name(&req.log)
             .map(|id| id.params)
             .ok_or_else(|| {
-                Error::bad_file(
+                Error::log(
                     &req.log,
                     "its name gives no design (a15c18t135...): give the run's parameters",
                 )
@@ -76,7 +76,7 @@ pub fn selfsense_predict(req: &PredictRequest) -> Result<Predicted> {
     let prediction = predict(&map, &rolls, &log);
     if let Some(why) = crate::selfsense::implausible(&map, &rolls, &log, &prediction, req.unit.name)
     {
-        return Err(Error::bad_file(log.path(), why));
+        return Err(Error::log(log.path(), why));
     }
     let map_errors = propagate(&map, &rolls, &log);
     let stem = req

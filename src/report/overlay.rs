@@ -298,7 +298,7 @@ fn check_same_video(track: &Track, video: &Path, given: bool) -> Result<()> {
         return Ok(());
     };
     if !video.is_file() {
-        return Err(Error::bad_file(
+        return Err(Error::video(
             video,
             if given {
                 "no such video file".to_string()
@@ -311,7 +311,7 @@ fn check_same_video(track: &Track, video: &Path, given: bool) -> Result<()> {
     if crate::io::Opened::file(video).checked_hash()? == expected {
         return Ok(());
     }
-    Err(Error::bad_file(
+    Err(Error::video(
         video,
         format!(
             "is not the video this run was measured from ({}): its content differs{}",

@@ -119,7 +119,7 @@ fn needed(frames: &[Frame]) -> &[Frame] {
 pub fn find(frames: &[Frame], log: &Loaded<CapacitanceLog>) -> Result<Clock> {
     let path = log.path();
     if frames.is_empty() {
-        return Err(Error::bad_file(path, "its run has no tracked frames"));
+        return Err(Error::log(path, "its run has no tracked frames"));
     }
     let (l0, l1) = log.span();
     let all = frames;
@@ -130,7 +130,7 @@ pub fn find(frames: &[Frame], log: &Loaded<CapacitanceLog>) -> Result<Clock> {
     let slack = (1.0 - MIN_COVERED) * (last.t_s - first.t_s);
     let (lo, hi) = (l0 - first.t_s - slack, l1 - last.t_s + slack);
     let too_short = || {
-        Error::bad_file(
+        Error::log(
             path,
             format!(
                 "the log spans {:.2} s, shorter than its run's motion ({:.2} s, from {:.2} to {:.2} s of the video): it must cover every activation",
@@ -155,7 +155,7 @@ pub fn find(frames: &[Frame], log: &Loaded<CapacitanceLog>) -> Result<Clock> {
         if short {
             return too_short();
         }
-        Error::bad_file(
+        Error::log(
             path,
             "the record does not fix the meter's clock against the video (the angle hardly moves, or the capacitances do not follow it)",
         )

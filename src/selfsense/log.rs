@@ -65,7 +65,7 @@ impl CapacitanceLog {
         let [_, left, right] = &*read;
         for (name, v) in [(&columns.left, left), (&columns.right, right)] {
             if v.iter().all(|x| *x == v[0]) {
-                return Err(Error::bad_file(
+                return Err(Error::log(
                     path,
                     format!(
                         "column '{name}' is constant ({} pF): no roll is read on that channel",

@@ -143,15 +143,15 @@ impl Map {
     }
 
     pub fn load(path: &Path) -> Result<crate::io::Loaded<Map>> {
-        let text = crate::io::read_input_text(path)?;
+        let text = crate::io::read_input_text(path).map_err(|e| e.as_kind(Error::model_file))?;
         let map: Map = serde_json::from_str(&text).map_err(|e| {
-            Error::bad_file(
+            Error::model_file(
                 path,
                 format!("not a self-sensing map (`tracker selfsense fit` writes one): {e}"),
             )
         })?;
         if map.format != FORMAT {
-            return Err(Error::bad_file(
+            return Err(Error::model_file(
                 path,
                 format!("format '{}', this tracker reads '{FORMAT}'", map.format),
             ));
@@ -163,7 +163,7 @@ impl Map {
                 && ch.noise_pf.is_finite()
                 && ch.noise_pf > 0.0;
             if !usable {
-                return Err(Error::bad_file(
+                return Err(Error::model_file(
                     path,
                     format!(
                         "'{name}': its gain must be finite and not 0, its noise finite and above 0"

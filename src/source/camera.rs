@@ -71,7 +71,7 @@ impl Camera {
         exposure_us: Option<u32>,
         gain: Option<i32>,
     ) -> Result<Camera> {
-        let bad = |what: String| Error::bad_file(device, what);
+        let bad = |what: String| Error::video(device, what);
         let config = V4LCameraConfig {
             device_path: device.to_string_lossy().into_owned(),
             size: kornia_image::ImageSize {
@@ -136,7 +136,7 @@ impl Camera {
         let frame = self
             .capture
             .grab_frame()
-            .map_err(|e| Error::bad_file(&self.device, format!("capture failed: {e}")))?;
+            .map_err(|e| Error::video(&self.device, format!("capture failed: {e}")))?;
         let Some(frame) = frame else {
             return Ok(None);
         };
@@ -155,7 +155,7 @@ impl Camera {
                 }
             }
             _ => {
-                return Err(Error::bad_file(
+                return Err(Error::video(
                     &self.device,
                     format!("a frame of {} bytes is short for {w}x{h}", bytes.len()),
                 ))

@@ -92,9 +92,9 @@ fn unreadable(codec: &str, format: ff::format::Pixel) -> String {
 impl Luma {
     /// Opens `path`, or says why it is not a video FFmpeg can decode.
     pub(super) fn open(path: &Path) -> Result<Luma> {
-        ff::init().map_err(|e| Error::bad_file(path, format!("FFmpeg does not start: {e}")))?;
+        ff::init().map_err(|e| Error::video(path, format!("FFmpeg does not start: {e}")))?;
         let not_video = |e: ff::Error| {
-            Error::bad_file(
+            Error::video(
                 path,
                 format!("not a video that FFmpeg can decode (MP4/H.264, AVI/MJPEG): {e}"),
             )
@@ -103,7 +103,7 @@ impl Luma {
         let stream = input
             .streams()
             .best(ff::media::Type::Video)
-            .ok_or_else(|| Error::bad_file(path, "the file has no video stream"))?;
+            .ok_or_else(|| Error::video(path, "the file has no video stream"))?;
         let index = stream.index();
         let tb = stream.time_base();
         let rate = stream.avg_frame_rate();
@@ -135,11 +135,11 @@ impl Luma {
                 || format!("{:?}", stream.parameters().id()),
                 |c| c.name().to_string(),
             );
-            return Err(Error::bad_file(path, unreadable(&codec, format)));
+            return Err(Error::video(path, unreadable(&codec, format)));
         }
         let (width, height) = (decoder.width(), decoder.height());
         if width == 0 || height == 0 {
-            return Err(Error::bad_file(path, "the video has no frame size"));
+            return Err(Error::video(path, "the video has no frame size"));
         }
         let dealt =
             if threads > 1 && super::dealt::worth_dealing(stream.parameters().id(), &decoder) {

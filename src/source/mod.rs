@@ -148,7 +148,7 @@ enum Kind {
 pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let (files, _) = image_entries(dir)?;
     if files.is_empty() {
-        return Err(Error::bad_file(dir, "no PNG or JPEG frames in this folder"));
+        return Err(Error::video(dir, "no PNG or JPEG frames in this folder"));
     }
     Ok(files)
 }
@@ -195,13 +195,13 @@ pub fn read_gray(path: &Path) -> Result<Mat> {
     let name = path.to_string_lossy();
     let bytes = crate::io::read_input(path)?;
     if !complete(&bytes) {
-        return Err(Error::bad_file(
+        return Err(Error::video(
             path,
             "the image is truncated (its file ends before the image does)",
         ));
     }
     let img = image::load_from_memory(&bytes).map_err(|e| {
-        Error::bad_file(
+        Error::video(
             path,
             format!("not a readable image (missing, truncated or not PNG/JPEG): {e}"),
         )
@@ -253,16 +253,13 @@ impl Source {
         match crate::io::not_a_file(path) {
             None => {}
             Some(crate::io::NotAFile::Missing) => {
-                return Err(Error::bad_file(
-                    path,
-                    "no such video file or folder of frames",
-                ))
+                return Err(Error::video(path, "no such video file or folder of frames"))
             }
-            Some(why) => return Err(Error::bad_file(path, why.why())),
+            Some(why) => return Err(Error::video(path, why.why())),
         }
         let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
         if meta.len() == 0 {
-            return Err(Error::bad_file(path, "the video file is empty"));
+            return Err(Error::video(path, "the video file is empty"));
         }
         let video = luma::Luma::open(path)?;
         let info = SourceInfo {
@@ -301,8 +298,8 @@ impl Source {
         drop(rx);
         handle
             .join()
-            .map_err(|_| Error::bad_file(path, "the decoding thread failed"))??;
-        Err(Error::bad_file(
+            .map_err(|_| Error::video(path, "the decoding thread failed"))??;
+        Err(Error::video(
             path,
             format!(
                 "no such frame: it has {seen} frames (0 to {}), the last at {last_t:.3} s",

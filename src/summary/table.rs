@@ -436,7 +436,7 @@ pub fn read_campaign(path: &Path) -> Result<Vec<CampaignRow>> {
                 } else {
                     "a finite angle, or empty"
                 };
-                return Err(Error::bad_file(
+                return Err(Error::campaign(
                     path,
                     format!(
                         "row {} (run {}), column {name}: {}: expected {want}",
@@ -455,7 +455,7 @@ pub fn read_campaign(path: &Path) -> Result<Vec<CampaignRow>> {
         .map(|i| {
             // A measured run may be unclear (the model never is).
             let class: Stability = class[i].parse().map_err(|_| {
-                Error::bad_file(path, format!("row {}: unknown class '{}'", i + 1, class[i]))
+                Error::campaign(path, format!("row {}: unknown class '{}'", i + 1, class[i]))
             })?;
             Ok(CampaignRow {
                 run: runs[i].clone(),

@@ -72,19 +72,19 @@ pub(super) fn geometry(
     markers: &Markers,
 ) -> Result<(PlaneMap, Expected)> {
     let plane = cam.plane.clone().ok_or_else(|| {
-        Error::bad_file(
+        Error::camera(
             cam.path(),
             "this calibration has no motion plane (no reference board was found when calibrating)",
         )
     })?;
     if let Some(why) = cam.uncertainty.as_ref().and_then(|u| u.too_large()) {
-        return Err(Error::bad_file(
+        return Err(Error::camera(
             cam.path(),
             format!("{why}; calibrate again from more poses"),
         ));
     }
     if (width, height) != (cam.image_width, cam.image_height) {
-        return Err(Error::bad_file(
+        return Err(Error::camera(
             cam.path(),
             format!(
                 "is a calibration for {}x{} images, but the frames of {} are {}x{}: a camera file of another camera or resolution",
@@ -110,7 +110,7 @@ pub(super) fn geometry(
     };
     let dot = 2.0 * expected.dot_radius;
     if !(dot.is_finite() && dot >= 1.0 && dot <= width as f64 / 4.0) {
-        return Err(Error::bad_file(
+        return Err(Error::camera(
             cam.path(),
             format!(
                 "its motion plane puts the rig's {} mm dots at {dot:.1} px across in {}x{} frames: \

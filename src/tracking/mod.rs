@@ -186,7 +186,7 @@ pub fn analyse(
     drop(rx);
     let end = handle
         .join()
-        .map_err(|_| Error::bad_file(video.path(), "the decoding thread failed"))??;
+        .map_err(|_| Error::video(video.path(), "the decoding thread failed"))??;
     if tracker.tracks.is_none() {
         return Err(not_found(video, cam, &tracker, camera_check.as_ref(), &end));
     }
@@ -240,10 +240,10 @@ fn not_found(
     end: &source::End,
 ) -> Error {
     if let (0, source::End::Truncated(why)) = (tracker.pending.len(), end) {
-        return Error::bad_file(video.path(), format!("no frame could be decoded: {why}"));
+        return Error::video(video.path(), format!("no frame could be decoded: {why}"));
     }
     if let Some(why) = check.and_then(|c| c.moved()) {
-        return Error::bad_file(
+        return Error::camera(
             cam.path(),
             format!(
                 "does not describe the camera of {}: the plate markers were not found, and {why}",
@@ -252,7 +252,7 @@ fn not_found(
         );
     }
     let e = tracker.expected;
-    Error::bad_file(
+    Error::video(
         video.path(),
         format!(
             "the plate markers were not found in the first {} frames (expected dots of {:.1} px and lines of {:.1} px from the calibration)",

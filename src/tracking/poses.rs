@@ -49,7 +49,7 @@ pub(super) fn poses(t: Tracker, video: &Path, max_residual: f64) -> Result<Poses
     let top_fits = fit_frames(&t.measured, 1 - base_plate, &markers.top, map, mirror);
     let bases: Vec<&PlateFit> = base_fits.iter().flatten().collect();
     if bases.is_empty() {
-        return Err(Error::bad_file(
+        return Err(Error::video(
             video,
             "the base plate's markers were never measured together",
         ));

@@ -195,7 +195,9 @@ fn case_6_a_cut_image_is_named() {
     let png = dir.join("frame.png");
     let bytes = std::fs::read(Camp::get().dir.join("calibration/frames/still_00.png")).unwrap();
     std::fs::write(&png, &bytes[..bytes.len() / 2]).unwrap();
-    let e = tracker::source::read_gray(&png).unwrap_err().to_string();
+    let e = tracker::source::read_gray(&png).unwrap_err();
+    assert!(matches!(e, tracker::Error::Video { .. }), "{e:?}");
+    let e = e.to_string();
     assert!(e.contains("frame.png") && e.contains("truncated"), "{e}");
 }
 
@@ -205,9 +207,9 @@ fn case_7_rig_files() {
     let board = |name: &str, grid: &str| {
         format!("[[board]]\nname = \"{name}\"\ninner_corners = {grid}\nsquare_mm = 10.0\nrole = \"calibration\"\n")
     };
-    let e = tracker::rig::Rig::parse(&board("a", "[8, 5, 3]"), p)
-        .unwrap_err()
-        .to_string();
+    let e = tracker::rig::Rig::parse(&board("a", "[8, 5, 3]"), p).unwrap_err();
+    assert!(matches!(e, tracker::Error::Rig { .. }), "{e:?}");
+    let e = e.to_string();
     assert!(e.contains("inner_corners") && e.contains("two"), "{e}");
     let e = tracker::rig::Rig::parse(&(board("a", "[8, 5]") + &board("a", "[9, 6]")), p)
         .unwrap_err()
@@ -239,7 +241,9 @@ fn case_8_10_11_13_camera_files() {
     neg.intrinsics.fx = -1100.0;
     neg.write(&yml).unwrap();
     for f in [&yml, &yml.with_extension("json")] {
-        let e = CameraFile::load(f).unwrap_err().to_string();
+        let e = CameraFile::load(f).unwrap_err();
+        assert!(matches!(e, tracker::Error::Camera { .. }), "{e:?}");
+        let e = e.to_string();
         assert!(
             e.contains("fx") && e.contains(f.file_name().unwrap().to_str().unwrap()),
             "{e}"
@@ -510,6 +514,20 @@ fn fuzz_files_never_panic_hang_or_leave_output() {
         });
         let r = result.unwrap_or_else(|_| panic!("{kind} case {k} panicked: {}", path.display()));
         if let Err(e) = r {
+            // The fault is of the kind of file read (a file no parser
+            // reads, a table polars refuses, is the file's own).
+            use tracker::Error as E;
+            let of_its_kind = match kind {
+                "rig.toml" => matches!(e, E::Rig { .. }),
+                "camera.yml" | "camera.json" => matches!(e, E::Camera { .. }),
+                "voltage.csv" => matches!(e, E::Log { .. } | E::Table { .. }),
+                "model.toml" => matches!(e, E::ModelFile { .. }),
+                _ => matches!(e, E::Campaign { .. }),
+            };
+            assert!(
+                of_its_kind,
+                "{kind} case {k}: not a fault of its kind: {e:?}"
+            );
             assert!(
                 e.to_string().contains(kind),
                 "{kind} case {k}: the file is not named: {e}"

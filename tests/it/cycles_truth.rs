@@ -416,16 +416,18 @@ fn bad_voltage_logs_are_named() {
         &p,
         &tracker::signal::Columns::new("t_s", "v_left_V", "v_right_V"),
     )
-    .unwrap_err()
-    .to_string();
+    .unwrap_err();
+    assert!(matches!(e, tracker::Error::Log { .. }), "{e:?}");
+    let e = e.to_string();
     assert!(e.contains("log.csv") && e.contains("v_right_V"), "{e}");
     std::fs::write(&p, "t_s,v_left_V,v_right_V\n0,0,0\n1,abc,0\n").unwrap();
     let e = VoltageLog::load(
         &p,
         &tracker::signal::Columns::new("t_s", "v_left_V", "v_right_V"),
     )
-    .unwrap_err()
-    .to_string();
+    .unwrap_err();
+    assert!(matches!(e, tracker::Error::Log { .. }), "{e:?}");
+    let e = e.to_string();
     assert!(e.contains("log.csv") && e.contains("v_left_V"), "{e}");
 }
 

@@ -127,8 +127,15 @@ fn occluded_marker_is_flagged_and_reacquired() {
     assert_eq!(track.frames_flagged, 10);
 }
 
-fn analyse_err(video: &Path, cam: &tracker::calibration::CameraFile, rig: &Rig) -> String {
-    tracking::analyse(
+/// The error of analysing `video`, as text, after checking it is of the
+/// kind given (`Video`: the video is at fault; `Camera`: the camera file).
+fn analyse_err(
+    video: &Path,
+    cam: &tracker::calibration::CameraFile,
+    rig: &Rig,
+    kind: fn(&tracker::Error) -> bool,
+) -> String {
+    let e = tracking::analyse(
         &tracker::io::Opened::file(video),
         &tracking::Setup {
             cam: &tracker::io::Loaded::made(cam.clone(), "cam.yml"),
@@ -137,8 +144,10 @@ fn analyse_err(video: &Path, cam: &tracker::calibration::CameraFile, rig: &Rig) 
         &Options::default(),
         &|_, _| {},
     )
-    .unwrap_err()
-    .to_string()
+    .map(|_| ())
+    .unwrap_err();
+    assert!(kind(&e), "{e:?}");
+    e.to_string()
 }
 
 #[test]
@@ -146,18 +155,26 @@ fn bad_input_is_named() {
     let dir = support::scratch("track-bad");
     let cam = support::truth_camera(false);
     let rig = Rig::default();
-    let e = analyse_err(&dir.join("nope.mp4"), &cam, &rig);
+    let e = analyse_err(&dir.join("nope.mp4"), &cam, &rig, |e| {
+        matches!(e, tracker::Error::Video { .. })
+    });
     assert!(e.contains("nope.mp4") && e.contains("no such"), "{e}");
     std::fs::write(dir.join("empty.mp4"), b"").unwrap();
-    let e = analyse_err(&dir.join("empty.mp4"), &cam, &rig);
+    let e = analyse_err(&dir.join("empty.mp4"), &cam, &rig, |e| {
+        matches!(e, tracker::Error::Video { .. })
+    });
     assert!(e.contains("empty.mp4") && e.contains("empty"), "{e}");
     std::fs::write(dir.join("text.mp4"), b"this is not a video at all").unwrap();
-    let e = analyse_err(&dir.join("text.mp4"), &cam, &rig);
+    let e = analyse_err(&dir.join("text.mp4"), &cam, &rig, |e| {
+        matches!(e, tracker::Error::Video { .. })
+    });
     assert!(e.contains("text.mp4"), "{e}");
     // A video whose frame size is not the calibration's.
     support::synth_runs(&dir, &["a18c30t150"], 2.0, Effects::default(), false, None);
     let video = dir.join("runs/a18c30t150.mp4");
-    let e = analyse_err(&video, &support::truth_camera(true), &rig);
+    let e = analyse_err(&video, &support::truth_camera(true), &rig, |e| {
+        matches!(e, tracker::Error::Camera { .. })
+    });
     assert!(e.contains("1280x720") && e.contains("1920x1080"), "{e}");
     // Markers that are not in the video (a rig file with other sizes).
     let mut other = rig.clone();
@@ -166,12 +183,16 @@ fn bad_input_is_named() {
         p.dot_diameter_mm = 9.0;
         p.dots = [[-25.0, p.dots[0][1]], [25.0, p.dots[1][1]]];
     }
-    let e = analyse_err(&video, &cam, &other);
+    let e = analyse_err(&video, &cam, &other, |e| {
+        matches!(e, tracker::Error::Video { .. })
+    });
     assert!(e.contains("not found in the first"), "{e}");
     // A calibration without a motion plane.
     let mut no_plane = cam.clone();
     no_plane.plane = None;
-    let e = analyse_err(&video, &no_plane, &rig);
+    let e = analyse_err(&video, &no_plane, &rig, |e| {
+        matches!(e, tracker::Error::Camera { .. })
+    });
     assert!(
         e.contains("cam.yml") && e.contains("no motion plane"),
         "{e}"
