@@ -267,7 +267,7 @@ impl fmt::Display for Report {
 }
 
 /// A batch's wall time against the sum of its runs' decode-only times.
-pub struct BatchReport {
+pub struct BatchBench {
     pub runs: usize,
     pub frames: usize,
     pub wall_s: f64,
@@ -277,7 +277,7 @@ pub struct BatchReport {
 
 /// Times a batch over the campaign folder (true camera, every run forced)
 /// against the sum of its runs' decode-only times.
-pub fn batch(campaign: &Path) -> Result<BatchReport> {
+pub fn batch(campaign: &Path) -> Result<BatchBench> {
     let jobs = crate::batch::discover(campaign)?.jobs;
     let rig = Rig::load(&CampaignDir::new(campaign).rig())?;
     let cam = synth::truth_camera(&Scene::default_rig(&rig, synth::CameraSize::P720), &rig);
@@ -309,7 +309,7 @@ pub fn batch(campaign: &Path) -> Result<BatchReport> {
     drop(held);
     let wall_s = start.elapsed().as_secs_f64();
     std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
-    Ok(BatchReport {
+    Ok(BatchBench {
         runs: jobs.len(),
         frames,
         wall_s,
@@ -318,7 +318,7 @@ pub fn batch(campaign: &Path) -> Result<BatchReport> {
     })
 }
 
-impl fmt::Display for BatchReport {
+impl fmt::Display for BatchBench {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         writeln!(
             f,

@@ -149,7 +149,7 @@ impl Error {
 
     /// The same fault, about a file of another kind (a file read as
     /// bytes, then found to be a rig file's, a log's...).
-    pub(crate) fn as_kind(self, kind: fn(PathBuf, String) -> Error) -> Self {
+    pub(crate) fn into_kind(self, kind: fn(PathBuf, String) -> Error) -> Self {
         match self {
             Error::BadFile { path, msg } => kind(path, msg),
             other => other,

@@ -169,7 +169,7 @@ impl Protocol {
     /// Reads a protocol file: `on_s`, `off_s`, optional `first` ("left" or
     /// "right") and `voltage_v`.
     pub fn load(path: &Path) -> Result<Protocol> {
-        let text = crate::io::read_input_text(path).map_err(|e| e.as_kind(Error::campaign))?;
+        let text = crate::io::read_input_text(path).map_err(|e| e.into_kind(Error::campaign))?;
         let f: ProtocolFile = toml::from_str(&text)
             .map_err(|e| Error::campaign(path, format!("not a protocol file: {e}")))?;
         let first = match f.first.as_deref() {

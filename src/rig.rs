@@ -182,7 +182,7 @@ impl Rig {
             ));
         }
         crate::io::read_input_text(path)
-            .map_err(|e| e.as_kind(Error::rig))?
+            .map_err(|e| e.into_kind(Error::rig))?
             .try_map(|text, _| Self::parse(&text, path))
     }
 

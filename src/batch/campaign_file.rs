@@ -18,7 +18,7 @@ const RUN: [&str; 5] = ["video", "params", "voltage", "trial", "name"];
 
 /// Reads a campaign file into its layout.
 pub(super) fn read(path: &Path) -> Result<Layout> {
-    let text = crate::io::read_input_text(path).map_err(|e| e.as_kind(Error::campaign))?;
+    let text = crate::io::read_input_text(path).map_err(|e| e.into_kind(Error::campaign))?;
     let bad = |what: String| Error::campaign(path, what);
     let table: toml::Table =
         toml::from_str(&text).map_err(|e| bad(format!("not a campaign file (TOML): {e}")))?;

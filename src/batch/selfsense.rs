@@ -6,7 +6,7 @@
 use crate::error::{Error, Result};
 use crate::params::RunId;
 use crate::places::{CampaignDir, LogKind};
-use crate::selfsense::{self, Calibration, CapacitanceLog, Frame, RollGeometry, RunInput};
+use crate::selfsense::{self, Calibration, CapacitanceLog, RollGeometry, SensedRun, TrackedFrame};
 use crate::signal::Columns;
 use crate::summary::RunSummary;
 use crate::tracking::Track;
@@ -35,7 +35,7 @@ pub struct SelfsenseDone {
 }
 
 /// One finished run's input, or why it has none (no design, no log).
-fn run_input(dir: &Path, req: &SelfsenseRequest) -> Result<std::result::Result<RunInput, String>> {
+fn run_input(dir: &Path, req: &SelfsenseRequest) -> Result<std::result::Result<SensedRun, String>> {
     let summary = RunSummary::load(&crate::places::RunDir::new(dir).summary())?;
     let name = summary.run.clone();
     let Some(design) = summary.params() else {
@@ -62,14 +62,14 @@ fn run_input(dir: &Path, req: &SelfsenseRequest) -> Result<std::result::Result<R
     let rolls = selfsense::Rolls::new(req.geometry, &design);
     let frames = rows
         .iter()
-        .map(|r| Frame {
+        .map(|r| TrackedFrame {
             t_s: r.t_s,
             alpha_deg: r.alpha_deg,
             alpha_sd_deg: r.alpha_sd_deg,
             stretch: rolls.stretch(r.x_mm, r.y_mm, r.alpha_deg),
         })
         .collect();
-    Ok(Ok(RunInput {
+    Ok(Ok(SensedRun {
         name,
         design,
         class: summary.class,

@@ -330,7 +330,7 @@ impl CameraFile {
 
     fn load_json(path: &Path) -> Result<io::Loaded<CameraFile>> {
         io::read_input_text(path)
-            .map_err(|e| e.as_kind(Error::camera))?
+            .map_err(|e| e.into_kind(Error::camera))?
             .try_map(|text, _| {
                 serde_json::from_str(&text)
                     .map_err(|e| Error::camera(path, format!("not a tracker camera file: {e}")))
@@ -410,7 +410,7 @@ impl CameraFile {
     }
 
     fn load_yaml(path: &Path) -> Result<io::Loaded<CameraFile>> {
-        let raw = io::read_input_text(path).map_err(|e| e.as_kind(Error::camera))?;
+        let raw = io::read_input_text(path).map_err(|e| e.into_kind(Error::camera))?;
         let cam = Self::parse_yaml(&raw, path)?;
         Ok(raw.map(|_| cam))
     }

@@ -298,7 +298,7 @@ impl ModelParams {
     /// Overrides parameters from a TOML file of `name = value` lines; the
     /// file as it was read.
     pub fn apply_file(&mut self, path: &Path) -> Result<Loaded<()>> {
-        let text = crate::io::read_input_text(path).map_err(|e| e.as_kind(Error::model_file))?;
+        let text = crate::io::read_input_text(path).map_err(|e| e.into_kind(Error::model_file))?;
         let table: toml::Table = toml::from_str(&text).map_err(|e| {
             Error::model_file(path, format!("not a TOML table of name = value: {e}"))
         })?;

@@ -5,7 +5,7 @@
 use crate::error::{Error, Result};
 use crate::io::Loaded;
 use crate::params::RunParams;
-use crate::selfsense::{predict, propagate, CapacitanceLog, Map, MapUncertainty, Prediction};
+use crate::selfsense::{predict, propagate, AnglePrediction, CapacitanceLog, Map, MapUncertainty};
 use crate::signal::Columns;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -29,7 +29,7 @@ pub struct PredictRequest {
 
 /// The prediction, its warnings and where it was written.
 pub struct Predicted {
-    pub prediction: Prediction,
+    pub prediction: AnglePrediction,
     /// What the map's own errors move it by.
     pub map_errors: MapUncertainty,
     pub design: RunParams,
@@ -114,7 +114,7 @@ fn write(
     dir: &Path,
     (log, map): (&Loaded<CapacitanceLog>, &Loaded<Map>),
     design: &RunParams,
-    (p, m): (&Prediction, &MapUncertainty),
+    (p, m): (&AnglePrediction, &MapUncertainty),
     warnings: &[String],
 ) -> Result<()> {
     use polars::prelude::*;

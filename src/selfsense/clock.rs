@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, Vector3};
 
 /// One tracked frame joined to the capacitances.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Frame {
+pub struct TrackedFrame {
     /// Video time (s).
     pub t_s: f64,
     pub alpha_deg: f64,
@@ -24,7 +24,7 @@ pub struct Frame {
 
 /// The meter's clock.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Clock {
+pub struct MeterClock {
     /// Meter time minus video time (s).
     pub offset_s: f64,
     /// Its standard error (s).
@@ -43,7 +43,7 @@ const MIN_COVERED: f64 = 0.9;
 /// against stretch and time, the capacitances read at video time + `d`
 /// (None for a frame the log does not reach); None when the log reaches
 /// fewer than `MIN_COVERED` of the frames.
-fn residuals(frames: &[Frame], log: &CapacitanceLog, d: f64) -> Option<Vec<Option<f64>>> {
+fn residuals(frames: &[TrackedFrame], log: &CapacitanceLog, d: f64) -> Option<Vec<Option<f64>>> {
     let c: Vec<Option<[f64; 2]>> = frames.iter().map(|f| log.mean(f.t_s + d, 0.0)).collect();
     let covered = c.iter().flatten().count();
     if (covered as f64) < MIN_COVERED * frames.len() as f64 {
@@ -51,7 +51,7 @@ fn residuals(frames: &[Frame], log: &CapacitanceLog, d: f64) -> Option<Vec<Optio
     }
     let mut out = Vec::with_capacity(2 * frames.len());
     for k in 0..2 {
-        let row = |f: &Frame| Vector3::new(1.0, f.stretch[k], f.t_s);
+        let row = |f: &TrackedFrame| Vector3::new(1.0, f.stretch[k], f.t_s);
         let (mut m, mut v) = (Matrix3::<f64>::zeros(), Vector3::<f64>::zeros());
         for (f, c) in frames.iter().zip(&c) {
             if let Some(c) = c {
@@ -73,7 +73,7 @@ fn residuals(frames: &[Frame], log: &CapacitanceLog, d: f64) -> Option<Vec<Optio
 
 /// The residuals' sum of squares, scaled to every frame (a few frames
 /// past the log's end do not make an offset look better).
-fn misfit(frames: &[Frame], log: &CapacitanceLog, d: f64) -> Option<f64> {
+fn misfit(frames: &[TrackedFrame], log: &CapacitanceLog, d: f64) -> Option<f64> {
     residuals(frames, log, d).map(|r| {
         let n = r.iter().flatten().count().max(1) as f64;
         r.iter().flatten().map(|x| x * x).sum::<f64>() * r.len() as f64 / n
@@ -91,7 +91,7 @@ const PARABOLA_S: f64 = 0.03;
 /// level by a tenth of its range to a second after it last comes to its
 /// final one. The idle frames either side fix nothing, and a meter
 /// started late or stopped early misses only them.
-fn needed(frames: &[Frame]) -> &[Frame] {
+fn needed(frames: &[TrackedFrame]) -> &[TrackedFrame] {
     let (first, last) = (frames[0], frames[frames.len() - 1]);
     let (lo, hi) = frames
         .iter()
@@ -115,8 +115,8 @@ fn needed(frames: &[Frame]) -> &[Frame] {
 /// The meter's clock from the record of the run's motion (`needed`).
 /// Errors, naming the log, when the log cannot hold the motion at any
 /// offset or the record does not fix one. What of the run the log leaves
-/// uncovered at the offset found is in `Clock::uncovered_s`.
-pub fn find(frames: &[Frame], log: &Loaded<CapacitanceLog>) -> Result<Clock> {
+/// uncovered at the offset found is in `MeterClock::uncovered_s`.
+pub fn find(frames: &[TrackedFrame], log: &Loaded<CapacitanceLog>) -> Result<MeterClock> {
     let path = log.path();
     if frames.is_empty() {
         return Err(Error::log(path, "its run has no tracked frames"));
@@ -175,7 +175,7 @@ pub fn find(frames: &[Frame], log: &Loaded<CapacitanceLog>) -> Result<Clock> {
     let formal = (2.0 * var / least.curvature * crate::signal::correlation_factor(&r)).sqrt();
     let (v0, v1) = (all[0].t_s, all[all.len() - 1].t_s);
     let covered = (l1 - least.offset).min(v1) - (l0 - least.offset).max(v0);
-    Ok(Clock {
+    Ok(MeterClock {
         offset_s: least.offset,
         se_s: formal.max(block_jackknife(frames, log, least.offset)),
         uncovered_s: ((v1 - v0) - covered.max(0.0)).max(0.0),
@@ -190,12 +190,12 @@ const BLOCKS: usize = 8;
 /// neighbouring frames, which the residuals' scatter understates. 0 when
 /// fewer than all but two of the blocks can be left out (the motion that
 /// fixes the clock is in too few of them).
-fn block_jackknife(frames: &[Frame], log: &CapacitanceLog, offset: f64) -> f64 {
+fn block_jackknife(frames: &[TrackedFrame], log: &CapacitanceLog, offset: f64) -> f64 {
     let n = frames.len();
     let fits: Vec<f64> = (0..BLOCKS)
         .filter_map(|k| {
             let (a, b) = (k * n / BLOCKS, (k + 1) * n / BLOCKS);
-            let kept: Vec<Frame> = frames[..a].iter().chain(&frames[b..]).copied().collect();
+            let kept: Vec<TrackedFrame> = frames[..a].iter().chain(&frames[b..]).copied().collect();
             let misfit = |d| misfit(&kept, log, d);
             crate::signal::least(misfit, offset, FINE_WINDOW_S / 2.0, 0.002, PARABOLA_S)
                 .map(|l| l.offset)

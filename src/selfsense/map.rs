@@ -143,7 +143,7 @@ impl Map {
     }
 
     pub fn load(path: &Path) -> Result<crate::io::Loaded<Map>> {
-        let text = crate::io::read_input_text(path).map_err(|e| e.as_kind(Error::model_file))?;
+        let text = crate::io::read_input_text(path).map_err(|e| e.into_kind(Error::model_file))?;
         let map: Map = serde_json::from_str(&text).map_err(|e| {
             Error::model_file(
                 path,

@@ -19,13 +19,13 @@ mod rolls;
 mod tables;
 mod validate;
 
-pub use clock::{Clock, Frame};
+pub use clock::{MeterClock, TrackedFrame};
 pub use log::{CapacitanceLog, CapacitanceUnit};
 pub use map::{Channel, Fitted, Map, Span, FORMAT};
 pub use physical::Drift;
 pub use plausible::{implausible, MAX_DRIFT_PER_MIN, MAX_MEDIAN_MISFIT};
 pub use poly::Polynomial;
-pub use predict::{predict, Estimate, Prediction, Stream};
+pub use predict::{predict, AnglePrediction, Estimate, Stream};
 pub use propagate::{propagate, MapUncertainty};
 pub use rolls::{RollGeometry, Rolls};
 pub use validate::{Errors, FrameCheck, RunCheck};
@@ -38,13 +38,13 @@ use rayon::prelude::*;
 
 /// One tracked run with its capacitance log.
 #[derive(Debug, Clone)]
-pub struct RunInput {
+pub struct SensedRun {
     pub name: String,
     pub design: RunParams,
     /// The class the run was measured to have.
     pub class: Stability,
     /// Its good frames (flagged ones left out).
-    pub frames: Vec<Frame>,
+    pub frames: Vec<TrackedFrame>,
     pub log: Loaded<CapacitanceLog>,
 }
 
@@ -54,7 +54,7 @@ pub struct RunResult {
     pub name: String,
     pub design: RunParams,
     pub class: Stability,
-    pub clock: Clock,
+    pub clock: MeterClock,
     /// The drift the campaign's fit gave the run's log.
     pub drift: Drift,
     /// Held out: its angles from maps fitted on the other runs.
@@ -90,7 +90,7 @@ pub const MIN_RUNS: usize = 3;
 /// A run's frames as the physical fit's samples (minutes since the log
 /// began, the tracked stretches, the capacitances at the frame's time on
 /// the meter's clock), each with its tracked angle.
-fn samples(run: &RunInput, clock: &Clock) -> Vec<(physical::Sample, f64)> {
+fn samples(run: &SensedRun, clock: &MeterClock) -> Vec<(physical::Sample, f64)> {
     let t0 = run.log.span().0;
     run.frames
         .iter()
@@ -109,7 +109,7 @@ fn samples(run: &RunInput, clock: &Clock) -> Vec<(physical::Sample, f64)> {
 /// The map fitted to these runs' samples (`all[i]` for the runs in
 /// `keep`), the polynomial beside it.
 fn fit_map(
-    runs: &[RunInput],
+    runs: &[SensedRun],
     all: &[Vec<(physical::Sample, f64)>],
     keep: &[usize],
     geometry: RollGeometry,
@@ -149,7 +149,7 @@ fn fit_map(
 /// Fits the campaign's map and checks every run held out. `progress` is
 /// told each run done (its clock, then its check).
 pub fn calibrate(
-    runs: &[RunInput],
+    runs: &[SensedRun],
     geometry: RollGeometry,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Calibration> {
@@ -162,7 +162,7 @@ pub fn calibrate(
             ),
         ));
     }
-    let clocks: Vec<Clock> = runs
+    let clocks: Vec<MeterClock> = runs
         .par_iter()
         .map(|r| {
             let c = clock::find(&r.frames, &r.log);

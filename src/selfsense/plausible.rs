@@ -9,7 +9,7 @@
 
 use super::log::CapacitanceLog;
 use super::map::Map;
-use super::predict::{predict, Prediction};
+use super::predict::{predict, AnglePrediction};
 use super::rolls::Rolls;
 
 /// The largest median misfit (the two channels' squared residuals in
@@ -26,7 +26,7 @@ pub const MAX_DRIFT_PER_MIN: f64 = 0.2;
 
 /// The median misfit of the log's samples at the predicted angles and
 /// drift.
-fn median_misfit(map: &Map, rolls: &Rolls, log: &CapacitanceLog, p: &Prediction) -> f64 {
+fn median_misfit(map: &Map, rolls: &Rolls, log: &CapacitanceLog, p: &AnglePrediction) -> f64 {
     let t0 = log.times()[0];
     let ch = map.channels();
     let mut chi2: Vec<f64> = p
@@ -52,7 +52,7 @@ pub fn implausible(
     map: &Map,
     rolls: &Rolls,
     log: &CapacitanceLog,
-    p: &Prediction,
+    p: &AnglePrediction,
     unit: &str,
 ) -> Option<String> {
     let misfit = median_misfit(map, rolls, log, p);

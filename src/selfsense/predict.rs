@@ -24,12 +24,12 @@ pub struct Estimate {
 
 /// The angle at every sample of a log, and the log's drift.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Prediction {
+pub struct AnglePrediction {
     pub samples: Vec<Estimate>,
     pub drift: Drift,
 }
 
-impl Prediction {
+impl AnglePrediction {
     /// The angle and its SE at time `t` (the meter's clock), interpolated
     /// between samples; None outside the log.
     pub fn at(&self, t: f64) -> Option<(f64, f64)> {
@@ -94,7 +94,7 @@ fn solve(map: &Map, rolls: &Rolls, c: [f64; 2], guess: Option<f64>) -> f64 {
 }
 
 /// The angles of every sample of `log` for `rolls`' design.
-pub fn predict(map: &Map, rolls: &Rolls, log: &CapacitanceLog) -> Prediction {
+pub fn predict(map: &Map, rolls: &Rolls, log: &CapacitanceLog) -> AnglePrediction {
     let t = log.times();
     let t0 = t[0];
     let tau: Vec<f64> = t.iter().map(|x| (x - t0) / 60.0).collect();
@@ -165,7 +165,7 @@ fn with_errors(
     tau: &[f64],
     alpha: &[Option<f64>],
     e: f64,
-) -> Prediction {
+) -> AnglePrediction {
     let dirs: Vec<([f64; 2], [f64; 2])> = (0..t.len())
         .map(|j| directions(map, rolls, alpha[j].unwrap_or(0.0), tau[j], e))
         .collect();
@@ -182,7 +182,7 @@ fn with_errors(
             se_deg: angle_se(dirs[j], se_e),
         })
         .collect();
-    Prediction {
+    AnglePrediction {
         samples,
         drift: Drift {
             per_min: e,

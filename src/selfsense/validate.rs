@@ -5,7 +5,7 @@
 
 use super::map::Map;
 use super::physical::Drift;
-use super::predict::Prediction;
+use super::predict::AnglePrediction;
 
 /// How far predicted angles are from the tracked ones.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -71,7 +71,7 @@ pub type Tracked = (f64, f64, f64);
 /// clock is video time plus `offset_s`).
 pub fn check(
     map: &Map,
-    prediction: &Prediction,
+    prediction: &AnglePrediction,
     frames: &[Tracked],
     c_at: &dyn Fn(f64) -> Option<[f64; 2]>,
     offset_s: f64,

@@ -73,7 +73,7 @@ impl LogFile {
     /// column missing is named before any other fault).
     pub fn read(path: &Path, required: &[&str]) -> Result<LogFile> {
         let file = LogFile {
-            table: crate::io::read_csv(path).map_err(|e| e.as_kind(Error::log))?,
+            table: crate::io::read_csv(path).map_err(|e| e.into_kind(Error::log))?,
         };
         if let Some(missing) = required.iter().find(|name| !file.has(name)) {
             // The table reader's own message for a missing column.
@@ -93,7 +93,7 @@ impl LogFile {
     /// A column of numbers (a cell that holds none is an error).
     pub fn numbers(&self, name: &str) -> Result<Vec<f64>> {
         crate::io::f64_column(&self.table, name, self.table.path())
-            .map_err(|e| e.as_kind(Error::log))
+            .map_err(|e| e.into_kind(Error::log))
     }
 
     /// A column of finite numbers.

@@ -35,7 +35,7 @@ use std::path::{Path, PathBuf};
 
 /// One run to synthesise: its parameters and how it responds.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RunSpec {
+pub struct SynthRun {
     pub params: RunParams,
     pub response: Response,
 }
@@ -73,12 +73,12 @@ pub enum Responses {
 }
 
 /// The runs to synthesise: each design with its response.
-pub fn run_specs(params: &[RunParams], from: &Responses) -> Result<Vec<RunSpec>> {
+pub fn run_specs(params: &[RunParams], from: &Responses) -> Result<Vec<SynthRun>> {
     match from {
         Responses::Model(model) => params
             .iter()
             .map(|p| {
-                Ok(RunSpec {
+                Ok(SynthRun {
                     params: *p,
                     response: model_response(model, p)?,
                 })
@@ -95,7 +95,7 @@ pub fn run_specs(params: &[RunParams], from: &Responses) -> Result<Vec<RunSpec>>
                     let response = table.response(p).ok_or_else(|| {
                         Error::invalid(format!("run {p}"), "the response table has no row for it")
                     })?;
-                    Ok(RunSpec {
+                    Ok(SynthRun {
                         params: *p,
                         response,
                     })
@@ -169,7 +169,7 @@ impl ResponseTable {
 #[derive(Debug, Clone)]
 pub struct Options {
     pub out: PathBuf,
-    pub runs: Vec<RunSpec>,
+    pub runs: Vec<SynthRun>,
     /// The camera's frame size.
     pub size: CameraSize,
     pub fps: f64,
@@ -265,7 +265,7 @@ impl StartRule {
 
 /// One run as it was synthesised: what the truth table records.
 struct RunTruth<'a> {
-    spec: &'a RunSpec,
+    spec: &'a SynthRun,
     schedule: Schedule,
     start: Start,
     duration_s: f64,
@@ -608,7 +608,7 @@ fn write_handheld(opts: &Options, scene: &Scene, rig: &Rig) -> Result<Vec<PathBu
 
 /// Draws a run's lead-in and first side (from the seed and the run's name,
 /// so that adding a run changes no other) and fixes its length.
-fn plan_run<'a>(opts: &Options, spec: &'a RunSpec) -> RunTruth<'a> {
+fn plan_run<'a>(opts: &Options, spec: &'a SynthRun) -> RunTruth<'a> {
     let mut rng = SplitMix::new(opts.seed ^ io::fnv1a(spec.params.name().as_bytes()));
     let (lo, hi) = opts.leadin_s;
     let leadin = lo + (hi - lo) * rng.uniform();

@@ -30,7 +30,7 @@ pub fn mat(img: &[u8], w: usize, h: usize) -> opencv::core::Mat {
 
 use tracker::calibration::CameraFile;
 use tracker::rig::Rig;
-use tracker::synth::{self, Effects, RunSpec, Scene};
+use tracker::synth::{self, Effects, Scene, SynthRun};
 
 /// The synthetic rig's true camera as a camera file.
 pub fn truth_camera(hd: bool) -> CameraFile {
@@ -62,7 +62,7 @@ pub fn synth_runs(
         .iter()
         .map(|r| {
             let params = tracker::params::RunParams::parse(r).unwrap();
-            RunSpec {
+            SynthRun {
                 params,
                 response: table.response(&params).unwrap(),
             }

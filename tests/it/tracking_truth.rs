@@ -206,7 +206,7 @@ fn truncated_mjpeg_analyses_what_decodes() {
     let params = tracker::params::RunParams::parse("a18c30t150").unwrap();
     let opts = tracker::synth::Options {
         out: dir.clone(),
-        runs: vec![tracker::synth::RunSpec {
+        runs: vec![tracker::synth::SynthRun {
             params,
             response: table.response(&params).unwrap(),
         }],

@@ -16,7 +16,7 @@ fn synth_run(out: &Path, run: &str, fx: Effects, format: VideoFormat, seed: u64)
     let params = tracker::params::RunParams::parse(run).unwrap();
     let opts = synth::Options {
         out: out.to_path_buf(),
-        runs: vec![synth::RunSpec {
+        runs: vec![synth::SynthRun {
             params,
             response: table.response(&params).unwrap(),
         }],
