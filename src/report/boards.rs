@@ -413,115 +413,6 @@ pub fn to_svg(sh: &Sheet) -> String {
     o
 }
 
-/// The page's discs, polygons and grey guides as PDF path operators
-/// (`k` points per mm, `hp` the page height in points).
-fn pdf_shapes(content: &mut String, sh: &Sheet, k: f64, hp: f64) {
-    // A disc as four Bezier quarter circles (the control distance
-    // 0.5523 r: within 0.03 % of the circle).
-    let c = 0.552_284_75;
-    for [x, y, r] in &sh.discs {
-        let (x, y, r) = (x * k, hp - y * k, r * k);
-        let p = |a: f64, b: f64| format!("{} {}", num(x + a * r), num(y + b * r));
-        let _ = writeln!(
-            *content,
-            "{} m {} {} {} c {} {} {} c {} {} {} c {} {} {} c f",
-            p(1.0, 0.0),
-            p(1.0, c),
-            p(c, 1.0),
-            p(0.0, 1.0),
-            p(-c, 1.0),
-            p(-1.0, c),
-            p(-1.0, 0.0),
-            p(-1.0, -c),
-            p(-c, -1.0),
-            p(0.0, -1.0),
-            p(c, -1.0),
-            p(1.0, -c),
-            p(1.0, 0.0)
-        );
-    }
-    let polygons = |content: &mut String, polys: &[Vec<[f64; 2]>]| {
-        for poly in polys {
-            for (i, q) in poly.iter().enumerate() {
-                let op = if i == 0 { "m" } else { "l" };
-                let _ = writeln!(content, "{} {} {op}", num(q[0] * k), num(hp - q[1] * k));
-            }
-            let _ = writeln!(content, "h f");
-        }
-    };
-    polygons(content, &sh.polygons);
-    if !sh.guides.is_empty() {
-        content.push_str("0.7 g\n");
-        polygons(content, &sh.guides);
-        content.push_str("0 g\n");
-    }
-}
-
-/// The page as a one-page PDF (1.4, Helvetica, uncompressed): points are
-/// 1/72 inch, y upwards.
-pub fn to_pdf(sh: &Sheet) -> Vec<u8> {
-    let k = 72.0 / 25.4;
-    let hp = sh.height_mm * k;
-    let mut content = String::from("0 g\n");
-    for r in &sh.rects {
-        let _ = writeln!(
-            content,
-            "{} {} {} {} re f",
-            num(r[0] * k),
-            num(hp - (r[1] + r[3]) * k),
-            num(r[2] * k),
-            num(r[3] * k)
-        );
-    }
-    pdf_shapes(&mut content, sh, k, hp);
-    for (x, y, pt, text) in &sh.texts {
-        let esc = text
-            .replace('\\', "\\\\")
-            .replace('(', "\\(")
-            .replace(')', "\\)");
-        let _ = writeln!(
-            content,
-            "BT /F1 {} Tf {} {} Td ({esc}) Tj ET",
-            num(*pt),
-            num(x * k),
-            num(hp - y * k)
-        );
-    }
-    let objects = [
-        "<< /Type /Catalog /Pages 2 0 R >>".to_string(),
-        "<< /Type /Pages /Kids [3 0 R] /Count 1 >>".to_string(),
-        format!(
-            "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {} {}] /Contents 4 0 R \
-             /Resources << /Font << /F1 5 0 R >> >> >>",
-            num(sh.width_mm * k),
-            num(hp)
-        ),
-        format!(
-            "<< /Length {} >>\nstream\n{content}endstream",
-            content.len()
-        ),
-        "<< /Type /Font /Subtype /Type1 /BaseFont /Helvetica /Encoding /WinAnsiEncoding >>"
-            .to_string(),
-    ];
-    let mut out = String::from("%PDF-1.4\n");
-    let mut offsets = Vec::new();
-    for (i, body) in objects.iter().enumerate() {
-        offsets.push(out.len());
-        let _ = write!(out, "{} 0 obj\n{body}\nendobj\n", i + 1);
-    }
-    let xref = out.len();
-    let _ = write!(out, "xref\n0 {}\n0000000000 65535 f \n", objects.len() + 1);
-    for off in offsets {
-        let _ = writeln!(out, "{off:010} 00000 n ");
-    }
-    let _ = write!(
-        out,
-        "trailer\n<< /Size {} /Root 1 0 R >>\nstartxref\n{xref}\n%%EOF\n",
-        objects.len() + 1
-    );
-    out.into_bytes()
-}
-
 /// The name of the plate markers' page (`plate-markers.svg`, `.pdf`).
 pub const MARKER_PAGE: &str = "plate-markers";
 
@@ -560,7 +451,7 @@ pub fn write_boards(rig: &Rig, out: &Path, paper: Paper) -> Result<Vec<PathBuf>>
         let svg = out.join(format!("{name}.svg"));
         crate::io::write_bytes(&svg, to_svg(&sh).as_bytes())?;
         let pdf = out.join(format!("{name}.pdf"));
-        crate::io::write_bytes(&pdf, &to_pdf(&sh))?;
+        crate::io::write_bytes(&pdf, &super::print::svg_to_pdf(&to_svg(&sh))?)?;
         written.extend([svg, pdf]);
     }
     Ok(written)

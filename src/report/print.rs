@@ -163,6 +163,12 @@ fn sized_in_mm(svg: &str, print: Print) -> String {
 
 /// The SVG as a one-page PDF at its printed size, the figure font
 /// embedded.
+/// An SVG page (sized in mm) as PDF, its text in the figure font: the one
+/// PDF writer of the figures and the printable boards.
+pub(super) fn svg_to_pdf(svg: &str) -> Result<Vec<u8>> {
+    to_pdf(svg, font()?)
+}
+
 fn to_pdf(svg: &str, font: &'static [u8]) -> Result<Vec<u8>> {
     let mut options = svg2pdf::usvg::Options::default();
     let db = options.fontdb_mut();
