@@ -123,17 +123,17 @@ fn synth_cmd(a: &SynthArgs, quiet: bool) -> Result<()> {
 }
 
 fn calibrate_cmd(a: &CalibrateArgs, quiet: bool) -> Result<()> {
-    let rig = tracker::rig::Rig::load(&a.rig)?;
-    let job = a.job()?;
+    let plan = a.plan()?;
+    let (rig, input) = (&plan.rig, &plan.input);
     let bar = Bar::new(0, quiet, "frames");
-    let done = tracker::pipeline::calibrate(&a.input, &rig, &job, &a.out, &|i, n| bar.at(i, n))
-        .with_context(|| format!("calibrating from {}", a.input.display()))?;
+    let done = tracker::pipeline::calibrate(input, rig, &plan.job, &plan.out, &|i, n| bar.at(i, n))
+        .with_context(|| format!("calibrating from {}", input.display()))?;
     bar.finish();
     // The summary is the result: printed with --quiet too (its warnings
     // are in it); --quiet drops the progress and the "wrote" lines.
     out!(
         "{}",
-        tracker::calibration::summary(&done.cam, &done.det, &rig)
+        tracker::calibration::summary(&done.cam, &done.det, rig)
     );
     if quiet {
         for w in &done.cam.warnings {
@@ -213,27 +213,18 @@ fn analyse_cmd(a: &AnalyseArgs, quiet: bool) -> Result<Exit> {
 }
 
 fn compliance_cmd(a: &ComplianceArgs, quiet: bool) -> Result<()> {
-    let loaded = a.setup.files(Some(&a.video)).load()?;
-    warn(&loaded.warnings);
-    let model = a.model_params()?;
-    let tracking = tracker::tracking::Options {
-        max_residual_mm: a.flagging.max_residual,
-        ..Default::default()
-    };
-    let (force_log, replace, deprecated) = a.log_and_replace()?;
-    if let Some(w) = deprecated {
-        eprintln!("warning: {w}");
-    }
-    let input = a.input(loaded.setup(), (force_log, replace));
+    let plan = a.plan()?;
+    warn(&plan.warnings);
+    let input = plan.input();
     let run = input.run()?;
-    let held = tracker::io::FolderLock::shared(&a.out)?;
+    let held = tracker::io::FolderLock::shared(&plan.out)?;
     let lock = held.run(&run)?;
     let dir = lock.dir().to_path_buf();
     let bar = Bar::new(0, quiet, &run);
     let result = tracker::pipeline::process_compliance(
         &input,
-        &tracking,
-        model.as_ref(),
+        &plan.tracking,
+        plan.model.as_ref(),
         &lock,
         &|i, n| bar.at(i as u64, n as u64),
     )?;

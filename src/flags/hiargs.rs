@@ -106,10 +106,51 @@ impl AnalysePlan {
     }
 }
 
+/// `tracker calibrate` as asked: the frames, the rig loaded, how to
+/// calibrate, the camera file to write.
+pub(crate) struct CalibratePlan {
+    pub(crate) input: PathBuf,
+    pub(crate) rig: Loaded<Rig>,
+    pub(crate) job: tracker::pipeline::CalibrationJob,
+    pub(crate) out: PathBuf,
+}
+
+/// `tracker compliance` as asked: the run's inputs (its camera and rig
+/// loaded), the tracking and the model it is compared with, where its
+/// results go, and what to warn of before it starts.
+pub(crate) struct CompliancePlan<'a> {
+    args: &'a ComplianceArgs,
+    pub(crate) setup: LoadedSetup,
+    log: PathBuf,
+    replace_other: bool,
+    pub(crate) tracking: tracker::tracking::Options,
+    pub(crate) model: Option<tracker::model::ModelParams>,
+    pub(crate) out: PathBuf,
+    pub(crate) warnings: Vec<String>,
+}
+
+impl CompliancePlan<'_> {
+    /// The run's inputs for `pipeline::process_compliance`.
+    pub(crate) fn input(&self) -> tracker::pipeline::ComplianceInput<'_> {
+        self.args
+            .input(self.setup.setup(), (self.log.clone(), self.replace_other))
+    }
+}
+
 impl CalibrateArgs {
+    /// The calibration as asked, its rig loaded (`job`).
+    pub(crate) fn plan(&self) -> Result<CalibratePlan> {
+        Ok(CalibratePlan {
+            input: self.input.clone(),
+            rig: Rig::load(&self.rig)?,
+            job: self.job()?,
+            out: self.out.clone(),
+        })
+    }
+
     /// How to calibrate: the lens model, fixed intrinsics, corner
     /// refinement, which frames of a video.
-    pub(crate) fn job(&self) -> Result<tracker::pipeline::CalibrationJob> {
+    fn job(&self) -> Result<tracker::pipeline::CalibrationJob> {
         use tracker::calibration::{Options, Refine};
         let fixed = match &self.intrinsics {
             Some(p) => Some(
@@ -276,7 +317,7 @@ impl BatchArgs {
 impl ComplianceArgs {
     /// The load cell's log (`--load-cell`, or the old `--force LOG` with a
     /// warning) and whether results of another video may be replaced.
-    pub(crate) fn log_and_replace(&self) -> Result<(PathBuf, bool, Option<String>)> {
+    fn log_and_replace(&self) -> Result<(PathBuf, bool, Option<String>)> {
         match (&self.load_cell, &self.force) {
             (Some(log), Some(Some(old))) => bail!(
                 "--force {}: --force takes no file now; the load-cell log is --load-cell {} (give --force alone to replace results)",
@@ -300,7 +341,7 @@ impl ComplianceArgs {
     /// The compliance run: its video, the load cell's log and columns,
     /// the design (`--params`, else the file name's), the clock, whether
     /// another video's results may be replaced.
-    pub(crate) fn input<'a>(
+    fn input<'a>(
         &'a self,
         setup: tracker::tracking::Setup<'a>,
         (log, replace_other): (PathBuf, bool),
@@ -335,8 +376,32 @@ impl ComplianceArgs {
         }
     }
 
+    /// The run as asked: its camera and rig loaded (their warnings, and
+    /// the old spelling of `--load-cell`, to say), the load cell's log,
+    /// the tracking's flagging, the model.
+    pub(crate) fn plan(&self) -> Result<CompliancePlan<'_>> {
+        let setup = self.setup.files(Some(&self.video)).load()?;
+        let mut warnings = setup.warnings.clone();
+        let model = self.model_params()?;
+        let (log, replace_other, deprecated) = self.log_and_replace()?;
+        warnings.extend(deprecated);
+        Ok(CompliancePlan {
+            args: self,
+            setup,
+            log,
+            replace_other,
+            tracking: tracker::tracking::Options {
+                max_residual_mm: self.flagging.max_residual,
+                ..Default::default()
+            },
+            model,
+            out: self.out.clone(),
+            warnings,
+        })
+    }
+
     /// The model the stiffness is compared with; none with `--no-model`.
-    pub(crate) fn model_params(&self) -> Result<Option<tracker::model::ModelParams>> {
+    fn model_params(&self) -> Result<Option<tracker::model::ModelParams>> {
         if self.no_model {
             return Ok(None);
         }
