@@ -336,3 +336,61 @@ fn dash(v: f64, width: usize) -> String {
         format!("{:>width$}", "-")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn side(plateau: f64, held: f64, sd: f64) -> SideStats {
+        SideStats {
+            plateau_deg: plateau,
+            held_deg: held,
+            plateau_sd_deg: sd,
+            ..SideStats::unmeasured()
+        }
+    }
+
+    /// The run's plateau, held angle and sd are over the sides that have
+    /// one: a one-sided run's are its side's, a run with none has NaN.
+    #[test]
+    fn a_runs_figures_are_over_the_sides_measured() {
+        let both = Sides {
+            left: side(-20.0, -4.0, 0.3),
+            right: side(22.0, 6.0, 0.4),
+        };
+        assert_eq!(both.plateau(), 21.0);
+        assert_eq!(both.held(), 5.0);
+        assert!((both.plateau_sd() - (0.125f64).sqrt()).abs() < 1e-12);
+        let one = Sides {
+            left: SideStats::unmeasured(),
+            right: side(22.0, 6.0, f64::NAN),
+        };
+        assert_eq!((one.plateau(), one.held()), (22.0, 6.0));
+        assert!(one.plateau_sd().is_nan());
+        let none = Sides {
+            left: SideStats::unmeasured(),
+            right: SideStats::unmeasured(),
+        };
+        assert!(none.plateau().is_nan() && none.held().is_nan());
+    }
+
+    /// `summary.json` holds each side's figures under their names, NaN as
+    /// null, the left side's first, and reads them back.
+    #[test]
+    fn sides_are_written_under_their_names_and_read_back() {
+        let sides = Sides {
+            left: side(-20.0, f64::NAN, 0.3),
+            right: side(22.0, 6.0, 0.4),
+        };
+        let text = serde_json::to_string(&sides).unwrap();
+        assert!(
+            text.starts_with(r#"{"peak_left_deg":null,"plateau_left_deg":-20.0,"#),
+            "{text}"
+        );
+        assert!(text.contains(r#""held_left_deg":null"#), "{text}");
+        let back: Sides = serde_json::from_str(&text).unwrap();
+        assert_eq!(serde_json::to_string(&back).unwrap(), text);
+        assert_eq!(back.left.plateau_deg, -20.0);
+        assert!(back.left.held_deg.is_nan());
+    }
+}
