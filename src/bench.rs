@@ -282,10 +282,10 @@ pub fn batch(campaign: &Path) -> Result<BatchBench> {
     let rig = Rig::load(&CampaignDir::new(campaign).rig())?;
     let cam = synth::truth_camera(&Scene::default_rig(&rig, synth::CameraSize::P720), &rig);
     let tmp = std::env::temp_dir().join(format!("tracker-bench-{}", std::process::id()));
-    let cam_path = tmp.join("camera.json");
-    crate::io::write_json(&cam_path, &cam)?;
+    let camera_file = tmp.join("camera.json");
+    crate::io::write_json(&camera_file, &cam)?;
     // Read back: each run's manifest records the camera file's hash.
-    let cam = crate::calibration::CameraFile::load(&cam_path)?;
+    let cam = crate::calibration::CameraFile::load(&camera_file)?;
     let (mut ceiling, mut frames) = (0.0, 0);
     for j in &jobs {
         let (n, t) = crate::source::decode_only(j.video.path())?;

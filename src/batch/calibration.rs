@@ -35,7 +35,7 @@ pub fn campaign_calibration(
         ));
     }
     let results = ResultsDir::new(out);
-    let cam_path = results.camera();
+    let camera_file = results.camera();
     // Shards side by side: the first calibrates, the others wait and
     // find it done.
     let _lock = crate::io::Turn::wait(&results.calibration())?;
@@ -50,8 +50,8 @@ pub fn campaign_calibration(
     inputs.push(&rig_input);
     let m = content_manifest(&inputs)?;
     let mpath = results.calibration_manifest();
-    if cam_path.is_file() && manifest_matches(&mpath, &m) {
-        return Ok((cam_path, false));
+    if camera_file.is_file() && manifest_matches(&mpath, &m) {
+        return Ok((camera_file, false));
     }
     let _ = std::fs::remove_file(&mpath);
     let hand_rig = CampaignDir::handheld_rig(hand);
@@ -79,7 +79,7 @@ pub fn campaign_calibration(
         // The batch's own calibration follows the campaign's frames.
         replace_plane: true,
     };
-    pipeline::calibrate(frames, rig, &job, &cam_path, &|_, _| {})?;
+    pipeline::calibrate(frames, rig, &job, &camera_file, &|_, _| {})?;
     crate::io::write_json(&mpath, &m)?;
-    Ok((cam_path, true))
+    Ok((camera_file, true))
 }

@@ -118,16 +118,16 @@ fn camera(
     events: &(dyn Fn(BatchEvent) + Sync),
 ) -> Result<Loaded<CameraFile>> {
     let out = &req.options.out;
-    let (cam_path, calibrated) = campaign_calibration(lay, req.calib.as_deref(), out, rig)?;
+    let (camera_file, calibrated) = campaign_calibration(lay, req.calib.as_deref(), out, rig)?;
     if calibrated {
         events(BatchEvent::Calibrated {
             frames: &lay.frames,
-            into: &cam_path,
+            into: &camera_file,
         });
     }
-    let (cam, notes) = CameraFile::load_with_notes(&cam_path)?;
+    let (cam, notes) = CameraFile::load_with_notes(&camera_file)?;
     if !calibrated {
-        events(BatchEvent::Camera(&cam_path));
+        events(BatchEvent::Camera(&camera_file));
     }
     for n in notes.iter().chain(&cam.warnings) {
         events(BatchEvent::Warning(n));

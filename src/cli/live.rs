@@ -19,10 +19,10 @@ fn stop_on_ctrl_c() -> Arc<AtomicBool> {
 
 /// `tracker live --capacitance`: the angle from capacitance alone.
 fn sense_cmd(a: &LiveArgs, source: SampleSource, format: LineFormat) -> Result<Exit> {
-    let (Some(map_path), Some(id)) = (&a.map, a.params) else {
+    let (Some(map_file), Some(id)) = (&a.map, a.params) else {
         bail!("--capacitance needs --map and --params");
     };
-    let map = tracker::selfsense::Map::load(map_path)?;
+    let map = tracker::selfsense::Map::load(map_file)?;
     if let Some(w) = map.range_warning(&id.params) {
         eprintln!("warning: {w}");
     }
