@@ -421,7 +421,7 @@ pub(crate) struct MergeArgs {
 
 #[derive(Parser)]
 pub(crate) struct CalibrateArgs {
-    /// Folder of PNG/JPEG frames, or a video (then every --every-th frame).
+    /// Folder of image frames (PNG, JPEG, TIFF, BMP), or a video (then every --every-th frame).
     pub(crate) input: PathBuf,
     /// Rig file describing the boards (and markers).
     #[arg(long, default_value_os_t = CampaignDir::new("").rig())]

@@ -1,6 +1,6 @@
 //! Frames in, for calibration and tracking alike: a video decoded
 //! sequentially to its luma plane by FFmpeg's libraries (`luma`, never
-//! seeking), or a folder of still frames read as grey, delivered in order
+//! seeking), or a folder of still frames read as grey (`stills`), delivered in order
 //! on a decoding thread so that decoding and the work on the frames
 //! overlap. Frame buffers go back to the decoder when a frame is dropped,
 //! so a run allocates a handful of them, not one per frame. With the
@@ -11,9 +11,11 @@
 mod camera;
 mod dealt;
 mod luma;
+mod stills;
 
 #[cfg(feature = "v4l")]
 pub use camera::Camera;
+pub use stills::{hidden_images, image_files, read_gray};
 
 use crate::error::{Error, Result};
 use opencv::core::{Mat, CV_8UC1};
@@ -141,90 +143,7 @@ pub enum End {
 
 enum Kind {
     Video(Box<luma::Luma>),
-    Stills(Vec<PathBuf>),
-}
-
-/// The image files of a folder (PNG and JPEG), sorted by name.
-pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
-    let (files, _) = image_entries(dir)?;
-    if files.is_empty() {
-        return Err(Error::video(dir, "no PNG or JPEG frames in this folder"));
-    }
-    Ok(files)
-}
-
-/// The hidden files of a folder named like frames (`._left01.png`, which
-/// macOS writes beside files on other disks): skipped, with a note.
-pub fn hidden_images(dir: &Path) -> Vec<PathBuf> {
-    image_entries(dir).map(|e| e.1).unwrap_or_default()
-}
-
-/// A folder's PNG and JPEG files, sorted: the frames, and the hidden ones.
-fn image_entries(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
-    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
-    let (mut hidden, mut files): (Vec<PathBuf>, Vec<PathBuf>) = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .map(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg"))
-                .unwrap_or(false)
-        })
-        .partition(|p| crate::io::is_hidden(p));
-    files.sort();
-    hidden.sort();
-    Ok((files, hidden))
-}
-
-/// Whether an image file's bytes end as a whole PNG (its IEND chunk) or
-/// JPEG (its end-of-image marker) does; libjpeg decodes a cut JPEG with
-/// only a warning, as grey where the data stops.
-fn complete(bytes: &[u8]) -> bool {
-    let tail = &bytes[bytes.len().saturating_sub(64)..];
-    if bytes.starts_with(b"\x89PNG") {
-        tail.windows(4).any(|w| w == b"IEND")
-    } else if bytes.starts_with(&[0xFF, 0xD8]) {
-        tail.windows(2).any(|w| w == [0xFF, 0xD9])
-    } else {
-        true
-    }
-}
-
-/// Reads a frame as 8-bit grey, or says which file is unreadable or cut.
-pub fn read_gray(path: &Path) -> Result<Mat> {
-    let name = path.to_string_lossy();
-    let bytes = crate::io::read_input(path)?;
-    if !complete(&bytes) {
-        return Err(Error::video(
-            path,
-            "the image is truncated (its file ends before the image does)",
-        ));
-    }
-    let img = image::load_from_memory(&bytes).map_err(|e| {
-        Error::video(
-            path,
-            format!("not a readable image (missing, truncated or not PNG/JPEG): {e}"),
-        )
-    })?;
-    let (w, h) = (img.width() as i32, img.height() as i32);
-    let grey = if img.color().has_color() {
-        // OpenCV's (and BT.601's) luma weights, in its fixed point.
-        img.to_rgb8()
-            .pixels()
-            .map(|p| {
-                let [r, g, b] = p.0.map(u32::from);
-                ((r * 4899 + g * 9617 + b * 1868 + (1 << 13)) >> 14) as u8
-            })
-            .collect()
-    } else {
-        img.to_luma8().into_raw()
-    };
-    let mut m = Mat::new_rows_cols_with_default(h, w, CV_8UC1, 0.into())
-        .map_err(Error::cv(format!("a frame buffer for {name}")))?;
-    m.data_bytes_mut()
-        .map_err(Error::cv(format!("a frame buffer for {name}")))?
-        .copy_from_slice(&grey);
-    Ok(m)
+    Stills(Vec<PathBuf>, stills::Depth),
 }
 
 /// An opened source.
@@ -238,7 +157,8 @@ impl Source {
     pub fn open(path: &Path, stills_fps: f64) -> Result<Source> {
         if path.is_dir() {
             let files = image_files(path)?;
-            let first = read_gray(&files[0])?;
+            let depth = stills::Depth::of(&files[0])?;
+            let first = stills::read_gray_at(&files[0], depth)?;
             return Ok(Source {
                 info: SourceInfo {
                     fps: stills_fps,
@@ -247,7 +167,7 @@ impl Source {
                     height: first.rows() as u32,
                     decoders: 1,
                 },
-                kind: Kind::Stills(files),
+                kind: Kind::Stills(files, depth),
             });
         }
         match crate::io::not_a_file(path) {
@@ -320,11 +240,12 @@ impl Source {
         let handle = std::thread::spawn(move || -> Result<End> {
             let fps = self.info.fps;
             match self.kind {
-                Kind::Stills(files) => {
+                Kind::Stills(files, depth) => {
                     for (index, f) in files.iter().enumerate() {
+                        let image = stills::read_gray_at(f, depth)?;
                         let frame = Frame {
                             file: Some(f.clone()),
-                            ..Frame::new(index, index as f64 / fps, read_gray(f)?)
+                            ..Frame::new(index, index as f64 / fps, image)
                         };
                         if tx.send(frame).is_err() {
                             break;

@@ -436,7 +436,10 @@ fn bad_input_is_named() {
     let rig = Rig::default();
     let empty = support::scratch("empty");
     let e = detect_error(&empty, &rig);
-    assert!(e.contains("no PNG or JPEG") && e.contains("empty"), "{e}");
+    assert!(
+        e.contains("no image frames (PNG, JPEG, TIFF or BMP)") && e.contains("empty"),
+        "{e}"
+    );
     let s = set();
     // A truncated image.
     let trunc = support::scratch("trunc");

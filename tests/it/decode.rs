@@ -76,3 +76,110 @@ fn decoded_frames_are_the_luma_plane_at_padded_and_unpadded_widths() {
         }
     }
 }
+
+/// The angles of an analysis against the run's truth: RMS and worst
+/// error over the measured frames, and how many were flagged.
+fn angle_errors(dir: &Path, run: &str, track: &tracker::tracking::Track) -> (f64, f64, usize) {
+    let truth = support::truth(dir, run);
+    assert_eq!(truth.len(), track.rows.len(), "one row per frame");
+    let err: Vec<f64> = track
+        .rows
+        .iter()
+        .zip(&truth)
+        .filter(|(r, _)| r.ok)
+        .map(|(r, t)| r.alpha_deg - t.0)
+        .collect();
+    let rms = (err.iter().map(|e| e * e).sum::<f64>() / err.len() as f64).sqrt();
+    let worst = err.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    (rms, worst, track.rows.len() - err.len())
+}
+
+/// A run as high-speed cameras write it, an image sequence: 16-bit grey
+/// TIFF named `frame_1.tif`, `frame_2.tif`, ... (no zero padding: read in
+/// the order of the numbers), 12 bits stored in 16-bit TIFF, 16-bit PNG,
+/// and colour BMP. Every frame is read, in order, at its depth, and the
+/// angles are the truth's as the run's video gives them.
+#[test]
+fn image_sequences_are_read_in_order_at_their_depth() {
+    use tracker::io::{Loaded, Opened};
+    let dir = support::scratch("stills-deep");
+    let run = "a15c18t135";
+    support::synth_runs(
+        &dir,
+        &[run],
+        3.0,
+        tracker::synth::Effects::default(),
+        false,
+        None,
+    );
+    let video = dir.join(format!("runs/{run}.mp4"));
+    let t = {
+        let path = dir.join(format!("truth/{run}.csv"));
+        let df = tracker::io::read_csv(&path).unwrap();
+        tracker::io::f64_column(&df, "t_s", &path).unwrap()
+    };
+    let fps = 1.0 / (t[1] - t[0]);
+    let cam = Loaded::made(support::truth_camera(false), "truth");
+    let rig = Loaded::made(tracker::rig::Rig::default(), "rig.toml");
+    let setup = tracker::tracking::Setup {
+        cam: &cam,
+        rig: &rig,
+    };
+    let opts = tracker::tracking::Options {
+        stills_fps: fps,
+        ..Default::default()
+    };
+    let analyse = |input: &Path| {
+        tracker::tracking::analyse(&Opened::file(input), &setup, &opts, &|_, _| {}).unwrap()
+    };
+    let sequence = |name: &str, pattern: &str, pix_fmt: &str| {
+        let out = dir.join(name);
+        std::fs::create_dir_all(&out).unwrap();
+        let status = Command::new("ffmpeg")
+            .args(["-v", "error", "-i"])
+            .arg(&video)
+            .args(["-pix_fmt", pix_fmt])
+            .arg(out.join(pattern))
+            .status()
+            .unwrap();
+        assert!(status.success(), "{name}");
+        out
+    };
+    let tiff16 = sequence("tiff16", "frame_%d.tif", "gray16le");
+    // 12 bits in 16: the camera's samples 0 to 4095.
+    let tiff12 = dir.join("tiff12");
+    std::fs::create_dir_all(&tiff12).unwrap();
+    for f in std::fs::read_dir(&tiff16).unwrap() {
+        let f = f.unwrap().path();
+        let img = image::open(&f).unwrap().into_luma16();
+        let twelve = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(
+            img.width(),
+            img.height(),
+            |x, y| image::Luma([img.get_pixel(x, y).0[0] >> 4]),
+        );
+        twelve.save(tiff12.join(f.file_name().unwrap())).unwrap();
+    }
+    let png16 = sequence("png16", "f%d.png", "gray16be");
+    let bmp = sequence("bmp", "img_%04d.bmp", "bgr24");
+    let from_video = analyse(&video);
+    let (rms, worst, flagged) = angle_errors(&dir, run, &from_video);
+    eprintln!("video: rms {rms:.4} deg, worst {worst:.3} deg, {flagged} flagged");
+    for seq in [&tiff16, &tiff12, &png16, &bmp] {
+        let files = tracker::source::image_files(seq).unwrap();
+        assert_eq!(files.len(), t.len(), "{}", seq.display());
+        let track = analyse(seq);
+        let (rms, worst, flagged) = angle_errors(&dir, run, &track);
+        eprintln!(
+            "{}: rms {rms:.4} deg, worst {worst:.3} deg, {flagged} flagged",
+            seq.display()
+        );
+        assert!(
+            rms < 0.05 && worst < 0.2 && flagged == 0,
+            "{}",
+            seq.display()
+        );
+        // The frames' times are the truth's.
+        let last = track.rows.last().unwrap().t_s;
+        assert!((last - t[t.len() - 1]).abs() < 1e-9, "{last}");
+    }
+}
