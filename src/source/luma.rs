@@ -51,41 +51,68 @@ unsafe impl Send for Picture {}
 
 impl Picture {
     /// The luma plane (rows `stride` bytes apart, the last one `width`
-    /// long) and the stride.
+    /// samples long) and the stride.
     pub(super) fn luma(&self) -> (&[u8], usize) {
         (self.frame.data(0), self.frame.stride(0))
     }
+
+    /// The bits of a sample when the luma is deeper than 8 (two bytes a
+    /// sample, little-endian); None for one byte a sample.
+    pub(super) fn deep_bits(&self) -> Option<u32> {
+        deep_luma(self.frame.format())
+    }
 }
 
-/// Pixel formats whose first plane is the luma at one byte per pixel.
+/// Pixel formats whose first plane is the luma at two bytes a sample,
+/// little-endian, and the bits its values span: 10 or 12 in the low bits,
+/// 16 for a full 16-bit sample (P010 and P016 keep their bits high).
+fn deep_luma(f: ff::format::Pixel) -> Option<u32> {
+    use ff::format::Pixel::*;
+    match f {
+        YUV420P10LE | YUV422P10LE | YUV444P10LE | GRAY10LE => Some(10),
+        YUV420P12LE | YUV422P12LE | YUV444P12LE | GRAY12LE => Some(12),
+        YUV420P16LE | YUV422P16LE | YUV444P16LE | GRAY16LE | P010LE | P016LE => Some(16),
+        // (`None` alone would be the pixel format of that name.)
+        _ => Option::None,
+    }
+}
+
+/// Pixel formats whose first plane is the luma, at one byte a sample or
+/// (`deep_luma`) two.
 fn luma_first(f: ff::format::Pixel) -> bool {
     use ff::format::Pixel::*;
-    matches!(
-        f,
-        YUV420P
-            | YUVJ420P
-            | YUV422P
-            | YUVJ422P
-            | YUV444P
-            | YUVJ444P
-            | YUV440P
-            | YUVJ440P
-            | YUV411P
-            | GRAY8
-            | NV12
-            | NV21
-            | NV16
-    )
+    deep_luma(f).is_some()
+        || matches!(
+            f,
+            YUV420P
+                | YUVJ420P
+                | YUV422P
+                | YUVJ422P
+                | YUV444P
+                | YUVJ444P
+                | YUV440P
+                | YUVJ440P
+                | YUV411P
+                | GRAY8
+                | NV12
+                | NV21
+                | NV16
+        )
 }
 
 /// Why a video of `codec` in pixel `format` cannot be read, and how to
 /// make one that can.
 fn unreadable(codec: &str, format: ff::format::Pixel) -> String {
-    let name = format!("{format:?}").to_lowercase();
+    // FFmpeg's own name for it (`bgr0`, `yuv420p10le`).
+    let name = format
+        .descriptor()
+        .map(|d| d.name().to_string())
+        .unwrap_or_else(|| format!("{format:?}").to_lowercase());
     format!(
-        "its video is {codec} in pixel format {name}, which has no 8-bit luma plane (10- and 12-bit video, RGB): \
-         tracker reads 8-bit YUV or grey video (yuv420p, yuvj420p, yuv422p, yuv444p, nv12, gray); convert it, \
-         e.g. `ffmpeg -i IN -pix_fmt yuv420p -c:v libx264 -crf 12 OUT.mp4`"
+        "its video is {codec} in pixel format {name}, which has no luma plane tracker reads (RGB, big-endian or \
+         packed samples): tracker reads YUV or grey video of 8, 10, 12 or 16 bits (yuv420p, yuv422p, yuv444p, nv12, \
+         gray, their 10-, 12- and 16-bit little-endian forms, p010); convert it, \
+         e.g. `ffmpeg -i IN -pix_fmt yuv420p10le -c:v libx265 -crf 12 OUT.mp4`"
     )
 }
 

@@ -64,13 +64,15 @@ impl Frame {
     ) -> Result<Frame> {
         let (plane, stride) = picture.luma();
         let (wu, hu) = (w as usize, h as usize);
-        if plane.len() < (hu - 1) * stride + wu {
+        let bits = picture.deep_bits();
+        let row_bytes = if bits.is_some() { 2 * wu } else { wu };
+        if plane.len() < (hu - 1) * stride + row_bytes {
             return Err(Error::Internal(format!(
                 "a decoded {w}x{h} picture whose luma plane holds only {} bytes",
                 plane.len()
             )));
         }
-        if stride == wu {
+        if stride == wu && bits.is_none() {
             // SAFETY: the Mat views `w * h` bytes of the picture's plane
             // (checked above), which `picture` keeps alive and which
             // nothing writes once decoded; the frame drops the Mat first,
@@ -100,7 +102,16 @@ impl Frame {
             .data_bytes_mut()
             .map_err(Error::cv("a frame buffer"))?;
         for (y, row) in out.chunks_exact_mut(wu).enumerate() {
-            row.copy_from_slice(&plane[y * stride..y * stride + wu]);
+            let from = &plane[y * stride..y * stride + row_bytes];
+            match bits {
+                None => row.copy_from_slice(from),
+                // Deep samples to 8 bits, scaled once by the format's bits.
+                Some(b) => {
+                    for (o, s) in row.iter_mut().zip(from.chunks_exact(2)) {
+                        *o = eight_bits(u16::from_le_bytes([s[0], s[1]]), b);
+                    }
+                }
+            }
         }
         Ok(Frame::new(index, t_s, image))
     }
@@ -117,6 +128,13 @@ impl Frame {
             None => Ok(std::mem::take(&mut self.image)),
         }
     }
+}
+
+/// A sample of `bits` bits (10 to 16) as 8 bits, rounded: the one scale of
+/// deep video and deep image sequences.
+fn eight_bits(v: u16, bits: u32) -> u8 {
+    let top = (1u32 << bits) - 1;
+    ((u32::from(v).min(top) * 255 + top / 2) / top) as u8
 }
 
 /// What is known of a source before decoding.

@@ -139,8 +139,7 @@ impl Depth {
 
     /// A deep sample in 8 bits, rounded.
     fn scale(self, v: u16) -> u8 {
-        let top = (1u32 << self.bits) - 1;
-        ((u32::from(v).min(top) * 255 + top / 2) / top) as u8
+        super::eight_bits(v, self.bits)
     }
 }
 

@@ -183,3 +183,92 @@ fn image_sequences_are_read_in_order_at_their_depth() {
         assert!((last - t[t.len() - 1]).abs() < 1e-9, "{last}");
     }
 }
+
+/// A run in the deep formats phones and cameras record: 10-bit HEVC,
+/// ProRes 422 10-bit, 16- and 12-bit grey FFV1. Each is read at its depth
+/// (the luma plane scaled once to 8 bits, never through RGB), and the
+/// angles are the truth's; an RGB video is refused naming its codec and
+/// pixel format.
+#[test]
+fn deep_videos_are_read_and_rgb_is_refused_by_name() {
+    use tracker::io::{Loaded, Opened};
+    let dir = support::scratch("deep-video");
+    let run = "a18c30t150";
+    support::synth_runs(
+        &dir,
+        &[run],
+        3.0,
+        tracker::synth::Effects::default(),
+        false,
+        None,
+    );
+    let video = dir.join(format!("runs/{run}.mp4"));
+    let cam = Loaded::made(support::truth_camera(false), "truth");
+    let rig = Loaded::made(tracker::rig::Rig::default(), "rig.toml");
+    let setup = tracker::tracking::Setup {
+        cam: &cam,
+        rig: &rig,
+    };
+    let analyse = |input: &Path| {
+        tracker::tracking::analyse(
+            &Opened::file(input),
+            &setup,
+            &tracker::tracking::Options::default(),
+            &|_, _| {},
+        )
+    };
+    let convert = |name: &str, args: &[&str]| {
+        let out = dir.join(name);
+        let status = Command::new("ffmpeg")
+            .args(["-v", "error", "-i"])
+            .arg(&video)
+            .args(args)
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(status.success(), "{name}");
+        out
+    };
+    let deep = [
+        convert(
+            "hevc10.mp4",
+            &[
+                "-c:v",
+                "libx265",
+                "-pix_fmt",
+                "yuv420p10le",
+                "-crf",
+                "12",
+                "-x265-params",
+                "log-level=error",
+            ],
+        ),
+        convert(
+            "prores10.mov",
+            &[
+                "-c:v",
+                "prores_ks",
+                "-profile:v",
+                "2",
+                "-pix_fmt",
+                "yuv422p10le",
+            ],
+        ),
+        convert("ffv1_16.mkv", &["-c:v", "ffv1", "-pix_fmt", "gray16le"]),
+        convert("ffv1_12.mkv", &["-c:v", "ffv1", "-pix_fmt", "gray12le"]),
+    ];
+    for v in &deep {
+        let track = analyse(v).unwrap_or_else(|e| panic!("{}: {e}", v.display()));
+        let (rms, worst, flagged) = angle_errors(&dir, run, &track);
+        eprintln!(
+            "{}: rms {rms:.4} deg, worst {worst:.3} deg, {flagged} flagged",
+            v.display()
+        );
+        assert!(rms < 0.05 && worst < 0.2 && flagged == 0, "{}", v.display());
+    }
+    let rgb = convert("rgb.mkv", &["-c:v", "ffv1", "-pix_fmt", "bgr0"]);
+    let e = analyse(&rgb).map(|_| ()).unwrap_err();
+    assert!(matches!(e, tracker::Error::Video { .. }), "{e:?}");
+    let e = e.to_string();
+    assert!(e.contains("ffv1") && e.contains("bgr0"), "{e}");
+}
