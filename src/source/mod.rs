@@ -107,8 +107,9 @@ impl Frame {
                 None => row.copy_from_slice(from),
                 // Deep samples to 8 bits, scaled once by the format's bits.
                 Some(b) => {
+                    let table = eight_bits(b);
                     for (o, s) in row.iter_mut().zip(from.chunks_exact(2)) {
-                        *o = eight_bits(u16::from_le_bytes([s[0], s[1]]), b);
+                        *o = table[usize::from(u16::from_le_bytes([s[0], s[1]]))];
                     }
                 }
             }
@@ -130,11 +131,18 @@ impl Frame {
     }
 }
 
-/// A sample of `bits` bits (10 to 16) as 8 bits, rounded: the one scale of
-/// deep video and deep image sequences.
-fn eight_bits(v: u16, bits: u32) -> u8 {
-    let top = (1u32 << bits) - 1;
-    ((u32::from(v).min(top) * 255 + top / 2) / top) as u8
+/// The 8-bit value of every sample of `bits` bits (10 to 16), rounded (a
+/// sample above the top is the top): the one scale of deep video and deep
+/// image sequences, made once per depth and looked up per pixel.
+fn eight_bits(bits: u32) -> &'static [u8] {
+    static TABLES: [std::sync::OnceLock<Vec<u8>>; 17] = [const { std::sync::OnceLock::new() }; 17];
+    let bits = bits.clamp(8, 16);
+    TABLES[bits as usize].get_or_init(|| {
+        let top = (1u32 << bits) - 1;
+        (0..=u16::MAX as u32)
+            .map(|v| ((v.min(top) * 255 + top / 2) / top) as u8)
+            .collect()
+    })
 }
 
 /// What is known of a source before decoding.

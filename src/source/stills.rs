@@ -138,8 +138,9 @@ impl Depth {
     }
 
     /// A deep sample in 8 bits, rounded.
+    #[cfg(test)]
     fn scale(self, v: u16) -> u8 {
-        super::eight_bits(v, self.bits)
+        super::eight_bits(self.bits)[usize::from(v)]
     }
 }
 
@@ -204,7 +205,11 @@ fn to_mat(path: &Path, img: &DynamicImage, depth: Depth) -> Result<Mat> {
     let name = path.to_string_lossy();
     let (w, h) = (img.width() as i32, img.height() as i32);
     let grey: Vec<u8> = if deep(img) {
-        luma16(img).into_iter().map(|v| depth.scale(v)).collect()
+        let table = super::eight_bits(depth.bits);
+        luma16(img)
+            .into_iter()
+            .map(|v| table[usize::from(v)])
+            .collect()
     } else if img.color().has_color() {
         // OpenCV's (and BT.601's) luma weights, in its fixed point.
         img.to_rgb8()
