@@ -267,14 +267,24 @@ impl Source {
             let fps = self.info.fps;
             match self.kind {
                 Kind::Stills(files, depth) => {
-                    for (index, f) in files.iter().enumerate() {
-                        let image = stills::read_gray_at(f, depth)?;
-                        let frame = Frame {
-                            file: Some(f.clone()),
-                            ..Frame::new(index, index as f64 / fps, image)
-                        };
-                        if tx.send(frame).is_err() {
-                            break;
+                    // A few frames a core decoded at once, sent in order:
+                    // a sequence is read on every core, in bounded memory.
+                    use rayon::prelude::*;
+                    let batch = 2 * rayon::current_num_threads().max(1);
+                    for (k, chunk) in files.chunks(batch).enumerate() {
+                        let images: Vec<Result<Mat>> = chunk
+                            .par_iter()
+                            .map(|f| stills::read_gray_at(f, depth))
+                            .collect();
+                        for (j, (f, image)) in chunk.iter().zip(images).enumerate() {
+                            let index = k * batch + j;
+                            let frame = Frame {
+                                file: Some(f.clone()),
+                                ..Frame::new(index, index as f64 / fps, image?)
+                            };
+                            if tx.send(frame).is_err() {
+                                return Ok(End::Complete);
+                            }
                         }
                     }
                     Ok(End::Complete)
