@@ -169,7 +169,8 @@ pub enum End {
 
 enum Kind {
     Video(Box<luma::Luma>),
-    Stills(Vec<PathBuf>, stills::Depth),
+    /// The frames, their depth, and their times when the folder gives them.
+    Stills(Vec<PathBuf>, stills::Depth, Option<Vec<f64>>),
 }
 
 /// An opened source.
@@ -185,15 +186,21 @@ impl Source {
             let files = image_files(path)?;
             let depth = stills::Depth::of(&files[0])?;
             let first = stills::read_gray_at(&files[0], depth)?;
+            let times = stills::timestamps(path, files.len())?;
+            // With the camera's times, the frame rate is theirs.
+            let fps = match &times {
+                Some(t) if t.len() > 1 => (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]),
+                _ => stills_fps,
+            };
             return Ok(Source {
                 info: SourceInfo {
-                    fps: stills_fps,
+                    fps,
                     frames: files.len(),
                     width: first.cols() as u32,
                     height: first.rows() as u32,
                     decoders: 1,
                 },
-                kind: Kind::Stills(files, depth),
+                kind: Kind::Stills(files, depth, times),
             });
         }
         match crate::io::not_a_file(path) {
@@ -266,7 +273,7 @@ impl Source {
         let handle = std::thread::spawn(move || -> Result<End> {
             let fps = self.info.fps;
             match self.kind {
-                Kind::Stills(files, depth) => {
+                Kind::Stills(files, depth, times) => {
                     // A few frames a core decoded at once, sent in order:
                     // a sequence is read on every core, in bounded memory.
                     use rayon::prelude::*;
@@ -278,9 +285,10 @@ impl Source {
                             .collect();
                         for (j, (f, image)) in chunk.iter().zip(images).enumerate() {
                             let index = k * batch + j;
+                            let t_s = times.as_ref().map_or(index as f64 / fps, |t| t[index]);
                             let frame = Frame {
                                 file: Some(f.clone()),
-                                ..Frame::new(index, index as f64 / fps, image?)
+                                ..Frame::new(index, t_s, image?)
                             };
                             if tx.send(frame).is_err() {
                                 return Ok(End::Complete);

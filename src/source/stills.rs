@@ -110,6 +110,48 @@ fn complete(bytes: &[u8]) -> bool {
     }
 }
 
+/// Each frame's time from the folder's timestamps file (`frame,t_s`, a
+/// row per frame in order, the times finite and increasing), from the
+/// first frame's (as a video's), or none when it has none: then
+/// frame / fps.
+pub(super) fn timestamps(dir: &Path, frames: usize) -> Result<Option<Vec<f64>>> {
+    let path = crate::places::FrameFolder::new(dir).timestamps();
+    if !crate::io::present(&path) {
+        return Ok(None);
+    }
+    let table = crate::io::read_csv(&path).map_err(|e| e.into_kind(Error::video))?;
+    let bad = |msg: String| Error::video(&path, msg);
+    let frame =
+        crate::io::f64_column(&table, "frame", &path).map_err(|e| e.into_kind(Error::video))?;
+    let t = crate::io::f64_column(&table, "t_s", &path).map_err(|e| e.into_kind(Error::video))?;
+    if t.len() != frames {
+        return Err(bad(format!(
+            "{} rows, but the folder has {frames} frames: a row per frame",
+            t.len()
+        )));
+    }
+    if let Some(i) = frame.iter().enumerate().position(|(i, f)| *f != i as f64) {
+        return Err(bad(format!(
+            "row {}: frame {} where frame {i} is expected (the frames in order, from 0)",
+            i + 1,
+            frame[i]
+        )));
+    }
+    if let Some(i) = (1..t.len()).find(|&i| !(t[i].is_finite() && t[i] > t[i - 1])) {
+        return Err(bad(format!(
+            "row {}: t_s {} does not come after {}: the times must increase",
+            i + 1,
+            t[i],
+            t[i - 1]
+        )));
+    }
+    if !t.first().is_some_and(|t0| t0.is_finite()) {
+        return Err(bad("row 1: t_s is not a number".into()));
+    }
+    let t0 = t[0];
+    Ok(Some(t.into_iter().map(|x| x - t0).collect()))
+}
+
 /// How a sequence's samples become 8 bits: the bits it uses (8 for an
 /// 8-bit image; for a deeper one the bits its largest sample needs,
 /// rounded up to 10, 12, 14 or 16).

@@ -161,6 +161,43 @@ fn image_sequences_are_read_in_order_at_their_depth() {
     }
     let png16 = sequence("png16", "f%d.png", "gray16be");
     let bmp = sequence("bmp", "img_%04d.bmp", "bgr24");
+    // The camera's own times: 500 frames/s on its clock, read from
+    // `timestamps.csv` in the folder, from the first frame's.
+    let timed = dir.join("timed");
+    std::fs::create_dir_all(&timed).unwrap();
+    for f in std::fs::read_dir(&tiff16).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, timed.join(f.file_name().unwrap())).unwrap();
+    }
+    let rows: String = (0..t.len())
+        .map(|i| format!("{i},{}\n", 7.0 + i as f64 / 500.0))
+        .collect();
+    std::fs::write(timed.join("timestamps.csv"), format!("frame,t_s\n{rows}")).unwrap();
+    let track = analyse(&timed);
+    assert!((track.fps - 500.0).abs() < 1e-6, "{}", track.fps);
+    for (i, r) in track.rows.iter().enumerate() {
+        assert!(
+            (r.t_s - i as f64 / 500.0).abs() < 1e-9,
+            "frame {i}: {}",
+            r.t_s
+        );
+    }
+    let (rms, _, flagged) = angle_errors(&dir, run, &track);
+    assert!(rms < 0.05 && flagged == 0, "{rms} {flagged}");
+    // A time that goes back is refused, naming the file and the row.
+    let back = format!(
+        "frame,t_s\n0,0\n1,0.002\n2,0.001\n{}",
+        (3..t.len())
+            .map(|i| format!("{i},{i}\n"))
+            .collect::<String>()
+    );
+    std::fs::write(timed.join("timestamps.csv"), back).unwrap();
+    let e = tracker::source::Source::open(&timed, 30.0)
+        .map(|_| ())
+        .unwrap_err();
+    assert!(matches!(e, tracker::Error::Video { .. }), "{e:?}");
+    let e = e.to_string();
+    assert!(e.contains("timestamps.csv") && e.contains("row 3"), "{e}");
     let from_video = analyse(&video);
     let (rms, worst, flagged) = angle_errors(&dir, run, &from_video);
     eprintln!("video: rms {rms:.4} deg, worst {worst:.3} deg, {flagged} flagged");
