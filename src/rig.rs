@@ -183,7 +183,7 @@ impl Rig {
         }
         crate::io::read_input_text(path)
             .map_err(|e| e.into_kind(Error::rig))?
-            .try_map(|text, _| Self::parse(&text, path))
+            .try_map(|text| Self::parse(&text, path))
     }
 
     /// Parses and validates rig-file text; `path` names it in messages.

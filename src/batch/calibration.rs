@@ -46,7 +46,7 @@ pub fn campaign_calibration(
     }
     let stills: Vec<Opened> = stills.iter().map(|p| Opened::file(p)).collect();
     let mut inputs: Vec<&Loaded<()>> = stills.iter().collect();
-    let rig_input = rig.clone().map(|_| ());
+    let rig_input = rig.same_origin(());
     inputs.push(&rig_input);
     let m = content_manifest(&inputs)?;
     let mpath = results.calibration_manifest();

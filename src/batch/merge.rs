@@ -92,9 +92,8 @@ pub(super) fn finished_runs(out: &Path, present: Option<&[String]>) -> Result<Fi
                 .file_name()
                 .and_then(|n| n.to_str())
                 .is_none_or(|n| n.starts_with('.'));
-            !hidden
-                && crate::places::RunDir::new(p).manifest().is_file()
-                && crate::places::RunDir::new(p).summary().is_file()
+            let run = crate::places::RunDir::new(p);
+            !hidden && run.manifest().is_file() && run.summary().is_file()
         })
         .collect();
     dirs.sort();

@@ -89,11 +89,12 @@ pub fn run_campaign(
                 let result = (|| -> Result<Option<(usize, Vec<String>)>> {
                     let run = out.run(&name)?;
                     let dir = run.dir();
-                    let mpath = crate::places::RunDir::new(dir).manifest();
+                    let files = crate::places::RunDir::new(dir);
+                    let mpath = files.manifest();
                     let log = job.log(&opts.run.voltage_columns)?;
                     let m = RunManifest::of(job, log.as_ref(), setup, &opts.run)?;
                     if !opts.force
-                        && crate::places::RunDir::new(dir).summary().is_file()
+                        && files.summary().is_file()
                         && RunManifest::load(&mpath).as_ref() == Some(&m)
                     {
                         return Ok(None);

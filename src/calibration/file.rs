@@ -331,7 +331,7 @@ impl CameraFile {
     fn load_json(path: &Path) -> Result<io::Loaded<CameraFile>> {
         io::read_input_text(path)
             .map_err(|e| e.into_kind(Error::camera))?
-            .try_map(|text, _| {
+            .try_map(|text| {
                 serde_json::from_str(&text)
                     .map_err(|e| Error::camera(path, format!("not a tracker camera file: {e}")))
             })

@@ -110,9 +110,9 @@ impl<T> Loaded<T> {
     /// As `map`, for a parse that can fail.
     pub fn try_map<U, E>(
         self,
-        f: impl FnOnce(T, &Origin) -> std::result::Result<U, E>,
+        f: impl FnOnce(T) -> std::result::Result<U, E>,
     ) -> std::result::Result<Loaded<U>, E> {
-        let value = f(self.value, &self.origin)?;
+        let value = f(self.value)?;
         Ok(Loaded {
             value,
             origin: self.origin,
@@ -175,15 +175,6 @@ impl Opened {
             hash: OnceLock::new(),
         }
     }
-
-    /// A stream (a camera, standard input): no hash.
-    pub fn stream(name: &str) -> Opened {
-        Loaded {
-            value: (),
-            origin: Origin::Stream(name.to_string()),
-            hash: OnceLock::from(None),
-        }
-    }
 }
 
 impl<T> std::ops::Deref for Loaded<T> {
@@ -224,7 +215,7 @@ pub fn read_input(path: &Path) -> Result<Loaded<Vec<u8>>> {
 
 /// An input text file, read once (as `read_input`).
 pub fn read_input_text(path: &Path) -> Result<Loaded<String>> {
-    read_input(path)?.try_map(|bytes, _| {
+    read_input(path)?.try_map(|bytes| {
         String::from_utf8(bytes).map_err(|_| Error::bad_file(path, "not a text file (UTF-8)"))
     })
 }

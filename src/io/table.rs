@@ -273,18 +273,19 @@ fn csv_advice(text: &str) -> Option<String> {
 }
 
 /// Reads a table written by `write_table`: Parquet by its extension,
-/// else CSV.
-pub fn read_table(path: &Path) -> Result<DataFrame> {
+/// else CSV (the file read once, its hash taken from the same bytes).
+pub fn read_table(path: &Path) -> Result<super::Loaded<DataFrame>> {
     if path.extension().is_some_and(|e| e == "parquet") {
-        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        return ParquetReader::new(file)
-            .finish()
-            .map_err(|source| Error::Table {
-                path: path.to_path_buf(),
-                source,
-            });
+        return super::loaded::read_input(path)?.try_map(|bytes| {
+            ParquetReader::new(std::io::Cursor::new(bytes))
+                .finish()
+                .map_err(|source| Error::Table {
+                    path: path.to_path_buf(),
+                    source,
+                })
+        });
     }
-    read_csv(path).map(super::Loaded::into_inner)
+    read_csv(path)
 }
 
 /// A column cast to `dtype`, or an error naming the file and the column

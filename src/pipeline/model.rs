@@ -104,7 +104,7 @@ pub fn fit_campaign(
     let seconds = clock.elapsed().as_secs_f64();
     let held = crate::io::FolderLock::shared(&out)?;
     let staged = crate::io::StagedFiles::new(&held, "fit")?;
-    let mut inputs = vec![crate::io::Opened::file(table).input()];
+    let mut inputs = vec![observed.input()];
     inputs.extend(start.origin().file().is_some().then(|| start.input()));
     result.write(
         staged.path(),
@@ -141,18 +141,19 @@ pub fn fit_campaign(
 /// The runs of a campaign table as the fit uses them: each run's plateau,
 /// held angle and plateau sd as its summary defines them
 /// (`summary::Sides`), checked (`fit::check_observations`).
-fn observations(table: &Path) -> Result<Vec<fit::Observed>> {
-    let rows: Vec<fit::Observed> = crate::summary::read_campaign(table)?
-        .into_iter()
-        .map(|r| fit::Observed {
-            plateau_deg: r.sides.plateau(),
-            held_deg: r.sides.held(),
-            sd_deg: r.sides.plateau_sd(),
-            run: r.run,
-            params: r.params,
-            class: r.class,
-        })
-        .collect();
+fn observations(table: &Path) -> Result<Loaded<Vec<fit::Observed>>> {
+    let rows = crate::summary::read_campaign(table)?.map(|rows| {
+        rows.into_iter()
+            .map(|r| fit::Observed {
+                plateau_deg: r.sides.plateau(),
+                held_deg: r.sides.held(),
+                sd_deg: r.sides.plateau_sd(),
+                run: r.run,
+                params: r.params,
+                class: r.class,
+            })
+            .collect::<Vec<_>>()
+    });
     fit::check_observations(&rows, table)?;
     Ok(rows)
 }

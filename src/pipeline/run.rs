@@ -15,11 +15,12 @@ use crate::tracking::{self, Setup, Track};
 use std::path::{Path, PathBuf};
 
 /// Everything a run's analysis depends on besides its video and log.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct RunOptions {
     pub tracking: tracking::Options,
     pub protocol: Protocol,
     /// Where the protocol came from (recorded in the summary's notes).
+    #[serde(skip)]
     pub protocol_source: String,
     pub thresholds: Thresholds,
     pub voltage_columns: Columns,
@@ -33,26 +34,14 @@ pub struct RunOptions {
 pub struct Fingerprint(serde_json::Value);
 
 impl RunOptions {
-    /// The options' fingerprint (the protocol's source is only a note).
+    /// The options' fingerprint: every field but the protocol's source
+    /// (only a note), and the tool's version.
     pub fn fingerprint(&self) -> Fingerprint {
-        #[derive(serde::Serialize)]
-        struct Record<'a> {
-            tracking: &'a tracking::Options,
-            protocol: &'a Protocol,
-            thresholds: &'a Thresholds,
-            voltage_columns: &'a Columns,
-            model: Option<&'a (ModelParams, Preset)>,
-            version: &'a str,
+        let mut v = serde_json::to_value(self).unwrap_or_default();
+        if let Some(m) = v.as_object_mut() {
+            m.insert("version".into(), env!("CARGO_PKG_VERSION").into());
         }
-        let record = Record {
-            tracking: &self.tracking,
-            protocol: &self.protocol,
-            thresholds: &self.thresholds,
-            voltage_columns: &self.voltage_columns,
-            model: self.model.as_ref(),
-            version: env!("CARGO_PKG_VERSION"),
-        };
-        Fingerprint(serde_json::to_value(record).unwrap_or_default())
+        Fingerprint(v)
     }
 }
 

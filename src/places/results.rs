@@ -2,7 +2,7 @@
 //! results in it: the names of the files a run, a batch's calibration and
 //! its merge write, which every later command reads back.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A results folder: a folder per run, the batch's calibration, the
 /// compliance runs and the merged campaign.
@@ -14,10 +14,6 @@ pub struct ResultsDir {
 impl ResultsDir {
     pub fn new(root: impl Into<PathBuf>) -> ResultsDir {
         ResultsDir { root: root.into() }
-    }
-
-    pub fn root(&self) -> &Path {
-        &self.root
     }
 
     /// A run's folder: `<run>/`.
@@ -82,10 +78,6 @@ impl RunDir {
 
     pub fn new(dir: impl Into<PathBuf>) -> RunDir {
         RunDir { dir: dir.into() }
-    }
-
-    pub fn dir(&self) -> &Path {
-        &self.dir
     }
 
     /// The run's summary: `summary.json`.

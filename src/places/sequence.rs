@@ -1,7 +1,7 @@
 //! A folder of frames (an image sequence, as a high-speed camera writes
 //! it): where its frames' times are when the camera wrote them.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A folder of frames.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -12,10 +12,6 @@ pub struct FrameFolder {
 impl FrameFolder {
     pub fn new(dir: impl Into<PathBuf>) -> FrameFolder {
         FrameFolder { dir: dir.into() }
-    }
-
-    pub fn dir(&self) -> &Path {
-        &self.dir
     }
 
     /// Each frame's time: `timestamps.csv` (columns `frame`, `t_s`, a row

@@ -155,7 +155,7 @@ pub struct SourceInfo {
     pub height: u32,
     /// Decoders working on it: one per core for an intra-only video
     /// (MJPEG), else 1 (FFmpeg's decoder with its own frame threads, or
-    /// stills read one by one).
+    /// stills, which are decoded a few a core at once on their own pool).
     pub decoders: usize,
 }
 
@@ -184,8 +184,7 @@ impl Source {
     pub fn open(path: &Path, stills_fps: f64) -> Result<Source> {
         if path.is_dir() {
             let files = image_files(path)?;
-            let depth = stills::Depth::of(&files[0])?;
-            let first = stills::read_gray_at(&files[0], depth)?;
+            let (depth, (width, height)) = stills::probe(&files[0])?;
             let times = stills::timestamps(path, files.len())?;
             // With the camera's times, the frame rate is theirs.
             let fps = match &times {
@@ -196,8 +195,8 @@ impl Source {
                 info: SourceInfo {
                     fps,
                     frames: files.len(),
-                    width: first.cols() as u32,
-                    height: first.rows() as u32,
+                    width,
+                    height,
                     decoders: 1,
                 },
                 kind: Kind::Stills(files, depth, times),

@@ -161,16 +161,11 @@ pub(super) struct Depth {
 }
 
 impl Depth {
-    /// The depth of the sequence whose first frame is `path`.
-    pub(super) fn of(path: &Path) -> Result<Depth> {
-        Ok(Depth::of_image(&decode(path)?))
-    }
-
     fn of_image(img: &DynamicImage) -> Depth {
         if !deep(img) {
             return Depth { bits: 8 };
         }
-        let max = luma16(img).into_iter().max().unwrap_or(0);
+        let max = luma16(img).iter().copied().max().unwrap_or(0);
         let used = 32 - u32::from(max).leading_zeros();
         let bits = [10, 12, 14, 16]
             .into_iter()
@@ -198,10 +193,10 @@ fn deep(img: &DynamicImage) -> bool {
 }
 
 /// A deep image's luma at 16 bits (BT.601's weights for colour).
-fn luma16(img: &DynamicImage) -> Vec<u16> {
+fn luma16(img: &DynamicImage) -> std::borrow::Cow<'_, [u16]> {
     match img {
-        DynamicImage::ImageLuma16(g) => g.as_raw().clone(),
-        DynamicImage::ImageLumaA16(_) => img.to_luma16().into_raw(),
+        DynamicImage::ImageLuma16(g) => std::borrow::Cow::Borrowed(g.as_raw()),
+        DynamicImage::ImageLumaA16(_) => img.to_luma16().into_raw().into(),
         _ => img
             .to_rgb16()
             .pixels()
@@ -209,7 +204,8 @@ fn luma16(img: &DynamicImage) -> Vec<u16> {
                 let [r, g, b] = p.0.map(u64::from);
                 ((r * 4899 + g * 9617 + b * 1868 + (1 << 13)) >> 14) as u16
             })
-            .collect(),
+            .collect::<Vec<u16>>()
+            .into(),
     }
 }
 
@@ -237,6 +233,13 @@ pub fn read_gray(path: &Path) -> Result<Mat> {
     to_mat(path, &img, depth)
 }
 
+/// The first frame of a sequence, decoded once: the sequence's depth and
+/// the frames' size (width, height).
+pub(super) fn probe(path: &Path) -> Result<(Depth, (u32, u32))> {
+    let img = decode(path)?;
+    Ok((Depth::of_image(&img), (img.width(), img.height())))
+}
+
 /// Reads a frame of a sequence as 8-bit grey, scaled by the sequence's
 /// depth.
 pub(super) fn read_gray_at(path: &Path, depth: Depth) -> Result<Mat> {
@@ -248,10 +251,7 @@ fn to_mat(path: &Path, img: &DynamicImage, depth: Depth) -> Result<Mat> {
     let (w, h) = (img.width() as i32, img.height() as i32);
     let grey: Vec<u8> = if deep(img) {
         let table = super::eight_bits(depth.bits);
-        luma16(img)
-            .into_iter()
-            .map(|v| table[usize::from(v)])
-            .collect()
+        luma16(img).iter().map(|v| table[usize::from(*v)]).collect()
     } else if img.color().has_color() {
         // OpenCV's (and BT.601's) luma weights, in its fixed point.
         img.to_rgb8()

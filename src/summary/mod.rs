@@ -136,7 +136,7 @@ impl RunSummary {
     /// A run's summary, read back from its `summary.json`.
     pub fn load(path: &std::path::Path) -> crate::error::Result<crate::io::Loaded<RunSummary>> {
         use crate::error::Error;
-        crate::io::read_input_text(path)?.try_map(|text, _| {
+        crate::io::read_input_text(path)?.try_map(|text| {
             serde_json::from_str(&text)
                 .map_err(|e| Error::bad_file(path, format!("not a run summary: {e}")))
         })

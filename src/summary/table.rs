@@ -407,15 +407,16 @@ pub struct CampaignRow {
 /// `class` and each side's plateau and held angle; the other figures of
 /// `SIDE_FIELDS` are read when there): each figure a number or missing,
 /// never infinite; a standard deviation never negative.
-pub fn read_campaign(path: &Path) -> Result<Vec<CampaignRow>> {
+pub fn read_campaign(path: &Path) -> Result<crate::io::Loaded<Vec<CampaignRow>>> {
     use crate::io::{f64_column_or_nan, read_table, str_column};
-    let df = read_table(path)?;
-    let runs = str_column(&df, "run", path)?;
+    let loaded = read_table(path)?;
+    let df = &*loaded;
+    let runs = str_column(df, "run", path)?;
     // A run of unknown design has no a, c, t_B (null): NaN.
-    let a = f64_column_or_nan(&df, "a_mm", path)?;
-    let c = f64_column_or_nan(&df, "c_mm", path)?;
-    let t = f64_column_or_nan(&df, "t_mm", path)?;
-    let class = str_column(&df, "class", path)?;
+    let a = f64_column_or_nan(df, "a_mm", path)?;
+    let c = f64_column_or_nan(df, "c_mm", path)?;
+    let t = f64_column_or_nan(df, "t_mm", path)?;
+    let class = str_column(df, "class", path)?;
     let mut sides = vec![
         Sides {
             left: SideStats::unmeasured(),
@@ -429,7 +430,7 @@ pub fn read_campaign(path: &Path) -> Result<Vec<CampaignRow>> {
             if !f.required && df.column(name).is_err() {
                 continue;
             }
-            let v = f64_column_or_nan(&df, name, path)?;
+            let v = f64_column_or_nan(df, name, path)?;
             if let Some(i) = v.iter().position(|x| x.is_infinite() || (f.sd && *x < 0.0)) {
                 let want = if f.sd {
                     "a standard deviation: at least 0, or empty"
@@ -451,7 +452,7 @@ pub fn read_campaign(path: &Path) -> Result<Vec<CampaignRow>> {
             }
         }
     }
-    (0..df.height())
+    let rows = (0..df.height())
         .map(|i| {
             // A measured run may be unclear (the model never is).
             let class: Stability = class[i].parse().map_err(|_| {
@@ -468,5 +469,6 @@ pub fn read_campaign(path: &Path) -> Result<Vec<CampaignRow>> {
                 sides: sides[i],
             })
         })
-        .collect()
+        .collect::<Result<Vec<_>>>()?;
+    Ok(loaded.same_origin(rows))
 }

@@ -80,15 +80,12 @@ fn decoded_frames_are_the_luma_plane_at_padded_and_unpadded_widths() {
 /// The angles of an analysis against the run's truth: RMS and worst
 /// error over the measured frames, and how many were flagged.
 fn angle_errors(dir: &Path, run: &str, track: &tracker::tracking::Track) -> (f64, f64, usize) {
-    let truth = support::truth(dir, run);
-    assert_eq!(truth.len(), track.rows.len(), "one row per frame");
-    let err: Vec<f64> = track
-        .rows
-        .iter()
-        .zip(&truth)
-        .filter(|(r, _)| r.ok)
-        .map(|(r, t)| r.alpha_deg - t.0)
-        .collect();
+    let err = support::angle_errors(dir, run, track);
+    assert_eq!(
+        support::truth(dir, run).len(),
+        track.rows.len(),
+        "one row per frame"
+    );
     let rms = (err.iter().map(|e| e * e).sum::<f64>() / err.len() as f64).sqrt();
     let worst = err.iter().fold(0.0f64, |m, e| m.max(e.abs()));
     (rms, worst, track.rows.len() - err.len())
@@ -101,7 +98,6 @@ fn angle_errors(dir: &Path, run: &str, track: &tracker::tracking::Track) -> (f64
 /// angles are the truth's as the run's video gives them.
 #[test]
 fn image_sequences_are_read_in_order_at_their_depth() {
-    use tracker::io::{Loaded, Opened};
     let dir = support::scratch("stills-deep");
     let run = "a15c18t135";
     support::synth_runs(
@@ -119,19 +115,11 @@ fn image_sequences_are_read_in_order_at_their_depth() {
         tracker::io::f64_column(&df, "t_s", &path).unwrap()
     };
     let fps = 1.0 / (t[1] - t[0]);
-    let cam = Loaded::made(support::truth_camera(false), "truth");
-    let rig = Loaded::made(tracker::rig::Rig::default(), "rig.toml");
-    let setup = tracker::tracking::Setup {
-        cam: &cam,
-        rig: &rig,
-    };
     let opts = tracker::tracking::Options {
         stills_fps: fps,
         ..Default::default()
     };
-    let analyse = |input: &Path| {
-        tracker::tracking::analyse(&Opened::file(input), &setup, &opts, &|_, _| {}).unwrap()
-    };
+    let analyse = |input: &Path| support::analyse_with_truth(input, false, &opts).unwrap();
     let sequence = |name: &str, pattern: &str, pix_fmt: &str| {
         let out = dir.join(name);
         std::fs::create_dir_all(&out).unwrap();
@@ -228,7 +216,6 @@ fn image_sequences_are_read_in_order_at_their_depth() {
 /// pixel format.
 #[test]
 fn deep_videos_are_read_and_rgb_is_refused_by_name() {
-    use tracker::io::{Loaded, Opened};
     let dir = support::scratch("deep-video");
     let run = "a18c30t150";
     support::synth_runs(
@@ -240,19 +227,8 @@ fn deep_videos_are_read_and_rgb_is_refused_by_name() {
         None,
     );
     let video = dir.join(format!("runs/{run}.mp4"));
-    let cam = Loaded::made(support::truth_camera(false), "truth");
-    let rig = Loaded::made(tracker::rig::Rig::default(), "rig.toml");
-    let setup = tracker::tracking::Setup {
-        cam: &cam,
-        rig: &rig,
-    };
     let analyse = |input: &Path| {
-        tracker::tracking::analyse(
-            &Opened::file(input),
-            &setup,
-            &tracker::tracking::Options::default(),
-            &|_, _| {},
-        )
+        support::analyse_with_truth(input, false, &tracker::tracking::Options::default())
     };
     let convert = |name: &str, args: &[&str]| {
         let out = dir.join(name);

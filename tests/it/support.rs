@@ -111,6 +111,34 @@ pub fn shared_run(run: &str, duration_s: f64, occlude: Option<(usize, usize)>) -
     .clone()
 }
 
+/// Tracks `input` (a video or a folder of frames) with the synthetic rig's
+/// true camera (720p, or 1080p with `hd`) and its default rig.
+pub fn analyse_with_truth(
+    input: &Path,
+    hd: bool,
+    opts: &tracker::tracking::Options,
+) -> tracker::Result<tracker::tracking::Track> {
+    let cam = tracker::io::Loaded::made(truth_camera(hd), "truth");
+    let rig = tracker::io::Loaded::made(tracker::rig::Rig::default(), "rig.toml");
+    let setup = tracker::tracking::Setup {
+        cam: &cam,
+        rig: &rig,
+    };
+    tracker::tracking::analyse(&tracker::io::Opened::file(input), &setup, opts, &|_, _| {})
+}
+
+/// Each measured frame's angle error against the run's truth (deg): the
+/// flagged frames left out.
+pub fn angle_errors(out: &Path, run: &str, track: &tracker::tracking::Track) -> Vec<f64> {
+    track
+        .rows
+        .iter()
+        .zip(&truth(out, run))
+        .filter(|(r, _)| r.ok)
+        .map(|(r, t)| r.alpha_deg - t.0)
+        .collect()
+}
+
 /// The truth table of a run: (alpha_deg, x_mm, y_mm) per frame.
 pub fn truth(out: &std::path::Path, run: &str) -> Vec<(f64, f64, f64)> {
     let path = out.join(format!("truth/{run}.csv"));

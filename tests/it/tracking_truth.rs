@@ -16,19 +16,8 @@ struct Errors {
 }
 
 fn analyse(out: &Path, run: &str, hd: bool) -> Track {
-    let cam = tracker::io::Loaded::made(support::truth_camera(hd), "truth");
-    let rig = tracker::io::Loaded::made(Rig::default(), "rig.toml");
-    let video = tracker::io::Opened::file(&out.join(format!("runs/{run}.mp4")));
-    tracking::analyse(
-        &video,
-        &tracking::Setup {
-            cam: &cam,
-            rig: &rig,
-        },
-        &Options::default(),
-        &|_, _| {},
-    )
-    .unwrap()
+    let video = out.join(format!("runs/{run}.mp4"));
+    support::analyse_with_truth(&video, hd, &Options::default()).unwrap()
 }
 
 fn errors(out: &Path, run: &str, track: &Track) -> Errors {

@@ -7,9 +7,8 @@
 use crate::support;
 
 use std::path::Path;
-use tracker::rig::Rig;
 use tracker::synth::{self, Effects, VideoFormat};
-use tracker::tracking::{self, Options, Track};
+use tracker::tracking::{Options, Track};
 
 fn synth_run(out: &Path, run: &str, fx: Effects, format: VideoFormat, seed: u64) {
     let table = synth::ResponseTable::builtin();
@@ -33,16 +32,7 @@ fn synth_run(out: &Path, run: &str, fx: Effects, format: VideoFormat, seed: u64)
 }
 
 fn analyse(video: &Path) -> Track {
-    tracking::analyse(
-        &tracker::io::Opened::file(video),
-        &tracking::Setup {
-            cam: &tracker::io::Loaded::made(support::truth_camera(false), "truth"),
-            rig: &tracker::io::Loaded::made(Rig::default(), "rig.toml"),
-        },
-        &Options::default(),
-        &|_, _| {},
-    )
-    .unwrap()
+    support::analyse_with_truth(video, false, &Options::default()).unwrap()
 }
 
 /// The share of good frames whose alpha error, less the run's shared
@@ -50,13 +40,7 @@ fn analyse(video: &Path) -> Track {
 /// error (the mean) against its stated sd.
 fn coverage(out: &Path, run: &str, track: &Track) -> (f64, f64, f64) {
     let truth = support::truth(out, run);
-    let errors: Vec<f64> = track
-        .rows
-        .iter()
-        .zip(&truth)
-        .filter(|(r, _)| r.ok)
-        .map(|(r, t)| r.alpha_deg - t.0)
-        .collect();
+    let errors = support::angle_errors(out, run, track);
     let shared = errors.iter().sum::<f64>() / errors.len() as f64;
     let (mut inside, mut n) = (0usize, 0usize);
     let mut sds = Vec::new();
